@@ -1,0 +1,145 @@
+"""The path pursuit reference planner (move-to-projected-path-goal).
+
+r(y) = -k_P (y - P*(y)), where P*(y) is the furthest point along the
+piecewise-linear path P that lies inside the ball B(y, dist(y, boundary F)).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from drake_gov._log import WarnOnce
+from drake_gov._validation import as_finite_matrix, check_positive_float
+from drake_gov.world import World
+
+
+def check_path(path, world: World) -> np.ndarray:
+    """Returns the (m, d) waypoints after checking they form a safe path in ``world``.
+
+    Raises:
+        ValueError: fewer than 2 waypoints, a dimension mismatch, a waypoint
+            outside free space, or a segment that touches an inflated obstacle
+            (the message names it and its clearance).
+    """
+    if not isinstance(world, World):
+        raise ValueError(f"world must be a drake_gov.World, got {type(world).__name__}")
+    path = as_finite_matrix(path, "path")
+    if path.shape[0] < 2:
+        raise ValueError(f"path must have at least 2 waypoints, got {path.shape[0]}")
+    if path.shape[1] != world.dim:
+        raise ValueError(
+            f"path has dimension {path.shape[1]} but the world has dimension {world.dim}")
+    for j, waypoint in enumerate(path):
+        clearance = world.clearance(waypoint)
+        if clearance <= 0.0:
+            raise ValueError(
+                f"path waypoint {j} {waypoint} is outside free space (clearance {clearance:.4g} m)")
+    for j in range(path.shape[0] - 1):
+        clearance = world.polytope_clearance(path[j:j + 2])
+        if clearance <= 0.0:
+            raise ValueError(
+                f"path segment {j} from {path[j]} to {path[j + 1]} crosses an inflated obstacle "
+                f"(clearance {clearance:.4g} m)")
+    return path
+
+
+def projected_path_goal(path: np.ndarray, center: np.ndarray, radius: float) -> np.ndarray | None:
+    """P(a_max): the furthest path point inside the closed ball B(center, radius).
+
+    Solved exactly per segment: |a + t (b - a) - c|^2 <= radius^2 is a quadratic
+    inequality in t, and the last segment with a solution in [0, 1] holds the
+    answer at its largest such t.
+
+    Args:
+        path: (m, d) waypoints.
+        center: (d,) ball centre.
+        radius: ball radius >= 0.
+
+    Returns:
+        (d,) the projected path goal, or None if the ball misses the path.
+    """
+    starts = path[:-1]
+    vectors = path[1:] - starts
+    rel = starts - center
+    a = np.einsum("sd,sd->s", vectors, vectors)
+    b = np.einsum("sd,sd->s", vectors, rel)
+    c = np.einsum("sd,sd->s", rel, rel) - radius * radius
+    disc = b * b - a * c
+    with np.errstate(divide="ignore", invalid="ignore"):
+        root = np.sqrt(np.maximum(disc, 0.0))
+        high = np.where(a > 0.0, (-b + root) / a, np.where(c <= 0.0, 1.0, -1.0))
+        low = np.where(a > 0.0, (-b - root) / a, 0.0)
+    top = np.minimum(high, 1.0)
+    hit = (disc >= 0.0) & (top >= np.maximum(low, 0.0)) & (top >= 0.0)
+    hits = np.flatnonzero(hit)
+    if hits.size == 0:
+        return None
+    j = hits[-1]
+    return starts[j] + top[j] * vectors[j]
+
+
+def closest_path_point(path: np.ndarray, point: np.ndarray) -> np.ndarray:
+    """(d,) the point of the piecewise-linear path nearest to ``point``."""
+    starts = path[:-1]
+    vectors = path[1:] - starts
+    lengths2 = np.einsum("sd,sd->s", vectors, vectors)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(lengths2 > 0, np.einsum("sd,sd->s", point - starts, vectors) / lengths2, 0.0)
+    t = np.clip(t, 0.0, 1.0)
+    candidates = starts + t[:, None] * vectors
+    return candidates[np.argmin(np.linalg.norm(candidates - point, axis=1))]
+
+
+class PathPursuitPlanner(LeafSystem):
+    """r(y) = -k_P (y - P*(y)) for a piecewise-linear path in free space.
+
+    Input ports:
+        governor: (d,) y [m].
+    Output ports:
+        reference: (d,) r(y) [m/s] (direct feedthrough from governor).
+
+    Outside the planner's domain (y farther from the path than from the
+    boundary of F, which the closed loop never reaches) the reference points
+    at the nearest path point, and a warning is logged once.
+    """
+
+    def __init__(self, path, world: World, gain: float = 1.0):
+        """
+        Args:
+            path: (m, d) waypoints, m >= 2; the last is the goal x*. Every
+                waypoint and segment must be clear of the inflated obstacles.
+            world: the World.
+            gain: k_P > 0 [1/s].
+        """
+        super().__init__()
+        self.path = check_path(path, world)
+        self.world = world
+        self.gain = check_positive_float(gain, "gain")
+        self.dim = world.dim
+        self.goal = self.path[-1].copy()
+        self.warn = WarnOnce("PathPursuitPlanner")
+        self.set_name("planner")
+        self.governor_input = self.DeclareVectorInputPort("governor", self.dim)
+        self.reference_output = self.DeclareVectorOutputPort(
+            "reference", self.dim, self._calc_reference,
+            prerequisites_of_calc={self.governor_input.ticket()})
+
+    def path_goal(self, y) -> np.ndarray:
+        """P*(y), the projected path goal for a governor position y (d,)."""
+        y = np.asarray(y, dtype=float)
+        radius = self.world._point_clearance(y)
+        goal = projected_path_goal(self.path, y, radius) if radius > 0.0 else None
+        if goal is None:
+            self.warn("domain", f"governor {y} left the planner's domain (clearance {radius:.3g} m); "
+                      "steering to the nearest path point")
+            goal = closest_path_point(self.path, y)
+        return goal
+
+    def reference(self, y) -> np.ndarray:
+        """r(y) (d,) [m/s]."""
+        y = np.asarray(y, dtype=float)
+        return -self.gain * (y - self.path_goal(y))
+
+    def _calc_reference(self, context, output: BasicVector) -> None:
+        output.SetFromVector(self.reference(self.governor_input.Eval(context)))

@@ -1,0 +1,497 @@
+"""The world: a workspace box, convex obstacles and the robot radius.
+
+Free space F = {x : B(x, rho) inside the workspace and disjoint from every
+obstacle}. Distances are exact: SceneGraph's signed-distance queries (FCL with
+its AABB-tree broad phase) give point-to-obstacle distances and find the few
+obstacles that can matter; set-to-obstacle distances are closed forms where
+they exist (balls; polygons in 2-D) and Drake QPs (Clarabel, built once per
+obstacle and re-solved) where they do not.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.geometry import Convex, GeometryInstance, ProximityProperties, SceneGraph
+from pydrake.geometry.optimization import HPolyhedron, Hyperellipsoid, Point, VPolytope
+from pydrake.math import RigidTransform
+from scipy.spatial import ConvexHull, QhullError
+
+from drake_gov._validation import as_finite_matrix, as_finite_vector, check_positive_float
+
+
+class SolverFailure(RuntimeError):
+    """A distance QP did not return an optimal solution."""
+
+
+@dataclass
+class Obstacle:
+    """One convex obstacle: hull vertices and facets n . x <= offset (unit n)."""
+
+    vertices: np.ndarray  # (k, d) hull vertices; counter-clockwise in 2-D
+    normals: np.ndarray  # (m, d) outward unit facet normals
+    offsets: np.ndarray  # (m,)
+    edges: np.ndarray | None = None  # 2-D only: (k, 2) edge vectors v[j+1] - v[j]
+    edge_lengths2: np.ndarray | None = None
+    programs: dict = field(default_factory=dict)  # 3-D: prebuilt distance QPs by vertex count
+
+    def hpolyhedron(self) -> HPolyhedron:
+        """The obstacle as a Drake ``HPolyhedron``."""
+        return HPolyhedron(self.normals, self.offsets)
+
+    def signed_distance(self, point: np.ndarray) -> float:
+        """Exact signed distance from a point (negative inside), by brute force.
+
+        Used for validation (paths, tests), not in the hot path, which asks
+        SceneGraph instead.
+        """
+        inside = float(np.max(self.normals @ point - self.offsets))
+        if inside <= 0.0:
+            return inside  # minus the depth: the nearest facet plane
+        if self.edges is not None:
+            return float(_point_segment_distances(point[None, :], self.vertices, self.edges,
+                                                  self.edge_lengths2).min())
+        return _qp_point_distance(self, point)
+
+
+def _point_segment_distances(points, starts, vectors, lengths2) -> np.ndarray:
+    """(p, s) distances from p points to s segments start + t vector, t in [0, 1]."""
+    rel = points[:, None, :] - starts[None, :, :]
+    dots = np.einsum("psk,sk->ps", rel, vectors)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(lengths2 > 0.0, dots / lengths2, 0.0)
+    np.clip(t, 0.0, 1.0, out=t)
+    gaps = rel - t[:, :, None] * vectors[None, :, :]
+    return np.sqrt(np.einsum("psk,psk->ps", gaps, gaps))
+
+
+_PAIRS: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _pairs(count: int):
+    if count not in _PAIRS:
+        _PAIRS[count] = np.triu_indices(count, 1)
+    return _PAIRS[count]
+
+
+def _polygon_distance(vertices: np.ndarray, obstacle: Obstacle) -> float:
+    """Exact distance between conv(vertices) and a convex polygon, in 2-D.
+
+    Separating-axis test for overlap; for disjoint convex polygons the distance
+    is attained between a vertex of one and an edge of the other, so the
+    minimum over those finitely many point-segment distances is exact. Every
+    pair of ``vertices`` is used as a segment (a superset of the hull edges,
+    all inside the set), which avoids computing a hull per call.
+    """
+    gaps = (vertices @ obstacle.normals.T).min(axis=0) - obstacle.offsets
+    separated = bool(np.any(gaps > 0.0))
+    count = vertices.shape[0]
+    if count == 1:
+        if not separated:
+            return 0.0
+        return float(_point_segment_distances(vertices, obstacle.vertices, obstacle.edges,
+                                              obstacle.edge_lengths2).min())
+    first, second = _pairs(count)
+    starts = vertices[first]
+    vectors = vertices[second] - starts
+    if not separated:
+        axes = np.column_stack((-vectors[:, 1], vectors[:, 0]))
+        mine = vertices @ axes.T
+        theirs = obstacle.vertices @ axes.T
+        separated = bool(np.any(theirs.min(axis=0) > mine.max(axis=0))
+                         or np.any(theirs.max(axis=0) < mine.min(axis=0)))
+        if not separated:
+            return 0.0
+    lengths2 = np.einsum("sk,sk->s", vectors, vectors)
+    one = _point_segment_distances(vertices, obstacle.vertices, obstacle.edges,
+                                   obstacle.edge_lengths2).min()
+    two = _point_segment_distances(obstacle.vertices, starts, vectors, lengths2).min()
+    return float(min(one, two))
+
+
+def _solver():
+    from pydrake.solvers import ClarabelSolver
+
+    return ClarabelSolver()
+
+
+def _qp_point_distance(obstacle: Obstacle, point: np.ndarray) -> float:
+    from pydrake.solvers import MathematicalProgram
+
+    prog = MathematicalProgram()
+    b = prog.NewContinuousVariables(point.size, "b")
+    prog.AddLinearConstraint(obstacle.normals, np.full(obstacle.offsets.size, -np.inf),
+                             obstacle.offsets, b)
+    prog.AddQuadraticErrorCost(np.eye(point.size), point, b)
+    result = _solver().Solve(prog)
+    if not result.is_success():
+        raise SolverFailure(f"point distance QP failed: {result.get_solution_result()}")
+    return float(np.linalg.norm(result.GetSolution(b) - point))
+
+
+class _PolytopeDistanceQP:
+    """min ||V^T s - b||^2, s in the unit simplex, b in the obstacle; V changes per solve."""
+
+    def __init__(self, obstacle: Obstacle, count: int, solver):
+        from pydrake.solvers import MathematicalProgram
+
+        dim = obstacle.vertices.shape[1]
+        self.count, self.dim, self.solver = count, dim, solver
+        prog = MathematicalProgram()
+        self.s = prog.NewContinuousVariables(count, "s")
+        self.b = prog.NewContinuousVariables(dim, "b")
+        prog.AddBoundingBoxConstraint(0.0, 1.0, self.s)
+        prog.AddLinearEqualityConstraint(np.ones((1, count)), [1.0], self.s)
+        prog.AddLinearConstraint(obstacle.normals, np.full(obstacle.offsets.size, -np.inf),
+                                 obstacle.offsets, self.b)
+        self.variables = np.concatenate([self.s, self.b])
+        self.cost = prog.AddQuadraticCost(np.eye(count + dim), np.zeros(count + dim),
+                                          self.variables, is_convex=True)
+        self.prog = prog
+
+    def closest_points(self, vertices: np.ndarray):
+        gram = np.hstack([vertices.T, -np.eye(self.dim)])
+        self.cost.evaluator().UpdateCoefficients(2.0 * gram.T @ gram, np.zeros(gram.shape[1]))
+        result = self.solver.Solve(self.prog, None, None)
+        if not result.is_success():
+            raise SolverFailure(f"distance QP failed: {result.get_solution_result()}")
+        z = result.GetSolution(self.variables)
+        return vertices.T @ z[:self.count], z[self.count:]
+
+
+def _certified_distance(a, b, support_min, obstacle: Obstacle) -> float:
+    """A lower bound on dist(M, O) from the solver's closest points a in M, b in O.
+
+    The separating direction w = (a - b)/|a - b| gives min_M w.x - max_O w.x,
+    a true lower bound whatever the solver's tolerance; at the optimum it equals
+    the distance. ``support_min(w)`` is min over M of w.x, in closed form.
+    """
+    gap = a - b
+    norm = float(np.linalg.norm(gap))
+    if norm < 1e-12:
+        return 0.0
+    w = gap / norm
+    return max(0.0, float(support_min(w) - np.max(obstacle.vertices @ w)))
+
+
+def _make_obstacle(raw, index: int, dim: int | None) -> Obstacle:
+    name = f"obstacles[{index}]"
+    check_convex = False
+    if isinstance(raw, HPolyhedron):
+        if not raw.IsBounded():
+            raise ValueError(f"{name} must be a bounded HPolyhedron")
+        points = np.asarray(VPolytope(raw).vertices()).T
+    elif isinstance(raw, VPolytope):
+        points = np.asarray(raw.vertices()).T
+    else:
+        points = as_finite_matrix(raw, name)
+        check_convex = True
+    if points.ndim != 2 or points.shape[1] not in (2, 3):
+        raise ValueError(f"{name} must be a (k, 2) or (k, 3) vertex array, got shape {points.shape}")
+    if not np.all(np.isfinite(points)):
+        raise ValueError(f"{name} must have finite coordinates (no NaN or inf)")
+    d = points.shape[1]
+    if dim is not None and d != dim:
+        raise ValueError(f"{name} has dimension {d} but the world has dimension {dim}")
+    centred = points - points.mean(axis=0)
+    scale = max(1.0, float(np.abs(centred).max())) if points.size else 1.0
+    if points.shape[0] < d + 1 or np.linalg.matrix_rank(centred, tol=1e-9 * scale) < d:
+        raise ValueError(
+            f"{name} is degenerate: a {d}-D obstacle needs at least {d + 1} affinely "
+            f"independent vertices, got {points.shape[0]} points spanning fewer dimensions")
+    try:
+        hull = ConvexHull(points)
+    except QhullError as error:
+        raise ValueError(f"{name} is degenerate: {error}") from error
+    normals = hull.equations[:, :d]
+    offsets = -hull.equations[:, d]
+    if check_convex:
+        # A listed vertex strictly inside the hull means the polygon was non-convex.
+        depth = (points @ normals.T - offsets).max(axis=1)
+        inner = np.flatnonzero(depth < -1e-9 * scale)
+        if inner.size:
+            raise ValueError(
+                f"{name} is not convex: vertex {int(inner[0])} {points[inner[0]]} lies inside "
+                "the convex hull of the others; split the shape into convex pieces and pass "
+                "each piece as its own obstacle")
+    vertices = points[hull.vertices]
+    if d == 2:
+        # Qhull lists 2-D hull vertices counter-clockwise; merge facets to one per edge.
+        edges = np.roll(vertices, -1, axis=0) - vertices
+        normals = np.column_stack((edges[:, 1], -edges[:, 0]))
+        normals /= np.linalg.norm(normals, axis=1)[:, None]
+        offsets = np.einsum("kd,kd->k", normals, vertices)
+        return Obstacle(vertices, normals, offsets, edges, np.einsum("kd,kd->k", edges, edges))
+    return Obstacle(vertices, normals, offsets)
+
+
+class World:
+    """Workspace, convex obstacles and robot radius, with exact clearances.
+
+    Args:
+        obstacles: list of convex obstacles, each a (k, d) vertex array (the
+            obstacle is its convex hull; every listed vertex must be a hull
+            vertex, otherwise split the shape into convex pieces), a bounded
+            ``HPolyhedron`` or a ``VPolytope``.
+        robot_radius: rho > 0 [m].
+        workspace: None (unbounded) or an axis-aligned box (lower, upper),
+            each (d,); its outside counts as obstacle.
+        dim: d, needed only when there are neither obstacles nor a workspace.
+        solver: a Drake solver for the distance QPs (default Clarabel).
+    """
+
+    def __init__(self, obstacles, robot_radius, workspace=None, *, dim: int | None = None,
+                 solver=None):
+        self.robot_radius = check_positive_float(robot_radius, "robot_radius")
+        if obstacles is None:
+            obstacles = []
+        if isinstance(obstacles, np.ndarray) and obstacles.ndim == 2:
+            raise ValueError("obstacles must be a list of obstacles; wrap a single vertex array in a list")
+        if dim is not None and dim not in (2, 3):
+            raise ValueError(f"dim must be 2 or 3, got {dim!r}")
+        self.workspace = None
+        if workspace is not None:
+            try:
+                lower, upper = workspace
+            except (TypeError, ValueError) as error:
+                raise ValueError("workspace must be None or a pair (lower, upper) of corner vectors") from error
+            lower = as_finite_vector(lower, "workspace lower corner")
+            upper = as_finite_vector(upper, "workspace upper corner", lower.size)
+            if lower.size not in (2, 3):
+                raise ValueError(f"workspace corners must have 2 or 3 entries, got {lower.size}")
+            if np.any(upper - lower <= 2.0 * self.robot_radius):
+                raise ValueError(
+                    f"workspace upper corner {upper} must exceed the lower corner {lower} by more "
+                    f"than the robot diameter {2 * self.robot_radius} on every axis")
+            if dim is not None and lower.size != dim:
+                raise ValueError(f"workspace has dimension {lower.size} but dim is {dim}")
+            dim = lower.size
+            self.workspace = (lower, upper)
+        parsed = []
+        for index, raw in enumerate(obstacles):
+            parsed.append(_make_obstacle(raw, index, dim))
+            dim = parsed[-1].vertices.shape[1]
+        if dim is None:
+            raise ValueError("World needs obstacles, a workspace, or dim= to know its dimension")
+        self.dim = int(dim)
+        self._obstacles = parsed
+        self._solver = solver if solver is not None else _solver()
+        self._hint = 1.0
+        self._build_scene_graph()
+
+    # ----------------------------------------------------------------- setup
+    def _build_scene_graph(self) -> None:
+        self._index = {}
+        if not self._obstacles:
+            return
+        points = np.vstack([o.vertices for o in self._obstacles])
+        self._centre = points.mean(axis=0)
+        self._radius = float(np.linalg.norm(points - self._centre, axis=1).max())
+        height = 10.0 * (1.0 + self._radius + float(np.abs(self._centre).max()))
+        self._scene_graph = SceneGraph()
+        source = self._scene_graph.RegisterSource("world")
+        for i, obstacle in enumerate(self._obstacles):
+            v = obstacle.vertices
+            if self.dim == 2:
+                # Extruded prisms: at z = 0 their 3-D distance is the 2-D distance.
+                k = v.shape[0]
+                v = np.vstack([np.column_stack([v, np.full(k, -height)]),
+                               np.column_stack([v, np.full(k, height)])])
+            instance = GeometryInstance(RigidTransform(), Convex(v.T, f"obstacle{i}"), f"obstacle{i}")
+            instance.set_proximity_properties(ProximityProperties())
+            self._index[self._scene_graph.RegisterAnchoredGeometry(source, instance)] = i
+        self._sg_context = self._scene_graph.CreateDefaultContext()
+        self._query_object = self._scene_graph.get_query_output_port().Eval(self._sg_context)
+        self._point3 = np.zeros(3)
+
+    # ------------------------------------------------------------ properties
+    @property
+    def obstacles(self) -> list[np.ndarray]:
+        """Hull vertices (k, d) of each obstacle."""
+        return [o.vertices.copy() for o in self._obstacles]
+
+    @property
+    def obstacle_sets(self) -> list[HPolyhedron]:
+        """Each obstacle as a Drake ``HPolyhedron``."""
+        return [o.hpolyhedron() for o in self._obstacles]
+
+    def __repr__(self) -> str:
+        return (f"World(dim={self.dim}, obstacles={len(self._obstacles)}, "
+                f"robot_radius={self.robot_radius}, workspace={self.workspace})")
+
+    # --------------------------------------------------------------- queries
+    def _check_point(self, p, name: str = "p") -> np.ndarray:
+        return as_finite_vector(p, name, self.dim)
+
+    def _near(self, point: np.ndarray, threshold: float) -> list[tuple[float, int]]:
+        """(signed distance, obstacle index) of every obstacle within threshold of point."""
+        self._point3[:self.dim] = point
+        results = self._query_object.ComputeSignedDistanceToPoint(self._point3, threshold)
+        index = self._index
+        return [(r.distance, index[r.id_G]) for r in results]
+
+    def _candidates(self, point: np.ndarray, reach: float, upper: float):
+        """Obstacles that can be nearer than ``upper`` to a set inside B(point, reach).
+
+        Returns (distance from point, index) sorted by distance, for every
+        obstacle with distance - reach < min(upper, nearest distance). An
+        obstacle farther than that cannot be closer to the set than the nearest
+        one is to ``point`` (which lies in the set).
+        """
+        if not self._obstacles:
+            return []
+        threshold = upper + reach if math.isfinite(upper) else self._hint
+        far = float(np.linalg.norm(point - self._centre)) + self._radius
+        while True:
+            found = self._near(point, threshold)
+            if found:
+                nearest = min(d for d, _ in found)
+                need = min(upper, max(nearest, 0.0)) + reach
+                if threshold >= need:
+                    if not math.isfinite(upper):
+                        self._hint = 1.25 * need + 1e-3
+                    return sorted(item for item in found if item[0] <= need)
+                threshold = need
+            else:
+                if math.isfinite(upper) and threshold >= upper + reach:
+                    return []
+                if threshold > far:
+                    return []
+                threshold = min(4.0 * threshold, far + 1.0)
+
+    def _wall_gap(self, lowest: np.ndarray, highest: np.ndarray) -> float:
+        """Signed distance from a box [lowest, highest] to the workspace's outside."""
+        if self.workspace is None:
+            return math.inf
+        lower, upper = self.workspace
+        return float(min((lowest - lower).min(), (upper - highest).min()))
+
+    def clearance(self, p) -> float:
+        """Signed distance [m] of point p to the boundary of free space (positive in F).
+
+        The distance to the nearest obstacle or workspace wall minus rho;
+        negative inside an (inflated) obstacle or outside the workspace.
+        """
+        p = self._check_point(p)
+        return self._point_clearance(p)
+
+    def _point_clearance(self, p: np.ndarray) -> float:
+        walls = self._wall_gap(p, p)
+        candidates = self._candidates(p, 0.0, max(walls, 0.0))
+        nearest = candidates[0][0] if candidates else math.inf
+        return min(walls, nearest) - self.robot_radius
+
+    def contains(self, p) -> bool:
+        """True when p is in the free space F."""
+        return self.clearance(p) >= 0.0
+
+    def ball_clearance(self, center: np.ndarray, radius: float) -> float:
+        """set_clearance of the ball B(center, radius), in closed form (unchecked)."""
+        walls = max(0.0, self._wall_gap(center - radius, center + radius))
+        candidates = self._candidates(center, radius, walls)
+        if candidates:
+            walls = min(walls, max(0.0, candidates[0][0] - radius))
+        return walls - self.robot_radius
+
+    def polytope_clearance(self, vertices: np.ndarray) -> float:
+        """set_clearance of conv(vertices), (p, d) (unchecked); vertices[0] anchors the search."""
+        anchor = vertices[0]
+        best = max(0.0, self._wall_gap(vertices.min(axis=0), vertices.max(axis=0)))
+        reach = float(np.sqrt(np.max(np.einsum("pd,pd->p", vertices - anchor, vertices - anchor))))
+        candidates = self._candidates(anchor, reach, best)
+        if candidates:
+            best = min(best, max(0.0, candidates[0][0]))
+        for distance, index in candidates:
+            if best <= 0.0 or distance - reach >= best:
+                break
+            best = min(best, self._polytope_distance(vertices, index))
+        return best - self.robot_radius
+
+    def ellipsoid_clearance(self, center: np.ndarray, axes: np.ndarray) -> float:
+        """set_clearance of {center + axes u : ||u|| <= 1}, axes (d, d) (unchecked)."""
+        extent = np.linalg.norm(axes, axis=1)
+        best = max(0.0, self._wall_gap(center - extent, center + extent))
+        reach = float(np.linalg.norm(axes, 2))
+        candidates = self._candidates(center, reach, best)
+        if candidates:
+            best = min(best, max(0.0, candidates[0][0]))
+        for distance, index in candidates:
+            if best <= 0.0 or distance - reach >= best:
+                break
+            best = min(best, self._ellipsoid_distance(center, axes, index))
+        return best - self.robot_radius
+
+    def set_clearance(self, convex_set) -> float:
+        """dist(M, boundary of F) for a convex set M: min over obstacles and walls of dist - rho.
+
+        Args:
+            convex_set: a Drake ``Point``, ``Hyperellipsoid``, ``VPolytope`` or
+                bounded ``HPolyhedron`` of dimension d.
+
+        Returns:
+            Clearance [m]; <= 0 when M touches or crosses an inflated obstacle.
+        """
+        if not hasattr(convex_set, "ambient_dimension"):
+            raise ValueError(
+                f"convex_set must be a Drake Point, Hyperellipsoid, VPolytope or HPolyhedron, got {convex_set!r}")
+        if convex_set.ambient_dimension() != self.dim:
+            raise ValueError(
+                f"convex_set has dimension {convex_set.ambient_dimension()} but the world has dimension {self.dim}")
+        if isinstance(convex_set, Point):
+            return self.polytope_clearance(np.asarray(convex_set.x(), float).reshape(1, -1))
+        if isinstance(convex_set, Hyperellipsoid):
+            axes = np.linalg.inv(np.asarray(convex_set.A()))
+            center = np.asarray(convex_set.center(), float)
+            gram = axes @ axes.T
+            if np.allclose(gram, gram[0, 0] * np.eye(self.dim), rtol=1e-12, atol=0.0):
+                return self.ball_clearance(center, float(np.sqrt(gram[0, 0])))
+            return self.ellipsoid_clearance(center, axes)
+        if isinstance(convex_set, HPolyhedron):
+            if not convex_set.IsBounded():
+                raise ValueError("convex_set must be bounded")
+            convex_set = VPolytope(convex_set)
+        if isinstance(convex_set, VPolytope):
+            return self.polytope_clearance(np.asarray(convex_set.vertices(), float).T)
+        raise ValueError(
+            f"convex_set must be a Drake Point, Hyperellipsoid, VPolytope or HPolyhedron, got {type(convex_set).__name__}")
+
+    # -------------------------------------------------------- narrow phase
+    def _polytope_distance(self, vertices: np.ndarray, index: int) -> float:
+        obstacle = self._obstacles[index]
+        if self.dim == 2:
+            return _polygon_distance(vertices, obstacle)
+        count = vertices.shape[0]
+        program = obstacle.programs.get(count)
+        if program is None:
+            program = obstacle.programs[count] = _PolytopeDistanceQP(obstacle, count, self._solver)
+        a, b = program.closest_points(vertices)
+        return _certified_distance(a, b, lambda w: float(np.min(vertices @ w)), obstacle)
+
+    def _ellipsoid_distance(self, center: np.ndarray, axes: np.ndarray, index: int) -> float:
+        from pydrake.solvers import MathematicalProgram
+
+        obstacle = self._obstacles[index]
+        prog = MathematicalProgram()
+        u = prog.NewContinuousVariables(self.dim, "u")
+        b = prog.NewContinuousVariables(self.dim, "b")
+        t = prog.NewContinuousVariables(1, "t")
+        # ||u|| <= 1
+        prog.AddLorentzConeConstraint(np.vstack([np.zeros(self.dim), np.eye(self.dim)]),
+                                      np.r_[1.0, np.zeros(self.dim)], u)
+        prog.AddLinearConstraint(obstacle.normals, np.full(obstacle.offsets.size, -np.inf),
+                                 obstacle.offsets, b)
+        # ||center + axes u - b|| <= t, minimise t (a second-order cone program).
+        prog.AddLorentzConeConstraint(
+            np.vstack([np.r_[np.zeros(2 * self.dim), 1.0],
+                       np.hstack([axes, -np.eye(self.dim), np.zeros((self.dim, 1))])]),
+            np.r_[0.0, center], np.concatenate([u, b, t]))
+        prog.AddLinearCost([1.0], t)
+        result = self._solver.Solve(prog, None, None)
+        if not result.is_success():
+            raise SolverFailure(f"ellipsoid distance program failed: {result.get_solution_result()}")
+        a = center + axes @ result.GetSolution(u)
+        return _certified_distance(a, result.GetSolution(b),
+                                   lambda w: float(center @ w - np.linalg.norm(axes.T @ w)), obstacle)
+
