@@ -14,9 +14,9 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.geometry import Convex, GeometryInstance, ProximityProperties, SceneGraph
+from pydrake.geometry import Box, Convex, GeometryInstance, ProximityProperties, SceneGraph
 from pydrake.geometry.optimization import HPolyhedron, Hyperellipsoid, Point, VPolytope
-from pydrake.math import RigidTransform
+from pydrake.math import RigidTransform, RotationMatrix
 from scipy.spatial import ConvexHull, QhullError
 
 from drake_gov._validation import as_finite_matrix, as_finite_vector, check_positive_float
@@ -76,39 +76,102 @@ def _pairs(count: int):
     return _PAIRS[count]
 
 
-def _polygon_distance(vertices: np.ndarray, obstacle: Obstacle) -> float:
-    """Exact distance between conv(vertices) and a convex polygon, in 2-D.
+def _polygon_distances(vertices: np.ndarray, edges: "_EdgeTable", ids: np.ndarray) -> np.ndarray:
+    """Exact distances between conv(vertices) and each polygon in ``ids``, in 2-D.
 
-    Separating-axis test for overlap; for disjoint convex polygons the distance
-    is attained between a vertex of one and an edge of the other, so the
-    minimum over those finitely many point-segment distances is exact. Every
-    pair of ``vertices`` is used as a segment (a superset of the hull edges,
-    all inside the set), which avoids computing a hull per call.
+    A separating-axis test finds overlaps; for disjoint convex polygons the
+    distance is attained between a vertex of one and an edge of the other, so
+    the minimum over those finitely many point-segment distances is exact.
+    Every pair of ``vertices`` is used as a segment (a superset of the hull
+    edges, all inside the set), which avoids a hull per call. All candidate
+    polygons are done in one vectorised pass.
+
+    Args:
+        vertices: (p, 2) points spanning M.
+        edges: the world's stacked polygon edges.
+        ids: (c,) obstacle indices.
+
+    Returns:
+        (c,) distances, 0 where M meets the polygon.
     """
-    gaps = (vertices @ obstacle.normals.T).min(axis=0) - obstacle.offsets
-    separated = bool(np.any(gaps > 0.0))
+    counts = edges.count[ids]
+    groups = np.cumsum(counts) - counts
+    rows = np.arange(int(counts.sum())) + np.repeat(edges.first[ids] - groups, counts)
+    starts, vectors = edges.start[rows], edges.vector[rows]
+    # Facet axes of the polygons: gap = min over M of n.x - offset.
+    facet_gap = (vertices @ edges.normal[rows].T).min(axis=0) - edges.offset[rows]
+    separated = np.maximum.reduceat(facet_gap, groups) > 0.0
+    one = np.minimum.reduceat(
+        _point_segment_distances(vertices, starts, vectors, edges.length2[rows]).min(axis=0), groups)
     count = vertices.shape[0]
     if count == 1:
-        if not separated:
-            return 0.0
-        return float(_point_segment_distances(vertices, obstacle.vertices, obstacle.edges,
-                                              obstacle.edge_lengths2).min())
+        return np.where(separated, one, 0.0)
     first, second = _pairs(count)
-    starts = vertices[first]
-    vectors = vertices[second] - starts
-    if not separated:
-        axes = np.column_stack((-vectors[:, 1], vectors[:, 0]))
-        mine = vertices @ axes.T
-        theirs = obstacle.vertices @ axes.T
-        separated = bool(np.any(theirs.min(axis=0) > mine.max(axis=0))
-                         or np.any(theirs.max(axis=0) < mine.min(axis=0)))
-        if not separated:
-            return 0.0
-    lengths2 = np.einsum("sk,sk->s", vectors, vectors)
-    one = _point_segment_distances(vertices, obstacle.vertices, obstacle.edges,
-                                   obstacle.edge_lengths2).min()
-    two = _point_segment_distances(obstacle.vertices, starts, vectors, lengths2).min()
-    return float(min(one, two))
+    seg_start = vertices[first]
+    seg_vector = vertices[second] - seg_start
+    # Axes of M: normals of every vertex pair (its hull edges among them).
+    axes = np.column_stack((-seg_vector[:, 1], seg_vector[:, 0]))
+    mine = vertices @ axes.T
+    theirs = starts @ axes.T
+    low = np.minimum.reduceat(theirs, groups, axis=0)
+    high = np.maximum.reduceat(theirs, groups, axis=0)
+    separated |= np.any((low > mine.max(axis=0)) | (high < mine.min(axis=0)), axis=1)
+    two = np.minimum.reduceat(
+        _point_segment_distances(starts, seg_start, seg_vector,
+                                 np.einsum("sk,sk->s", seg_vector, seg_vector)).min(axis=1), groups)
+    return np.where(separated, np.minimum(one, two), 0.0)
+
+
+@dataclass
+class _EdgeTable:
+    """All 2-D polygon edges stacked; obstacle i owns rows first[i]:first[i] + count[i]."""
+
+    start: np.ndarray
+    vector: np.ndarray
+    length2: np.ndarray
+    normal: np.ndarray
+    offset: np.ndarray
+    first: np.ndarray
+    count: np.ndarray
+
+    @classmethod
+    def build(cls, obstacles: list[Obstacle]) -> "_EdgeTable":
+        count = np.array([o.vertices.shape[0] for o in obstacles], dtype=int)
+        return cls(start=np.vstack([o.vertices for o in obstacles]),
+                   vector=np.vstack([o.edges for o in obstacles]),
+                   length2=np.concatenate([o.edge_lengths2 for o in obstacles]),
+                   normal=np.vstack([o.normals for o in obstacles]),
+                   offset=np.concatenate([o.offsets for o in obstacles]),
+                   first=np.cumsum(count) - count, count=count)
+
+
+def _box_pose(vertices: np.ndarray):
+    """(size, rotation, centre) if the hull is a (possibly rotated) box, else None.
+
+    A box's vertices are centre +- half-extents along d orthogonal axes. The
+    axes tried: the world axes, the first hull edge (2-D, where hull vertices
+    are in order) and the principal axes of the vertices.
+    """
+    d = vertices.shape[1]
+    if vertices.shape[0] != 2 ** d:
+        return None
+    centre = vertices.mean(axis=0)
+    centred = vertices - centre
+    trials = [np.eye(d)]
+    if d == 2:
+        edge = (vertices[1] - vertices[0]) / np.linalg.norm(vertices[1] - vertices[0])
+        trials.append(np.array([edge, [-edge[1], edge[0]]]))
+    trials.append(np.linalg.svd(centred)[2])
+    for axes in trials:
+        local = centred @ axes.T
+        half = np.abs(local).max(axis=0)
+        scale = max(1.0, float(half.max()))
+        if np.allclose(np.abs(local), half, atol=1e-9 * scale, rtol=0.0):
+            if np.linalg.det(axes) < 0:
+                axes = axes.copy()
+                axes[-1] *= -1.0
+            return 2.0 * half, axes.T, centre
+    return None
 
 
 def _solver():
@@ -278,7 +341,7 @@ class World:
         self.dim = int(dim)
         self._obstacles = parsed
         self._solver = solver if solver is not None else _solver()
-        self._hint = 1.0
+        self._hint = {False: 1.0, True: 1.0}  # query radius hints: point, set
         self._build_scene_graph()
 
     # ----------------------------------------------------------------- setup
@@ -293,18 +356,34 @@ class World:
         self._scene_graph = SceneGraph()
         source = self._scene_graph.RegisterSource("world")
         for i, obstacle in enumerate(self._obstacles):
-            v = obstacle.vertices
-            if self.dim == 2:
-                # Extruded prisms: at z = 0 their 3-D distance is the 2-D distance.
-                k = v.shape[0]
-                v = np.vstack([np.column_stack([v, np.full(k, -height)]),
-                               np.column_stack([v, np.full(k, height)])])
-            instance = GeometryInstance(RigidTransform(), Convex(v.T, f"obstacle{i}"), f"obstacle{i}")
+            instance = GeometryInstance(*self._shape(obstacle, height), f"obstacle{i}")
             instance.set_proximity_properties(ProximityProperties())
             self._index[self._scene_graph.RegisterAnchoredGeometry(source, instance)] = i
         self._sg_context = self._scene_graph.CreateDefaultContext()
         self._query_object = self._scene_graph.get_query_output_port().Eval(self._sg_context)
         self._point3 = np.zeros(3)
+        self._edges = _EdgeTable.build(self._obstacles) if self.dim == 2 else None
+
+    def _shape(self, obstacle: Obstacle, height: float):
+        """(pose, shape) of an obstacle for SceneGraph: a Box when it is one, else a Convex.
+
+        Boxes get Drake's analytic point distance, several times cheaper than
+        the general convex one. In 2-D the obstacle is extruded over
+        z in [-height, height]; at z = 0 the 3-D distance is the 2-D distance.
+        """
+        v = obstacle.vertices
+        box = _box_pose(v)
+        if box is not None:
+            size, rotation, centre = box
+            if self.dim == 2:
+                rotation = np.block([[rotation, np.zeros((2, 1))], [np.zeros((1, 2)), np.ones((1, 1))]])
+                size, centre = np.r_[size, 2.0 * height], np.r_[centre, 0.0]
+            return RigidTransform(RotationMatrix(rotation), centre), Box(*size)
+        if self.dim == 2:
+            k = v.shape[0]
+            v = np.vstack([np.column_stack([v, np.full(k, -height)]),
+                           np.column_stack([v, np.full(k, height)])])
+        return RigidTransform(), Convex(v.T, "obstacle")
 
     # ------------------------------------------------------------ properties
     @property
@@ -336,13 +415,17 @@ class World:
         """Obstacles that can be nearer than ``upper`` to a set inside B(point, reach).
 
         Returns (distance from point, index) sorted by distance, for every
-        obstacle with distance - reach < min(upper, nearest distance). An
-        obstacle farther than that cannot be closer to the set than the nearest
-        one is to ``point`` (which lies in the set).
+        obstacle with distance - reach <= min(upper, nearest distance): any
+        farther obstacle is farther from the set than the nearest one is from
+        ``point`` (which lies in the set). The query radius starts at a hint
+        (the last radius needed) and grows, because SceneGraph's cost grows
+        with the number of geometries inside it.
         """
         if not self._obstacles:
             return []
-        threshold = upper + reach if math.isfinite(upper) else self._hint
+        key = reach > 0.0
+        cap = upper + reach
+        threshold = min(self._hint[key], cap)
         far = float(np.linalg.norm(point - self._centre)) + self._radius
         while True:
             found = self._near(point, threshold)
@@ -350,16 +433,15 @@ class World:
                 nearest = min(d for d, _ in found)
                 need = min(upper, max(nearest, 0.0)) + reach
                 if threshold >= need:
-                    if not math.isfinite(upper):
-                        self._hint = 1.25 * need + 1e-3
-                    return sorted(item for item in found if item[0] <= need)
+                    self._hint[key] = 1.1 * need + 1e-3
+                    found = [item for item in found if item[0] <= need]
+                    found.sort()
+                    return found
                 threshold = need
             else:
-                if math.isfinite(upper) and threshold >= upper + reach:
+                if threshold >= cap or threshold > far:
                     return []
-                if threshold > far:
-                    return []
-                threshold = min(4.0 * threshold, far + 1.0)
+                threshold = min(4.0 * threshold, cap, far + 1.0)
 
     def _wall_gap(self, lowest: np.ndarray, highest: np.ndarray) -> float:
         """Signed distance from a box [lowest, highest] to the workspace's outside."""
@@ -396,17 +478,25 @@ class World:
         return walls - self.robot_radius
 
     def polytope_clearance(self, vertices: np.ndarray) -> float:
-        """set_clearance of conv(vertices), (p, d) (unchecked); vertices[0] anchors the search."""
-        anchor = vertices[0]
+        """set_clearance of conv(vertices), (p, d) (unchecked)."""
+        # The vertex mean lies in the set and, unlike y, near its middle: the
+        # ball about it that holds the set is small, so few obstacles are fetched.
+        anchor = vertices.mean(axis=0)
         best = max(0.0, self._wall_gap(vertices.min(axis=0), vertices.max(axis=0)))
         reach = float(np.sqrt(np.max(np.einsum("pd,pd->p", vertices - anchor, vertices - anchor))))
         candidates = self._candidates(anchor, reach, best)
-        if candidates:
-            best = min(best, max(0.0, candidates[0][0]))
+        if not candidates:
+            return best - self.robot_radius
+        best = min(best, max(0.0, candidates[0][0]))
+        if self.dim == 2:
+            ids = np.array([i for d, i in candidates if d - reach < best], dtype=int)
+            if ids.size:
+                best = min(best, float(_polygon_distances(vertices, self._edges, ids).min()))
+            return best - self.robot_radius
         for distance, index in candidates:
             if best <= 0.0 or distance - reach >= best:
                 break
-            best = min(best, self._polytope_distance(vertices, index))
+            best = min(best, self._qp_polytope_distance(vertices, index))
         return best - self.robot_radius
 
     def ellipsoid_clearance(self, center: np.ndarray, axes: np.ndarray) -> float:
@@ -458,10 +548,9 @@ class World:
             f"convex_set must be a Drake Point, Hyperellipsoid, VPolytope or HPolyhedron, got {type(convex_set).__name__}")
 
     # -------------------------------------------------------- narrow phase
-    def _polytope_distance(self, vertices: np.ndarray, index: int) -> float:
+    def _qp_polytope_distance(self, vertices: np.ndarray, index: int) -> float:
+        """dist(conv(vertices), obstacle) by the obstacle's prebuilt QP, certified."""
         obstacle = self._obstacles[index]
-        if self.dim == 2:
-            return _polygon_distance(vertices, obstacle)
         count = vertices.shape[0]
         program = obstacle.programs.get(count)
         if program is None:
