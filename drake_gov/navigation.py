@@ -32,11 +32,17 @@ LOG_PERIOD = 0.05
 ARRIVAL_TOLERANCE = 0.01
 #: Simulated seconds to keep running after arrival.
 SETTLE_TIME = 1.0
-#: Integrator settings chosen with tests/test_navigation.py::test_travel_time_converged
-#: and benchmarks/bench_integrator.py: travel times within 0.5% of accuracy 1e-8.
-DEFAULT_INTEGRATOR = "runge_kutta3"
-DEFAULT_ACCURACY = 1e-3
-DEFAULT_MAX_STEP = 0.1
+#: Integrator chosen with benchmarks/bench_integrator.py (and checked by
+#: tests/test_navigation.py::test_travel_time_converged): fixed-step RK2 at the
+#: log period keeps travel times within 0.1% of runge_kutta5 at accuracy 1e-8 and
+#: costs 0.6x the error-controlled RK3, because logging forces a step every
+#: LOG_PERIOD anyway. Fastest setting measured that stays within 0.5%.
+DEFAULT_INTEGRATOR = "runge_kutta2"
+
+
+def default_step(roots) -> float:
+    """Fixed step [s]: the log period, shortened for fast PhD roots (|h r| <= 0.25)."""
+    return min(LOG_PERIOD, 0.25 / float(np.max(np.abs(roots))))
 
 
 class Scenario:
@@ -205,9 +211,8 @@ def _prediction_label(prediction) -> str:
 
 def simulate(scenario: Scenario, order: int, prediction, *, t_final: float = 300.0, roots=None,
              governor_gain: float = 4.0, path_gain: float = 1.0, meshcat=None,
-             integrator: str = DEFAULT_INTEGRATOR, accuracy: float = DEFAULT_ACCURACY,
-             max_step_size: float = DEFAULT_MAX_STEP, settle_time: float = SETTLE_TIME,
-             stop_at_arrival: bool = True) -> NavigationResult:
+             integrator: str = DEFAULT_INTEGRATOR, accuracy: float | None = None,
+             max_step_size: float | None = None, settle_time: float = SETTLE_TIME, stop_at_arrival: bool = True) -> NavigationResult:
     """Runs the governed robot along the scenario's path.
 
     Stops ``settle_time`` after the robot first comes within ARRIVAL_TOLERANCE
@@ -219,7 +224,10 @@ def simulate(scenario: Scenario, order: int, prediction, *, t_final: float = 300
         prediction: "lyapunov", "vandermonde", or a prediction object.
         t_final: simulated seconds at most (> 0).
         roots, governor_gain, path_gain, meshcat: as build_navigation_diagram.
-        integrator, accuracy, max_step_size: Drake SimulatorConfig settings.
+        integrator: a Drake integration scheme name (SimulatorConfig).
+        accuracy: None for fixed steps of max_step_size; a number for error
+            control at that accuracy.
+        max_step_size: [s]; None for default_step(roots).
         settle_time: seconds to run on after arrival.
         stop_at_arrival: False to always run to t_final.
 
@@ -227,16 +235,22 @@ def simulate(scenario: Scenario, order: int, prediction, *, t_final: float = 300
         A NavigationResult.
     """
     t_final = check_positive_float(t_final, "t_final")
-    accuracy = check_positive_float(accuracy, "accuracy")
+    if accuracy is not None:
+        accuracy = check_positive_float(accuracy, "accuracy")
+    order = check_positive_int(order, "order")
+    if roots is None:
+        roots = default_roots(order)
+    max_step_size = default_step(roots) if max_step_size is None else \
+        check_positive_float(max_step_size, "max_step_size")
     diagram = build_navigation_diagram(scenario, order, prediction, roots=roots,
                                        governor_gain=governor_gain, path_gain=path_gain,
                                        meshcat=meshcat)
     plant = diagram.GetSubsystemByName("plant")
     safety = diagram.GetSubsystemByName("safety")
     simulator = Simulator(diagram)
-    ApplySimulatorConfig(SimulatorConfig(integration_scheme=integrator, accuracy=accuracy,
-                                         max_step_size=max_step_size, use_error_control=True),
-                         simulator)
+    ApplySimulatorConfig(SimulatorConfig(
+        integration_scheme=integrator, accuracy=1e-3 if accuracy is None else accuracy,
+        max_step_size=max_step_size, use_error_control=accuracy is not None), simulator)
     root = simulator.get_mutable_context()
     plant_context = plant.GetMyContextFromRoot(root)
     goal = scenario.goal

@@ -1,0 +1,245 @@
+"""The ``drake-gov`` command: run scenarios, print tables, draw figures.
+
+    drake-gov list
+    drake-gov run corridor --order 3 --prediction vandermonde [--json F] [--save F.npz]
+                  [--plot F.png] [--html F.html] [--meshcat [--wait]]
+    drake-gov table [--scenarios corridor cluttered] [--orders 2 3 4] [--json F]
+    drake-gov figure {prediction-demo,corridor,cluttered} [--out F.png]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+
+# Kept here (not imported from the library) so that --help and argument errors
+# answer before Drake is imported.
+SCENARIO_NAMES = ("corridor", "cluttered", "forest3d")
+PREDICTION_NAMES = ("lyapunov", "vandermonde")
+FIGURE_NAMES = ("prediction-demo", "corridor", "cluttered")
+SCENARIO_DESCRIPTIONS = {
+    "corridor": "2-D circular corridor (radii 4 to 6, three quarters of a turn), the paper's first scenario",
+    "cluttered": "2-D room [0,10]^2 with seven convex polygons, the paper's second scenario",
+    "forest3d": "3-D room 10 x 10 x 5 with pillars and floating boxes, corner to corner",
+}
+
+
+class CliError(Exception):
+    """A user-facing error: printed without a traceback."""
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}") from None
+    if not value > 0 or value != value or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text!r}")
+    return value
+
+
+def _order(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {value}")
+    return value
+
+
+def _check_writable(path: str | None, option: str, suffixes: tuple[str, ...] | None = None) -> None:
+    """Fails before any simulation when an output file cannot be written."""
+    if path is None:
+        return
+    if suffixes is not None and not path.lower().endswith(suffixes):
+        raise CliError(f"{option} {path}: expected a file name ending in {' or '.join(suffixes)}")
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise CliError(f"{option} {path}: folder {folder} does not exist")
+    if os.path.isdir(path):
+        raise CliError(f"{option} {path}: is a folder, expected a file")
+    if (os.path.exists(path) and not os.access(path, os.W_OK)) or not os.access(folder, os.W_OK):
+        raise CliError(f"{option} {path}: not writable")
+
+
+def _format_summary(result, label: str) -> str:
+    s = result.summary()
+    travel = f"travel time {s['travel_time']:.2f} s" if s["reached"] else \
+        f"did NOT reach the goal within {s['sim_time']:.1f} s"
+    return (f"{label}: {travel}, min clearance {s['min_clearance']:.3f} m, "
+            f"max speed {s['max_speed']:.3f} m/s, wall time {s['wall_time_s']:.2f} s, "
+            f"real-time factor {s['realtime_factor']:.0f}x")
+
+
+def _cmd_list(args) -> int:
+    for name in SCENARIO_NAMES:
+        print(f"{name:10s} {SCENARIO_DESCRIPTIONS[name]}")
+    return 0
+
+
+def _cmd_run(args) -> int:
+    _check_writable(args.json, "--json")
+    _check_writable(args.save, "--save", (".npz",))
+    _check_writable(args.html, "--html", (".html", ".htm"))
+    _check_writable(args.plot, "--plot", (".png", ".pdf", ".svg"))
+    from drake_gov import scenarios, simulate
+
+    scenario = scenarios.get_scenario(args.scenario)
+    meshcat = None
+    if args.html or args.meshcat:
+        from pydrake.geometry import Meshcat, MeshcatParams
+
+        meshcat = Meshcat(MeshcatParams(port=0)) if not args.meshcat else Meshcat()
+        if args.meshcat:
+            print(f"meshcat: {meshcat.web_url()}", flush=True)
+    result = simulate(scenario, args.order, args.prediction, t_final=args.t_final, meshcat=meshcat)
+    label = f"{args.scenario} n={args.order} {args.prediction}"
+    print(_format_summary(result, label))
+    if args.json:
+        summary = result.summary()
+        summary.update(scenario=args.scenario, order=args.order, prediction=args.prediction)
+        with open(args.json, "w") as f:
+            json.dump(summary, f, indent=2)
+    if args.save:
+        result.save(args.save)
+    if args.html:
+        with open(args.html, "w") as f:
+            f.write(meshcat.StaticHtml())
+        print(f"wrote {args.html} (open it in a browser to play the run back)")
+    if args.plot:
+        from drake_gov.visualization.plots import plot_run
+
+        plot_run(result, scenario, args.plot)
+        print(f"wrote {args.plot}")
+    if args.meshcat and args.wait:
+        print("serving meshcat until Ctrl-C", flush=True)
+        try:
+            while True:
+                time.sleep(1.0)
+        except KeyboardInterrupt:
+            pass
+    return 0 if result.reached else 1
+
+
+class _Progress:
+    """A one-line progress bar on a terminal (stderr); silent otherwise."""
+
+    def __init__(self, total: int, stream=None):
+        self.total, self.done, self.start = total, 0, time.perf_counter()
+        self.stream = stream if stream is not None else sys.stderr
+        self.enabled = hasattr(self.stream, "isatty") and self.stream.isatty()
+
+    def line(self) -> str:
+        elapsed = time.perf_counter() - self.start
+        remaining = elapsed / self.done * (self.total - self.done) if self.done else float("nan")
+        width = 30
+        filled = int(width * self.done / self.total) if self.total else width
+        eta = f"{remaining:.0f}s" if remaining == remaining else "?"
+        return (f"[{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} runs, "
+                f"{elapsed:.0f}s elapsed, ~{eta} remaining")
+
+    def step(self) -> None:
+        self.done += 1
+        if self.enabled:
+            end = "\n" if self.done == self.total else ""
+            self.stream.write("\r" + self.line() + end)
+            self.stream.flush()
+
+
+def _cmd_table(args) -> int:
+    _check_writable(args.json, "--json")
+    from drake_gov import scenarios, simulate
+
+    cases = [(s, n, p) for s in args.scenarios for n in args.orders for p in PREDICTION_NAMES]
+    progress = _Progress(len(cases))
+    rows, start = [], time.perf_counter()
+    worlds = {}
+    for name, order, prediction in cases:
+        if name not in worlds:
+            worlds[name] = scenarios.get_scenario(name)
+        result = simulate(worlds[name], order, prediction, t_final=args.t_final)
+        summary = result.summary()
+        summary.update(scenario=name, order=order, prediction=prediction)
+        rows.append(summary)
+        progress.step()
+    total = time.perf_counter() - start
+    print("| scenario | order | prediction | travel time (s) | max speed (m/s) | "
+          "min clearance (m) | wall time (s) | real-time factor |")
+    print("|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        travel = f"{r['travel_time']:.2f}" if r["reached"] else "not reached"
+        print(f"| {r['scenario']} | {r['order']} | {r['prediction']} | {travel} | "
+              f"{r['max_speed']:.3f} | {r['min_clearance']:.3f} | {r['wall_time_s']:.2f} | "
+              f"{r['realtime_factor']:.0f}x |")
+    print(f"\n{len(rows)} runs in {total:.1f} s wall time ({os.cpu_count()} cores)")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"runs": rows, "total_wall_time_s": total}, f, indent=2)
+    return 0 if all(r["reached"] for r in rows) else 1
+
+
+def _cmd_figure(args) -> int:
+    out = args.out or f"{args.name}.png"
+    _check_writable(out, "--out", (".png", ".pdf", ".svg"))
+    from drake_gov.visualization import plots
+
+    plots.make_figure(args.name, out)
+    print(f"wrote {out}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="drake-gov", description="Safe navigation of high-order robots with a reference governor.")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    sub.add_parser("list", help="list the scenarios").set_defaults(func=_cmd_list)
+
+    run = sub.add_parser("run", help="run one scenario")
+    run.add_argument("scenario", choices=SCENARIO_NAMES)
+    run.add_argument("--order", type=_order, required=True, help="robot order n >= 1")
+    run.add_argument("--prediction", choices=PREDICTION_NAMES, required=True)
+    run.add_argument("--t-final", type=_positive_float, default=300.0, help="simulated seconds at most")
+    run.add_argument("--json", help="write the summary as JSON to this file")
+    run.add_argument("--save", help="write the whole run to this .npz file")
+    run.add_argument("--plot", help="write a paper-style figure (.png, .pdf or .svg)")
+    run.add_argument("--html", help="record the run in meshcat and write a self-contained playback file")
+    run.add_argument("--meshcat", action="store_true", help="serve the run live in meshcat")
+    run.add_argument("--wait", action="store_true", help="with --meshcat: keep serving until Ctrl-C")
+    run.set_defaults(func=_cmd_run)
+
+    table = sub.add_parser("table", help="run scenarios x orders x predictions, print a Markdown table")
+    table.add_argument("--scenarios", nargs="+", choices=SCENARIO_NAMES, default=["corridor", "cluttered"])
+    table.add_argument("--orders", nargs="+", type=_order, default=[2, 3, 4])
+    table.add_argument("--t-final", type=_positive_float, default=300.0)
+    table.add_argument("--json", help="write every run's summary as JSON to this file")
+    table.set_defaults(func=_cmd_table)
+
+    figure = sub.add_parser("figure", help="re-make one of the paper's figures")
+    figure.add_argument("name", choices=FIGURE_NAMES)
+    figure.add_argument("--out", help="output image (.png, .pdf or .svg); default NAME.png")
+    figure.set_defaults(func=_cmd_figure)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if getattr(args, "wait", False) and not getattr(args, "meshcat", False):
+        parser.error("--wait needs --meshcat")
+    try:
+        return args.func(args)
+    except (CliError, ValueError) as error:
+        print(f"drake-gov: error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("drake-gov: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
