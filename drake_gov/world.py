@@ -180,6 +180,18 @@ def _solver():
     return ClarabelSolver()
 
 
+def _solver_options(solver):
+    """Tight tolerances: the distance certificate below is only as sharp as the
+    solver's separating direction, and the answer must be exact to 1e-6."""
+    from pydrake.solvers import ClarabelSolver, SolverOptions
+
+    options = SolverOptions()
+    if solver.solver_id() == ClarabelSolver.id():
+        for name in ("tol_gap_abs", "tol_gap_rel", "tol_feas", "tol_ktratio"):
+            options.SetOption(ClarabelSolver.id(), name, 1e-11)
+    return options
+
+
 def _qp_point_distance(obstacle: Obstacle, point: np.ndarray) -> float:
     from pydrake.solvers import MathematicalProgram
 
@@ -195,33 +207,40 @@ def _qp_point_distance(obstacle: Obstacle, point: np.ndarray) -> float:
 
 
 class _PolytopeDistanceQP:
-    """min ||V^T s - b||^2, s in the unit simplex, b in the obstacle; V changes per solve."""
+    """min ||e||^2 with e = V^T s - b, s in the unit simplex, b in the obstacle.
 
-    def __init__(self, obstacle: Obstacle, count: int, solver):
+    Built once per (obstacle, vertex count); each solve only rewrites the
+    equality constraint's coefficients with the new vertices V, so the cost
+    stays a constant, evidently convex Hessian.
+    """
+
+    def __init__(self, obstacle: Obstacle, count: int, solver, options):
         from pydrake.solvers import MathematicalProgram
 
         dim = obstacle.vertices.shape[1]
-        self.count, self.dim, self.solver = count, dim, solver
+        self.count, self.dim, self.solver, self.options = count, dim, solver, options
         prog = MathematicalProgram()
         self.s = prog.NewContinuousVariables(count, "s")
         self.b = prog.NewContinuousVariables(dim, "b")
+        self.e = prog.NewContinuousVariables(dim, "e")
         prog.AddBoundingBoxConstraint(0.0, 1.0, self.s)
         prog.AddLinearEqualityConstraint(np.ones((1, count)), [1.0], self.s)
         prog.AddLinearConstraint(obstacle.normals, np.full(obstacle.offsets.size, -np.inf),
                                  obstacle.offsets, self.b)
-        self.variables = np.concatenate([self.s, self.b])
-        self.cost = prog.AddQuadraticCost(np.eye(count + dim), np.zeros(count + dim),
-                                          self.variables, is_convex=True)
+        self.variables = np.concatenate([self.s, self.b, self.e])
+        self._fixed = np.hstack([-np.eye(dim), -np.eye(dim)])
+        self.link = prog.AddLinearEqualityConstraint(
+            np.hstack([np.zeros((dim, count)), self._fixed]), np.zeros(dim), self.variables)
+        prog.AddQuadraticCost(2.0 * np.eye(dim), np.zeros(dim), self.e, is_convex=True)
         self.prog = prog
 
     def closest_points(self, vertices: np.ndarray):
-        gram = np.hstack([vertices.T, -np.eye(self.dim)])
-        self.cost.evaluator().UpdateCoefficients(2.0 * gram.T @ gram, np.zeros(gram.shape[1]))
-        result = self.solver.Solve(self.prog, None, None)
+        self.link.evaluator().UpdateCoefficients(np.hstack([vertices.T, self._fixed]),
+                                                 np.zeros(self.dim))
+        result = self.solver.Solve(self.prog, None, self.options)
         if not result.is_success():
             raise SolverFailure(f"distance QP failed: {result.get_solution_result()}")
-        z = result.GetSolution(self.variables)
-        return vertices.T @ z[:self.count], z[self.count:]
+        return vertices.T @ result.GetSolution(self.s), result.GetSolution(self.b)
 
 
 def _certified_distance(a, b, support_min, obstacle: Obstacle) -> float:
@@ -341,6 +360,7 @@ class World:
         self.dim = int(dim)
         self._obstacles = parsed
         self._solver = solver if solver is not None else _solver()
+        self._options = _solver_options(self._solver)
         self._hint = {False: 1.0, True: 1.0}  # query radius hints: point, set
         self._build_scene_graph()
 
@@ -554,7 +574,8 @@ class World:
         count = vertices.shape[0]
         program = obstacle.programs.get(count)
         if program is None:
-            program = obstacle.programs[count] = _PolytopeDistanceQP(obstacle, count, self._solver)
+            program = obstacle.programs[count] = _PolytopeDistanceQP(obstacle, count, self._solver,
+                                                                          self._options)
         a, b = program.closest_points(vertices)
         return _certified_distance(a, b, lambda w: float(np.min(vertices @ w)), obstacle)
 
@@ -577,7 +598,7 @@ class World:
                        np.hstack([axes, -np.eye(self.dim), np.zeros((self.dim, 1))])]),
             np.r_[0.0, center], np.concatenate([u, b, t]))
         prog.AddLinearCost([1.0], t)
-        result = self._solver.Solve(prog, None, None)
+        result = self._solver.Solve(prog, None, self._options)
         if not result.is_success():
             raise SolverFailure(f"ellipsoid distance program failed: {result.get_solution_result()}")
         a = center + axes @ result.GetSolution(u)

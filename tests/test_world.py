@@ -1,0 +1,326 @@
+"""World clearances against an independent brute force (scipy, sampling)."""
+
+import numpy as np
+import pytest
+import scipy.optimize
+from pydrake.geometry.optimization import HPolyhedron, Hyperellipsoid, Point, VPolytope
+from scipy.spatial import ConvexHull
+
+from drake_gov import LyapunovEllipsoid, VandermondeSimplex, World, default_roots
+from helpers import sample_hull_boundary, sample_triangles, support, unit_directions
+
+RHO = 0.2
+LOWER, UPPER = -6.0, 6.0
+
+
+def random_world(dim, rng, count=6):
+    obstacles = []
+    while len(obstacles) < count:
+        centre = rng.uniform(LOWER + 1, UPPER - 1, dim)
+        points = centre + rng.normal(size=(rng.integers(dim + 2, 9), dim)) * rng.uniform(0.3, 1.0)
+        hull = ConvexHull(points)
+        obstacles.append(points[hull.vertices] if dim == 2 else points[np.unique(hull.simplices)])
+    return World(obstacles, RHO, workspace=(np.full(dim, LOWER), np.full(dim, UPPER))), obstacles
+
+
+# ------------------------------------------------------------- brute force
+def set_support(kind, data, w):
+    """max over M of w.x for each row of w; M is ('points', V) or ('ellipsoid', c, L)."""
+    if kind == "points":
+        return support(data[0], w)
+    c, L = data
+    return w @ c + np.linalg.norm(w @ L, axis=1)
+
+
+def gap(kind, data, obstacle, w):
+    """min over M of w.x - max over O of w.x for unit rows w: a lower bound of dist(M, O)."""
+    return -set_support(kind, data, -w) - support(obstacle, w)
+
+
+def _normalise(w):
+    norms = np.linalg.norm(w, axis=1)
+    return w[norms > 1e-12] / norms[norms > 1e-12][:, None]
+
+
+def _facet_normals(points):
+    rank = np.linalg.matrix_rank(points - points[0], tol=1e-9)
+    if points.shape[0] <= points.shape[1] or rank < points.shape[1]:
+        return np.zeros((0, points.shape[1]))
+    return ConvexHull(points).equations[:, :-1]
+
+
+def exact_directions(kind, data, obstacle):
+    """Directions among which the optimal separating one lies, for points, balls and
+    polytopes: facet normals, vertex-vertex differences, edge-edge normals (3-D),
+    and for a ball centre c the directions from each edge's closest point to c."""
+    dim = obstacle.shape[1]
+    parts = [_facet_normals(obstacle), -_facet_normals(obstacle)]
+    if kind == "points":
+        V = data[0]
+        parts += [_facet_normals(V), -_facet_normals(V)]
+        parts.append((V[:, None, :] - obstacle[None, :, :]).reshape(-1, dim))
+        mine, theirs = V, obstacle
+    else:
+        c, L = data
+        if not np.allclose(L @ L.T, (L @ L.T)[0, 0] * np.eye(dim)):
+            return np.zeros((0, dim))
+        parts.append(c - obstacle)
+        mine, theirs = c[None, :], obstacle
+    # closest points between every segment of one set's vertices and each vertex/segment of the other
+    k = theirs.shape[0]
+    for i in range(k):
+        for j in range(i + 1, k):
+            a, d = theirs[i], theirs[j] - theirs[i]
+            t = np.clip((mine - a) @ d / (d @ d), 0, 1)
+            parts.append(mine - (a + t[:, None] * d))
+            if dim == 3 and kind == "points":
+                m = mine.shape[0]
+                for p in range(m):
+                    for q in range(p + 1, m):
+                        n = np.cross(d, mine[q] - mine[p])
+                        parts += [n[None, :], -n[None, :]]
+    if kind == "points":
+        m = mine.shape[0]
+        for p in range(m):
+            for q in range(p + 1, m):
+                a, d = mine[p], mine[q] - mine[p]
+                if d @ d > 0:
+                    t = np.clip((theirs - a) @ d / (d @ d), 0, 1)
+                    parts.append((a + t[:, None] * d) - theirs)
+    return _normalise(np.vstack(parts))
+
+
+def dense_lower_bound(kind, data, obstacle, dim, rng):
+    dense = (20000 if dim == 2 else 40000) if kind == "ellipsoid" else 500
+    w = np.vstack([unit_directions(dim, dense, rng),
+                   exact_directions(kind, data, obstacle)])
+    return float(gap(kind, data, obstacle, w).max())
+
+
+def primal_closest_points(kind, data, obstacle):
+    """(a, b), a in M and b in O, minimising ||a - b|| with SLSQP (feasible by construction)."""
+    k = obstacle.shape[0]
+    if kind == "points":
+        V = data[0]
+        p = V.shape[0]
+
+        def point_a(z):
+            return V.T @ z[:p]
+        z0 = np.r_[np.full(p, 1 / p), np.full(k, 1 / k)]
+        cons = [{"type": "eq", "fun": lambda z: z[:p].sum() - 1}, {"type": "eq", "fun": lambda z: z[p:].sum() - 1}]
+        bounds = [(0, 1)] * (p + k)
+        split = p
+    else:
+        c, L = data
+        dim = c.size
+
+        def point_a(z):
+            return c + L @ z[:dim]
+        z0 = np.r_[np.zeros(dim), np.full(k, 1 / k)]
+        cons = [{"type": "ineq", "fun": lambda z: 1 - z[:dim] @ z[:dim]}, {"type": "eq", "fun": lambda z: z[dim:].sum() - 1}]
+        bounds = [(None, None)] * dim + [(0, 1)] * k
+        split = dim
+    fun = lambda z: float(np.sum((point_a(z) - obstacle.T @ z[split:]) ** 2))
+    result = scipy.optimize.minimize(fun, z0, method="SLSQP", bounds=bounds, constraints=cons,
+                                     options={"ftol": 1e-16, "maxiter": 500})
+    z = result.x
+    z[split:] = np.clip(z[split:], 0, None)
+    z[split:] /= z[split:].sum()  # project back to feasibility so the bound is valid
+    if kind == "points":
+        z[:split] = np.clip(z[:split], 0, None)
+        z[:split] /= z[:split].sum()
+    else:
+        norm = np.linalg.norm(z[:split])
+        if norm > 1:
+            z[:split] /= norm
+    return point_a(z), obstacle.T @ z[split:]
+
+
+def brute_set_clearance(kind, data, obstacles, dim, rng):
+    """(lower, upper) bounds of min over walls and obstacles of dist(M, .) - rho.
+
+    Lower: separating directions (dense, plus the primal solution's direction);
+    upper: the primal SLSQP solution's distance.
+    """
+    eye = np.eye(dim)
+    walls = min(float(np.min(-set_support(kind, data, -eye) - LOWER)),
+                float(np.min(UPPER - set_support(kind, data, eye))))
+    walls = max(0.0, walls)
+    lowers = [dense_lower_bound(kind, data, o, dim, rng) for o in obstacles]
+    upper = np.inf
+    for i in np.argsort(lowers)[:2]:
+        a, b = primal_closest_points(kind, data, obstacles[i])
+        distance = float(np.linalg.norm(a - b))
+        upper = min(upper, distance)
+        if distance > 1e-9:
+            lowers[i] = max(lowers[i], float(gap(kind, data, obstacles[i], ((a - b) / distance)[None])[0]))
+    lower = max(0.0, min(lowers))
+    return min(walls, lower) - RHO, min(walls, upper) - RHO
+
+
+def sampled_upper_bound(kind, data, obstacles, dim):
+    """Dense boundary samples of M and of each obstacle: a pure-sampling upper bound."""
+    if kind == "points":
+        m = sample_hull_boundary(data[0], 60)
+    else:
+        c, L = data
+        m = c + unit_directions(dim, 600, np.random.default_rng(0)) @ L.T
+    best = np.inf
+    for o in obstacles:
+        samples = sample_hull_boundary(o, 200) if dim == 2 else sample_triangles(o, 15)
+        diff = m[:, None, :] - samples[None, :, :]
+        best = min(best, float(np.sqrt(np.min(np.einsum("abk,abk->ab", diff, diff)))))
+    return best - RHO
+
+
+# ------------------------------------------------------------------- tests
+@pytest.mark.parametrize("dim", [2, 3])
+def test_point_clearance_matches_brute_force(dim):
+    rng = np.random.default_rng(dim)
+    world, obstacles = random_world(dim, rng)
+    worst = 0.0
+    for trial in range(300):
+        p = rng.uniform(LOWER - 0.5, UPPER + 0.5, dim)
+        depths = []
+        for o in obstacles:
+            hull = ConvexHull(o)
+            depths.append(float(np.max(hull.equations[:, :-1] @ p + hull.equations[:, -1])))
+        walls = float(min(np.min(p - LOWER), np.min(UPPER - p)))
+        inside = [d for d in depths if d <= 0]
+        if inside:
+            expected = min(walls, min(inside)) - RHO
+        else:
+            lower, upper = brute_set_clearance("points", (p[None, :],), obstacles, dim, rng)
+            assert upper - lower < 1e-6
+            expected = min(walls, lower + RHO) - RHO if walls < 0 else lower
+        got = world.clearance(p)
+        worst = max(worst, abs(got - expected))
+        assert got == pytest.approx(expected, abs=1e-6), (trial, p)
+        assert world.contains(p) == (got >= 0)
+    print(f"\n{dim}-D point clearance: worst error {worst:.2e} over 300 points")
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_set_clearance_matches_brute_force(dim):
+    rng = np.random.default_rng(10 + dim)
+    world, obstacles = random_world(dim, rng)
+    worst = 0.0
+    kinds = ["vandermonde", "ball", "ellipsoid", "point"]
+    for trial in range(300):
+        kind = kinds[trial % 4]
+        y = rng.uniform(LOWER + 0.5, UPPER - 0.5, dim)
+        order = int(rng.integers(1, 5))
+        state = np.r_[y + rng.normal(size=dim) * 0.5, rng.normal(size=(order - 1) * dim) * 0.7]
+        if kind == "vandermonde":
+            region = VandermondeSimplex(default_roots(order), dim).motion_range(state, y)
+        elif kind == "ball":
+            region = LyapunovEllipsoid.from_roots(default_roots(order), dim).motion_range(state, y)
+        elif kind == "ellipsoid":
+            L = rng.normal(size=(dim, dim)) * 0.6
+            region = Hyperellipsoid(np.linalg.inv(L), y)
+        else:
+            region = Point(y)
+        if isinstance(region, VPolytope):
+            data = ("points", (np.asarray(region.vertices()).T,))
+        elif isinstance(region, Point):
+            data = ("points", (np.asarray(region.x())[None, :],))
+        else:
+            data = ("ellipsoid", (np.asarray(region.center()), np.linalg.inv(np.asarray(region.A()))))
+        got = world.set_clearance(region)
+        lower, upper = brute_set_clearance(*data, obstacles, dim, rng)
+        # The brute force pins the answer to 1e-6 (where M meets an inflated obstacle
+        # SLSQP's squared objective only gets within ~1e-5 of zero distance).
+        assert upper - lower < (1e-6 if lower > -RHO else 1e-5), (trial, kind, lower, upper)
+        # General ellipsoids go through a conic solver: its certified lower bound is
+        # as sharp as Clarabel's separating direction, about 1e-5 (see README).
+        tolerance = 1e-5 if kind == "ellipsoid" else 1e-6
+        assert lower - tolerance <= got <= upper + 1e-6, (trial, kind, got, lower, upper)
+        if trial % 10 == 0:
+            assert got <= sampled_upper_bound(*data, obstacles, dim) + 1e-6
+        if kind != "ellipsoid":
+            worst = max(worst, abs(got - 0.5 * (lower + upper)))
+    print(f"\n{dim}-D set clearance: worst error {worst:.2e} over the 225 point, ball and simplex sets")
+
+
+def test_prediction_fast_path_equals_set_clearance():
+    rng = np.random.default_rng(5)
+    for dim in (2, 3):
+        world, _ = random_world(dim, rng)
+        for order in (1, 2, 3, 4):
+            for prediction in (LyapunovEllipsoid.from_roots(default_roots(order), dim),
+                               LyapunovEllipsoid.from_roots(default_roots(order), dim,
+                                                            decay=rng.normal(size=(order * dim, order * dim))),
+                               VandermondeSimplex(default_roots(order), dim)):
+                for _ in range(10):
+                    y = rng.uniform(-5, 5, dim)
+                    state = np.r_[y + rng.normal(size=dim), rng.normal(size=(order - 1) * dim)]
+                    slow = world.set_clearance(prediction.motion_range(state, y))
+                    fast = prediction.set_clearance(world, state, y)
+                    assert fast == pytest.approx(slow, abs=1e-7)
+
+
+def test_touching_an_inflated_obstacle_gives_non_positive_clearance():
+    world = World([np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float)], RHO)
+    assert world.set_clearance(VPolytope(np.array([[1.1, 0.5], [3, 0.5]]).T)) < 0
+    assert world.set_clearance(VPolytope(np.array([[1.2, 0.5], [3, 0.5]]).T)) == pytest.approx(0.0, abs=1e-12)
+    assert world.set_clearance(VPolytope(np.array([[-1, -1], [2, 2]]).T)) == pytest.approx(-RHO)
+    assert world.clearance([0.5, 0.5]) == pytest.approx(-0.5 - RHO)
+
+
+def test_unbounded_world_far_from_obstacles():
+    world = World([np.array([[0, 0], [1, 0], [0, 1]], float)], RHO)
+    assert world.clearance([100.0, 0.0]) == pytest.approx(99.0 - RHO)
+    assert world.clearance([0.25, -50.0]) == pytest.approx(50.0 - RHO)
+
+
+def test_drake_sets_are_accepted_as_obstacles():
+    box = HPolyhedron.MakeBox([0, 0], [1, 1])
+    triangle = VPolytope(np.array([[3, 0], [4, 0], [3, 1]], float).T)
+    world = World([box, triangle], RHO)
+    assert world.clearance([2.0, 0.5]) == pytest.approx(1.0 - RHO)
+    assert world.clearance([-1.0, 0.5]) == pytest.approx(1.0 - RHO)
+    assert len(world.obstacle_sets) == 2
+
+
+def test_workspace_walls():
+    world = World([], RHO, workspace=([0, 0, 0], [10, 10, 5]))
+    assert world.dim == 3
+    assert world.clearance([5, 5, 1]) == pytest.approx(1 - RHO)
+    assert world.clearance([5, 5, 6]) == pytest.approx(-1 - RHO)
+    assert not world.contains([0.1, 5, 2])
+
+
+@pytest.mark.parametrize("obstacles, kwargs, match", [
+    ([np.array([[0, 0], [2, 0], [1, 0.3], [2, 2], [0, 2]], float)], {}, "not convex.*split"),
+    ([np.array([[0, 0], [1, 1], [2, 2]], float)], {}, "degenerate"),
+    ([np.array([[0, 0], [1, 0]], float)], {}, "degenerate"),
+    ([np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]], float)], {}, "degenerate"),
+    ([np.array([[0, 0], [1, 0], [0, np.nan]])], {}, "finite"),
+    ([np.array([[0, 0], [1, 0], [0, 1]], float), np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)],
+     {}, "dimension"),
+    ([np.array([[0, 0], [1, 0], [0, 1]], float)], {"workspace": ([0, 0, 0], [5, 5, 5])}, "dimension"),
+    ([], {}, "dimension"),
+    ([np.array([[0, 0], [1, 0], [0, 1]], float)], {"workspace": ([5, 5], [0, 0])}, "workspace"),
+    ([np.array([[0, 0, 0, 0], [1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]], float)], {}, "\\(k, 2\\) or \\(k, 3\\)"),
+])
+def test_bad_worlds_are_refused(obstacles, kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        World(obstacles, RHO, **kwargs)
+
+
+@pytest.mark.parametrize("rho", [0.0, -0.1, np.nan, np.inf, "a"])
+def test_bad_robot_radius_is_refused(rho):
+    with pytest.raises(ValueError, match="robot_radius"):
+        World([np.array([[0, 0], [1, 0], [0, 1]], float)], rho)
+
+
+def test_bad_queries_are_refused():
+    world = World([np.array([[0, 0], [1, 0], [0, 1]], float)], RHO)
+    with pytest.raises(ValueError, match="p must have length 2"):
+        world.clearance([1.0, 2.0, 3.0])
+    with pytest.raises(ValueError, match="finite"):
+        world.clearance([np.nan, 0.0])
+    with pytest.raises(ValueError, match="dimension"):
+        world.set_clearance(Point(np.zeros(3)))
+    with pytest.raises(ValueError, match="convex_set"):
+        world.set_clearance(np.zeros(2))
