@@ -22,6 +22,19 @@ from scipy.spatial import ConvexHull, QhullError
 from drake_gov._validation import as_finite_matrix, as_finite_vector, check_positive_float
 
 
+#: 2-D polygons with an interior angle below this [rad] are not meshed for
+#: SceneGraph (its mesh distance refuses very sharp edges); see World._shape.
+MIN_MESH_ANGLE = np.deg2rad(5.0)
+
+
+def _min_interior_angle(vertices: np.ndarray) -> float:
+    """Smallest interior angle [rad] of a convex polygon given in order."""
+    before = np.roll(vertices, 1, axis=0) - vertices
+    after = np.roll(vertices, -1, axis=0) - vertices
+    cosines = (before * after).sum(axis=1) / (np.linalg.norm(before, axis=1) * np.linalg.norm(after, axis=1))
+    return float(np.arccos(np.clip(cosines, -1.0, 1.0)).min())
+
+
 class SolverFailure(RuntimeError):
     """A distance QP did not return an optimal solution."""
 
@@ -58,16 +71,20 @@ class Obstacle:
 
 def _point_segment_distances(points, starts, vectors, lengths2) -> np.ndarray:
     """(p, s) distances from p points to s segments start + t vector, t in [0, 1]."""
+    return np.sqrt(_point_segment_sq(points, starts, vectors, 1.0 / np.maximum(lengths2, 1e-300)))
+
+
+def _point_segment_sq(points, starts, vectors, inverse_lengths2) -> np.ndarray:
+    """(p, s) squared point-segment distances; zero-length segments act as points."""
     rel = points[:, None, :] - starts[None, :, :]
-    dots = np.einsum("psk,sk->ps", rel, vectors)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = np.where(lengths2 > 0.0, dots / lengths2, 0.0)
+    t = (rel * vectors).sum(axis=2) * inverse_lengths2
     np.clip(t, 0.0, 1.0, out=t)
-    gaps = rel - t[:, :, None] * vectors[None, :, :]
-    return np.sqrt(np.einsum("psk,psk->ps", gaps, gaps))
+    gaps = rel - t[:, :, None] * vectors
+    return (gaps * gaps).sum(axis=2)
 
 
 _PAIRS: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+_PERP = np.array([-1.0, 1.0])  # (a, b)[::-1] * _PERP = (-b, a), a quarter turn
 
 
 def _pairs(count: int):
@@ -76,50 +93,16 @@ def _pairs(count: int):
     return _PAIRS[count]
 
 
-def _polygon_distances(vertices: np.ndarray, edges: "_EdgeTable", ids: np.ndarray) -> np.ndarray:
-    """Exact distances between conv(vertices) and each polygon in ``ids``, in 2-D.
+@dataclass
+class _EdgeGroup:
+    """The stacked edges of a few polygons; group g owns rows groups[g]:groups[g+1]."""
 
-    A separating-axis test finds overlaps; for disjoint convex polygons the
-    distance is attained between a vertex of one and an edge of the other, so
-    the minimum over those finitely many point-segment distances is exact.
-    Every pair of ``vertices`` is used as a segment (a superset of the hull
-    edges, all inside the set), which avoids a hull per call. All candidate
-    polygons are done in one vectorised pass.
-
-    Args:
-        vertices: (p, 2) points spanning M.
-        edges: the world's stacked polygon edges.
-        ids: (c,) obstacle indices.
-
-    Returns:
-        (c,) distances, 0 where M meets the polygon.
-    """
-    counts = edges.count[ids]
-    groups = np.cumsum(counts) - counts
-    rows = np.arange(int(counts.sum())) + np.repeat(edges.first[ids] - groups, counts)
-    starts, vectors = edges.start[rows], edges.vector[rows]
-    # Facet axes of the polygons: gap = min over M of n.x - offset.
-    facet_gap = (vertices @ edges.normal[rows].T).min(axis=0) - edges.offset[rows]
-    separated = np.maximum.reduceat(facet_gap, groups) > 0.0
-    one = np.minimum.reduceat(
-        _point_segment_distances(vertices, starts, vectors, edges.length2[rows]).min(axis=0), groups)
-    count = vertices.shape[0]
-    if count == 1:
-        return np.where(separated, one, 0.0)
-    first, second = _pairs(count)
-    seg_start = vertices[first]
-    seg_vector = vertices[second] - seg_start
-    # Axes of M: normals of every vertex pair (its hull edges among them).
-    axes = np.column_stack((-seg_vector[:, 1], seg_vector[:, 0]))
-    mine = vertices @ axes.T
-    theirs = starts @ axes.T
-    low = np.minimum.reduceat(theirs, groups, axis=0)
-    high = np.maximum.reduceat(theirs, groups, axis=0)
-    separated |= np.any((low > mine.max(axis=0)) | (high < mine.min(axis=0)), axis=1)
-    two = np.minimum.reduceat(
-        _point_segment_distances(starts, seg_start, seg_vector,
-                                 np.einsum("sk,sk->s", seg_vector, seg_vector)).min(axis=1), groups)
-    return np.where(separated, np.minimum(one, two), 0.0)
+    start: np.ndarray  # (e, 2), also the polygons' vertices
+    vector: np.ndarray  # (e, 2)
+    inverse_length2: np.ndarray  # (e,)
+    normal: np.ndarray  # (e, 2) outward unit normals
+    offset: np.ndarray  # (e,)
+    groups: np.ndarray  # (c,) first row of each polygon
 
 
 @dataclass
@@ -128,21 +111,90 @@ class _EdgeTable:
 
     start: np.ndarray
     vector: np.ndarray
-    length2: np.ndarray
+    inverse_length2: np.ndarray
     normal: np.ndarray
     offset: np.ndarray
     first: np.ndarray
     count: np.ndarray
+    cache: dict = field(default_factory=dict)
 
     @classmethod
     def build(cls, obstacles: list[Obstacle]) -> "_EdgeTable":
         count = np.array([o.vertices.shape[0] for o in obstacles], dtype=int)
         return cls(start=np.vstack([o.vertices for o in obstacles]),
                    vector=np.vstack([o.edges for o in obstacles]),
-                   length2=np.concatenate([o.edge_lengths2 for o in obstacles]),
+                   inverse_length2=1.0 / np.concatenate([o.edge_lengths2 for o in obstacles]),
                    normal=np.vstack([o.normals for o in obstacles]),
                    offset=np.concatenate([o.offsets for o in obstacles]),
                    first=np.cumsum(count) - count, count=count)
+
+    def group(self, ids: tuple) -> _EdgeGroup:
+        """The edges of obstacles ``ids``, memoised: consecutive queries of a
+        moving robot keep meeting the same few obstacles."""
+        found = self.cache.get(ids)
+        if found is None:
+            index = np.asarray(ids, dtype=int)
+            counts = self.count[index]
+            groups = np.cumsum(counts) - counts
+            rows = np.arange(int(counts.sum())) + np.repeat(self.first[index] - groups, counts)
+            found = _EdgeGroup(self.start[rows], self.vector[rows], self.inverse_length2[rows],
+                               self.normal[rows], self.offset[rows], groups)
+            if len(self.cache) > 4096:
+                self.cache.clear()
+            self.cache[ids] = found
+        return found
+
+
+def _polygon_point_distances(point: np.ndarray, group: _EdgeGroup) -> np.ndarray:
+    """Exact signed distances from a 2-D point to each polygon of a group (negative inside)."""
+    facet = np.maximum.reduceat(group.normal @ point - group.offset, group.groups)
+    nearest = np.minimum.reduceat(
+        _point_segment_sq(point[None, :], group.start, group.vector, group.inverse_length2)[0],
+        group.groups)
+    return np.where(facet > 0.0, np.sqrt(nearest), facet)
+
+
+def _polygon_distances(vertices: np.ndarray, group: _EdgeGroup) -> np.ndarray:
+    """Exact distances between conv(vertices) and each polygon of a group, in 2-D.
+
+    A separating-axis test finds overlaps; for disjoint convex polygons the
+    distance is attained between a vertex of one and an edge of the other, so
+    the minimum over those finitely many point-segment distances is exact.
+    Every pair of ``vertices`` is used as a segment (a superset of the hull
+    edges, all inside the set), which avoids a hull per call. All polygons of
+    the group are done in one vectorised pass.
+
+    Args:
+        vertices: (p, 2) points spanning M.
+        group: the candidate polygons' stacked edges.
+
+    Returns:
+        (c,) distances, 0 where M meets the polygon.
+    """
+    groups = group.groups
+    # Facet axes of the polygons: gap = min over M of n.x - offset.
+    facet_gap = (vertices @ group.normal.T).min(axis=0) - group.offset
+    separated = np.maximum.reduceat(facet_gap, groups) > 0.0
+    one = np.minimum.reduceat(
+        _point_segment_sq(vertices, group.start, group.vector, group.inverse_length2).min(axis=0), groups)
+    count = vertices.shape[0]
+    if count == 1:
+        return np.where(separated, np.sqrt(one), 0.0)
+    first, second = _pairs(count)
+    seg_start = vertices[first]
+    seg_vector = vertices[second] - seg_start
+    if not separated.all():
+        # Axes of M: normals of every vertex pair (its hull edges among them).
+        axes = seg_vector[:, ::-1] * _PERP
+        mine = vertices @ axes.T
+        theirs = group.start @ axes.T
+        low = np.minimum.reduceat(theirs, groups, axis=0)
+        high = np.maximum.reduceat(theirs, groups, axis=0)
+        separated |= ((low > mine.max(axis=0)) | (high < mine.min(axis=0))).any(axis=1)
+    inverse = 1.0 / np.maximum((seg_vector * seg_vector).sum(axis=1), 1e-300)
+    two = np.minimum.reduceat(
+        _point_segment_sq(group.start, seg_start, seg_vector, inverse).min(axis=1), groups)
+    return np.where(separated, np.sqrt(np.minimum(one, two)), 0.0)
 
 
 def _box_pose(vertices: np.ndarray):
@@ -367,6 +419,7 @@ class World:
     # ----------------------------------------------------------------- setup
     def _build_scene_graph(self) -> None:
         self._index = {}
+        self._culled_only = set()  # geometry ids whose SceneGraph distance is only a lower bound
         if not self._obstacles:
             return
         points = np.vstack([o.vertices for o in self._obstacles])
@@ -376,34 +429,49 @@ class World:
         self._scene_graph = SceneGraph()
         source = self._scene_graph.RegisterSource("world")
         for i, obstacle in enumerate(self._obstacles):
-            instance = GeometryInstance(*self._shape(obstacle, height), f"obstacle{i}")
+            pose, shape, exact = self._shape(obstacle, height)
+            instance = GeometryInstance(pose, shape, f"obstacle{i}")
             instance.set_proximity_properties(ProximityProperties())
-            self._index[self._scene_graph.RegisterAnchoredGeometry(source, instance)] = i
+            gid = self._scene_graph.RegisterAnchoredGeometry(source, instance)
+            self._index[gid] = i
+            if not exact:
+                self._culled_only.add(gid)
         self._sg_context = self._scene_graph.CreateDefaultContext()
         self._query_object = self._scene_graph.get_query_output_port().Eval(self._sg_context)
         self._point3 = np.zeros(3)
         self._edges = _EdgeTable.build(self._obstacles) if self.dim == 2 else None
 
     def _shape(self, obstacle: Obstacle, height: float):
-        """(pose, shape) of an obstacle for SceneGraph: a Box when it is one, else a Convex.
+        """(pose, shape, exact) of an obstacle for SceneGraph.
 
-        Boxes get Drake's analytic point distance, several times cheaper than
-        the general convex one. In 2-D the obstacle is extruded over
-        z in [-height, height]; at z = 0 the 3-D distance is the 2-D distance.
+        A Box when the obstacle is one (Drake's analytic point distance is
+        several times cheaper than the general convex one), else a Convex. In
+        2-D the shape is extruded over z in [-height, height]; at z = 0 its 3-D
+        distance is the 2-D distance. Drake's mesh distance refuses slivers
+        (very sharp edges), so a 2-D polygon with an interior angle under
+        MIN_MESH_ANGLE gets its bounding box instead: SceneGraph then only
+        culls (``exact`` False) and the closed form gives its distance.
         """
         v = obstacle.vertices
         box = _box_pose(v)
+        if self.dim == 2:
+            exact = True
+            if box is None and _min_interior_angle(v) < MIN_MESH_ANGLE:
+                low, high = v.min(axis=0), v.max(axis=0)
+                box, exact = (np.maximum(high - low, 1e-9), np.eye(2), 0.5 * (low + high)), False
+            if box is None:
+                k = v.shape[0]
+                v = np.vstack([np.column_stack([v, np.full(k, -height)]),
+                               np.column_stack([v, np.full(k, height)])])
+                return RigidTransform(), Convex(v.T, "obstacle"), True
+            size, rotation, centre = box
+            rotation = np.block([[rotation, np.zeros((2, 1))], [np.zeros((1, 2)), np.ones((1, 1))]])
+            return (RigidTransform(RotationMatrix(rotation), np.r_[centre, 0.0]),
+                    Box(size[0], size[1], 2.0 * height), exact)
         if box is not None:
             size, rotation, centre = box
-            if self.dim == 2:
-                rotation = np.block([[rotation, np.zeros((2, 1))], [np.zeros((1, 2)), np.ones((1, 1))]])
-                size, centre = np.r_[size, 2.0 * height], np.r_[centre, 0.0]
-            return RigidTransform(RotationMatrix(rotation), centre), Box(*size)
-        if self.dim == 2:
-            k = v.shape[0]
-            v = np.vstack([np.column_stack([v, np.full(k, -height)]),
-                           np.column_stack([v, np.full(k, height)])])
-        return RigidTransform(), Convex(v.T, "obstacle")
+            return RigidTransform(RotationMatrix(rotation), centre), Box(*size), True
+        return RigidTransform(), Convex(v.T, "obstacle"), True
 
     # ------------------------------------------------------------ properties
     @property
@@ -425,10 +493,26 @@ class World:
         return as_finite_vector(p, name, self.dim)
 
     def _near(self, point: np.ndarray, threshold: float) -> list[tuple[float, int]]:
-        """(signed distance, obstacle index) of every obstacle within threshold of point."""
+        """(signed distance, obstacle index) for every obstacle within threshold of point.
+
+        May list a few farther ones too (2-D: every polygon whose broad-phase
+        box is within threshold); every distance listed is exact.
+        """
         self._point3[:self.dim] = point
         results = self._query_object.ComputeSignedDistanceToPoint(self._point3, threshold)
         index = self._index
+        if self._culled_only:
+            found, boxed = [], []
+            for r in results:
+                if r.id_G in self._culled_only:
+                    boxed.append(index[r.id_G])
+                else:
+                    found.append((r.distance, index[r.id_G]))
+            if boxed:
+                ids = tuple(sorted(boxed))
+                exact = _polygon_point_distances(point, self._edges.group(ids))
+                found.extend(zip(exact.tolist(), ids))
+            return found
         return [(r.distance, index[r.id_G]) for r in results]
 
     def _candidates(self, point: np.ndarray, reach: float, upper: float):
@@ -501,17 +585,23 @@ class World:
         """set_clearance of conv(vertices), (p, d) (unchecked)."""
         # The vertex mean lies in the set and, unlike y, near its middle: the
         # ball about it that holds the set is small, so few obstacles are fetched.
-        anchor = vertices.mean(axis=0)
+        anchor = vertices.sum(axis=0) * (1.0 / vertices.shape[0])
         best = max(0.0, self._wall_gap(vertices.min(axis=0), vertices.max(axis=0)))
-        reach = float(np.sqrt(np.max(np.einsum("pd,pd->p", vertices - anchor, vertices - anchor))))
+        offsets = vertices - anchor
+        reach = float(np.sqrt((offsets * offsets).sum(axis=1).max()))
         candidates = self._candidates(anchor, reach, best)
         if not candidates:
             return best - self.robot_radius
         best = min(best, max(0.0, candidates[0][0]))
         if self.dim == 2:
-            ids = np.array([i for d, i in candidates if d - reach < best], dtype=int)
-            if ids.size:
-                best = min(best, float(_polygon_distances(vertices, self._edges, ids).min()))
+            # The nearest obstacle first: its exact distance usually culls the
+            # rest, which then go in one vectorised batch.
+            first_distance, first = candidates[0]
+            if first_distance - reach < best:
+                best = min(best, float(_polygon_distances(vertices, self._edges.group((first,)))[0]))
+            ids = tuple(sorted(i for d, i in candidates[1:] if d - reach < best))
+            if ids and best > 0.0:
+                best = min(best, float(_polygon_distances(vertices, self._edges.group(ids)).min()))
             return best - self.robot_radius
         for distance, index in candidates:
             if best <= 0.0 or distance - reach >= best:
