@@ -78,7 +78,7 @@ class Scenario:
 def build_navigation_diagram(scenario: Scenario, order: int, prediction, *, roots=None,
                              governor_gain: float = 4.0, path_gain: float = 1.0,
                              meshcat=None, log_period: float | None = LOG_PERIOD,
-                             visualizer_period: float = 1.0 / 30.0):
+                             visualizer_period: float = LOG_PERIOD):
     """Wires planner, governor, safety, controller and plant into a Diagram.
 
     The robot starts at rest at the path's first waypoint, the governor there too
@@ -95,7 +95,8 @@ def build_navigation_diagram(scenario: Scenario, order: int, prediction, *, root
         path_gain: k_P > 0.
         meshcat: a ``pydrake.geometry.Meshcat`` to draw the run in, or None.
         log_period: seconds between logged samples, or None for no loggers.
-        visualizer_period: seconds between meshcat frames.
+        visualizer_period: seconds between meshcat frames; the log period by
+            default, so that frames add no integrator steps (results do not change).
 
     Returns:
         The built ``Diagram``.

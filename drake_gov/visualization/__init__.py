@@ -1,0 +1,14 @@
+"""Seeing the runs: meshcat playback (live or one HTML file) and matplotlib figures.
+
+``drake_gov.visualization.meshcat`` holds the MeshcatNavigationVisualizer system;
+``drake_gov.visualization.plots`` the paper-style figures. Both import lazily
+so that ``import drake_gov`` stays light.
+"""
+
+
+def __getattr__(name):
+    if name in ("MeshcatNavigationVisualizer", "add_meshcat_visualizer"):
+        from drake_gov.visualization import meshcat
+
+        return getattr(meshcat, name)
+    raise AttributeError(name)

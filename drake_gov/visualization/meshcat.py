@@ -1,0 +1,265 @@
+"""Meshcat playback of a governed run: scene, robot, governor, trails and motion range.
+
+Meshcat recordings keep only transforms and properties over time, not new
+shapes, so everything that moves is a fixed pool of objects moved by rigid
+transforms: the robot, the governor, a ring buffer of trail dots, and the
+motion range's outline drawn as a fixed number of dots spread along the
+boundary of the current Lyapunov ball (ellipse) or Vandermonde simplex. The
+governor's colour shows the safety level (green when safe, through yellow, to
+red at sigma = 0).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.geometry import Cylinder, Rgba, Sphere
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.systems.framework import LeafSystem
+from scipy.spatial import ConvexHull, QhullError
+
+from drake_gov.prediction import LyapunovEllipsoid, VandermondeSimplex
+
+OBSTACLE = Rgba(0.05, 0.05, 0.05, 1.0)
+INFLATED = Rgba(0.6, 0.6, 0.6, 0.5)
+PATH = Rgba(0.85, 0.1, 0.1, 1.0)
+ROBOT = Rgba(0.1, 0.3, 0.9, 0.9)
+GOVERNOR = Rgba(0.1, 0.7, 0.2, 1.0)
+RANGE = Rgba(1.0, 0.55, 0.0, 1.0)
+
+
+def _safety_colour(sigma: float, scale: float = 0.5) -> list[float]:
+    """Red at sigma = 0, yellow at scale / 2, green from scale on."""
+    level = float(np.clip(sigma / scale, 0.0, 1.0))
+    return [min(1.0, 2.0 * (1.0 - level)), min(1.0, 2.0 * level), 0.1, 1.0]
+
+
+def _circle(count: int) -> np.ndarray:
+    angles = np.linspace(0.0, 2.0 * np.pi, count, endpoint=False)
+    return np.column_stack([np.cos(angles), np.sin(angles)])
+
+
+def _outline_points(polyline: np.ndarray, count: int) -> np.ndarray:
+    """``count`` points spread evenly along a closed polyline (k, d)."""
+    closed = np.vstack([polyline, polyline[:1]])
+    lengths = np.linalg.norm(np.diff(closed, axis=0), axis=1)
+    total = lengths.sum()
+    if total <= 0.0:
+        return np.repeat(polyline[:1], count, axis=0)
+    s = np.linspace(0.0, total, count, endpoint=False)
+    cumulative = np.r_[0.0, np.cumsum(lengths)]
+    segment = np.clip(np.searchsorted(cumulative, s, side="right") - 1, 0, len(lengths) - 1)
+    t = (s - cumulative[segment]) / np.maximum(lengths[segment], 1e-300)
+    return closed[segment] + t[:, None] * (closed[segment + 1] - closed[segment])
+
+
+def _edge_points(vertices: np.ndarray, edges: list[tuple[int, int]], count: int) -> np.ndarray:
+    """``count`` points spread along a set of edges in proportion to their lengths."""
+    lengths = np.array([np.linalg.norm(vertices[j] - vertices[i]) for i, j in edges])
+    if lengths.sum() <= 0.0:
+        return np.repeat(vertices[:1], count, axis=0)
+    shares = np.maximum(1, np.round(count * lengths / lengths.sum()).astype(int))
+    points = []
+    for (i, j), k in zip(edges, shares):
+        t = np.linspace(0.0, 1.0, k, endpoint=False)[:, None]
+        points.append(vertices[i] + t * (vertices[j] - vertices[i]))
+    points = np.vstack(points)
+    return points[np.linspace(0, len(points) - 1, count).astype(int)]
+
+
+def motion_range_outline(prediction, state: np.ndarray, y: np.ndarray, count: int) -> np.ndarray:
+    """(count, d) points on the boundary of the predicted motion range."""
+    dim = y.size
+    if isinstance(prediction, VandermondeSimplex):
+        vertices = prediction.vertices(state, y)
+        try:
+            hull = ConvexHull(vertices)
+        except (QhullError, ValueError):  # flat or degenerate: outline its extreme pair
+            spread = np.linalg.norm(vertices[:, None] - vertices[None], axis=2)
+            i, j = np.unravel_index(np.argmax(spread), spread.shape)
+            return _edge_points(vertices, [(i, j)], count)
+        if dim == 2:
+            return _outline_points(vertices[hull.vertices], count)
+        edges = sorted({tuple(sorted((int(a), int(b)))) for s in hull.simplices
+                        for a, b in ((s[0], s[1]), (s[1], s[2]), (s[0], s[2]))})
+        return _edge_points(vertices, edges, count)
+    if isinstance(prediction, LyapunovEllipsoid):
+        axes = prediction.level(state, y) * prediction._shape_sqrt
+    else:  # any other prediction: outline its bounding ball
+        axes = prediction.bound(state, y) * np.eye(dim)
+    if dim == 2:
+        return y + _circle(count) @ axes.T
+    third = count // 3
+    ring = _circle(third)
+    rings = [np.column_stack([ring, np.zeros(third)]), np.column_stack([ring[:, :1], np.zeros(third), ring[:, 1:]]),
+             np.column_stack([np.zeros(third), ring])]
+    points = np.vstack(rings)
+    points = np.vstack([points, points[: count - len(points)]])
+    return y + points @ axes.T
+
+
+def _prism_mesh(polygon: np.ndarray, z0: float, z1: float):
+    """Vertices (3, 2k) and faces (3, m) of a convex polygon extruded over [z0, z1]."""
+    k = polygon.shape[0]
+    vertices = np.vstack([np.column_stack([polygon, np.full(k, z0)]),
+                          np.column_stack([polygon, np.full(k, z1)])])
+    faces = [[0, i, i + 1] for i in range(1, k - 1)] + [[k, k + i + 1, k + i] for i in range(1, k - 1)]
+    for i in range(k):
+        j = (i + 1) % k
+        faces += [[i, j, k + j], [i, k + j, k + i]]
+    return vertices.T.copy(), np.array(faces, dtype=np.int32).T.copy()
+
+
+def _inflated_polygon(polygon: np.ndarray, radius: float) -> np.ndarray:
+    """Vertices of conv(polygon + circle(radius)) (the drawing of an inflated obstacle)."""
+    points = (polygon[:, None, :] + radius * _circle(24)[None]).reshape(-1, 2)
+    hull = ConvexHull(points)
+    return points[hull.vertices]
+
+
+class MeshcatNavigationVisualizer(LeafSystem):
+    """Draws the scene once and animates a governed run in meshcat.
+
+    Input ports:
+        state: (n*d,) robot state.
+        governor: (d,) governor position.
+        safety_level: (1,) sigma.
+
+    Publishes periodically (default 30 Hz). While ``meshcat`` records, every
+    publish is also stored in the recording at the context's time, so
+    ``meshcat.StaticHtml()`` plays the run back offline.
+    """
+
+    def __init__(self, meshcat, scenario, prediction, *, period: float = 1.0 / 30.0,
+                 prefix: str = "drake_gov", outline_points: int = 48, trail_points: int = 400,
+                 trail_spacing: float = 0.2):
+        """
+        Args:
+            meshcat: a ``pydrake.geometry.Meshcat``.
+            scenario: the Scenario (world and path).
+            prediction: the prediction object the safety assessment uses.
+            period: seconds between frames.
+            prefix: meshcat path under which everything is drawn.
+            outline_points: dots drawing the motion range's boundary.
+            trail_points: dots in each trail's ring buffer.
+            trail_spacing: simulated seconds between trail dots.
+        """
+        super().__init__()
+        self.set_name("meshcat_visualizer")
+        self.meshcat, self.scenario, self.prediction = meshcat, scenario, prediction
+        self.world = scenario.world
+        self.dim = scenario.dim
+        self.order = int(prediction.order)
+        self.prefix = "/" + prefix.strip("/")
+        self.outline_count = int(outline_points)
+        self.trail_count = int(trail_points)
+        self.trail_spacing = float(trail_spacing)
+        self.state_input = self.DeclareVectorInputPort("state", self.order * self.dim)
+        self.governor_input = self.DeclareVectorInputPort("governor", self.dim)
+        self.safety_level_input = self.DeclareVectorInputPort("safety_level", 1)
+        self.DeclarePeriodicPublishEvent(period, 0.0, self._publish)
+        self._next_trail = 0
+        self._last_trail_time = -np.inf
+        self._draw_scene()
+
+    # --------------------------------------------------------------- scene
+    def _point3(self, p: np.ndarray, z: float = 0.0) -> np.ndarray:
+        return np.r_[p, z] if self.dim == 2 else np.asarray(p, float)
+
+    def _draw_scene(self) -> None:
+        m, root, rho = self.meshcat, self.prefix, self.world.robot_radius
+        m.Delete(root)
+        for i, vertices in enumerate(self.world.obstacles):
+            if self.dim == 2:
+                v, f = _prism_mesh(vertices, -0.02, 0.0)
+                m.SetTriangleMesh(f"{root}/obstacles/{i}", v, f, OBSTACLE)
+                v, f = _prism_mesh(_inflated_polygon(vertices, rho), -0.04, -0.03)
+                m.SetTriangleMesh(f"{root}/inflated/{i}", v, f, INFLATED)
+            else:
+                hull = ConvexHull(vertices)
+                m.SetTriangleMesh(f"{root}/obstacles/{i}", vertices.T.copy(),
+                                  hull.simplices.T.astype(np.int32).copy(), Rgba(0.2, 0.2, 0.2, 0.6))
+        if self.world.workspace is not None:
+            lower, upper = self.world.workspace
+            if self.dim == 2:
+                corners = np.array([[lower[0], lower[1]], [upper[0], lower[1]], [upper[0], upper[1]],
+                                    [lower[0], upper[1]], [lower[0], lower[1]]])
+                m.SetLine(f"{root}/workspace", np.column_stack([corners, np.zeros(5)]).T.copy(), 3.0, OBSTACLE)
+            else:
+                c = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)], float)
+                c = lower + c * (upper - lower)
+                order = [0, 1, 3, 2, 0, 4, 5, 7, 6, 4, 5, 1, 3, 7, 6, 2]
+                m.SetLine(f"{root}/workspace", c[order].T.copy(), 2.0, OBSTACLE)
+        path = self.scenario.path
+        m.SetLine(f"{root}/path", np.array([self._point3(p, 0.01) for p in path]).T.copy(), 3.0, PATH)
+        if self.dim == 2:
+            m.SetObject(f"{root}/robot", Cylinder(rho, 0.02), ROBOT)
+        else:
+            m.SetObject(f"{root}/robot", Sphere(rho), ROBOT)
+        m.SetObject(f"{root}/governor", Sphere(0.07), GOVERNOR)
+        for k in range(self.outline_count):
+            m.SetObject(f"{root}/range/{k}", Sphere(0.025), RANGE)
+        for name, colour in (("robot_trail", ROBOT), ("governor_trail", GOVERNOR)):
+            for k in range(self.trail_count):
+                m.SetObject(f"{root}/{name}/{k}", Sphere(0.02), colour)
+                m.SetProperty(f"{root}/{name}/{k}", "visible", False)
+        start = self._point3(path[0])
+        for name in ("robot", "governor"):
+            m.SetTransform(f"{root}/{name}", RigidTransform(start))
+        self._set_camera()
+
+    def _set_camera(self) -> None:
+        points = np.vstack([np.vstack(self.world.obstacles) if self.world.obstacles else self.scenario.path,
+                            self.scenario.path])
+        if self.world.workspace is not None:
+            points = np.vstack([points, *self.world.workspace])
+        low, high = points.min(axis=0) - 0.5, points.max(axis=0) + 0.5
+        centre = 0.5 * (low + high)
+        if self.dim == 2:
+            half = 0.5 * (high - low)
+            # Looking down -z with x to the right and y up (Set2dRenderMode looks along +Cy).
+            pose = RigidTransform(RotationMatrix.MakeXRotation(-np.pi / 2), np.r_[centre, 10.0])
+            self.meshcat.Set2dRenderMode(pose, -half[0], half[0], -half[1], half[1])
+        else:
+            self.meshcat.SetCameraPose(centre + np.array([-0.9, -1.2, 0.9]) * (high - low).max(), centre)
+
+    # ------------------------------------------------------------- frames
+    def _publish(self, context) -> None:
+        m, root = self.meshcat, self.prefix
+        t = context.get_time()
+        state = self.state_input.Eval(context)
+        y = self.governor_input.Eval(context)
+        sigma = float(self.safety_level_input.Eval(context)[0])
+        x = state[:self.dim]
+        m.SetTransform(f"{root}/robot", RigidTransform(self._point3(x)), t)
+        m.SetTransform(f"{root}/governor", RigidTransform(self._point3(y, 0.03)), t)
+        m.SetProperty(f"{root}/governor", "color", _safety_colour(sigma), t)
+        if np.all(np.isfinite(state)) and np.all(np.isfinite(y)):
+            outline = motion_range_outline(self.prediction, state, y, self.outline_count)
+            for k, p in enumerate(outline):
+                m.SetTransform(f"{root}/range/{k}", RigidTransform(self._point3(p, 0.02)), t)
+        if t - self._last_trail_time >= self.trail_spacing - 1e-9:
+            self._last_trail_time = t
+            k = self._next_trail
+            self._next_trail = (k + 1) % self.trail_count
+            for name, p in (("robot_trail", x), ("governor_trail", y)):
+                m.SetTransform(f"{root}/{name}/{k}", RigidTransform(self._point3(p, 0.015)), t)
+                m.SetProperty(f"{root}/{name}/{k}", "visible", True, t)
+
+
+def add_meshcat_visualizer(builder, meshcat, scenario, prediction, *, plant, governor, safety,
+                           period: float = 1.0 / 30.0) -> MeshcatNavigationVisualizer:
+    """Adds a MeshcatNavigationVisualizer to ``builder`` and wires it to the blocks.
+
+    Args:
+        builder: the DiagramBuilder holding the navigation blocks.
+        meshcat: a ``pydrake.geometry.Meshcat``.
+        scenario: the Scenario.
+        prediction: the prediction object.
+        plant, governor, safety: the blocks whose outputs are drawn.
+        period: seconds between frames.
+    """
+    visualizer = builder.AddSystem(MeshcatNavigationVisualizer(meshcat, scenario, prediction, period=period))
+    builder.Connect(plant.state_output, visualizer.state_input)
+    builder.Connect(governor.position_output, visualizer.governor_input)
+    builder.Connect(safety.safety_level_output, visualizer.safety_level_input)
+    return visualizer
