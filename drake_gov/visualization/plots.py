@@ -1,0 +1,222 @@
+"""Paper-style matplotlib figures of governed runs and motion range predictions.
+
+Colours follow the paper: workspace obstacles black, configuration-space
+(inflated) obstacles grey, the reference path red with the reference vector
+field as red arrows, the robot blue with its speed drawn as bars along the
+trajectory, the governor green, Lyapunov ranges yellow, Vandermonde orange.
+"""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only; never needs a display
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.patches import Circle, Polygon  # noqa: E402
+from scipy.spatial import ConvexHull  # noqa: E402
+
+FIGURES = ("prediction-demo", "corridor", "cluttered")
+BLUE, GREEN, RED = "#1f4fd6", "#1a9e3a", "#d62020"
+YELLOW, ORANGE = "#f2c200", "#ff7f0e"
+
+
+def _inflated(vertices: np.ndarray, radius: float) -> np.ndarray:
+    angles = np.linspace(0, 2 * np.pi, 48, endpoint=False)
+    points = (vertices[:, None, :] + radius * np.stack([np.cos(angles), np.sin(angles)], 1)[None]).reshape(-1, 2)
+    return points[ConvexHull(points).vertices]
+
+
+def _footprint(vertices: np.ndarray) -> np.ndarray:
+    """The obstacle's outline in the x-y plane (its projection, for 3-D worlds)."""
+    flat = vertices[:, :2]
+    return flat[ConvexHull(flat).vertices]
+
+
+def plot_scene(ax, scenario, *, field: bool = True) -> None:
+    """Obstacles (black), inflated obstacles (grey), walls, path (red) and its vector field."""
+    world = scenario.world
+    rho = world.robot_radius
+    for vertices in world.obstacles:
+        outline = _footprint(vertices)
+        ax.add_patch(Polygon(_inflated(outline, rho), closed=True, color="0.72", lw=0, zorder=1))
+        ax.add_patch(Polygon(outline, closed=True, color="black", lw=0, zorder=2))
+    if world.workspace is not None:
+        lower, upper = world.workspace[0][:2], world.workspace[1][:2]
+        ax.add_patch(Polygon([lower, [upper[0], lower[1]], upper, [lower[0], upper[1]]], closed=True,
+                             fill=False, lw=3, edgecolor="black", zorder=2))
+        inner = [lower + rho, [upper[0] - rho, lower[1] + rho], upper - rho, [lower[0] + rho, upper[1] - rho]]
+        ax.add_patch(Polygon(inner, closed=True, fill=False, lw=1, edgecolor="0.6", ls="--", zorder=2))
+    path = scenario.path
+    if field and scenario.dim == 2:
+        _plot_reference_field(ax, scenario)
+    ax.plot(path[:, 0], path[:, 1], color=RED, lw=1.8, zorder=4)
+    ax.plot(*path[-1, :2], marker="*", color=RED, ms=12, zorder=5)
+    ax.set_aspect("equal")
+    points = np.vstack([np.vstack([v[:, :2] for v in world.obstacles]), path[:, :2]])
+    if world.workspace is not None:
+        points = np.vstack([points, world.workspace[0][:2], world.workspace[1][:2]])
+    low, high = points.min(axis=0) - 0.3, points.max(axis=0) + 0.3
+    ax.set_xlim(low[0], high[0])
+    ax.set_ylim(low[1], high[1])
+
+
+def _plot_reference_field(ax, scenario, count: int = 22) -> None:
+    from drake_gov.planner import PathPursuitPlanner, closest_path_point
+
+    planner = PathPursuitPlanner(scenario.path, scenario.world)
+    world = scenario.world
+    points = np.vstack([np.vstack(world.obstacles), scenario.path])
+    low, high = points.min(axis=0), points.max(axis=0)
+    xs, ys = np.meshgrid(np.linspace(low[0], high[0], count), np.linspace(low[1], high[1], count))
+    arrows = []
+    for p in np.column_stack([xs.ravel(), ys.ravel()]):
+        clearance = world.clearance(p)
+        if clearance <= 0:
+            continue
+        # The planner's domain: no farther from the path than from the boundary of free space.
+        if np.linalg.norm(p - closest_path_point(scenario.path, p)) > clearance:
+            continue
+        r = planner.reference(p)
+        norm = np.linalg.norm(r)
+        if norm > 1e-9:
+            arrows.append(np.r_[p, r / norm])
+    if arrows:
+        a = np.array(arrows)
+        step = (high - low).max() / count
+        ax.quiver(a[:, 0], a[:, 1], a[:, 2], a[:, 3], color=RED, alpha=0.55, angles="xy",
+                  scale_units="xy", scale=1.6 / step, width=0.003, zorder=3)
+
+
+def plot_trajectory(ax, result, *, bar_scale: float = 0.35, bar_spacing: float = 1.0) -> None:
+    """Robot path (blue) with speed bars every ``bar_spacing`` s, and governor path (green)."""
+    x = result.positions[:, :2]
+    ax.plot(result.governor[:, 0], result.governor[:, 1], color=GREEN, lw=1.6, zorder=6)
+    ax.plot(x[:, 0], x[:, 1], color=BLUE, lw=1.6, zorder=7)
+    if result.order >= 2:
+        velocity = result.states[:, result.dim:result.dim + 2]
+    else:
+        velocity = np.gradient(x, result.times, axis=0)
+    speed = np.linalg.norm(result.states[:, result.dim:2 * result.dim], axis=1) if result.order >= 2 \
+        else np.linalg.norm(velocity, axis=1)
+    every = max(1, int(round(bar_spacing / max(np.median(np.diff(result.times)), 1e-9))))
+    for k in range(0, len(x), every):
+        v = velocity[k]
+        if np.linalg.norm(v) < 1e-9:
+            continue
+        normal = np.array([-v[1], v[0]]) / np.linalg.norm(v)
+        ends = np.array([x[k], x[k] + bar_scale * speed[k] * normal])
+        ax.plot(ends[:, 0], ends[:, 1], color=BLUE, lw=1.0, alpha=0.8, zorder=7)
+
+
+def plot_time_series(axes, result) -> None:
+    """Speed, safety level and robot-governor distance against time (three axes)."""
+    t = result.times
+    if result.order >= 2:
+        speed = np.linalg.norm(result.states[:, result.dim:2 * result.dim], axis=1)
+    else:
+        speed = np.linalg.norm(result.governor - result.positions, axis=1)  # |u| with kappa_0 = 1
+    gap = np.linalg.norm(result.positions - result.governor, axis=1)
+    for ax, values, label, colour in ((axes[0], speed, "speed [m/s]", BLUE),
+                                      (axes[1], result.safety_level, "safety level [m]", ORANGE),
+                                      (axes[2], gap, "|x - y| [m]", GREEN)):
+        ax.plot(t, values, color=colour, lw=1.4)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    if result.travel_time is not None:
+        for ax in axes:
+            ax.axvline(result.travel_time, color="0.5", ls=":", lw=1)
+    axes[-1].set_xlabel("time [s]")
+
+
+def _title(result) -> str:
+    travel = f"{result.travel_time:.1f} s" if result.travel_time is not None else "not reached"
+    return f"{result.scenario} n={result.order} {result.prediction}: {travel}"
+
+
+def plot_run(result, scenario, out) -> None:
+    """One run: the scene and trajectories, plus the time plots, written to ``out``."""
+    fig = plt.figure(figsize=(12, 6))
+    grid = fig.add_gridspec(3, 2, width_ratios=[1.25, 1.0])
+    ax = fig.add_subplot(grid[:, 0])
+    plot_scene(ax, scenario)
+    plot_trajectory(ax, result)
+    ax.set_title(_title(result) + ("  (x-y view)" if scenario.dim == 3 else ""))
+    series = [fig.add_subplot(grid[i, 1]) for i in range(3)]
+    plot_time_series(series, result)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def _prediction_demo(out) -> None:
+    from drake_gov import LyapunovEllipsoid, VandermondeSimplex, default_roots
+    from drake_gov.control import companion_matrix, phd_gains
+    from scipy.linalg import expm
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 5.5))
+    y = np.zeros(2)
+    for ax, order in zip(axes, (2, 3)):
+        roots = default_roots(order)
+        lyapunov = LyapunovEllipsoid.from_roots(roots, 2)
+        vandermonde = VandermondeSimplex(roots, 2)
+        K = companion_matrix(phd_gains(roots))
+        times = np.linspace(0, 15, 600)
+        flows = [expm(K * t) for t in times]
+        rng = np.random.default_rng(order)
+        for k, angle in enumerate(np.linspace(0.3, 2 * np.pi + 0.3, 6, endpoint=False)):
+            x0 = 1.0 * np.array([np.cos(angle), np.sin(angle)])
+            direction = np.array([np.cos(angle + 2.2), np.sin(angle + 2.2)])
+            state = np.vstack([x0] + [0.8 * direction * (0.7 ** i) + 0.2 * rng.normal(size=2)
+                                      for i in range(order - 1)])
+            radius = lyapunov.radius(state.ravel(), y)
+            ax.add_patch(Circle(y, radius, fill=False, edgecolor=YELLOW, lw=1.5, zorder=1))
+            vertices = vandermonde.vertices(state.ravel(), y)
+            hull = vertices[ConvexHull(vertices).vertices]
+            ax.add_patch(Polygon(hull, closed=True, facecolor=ORANGE, alpha=0.25, edgecolor=ORANGE, lw=1.3, zorder=2))
+            trajectory = np.array([flow[0] @ state for flow in flows])
+            ax.plot(trajectory[:, 0], trajectory[:, 1], color=BLUE, lw=1.2, zorder=3)
+            ax.plot(*x0, "o", color=BLUE, ms=4, zorder=4)
+        ax.plot(0, 0, "o", color=GREEN, ms=7, zorder=5)
+        ax.set_aspect("equal")
+        ax.set_title(f"order {order}: Lyapunov (yellow) vs Vandermonde (orange)")
+        lim = 1.1 * max(max(p.radius for p in ax.patches if isinstance(p, Circle)), 1.2)
+        ax.set_xlim(-lim, lim)
+        ax.set_ylim(-lim, lim)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def _runs_figure(scenario_name, cases, out, columns) -> None:
+    from drake_gov import scenarios, simulate
+
+    scenario = scenarios.get_scenario(scenario_name)
+    rows = int(np.ceil(len(cases) / columns))
+    fig, axes = plt.subplots(rows, columns, figsize=(5.2 * columns, 5.2 * rows), squeeze=False)
+    for ax, (label, order, prediction) in zip(axes.ravel(), cases):
+        result = simulate(scenario, order, prediction)
+        plot_scene(ax, scenario)
+        plot_trajectory(ax, result)
+        ax.set_title(f"({label}) {prediction.capitalize()} n={order}: "
+                     f"{result.travel_time:.1f} s" if result.reached else f"({label}) not reached")
+    for ax in axes.ravel()[len(cases):]:
+        ax.axis("off")
+    fig.tight_layout()
+    fig.savefig(out, dpi=100)
+    plt.close(fig)
+
+
+def make_figure(name: str, out) -> None:
+    """Re-makes one of the paper's figures: ``prediction-demo``, ``corridor`` or ``cluttered``."""
+    if name == "prediction-demo":
+        _prediction_demo(out)
+    elif name == "corridor":
+        _runs_figure("corridor", [("a", 2, "lyapunov"), ("b", 3, "lyapunov"), ("c", 2, "vandermonde"),
+                                  ("d", 3, "vandermonde"), ("e", 4, "vandermonde")], out, columns=3)
+    elif name == "cluttered":
+        _runs_figure("cluttered", [("a", 2, "lyapunov"), ("b", 2, "vandermonde"), ("c", 3, "vandermonde")],
+                     out, columns=3)
+    else:
+        raise ValueError(f"figure must be one of {FIGURES}, got {name!r}")
