@@ -5,8 +5,8 @@ shapes, so everything that moves is a fixed pool of objects moved by rigid
 transforms: the robot, the governor, a ring buffer of trail dots, and the
 motion range's outline drawn as a fixed number of dots spread along the
 boundary of the current Lyapunov ball (ellipse) or Vandermonde simplex. The
-governor's colour shows the safety level (green when safe, through yellow, to
-red at sigma = 0).
+governor's and the outline's colour show the safety level (green when safe,
+through yellow, to red at sigma = 0).
 """
 
 from __future__ import annotations
@@ -27,7 +27,13 @@ GOVERNOR = Rgba(0.1, 0.7, 0.2, 1.0)
 RANGE = Rgba(1.0, 0.55, 0.0, 1.0)
 
 
-def _safety_colour(sigma: float, scale: float = 0.5) -> list[float]:
+#: Safety level [m] drawn fully green; 0 is red.
+SAFE_LEVEL = 0.5
+#: Colour steps of the motion range outline between sigma = 0 and SAFE_LEVEL.
+COLOUR_BINS = 8
+
+
+def _safety_colour(sigma: float, scale: float = SAFE_LEVEL) -> list[float]:
     """Red at sigma = 0, yellow at scale / 2, green from scale on."""
     level = float(np.clip(sigma / scale, 0.0, 1.0))
     return [min(1.0, 2.0 * (1.0 - level)), min(1.0, 2.0 * level), 0.1, 1.0]
@@ -157,9 +163,26 @@ class MeshcatNavigationVisualizer(LeafSystem):
         self.governor_input = self.DeclareVectorInputPort("governor", self.dim)
         self.safety_level_input = self.DeclareVectorInputPort("safety_level", 1)
         self.DeclarePeriodicPublishEvent(period, 0.0, self._publish)
+        self.DeclareInitializationPublishEvent(self._reset)
+        self._reset(None)
+        self._draw_scene()
+
+    def _reset(self, context) -> None:
+        """Starts a new run: empty trails, colour unknown.
+
+        The trail dots are also hidden at the start time in the recording:
+        an animation track holds its first keyframe before it, so a dot
+        without this would show from t = 0 where it is placed later.
+        """
         self._next_trail = 0
         self._last_trail_time = -np.inf
-        self._draw_scene()
+        self._colour_bin = None
+        if context is None:
+            return
+        t = context.get_time()
+        for name in ("robot_trail", "governor_trail"):
+            for k in range(self.trail_count):
+                self.meshcat.SetProperty(f"{self.prefix}/{name}/{k}", "visible", False, t)
 
     # --------------------------------------------------------------- scene
     def _point3(self, p: np.ndarray, z: float = 0.0) -> np.ndarray:
@@ -232,11 +255,19 @@ class MeshcatNavigationVisualizer(LeafSystem):
         x = state[:self.dim]
         m.SetTransform(f"{root}/robot", RigidTransform(self._point3(x)), t)
         m.SetTransform(f"{root}/governor", RigidTransform(self._point3(y, 0.03)), t)
-        m.SetProperty(f"{root}/governor", "color", _safety_colour(sigma), t)
+        colour = _safety_colour(sigma)
+        m.SetProperty(f"{root}/governor", "color", colour, t)
         if np.all(np.isfinite(state)) and np.all(np.isfinite(y)):
             outline = motion_range_outline(self.prediction, state, y, self.outline_count)
             for k, p in enumerate(outline):
                 m.SetTransform(f"{root}/range/{k}", RigidTransform(self._point3(p, 0.02)), t)
+            # The outline takes the safety colour too, in COLOUR_BINS steps: one
+            # property per dot only when the step changes keeps recordings small.
+            colour_bin = int(np.clip(sigma / SAFE_LEVEL, 0.0, 1.0) * COLOUR_BINS)
+            if colour_bin != self._colour_bin:
+                self._colour_bin = colour_bin
+                for k in range(self.outline_count):
+                    m.SetProperty(f"{root}/range/{k}", "color", colour, t)
         if t - self._last_trail_time >= self.trail_spacing - 1e-9:
             self._last_trail_time = t
             k = self._next_trail
