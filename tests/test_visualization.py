@@ -92,7 +92,8 @@ def test_html_playback_renders_offline_in_headless_chromium(tmp_path):
     white = np.mean(image.min(axis=2) > 0.95)  # the free space
     blue = np.mean((image[:, :, 2] > 0.45) & (image[:, :, 0] < 0.3))  # the robot and its trail
     print(f"\nscreenshot: {dark:.3f} dark, {white:.3f} white, {blue:.4f} blue")
-    assert 0.01 < dark < 0.5 and white > 0.3 and blue > 0.0005
+    # the robot disk alone is about 300 pixels of 630,000; a blank or error page has none
+    assert 0.01 < dark < 0.5 and white > 0.3 and blue > 0.0002
 
 
 def _colour_fraction(path, rgb, tolerance=0.12):
