@@ -43,12 +43,12 @@ def random_box_world(count: int, rng) -> World:
     return World(obstacles, 0.2, workspace=(np.full(3, -1.0), np.full(3, side + 2.0)))
 
 
-def free_states(world: World, order: int, count: int, rng, box) -> list:
-    """(state, y) pairs with y in free space, x0 within 0.5 m of y, derivatives up to 2."""
+def free_states(world: World, order: int, count: int, rng, sample_y) -> list:
+    """(state, y) pairs with y = sample_y() in free space, x0 within 0.5 m of y,
+    and the higher derivatives stacked with norm up to 2."""
     states = []
-    lower, upper = box
     while len(states) < count:
-        y = rng.uniform(lower, upper)
+        y = sample_y()
         if world.clearance(y) <= 0:
             continue
         x0 = y + rng.uniform(-0.5, 0.5, world.dim)
@@ -56,6 +56,18 @@ def free_states(world: World, order: int, count: int, rng, box) -> list:
         derivatives *= 2.0 / max(1.0, np.linalg.norm(derivatives)) * rng.uniform(0, 1)
         states.append((np.r_[x0, derivatives], y))
     return states
+
+
+def box_sampler(rng, lower, upper):
+    return lambda: rng.uniform(lower, upper)
+
+
+def annulus_sampler(rng, inner, outer, start, stop):
+    """Governor positions in the corridor: radius inner..outer, angle start..stop."""
+    def sample():
+        angle, radius = rng.uniform(start, stop), rng.uniform(inner, outer)
+        return radius * np.array([np.cos(angle), np.sin(angle)])
+    return sample
 
 
 def time_sigma(world: World, prediction, states) -> tuple[float, float]:
@@ -76,46 +88,32 @@ def main() -> None:
     parser.add_argument("--samples", type=int, default=2000)
     args = parser.parse_args()
     rng = np.random.default_rng(0)
-    worlds = [("cluttered (7 polygons + walls)", scenarios.cluttered().world, ([0, 0], [10, 10])),
-              ("corridor (194 wall pieces)", scenarios.corridor().world, None)]
+    worlds = [("cluttered (7 polygons + walls)", scenarios.cluttered().world,
+               box_sampler(rng, [0, 0], [10, 10])),
+              ("corridor (194 wall pieces)", scenarios.corridor().world,
+               annulus_sampler(rng, 4.4, 5.6, 0.1, 1.5 * np.pi - 0.1))]
     for count in (10, 100, 1000, 10000):
-        world = random_polygon_world(count, rng)
         side = 3.0 * np.sqrt(count)
-        worlds.append((f"2-D, {count} random polygons", world, ([0, 0], [side, side])))
-    world = random_box_world(1000, rng)
-    worlds.append(("3-D, 1000 random boxes", world, (np.zeros(3), np.full(3, 3.0 * 10.0))))
+        worlds.append((f"2-D, {count} random polygons", random_polygon_world(count, rng),
+                       box_sampler(rng, [0, 0], [side, side])))
+    worlds.append(("3-D, 1000 random boxes", random_box_world(1000, rng),
+                   box_sampler(rng, np.zeros(3), np.full(3, 30.0))))
     print(f"machine: {os.cpu_count()} cores; {args.samples} random states per cell; "
           "microseconds per sigma evaluation, median / 90th percentile\n")
     header = "| world | " + " | ".join(f"{p} n={n}" for p in ("Lyapunov", "Vandermonde") for n in (2, 3, 4)) + " |"
     print(header)
     print("|---" * 7 + "|")
-    for label, world, box in worlds:
-        if box is None:  # corridor: governor positions on the annulus of radius 4.4 to 5.6
-            angles = rng.uniform(0.1, 1.5 * np.pi - 0.1, 4 * args.samples)
-            radii = rng.uniform(4.4, 5.6, angles.size)
-            centres = np.column_stack([radii * np.cos(angles), radii * np.sin(angles)])
+    for label, world, sample_y in worlds:
         cells = []
         for name in ("lyapunov", "vandermonde"):
             for order in (2, 3, 4):
                 roots = default_roots(order)
                 prediction = (LyapunovEllipsoid.from_roots(roots, world.dim) if name == "lyapunov"
                               else VandermondeSimplex(roots, world.dim))
-                if box is None:
-                    states = []
-                    for y in centres:
-                        if len(states) == args.samples:
-                            break
-                        if world.clearance(y) > 0:
-                            x0 = y + rng.uniform(-0.5, 0.5, 2)
-                            d = rng.uniform(-1, 1, (order - 1) * 2)
-                            d *= 2.0 / max(1.0, np.linalg.norm(d)) * rng.uniform(0, 1)
-                            states.append((np.r_[x0, d], y))
-                else:
-                    states = free_states(world, order, args.samples, rng, box)
+                states = free_states(world, order, args.samples, rng, sample_y)
                 median, p90 = time_sigma(world, prediction, states)
                 cells.append(f"{median:.0f} / {p90:.0f}")
         print(f"| {label} | " + " | ".join(cells) + " |", flush=True)
-
 
 if __name__ == "__main__":
     main()

@@ -54,25 +54,6 @@ class Obstacle:
         """The obstacle as a Drake ``HPolyhedron``."""
         return HPolyhedron(self.normals, self.offsets)
 
-    def signed_distance(self, point: np.ndarray) -> float:
-        """Exact signed distance from a point (negative inside), by brute force.
-
-        Used for validation (paths, tests), not in the hot path, which asks
-        SceneGraph instead.
-        """
-        inside = float(np.max(self.normals @ point - self.offsets))
-        if inside <= 0.0:
-            return inside  # minus the depth: the nearest facet plane
-        if self.edges is not None:
-            return float(_point_segment_distances(point[None, :], self.vertices, self.edges,
-                                                  self.edge_lengths2).min())
-        return _qp_point_distance(self, point)
-
-
-def _point_segment_distances(points, starts, vectors, lengths2) -> np.ndarray:
-    """(p, s) distances from p points to s segments start + t vector, t in [0, 1]."""
-    return np.sqrt(_point_segment_sq(points, starts, vectors, 1.0 / np.maximum(lengths2, 1e-300)))
-
 
 def _point_segment_sq(points, starts, vectors, inverse_lengths2) -> np.ndarray:
     """(p, s) squared point-segment distances; zero-length segments act as points."""
@@ -242,20 +223,6 @@ def _solver_options(solver):
         for name in ("tol_gap_abs", "tol_gap_rel", "tol_feas", "tol_ktratio"):
             options.SetOption(ClarabelSolver.id(), name, 1e-11)
     return options
-
-
-def _qp_point_distance(obstacle: Obstacle, point: np.ndarray) -> float:
-    from pydrake.solvers import MathematicalProgram
-
-    prog = MathematicalProgram()
-    b = prog.NewContinuousVariables(point.size, "b")
-    prog.AddLinearConstraint(obstacle.normals, np.full(obstacle.offsets.size, -np.inf),
-                             obstacle.offsets, b)
-    prog.AddQuadraticErrorCost(np.eye(point.size), point, b)
-    result = _solver().Solve(prog)
-    if not result.is_success():
-        raise SolverFailure(f"point distance QP failed: {result.get_solution_result()}")
-    return float(np.linalg.norm(result.GetSolution(b) - point))
 
 
 class _PolytopeDistanceQP:
