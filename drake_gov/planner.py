@@ -126,9 +126,17 @@ class PathPursuitPlanner(LeafSystem):
             prerequisites_of_calc={self.governor_input.ticket()})
 
     def path_goal(self, y) -> np.ndarray:
-        """P*(y), the projected path goal for a governor position y (d,)."""
+        """P*(y), the projected path goal for a governor position y (d,).
+
+        If the clearance cannot be computed (a geometry query fails), the goal is
+        y itself: the reference is zero and the governor stops (the safe side).
+        """
         y = np.asarray(y, dtype=float)
-        radius = self.world._point_clearance(y)
+        try:
+            radius = self.world._point_clearance(y)
+        except RuntimeError as error:
+            self.warn("query", f"clearance query failed ({error}); the governor stops")
+            return y.copy()
         goal = projected_path_goal(self.path, y, radius) if radius > 0.0 else None
         if goal is None:
             self.warn("domain", f"governor {y} left the planner's domain (clearance {radius:.3g} m); "

@@ -82,3 +82,18 @@ def test_bad_paths():
         PathPursuitPlanner([[0.0, 5.0], [np.nan, 5.0]], world)
     with pytest.raises(ValueError, match="gain"):
         PathPursuitPlanner([[0.0, 5.0], [1.0, 5.0]], world, gain=0.0)
+
+
+def test_failed_clearance_query_stops_the_governor(monkeypatch, caplog):
+    import logging
+
+    planner = PathPursuitPlanner(PATH, World([np.array([[40, 40], [41, 40], [40, 41]], float)], 0.5))
+
+    def broken(point):
+        raise RuntimeError("geometry query failed")
+
+    monkeypatch.setattr(planner.world, "_point_clearance", broken)
+    with caplog.at_level(logging.WARNING, logger="drake_gov"):
+        for _ in range(3):
+            np.testing.assert_array_equal(_reference(planner, [5.0, 1.0]), [0.0, 0.0])
+    assert sum("clearance query failed" in r.getMessage() for r in caplog.records) == 1

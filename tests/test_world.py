@@ -267,6 +267,27 @@ def test_touching_an_inflated_obstacle_gives_non_positive_clearance():
     assert world.clearance([0.5, 0.5]) == pytest.approx(-0.5 - RHO)
 
 
+def test_sliver_polygons_are_exact_without_drake_mesh_distance():
+    """Drake's mesh distance refuses very sharp edges; such polygons are culled by a
+    bounding box in SceneGraph and measured in closed form."""
+    from drake_gov.world import MIN_MESH_ANGLE, _min_interior_angle
+
+    sliver = np.array([[0.0, 0.0], [4.0, 0.0], [4.0, 0.05]])
+    assert _min_interior_angle(sliver) < MIN_MESH_ANGLE
+    world = World([sliver, np.array([[6, 0], [7, 0], [7, 1], [6, 1]], float)], RHO)
+    # distance to the long side y = 0.0125 x
+    assert world.clearance([2.0, 1.0]) == pytest.approx((1.0 - 0.025) / np.hypot(1.0, 0.0125) - RHO, abs=1e-12)
+    rng = np.random.default_rng(2)
+    for _ in range(100):
+        p = rng.uniform(-1, 8, 2)
+        expected = min(dense_lower_bound("points", (p[None, :],), o, 2, rng) for o in world.obstacles)
+        if expected > 0:
+            assert world.clearance(p) == pytest.approx(expected - RHO, abs=1e-6)
+    segment = VPolytope(np.array([[1.0, 1.0], [3.0, 0.5]]).T)
+    lower, upper = brute_set_clearance("points", (np.asarray(segment.vertices()).T,), world.obstacles, 2, rng)
+    assert lower - 1e-6 <= world.set_clearance(segment) <= upper + 1e-6
+
+
 def test_unbounded_world_far_from_obstacles():
     world = World([np.array([[0, 0], [1, 0], [0, 1]], float)], RHO)
     assert world.clearance([100.0, 0.0]) == pytest.approx(99.0 - RHO)
