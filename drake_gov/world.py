@@ -504,7 +504,7 @@ class World:
                 nearest = min(d for d, _ in found)
                 need = min(upper, max(nearest, 0.0)) + reach
                 if threshold >= need:
-                    self._hint[key] = 1.1 * need + 1e-3
+                    self._hint[key] = 1.5 * need + 1e-3
                     found = [item for item in found if item[0] <= need]
                     found.sort()
                     return found
@@ -543,7 +543,9 @@ class World:
     def ball_clearance(self, center: np.ndarray, radius: float) -> float:
         """set_clearance of the ball B(center, radius), in closed form (unchecked)."""
         walls = max(0.0, self._wall_gap(center - radius, center + radius))
-        candidates = self._candidates(center, radius, walls)
+        # dist(B(c, R), O) = max(0, dist(c, O) - R) grows with dist(c, O): only the
+        # nearest obstacle matters, so search as for a point, out to walls + R.
+        candidates = self._candidates(center, 0.0, walls + radius)
         if candidates:
             walls = min(walls, max(0.0, candidates[0][0] - radius))
         return walls - self.robot_radius
