@@ -72,8 +72,8 @@ def annulus_sampler(rng, inner, outer, start, stop):
 
 def time_sigma(world: World, prediction, states) -> tuple[float, float]:
     safety = SafetyAssessment(world, prediction)
-    for state, y in states[:20]:
-        safety._sigma(state, y)  # warm up (QP construction, caches)
+    for state, y in states[:200]:
+        safety._sigma(state, y)  # warm up (QP construction, caches, CPU clock)
     times = []
     for state, y in states:
         start = time.perf_counter()
