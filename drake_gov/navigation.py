@@ -13,7 +13,8 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
+from pydrake.systems.analysis import (ApplySimulatorConfig, GetIntegrationSchemes, Simulator,
+                                      SimulatorConfig)
 from pydrake.systems.framework import DiagramBuilder, EventStatus
 from pydrake.systems.primitives import LogVectorOutput
 
@@ -213,7 +214,8 @@ def _prediction_label(prediction) -> str:
 def simulate(scenario: Scenario, order: int, prediction, *, t_final: float = 300.0, roots=None,
              governor_gain: float = 4.0, path_gain: float = 1.0, meshcat=None,
              integrator: str = DEFAULT_INTEGRATOR, accuracy: float | None = None,
-             max_step_size: float | None = None, settle_time: float = SETTLE_TIME, stop_at_arrival: bool = True) -> NavigationResult:
+             max_step_size: float | None = None, settle_time: float = SETTLE_TIME,
+             stop_at_arrival: bool = True) -> NavigationResult:
     """Runs the governed robot along the scenario's path.
 
     Stops ``settle_time`` after the robot first comes within ARRIVAL_TOLERANCE
@@ -243,13 +245,18 @@ def simulate(scenario: Scenario, order: int, prediction, *, t_final: float = 300
         roots = default_roots(order)
     max_step_size = default_step(roots) if max_step_size is None else \
         check_positive_float(max_step_size, "max_step_size")
+    schemes = GetIntegrationSchemes()
+    if integrator not in schemes:
+        raise ValueError(f"integrator must be one of {schemes}, got {integrator!r}")
+    if not (isinstance(settle_time, (int, float)) and 0.0 <= settle_time < math.inf):
+        raise ValueError(f"settle_time must be a finite number >= 0, got {settle_time!r}")
     diagram = build_navigation_diagram(scenario, order, prediction, roots=roots,
                                        governor_gain=governor_gain, path_gain=path_gain,
                                        meshcat=meshcat)
     plant = diagram.GetSubsystemByName("plant")
     safety = diagram.GetSubsystemByName("safety")
     simulator = Simulator(diagram)
-    ApplySimulatorConfig(SimulatorConfig(
+    ApplySimulatorConfig(SimulatorConfig(  # (accuracy is unused with fixed steps)
         integration_scheme=integrator, accuracy=1e-3 if accuracy is None else accuracy,
         max_step_size=max_step_size, use_error_control=accuracy is not None), simulator)
     root = simulator.get_mutable_context()

@@ -201,6 +201,10 @@ def test_bad_input():
         simulate(scenario, 2, "vandermonde", t_final=0.0)
     with pytest.raises(ValueError, match="t_final"):
         simulate(scenario, 2, "vandermonde", t_final=-5.0)
+    with pytest.raises(ValueError, match="integrator must be one of.*runge_kutta3"):
+        simulate(scenario, 2, "vandermonde", integrator="rk45")
+    with pytest.raises(ValueError, match="settle_time"):
+        simulate(scenario, 2, "vandermonde", settle_time=-1.0)
     with pytest.raises(ValueError, match="roots must have order"):
         simulate(scenario, 2, "vandermonde", roots=[-1.0])
     with pytest.raises(ValueError, match="dimension"):
