@@ -231,15 +231,12 @@ def test_set_clearance_matches_brute_force(dim):
         # The brute force pins the answer to 1e-6 (where M meets an inflated obstacle
         # SLSQP's squared objective only gets within ~1e-5 of zero distance).
         assert upper - lower < (1e-6 if lower > -RHO else 1e-5), (trial, kind, lower, upper)
-        # General ellipsoids go through a conic solver: its certified lower bound is
-        # as sharp as Clarabel's separating direction, about 1e-5 (see README).
-        tolerance = 1e-5 if kind == "ellipsoid" else 1e-6
-        assert lower - tolerance <= got <= upper + 1e-6, (trial, kind, got, lower, upper)
+        assert lower - 1e-6 <= got <= upper + 1e-6, (trial, kind, got, lower, upper)
         if trial % 10 == 0:
             assert got <= sampled_upper_bound(*data, obstacles, dim) + 1e-6
-        if kind != "ellipsoid":
+        if lower > -RHO:  # separated: the brute force is tight there
             worst = max(worst, abs(got - 0.5 * (lower + upper)))
-    print(f"\n{dim}-D set clearance: worst error {worst:.2e} over the 225 point, ball and simplex sets")
+    print(f"\n{dim}-D set clearance: worst error {worst:.2e} over the separated sets of 300")
 
 
 def test_prediction_fast_path_equals_set_clearance():
