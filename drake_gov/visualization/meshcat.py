@@ -243,7 +243,7 @@ class MeshcatNavigationVisualizer(LeafSystem):
             pose = RigidTransform(RotationMatrix.MakeXRotation(-np.pi / 2), np.r_[centre, 10.0])
             self.meshcat.Set2dRenderMode(pose, -half[0], half[0], -half[1], half[1])
         else:
-            self.meshcat.SetCameraPose(centre + np.array([-0.9, -1.2, 0.9]) * (high - low).max(), centre)
+            self.meshcat.SetCameraPose(centre + np.array([-0.55, -0.75, 0.6]) * (high - low).max(), centre)
 
     # ------------------------------------------------------------- frames
     def _publish(self, context) -> None:
