@@ -115,6 +115,8 @@ def _cmd_run(args) -> int:
 
         plot_run(result, scenario, args.plot)
         print(f"wrote {args.plot}")
+    if args.meshcat and not args.wait:
+        print("meshcat stops serving when drake-gov exits; add --wait to keep it open")
     if args.meshcat and args.wait:
         print("serving meshcat until Ctrl-C", flush=True)
         try:
