@@ -328,6 +328,29 @@ def _face_polished_gap(center, axes, obstacle: Obstacle, b: np.ndarray, support_
     return max(0.0, support_min(w) - float(np.max(obstacle.vertices @ w)))
 
 
+def _mesh_distance_works(convex: Convex, points: np.ndarray) -> bool:
+    """Whether Drake's point distance accepts this Convex (it refuses slivers).
+
+    Drake builds the mesh's feature normals on the first distance query and
+    raises for very sharp edges or pointy needles, so one query against the
+    shape alone, in a scratch SceneGraph, tells.
+    """
+    scene_graph = SceneGraph()
+    source = scene_graph.RegisterSource("probe")
+    instance = GeometryInstance(RigidTransform(), convex, "probe")
+    instance.set_proximity_properties(ProximityProperties())
+    scene_graph.RegisterAnchoredGeometry(source, instance)
+    context = scene_graph.CreateDefaultContext()
+    query = scene_graph.get_query_output_port().Eval(context)
+    extent = float(np.ptp(points, axis=0).max())
+    probe = points.mean(axis=0) + np.r_[2.0 * extent + 1.0, 0.0, 0.0]
+    try:
+        query.ComputeSignedDistanceToPoint(probe, np.inf)
+    except RuntimeError:
+        return False
+    return True
+
+
 def _make_obstacle(raw, index: int, dim: int | None) -> Obstacle:
     name = f"obstacles[{index}]"
     check_convex = False
@@ -466,30 +489,42 @@ class World:
         several times cheaper than the general convex one), else a Convex. In
         2-D the shape is extruded over z in [-height, height]; at z = 0 its 3-D
         distance is the 2-D distance. Drake's mesh distance refuses slivers
-        (very sharp edges), so a 2-D polygon with an interior angle under
-        MIN_MESH_ANGLE gets its bounding box instead: SceneGraph then only
-        culls (``exact`` False) and the closed form gives its distance.
+        (very sharp edges or pointy needles): a 2-D polygon with an interior
+        angle under MIN_MESH_ANGLE, or any Convex that fails a probe query,
+        gets its bounding box instead, so that SceneGraph only culls it
+        (``exact`` False) and its distance comes from the closed form (2-D)
+        or the distance QP (3-D).
         """
         v = obstacle.vertices
         box = _box_pose(v)
-        if self.dim == 2:
-            exact = True
-            if box is None and _min_interior_angle(v) < MIN_MESH_ANGLE:
-                low, high = v.min(axis=0), v.max(axis=0)
-                box, exact = (np.maximum(high - low, 1e-9), np.eye(2), 0.5 * (low + high)), False
-            if box is None:
+        if box is None:
+            if self.dim == 2 and _min_interior_angle(v) < MIN_MESH_ANGLE:
+                return self._bounding_box(v, height)
+            if self.dim == 2:
                 k = v.shape[0]
                 v = np.vstack([np.column_stack([v, np.full(k, -height)]),
                                np.column_stack([v, np.full(k, height)])])
-                return RigidTransform(), Convex(v.T, "obstacle"), True
-            size, rotation, centre = box
-            rotation = np.block([[rotation, np.zeros((2, 1))], [np.zeros((1, 2)), np.ones((1, 1))]])
-            return (RigidTransform(RotationMatrix(rotation), np.r_[centre, 0.0]),
-                    Box(size[0], size[1], 2.0 * height), exact)
-        if box is not None:
-            size, rotation, centre = box
-            return RigidTransform(RotationMatrix(rotation), centre), Box(*size), True
-        return RigidTransform(), Convex(v.T, "obstacle"), True
+            convex = Convex(v.T, "obstacle")
+            if not _mesh_distance_works(convex, v):
+                return self._bounding_box(obstacle.vertices, height)
+            return RigidTransform(), convex, True
+        size, rotation, centre = box
+        if self.dim == 2:
+            return self._extruded_box(size, rotation, centre, height, True)
+        return RigidTransform(RotationMatrix(rotation), centre), Box(*size), True
+
+    def _bounding_box(self, vertices: np.ndarray, height: float):
+        low, high = vertices.min(axis=0), vertices.max(axis=0)
+        size, centre = np.maximum(high - low, 1e-9), 0.5 * (low + high)
+        if self.dim == 2:
+            return self._extruded_box(size, np.eye(2), centre, height, False)
+        return RigidTransform(centre), Box(*size), False
+
+    @staticmethod
+    def _extruded_box(size, rotation, centre, height, exact):
+        rotation = np.block([[rotation, np.zeros((2, 1))], [np.zeros((1, 2)), np.ones((1, 1))]])
+        return (RigidTransform(RotationMatrix(rotation), np.r_[centre, 0.0]),
+                Box(size[0], size[1], 2.0 * height), exact)
 
     # ------------------------------------------------------------ properties
     @property
@@ -526,10 +561,12 @@ class World:
                     boxed.append(index[r.id_G])
                 else:
                     found.append((r.distance, index[r.id_G]))
-            if boxed:
+            if boxed and self.dim == 2:
                 ids = tuple(sorted(boxed))
                 exact = _polygon_point_distances(point, self._edges.group(ids))
                 found.extend(zip(exact.tolist(), ids))
+            for i in (boxed if self.dim == 3 else ()):
+                found.append((self._polytope_point_distance(point, i), i))
             return found
         return [(r.distance, index[r.id_G]) for r in results]
 
@@ -678,6 +715,14 @@ class World:
             f"convex_set must be a Drake Point, Hyperellipsoid, VPolytope or HPolyhedron, got {type(convex_set).__name__}")
 
     # -------------------------------------------------------- narrow phase
+    def _polytope_point_distance(self, point: np.ndarray, index: int) -> float:
+        """Signed distance from a point to obstacle ``index`` without SceneGraph (3-D)."""
+        obstacle = self._obstacles[index]
+        inside = float(np.max(obstacle.normals @ point - obstacle.offsets))
+        if inside <= 0.0:
+            return inside  # minus the depth: the nearest facet plane
+        return self._qp_polytope_distance(point[None, :], index)
+
     def _qp_polytope_distance(self, vertices: np.ndarray, index: int) -> float:
         """dist(conv(vertices), obstacle) by the obstacle's prebuilt QP, certified."""
         obstacle = self._obstacles[index]

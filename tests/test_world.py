@@ -285,6 +285,27 @@ def test_sliver_polygons_are_exact_without_drake_mesh_distance():
     assert lower - 1e-6 <= world.set_clearance(segment) <= upper + 1e-6
 
 
+def test_3d_slivers_are_exact_without_drake_mesh_distance():
+    """A flat tetrahedron and a needle, which Drake's mesh distance refuses, are culled
+    by their bounding boxes and measured by the distance QP."""
+    flat = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0.3, 0.3, 0.001]], float)
+    needle = np.array([[2, 0, 0], [5, 0, 0], [5, 0.02, 0], [3.5, 0.01, 0.5]], float)
+    world = World([flat, needle], RHO, workspace=(np.full(3, LOWER), np.full(3, UPPER)))
+    assert len(world._culled_only) >= 1  # Drake refuses at least the flat one
+    rng = np.random.default_rng(4)
+    for _ in range(60):
+        p = rng.uniform(-1, 6, 3)
+        lower, upper = brute_set_clearance("points", (p[None, :],), world.obstacles, 3, rng)
+        got = world.clearance(p)
+        if lower > -RHO:
+            assert lower - 1e-6 <= got <= upper + 1e-6
+        else:
+            assert got <= 1e-6 - RHO
+    vertices = VandermondeSimplex([-1.0, -2.0], 3).vertices([0.5, 0.5, 0.8, 1.0, 0.5, -0.6], [1.5, 0.5, 1.0])
+    lower, upper = brute_set_clearance("points", (vertices,), world.obstacles, 3, rng)
+    assert lower - 1e-6 <= world.set_clearance(VPolytope(vertices.T)) <= upper + 1e-6
+
+
 def test_unbounded_world_far_from_obstacles():
     world = World([np.array([[0, 0], [1, 0], [0, 1]], float)], RHO)
     assert world.clearance([100.0, 0.0]) == pytest.approx(99.0 - RHO)
