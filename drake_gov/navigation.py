@@ -150,6 +150,7 @@ class NavigationResult:
     states: np.ndarray  # (N, n*d)
     governor: np.ndarray  # (N, d) [m]
     safety_level: np.ndarray  # (N,) [m]
+    speeds: np.ndarray  # (N,) ||x'|| (for n = 1, ||u||) [m/s]
     order: int
     dim: int
     travel_time: float | None  # first time ||x - x*|| <= ARRIVAL_TOLERANCE [s]
@@ -196,7 +197,7 @@ class NavigationResult:
                                                 "max_speed", "wall_time_s", "steps", "sim_time",
                                                 "scenario", "prediction", "warnings")}
         np.savez(path, times=self.times, states=self.states, governor=self.governor,
-                 safety_level=self.safety_level, meta=np.array(json.dumps(meta)))
+                 safety_level=self.safety_level, speeds=self.speeds, meta=np.array(json.dumps(meta)))
 
     @classmethod
     def load(cls, path) -> "NavigationResult":
@@ -204,7 +205,7 @@ class NavigationResult:
         with np.load(path, allow_pickle=False) as data:
             meta = json.loads(str(data["meta"]))
             return cls(times=data["times"], states=data["states"], governor=data["governor"],
-                       safety_level=data["safety_level"], **meta)
+                       safety_level=data["safety_level"], speeds=data["speeds"], **meta)
 
 
 def _prediction_label(prediction) -> str:
@@ -303,13 +304,14 @@ def simulate(scenario: Scenario, order: int, prediction, *, t_final: float = 300
     clearances = [scenario.world.clearance(p) for p in positions]
     if order == 1:
         controller = diagram.GetSubsystemByName("controller")
-        speeds = [np.linalg.norm(controller.control(s, g)) for s, g in zip(states, governor)]
+        speeds = np.array([np.linalg.norm(controller.control(s, g)) for s, g in zip(states, governor)])
     else:
         speeds = np.linalg.norm(states[:, dim:2 * dim], axis=1)
     warnings = safety.warn.warnings + diagram.GetSubsystemByName("governor").warn.warnings \
         + diagram.GetSubsystemByName("planner").warn.warnings
     return NavigationResult(
-        times=times, states=states, governor=governor, safety_level=sigma, order=order, dim=dim,
+        times=times, states=states, governor=governor, safety_level=sigma, speeds=speeds,
+        order=order, dim=dim,
         travel_time=arrival["time"], min_clearance=float(np.min(clearances)),
         max_speed=float(np.max(speeds)), wall_time_s=wall,
         steps=int(simulator.get_integrator().get_num_steps_taken()), sim_time=context.get_time(),

@@ -17,6 +17,13 @@ from drake_gov._validation import as_finite_matrix, as_finite_vector, check_posi
 from drake_gov.control import check_hurwitz_gains, companion_matrix, default_roots, phd_gains
 
 
+def _error(state: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """X - Y with Y = (y, 0, ..., 0): the state relative to rest at y."""
+    error = state.copy()
+    error[:y.size] -= y
+    return error
+
+
 class _Prediction:
     """Shared argument checks; subclasses set ``order``, ``dim`` and ``eta``."""
 
@@ -38,9 +45,7 @@ class _Prediction:
     def bound(self, state, y) -> float:
         """Radius eta * ||X - Y|| of the ball about y that contains the motion range."""
         state, y = self._check(state, y)
-        error = state.copy()
-        error[:y.size] -= y
-        return float(self.eta * np.linalg.norm(error))
+        return float(self.eta * np.linalg.norm(_error(state, y)))
 
 
 class LyapunovEllipsoid(_Prediction):
@@ -110,8 +115,7 @@ class LyapunovEllipsoid(_Prediction):
         return self._level(state, y)
 
     def _level(self, state: np.ndarray, y: np.ndarray) -> float:
-        error = state.copy()
-        error[:self.dim] -= y
+        error = _error(state, y)
         return float(np.sqrt(max(error @ self.P @ error, 0.0)))
 
     def radius(self, state, y) -> float:

@@ -351,6 +351,16 @@ def _mesh_distance_works(convex: Convex, points: np.ndarray) -> bool:
     return True
 
 
+def _nearest_first(candidates, reach: float, best: float, distance) -> float:
+    """min(best, distance(i)) over candidates (sorted by distance from the set's anchor),
+    stopping at the first whose lower bound (its anchor distance - reach) cannot win."""
+    for anchor_distance, index in candidates:
+        if best <= 0.0 or anchor_distance - reach >= best:
+            break
+        best = min(best, distance(index))
+    return best
+
+
 def _make_obstacle(raw, index: int, dim: int | None) -> Obstacle:
     name = f"obstacles[{index}]"
     check_convex = False
@@ -660,10 +670,8 @@ class World:
             if ids and best > 0.0:
                 best = min(best, float(_polygon_distances(vertices, self._edges.group(ids)).min()))
             return best - self.robot_radius
-        for distance, index in candidates:
-            if best <= 0.0 or distance - reach >= best:
-                break
-            best = min(best, self._qp_polytope_distance(vertices, index))
+        best = _nearest_first(candidates, reach, best,
+                              lambda index: self._qp_polytope_distance(vertices, index))
         return best - self.robot_radius
 
     def ellipsoid_clearance(self, center: np.ndarray, axes: np.ndarray) -> float:
@@ -674,10 +682,8 @@ class World:
         candidates = self._candidates(center, reach, best)
         if candidates:
             best = min(best, max(0.0, candidates[0][0]))
-        for distance, index in candidates:
-            if best <= 0.0 or distance - reach >= best:
-                break
-            best = min(best, self._ellipsoid_distance(center, axes, index))
+        best = _nearest_first(candidates, reach, best,
+                              lambda index: self._ellipsoid_distance(center, axes, index))
         return best - self.robot_radius
 
     def set_clearance(self, convex_set) -> float:

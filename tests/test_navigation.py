@@ -173,6 +173,8 @@ def test_result_save_load_and_summary(tmp_path):
     loaded = NavigationResult.load(path)
     np.testing.assert_array_equal(loaded.states, result.states)
     np.testing.assert_array_equal(loaded.governor, result.governor)
+    np.testing.assert_array_equal(loaded.speeds, result.speeds)
+    assert result.max_speed == result.speeds.max()
     assert loaded.summary() == summary
 
 
@@ -180,6 +182,10 @@ def test_order_one_max_speed_is_the_command():
     result = simulate(scenarios.cluttered(), 1, "lyapunov")
     speeds = np.linalg.norm(result.governor - result.states, axis=1)  # |u| = k0 |y - x| with k0 = 1
     assert result.max_speed == pytest.approx(speeds.max())
+    np.testing.assert_allclose(result.speeds, speeds, atol=1e-12)
+    fast = simulate(scenarios.cluttered(), 1, "lyapunov", roots=[-2.0])  # k0 = 2
+    np.testing.assert_allclose(fast.speeds, 2.0 * np.linalg.norm(fast.governor - fast.states, axis=1),
+                               atol=1e-12)
 
 
 def test_custom_prediction_object():

@@ -98,8 +98,7 @@ def plot_trajectory(ax, result, *, bar_scale: float = 0.35, bar_spacing: float =
         velocity = result.states[:, result.dim:result.dim + 2]
     else:
         velocity = np.gradient(x, result.times, axis=0)
-    speed = np.linalg.norm(result.states[:, result.dim:2 * result.dim], axis=1) if result.order >= 2 \
-        else np.linalg.norm(velocity, axis=1)
+    speed = result.speeds
     every = max(1, int(round(bar_spacing / max(np.median(np.diff(result.times)), 1e-9))))
     for k in range(0, len(x), every):
         v = velocity[k]
@@ -113,10 +112,7 @@ def plot_trajectory(ax, result, *, bar_scale: float = 0.35, bar_spacing: float =
 def plot_time_series(axes, result) -> None:
     """Speed, safety level and robot-governor distance against time (three axes)."""
     t = result.times
-    if result.order >= 2:
-        speed = np.linalg.norm(result.states[:, result.dim:2 * result.dim], axis=1)
-    else:
-        speed = np.linalg.norm(result.governor - result.positions, axis=1)  # |u| with kappa_0 = 1
+    speed = result.speeds
     gap = np.linalg.norm(result.positions - result.governor, axis=1)
     for ax, values, label, colour in ((axes[0], speed, "speed [m/s]", BLUE),
                                       (axes[1], result.safety_level, "safety level [m]", ORANGE),
