@@ -1,10 +1,21 @@
-"""Broad phase: the obstacles in a Drake SceneGraph, queried for nearby candidates.
+"""Broad phase: the obstacles in Drake SceneGraphs over spatial tiles, queried for nearby candidates.
 
 Every obstacle is registered as an anchored geometry: a ``Box`` when it is one
 (Drake's analytic point distance is several times cheaper than the general
 convex one), else a ``Convex``; 2-D polygons are extruded prisms queried at
 z = 0, where their 3-D distance is the 2-D one. ``ComputeSignedDistanceToPoint``
-with a finite radius returns the few obstacles within it through FCL's AABB tree.
+with a finite radius returns the few obstacles within it through FCL's AABB
+tree, with the direction from each one's nearest point (used to cull).
+
+Why tiles: one SceneGraph's registration and context creation grow about
+quadratically with its geometries (drake 1.51, 3-D boxes: 1,000 take 0.65 s,
+2,000 3.2 s, 4,000 20 s; benchmarks/bench_build.py), so the obstacles are split
+by a k-d partition into tiles of at most TILE_SIZE, each its own SceneGraph,
+and a query visits only the tiles whose bounding box is within its radius.
+Building is then linear in the number of obstacles, and every answer is still
+Drake's exact point distance. (Tiles rather than our own spatial index in front
+of one SceneGraph: the cost is in SceneGraph itself, and tiles keep its exact
+queries for every obstacle.)
 """
 
 from __future__ import annotations
@@ -20,6 +31,10 @@ from drake_gov.geometry.obstacles import Obstacle, box_pose, min_interior_angle
 #: 2-D polygons with an interior angle below this [rad] are not meshed for
 #: SceneGraph (its mesh distance refuses very sharp edges); see BroadPhase.shape.
 MIN_MESH_ANGLE = np.deg2rad(5.0)
+#: Obstacles per SceneGraph tile: small enough that SceneGraph's superlinear
+#: build cost stays negligible (256 boxes: 0.04 s), large enough that a query
+#: rarely visits more than a few tiles.
+TILE_SIZE = 256
 
 
 def mesh_distance_works(convex: Convex, points: np.ndarray) -> bool:
@@ -29,24 +44,61 @@ def mesh_distance_works(convex: Convex, points: np.ndarray) -> bool:
     raises for very sharp edges or pointy needles, so one query against the
     shape alone, in a scratch SceneGraph, tells.
     """
-    scene_graph = SceneGraph()
-    source = scene_graph.RegisterSource("probe")
-    instance = GeometryInstance(RigidTransform(), convex, "probe")
-    instance.set_proximity_properties(ProximityProperties())
-    scene_graph.RegisterAnchoredGeometry(source, instance)
-    context = scene_graph.CreateDefaultContext()
-    query = scene_graph.get_query_output_port().Eval(context)
-    extent = float(np.ptp(points, axis=0).max())
-    probe = points.mean(axis=0) + np.r_[2.0 * extent + 1.0, 0.0, 0.0]
-    try:
-        query.ComputeSignedDistanceToPoint(probe, np.inf)
-    except RuntimeError:
-        return False
-    return True
+    tile = _Tile([(RigidTransform(), convex)], [0], points.min(axis=0), points.max(axis=0))
+    return tile.all_queries_work()
+
+
+def tile_partition(centres: np.ndarray, size: int) -> list[np.ndarray]:
+    """Indices of ``centres`` (N, d) split into groups of at most ``size``, spatially compact.
+
+    A k-d partition: each group over ``size`` is cut at the median of its
+    widest axis.
+    """
+    groups, done = [np.arange(centres.shape[0])], []
+    while groups:
+        group = groups.pop()
+        if group.size <= size:
+            done.append(group)
+            continue
+        points = centres[group]
+        axis = int(np.argmax(np.ptp(points, axis=0)))
+        order = group[np.argsort(points[:, axis], kind="stable")]
+        half = order.size // 2
+        groups.extend([order[:half], order[half:]])
+    done.sort(key=lambda g: int(g.min()))
+    return done
+
+
+class _Tile:
+    """One SceneGraph holding some obstacles: (pose, shape) each, with their obstacle indices."""
+
+    def __init__(self, shapes: list, indices, lower: np.ndarray, upper: np.ndarray):
+        self.lower, self.upper = lower, upper  # bounding box of the tile's obstacles (d,)
+        self.scene_graph = SceneGraph()
+        source = self.scene_graph.RegisterSource("world")
+        self.index = {}  # GeometryId -> obstacle index
+        for (pose, shape), i in zip(shapes, indices):
+            instance = GeometryInstance(pose, shape, f"obstacle{i}")
+            instance.set_proximity_properties(ProximityProperties())
+            self.index[self.scene_graph.RegisterAnchoredGeometry(source, instance)] = int(i)
+        self.context = self.scene_graph.CreateDefaultContext()
+        self.query = self.scene_graph.get_query_output_port().Eval(self.context)
+
+    def all_queries_work(self) -> bool:
+        """One query reaching every geometry from outside all of them: Drake raises here
+        for any shape its mesh distance refuses."""
+        far = np.zeros(3)
+        far[:self.lower.size] = self.upper
+        far[0] += float(np.max(self.upper - self.lower)) + 1.0
+        try:
+            self.query.ComputeSignedDistanceToPoint(far, np.inf)
+        except RuntimeError:
+            return False
+        return True
 
 
 class BroadPhase:
-    """SceneGraph over a list of obstacles: which are near a point, and how near.
+    """SceneGraph tiles over a list of obstacles: which are near a point, and how near.
 
     Args:
         obstacles: the parsed obstacles (all of one dimension d, non-empty).
@@ -54,31 +106,36 @@ class BroadPhase:
             ``ids`` to ``point``, used for obstacles registered only to be
             culled (slivers, see :meth:`shape`).
         caches: the World's QueryCaches (the radius hint lives there).
+        tile_size: obstacles per SceneGraph (default TILE_SIZE).
     """
 
-    def __init__(self, obstacles: list[Obstacle], exact_point_distances, caches: QueryCaches):
+    def __init__(self, obstacles: list[Obstacle], exact_point_distances, caches: QueryCaches,
+                 tile_size: int | None = None):
         self.dim = obstacles[0].dim
         self.caches = caches
         self._exact = exact_point_distances
-        self.index = {}  # GeometryId -> obstacle index
-        self.culled_only = set()  # geometry ids whose SceneGraph distance is only a lower bound
+        self.culled_only = set()  # obstacle indices whose SceneGraph distance is only a lower bound
+        lows = np.array([o.vertices.min(axis=0) for o in obstacles])
+        highs = np.array([o.vertices.max(axis=0) for o in obstacles])
         points = np.vstack([o.vertices for o in obstacles])
         #: Centre and radius of a ball holding every obstacle.
         self.centre = points.mean(axis=0)
         self.radius = float(np.linalg.norm(points - self.centre, axis=1).max())
         height = 10.0 * (1.0 + self.radius + float(np.abs(self.centre).max()))
-        self.scene_graph = SceneGraph()
-        source = self.scene_graph.RegisterSource("world")
-        for i, obstacle in enumerate(obstacles):
-            pose, shape, exact = self.shape(obstacle, height)
-            instance = GeometryInstance(pose, shape, f"obstacle{i}")
-            instance.set_proximity_properties(ProximityProperties())
-            gid = self.scene_graph.RegisterAnchoredGeometry(source, instance)
-            self.index[gid] = i
-            if not exact:
-                self.culled_only.add(gid)
-        self._context = self.scene_graph.CreateDefaultContext()
-        self._query_object = self.scene_graph.get_query_output_port().Eval(self._context)
+        self.tiles = []
+        for group in tile_partition(0.5 * (lows + highs), tile_size or TILE_SIZE):
+            shapes = [self.shape(obstacles[i], height) for i in group]
+            tile = _Tile([(pose, shape) for pose, shape, _ in shapes], group,
+                         lows[group].min(axis=0), highs[group].max(axis=0))
+            if not tile.all_queries_work():
+                # Rare: some Convex is a sliver Drake refuses; find it alone, box it.
+                shapes = [self._checked(obstacles[i], s, height) for i, s in zip(group, shapes)]
+                tile = _Tile([(pose, shape) for pose, shape, _ in shapes], group,
+                             tile.lower, tile.upper)
+            self.culled_only.update(int(i) for i, s in zip(group, shapes) if not s[2])
+            self.tiles.append(tile)
+        self._lowers = np.array([t.lower for t in self.tiles])
+        self._uppers = np.array([t.upper for t in self.tiles])
         self._point3 = np.zeros(3)
 
     # ------------------------------------------------------------- shapes
@@ -87,10 +144,11 @@ class BroadPhase:
 
         In 2-D the shape is extruded over z in [-height, height]. Drake's mesh
         distance refuses slivers (very sharp edges or pointy needles): a 2-D
-        polygon with an interior angle under MIN_MESH_ANGLE, or any Convex that
-        fails a probe query, gets its bounding box instead, so that SceneGraph
-        only culls it (``exact`` False) and its distance comes from the closed
-        form (2-D) or the distance QP (3-D).
+        polygon with an interior angle under MIN_MESH_ANGLE gets its bounding
+        box instead (and so does any Convex that fails a probe query, see
+        :meth:`_checked`), so that SceneGraph only culls it (``exact`` False)
+        and its distance comes from the closed form (2-D) or the exact
+        polytope distance (3-D).
         """
         v = obstacle.vertices
         box = box_pose(v)
@@ -101,14 +159,18 @@ class BroadPhase:
                 k = v.shape[0]
                 v = np.vstack([np.column_stack([v, np.full(k, -height)]),
                                np.column_stack([v, np.full(k, height)])])
-            convex = Convex(v.T, "obstacle")
-            if not mesh_distance_works(convex, v):
-                return self._bounding_box(obstacle.vertices, height)
-            return RigidTransform(), convex, True
+            return RigidTransform(), Convex(v.T, "obstacle"), True
         size, rotation, centre = box
         if self.dim == 2:
             return self._extruded_box(size, rotation, centre, height, True)
         return RigidTransform(RotationMatrix(rotation), centre), Box(*size), True
+
+    def _checked(self, obstacle: Obstacle, shaped, height: float):
+        """``shaped`` if Drake's point distance accepts it alone, else the bounding box."""
+        pose, shape, exact = shaped
+        if exact and isinstance(shape, Convex) and not mesh_distance_works(shape, obstacle.vertices):
+            return self._bounding_box(obstacle.vertices, height)
+        return shaped
 
     def _bounding_box(self, vertices: np.ndarray, height: float):
         low, high = vertices.min(axis=0), vertices.max(axis=0)
@@ -124,43 +186,51 @@ class BroadPhase:
                 Box(size[0], size[1], 2.0 * height), exact)
 
     # ------------------------------------------------------------ queries
-    def near(self, point: np.ndarray, threshold: float) -> list[tuple[float, int]]:
-        """(signed distance, obstacle index) for every obstacle within threshold of point.
+    def near(self, point: np.ndarray, threshold: float) -> list[tuple]:
+        """(signed distance, obstacle index, direction) for every obstacle within threshold of point.
 
-        May list a few farther ones too (2-D: every polygon whose broad-phase
+        ``direction`` (3,) is the unit vector from the obstacle's nearest point
+        to ``point`` (the obstacle lies in the half-space behind it), or None
+        where unknown (culled-only obstacles, or point on the boundary). May
+        list a few farther obstacles too (2-D: every polygon whose broad-phase
         box is within threshold); every distance listed is exact.
 
         Raises:
             SolverFailure: Drake's distance query failed (a numerical failure).
         """
         self._point3[:self.dim] = point
-        try:
-            results = self._query_object.ComputeSignedDistanceToPoint(self._point3, threshold)
-        except RuntimeError as error:
-            raise SolverFailure(f"SceneGraph distance query failed: {error}") from error
-        index = self.index
-        if self.culled_only:
-            found, boxed = [], []
+        tiles = self.tiles
+        if len(tiles) > 1:
+            gap = np.maximum(np.maximum(self._lowers - point, point - self._uppers), 0.0)
+            reached = np.flatnonzero(np.einsum("ij,ij->i", gap, gap) <= threshold * threshold)
+            tiles = [tiles[i] for i in reached]
+        found, boxed = [], []
+        for tile in tiles:
+            try:
+                results = tile.query.ComputeSignedDistanceToPoint(self._point3, threshold)
+            except RuntimeError as error:
+                raise SolverFailure(f"SceneGraph distance query failed: {error}") from error
+            index = tile.index
             for r in results:
-                if r.id_G in self.culled_only:
-                    boxed.append(index[r.id_G])
+                i = index[r.id_G]
+                if i in self.culled_only:
+                    boxed.append(i)
                 else:
-                    found.append((r.distance, index[r.id_G]))
-            if boxed:
-                ids = tuple(sorted(boxed))
-                found.extend(zip(self._exact(point, ids), ids))
-            return found
-        return [(r.distance, index[r.id_G]) for r in results]
+                    found.append((r.distance, i, r.grad_W if r.distance > 0.0 else None))
+        if boxed:
+            ids = tuple(sorted(boxed))
+            found.extend((d, i, None) for d, i in zip(self._exact(point, ids), ids))
+        return found
 
     def candidates(self, point: np.ndarray, reach: float, upper: float):
         """Obstacles that can be nearer than ``upper`` to a set inside B(point, reach).
 
-        Returns (distance from point, index) sorted by distance, for every
-        obstacle with distance - reach <= min(upper, nearest distance): any
-        farther obstacle is farther from the set than the nearest one is from
-        ``point`` (which lies in the set). The query radius starts at a hint
-        (the last radius needed) and grows, because SceneGraph's cost grows
-        with the number of geometries inside it.
+        Returns (distance from point, index, direction) (see :meth:`near`)
+        sorted by distance, for every obstacle with distance - reach <=
+        min(upper, nearest distance): any farther obstacle is farther from the
+        set than the nearest one is from ``point`` (which lies in the set).
+        The query radius starts at a hint (the last radius needed) and grows,
+        because SceneGraph's cost grows with the number of geometries inside it.
         """
         hint = self.caches.radius_hint
         key = reach > 0.0
@@ -170,15 +240,19 @@ class BroadPhase:
         while True:
             found = self.near(point, threshold)
             if found:
-                nearest = min(d for d, _ in found)
+                nearest = min(item[0] for item in found)
                 need = min(upper, max(nearest, 0.0)) + reach
                 if threshold >= need:
                     hint[key] = RADIUS_HINT_MARGIN * need + 1e-3
                     found = [item for item in found if item[0] <= need]
-                    found.sort()
+                    found.sort(key=_distance_then_index)
                     return found
                 threshold = need
             else:
                 if threshold >= cap or threshold > far:
                     return []
                 threshold = min(4.0 * threshold, cap, far + 1.0)
+
+
+def _distance_then_index(item: tuple) -> tuple:
+    return item[0], item[1]

@@ -50,7 +50,7 @@ SMALL_BATCH = 4
 def nearest_first(candidates, reach: float, best: float, distance) -> float:
     """min(best, distance(i)) over candidates (sorted by distance from the set's anchor),
     stopping at the first whose lower bound (its anchor distance - reach) cannot win."""
-    for anchor_distance, index in candidates:
+    for anchor_distance, index, _ in candidates:
         if best <= 0.0 or anchor_distance - reach >= best:
             break
         best = min(best, distance(index))
@@ -208,7 +208,7 @@ class World:
         best = min(best, max(0.0, candidates[0][0]))
         if self.dim == 2:
             group = self.caches.edge_group
-            near = [i for d, i in candidates if d - reach < best]
+            near = [i for d, i, _ in candidates if d - reach < best]
             if len(near) <= SMALL_BATCH:
                 # A few candidates: one vectorised pass costs about what one polygon does.
                 if near:
@@ -216,10 +216,10 @@ class World:
                 return best - self.robot_radius
             # Many: the nearest obstacle first, its exact distance usually culls
             # the rest, which then go in one vectorised batch.
-            first_distance, first = candidates[0]
+            first_distance, first, _ = candidates[0]
             if first_distance - reach < best:
                 best = min(best, float(polygon_distances(vertices, group(self._edges, (first,)))[0]))
-            ids = tuple(sorted(i for d, i in candidates[1:] if d - reach < best))
+            ids = tuple(sorted(i for d, i, _ in candidates[1:] if d - reach < best))
             if ids and best > 0.0:
                 best = min(best, float(polygon_distances(vertices, group(self._edges, ids)).min()))
             return best - self.robot_radius
@@ -254,7 +254,7 @@ class World:
         anchor = 0.5 * (apex + center + radius * np.array([np.cos(start + 0.5 * span), np.sin(start + 0.5 * span)]))
         reach = max(float(np.linalg.norm(anchor - apex)), float(np.linalg.norm(anchor - center)) + radius)
         candidates = self._candidates(anchor, reach, best)
-        ids = tuple(sorted(i for d, i in candidates if d - reach < best))
+        ids = tuple(sorted(i for d, i, _ in candidates if d - reach < best))
         if ids and best > 0.0:
             group = self.caches.edge_group(self._edges, ids)
             best = min(best, float(arc_hull_distances(apex, center, radius, start, span, group).min()))

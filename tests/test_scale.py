@@ -1,0 +1,88 @@
+"""Large worlds: SceneGraph tiles give the same answers as one SceneGraph, and building grows linearly."""
+
+import time
+
+import numpy as np
+from pydrake.geometry.optimization import VPolytope
+
+from drake_gov import VandermondeSimplex, World
+from drake_gov.geometry import scene
+
+CORNERS = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)], float)
+
+
+def random_polygons(count, rng, side):
+    obstacles = []
+    for _ in range(count):
+        angles = np.sort(rng.uniform(0, 2 * np.pi, rng.integers(3, 8)))
+        obstacles.append(rng.uniform(0, side, 2) + rng.uniform(0.3, 0.6) * np.column_stack([np.cos(angles), np.sin(angles)]))
+    return obstacles
+
+
+def random_boxes(count, rng, side):
+    return [rng.uniform(0, side, 3) + CORNERS * rng.uniform(0.3, 1.0, 3) for _ in range(count)]
+
+
+def test_tile_partition_covers_every_obstacle_once_in_compact_groups():
+    rng = np.random.default_rng(0)
+    centres = rng.uniform(0, 100, (1000, 2))
+    groups = scene.tile_partition(centres, 64)
+    assert sorted(np.concatenate(groups).tolist()) == list(range(1000))
+    assert all(1 <= g.size <= 64 for g in groups)
+    # k-d halves: each group spans far less than the whole square
+    assert max(np.ptp(centres[g], axis=0).max() for g in groups) < 50.0
+
+
+def test_many_tiles_give_the_answers_of_one(monkeypatch):
+    """The same worlds with one SceneGraph and with tiles of 7 obstacles (2-D and 3-D):
+    point clearances, simplex clearances and ball clearances agree to 1e-12."""
+    rng = np.random.default_rng(1)
+    for dim, make, side in ((2, random_polygons, 14.0), (3, random_boxes, 8.0)):
+        obstacles = make(60, rng, side)
+        one = World(obstacles, 0.2)
+        monkeypatch.setattr(scene, "TILE_SIZE", 7)
+        tiled = World(obstacles, 0.2)
+        monkeypatch.undo()
+        assert len(one._broad.tiles) == 1 and len(tiled._broad.tiles) >= 9
+        simplex = VandermondeSimplex([-1.0, -2.0], dim)
+        for _ in range(150):
+            p = rng.uniform(-1.0, side + 1.0, dim)
+            assert tiled.clearance(p) == one.clearance(p) or abs(tiled.clearance(p) - one.clearance(p)) < 1e-12
+            vertices = simplex.vertices(np.r_[p, rng.uniform(-1, 1, dim)], p + rng.uniform(-0.5, 0.5, dim))
+            m = VPolytope(vertices.T)
+            assert abs(tiled.set_clearance(m) - one.set_clearance(m)) < 1e-12
+            radius = rng.uniform(0.0, 2.0)
+            assert abs(tiled.ball_clearance(p, radius) - one.ball_clearance(p, radius)) < 1e-12
+
+
+def test_a_sliver_in_a_tiled_world_is_still_measured_exactly(monkeypatch):
+    """A flat tetrahedron (Drake's mesh distance refuses it) among boxes in small tiles:
+    only it is boxed, and its distance is still exact."""
+    rng = np.random.default_rng(2)
+    flat = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0.3, 0.3, 0.001]], float)
+    monkeypatch.setattr(scene, "TILE_SIZE", 5)
+    boxes = random_boxes(20, rng, 6.0)
+    world = World([flat] + boxes, 0.2)
+    assert world.culled_only_count == 1
+    monkeypatch.undo()
+    alone, others = World([flat], 0.2), World(boxes, 0.2)
+    for p in rng.uniform(-1, 6, (60, 3)):
+        assert abs(world.clearance(p) - min(alone.clearance(p), others.clearance(p))) < 1e-12
+
+
+def _best_build_time(obstacles, repeats=2):
+    best = np.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        World(obstacles, 0.2)
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
+def test_building_grows_linearly_with_the_obstacles():
+    """4,000 boxes build in at most about 2.5x the time of 2,000 (one SceneGraph was
+    quadratic: 6x). Best of two builds each, against scheduling noise."""
+    rng = np.random.default_rng(3)
+    small = _best_build_time(random_boxes(2000, rng, 3.0 * 2000 ** (1 / 3)))
+    large = _best_build_time(random_boxes(4000, rng, 3.0 * 4000 ** (1 / 3)))
+    assert large <= 2.5 * small, (small, large)
