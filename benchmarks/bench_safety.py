@@ -6,7 +6,7 @@ Prints median and 90th-percentile times for Lyapunov and Vandermonde (n = 2,
 (c) a 3-D world with 1,000 boxes. States are random but realistic: the robot
 within 0.5 m of the governor, speeds (and higher derivatives) up to 2.
 
-    python benchmarks/bench_safety.py [--samples N] [--max-obstacles N]
+    python benchmarks/bench_safety.py [--samples N] [--max-obstacles N] [--worlds TEXT ...]
 """
 
 from __future__ import annotations
@@ -88,6 +88,8 @@ def main() -> None:
     parser.add_argument("--samples", type=int, default=2000, help="random states per cell (default 2000)")
     parser.add_argument("--max-obstacles", type=int, default=10000,
                         help="largest random 2-D world measured (10, 100, 1000, 10000; default 10000)")
+    parser.add_argument("--worlds", nargs="+", default=None,
+                        help="measure only the rows whose label contains one of these texts")
     args = parser.parse_args()
     rng = np.random.default_rng(0)
     # Worlds are built one at a time, just before their row: a 10,000-obstacle
@@ -110,6 +112,8 @@ def main() -> None:
     print(header)
     print("|---" * 7 + "|", flush=True)
     for label, make_world, make_sampler in worlds:
+        if args.worlds and not any(text in label for text in args.worlds):
+            continue
         world, sample_y = make_world(), make_sampler()
         cells = []
         for name in ("lyapunov", "vandermonde"):

@@ -56,8 +56,14 @@ def test_sigma_is_zero_when_motion_range_touches_inflated_obstacle():
     assert _sigma(safety, context, state, [2.0, 0.5]) == pytest.approx(0.05, abs=1e-12)
 
 
-def test_solver_failure_gives_zero_and_warns_once(caplog):
+def test_solver_failure_gives_zero_and_warns_once(caplog, monkeypatch):
+    """NNLS gives up (its iteration limit), the QP fallback fails too: sigma = 0, one warning."""
     from pydrake.solvers import ClarabelSolver
+
+    from drake_gov.geometry import narrow_3d
+
+    def nnls_gives_up(*args, **kwargs):
+        raise RuntimeError("Maximum number of iterations reached.")
 
     class FailingClarabel:
         """A solver whose every solve stops after one iteration (non-optimal)."""
@@ -76,7 +82,8 @@ def test_solver_failure_gives_zero_and_warns_once(caplog):
     world = World([box], 0.2, solver=FailingClarabel())
     safety, context = _system(VandermondeSimplex([-1, -2, -3], 3), world)
     state = np.r_[1.5, 0.5, 0.5, 0.5, 0.0, 0.0, 0.1, 0.2, 0.0]
-    with caplog.at_level(logging.WARNING, logger="drake_gov"):
+    with caplog.at_level(logging.WARNING, logger="drake_gov"), monkeypatch.context() as patch:
+        patch.setattr(narrow_3d, "nnls", nnls_gives_up)
         for k in range(5):
             assert _sigma(safety, context, state + 1e-3 * k, [2.5, 0.5, 0.5]) == 0.0
     failures = [r for r in caplog.records if "distance computation failed" in r.getMessage()]

@@ -32,9 +32,12 @@ from drake_gov.geometry.obstacles import Obstacle, box_pose, min_interior_angle
 #: SceneGraph (its mesh distance refuses very sharp edges); see BroadPhase.shape.
 MIN_MESH_ANGLE = np.deg2rad(5.0)
 #: Obstacles per SceneGraph tile: small enough that SceneGraph's superlinear
-#: build cost stays negligible (256 boxes: 0.04 s), large enough that a query
-#: rarely visits more than a few tiles.
-TILE_SIZE = 256
+#: build cost stays small (500 boxes: about 0.2 s), large enough that worlds
+#: of a few hundred obstacles are one tile and a query rarely visits more than two.
+TILE_SIZE = 500
+#: Above this many tiles the tile test is vectorised (numpy's ~7 us per call
+#: against ~0.25 us per tile in plain Python).
+PYTHON_TILE_TEST = 24
 
 
 def mesh_distance_works(convex: Convex, points: np.ndarray) -> bool:
@@ -136,6 +139,7 @@ class BroadPhase:
             self.tiles.append(tile)
         self._lowers = np.array([t.lower for t in self.tiles])
         self._uppers = np.array([t.upper for t in self.tiles])
+        self._lower_lists, self._upper_lists = self._lowers.tolist(), self._uppers.tolist()
         self._point3 = np.zeros(3)
 
     # ------------------------------------------------------------- shapes
@@ -187,11 +191,12 @@ class BroadPhase:
 
     # ------------------------------------------------------------ queries
     def near(self, point: np.ndarray, threshold: float) -> list[tuple]:
-        """(signed distance, obstacle index, direction) for every obstacle within threshold of point.
+        """(signed distance, obstacle index, result) for every obstacle within threshold of point.
 
-        ``direction`` (3,) is the unit vector from the obstacle's nearest point
-        to ``point`` (the obstacle lies in the half-space behind it), or None
-        where unknown (culled-only obstacles, or point on the boundary). May
+        ``result`` is Drake's SignedDistanceToPoint (its ``grad_W`` (3,) is the
+        unit vector from the obstacle's nearest point to ``point``: the
+        obstacle lies in the half-space behind it; read it only where needed,
+        each read costs a conversion), or None for culled-only obstacles. May
         list a few farther obstacles too (2-D: every polygon whose broad-phase
         box is within threshold); every distance listed is exact.
 
@@ -201,31 +206,48 @@ class BroadPhase:
         self._point3[:self.dim] = point
         tiles = self.tiles
         if len(tiles) > 1:
-            gap = np.maximum(np.maximum(self._lowers - point, point - self._uppers), 0.0)
-            reached = np.flatnonzero(np.einsum("ij,ij->i", gap, gap) <= threshold * threshold)
-            tiles = [tiles[i] for i in reached]
-        found, boxed = [], []
+            tiles = self._tiles_within(point, threshold)
+        found = []
         for tile in tiles:
             try:
                 results = tile.query.ComputeSignedDistanceToPoint(self._point3, threshold)
             except RuntimeError as error:
                 raise SolverFailure(f"SceneGraph distance query failed: {error}") from error
             index = tile.index
-            for r in results:
-                i = index[r.id_G]
-                if i in self.culled_only:
-                    boxed.append(i)
-                else:
-                    found.append((r.distance, i, r.grad_W if r.distance > 0.0 else None))
-        if boxed:
-            ids = tuple(sorted(boxed))
-            found.extend((d, i, None) for d, i in zip(self._exact(point, ids), ids))
+            found.extend((r.distance, index[r.id_G], r) for r in results)
+        if self.culled_only:
+            # Their SceneGraph boxes only cull: replace the distances by exact ones.
+            boxed = tuple(sorted(i for _, i, _ in found if i in self.culled_only))
+            if boxed:
+                found = [item for item in found if item[1] not in self.culled_only]
+                found.extend((d, i, None) for d, i in zip(self._exact(point, boxed), boxed))
+        return found
+
+    def _tiles_within(self, point: np.ndarray, threshold: float) -> list[_Tile]:
+        """The tiles whose bounding box is within threshold of point."""
+        limit = threshold * threshold
+        if len(self.tiles) > PYTHON_TILE_TEST:
+            gap = np.maximum(np.maximum(self._lowers - point, point - self._uppers), 0.0)
+            reached = np.einsum("ij,ij->i", gap, gap) <= limit
+            return [tile for tile, hit in zip(self.tiles, reached.tolist()) if hit]
+        # A few tiles: plain floats cost a tenth of numpy's per-call overhead here.
+        coordinates = point.tolist()
+        found = []
+        for tile, lower, upper in zip(self.tiles, self._lower_lists, self._upper_lists):
+            gap2 = 0.0
+            for x, low, high in zip(coordinates, lower, upper):
+                if x < low:
+                    gap2 += (low - x) * (low - x)
+                elif x > high:
+                    gap2 += (x - high) * (x - high)
+            if gap2 <= limit:
+                found.append(tile)
         return found
 
     def candidates(self, point: np.ndarray, reach: float, upper: float):
         """Obstacles that can be nearer than ``upper`` to a set inside B(point, reach).
 
-        Returns (distance from point, index, direction) (see :meth:`near`)
+        Returns (distance from point, index, result) (see :meth:`near`)
         sorted by distance, for every obstacle with distance - reach <=
         min(upper, nearest distance): any farther obstacle is farther from the
         set than the nearest one is from ``point`` (which lies in the set).

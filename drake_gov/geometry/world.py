@@ -20,6 +20,7 @@ from drake_gov.geometry import narrow_qp
 from drake_gov.geometry.caches import QueryCaches
 from drake_gov.geometry.narrow_2d import (EdgeTable, arc_hull_distances, polygon_distances,
                                           polygon_point_distances)
+from drake_gov.geometry import narrow_3d
 from drake_gov.geometry.obstacles import parse_obstacle
 from drake_gov.geometry.scene import BroadPhase
 
@@ -47,14 +48,41 @@ class WorldLike(Protocol):
 SMALL_BATCH = 4
 
 
-def nearest_first(candidates, reach: float, best: float, distance) -> float:
-    """min(best, distance(i)) over candidates (sorted by distance from the set's anchor),
-    stopping at the first whose lower bound (its anchor distance - reach) cannot win."""
-    for anchor_distance, index, _ in candidates:
-        if best <= 0.0 or anchor_distance - reach >= best:
+def nearest_first(bounds, best: float, distance) -> float:
+    """min(best, distance(i)) over (lower bound, i) pairs, smallest bound first,
+    stopping at the first bound that cannot win."""
+    for bound, index in sorted(bounds):
+        if best <= 0.0 or bound >= best:
             break
         best = min(best, distance(index))
     return best
+
+
+def cull(candidates, best: float, reach: float, support_min, dim: int) -> list[tuple[float, int]]:
+    """(lower bound, index), in the candidates' order, of those whose bound on dist(M, obstacle) is below ``best``.
+
+    A candidate whose nearest point to the anchor a (a point of M) is at
+    distance d in direction w (unit, from the obstacle to a) lies in the
+    half-space w.z <= w.a - d, so dist(M, O) >= d + min over M of w.(x - a):
+    far tighter than d - reach for a long, thin set beside a wall. Without a
+    direction, d - reach.
+
+    Args:
+        candidates: (d, index, Drake result or None), as BroadPhase.candidates.
+        best: an upper bound already known [m].
+        reach: max |x - a| over M [m].
+        support_min: f(W (m, dim)) -> (m,) min over M of w.(x - a) per row.
+        dim: the world's dimension d.
+    """
+    bounds = [item[0] - reach for item in candidates]
+    # Directions only where the coarse bound does not already cull (each read converts).
+    known = [k for k, item in enumerate(candidates)
+             if bounds[k] < best and item[2] is not None and item[0] > 0.0]
+    if known:
+        directions = np.array([candidates[k][2].grad_W[:dim] for k in known])
+        for k, low in zip(known, support_min(directions).tolist()):
+            bounds[k] = candidates[k][0] + low
+    return [(bound, item[1]) for bound, item in zip(bounds, candidates) if bound < best]
 
 
 class World:
@@ -111,7 +139,8 @@ class World:
         self._options = narrow_qp.solver_options(self._solver)
         #: The query caches (see drake_gov.geometry.caches).
         self.caches = QueryCaches()
-        self._edges = EdgeTable.build(parsed) if parsed and self.dim == 2 else None
+        #: 2-D: every polygon edge, stacked (narrow_2d); 3-D obstacles are used as they are.
+        self._features = EdgeTable.build(parsed) if parsed and self.dim == 2 else None
         self._broad = BroadPhase(parsed, self._exact_point_distances, self.caches) if parsed else None
 
     # ------------------------------------------------------------ properties
@@ -143,7 +172,7 @@ class World:
     def _exact_point_distances(self, point: np.ndarray, ids: tuple) -> list[float]:
         """Signed distances of obstacles ``ids`` to a point, without SceneGraph."""
         if self.dim == 2:
-            return polygon_point_distances(point, self.caches.edge_group(self._edges, ids)).tolist()
+            return polygon_point_distances(point, self.caches.edge_group(self._features, ids)).tolist()
         return [self._polytope_point_distance(point, i) for i in ids]
 
     def _candidates(self, point: np.ndarray, reach: float, upper: float):
@@ -206,25 +235,15 @@ class World:
         if not candidates:
             return best - self.robot_radius
         best = min(best, max(0.0, candidates[0][0]))
-        if self.dim == 2:
-            group = self.caches.edge_group
-            near = [i for d, i, _ in candidates if d - reach < best]
-            if len(near) <= SMALL_BATCH:
-                # A few candidates: one vectorised pass costs about what one polygon does.
-                if near:
-                    best = min(best, float(polygon_distances(vertices, group(self._edges, tuple(sorted(near)))).min()))
-                return best - self.robot_radius
-            # Many: the nearest obstacle first, its exact distance usually culls
+        near = cull(candidates, best, reach, lambda w: (offsets @ w.T).min(axis=0), self.dim)
+        if len(near) > SMALL_BATCH:
+            # Many: the nearest obstacle first; its exact distance usually culls
             # the rest, which then go in one vectorised batch.
-            first_distance, first, _ = candidates[0]
-            if first_distance - reach < best:
-                best = min(best, float(polygon_distances(vertices, group(self._edges, (first,)))[0]))
-            ids = tuple(sorted(i for d, i, _ in candidates[1:] if d - reach < best))
-            if ids and best > 0.0:
-                best = min(best, float(polygon_distances(vertices, group(self._edges, ids)).min()))
-            return best - self.robot_radius
-        best = nearest_first(candidates, reach, best,
-                             lambda index: self._qp_polytope_distance(vertices, index))
+            best = min(best, float(self._polytope_distances(vertices, (near[0][1],))[0]))
+            near = [item for item in near[1:] if item[0] < best]
+        if near and best > 0.0:
+            # A few candidates: one vectorised pass costs about what one obstacle does.
+            best = min(best, float(self._polytope_distances(vertices, tuple(sorted(i for _, i in near))).min()))
         return best - self.robot_radius
 
     def arc_hull_clearance(self, apex: np.ndarray, center: np.ndarray, radius: float, start: float,
@@ -254,9 +273,17 @@ class World:
         anchor = 0.5 * (apex + center + radius * np.array([np.cos(start + 0.5 * span), np.sin(start + 0.5 * span)]))
         reach = max(float(np.linalg.norm(anchor - apex)), float(np.linalg.norm(anchor - center)) + radius)
         candidates = self._candidates(anchor, reach, best)
-        ids = tuple(sorted(i for d, i, _ in candidates if d - reach < best))
+        offsets = points - anchor
+        rel_center = center - anchor
+
+        def support_min(w):
+            low = (offsets @ w.T).min(axis=0)
+            on_arc = np.mod(np.arctan2(-w[:, 1], -w[:, 0]) - start, 2.0 * np.pi) <= span
+            return np.where(on_arc, np.minimum(low, w @ rel_center - radius), low)
+
+        ids = tuple(sorted(i for _, i in cull(candidates, best, reach, support_min, 2)))
         if ids and best > 0.0:
-            group = self.caches.edge_group(self._edges, ids)
+            group = self.caches.edge_group(self._features, ids)
             best = min(best, float(arc_hull_distances(apex, center, radius, start, span, group).min()))
         return best - self.robot_radius
 
@@ -268,7 +295,8 @@ class World:
         candidates = self._candidates(center, reach, best)
         if candidates:
             best = min(best, max(0.0, candidates[0][0]))
-        best = nearest_first(candidates, reach, best, lambda index: narrow_qp.ellipsoid_distance(
+        near = cull(candidates, best, reach, lambda w: -np.linalg.norm(w @ axes, axis=1), self.dim)
+        best = nearest_first(near, best, lambda index: narrow_qp.ellipsoid_distance(
             center, axes, self._obstacles[index], self._solver, self._options))
         return best - self.robot_radius
 
@@ -312,12 +340,21 @@ class World:
             f"convex_set must be a Drake Point, Hyperellipsoid, VPolytope or HPolyhedron, got {type(convex_set).__name__}")
 
     # -------------------------------------------------------- narrow phase
+    def _polytope_distances(self, vertices: np.ndarray, ids: tuple) -> np.ndarray:
+        """Exact distances (len(ids),) from conv(vertices) to obstacles ``ids`` (sorted)."""
+        if self.dim == 2:
+            return polygon_distances(vertices, self.caches.edge_group(self._features, ids))
+        values = np.array([narrow_3d.polytope_distance(vertices, self._obstacles[i].vertices) for i in ids])
+        for k in np.flatnonzero(np.isnan(values)):
+            values[k] = self._qp_polytope_distance(vertices, ids[k])  # the certificate disagreed
+        return values
+
     def _polytope_point_distance(self, point: np.ndarray, index: int) -> float:
         """Signed distance from a point to obstacle ``index`` without SceneGraph (3-D)."""
         inside = self._obstacles[index].signed_distance_lower(point)
         if inside <= 0.0:
             return inside  # minus the depth: the nearest facet plane
-        return self._qp_polytope_distance(point[None, :], index)
+        return float(self._polytope_distances(point[None, :], (index,))[0])
 
     def _qp_polytope_distance(self, vertices: np.ndarray, index: int) -> float:
         """dist(conv(vertices), obstacle ``index``), certified (prebuilt QP)."""
