@@ -28,8 +28,10 @@ EDGE_GROUP_CACHE_SIZE = 4096
 #: Starting query radius [m] before any query has been made.
 INITIAL_RADIUS_HINT = 1.0
 #: A new hint is this factor times the radius just needed (plus 1 mm), so the
-#: next query of a slowly moving set usually needs no second SceneGraph call.
-RADIUS_HINT_MARGIN = 1.5
+#: next query of a slowly moving set usually needs no second SceneGraph call;
+#: small, because in thin-walled worlds every extra result costs (corridor:
+#: 1.5 gave 30 results per query, 1.1 about half; bench_safety.py).
+RADIUS_HINT_MARGIN = 1.1
 
 
 @dataclass

@@ -19,11 +19,18 @@ _PERP = np.array([-1.0, 1.0])  # (a, b)[::-1] * _PERP = (-b, a), a quarter turn
 def point_segment_sq(points, starts, vectors, inverse_lengths2) -> np.ndarray:
     """(p, s) squared point-segment distances; zero-length segments act as points."""
     rel = points[:, None, :] - starts[None, :, :]
-    t = (rel * vectors).sum(axis=2) * inverse_lengths2
-    np.clip(t, 0.0, 1.0, out=t)
+    t = np.einsum("psd,sd->ps", rel, vectors)
+    t *= inverse_lengths2
+    # In place: np.clip's Python wrapper costs more than the clipping here.
+    np.maximum(t, 0.0, out=t)
+    np.minimum(t, 1.0, out=t)
     gaps = rel - t[:, :, None] * vectors
-    return (gaps * gaps).sum(axis=2)
+    return np.einsum("psd,psd->ps", gaps, gaps)
 
+
+#: From this many polygon edges on, M's pairs are reduced to its hull edges
+#: first (the test costs about 10 us; each pair dropped saves about 0.1 us per edge).
+HULL_EDGES_FROM = 24
 
 _PAIRS: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
@@ -88,12 +95,22 @@ def polygon_point_distances(point: np.ndarray, group: EdgeGroup) -> np.ndarray:
     return np.where(facet > 0.0, np.sqrt(nearest), facet)
 
 
+def facet_lower_bounds(vertices: np.ndarray, group: EdgeGroup) -> np.ndarray:
+    """Lower bounds (c,) on dist(conv(vertices), polygon): the widest gap along the polygon's edge normals.
+
+    Each polygon lies behind each of its edges, so min over M of n.x - offset
+    bounds the distance from below (separating axis); a handful of numpy calls
+    for the whole group, where the exact distance costs about 0.8 us per edge.
+    """
+    return np.maximum.reduceat((vertices @ group.normal.T).min(axis=0) - group.offset, group.groups)
+
+
 def polygon_distances(vertices: np.ndarray, group: EdgeGroup) -> np.ndarray:
     """Exact distances between conv(vertices) and each polygon of a group, in 2-D.
 
-    Every pair of ``vertices`` is used as a segment (a superset of the hull
-    edges, all inside the set), which avoids a hull per call. All polygons of
-    the group are done in one vectorised pass.
+    M's hull edges are the vertex pairs with every vertex on one side (no
+    hull algorithm per call). All polygons of the group are done in one
+    vectorised pass.
 
     Args:
         vertices: (p, 2) points spanning M.
@@ -114,15 +131,23 @@ def polygon_distances(vertices: np.ndarray, group: EdgeGroup) -> np.ndarray:
     first, second = vertex_pairs(count)
     seg_start = vertices[first]
     seg_vector = vertices[second] - seg_start
+    if count > 3 and group.start.shape[0] > HULL_EDGES_FROM:
+        # Only M's hull edges matter: pairs with every vertex on one side (up
+        # to rounding: keeping a non-hull pair is harmless, its segment is in M).
+        rel = vertices[None, :, :] - seg_start[:, None, :]
+        side = rel[:, :, 0] * seg_vector[:, None, 1] - rel[:, :, 1] * seg_vector[:, None, 0]
+        tolerance = 1e-12 * (1.0 + float(np.abs(rel).max())) ** 2
+        hull = (side.min(axis=1) >= -tolerance) | (side.max(axis=1) <= tolerance)
+        seg_start, seg_vector = seg_start[hull], seg_vector[hull]
     if not separated.all():
-        # Axes of M: normals of every vertex pair (its hull edges among them).
+        # Axes of M: normals of its hull edges.
         axes = seg_vector[:, ::-1] * _PERP
         mine = vertices @ axes.T
         theirs = group.start @ axes.T
         low = np.minimum.reduceat(theirs, groups, axis=0)
         high = np.maximum.reduceat(theirs, groups, axis=0)
         separated |= ((low > mine.max(axis=0)) | (high < mine.min(axis=0))).any(axis=1)
-    inverse = 1.0 / np.maximum((seg_vector * seg_vector).sum(axis=1), 1e-300)
+    inverse = 1.0 / np.maximum(np.einsum("sd,sd->s", seg_vector, seg_vector), 1e-300)
     two = np.minimum.reduceat(
         point_segment_sq(group.start, seg_start, seg_vector, inverse).min(axis=1), groups)
     return np.where(separated, np.sqrt(np.minimum(one, two)), 0.0)

@@ -18,8 +18,8 @@ from pydrake.geometry.optimization import HPolyhedron, Hyperellipsoid, Point, VP
 from drake_gov._validation import as_finite_vector, check_positive_float
 from drake_gov.geometry import narrow_qp
 from drake_gov.geometry.caches import QueryCaches
-from drake_gov.geometry.narrow_2d import (EdgeTable, arc_hull_distances, polygon_distances,
-                                          polygon_point_distances)
+from drake_gov.geometry.narrow_2d import (EdgeTable, arc_hull_distances, facet_lower_bounds,
+                                          polygon_distances, polygon_point_distances)
 from drake_gov.geometry import narrow_3d
 from drake_gov.geometry.obstacles import parse_obstacle
 from drake_gov.geometry.scene import BroadPhase
@@ -235,15 +235,21 @@ class World:
         if not candidates:
             return best - self.robot_radius
         best = min(best, max(0.0, candidates[0][0]))
+        if self.dim == 2:
+            ids = tuple(sorted(i for d, i, _ in candidates if d - reach < best))
+            if len(ids) > SMALL_BATCH:
+                # Many (thin walls): the separating-axis bound of each polygon's
+                # edges, in one cheap pass, culls most before the exact pass.
+                lows = facet_lower_bounds(vertices, self.caches.edge_group(self._features, ids))
+                ids = tuple(i for i, low in zip(ids, lows.tolist()) if low < best)
+            if ids and best > 0.0:
+                # One vectorised pass: numpy's per-call cost dominates at these sizes.
+                best = min(best, float(polygon_distances(vertices, self.caches.edge_group(self._features, ids)).min()))
+            return best - self.robot_radius
+        # 3-D: each candidate costs a least-distance solve, so cull by the
+        # half-space bound and take the nearest first.
         near = cull(candidates, best, reach, lambda w: (offsets @ w.T).min(axis=0), self.dim)
-        if len(near) > SMALL_BATCH:
-            # Many: the nearest obstacle first; its exact distance usually culls
-            # the rest, which then go in one vectorised batch.
-            best = min(best, float(self._polytope_distances(vertices, (near[0][1],))[0]))
-            near = [item for item in near[1:] if item[0] < best]
-        if near and best > 0.0:
-            # A few candidates: one vectorised pass costs about what one obstacle does.
-            best = min(best, float(self._polytope_distances(vertices, tuple(sorted(i for _, i in near))).min()))
+        best = nearest_first(near, best, lambda i: float(self._polytope_distances(vertices, (i,))[0]))
         return best - self.robot_radius
 
     def arc_hull_clearance(self, apex: np.ndarray, center: np.ndarray, radius: float, start: float,
