@@ -124,15 +124,14 @@ class BroadPhase:
         #: Centre and radius of a ball holding every obstacle.
         self.centre = points.mean(axis=0)
         self.radius = float(np.linalg.norm(points - self.centre, axis=1).max())
-        height = 10.0 * (1.0 + self.radius + float(np.abs(self.centre).max()))
         self.tiles = []
         for group in tile_partition(0.5 * (lows + highs), tile_size or TILE_SIZE):
-            shapes = [self.shape(obstacles[i], height) for i in group]
+            shapes = [self.shape(obstacles[i]) for i in group]
             tile = _Tile([(pose, shape) for pose, shape, _ in shapes], group,
                          lows[group].min(axis=0), highs[group].max(axis=0))
             if not tile.all_queries_work():
                 # Rare: some Convex is a sliver Drake refuses; find it alone, box it.
-                shapes = [self._checked(obstacles[i], s, height) for i, s in zip(group, shapes)]
+                shapes = [self._checked(obstacles[i], s) for i, s in zip(group, shapes)]
                 tile = _Tile([(pose, shape) for pose, shape, _ in shapes], group,
                              tile.lower, tile.upper)
             self.culled_only.update(int(i) for i, s in zip(group, shapes) if not s[2])
@@ -143,10 +142,13 @@ class BroadPhase:
         self._point3 = np.zeros(3)
 
     # ------------------------------------------------------------- shapes
-    def shape(self, obstacle: Obstacle, height: float):
+    def shape(self, obstacle: Obstacle):
         """(pose, shape, exact) of an obstacle for SceneGraph.
 
-        In 2-D the shape is extruded over z in [-height, height]. Drake's mesh
+        In 2-D the shape is extruded over z in [-h, h], h = 1 + the polygon's
+        extent (deeper than any point inside it, so the signed distance at
+        z = 0 is the 2-D one inside too; taller prisms make every SceneGraph
+        query slower: corridor, 16 us instead of 4 for an empty one). Drake's mesh
         distance refuses slivers (very sharp edges or pointy needles): a 2-D
         polygon with an interior angle under MIN_MESH_ANGLE gets its bounding
         box instead (and so does any Convex that fails a probe query, see
@@ -155,6 +157,7 @@ class BroadPhase:
         polytope distance (3-D).
         """
         v = obstacle.vertices
+        height = 1.0 + float(np.ptp(v, axis=0).max())
         box = box_pose(v)
         if box is None:
             if self.dim == 2 and min_interior_angle(v) < MIN_MESH_ANGLE:
@@ -169,11 +172,11 @@ class BroadPhase:
             return self._extruded_box(size, rotation, centre, height, True)
         return RigidTransform(RotationMatrix(rotation), centre), Box(*size), True
 
-    def _checked(self, obstacle: Obstacle, shaped, height: float):
+    def _checked(self, obstacle: Obstacle, shaped):
         """``shaped`` if Drake's point distance accepts it alone, else the bounding box."""
         pose, shape, exact = shaped
         if exact and isinstance(shape, Convex) and not mesh_distance_works(shape, obstacle.vertices):
-            return self._bounding_box(obstacle.vertices, height)
+            return self._bounding_box(obstacle.vertices, 1.0 + float(np.ptp(obstacle.vertices, axis=0).max()))
         return shaped
 
     def _bounding_box(self, vertices: np.ndarray, height: float):

@@ -70,15 +70,24 @@ def projected_path_goal(path: np.ndarray, center: np.ndarray, radius: float) -> 
     """
     starts = path[:-1]
     vectors = path[1:] - starts
+    return _projected_goal(starts, vectors, np.einsum("sd,sd->s", vectors, vectors), center, radius)
+
+
+def _projected_goal(starts, vectors, lengths2, center, radius):
+    """projected_path_goal with the path's segments given: starts, vectors (s, d), lengths2 (s,)."""
     rel = starts - center
-    a = np.einsum("sd,sd->s", vectors, vectors)
+    a = lengths2
     b = np.einsum("sd,sd->s", vectors, rel)
     c = np.einsum("sd,sd->s", rel, rel) - radius * radius
     disc = b * b - a * c
-    with np.errstate(divide="ignore", invalid="ignore"):
-        root = np.sqrt(np.maximum(disc, 0.0))
-        high = np.where(a > 0.0, (-b + root) / a, np.where(c <= 0.0, 1.0, -1.0))
-        low = np.where(a > 0.0, (-b - root) / a, 0.0)
+    root = np.sqrt(np.maximum(disc, 0.0))
+    if a.all():  # no zero-length segment: no division by zero to guard (np.errstate is slow)
+        high = (-b + root) / a
+        low = (-b - root) / a
+    else:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            high = np.where(a > 0.0, (-b + root) / a, np.where(c <= 0.0, 1.0, -1.0))
+            low = np.where(a > 0.0, (-b - root) / a, 0.0)
     top = np.minimum(high, 1.0)
     hit = (disc >= 0.0) & (top >= np.maximum(low, 0.0)) & (top >= 0.0)
     hits = np.flatnonzero(hit)
@@ -127,6 +136,10 @@ class PathPursuitPlanner(LeafSystem):
         self.gain = check_positive_float(gain, "gain")
         self.dim = world.dim
         self.goal = self.path[-1].copy()
+        # The segments, once: the projected goal is needed at every derivative evaluation.
+        self._starts = self.path[:-1]
+        self._vectors = self.path[1:] - self._starts
+        self._lengths2 = np.einsum("sd,sd->s", self._vectors, self._vectors)
         self.warn = WarnOnce("PathPursuitPlanner")
         self.governor_position_input = self.DeclareVectorInputPort("governor_position", self.dim)
         self.reference_output = self.DeclareVectorOutputPort(
@@ -152,7 +165,8 @@ class PathPursuitPlanner(LeafSystem):
             return y.copy()
         if radius == np.inf:  # nothing to hit: the whole path is in the ball
             return self.goal.copy()
-        goal = projected_path_goal(self.path, y, radius) if radius > 0.0 else None
+        goal = (_projected_goal(self._starts, self._vectors, self._lengths2, y, radius)
+                if radius > 0.0 else None)
         if goal is None:
             self.warn("domain", f"governor {y} left the planner's domain (clearance {radius:.3g} m); "
                       "steering to the nearest path point")
