@@ -79,11 +79,11 @@ class _Tile:
         self.lower, self.upper = lower, upper  # bounding box of the tile's obstacles (d,)
         self.scene_graph = SceneGraph()
         source = self.scene_graph.RegisterSource("world")
-        self.index = {}  # GeometryId -> obstacle index
+        self.index = {}  # GeometryId value (int) -> obstacle index (ints hash faster than ids)
         for (pose, shape), i in zip(shapes, indices):
             instance = GeometryInstance(pose, shape, f"obstacle{i}")
             instance.set_proximity_properties(ProximityProperties())
-            self.index[self.scene_graph.RegisterAnchoredGeometry(source, instance)] = int(i)
+            self.index[self.scene_graph.RegisterAnchoredGeometry(source, instance).get_value()] = int(i)
         self.context = self.scene_graph.CreateDefaultContext()
         self.query = self.scene_graph.get_query_output_port().Eval(self.context)
 
@@ -217,7 +217,7 @@ class BroadPhase:
             except RuntimeError as error:
                 raise SolverFailure(f"SceneGraph distance query failed: {error}") from error
             index = tile.index
-            found.extend((r.distance, index[r.id_G], r) for r in results)
+            found.extend((r.distance, index[r.id_G.get_value()], r) for r in results)
         if self.culled_only:
             # Their SceneGraph boxes only cull: replace the distances by exact ones.
             boxed = tuple(sorted(i for _, i, _ in found if i in self.culled_only))
