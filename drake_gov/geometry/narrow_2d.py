@@ -7,7 +7,8 @@ point-segment distances is exact; a separating-axis test finds overlaps.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -52,6 +53,8 @@ class EdgeGroup:
     normal: np.ndarray  # (e, 2) outward unit normals
     offset: np.ndarray  # (e,)
     groups: np.ndarray  # (c,) first row of each polygon
+    owner: np.ndarray  # (e,) polygon of each row
+    memo: dict = field(default_factory=dict)  # per-group constants of arc_hull_distances
 
 
 @dataclass
@@ -83,7 +86,8 @@ class EdgeTable:
         groups = np.cumsum(counts) - counts
         rows = np.arange(int(counts.sum())) + np.repeat(self.first[index] - groups, counts)
         return EdgeGroup(self.start[rows], self.vector[rows], self.inverse_length2[rows],
-                         self.normal[rows], self.offset[rows], groups)
+                         self.normal[rows], self.offset[rows], groups,
+                         np.repeat(np.arange(index.size), counts))
 
 
 def polygon_point_distances(point: np.ndarray, group: EdgeGroup) -> np.ndarray:
@@ -153,66 +157,56 @@ def polygon_distances(vertices: np.ndarray, group: EdgeGroup) -> np.ndarray:
     return np.where(separated, np.sqrt(np.minimum(one, two)), 0.0)
 
 
-def _in_arc(angles: np.ndarray, start: float, span: float) -> np.ndarray:
-    """Whether each angle lies on the arc from ``start`` counter-clockwise through ``span`` [rad]."""
-    return np.mod(angles - start, 2.0 * np.pi) <= span + 1e-12
-
-
-def arc_distances(center: np.ndarray, radius: float, start: float, span: float, group: EdgeGroup) -> np.ndarray:
-    """Exact distances (c,) from a circular arc to each polygon of a group (0 where they meet).
-
-    The arc is {center + radius (cos a, sin a) : a in [start, start + span]}.
-    Between an arc and a segment the distance is attained at an end of one of
-    them, at the segment point nearest to the centre (where the connecting
-    line is normal to both), or is 0 where they cross; so the minimum over
-    those candidates is exact. An arc inside a polygon is found by its first end.
-    """
-    ends = center + radius * np.array([[np.cos(start), np.sin(start)],
-                                       [np.cos(start + span), np.sin(start + span)]])
-    best = np.sqrt(point_segment_sq(ends, group.start, group.vector, group.inverse_length2).min(axis=0))
-    for points in (group.start, group.start + group.vector):  # segment ends to the arc
-        rel = points - center
-        gap = np.abs(np.hypot(rel[:, 0], rel[:, 1]) - radius)
-        on_arc = _in_arc(np.arctan2(rel[:, 1], rel[:, 0]), start, span)
-        best = np.where(on_arc, np.minimum(best, gap), best)
-    # The segment point nearest to the centre, and where the line crosses the circle.
-    t = np.einsum("ed,ed->e", center - group.start, group.vector) * group.inverse_length2
-    foot = group.start + t[:, None] * group.vector
-    rel = foot - center
-    height = np.hypot(rel[:, 0], rel[:, 1])
-    inside = (t > 0.0) & (t < 1.0)
-    critical = inside & (height > 0.0) & _in_arc(np.arctan2(rel[:, 1], rel[:, 0]), start, span)
-    best = np.where(critical, np.minimum(best, np.abs(radius - height)), best)
-    half = np.sqrt(np.maximum(radius * radius - height * height, 0.0) * group.inverse_length2)
-    for sign in (-1.0, 1.0):
-        s = t + sign * half
-        point = group.start + s[:, None] * group.vector - center
-        cross = (height <= radius) & (s >= 0.0) & (s <= 1.0) & _in_arc(np.arctan2(point[:, 1], point[:, 0]), start, span)
-        best = np.where(cross, 0.0, best)
-    per_polygon = np.minimum.reduceat(best, group.groups)
-    first_inside = np.maximum.reduceat(group.normal @ ends[0] - group.offset, group.groups) <= 0.0
-    return np.where(first_inside, 0.0, per_polygon)
+def _unit_rows(vectors: np.ndarray) -> np.ndarray:
+    """Rows scaled to unit length; zero rows become (1, 0) (any unit direction gives a valid bound)."""
+    norms = np.sqrt(np.einsum("nd,nd->n", vectors, vectors))
+    units = vectors / np.where(norms > 0.0, norms, 1.0)[:, None]
+    units[norms <= 0.0] = (1.0, 0.0)
+    return units
 
 
 def arc_hull_distances(apex: np.ndarray, center: np.ndarray, radius: float, start: float, span: float,
                        group: EdgeGroup) -> np.ndarray:
-    """Exact distances (c,) from K = conv({apex} U arc) to each polygon of a group.
+    """Exact distances (c,) from K = conv({apex} U arc) to each polygon of a group (0 where they meet).
 
-    ``apex`` lies on the arc's circle, outside the arc. K is the triangle of
-    the apex and the arc's ends, plus the circular segment cut off by their
-    chord; a polygon meets K iff it meets the triangle, meets the arc, or has
-    a vertex in the circular segment. Otherwise the distance is the smaller of
-    the triangle's and the arc's.
+    The arc is {center + radius (cos a, sin a) : a in [start, start + span]}.
+    By duality dist(K, O) = max over unit w of min_K w.x - max_O w.x, and for
+    disjoint sets the maximising w is the direction between a closest pair:
+    an edge normal of O (its closest point on an edge), the normal of one of
+    K's straight sides, the line from a vertex of O through the arc's centre
+    (closest point on the arc), or a vertex of O to a corner of K (apex or an
+    arc end). The maximum over these finitely many directions, each a valid
+    lower bound, is therefore exact, and <= 0 exactly when the sets meet. One
+    vectorised pass for the whole group: K's support is closed form (its
+    corners, or centre - radius w where -w points into the arc).
     """
-    ends = center + radius * np.array([[np.cos(start), np.sin(start)],
-                                       [np.cos(start + span), np.sin(start + span)]])
-    triangle = polygon_distances(np.vstack([apex, ends]), group)
-    arc = arc_distances(center, radius, start, span, group)
-    chord = ends[1] - ends[0]
-    away = np.array([-chord[1], chord[0]])
-    if away @ (apex - ends[0]) > 0.0:
-        away = -away
-    rel = group.start - center
-    in_segment = ((rel * rel).sum(axis=1) <= radius * radius) & ((group.start - ends[0]) @ away >= 0.0)
-    contained = np.maximum.reduceat(in_segment.astype(float), group.groups) > 0.0
-    return np.where(contained, 0.0, np.minimum(triangle, arc))
+    ends = center + radius * np.array([[math.cos(start), math.sin(start)],
+                                       [math.cos(start + span), math.sin(start + span)]])
+    corners = np.vstack([apex, ends])  # (3, 2)
+    vertices = group.start  # every polygon vertex starts one edge
+    count, polygons = vertices.shape[0], group.groups.size
+    sides = (ends - apex)[:, ::-1] * _PERP  # normals of K's straight sides apex-end
+    raw = np.vstack([center - vertices, (corners[:, None, :] - vertices[None, :, :]).reshape(-1, 2),
+                     sides, -sides])
+    units = _unit_rows(raw)
+    # Rows: O's normals; towards and away from the centre; vertex to each corner
+    # (all per vertex, owned by its polygon); K's side normals, for every polygon.
+    directions = np.vstack([group.normal, units[:count], -units[:count], units[count:4 * count],
+                            np.tile(units[4 * count:], (polygons, 1))])
+    if "arc_owner" not in group.memo:
+        owner = np.concatenate([np.tile(group.owner, 6), np.repeat(np.arange(polygons), 4)])
+        group.memo["arc_owner"] = owner[:, None] == np.arange(polygons)[None, :]  # (rows, c)
+        group.memo["arc_foreign"] = owner[:, None] != group.owner[None, :]  # (rows, e)
+    theirs = directions @ vertices.T
+    theirs[group.memo["arc_foreign"]] = -np.inf
+    mine = (directions @ corners.T).min(axis=1)
+    on_arc = _in_arc(np.arctan2(-directions[:, 1], -directions[:, 0]), start, span)
+    mine = np.where(on_arc, np.minimum(mine, directions @ center - radius), mine)
+    gap = mine - theirs.max(axis=1)
+    best = np.where(group.memo["arc_owner"], gap[:, None], -np.inf).max(axis=0)
+    return np.maximum(best, 0.0)
+
+
+def _in_arc(angles: np.ndarray, start: float, span: float) -> np.ndarray:
+    """Whether each angle lies on the arc from ``start`` counter-clockwise through ``span`` [rad]."""
+    return np.mod(angles - start, 2.0 * np.pi) <= span + 1e-12

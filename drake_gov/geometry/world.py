@@ -43,6 +43,8 @@ class WorldLike(Protocol):
         """dist(M, boundary of F) for a Drake convex set M (or a list: their union)."""
 
 
+TWO_PI = 2.0 * math.pi
+
 #: Up to this many candidate polygons are measured in one pass (numpy's per-call
 #: cost dominates at these sizes; benchmarks/bench_safety.py, bench_unicycle.py).
 SMALL_BATCH = 4
@@ -263,31 +265,31 @@ class World:
         """
         if self.dim != 2:
             raise ValueError("arc_hull_clearance is 2-D only")
-        angles = start + np.linspace(0.0, span, 2)
-        ends = center + radius * np.column_stack([np.cos(angles), np.sin(angles)])
-        points = np.vstack([apex, ends])
-        # Support in the axis directions: the apex and the arc's ends, or the
-        # circle's extreme point where the arc passes the axis direction.
-        lowest, highest = points.min(axis=0), points.max(axis=0)
-        for axis, angle, sign in ((0, 0.0, 1.0), (1, 0.5 * np.pi, 1.0), (0, np.pi, -1.0), (1, 1.5 * np.pi, -1.0)):
-            if np.mod(angle - start, 2.0 * np.pi) <= span:
-                if sign > 0:
-                    highest[axis] = max(highest[axis], center[axis] + radius)
-                else:
-                    lowest[axis] = min(lowest[axis], center[axis] - radius)
-        best = max(0.0, self._wall_gap(lowest, highest))
-        anchor = 0.5 * (apex + center + radius * np.array([np.cos(start + 0.5 * span), np.sin(start + 0.5 * span)]))
-        reach = max(float(np.linalg.norm(anchor - apex)), float(np.linalg.norm(anchor - center)) + radius)
-        candidates = self._candidates(anchor, reach, best)
-        offsets = points - anchor
-        rel_center = center - anchor
-
-        def support_min(w):
-            low = (offsets @ w.T).min(axis=0)
-            on_arc = np.mod(np.arctan2(-w[:, 1], -w[:, 0]) - start, 2.0 * np.pi) <= span
-            return np.where(on_arc, np.minimum(low, w @ rel_center - radius), low)
-
-        ids = tuple(sorted(i for _, i in cull(candidates, best, reach, support_min, 2)))
+        # Plain floats: a handful of scalars, where numpy's per-call cost would dominate.
+        cx, cy = float(center[0]), float(center[1])
+        ax, ay = float(apex[0]), float(apex[1])
+        x0, y0 = cx + radius * math.cos(start), cy + radius * math.sin(start)
+        x1, y1 = cx + radius * math.cos(start + span), cy + radius * math.sin(start + span)
+        low_x, high_x = min(ax, x0, x1), max(ax, x0, x1)
+        low_y, high_y = min(ay, y0, y1), max(ay, y0, y1)
+        # The circle's extreme points where the arc passes an axis direction.
+        if math.fmod(math.fmod(-start, TWO_PI) + TWO_PI, TWO_PI) <= span:
+            high_x = max(high_x, cx + radius)
+        if math.fmod(math.fmod(0.5 * math.pi - start, TWO_PI) + TWO_PI, TWO_PI) <= span:
+            high_y = max(high_y, cy + radius)
+        if math.fmod(math.fmod(math.pi - start, TWO_PI) + TWO_PI, TWO_PI) <= span:
+            low_x = min(low_x, cx - radius)
+        if math.fmod(math.fmod(1.5 * math.pi - start, TWO_PI) + TWO_PI, TWO_PI) <= span:
+            low_y = min(low_y, cy - radius)
+        best = max(0.0, self._wall_gap(np.array([low_x, low_y]), np.array([high_x, high_y])))
+        # Anchor: the midpoint of the apex and the arc's middle (both in K).
+        middle = start + 0.5 * span
+        px = 0.5 * (ax + cx + radius * math.cos(middle))
+        py = 0.5 * (ay + cy + radius * math.sin(middle))
+        reach = max(math.hypot(px - ax, py - ay), math.hypot(px - cx, py - cy) + radius)
+        candidates = self._candidates(np.array([px, py]), reach, best)
+        # One dual pass costs about what one polygon does: cull only by anchor distance.
+        ids = tuple(sorted(i for d, i, _ in candidates if d - reach < best))
         if ids and best > 0.0:
             group = self.caches.edge_group(self._features, ids)
             best = min(best, float(arc_hull_distances(apex, center, radius, start, span, group).min()))

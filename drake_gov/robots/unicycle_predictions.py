@@ -35,6 +35,8 @@ containment for k_omega from k_v to 4 k_v).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydrake.geometry.optimization import HPolyhedron, Hyperellipsoid, Intersection, Point, VPolytope
 
@@ -48,6 +50,9 @@ UNICYCLE_PREDICTIONS = FORWARD_PREDICTIONS + HEADWAY_PREDICTIONS
 def controller_of(prediction: str) -> str:
     """The controller a unicycle prediction name belongs to: "headway" or "forward"."""
     return "headway" if prediction in HEADWAY_PREDICTIONS else "forward"
+
+
+TWO_PI = 2.0 * math.pi
 
 
 def _unit(angle: float) -> np.ndarray:
@@ -156,14 +161,16 @@ class BoundedCone(_ShapeOrFallback):
         x, theta, g, d, phi = self._geometry(state, y)
         if _faces_away(d, phi):
             return None
-        chord = 2.0 * d * np.cos(phi)
-        ends = [x + chord * _unit(theta), x + chord * _unit(theta + 2.0 * phi)]
-        a1, a2 = (float(np.arctan2(*(p - g)[::-1])) for p in ends)
-        ax = float(np.arctan2(*(x - g)[::-1]))
-        span = np.mod(a2 - a1, 2.0 * np.pi)
-        if np.mod(ax - a1, 2.0 * np.pi) <= span:  # that way round passes x: take the other arc
-            a1, span = a2, 2.0 * np.pi - span
-        return x, g, d, a1, float(span)
+        # Plain floats (a few scalars: numpy's per-call cost would dominate).
+        chord = 2.0 * d * math.cos(phi)
+        (px, py), (gx, gy) = x.tolist(), g.tolist()
+        a1 = math.atan2(py + chord * math.sin(theta) - gy, px + chord * math.cos(theta) - gx)
+        a2 = math.atan2(py + chord * math.sin(theta + 2.0 * phi) - gy, px + chord * math.cos(theta + 2.0 * phi) - gx)
+        ax = math.atan2(py - gy, px - gx)
+        span = (a2 - a1) % TWO_PI
+        if (ax - a1) % TWO_PI <= span:  # that way round passes x: take the other arc
+            a1, span = a2, TWO_PI - span
+        return x, g, d, a1, span
 
     shape = arc
 
