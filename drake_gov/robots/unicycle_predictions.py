@@ -206,10 +206,13 @@ class IceCream(_ShapeOrFallback):
         x, theta, g, d, phi = self._geometry(state, y)
         if _faces_away(d, phi):
             return None
-        r = d * abs(np.sin(phi))
-        ax = float(np.arctan2(*(x - g)[::-1]))
-        gamma = float(np.arccos(np.clip(r / d, -1.0, 1.0)))
-        return np.array([x, g + r * _unit(ax + gamma), g + r * _unit(ax - gamma)]), g, r
+        # Plain floats (a few scalars: numpy's per-call cost would dominate).
+        r = d * abs(math.sin(phi))
+        (px, py), (gx, gy) = x.tolist(), g.tolist()
+        ax = math.atan2(py - gy, px - gx)
+        gamma = math.acos(min(1.0, max(-1.0, r / d)))
+        return np.array([[px, py], [gx + r * math.cos(ax + gamma), gy + r * math.sin(ax + gamma)],
+                         [gx + r * math.cos(ax - gamma), gy + r * math.sin(ax - gamma)]]), g, r
 
     def shape(self, state, y):
         return self.pieces(state, y)
