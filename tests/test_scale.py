@@ -86,3 +86,27 @@ def test_building_grows_linearly_with_the_obstacles():
     small = _best_build_time(random_boxes(2000, rng, 3.0 * 2000 ** (1 / 3)))
     large = _best_build_time(random_boxes(4000, rng, 3.0 * 4000 ** (1 / 3)))
     assert large <= 2.5 * small, (small, large)
+
+
+def test_reused_set_query_lists_give_the_fresh_answers(monkeypatch):
+    """Slowly moving simplexes in the corridor (many wall pieces per query): answers from
+    the reused candidate list equal a fresh SceneGraph query's, bit for bit, and reuse happens."""
+    from drake_gov import scenarios
+
+    hits = []
+    reuse = scene.BroadPhase._reuse
+    monkeypatch.setattr(scene.BroadPhase, "_reuse",
+                        lambda self, *a: hits.append(reuse(self, *a)) or hits[-1])
+    reusing, fresh = scenarios.corridor().world, scenarios.corridor().world
+    simplex = VandermondeSimplex([-1.0, -2.0, -3.0], 2)
+    rng = np.random.default_rng(5)
+    state = np.r_[5.0, 0.3, 0.6, 0.4, 0.0, 0.0]
+    for step in range(300):
+        angle = 0.1 + 0.01 * step
+        y = 5.0 * np.array([np.cos(angle), np.sin(angle)])
+        state[:2] = y + rng.uniform(-0.05, 0.05, 2)
+        state[2:] = np.clip(state[2:] + rng.uniform(-0.05, 0.05, 4), -1.0, 1.0)
+        vertices = simplex.vertices(state, y)
+        fresh.caches.clear()
+        assert reusing.polytope_clearance(vertices) == fresh.polytope_clearance(vertices)
+    assert sum(hit is not None for hit in hits) > 100

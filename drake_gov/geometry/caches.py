@@ -10,6 +10,10 @@ Measured with benchmarks/bench_safety.py (sigma per state, 2 cores):
 - ``edge_groups``: the stacked edges of a candidate set of 2-D polygons. A
   moving robot keeps meeting the same few obstacles; re-stacking their edges
   cost more than the vectorised distance itself.
+- ``last_set_query``: (point, radius, obstacle ids) of the last 2-D set query
+  with many results: the next one, a few centimetres away, is answered from
+  that list with one vectorised exact pass instead of SceneGraph's results one
+  by one (scene.BroadPhase._reuse; corridor runs about 10% faster).
 - ``distance_programs``: one Drake ``MathematicalProgram`` per (3-D obstacle,
   vertex count), built once and re-solved with new coefficients; building one
   costs several times a solve.
@@ -42,6 +46,7 @@ class QueryCaches:
                                                        True: INITIAL_RADIUS_HINT})
     edge_groups: dict = field(default_factory=dict)
     distance_programs: dict = field(default_factory=dict)
+    last_set_query: tuple | None = None
 
     def edge_group(self, table, ids: tuple):
         """``table.group(ids)``, memoised."""
@@ -62,3 +67,4 @@ class QueryCaches:
         self.radius_hint.update({False: INITIAL_RADIUS_HINT, True: INITIAL_RADIUS_HINT})
         self.edge_groups.clear()
         self.distance_programs.clear()
+        self.last_set_query = None

@@ -20,6 +20,8 @@ queries for every obstacle.)
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydrake.geometry import Box, Convex, GeometryInstance, ProximityProperties, SceneGraph
 from pydrake.math import RigidTransform, RotationMatrix
@@ -35,6 +37,9 @@ MIN_MESH_ANGLE = np.deg2rad(5.0)
 #: build cost stays small (500 boxes: about 0.2 s), large enough that worlds
 #: of a few hundred obstacles are one tile and a query rarely visits more than two.
 TILE_SIZE = 500
+#: Set queries with at least this many results are remembered for reuse (see
+#: BroadPhase._reuse); below it a fresh SceneGraph query is as cheap.
+REUSE_FROM = 8
 #: Above this many tiles the tile test is vectorised (numpy's ~7 us per call
 #: against ~0.25 us per tile in plain Python).
 PYTHON_TILE_TEST = 24
@@ -110,13 +115,16 @@ class BroadPhase:
             culled (slivers, see :meth:`shape`).
         caches: the World's QueryCaches (the radius hint lives there).
         tile_size: obstacles per SceneGraph (default TILE_SIZE).
+        exact_many: f(point, ids) -> (len(ids),) exact signed distances, vectorised;
+            given where that is cheap (2-D), set queries reuse their last list.
     """
 
     def __init__(self, obstacles: list[Obstacle], exact_point_distances, caches: QueryCaches,
-                 tile_size: int | None = None):
+                 tile_size: int | None = None, exact_many=None):
         self.dim = obstacles[0].dim
         self.caches = caches
         self._exact = exact_point_distances
+        self._exact_many = exact_many
         self.culled_only = set()  # obstacle indices whose SceneGraph distance is only a lower bound
         lows = np.array([o.vertices.min(axis=0) for o in obstacles])
         highs = np.array([o.vertices.max(axis=0) for o in obstacles])
@@ -260,6 +268,10 @@ class BroadPhase:
         hint = self.caches.radius_hint
         key = reach > 0.0
         cap = upper + reach
+        if key and self._exact_many is not None:
+            reused = self._reuse(point, reach, upper)
+            if reused is not None:
+                return reused
         threshold = min(hint[key], cap)
         far = float(np.linalg.norm(point - self.centre)) + self.radius
         while True:
@@ -269,6 +281,8 @@ class BroadPhase:
                 need = min(upper, max(nearest, 0.0)) + reach
                 if threshold >= need:
                     hint[key] = RADIUS_HINT_MARGIN * need + 1e-3
+                    if key and len(found) >= REUSE_FROM:
+                        self.caches.last_set_query = (point.copy(), threshold, tuple(sorted(i for _, i, _ in found)))
                     found = [item for item in found if item[0] <= need]
                     found.sort(key=_distance_then_index)
                     return found
@@ -277,6 +291,31 @@ class BroadPhase:
                 if threshold >= cap or threshold > far:
                     return []
                 threshold = min(4.0 * threshold, cap, far + 1.0)
+
+    def _reuse(self, point: np.ndarray, reach: float, upper: float):
+        """candidates() from the last set query's list, if it must hold them, else None.
+
+        The last query listed every obstacle within ``threshold`` of its point
+        p0. With exact distances d_i from the new point (one vectorised pass),
+        the answer needs every obstacle within need = min(upper, min d_i) + reach;
+        all of them are in the list when |p - p0| + need <= threshold. A
+        governed robot moves centimetres per step, so in a thin-walled world
+        most queries are answered without SceneGraph's twenty-odd results.
+        """
+        if self.caches.last_set_query is None:
+            return None
+        origin, threshold, ids = self.caches.last_set_query
+        moved = math.hypot(*(point - origin).tolist())
+        if moved >= threshold:
+            return None
+        distances = self._exact_many(point, ids)
+        nearest = float(distances.min())
+        need = min(upper, max(nearest, 0.0)) + reach
+        if moved + need > threshold:
+            return None
+        found = [(d, i, None) for d, i in zip(distances.tolist(), ids) if d <= need]
+        found.sort(key=_distance_then_index)
+        return found
 
 
 def _distance_then_index(item: tuple) -> tuple:

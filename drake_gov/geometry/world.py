@@ -143,7 +143,9 @@ class World:
         self.caches = QueryCaches()
         #: 2-D: every polygon edge, stacked (narrow_2d); 3-D obstacles are used as they are.
         self._features = EdgeTable.build(parsed) if parsed and self.dim == 2 else None
-        self._broad = BroadPhase(parsed, self._exact_point_distances, self.caches) if parsed else None
+        self._broad = (BroadPhase(parsed, self._exact_point_distances, self.caches,
+                                  exact_many=self._many_point_distances if self.dim == 2 else None)
+                       if parsed else None)
 
     # ------------------------------------------------------------ properties
     @property
@@ -176,6 +178,10 @@ class World:
         if self.dim == 2:
             return polygon_point_distances(point, self.caches.edge_group(self._features, ids)).tolist()
         return [self._polytope_point_distance(point, i) for i in ids]
+
+    def _many_point_distances(self, point: np.ndarray, ids: tuple) -> np.ndarray:
+        """Exact signed distances (len(ids),) of 2-D obstacles ``ids`` (sorted) to a point."""
+        return polygon_point_distances(point, self.caches.edge_group(self._features, ids))
 
     def _candidates(self, point: np.ndarray, reach: float, upper: float):
         if self._broad is None:
