@@ -29,10 +29,6 @@ def point_segment_sq(points, starts, vectors, inverse_lengths2) -> np.ndarray:
     return np.einsum("psd,psd->ps", gaps, gaps)
 
 
-#: From this many polygon edges on, M's pairs are reduced to its hull edges
-#: first (the test costs about 10 us; each pair dropped saves about 0.1 us per edge).
-HULL_EDGES_FROM = 24
-
 _PAIRS: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
 
@@ -112,9 +108,10 @@ def facet_lower_bounds(vertices: np.ndarray, group: EdgeGroup) -> np.ndarray:
 def polygon_distances(vertices: np.ndarray, group: EdgeGroup) -> np.ndarray:
     """Exact distances between conv(vertices) and each polygon of a group, in 2-D.
 
-    M's hull edges are the vertex pairs with every vertex on one side (no
-    hull algorithm per call). All polygons of the group are done in one
-    vectorised pass.
+    Every pair of ``vertices`` is used as a segment (a superset of the hull
+    edges, all inside the set), which avoids a hull per call (at these sizes
+    a hull test costs more than the pairs it drops). All polygons of the
+    group are done in one vectorised pass.
 
     Args:
         vertices: (p, 2) points spanning M.
@@ -135,16 +132,8 @@ def polygon_distances(vertices: np.ndarray, group: EdgeGroup) -> np.ndarray:
     first, second = vertex_pairs(count)
     seg_start = vertices[first]
     seg_vector = vertices[second] - seg_start
-    if count > 3 and group.start.shape[0] > HULL_EDGES_FROM:
-        # Only M's hull edges matter: pairs with every vertex on one side (up
-        # to rounding: keeping a non-hull pair is harmless, its segment is in M).
-        rel = vertices[None, :, :] - seg_start[:, None, :]
-        side = rel[:, :, 0] * seg_vector[:, None, 1] - rel[:, :, 1] * seg_vector[:, None, 0]
-        tolerance = 1e-12 * (1.0 + float(np.abs(rel).max())) ** 2
-        hull = (side.min(axis=1) >= -tolerance) | (side.max(axis=1) <= tolerance)
-        seg_start, seg_vector = seg_start[hull], seg_vector[hull]
     if not separated.all():
-        # Axes of M: normals of its hull edges.
+        # Axes of M: normals of every vertex pair (its hull edges among them).
         axes = seg_vector[:, ::-1] * _PERP
         mine = vertices @ axes.T
         theirs = group.start @ axes.T
