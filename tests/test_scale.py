@@ -1,5 +1,6 @@
 """Large worlds: SceneGraph tiles give the same answers as one SceneGraph, and building grows linearly."""
 
+import gc
 import time
 
 import numpy as np
@@ -70,21 +71,27 @@ def test_a_sliver_in_a_tiled_world_is_still_measured_exactly(monkeypatch):
         assert abs(world.clearance(p) - min(alone.clearance(p), others.clearance(p))) < 1e-12
 
 
-def _best_build_time(obstacles, repeats=2):
-    best = np.inf
-    for _ in range(repeats):
+def _build_time(obstacles):
+    gc.collect()
+    gc.disable()  # a collection of the suite's garbage mid-build is not the build's cost
+    try:
         start = time.perf_counter()
         World(obstacles, 0.2)
-        best = min(best, time.perf_counter() - start)
-    return best
+        return time.perf_counter() - start
+    finally:
+        gc.enable()
 
 
 def test_building_grows_linearly_with_the_obstacles():
     """4,000 boxes build in at most about 2.5x the time of 2,000 (one SceneGraph was
-    quadratic: 6x). Best of two builds each, against scheduling noise."""
+    quadratic: 6x). Best of three builds each, interleaved, against scheduling noise."""
     rng = np.random.default_rng(3)
-    small = _best_build_time(random_boxes(2000, rng, 3.0 * 2000 ** (1 / 3)))
-    large = _best_build_time(random_boxes(4000, rng, 3.0 * 4000 ** (1 / 3)))
+    small_world = random_boxes(2000, rng, 3.0 * 2000 ** (1 / 3))
+    large_world = random_boxes(4000, rng, 3.0 * 4000 ** (1 / 3))
+    small, large = np.inf, np.inf
+    for _ in range(3):
+        small = min(small, _build_time(small_world))
+        large = min(large, _build_time(large_world))
     assert large <= 2.5 * small, (small, large)
 
 
