@@ -29,6 +29,15 @@ CACHE_SIZE = 64
 #: 0.5 MB per simulate() (Python LeafSystems are never freed), so a worker that
 #: ran thousands of them holds gigabytes. Dask moves their tasks first.
 WORKER_LIFETIME = "20 minutes"
+#: Dask settings for the local workers: a Python task holds the GIL, and every
+#: wake-up of the worker's event loop (the 20 ms tick, the 0.5 s system monitor,
+#: the 100 ms memory monitor, the 10 ms statistical profiler) takes it from the
+#: run. Relaxed, 200 runs on 2 workers went from 1.73-1.79x to 1.80-1.82x of a
+#: serial loop (multiprocessing.Pool without Dask: 1.97x; benchmarks/bench_campaign.py).
+QUIET_WORKERS = {"distributed.admin.tick.interval": "1s",
+                 "distributed.admin.system-monitor.interval": "10s",
+                 "distributed.worker.memory.monitor-interval": "1s",
+                 "distributed.worker.profile.enabled": False}
 #: Seconds to wait for a scheduler that was given by address.
 CONNECT_TIMEOUT = 10
 
@@ -180,14 +189,18 @@ def connect(scheduler: str):
 
 def local_client(workers: int | None = None):
     """A LocalCluster of worker processes, one thread each (Python systems hold the GIL)."""
+    import dask
     from distributed import Client, LocalCluster
 
     count = workers or os.cpu_count() or 1
     # No dashboard, and its HTTP server on a free port: no collision with another cluster.
-    cluster = LocalCluster(n_workers=count, threads_per_worker=1, processes=True, dashboard_address=":0",
-                           scheduler_kwargs={"dashboard": False},
-                           lifetime=WORKER_LIFETIME, lifetime_stagger="2 minutes", lifetime_restart=True,
-                           host="127.0.0.1")
+    # QUIET_WORKERS: fewer wake-ups of each worker's event loop, which competes
+    # with the run for the GIL (the workers inherit this configuration).
+    with dask.config.set(QUIET_WORKERS):
+        cluster = LocalCluster(n_workers=count, threads_per_worker=1, processes=True, dashboard_address=":0",
+                               scheduler_kwargs={"dashboard": False},
+                               lifetime=WORKER_LIFETIME, lifetime_stagger="2 minutes", lifetime_restart=True,
+                               host="127.0.0.1")
     return Client(cluster), cluster
 
 
