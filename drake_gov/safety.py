@@ -84,7 +84,7 @@ class SafetyAssessment(LeafSystem):
     def sigma(self, state: np.ndarray, y: np.ndarray) -> float:
         """sigma for float arrays state (state_size,) and y (d,), unchecked: the
         simulation's own path (non-finite entries give 0 and a warning)."""
-        if not (np.all(np.isfinite(state)) and np.all(np.isfinite(y))):
+        if not (np.isfinite(state).all() and np.isfinite(y).all()):
             self.warn("nonfinite", "non-finite state or governor position; safety level set to 0 "
                       "(the governor stops)")
             return 0.0

@@ -273,7 +273,7 @@ class BroadPhase:
             if reused is not None:
                 return reused
         threshold = min(hint[key], cap)
-        far = float(np.linalg.norm(point - self.centre)) + self.radius
+        far = None  # the farthest any obstacle can be: only needed when none is found
         while True:
             found = self.near(point, threshold)
             if found:
@@ -288,6 +288,8 @@ class BroadPhase:
                     return found
                 threshold = need
             else:
+                if far is None:
+                    far = math.hypot(*(point - self.centre).tolist()) + self.radius
                 if threshold >= cap or threshold > far:
                     return []
                 threshold = min(4.0 * threshold, cap, far + 1.0)

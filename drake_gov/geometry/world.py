@@ -129,6 +129,7 @@ class World:
                 raise ValueError(f"workspace has dimension {lower.size} but dim is {dim}")
             dim = lower.size
             self.workspace = (lower, upper)
+            self._workspace_lists = (lower.tolist(), upper.tolist())
         parsed = []
         for index, raw in enumerate(obstacles):
             parsed.append(parse_obstacle(raw, index, dim))
@@ -192,8 +193,10 @@ class World:
         """Signed distance from a box [lowest, highest] to the workspace's outside."""
         if self.workspace is None:
             return math.inf
-        lower, upper = self.workspace
-        return float(min((lowest - lower).min(), (upper - highest).min()))
+        # Plain floats: two or three coordinates, where numpy's per-call cost dominates.
+        lower, upper = self._workspace_lists
+        return min(min(a - b for a, b in zip(lowest.tolist(), lower)),
+                   min(b - a for a, b in zip(highest.tolist(), upper)))
 
     def clearance(self, p) -> float:
         """Signed distance [m] of point p (d,) to the boundary of free space (positive in F).
