@@ -1,9 +1,10 @@
 """Geometry: convex obstacles, the World and its exact clearances.
 
 - ``obstacles``: parsing and the Obstacle type.
-- ``scene``: SceneGraph registration, slivers, the broad phase.
-- ``narrow_2d``: exact vectorised 2-D distances.
-- ``narrow_qp``: certified convex-program distances (3-D, ellipsoids).
+- ``scene``: the broad phase: SceneGraph tiles, slivers, candidate lists.
+- ``narrow_2d``: exact vectorised 2-D distances (polygons, arc hulls).
+- ``narrow_3d``: exact 3-D polytope distances (NNLS), certified.
+- ``narrow_qp``: certified convex-program distances (ellipsoids, the 3-D fallback).
 - ``caches``: the query caches, in one place.
 - ``world``: the World facade and the WorldLike protocol.
 """

@@ -34,9 +34,10 @@ from drake_gov.geometry.obstacles import Obstacle, box_pose, min_interior_angle
 #: SceneGraph (its mesh distance refuses very sharp edges); see BroadPhase.shape.
 MIN_MESH_ANGLE = np.deg2rad(5.0)
 #: Obstacles per SceneGraph tile: small enough that SceneGraph's superlinear
-#: build cost stays small (500 boxes: about 0.2 s), large enough that worlds
-#: of a few hundred obstacles are one tile and a query rarely visits more than two.
-TILE_SIZE = 500
+#: build cost stays small (10,000 polygons build in about 5 s; with 500 per
+#: tile 6 s), large enough that a query rarely visits more than two tiles
+#: (sigma on 1,000 obstacles within noise of 500 per tile; bench_build.py, bench_safety.py).
+TILE_SIZE = 256
 #: Set queries with at least this many results are remembered for reuse (see
 #: BroadPhase._reuse); below it a fresh SceneGraph query is as cheap.
 REUSE_FROM = 8

@@ -1,10 +1,12 @@
 """The World facade: workspace, convex obstacles and robot radius, exact clearances.
 
 Free space F = {x : B(x, rho) inside the workspace and disjoint from every
-obstacle}. SceneGraph (``scene.BroadPhase``) finds the few obstacles that can
-matter; set-to-obstacle distances are closed forms where they exist (balls,
-``narrow_2d`` for 2-D polygons) and certified convex programs (``narrow_qp``)
-where they do not. The caches are in ``caches.QueryCaches``.
+obstacle}. SceneGraph tiles (``scene.BroadPhase``) find the few obstacles
+that can matter; set-to-obstacle distances are closed forms where they exist
+(balls, ``narrow_2d`` for 2-D polygons and arc hulls), one NNLS least-distance
+problem for 3-D polytopes (``narrow_3d``), and certified convex programs
+(``narrow_qp``) for general ellipsoids and as the 3-D fallback. The caches are
+in ``caches.QueryCaches``.
 """
 
 from __future__ import annotations
@@ -241,7 +243,7 @@ class World:
         best = max(0.0, min(self._wall_gap(vertices.min(axis=0), vertices.max(axis=0)),
                             upper + self.robot_radius))
         offsets = vertices - anchor
-        reach = float(np.sqrt((offsets * offsets).sum(axis=1).max()))
+        reach = math.sqrt(float(np.einsum("pd,pd->p", offsets, offsets).max()))
         candidates = self._candidates(anchor, reach, best)
         if not candidates:
             return best - self.robot_radius
