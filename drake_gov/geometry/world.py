@@ -18,11 +18,10 @@ import numpy as np
 from pydrake.geometry.optimization import HPolyhedron, Hyperellipsoid, Point, VPolytope
 
 from drake_gov._validation import as_finite_vector, check_positive_float
-from drake_gov.geometry import narrow_qp
+from drake_gov.geometry import narrow_3d, narrow_qp
 from drake_gov.geometry.caches import QueryCaches
 from drake_gov.geometry.narrow_2d import (EdgeTable, arc_hull_distances, facet_lower_bounds,
                                           polygon_distances, polygon_point_distances)
-from drake_gov.geometry import narrow_3d
 from drake_gov.geometry.obstacles import parse_obstacle
 from drake_gov.geometry.scene import BroadPhase
 
@@ -47,8 +46,9 @@ class WorldLike(Protocol):
 
 TWO_PI = 2.0 * math.pi
 
-#: Up to this many candidate polygons are measured in one pass (numpy's per-call
-#: cost dominates at these sizes; benchmarks/bench_safety.py, bench_unicycle.py).
+#: Above this many candidate polygons their separating-axis bounds cull first;
+#: up to it the exact pass costs about what the bounds would (numpy's per-call
+#: cost dominates at these sizes; benchmarks/bench_safety.py).
 SMALL_BATCH = 4
 
 
@@ -63,7 +63,7 @@ def nearest_first(bounds, best: float, distance) -> float:
 
 
 def cull(candidates, best: float, reach: float, support_min, dim: int) -> list[tuple[float, int]]:
-    """(lower bound, index), in the candidates' order, of those whose bound on dist(M, obstacle) is below ``best``.
+    """(lower bound on dist(M, obstacle), index) of the candidates whose bound is below ``best``.
 
     A candidate whose nearest point to the anchor a (a point of M) is at
     distance d in direction w (unit, from the obstacle to a) lies in the
@@ -262,7 +262,7 @@ class World:
         # 3-D: each candidate costs a least-distance solve, so cull by the
         # half-space bound and take the nearest first.
         near = cull(candidates, best, reach, lambda w: (offsets @ w.T).min(axis=0), self.dim)
-        best = nearest_first(near, best, lambda i: float(self._polytope_distances(vertices, (i,))[0]))
+        best = nearest_first(near, best, lambda i: self._polytope_distance(vertices, i))
         return best - self.robot_radius
 
     def arc_hull_clearance(self, apex: np.ndarray, center: np.ndarray, radius: float, start: float,
@@ -283,14 +283,15 @@ class World:
         x1, y1 = cx + radius * math.cos(start + span), cy + radius * math.sin(start + span)
         low_x, high_x = min(ax, x0, x1), max(ax, x0, x1)
         low_y, high_y = min(ay, y0, y1), max(ay, y0, y1)
-        # The circle's extreme points where the arc passes an axis direction.
-        if math.fmod(math.fmod(-start, TWO_PI) + TWO_PI, TWO_PI) <= span:
+        # The circle's extreme points where the arc passes an axis direction
+        # (float % takes the divisor's sign, as np.mod does).
+        if (0.0 - start) % TWO_PI <= span:
             high_x = max(high_x, cx + radius)
-        if math.fmod(math.fmod(0.5 * math.pi - start, TWO_PI) + TWO_PI, TWO_PI) <= span:
+        if (0.5 * math.pi - start) % TWO_PI <= span:
             high_y = max(high_y, cy + radius)
-        if math.fmod(math.fmod(math.pi - start, TWO_PI) + TWO_PI, TWO_PI) <= span:
+        if (math.pi - start) % TWO_PI <= span:
             low_x = min(low_x, cx - radius)
-        if math.fmod(math.fmod(1.5 * math.pi - start, TWO_PI) + TWO_PI, TWO_PI) <= span:
+        if (1.5 * math.pi - start) % TWO_PI <= span:
             low_y = min(low_y, cy - radius)
         best = max(0.0, self._wall_gap(np.array([low_x, low_y]), np.array([high_x, high_y])))
         # Anchor: the midpoint of the apex and the arc's middle (both in K).
@@ -359,21 +360,19 @@ class World:
             f"convex_set must be a Drake Point, Hyperellipsoid, VPolytope or HPolyhedron, got {type(convex_set).__name__}")
 
     # -------------------------------------------------------- narrow phase
-    def _polytope_distances(self, vertices: np.ndarray, ids: tuple) -> np.ndarray:
-        """Exact distances (len(ids),) from conv(vertices) to obstacles ``ids`` (sorted)."""
-        if self.dim == 2:
-            return polygon_distances(vertices, self.caches.edge_group(self._features, ids))
-        values = np.array([narrow_3d.polytope_distance(vertices, self._obstacles[i].vertices) for i in ids])
-        for k in np.flatnonzero(np.isnan(values)):
-            values[k] = self._qp_polytope_distance(vertices, ids[k])  # the certificate disagreed
-        return values
+    def _polytope_distance(self, vertices: np.ndarray, index: int) -> float:
+        """Exact dist(conv(vertices), obstacle ``index``) in 3-D: NNLS, else the QP."""
+        value = narrow_3d.polytope_distance(vertices, self._obstacles[index].vertices)
+        if math.isnan(value):  # the certificate did not confirm NNLS
+            value = self._qp_polytope_distance(vertices, index)
+        return value
 
     def _polytope_point_distance(self, point: np.ndarray, index: int) -> float:
         """Signed distance from a point to obstacle ``index`` without SceneGraph (3-D)."""
         inside = self._obstacles[index].signed_distance_lower(point)
         if inside <= 0.0:
             return inside  # minus the depth: the nearest facet plane
-        return float(self._polytope_distances(point[None, :], (index,))[0])
+        return self._polytope_distance(point[None, :], index)
 
     def _qp_polytope_distance(self, vertices: np.ndarray, index: int) -> float:
         """dist(conv(vertices), obstacle ``index``), certified (prebuilt QP)."""
