@@ -49,7 +49,7 @@ TWO_PI = 2.0 * math.pi
 #: Above this many candidate polygons their separating-axis bounds cull first;
 #: up to it the exact pass costs about what the bounds would (numpy's per-call
 #: cost dominates at these sizes; benchmarks/bench_safety.py).
-SMALL_BATCH = 4
+FACET_CULL_ABOVE = 4
 
 
 def nearest_first(bounds, best: float, distance) -> float:
@@ -250,7 +250,7 @@ class World:
         best = min(best, max(0.0, candidates[0][0]))
         if self.dim == 2:
             ids = tuple(sorted(i for d, i, _ in candidates if d - reach < best))
-            if len(ids) > SMALL_BATCH:
+            if len(ids) > FACET_CULL_ABOVE:
                 # Many (thin walls): the separating-axis bound of each polygon's
                 # edges, in one cheap pass, culls most before the exact pass.
                 lows = facet_lower_bounds(vertices, self.caches.edge_group(self._features, ids))
