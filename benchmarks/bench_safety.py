@@ -92,8 +92,8 @@ def main() -> None:
                         help="measure only the rows whose label contains one of these texts")
     args = parser.parse_args()
     rng = np.random.default_rng(0)
-    # Worlds are built one at a time, just before their row: a 10,000-obstacle
-    # world takes minutes to build, and each row is printed as soon as it is measured.
+    # Worlds are built one at a time, just before their row (a 10,000-obstacle
+    # world takes seconds to build), and each row is printed as soon as it is measured.
     worlds = [("cluttered (7 polygons + walls)", lambda: scenarios.cluttered().world,
                lambda: box_sampler(rng, [0, 0], [10, 10])),
               ("corridor (194 wall pieces)", lambda: scenarios.corridor().world,
