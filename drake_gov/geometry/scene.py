@@ -111,21 +111,22 @@ class BroadPhase:
 
     Args:
         obstacles: the parsed obstacles (all of one dimension d, non-empty).
-        exact_point_distances: f(point, ids) -> signed distances of obstacles
-            ``ids`` to ``point``, used for obstacles registered only to be
-            culled (slivers, see :meth:`shape`).
+        exact_point_distances: f(point, ids) -> (len(ids),) exact signed
+            distances of obstacles ``ids`` (sorted) to ``point``, used for
+            obstacles registered only to be culled (slivers, see :meth:`shape`)
+            and for reused lists.
         caches: the World's QueryCaches (the radius hint lives there).
         tile_size: obstacles per SceneGraph (default TILE_SIZE).
-        exact_many: f(point, ids) -> (len(ids),) exact signed distances, vectorised;
-            given where that is cheap (2-D), set queries reuse their last list.
+        reuse_lists: set queries reuse their last list (see :meth:`_reuse`);
+            worth it where exact_point_distances is one vectorised pass (2-D).
     """
 
     def __init__(self, obstacles: list[Obstacle], exact_point_distances, caches: QueryCaches,
-                 tile_size: int | None = None, exact_many=None):
+                 tile_size: int | None = None, reuse_lists: bool = False):
         self.dim = obstacles[0].dim
         self.caches = caches
         self._exact = exact_point_distances
-        self._exact_many = exact_many
+        self._reuse_lists = reuse_lists
         self.culled_only = set()  # obstacle indices whose SceneGraph distance is only a lower bound
         lows = np.array([o.vertices.min(axis=0) for o in obstacles])
         highs = np.array([o.vertices.max(axis=0) for o in obstacles])
@@ -232,7 +233,7 @@ class BroadPhase:
             boxed = tuple(sorted(i for _, i, _ in found if i in self.culled_only))
             if boxed:
                 found = [item for item in found if item[1] not in self.culled_only]
-                found.extend((d, i, None) for d, i in zip(self._exact(point, boxed), boxed))
+                found.extend((d, i, None) for d, i in zip(self._exact(point, boxed).tolist(), boxed))
         return found
 
     def _tiles_within(self, point: np.ndarray, threshold: float) -> list[_Tile]:
@@ -269,7 +270,7 @@ class BroadPhase:
         hint = self.caches.radius_hint
         key = reach > 0.0
         cap = upper + reach
-        if key and self._exact_many is not None:
+        if key and self._reuse_lists:
             reused = self._reuse(point, reach, upper)
             if reused is not None:
                 return reused
@@ -311,7 +312,7 @@ class BroadPhase:
         moved = math.hypot(*(point - origin).tolist())
         if moved >= threshold:
             return None
-        distances = self._exact_many(point, ids)
+        distances = self._exact(point, ids)
         nearest = float(distances.min())
         need = min(upper, max(nearest, 0.0)) + reach
         if moved + need > threshold:

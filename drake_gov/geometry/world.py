@@ -147,8 +147,7 @@ class World:
         #: 2-D: every polygon edge, stacked (narrow_2d); 3-D obstacles are used as they are.
         self._features = EdgeTable.build(parsed) if parsed and self.dim == 2 else None
         self._broad = (BroadPhase(parsed, self._exact_point_distances, self.caches,
-                                  exact_many=self._many_point_distances if self.dim == 2 else None)
-                       if parsed else None)
+                                  reuse_lists=self.dim == 2) if parsed else None)
 
     # ------------------------------------------------------------ properties
     @property
@@ -176,15 +175,11 @@ class World:
                 f"robot_radius={self.robot_radius}, workspace={self.workspace})")
 
     # --------------------------------------------------------------- queries
-    def _exact_point_distances(self, point: np.ndarray, ids: tuple) -> list[float]:
-        """Signed distances of obstacles ``ids`` to a point, without SceneGraph."""
+    def _exact_point_distances(self, point: np.ndarray, ids: tuple) -> np.ndarray:
+        """Exact signed distances (len(ids),) of obstacles ``ids`` (sorted) to a point, without SceneGraph."""
         if self.dim == 2:
-            return polygon_point_distances(point, self.caches.edge_group(self._features, ids)).tolist()
-        return [self._polytope_point_distance(point, i) for i in ids]
-
-    def _many_point_distances(self, point: np.ndarray, ids: tuple) -> np.ndarray:
-        """Exact signed distances (len(ids),) of 2-D obstacles ``ids`` (sorted) to a point."""
-        return polygon_point_distances(point, self.caches.edge_group(self._features, ids))
+            return polygon_point_distances(point, self.caches.edge_group(self._features, ids))
+        return np.array([self._polytope_point_distance(point, i) for i in ids])
 
     def _candidates(self, point: np.ndarray, reach: float, upper: float):
         if self._broad is None:
