@@ -1,8 +1,11 @@
-"""Exact 2-D narrow phase: point-polygon and polygon-polygon distances, vectorised.
+"""Exact 2-D narrow phase: point-polygon, polygon-polygon and arc-hull distances, vectorised.
 
 For disjoint convex polygons the distance is attained between a vertex of one
 and an edge of the other, so the minimum over those finitely many
-point-segment distances is exact; a separating-axis test finds overlaps.
+point-segment distances is exact; a separating-axis test finds overlaps. For
+the hull of a point and a circular arc (the unicycle's cones) the dual form is
+used instead: the maximum of the separating gap over finitely many candidate
+directions (see arc_hull_distances).
 """
 
 from __future__ import annotations
