@@ -117,3 +117,45 @@ def test_reused_set_query_lists_give_the_fresh_answers(monkeypatch):
         fresh.caches.clear()
         assert reusing.polytope_clearance(vertices) == fresh.polytope_clearance(vertices)
     assert sum(hit is not None for hit in hits) > 100
+
+
+def _square(x, y, size=1.0):
+    return np.array([[x, y], [x + size, y], [x + size, y + size], [x, y + size]], float)
+
+
+def test_pieces_whose_union_is_convex_are_merged_exactly():
+    """A wall of twenty collinear pieces is one obstacle to the queries and answers exactly as
+    the whole wall does; a 3 x 3 grid of cells becomes one square; two triangles one square."""
+    rng = np.random.default_rng(6)
+    pieces = [np.array([[x, 0.0], [x + 0.5, 0.0], [x + 0.5, 0.1], [x, 0.1]]) for x in np.arange(20) * 0.5]
+    wall = [np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 0.1], [0.0, 0.1]])]
+    merged, whole = World(pieces, 0.2), World(wall, 0.2)
+    assert merged.merged_count == 19 and len(merged.obstacles) == 20 and len(merged.convex_obstacles) == 1
+    simplex = VandermondeSimplex([-1.0, -2.0], 2)
+    for _ in range(100):
+        p = rng.uniform(-1.0, 11.0, 2) + [0.0, rng.choice([-1.0, 1.0])]
+        assert abs(merged.clearance(p) - whole.clearance(p)) < 1e-12
+        vertices = simplex.vertices(np.r_[p, rng.uniform(-1, 1, 2)], p + rng.uniform(-0.3, 0.3, 2))
+        assert abs(merged.polytope_clearance(vertices) - whole.polytope_clearance(vertices)) < 1e-12
+    grid = World([_square(i, j) for i in range(3) for j in range(3)], 0.2)
+    assert len(grid.convex_obstacles) == 1 and grid.convex_obstacles[0].vertices.shape[0] == 4
+    triangles = World([np.array([[0, 0], [1, 0], [1, 1]], float), np.array([[0, 0], [1, 1], [0, 1]], float)], 0.2)
+    assert triangles.merged_count == 1
+
+
+def test_pieces_whose_union_is_not_convex_stay_apart():
+    """An L of three cells keeps two pieces; cells touching at a corner, overlapping cells and
+    a gap of 1e-6 m stay apart; clearances match the pieces' own minimum."""
+    ell = World([_square(0, 0), _square(1, 0), _square(0, 1)], 0.2)
+    assert len(ell.convex_obstacles) == 2
+    assert World([_square(0, 0), _square(1, 1)], 0.2).merged_count == 0
+    assert World([_square(0, 0), _square(0.5, 0)], 0.2).merged_count == 0
+    assert World([_square(0, 0), _square(1.000001, 0)], 0.2).merged_count == 0
+    rng = np.random.default_rng(7)
+    alone = [World([_square(0, 0)], 0.2), World([_square(1, 0)], 0.2), World([_square(0, 1)], 0.2)]
+    for p in rng.uniform(-1, 3, (200, 2)):
+        pieces = min(w.clearance(p) for w in alone)
+        if pieces > -ell.robot_radius:  # outside every piece: the same distance
+            assert abs(ell.clearance(p) - pieces) < 1e-12
+        else:  # inside: negative either way (the depth in the merged piece can be larger)
+            assert ell.clearance(p) <= pieces + 1e-12

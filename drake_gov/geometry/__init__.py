@@ -1,6 +1,7 @@
 """Geometry: convex obstacles, the World and its exact clearances.
 
 - ``obstacles``: parsing and the Obstacle type.
+- ``merge``: exact merging of 2-D pieces whose union is convex.
 - ``scene``: the broad phase: SceneGraph tiles, slivers, candidate lists.
 - ``narrow_2d``: exact vectorised 2-D distances (polygons, arc hulls).
 - ``narrow_3d``: exact 3-D polytope distances (NNLS), certified.

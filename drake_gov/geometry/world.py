@@ -22,6 +22,7 @@ from drake_gov.geometry import narrow_3d, narrow_qp
 from drake_gov.geometry.caches import QueryCaches
 from drake_gov.geometry.narrow_2d import (EdgeTable, arc_hull_distances, facet_lower_bounds,
                                           polygon_distances, polygon_point_distances)
+from drake_gov.geometry.merge import merge_convex_unions
 from drake_gov.geometry.obstacles import parse_obstacle
 from drake_gov.geometry.scene import BroadPhase
 
@@ -139,31 +140,40 @@ class World:
         if dim is None:
             raise ValueError("World needs obstacles, a workspace, or dim= to know its dimension")
         self.dim = int(dim)
-        self._obstacles = parsed
+        self._given = parsed
+        #: What the queries measure: in 2-D, pieces whose union is convex merged
+        #: exactly into one (geometry.merge: the same set, fewer candidates).
+        self._obstacles = merge_convex_unions(parsed)
         self._solver = solver if solver is not None else narrow_qp.default_solver()
         self._options = narrow_qp.solver_options(self._solver)
         #: The query caches (see drake_gov.geometry.caches).
         self.caches = QueryCaches()
         #: 2-D: every polygon edge, stacked (narrow_2d); 3-D obstacles are used as they are.
-        self._features = EdgeTable.build(parsed) if parsed and self.dim == 2 else None
-        self._broad = (BroadPhase(parsed, self._exact_point_distances, self.caches,
+        self._features = EdgeTable.build(self._obstacles) if parsed and self.dim == 2 else None
+        self._broad = (BroadPhase(self._obstacles, self._exact_point_distances, self.caches,
                                   reuse_lists=self.dim == 2) if parsed else None)
 
     # ------------------------------------------------------------ properties
     @property
     def obstacles(self) -> list[np.ndarray]:
-        """Hull vertices (k, d) of each obstacle."""
-        return [o.vertices.copy() for o in self._obstacles]
+        """Hull vertices (k, d) of each obstacle, as given."""
+        return [o.vertices.copy() for o in self._given]
 
     @property
     def convex_obstacles(self) -> list:
-        """The parsed obstacles (``geometry.Obstacle``: vertices, facet normals, offsets); do not modify."""
+        """The obstacles the queries measure (``geometry.Obstacle``: vertices, facet normals,
+        offsets): the given ones, with 2-D pieces whose union is convex merged; do not modify."""
         return list(self._obstacles)
 
     @property
     def obstacle_sets(self) -> list[HPolyhedron]:
-        """Each obstacle as a Drake ``HPolyhedron``."""
-        return [o.hpolyhedron() for o in self._obstacles]
+        """Each given obstacle as a Drake ``HPolyhedron``."""
+        return [o.hpolyhedron() for o in self._given]
+
+    @property
+    def merged_count(self) -> int:
+        """How many given obstacles were merged away (2-D pieces whose union is convex)."""
+        return len(self._given) - len(self._obstacles)
 
     @property
     def culled_only_count(self) -> int:
@@ -171,7 +181,7 @@ class World:
         return 0 if self._broad is None else len(self._broad.culled_only)
 
     def __repr__(self) -> str:
-        return (f"World(dim={self.dim}, obstacles={len(self._obstacles)}, "
+        return (f"World(dim={self.dim}, obstacles={len(self._given)}, "
                 f"robot_radius={self.robot_radius}, workspace={self.workspace})")
 
     # --------------------------------------------------------------- queries
