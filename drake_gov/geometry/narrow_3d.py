@@ -19,7 +19,6 @@ it confirms 1 / |x| to CERTIFICATE_TOLERANCE.
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import nnls
 
 #: The certificate may fall this far [m] below the NNLS distance and still
 #: confirm it (both are exact up to rounding, ~1e-15 m per metre).
@@ -28,6 +27,9 @@ CERTIFICATE_TOLERANCE = 1e-9
 #: (|r|^2 = dist^2 / (1 + dist^2), so this is a distance of 1e-7 m).
 TOUCHING_RESIDUAL = 1e-7
 _TARGET = np.array([0.0, 0.0, 0.0, 1.0])
+#: scipy.optimize.nnls, imported on first use: scipy.optimize adds about 55 ms
+#: to ``import drake_gov``, and 2-D worlds never need it.
+nnls = None
 
 
 def polytope_distance(vertices: np.ndarray, obstacle_vertices: np.ndarray) -> float:
@@ -42,6 +44,9 @@ def polytope_distance(vertices: np.ndarray, obstacle_vertices: np.ndarray) -> fl
         of the exact one), 0 where the sets meet (or are within 1e-7 m), NaN
         where the certificate does not confirm NNLS (the caller then solves a QP).
     """
+    global nnls
+    if nnls is None:
+        from scipy.optimize import nnls
     differences = (vertices[:, None, :] - obstacle_vertices[None, :, :]).reshape(-1, 3)
     system = np.empty((4, differences.shape[0]))
     system[:3] = differences.T
