@@ -1,10 +1,17 @@
-"""The 2-D arc-hull distance (duality over finitely many directions) against a brute force."""
+"""The compiled 2-D narrow phase against independent answers: the arc-hull distance (duality
+over finitely many directions) against a brute force, polygon and point distances against
+Drake's QP and closed forms."""
+
+import math
 
 import numpy as np
+import pytest
 from scipy.optimize import minimize_scalar
 from scipy.spatial import ConvexHull
 
-from drake_gov.geometry.narrow_2d import EdgeTable, arc_hull_distances
+from drake_gov.geometry import narrow_qp
+from drake_gov.geometry.narrow_2d import (EdgeTable, arc_hull_distance, point_distances, polygon_distance,
+                                          polygon_distances)
 from drake_gov.geometry.obstacles import parse_obstacle
 
 
@@ -72,10 +79,82 @@ def test_arc_hull_distance_matches_brute_force():
             start, span = ax + gamma, 2 * np.pi - 2 * gamma
         points = rng.normal(size=(rng.integers(3, 8), 2)) * rng.uniform(0.1, 1.0) + rng.uniform(-3, 3, 2)
         polygon = parse_obstacle(points[ConvexHull(points).vertices], 0, 2)
-        group = EdgeTable.build([polygon]).group((0,))
-        exact = float(arc_hull_distances(apex, center, radius, start, span, group)[0])
+        exact = arc_hull_distance(apex, center, radius, start, span, EdgeTable.build([polygon]), [0])
         expected = brute(apex, center, radius, start, span, polygon.vertices)
         assert exact <= expected + 1e-9, (trial, exact, expected)
         worst = max(worst, expected - exact)
         overlaps += expected == 0.0
     assert worst <= 1e-6 and 20 < overlaps < 280, (worst, overlaps)
+
+
+def random_polygons(rng, count, spread):
+    polygons = []
+    for index in range(count):
+        points = (rng.normal(size=(rng.integers(3, 8), 2)) * rng.uniform(0.1, 1.0)
+                  + rng.uniform(-spread, spread, 2))
+        polygons.append(parse_obstacle(points[ConvexHull(points).vertices], index, 2))
+    return polygons
+
+
+def random_motion_range(rng, trial, spread):
+    """1-5 points; every seventh all at one point, every eleventh on one line (degenerate hulls)."""
+    points = (rng.normal(size=(int(rng.integers(1, 6)), 2)) * rng.uniform(0.01, 1.5)
+              + rng.uniform(-spread, spread, 2))
+    if trial % 7 == 0:
+        points[:] = points[0]
+    elif trial % 11 == 0:
+        points = points[0] + np.outer(rng.uniform(-1, 1, points.shape[0]), rng.normal(size=2))
+    return points
+
+
+def test_polygon_distances_match_the_qp():
+    """400 sets (points, segments, polygons; many overlapping) against 12 random polygons:
+    within 1e-7 of Clarabel's certified distance; 0 exactly where the QP finds them touching."""
+    rng = np.random.default_rng(3)
+    polygons = random_polygons(rng, 12, 3.0)
+    table = EdgeTable.build(polygons)
+    solver = narrow_qp.default_solver()
+    options = narrow_qp.solver_options(solver)
+    worst, overlaps = 0.0, 0
+    for trial in range(400):
+        points = random_motion_range(rng, trial, 3.0)
+        exact = polygon_distances(points, table, range(12))
+        for i, polygon in enumerate(polygons):
+            expected = narrow_qp.polytope_distance(points, polygon, {}, solver, options)
+            assert exact[i] == pytest.approx(expected, abs=1e-7), (trial, i)
+            if expected > 1e-6:
+                worst = max(worst, abs(exact[i] - expected))
+            else:
+                overlaps += 1
+                assert exact[i] <= 1e-6
+    assert 100 < overlaps < 4000, overlaps
+    print(f"\npolygon distances: worst {worst:.1e} against the QP, {overlaps} overlaps")
+
+
+def test_polygon_distance_is_the_capped_minimum_in_any_order():
+    """polygon_distance(best) = min(best, min of the per-polygon distances), bit for bit,
+    whatever the order of the ids and the bound (the bound only skips work)."""
+    rng = np.random.default_rng(4)
+    polygons = random_polygons(rng, 30, 4.0)
+    table = EdgeTable.build(polygons)
+    for trial in range(300):
+        points = random_motion_range(rng, trial, 4.0)
+        ids = rng.permutation(30)[:int(rng.integers(1, 31))]
+        each = polygon_distances(points, table, ids)
+        best = float(rng.choice([math.inf, rng.uniform(0.0, 2.0)]))
+        assert polygon_distance(points, table, ids, best) == min(best, float(each.min()))
+        assert polygon_distance(points, table, ids[::-1], best) == min(best, float(each.min()))
+
+
+def test_point_distances_are_signed_and_exact():
+    """Outside: the distance to the nearest edge (closed form per edge); inside: minus the depth."""
+    rng = np.random.default_rng(5)
+    polygons = random_polygons(rng, 8, 2.0)
+    table = EdgeTable.build(polygons)
+    for _ in range(300):
+        point = rng.uniform(-3.0, 3.0, 2)
+        got = point_distances(point, table, range(8))
+        for i, polygon in enumerate(polygons):
+            depth = float(np.max(polygon.normals @ point - polygon.offsets))
+            expected = _point_polygon(point[None], polygon.vertices)[0] if depth > 0 else depth
+            assert got[i] == pytest.approx(expected, abs=1e-12)

@@ -7,9 +7,6 @@ Measured with benchmarks/bench_safety.py (sigma per state, 2 cores):
   (point or set). FCL's cost grows with the geometries inside the radius, so
   starting from the last radius needed (instead of growing from a fixed one)
   avoids repeated queries for a robot that moves a little per step.
-- ``edge_groups``: the stacked edges of a candidate set of 2-D polygons. A
-  moving robot keeps meeting the same few obstacles; re-stacking their edges
-  cost more than the vectorised distance itself.
 - ``last_set_query``: (point, radius, obstacle ids) of the last 2-D set query
   with many results: the next one, a few centimetres away, is answered from
   that list with one vectorised exact pass instead of SceneGraph's results one
@@ -17,18 +14,12 @@ Measured with benchmarks/bench_safety.py (sigma per state, 2 cores):
 - ``distance_programs``: one Drake ``MathematicalProgram`` per (3-D obstacle,
   vertex count), built once and re-solved with new coefficients; building one
   costs several times a solve.
-
-(``narrow_2d.vertex_pairs`` also memoises ``np.triu_indices`` per simplex size,
-a pure function of one integer.)
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-#: Edge groups memoised before the memo is emptied: a run meets a few hundred
-#: distinct candidate sets at most, so this only bounds memory in long campaigns.
-EDGE_GROUP_CACHE_SIZE = 4096
 #: Starting query radius [m] before any query has been made.
 INITIAL_RADIUS_HINT = 1.0
 #: A new hint is this factor times the radius just needed (plus 1 mm), so the
@@ -44,19 +35,8 @@ class QueryCaches:
 
     radius_hint: dict = field(default_factory=lambda: {False: INITIAL_RADIUS_HINT,
                                                        True: INITIAL_RADIUS_HINT})
-    edge_groups: dict = field(default_factory=dict)
     distance_programs: dict = field(default_factory=dict)
     last_set_query: tuple | None = None
-
-    def edge_group(self, table, ids: tuple):
-        """``table.group(ids)``, memoised."""
-        found = self.edge_groups.get(ids)
-        if found is None:
-            found = table.group(ids)
-            if len(self.edge_groups) > EDGE_GROUP_CACHE_SIZE:
-                self.edge_groups.clear()
-            self.edge_groups[ids] = found
-        return found
 
     def programs_of(self, index: int) -> dict:
         """The distance programs of obstacle ``index``, by vertex count."""
@@ -65,6 +45,5 @@ class QueryCaches:
     def clear(self) -> None:
         """Forgets everything (answers do not change; the next queries are slower)."""
         self.radius_hint.update({False: INITIAL_RADIUS_HINT, True: INITIAL_RADIUS_HINT})
-        self.edge_groups.clear()
         self.distance_programs.clear()
         self.last_set_query = None

@@ -1,165 +1,108 @@
-"""Exact 2-D narrow phase: point-polygon, polygon-polygon and arc-hull distances, vectorised.
+"""Exact 2-D narrow phase: point-polygon, polygon-polygon and arc-hull distances, compiled.
 
 For disjoint convex polygons the distance is attained between a vertex of one
 and an edge of the other, so the minimum over those finitely many
 point-segment distances is exact; a separating-axis test finds overlaps. For
 the hull of a point and a circular arc (the unicycle's cones) the dual form is
 used instead: the maximum of the separating gap over finitely many candidate
-directions (see arc_hull_distances).
+directions (see arc_hull_distance).
+
+Why compiled (numba): a safety level meets a few to a few dozen polygons of a
+handful of edges each. In numpy every pass cost about fifty calls of ~1 us
+whatever the sizes (the corridor's twelve wall pieces: 80 us, bench_safety.py);
+the same loops compiled cost well under a microsecond per polygon, and can stop
+at the first overlap or skip a polygon whose separating-axis bound already
+loses. numba compiles on first use and caches the machine code beside this file
+(about 0.3 s to load in a new process; a few seconds to compile the first time).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from drake_gov.geometry.obstacles import Obstacle
 
-_PERP = np.array([-1.0, 1.0])  # (a, b)[::-1] * _PERP = (-b, a), a quarter turn
-
-
-def point_segment_sq(points, starts, vectors, inverse_lengths2) -> np.ndarray:
-    """(p, s) squared point-segment distances; zero-length segments act as points."""
-    rel = points[:, None, :] - starts[None, :, :]
-    t = np.einsum("psd,sd->ps", rel, vectors)
-    t *= inverse_lengths2
-    # In place: np.clip's Python wrapper costs more than the clipping here.
-    np.maximum(t, 0.0, out=t)
-    np.minimum(t, 1.0, out=t)
-    gaps = rel - t[:, :, None] * vectors
-    return np.einsum("psd,psd->ps", gaps, gaps)
-
-
-_PAIRS: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-
-
-def vertex_pairs(count: int) -> tuple[np.ndarray, np.ndarray]:
-    """np.triu_indices(count, 1), memoised (the simplex size is fixed per run)."""
-    if count not in _PAIRS:
-        _PAIRS[count] = np.triu_indices(count, 1)
-    return _PAIRS[count]
-
-
-@dataclass
-class EdgeGroup:
-    """The stacked edges of a few polygons; polygon g owns rows groups[g]:groups[g+1]."""
-
-    start: np.ndarray  # (e, 2), also the polygons' vertices
-    vector: np.ndarray  # (e, 2)
-    inverse_length2: np.ndarray  # (e,)
-    normal: np.ndarray  # (e, 2) outward unit normals
-    offset: np.ndarray  # (e,)
-    groups: np.ndarray  # (c,) first row of each polygon
-    owner: np.ndarray  # (e,) polygon of each row
-    memo: dict = field(default_factory=dict)  # per-group constants of arc_hull_distances
+#: Arc membership tolerance [rad]: an angle this close past an arc end counts as
+#: on the arc (either answer is exact there: the arc end is also a corner of K).
+ARC_TOLERANCE = 1e-12
+_TWO_PI = 2.0 * math.pi
 
 
 @dataclass
 class EdgeTable:
-    """All 2-D polygon edges stacked; obstacle i owns rows first[i]:first[i] + count[i]."""
+    """All 2-D polygon edges stacked; obstacle i owns rows first[i]:first[i] + count[i].
 
-    start: np.ndarray
-    vector: np.ndarray
-    inverse_length2: np.ndarray
-    normal: np.ndarray
-    offset: np.ndarray
-    first: np.ndarray
-    count: np.ndarray
+    Row j: the edge from start[j] (a vertex, counter-clockwise) along vector[j],
+    its outward unit normal and offset (the polygon is n . x <= offset on every row).
+    """
+
+    start: np.ndarray  # (e, 2)
+    vector: np.ndarray  # (e, 2)
+    inverse_length2: np.ndarray  # (e,)
+    normal: np.ndarray  # (e, 2)
+    offset: np.ndarray  # (e,)
+    first: np.ndarray  # (c,) int64
+    count: np.ndarray  # (c,) int64
 
     @classmethod
     def build(cls, obstacles: list[Obstacle]) -> "EdgeTable":
-        count = np.array([o.vertices.shape[0] for o in obstacles], dtype=int)
-        return cls(start=np.vstack([o.vertices for o in obstacles]),
-                   vector=np.vstack([o.edges for o in obstacles]),
+        count = np.array([o.vertices.shape[0] for o in obstacles], dtype=np.int64)
+        return cls(start=np.ascontiguousarray(np.vstack([o.vertices for o in obstacles]), float),
+                   vector=np.ascontiguousarray(np.vstack([o.edges for o in obstacles]), float),
                    inverse_length2=1.0 / np.concatenate([o.edge_lengths2 for o in obstacles]),
-                   normal=np.vstack([o.normals for o in obstacles]),
-                   offset=np.concatenate([o.offsets for o in obstacles]),
+                   normal=np.ascontiguousarray(np.vstack([o.normals for o in obstacles]), float),
+                   offset=np.ascontiguousarray(np.concatenate([o.offsets for o in obstacles]), float),
                    first=np.cumsum(count) - count, count=count)
 
-    def group(self, ids: tuple) -> EdgeGroup:
-        """The stacked edges of obstacles ``ids`` (memoised by QueryCaches.edge_group)."""
-        index = np.asarray(ids, dtype=int)
-        counts = self.count[index]
-        groups = np.cumsum(counts) - counts
-        rows = np.arange(int(counts.sum())) + np.repeat(self.first[index] - groups, counts)
-        return EdgeGroup(self.start[rows], self.vector[rows], self.inverse_length2[rows],
-                         self.normal[rows], self.offset[rows], groups,
-                         np.repeat(np.arange(index.size), counts))
+    def arrays(self) -> tuple:
+        """The arrays the kernels take, in their order."""
+        return (self.start, self.vector, self.inverse_length2, self.normal, self.offset,
+                self.first, self.count)
 
 
-def polygon_point_distances(point: np.ndarray, group: EdgeGroup) -> np.ndarray:
-    """Exact signed distances (c,) from a 2-D point to each polygon of a group (negative inside)."""
-    facet = np.maximum.reduceat(group.normal @ point - group.offset, group.groups)
-    nearest = np.minimum.reduceat(
-        point_segment_sq(point[None, :], group.start, group.vector, group.inverse_length2)[0],
-        group.groups)
-    return np.where(facet > 0.0, np.sqrt(nearest), facet)
+def _ids(ids) -> np.ndarray:
+    return np.asarray(ids, dtype=np.int64)
 
 
-def facet_lower_bounds(vertices: np.ndarray, group: EdgeGroup) -> np.ndarray:
-    """Lower bounds (c,) on dist(conv(vertices), polygon): the widest gap along the polygon's edge normals.
-
-    Each polygon lies behind each of its edges, so min over M of n.x - offset
-    bounds the distance from below (separating axis); a handful of numpy calls
-    for the whole group, where the exact distance costs about 0.8 us per edge.
-    """
-    return np.maximum.reduceat((vertices @ group.normal.T).min(axis=0) - group.offset, group.groups)
+# ----------------------------------------------------------------- public API
+def point_distances(point: np.ndarray, table: EdgeTable, ids) -> np.ndarray:
+    """Exact signed distances (c,) from a 2-D point to obstacles ``ids`` (negative inside)."""
+    return _point_distances(np.asarray(point, float), *table.arrays(), _ids(ids))
 
 
-def polygon_distances(vertices: np.ndarray, group: EdgeGroup) -> np.ndarray:
-    """Exact distances between conv(vertices) and each polygon of a group, in 2-D.
+def polygon_distance(vertices: np.ndarray, table: EdgeTable, ids, best: float = math.inf) -> float:
+    """min(best, min over obstacles ``ids`` of dist(conv(vertices), obstacle)), exact.
 
-    Every pair of ``vertices`` is used as a segment (a superset of the hull
-    edges, all inside the set), which avoids a hull per call (at these sizes
-    a hull test costs more than the pairs it drops). All polygons of the
-    group are done in one vectorised pass.
+    Every pair of ``vertices`` is used as a segment and as a separating axis (a
+    superset of the hull edges, all inside the set), so no hull is needed.
+    Obstacles whose separating-axis bound is already >= best are skipped; put
+    the likely nearest first.
 
     Args:
         vertices: (p, 2) points spanning M.
-        group: the candidate polygons' stacked edges.
+        table: the world's edges.
+        ids: obstacle indices to examine.
+        best: an upper bound already known [m] (e.g. a wall's distance).
 
     Returns:
-        (c,) distances, 0 where M meets the polygon.
+        The distance [m], 0 when M meets one of them.
     """
-    groups = group.groups
-    # Facet axes of the polygons: gap = min over M of n.x - offset.
-    facet_gap = (vertices @ group.normal.T).min(axis=0) - group.offset
-    separated = np.maximum.reduceat(facet_gap, groups) > 0.0
-    one = np.minimum.reduceat(
-        point_segment_sq(vertices, group.start, group.vector, group.inverse_length2).min(axis=0), groups)
-    count = vertices.shape[0]
-    if count == 1:
-        return np.where(separated, np.sqrt(one), 0.0)
-    first, second = vertex_pairs(count)
-    seg_start = vertices[first]
-    seg_vector = vertices[second] - seg_start
-    if not separated.all():
-        # Axes of M: normals of every vertex pair (its hull edges among them).
-        axes = seg_vector[:, ::-1] * _PERP
-        mine = vertices @ axes.T
-        theirs = group.start @ axes.T
-        low = np.minimum.reduceat(theirs, groups, axis=0)
-        high = np.maximum.reduceat(theirs, groups, axis=0)
-        separated |= ((low > mine.max(axis=0)) | (high < mine.min(axis=0))).any(axis=1)
-    inverse = 1.0 / np.maximum(np.einsum("sd,sd->s", seg_vector, seg_vector), 1e-300)
-    two = np.minimum.reduceat(
-        point_segment_sq(group.start, seg_start, seg_vector, inverse).min(axis=1), groups)
-    return np.where(separated, np.sqrt(np.minimum(one, two)), 0.0)
+    return _polygon_distance(np.asarray(vertices, float), *table.arrays(), _ids(ids), float(best))
 
 
-def _unit_rows(vectors: np.ndarray) -> np.ndarray:
-    """Rows scaled to unit length; zero rows become (1, 0) (any unit direction gives a valid bound)."""
-    norms = np.sqrt(np.einsum("nd,nd->n", vectors, vectors))
-    units = vectors / np.where(norms > 0.0, norms, 1.0)[:, None]
-    units[norms <= 0.0] = (1.0, 0.0)
-    return units
+def polygon_distances(vertices: np.ndarray, table: EdgeTable, ids) -> np.ndarray:
+    """Exact distances (c,) from conv(vertices) to each obstacle of ``ids`` (0 where they meet)."""
+    vertices, arrays = np.asarray(vertices, float), table.arrays()
+    return np.array([_polygon_distance(vertices, *arrays, _ids([i]), math.inf) for i in ids])
 
 
-def arc_hull_distances(apex: np.ndarray, center: np.ndarray, radius: float, start: float, span: float,
-                       group: EdgeGroup) -> np.ndarray:
-    """Exact distances (c,) from K = conv({apex} U arc) to each polygon of a group (0 where they meet).
+def arc_hull_distance(apex: np.ndarray, center: np.ndarray, radius: float, start: float, span: float,
+                      table: EdgeTable, ids, best: float = math.inf) -> float:
+    """min(best, min over obstacles ``ids`` of dist(K, obstacle)) for K = conv({apex} U arc), exact.
 
     The arc is {center + radius (cos a, sin a) : a in [start, start + span]}.
     By duality dist(K, O) = max over unit w of min_K w.x - max_O w.x, and for
@@ -168,37 +111,162 @@ def arc_hull_distances(apex: np.ndarray, center: np.ndarray, radius: float, star
     K's straight sides, the line from a vertex of O through the arc's centre
     (closest point on the arc), or a vertex of O to a corner of K (apex or an
     arc end). The maximum over these finitely many directions, each a valid
-    lower bound, is therefore exact, and <= 0 exactly when the sets meet. One
-    vectorised pass for the whole group: K's support is closed form (its
-    corners, or centre - radius w where -w points into the arc).
+    lower bound, is therefore exact, and <= 0 exactly when the sets meet.
+    K's support is closed form: its corners, or centre - radius w where -w
+    points into the arc.
     """
-    ends = center + radius * np.array([[math.cos(start), math.sin(start)],
-                                       [math.cos(start + span), math.sin(start + span)]])
-    corners = np.vstack([apex, ends])  # (3, 2)
-    vertices = group.start  # every polygon vertex starts one edge
-    count, polygons = vertices.shape[0], group.groups.size
-    sides = (ends - apex)[:, ::-1] * _PERP  # normals of K's straight sides apex-end
-    raw = np.vstack([center - vertices, (corners[:, None, :] - vertices[None, :, :]).reshape(-1, 2),
-                     sides, -sides])
-    units = _unit_rows(raw)
-    # Rows: O's normals; towards and away from the centre; vertex to each corner
-    # (all per vertex, owned by its polygon); K's side normals, for every polygon.
-    directions = np.vstack([group.normal, units[:count], -units[:count], units[count:4 * count],
-                            np.tile(units[4 * count:], (polygons, 1))])
-    if "arc_owner" not in group.memo:
-        owner = np.concatenate([np.tile(group.owner, 6), np.repeat(np.arange(polygons), 4)])
-        group.memo["arc_owner"] = owner[:, None] == np.arange(polygons)[None, :]  # (rows, c)
-        group.memo["arc_foreign"] = owner[:, None] != group.owner[None, :]  # (rows, e)
-    theirs = directions @ vertices.T
-    theirs[group.memo["arc_foreign"]] = -np.inf
-    mine = (directions @ corners.T).min(axis=1)
-    on_arc = _in_arc(np.arctan2(-directions[:, 1], -directions[:, 0]), start, span)
-    mine = np.where(on_arc, np.minimum(mine, directions @ center - radius), mine)
-    gap = mine - theirs.max(axis=1)
-    best = np.where(group.memo["arc_owner"], gap[:, None], -np.inf).max(axis=0)
-    return np.maximum(best, 0.0)
+    return _arc_hull_distance(np.asarray(apex, float), np.asarray(center, float), float(radius),
+                              float(start), float(span), *table.arrays(), _ids(ids), float(best))
 
 
-def _in_arc(angles: np.ndarray, start: float, span: float) -> np.ndarray:
-    """Whether each angle lies on the arc from ``start`` counter-clockwise through ``span`` [rad]."""
-    return np.mod(angles - start, 2.0 * np.pi) <= span + 1e-12
+# -------------------------------------------------------------------- kernels
+@njit(cache=True)
+def _segment_sq(px, py, ax, ay, vx, vy, inverse_length2):
+    """Squared distance from (px, py) to the segment from (ax, ay) along (vx, vy)."""
+    rx, ry = px - ax, py - ay
+    t = (rx * vx + ry * vy) * inverse_length2
+    if t < 0.0:
+        t = 0.0
+    elif t > 1.0:
+        t = 1.0
+    gx, gy = rx - t * vx, ry - t * vy
+    return gx * gx + gy * gy
+
+
+@njit(cache=True)
+def _point_distances(point, start, vector, inverse_length2, normal, offset, first, count, ids):
+    out = np.empty(ids.size)
+    px, py = point[0], point[1]
+    for n in range(ids.size):
+        lo = first[ids[n]]
+        hi = lo + count[ids[n]]
+        facet = -np.inf
+        nearest = np.inf
+        for j in range(lo, hi):
+            facet = max(facet, normal[j, 0] * px + normal[j, 1] * py - offset[j])
+            nearest = min(nearest, _segment_sq(px, py, start[j, 0], start[j, 1], vector[j, 0],
+                                               vector[j, 1], inverse_length2[j]))
+        out[n] = math.sqrt(nearest) if facet > 0.0 else facet
+    return out
+
+
+@njit(cache=True)
+def _polygon_distance(points, start, vector, inverse_length2, normal, offset, first, count, ids, best):
+    p = points.shape[0]
+    for n in range(ids.size):
+        lo = first[ids[n]]
+        hi = lo + count[ids[n]]
+        # The polygon's own axes: a lower bound, and a separation when positive.
+        bound = -np.inf
+        for j in range(lo, hi):
+            gap = np.inf
+            for i in range(p):
+                gap = min(gap, normal[j, 0] * points[i, 0] + normal[j, 1] * points[i, 1] - offset[j])
+            bound = max(bound, gap)
+        if bound >= best:
+            continue
+        if bound <= 0.0:
+            # M's axes: the normal of every vertex pair (its hull edges among them).
+            separated = False  # (a single point has no pairs: inside, so they meet)
+            for a in range(p):
+                for b in range(a + 1, p):
+                    ux, uy = points[a, 1] - points[b, 1], points[b, 0] - points[a, 0]
+                    mine_lo, mine_hi = np.inf, -np.inf
+                    for i in range(p):
+                        s = ux * points[i, 0] + uy * points[i, 1]
+                        mine_lo, mine_hi = min(mine_lo, s), max(mine_hi, s)
+                    theirs_lo, theirs_hi = np.inf, -np.inf
+                    for j in range(lo, hi):
+                        s = ux * start[j, 0] + uy * start[j, 1]
+                        theirs_lo, theirs_hi = min(theirs_lo, s), max(theirs_hi, s)
+                    if theirs_lo > mine_hi or theirs_hi < mine_lo:
+                        separated = True
+                        break
+                if separated:
+                    break
+            if not separated:
+                return 0.0
+        # Disjoint: vertices of M to edges of O, and vertices of O to M's pair segments.
+        nearest = best * best
+        for j in range(lo, hi):
+            for i in range(p):
+                nearest = min(nearest, _segment_sq(points[i, 0], points[i, 1], start[j, 0], start[j, 1],
+                                                   vector[j, 0], vector[j, 1], inverse_length2[j]))
+        for a in range(p):
+            for b in range(a + 1, p):
+                vx, vy = points[b, 0] - points[a, 0], points[b, 1] - points[a, 1]
+                inverse = 1.0 / max(vx * vx + vy * vy, 1e-300)
+                for j in range(lo, hi):
+                    nearest = min(nearest, _segment_sq(start[j, 0], start[j, 1], points[a, 0], points[a, 1],
+                                                       vx, vy, inverse))
+        best = min(best, math.sqrt(nearest))
+    return best
+
+
+@njit(cache=True)
+def _unit(x, y):
+    """(x, y) scaled to unit length; (1, 0) for zero (any unit direction gives a valid bound)."""
+    norm = math.sqrt(x * x + y * y)
+    if norm > 0.0:
+        return x / norm, y / norm
+    return 1.0, 0.0
+
+
+@njit(cache=True)
+def _arc_gap(wx, wy, corners, cx, cy, radius, start, span, vertices_lo, vertices_hi, start_xy):
+    """min over K of w.x - max over O of w.x for one unit direction w."""
+    mine = np.inf
+    for c in range(3):
+        mine = min(mine, wx * corners[c, 0] + wy * corners[c, 1])
+    # -w points into the arc: K's support is on the circle there.
+    angle = (math.atan2(-wy, -wx) - start) % _TWO_PI
+    if angle <= span + ARC_TOLERANCE:
+        mine = min(mine, wx * cx + wy * cy - radius)
+    theirs = -np.inf
+    for j in range(vertices_lo, vertices_hi):
+        theirs = max(theirs, wx * start_xy[j, 0] + wy * start_xy[j, 1])
+    return mine - theirs
+
+
+@njit(cache=True)
+def _arc_hull_distance(apex, center, radius, start, span, vertices, vector, inverse_length2, normal,
+                       offset, first, count, ids, best):
+    corners = np.empty((3, 2))
+    corners[0, 0], corners[0, 1] = apex[0], apex[1]
+    corners[1, 0], corners[1, 1] = center[0] + radius * math.cos(start), center[1] + radius * math.sin(start)
+    corners[2, 0] = center[0] + radius * math.cos(start + span)
+    corners[2, 1] = center[1] + radius * math.sin(start + span)
+    cx, cy = center[0], center[1]
+    # K's straight sides apex -> end: their normals, both signs.
+    sides = np.empty((4, 2))
+    for e in range(2):
+        sx, sy = _unit(-(corners[e + 1, 1] - apex[1]), corners[e + 1, 0] - apex[0])
+        sides[2 * e, 0], sides[2 * e, 1] = sx, sy
+        sides[2 * e + 1, 0], sides[2 * e + 1, 1] = -sx, -sy
+    for n in range(ids.size):
+        lo = first[ids[n]]
+        hi = lo + count[ids[n]]
+        distance = -np.inf
+        for j in range(lo, hi):
+            distance = max(distance, _arc_gap(normal[j, 0], normal[j, 1], corners, cx, cy, radius, start,
+                                              span, lo, hi, vertices))
+            vx, vy = vertices[j, 0], vertices[j, 1]
+            ux, uy = _unit(cx - vx, cy - vy)
+            distance = max(distance, _arc_gap(ux, uy, corners, cx, cy, radius, start, span, lo, hi, vertices))
+            distance = max(distance, _arc_gap(-ux, -uy, corners, cx, cy, radius, start, span, lo, hi,
+                                              vertices))
+            for c in range(3):
+                ux, uy = _unit(corners[c, 0] - vx, corners[c, 1] - vy)
+                distance = max(distance, _arc_gap(ux, uy, corners, cx, cy, radius, start, span, lo, hi,
+                                                  vertices))
+            if distance >= best:
+                break
+        if distance < best:
+            for s in range(4):
+                distance = max(distance, _arc_gap(sides[s, 0], sides[s, 1], corners, cx, cy, radius, start,
+                                                  span, lo, hi, vertices))
+        if distance < best:
+            best = max(distance, 0.0)
+            if best == 0.0:
+                return 0.0
+    return best

@@ -20,8 +20,6 @@ from pydrake.geometry.optimization import HPolyhedron, Hyperellipsoid, Point, VP
 from drake_gov._validation import as_finite_vector, check_positive_float
 from drake_gov.geometry import narrow_3d, narrow_qp
 from drake_gov.geometry.caches import QueryCaches
-from drake_gov.geometry.narrow_2d import (EdgeTable, arc_hull_distances, facet_lower_bounds,
-                                          polygon_distances, polygon_point_distances)
 from drake_gov.geometry.merge import merge_convex_unions
 from drake_gov.geometry.obstacles import parse_obstacle
 from drake_gov.geometry.scene import BroadPhase
@@ -46,11 +44,6 @@ class WorldLike(Protocol):
 
 
 TWO_PI = 2.0 * math.pi
-
-#: Above this many candidate polygons their separating-axis bounds cull first;
-#: up to it the exact pass costs about what the bounds would (numpy's per-call
-#: cost dominates at these sizes; benchmarks/bench_safety.py).
-FACET_CULL_ABOVE = 4
 
 
 def nearest_first(bounds, best: float, distance) -> float:
@@ -149,7 +142,13 @@ class World:
         #: The query caches (see drake_gov.geometry.caches).
         self.caches = QueryCaches()
         #: 2-D: every polygon edge, stacked (narrow_2d); 3-D obstacles are used as they are.
-        self._features = EdgeTable.build(self._obstacles) if parsed and self.dim == 2 else None
+        self._features = self._narrow = None
+        if parsed and self.dim == 2:
+            # Imported here: narrow_2d loads numba (0.2 s), which only 2-D polygon worlds need.
+            from drake_gov.geometry import narrow_2d
+
+            self._narrow = narrow_2d
+            self._features = narrow_2d.EdgeTable.build(self._obstacles)
         self._broad = (BroadPhase(self._obstacles, self._exact_point_distances, self.caches,
                                   reuse_lists=self.dim == 2) if parsed else None)
 
@@ -188,7 +187,7 @@ class World:
     def _exact_point_distances(self, point: np.ndarray, ids: tuple) -> np.ndarray:
         """Exact signed distances (len(ids),) of obstacles ``ids`` (sorted) to a point, without SceneGraph."""
         if self.dim == 2:
-            return polygon_point_distances(point, self.caches.edge_group(self._features, ids))
+            return self._narrow.point_distances(point, self._features, ids)
         return np.array([self._polytope_point_distance(point, i) for i in ids])
 
     def _candidates(self, point: np.ndarray, reach: float, upper: float):
@@ -254,15 +253,11 @@ class World:
             return best - self.robot_radius
         best = min(best, max(0.0, candidates[0][0]))
         if self.dim == 2:
-            ids = tuple(sorted(i for d, i, _ in candidates if d - reach < best))
-            if len(ids) > FACET_CULL_ABOVE:
-                # Many (thin walls): the separating-axis bound of each polygon's
-                # edges, in one cheap pass, culls most before the exact pass.
-                lows = facet_lower_bounds(vertices, self.caches.edge_group(self._features, ids))
-                ids = tuple(i for i, low in zip(ids, lows.tolist()) if low < best)
+            # One compiled pass, nearest first: it skips a polygon whose
+            # separating-axis bound already loses and stops at an overlap.
+            ids = [i for d, i, _ in candidates if d - reach < best]
             if ids and best > 0.0:
-                # One vectorised pass: numpy's per-call cost dominates at these sizes.
-                best = min(best, float(polygon_distances(vertices, self.caches.edge_group(self._features, ids)).min()))
+                best = self._narrow.polygon_distance(vertices, self._features, ids, best)
             return best - self.robot_radius
         # 3-D: each candidate costs a least-distance solve, so cull by the
         # half-space bound and take the nearest first.
@@ -305,11 +300,10 @@ class World:
         py = 0.5 * (ay + cy + radius * math.sin(middle))
         reach = max(math.hypot(px - ax, py - ay), math.hypot(px - cx, py - cy) + radius)
         candidates = self._candidates(np.array([px, py]), reach, best)
-        # One dual pass costs about what one polygon does: cull only by anchor distance.
-        ids = tuple(sorted(i for d, i, _ in candidates if d - reach < best))
+        ids = [i for d, i, _ in candidates if d - reach < best]
         if ids and best > 0.0:
-            group = self.caches.edge_group(self._features, ids)
-            best = min(best, float(arc_hull_distances(apex, center, radius, start, span, group).min()))
+            best = self._narrow.arc_hull_distance(apex, center, radius, start, span, self._features, ids,
+                                                  best)
         return best - self.robot_radius
 
     def ellipsoid_clearance(self, center: np.ndarray, axes: np.ndarray) -> float:
