@@ -271,9 +271,9 @@ def scenario_from_config(cfg: ScenarioConfig, source: str = "<scenario>", text: 
     from drake_gov.geometry import World
     from drake_gov.navigation.scenario import Scenario
 
-    lines = _entry_lines(text) if text is not None else {}
-
     def fail(entry: str, reason: str):
+        # Line numbers only for an error: composing the file again costs as much as loading it.
+        lines = _entry_lines(text) if text is not None else {}
         raise ScenarioFileError(f"{source}: {entry}{lines.get(entry, '')}: {reason}") from None
 
     if not (isinstance(cfg.robot_radius, (int, float)) and cfg.robot_radius > 0
