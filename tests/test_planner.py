@@ -97,3 +97,35 @@ def test_failed_clearance_query_stops_the_governor(monkeypatch, caplog):
         for _ in range(3):
             np.testing.assert_array_equal(_reference(planner, [5.0, 1.0]), [0.0, 0.0])
     assert sum("clearance query failed" in r.getMessage() for r in caplog.records) == 1
+
+
+def test_projected_goal_against_dense_samples():
+    """Random 2-D and 3-D paths (some with repeated waypoints) and balls: the goal is in the
+    ball, on the path, and no sampled path point after it is inside the ball; the ball misses
+    the path exactly when no sample is inside it."""
+    rng = np.random.default_rng(7)
+    for trial in range(300):
+        dim = 2 + trial % 2
+        path = rng.uniform(-3, 3, (int(rng.integers(2, 7)), dim))
+        if trial % 5 == 0:
+            path[1] = path[0]  # a zero-length segment
+        center, radius = rng.uniform(-3, 3, dim), float(rng.uniform(0.1, 3.0))
+        s = np.linspace(0.0, 1.0, 801)
+        lengths = np.linalg.norm(np.diff(path, axis=0), axis=1)
+        before = np.r_[0.0, np.cumsum(lengths)[:-1]]  # arc length at each segment's start
+        samples = np.concatenate([a + s[:, None] * (b - a) for a, b in zip(path[:-1], path[1:])])
+        arc = np.concatenate([b0 + s * length for b0, length in zip(before, lengths)])
+        inside = np.linalg.norm(samples - center, axis=1) < radius - 1e-9
+        goal = projected_path_goal(path, center, radius)
+        if goal is None:
+            assert not inside.any(), trial
+            continue
+        assert np.linalg.norm(goal - center) <= radius * (1 + 1e-12), trial
+        # Its arc length: the furthest segment it lies on.
+        along = []
+        for j, (a, b) in enumerate(zip(path[:-1], path[1:])):
+            t = float(np.clip(np.dot(goal - a, b - a) / max(lengths[j] ** 2, 1e-300), 0.0, 1.0))
+            if np.linalg.norm(a + t * (b - a) - goal) < 1e-9:
+                along.append(before[j] + t * lengths[j])
+        assert along, trial
+        assert not (inside & (arc > max(along) + 1e-6)).any(), trial

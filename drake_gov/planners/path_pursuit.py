@@ -58,7 +58,7 @@ def projected_path_goal(path: np.ndarray, center: np.ndarray, radius: float) -> 
 
     Solved exactly per segment: |a + t (b - a) - c|^2 <= radius^2 is a quadratic
     inequality in t, and the last segment with a solution in [0, 1] holds the
-    answer at its largest such t.
+    answer at its largest such t (``pursuit_kernel.last_hit``).
 
     Args:
         path: (m, d) waypoints.
@@ -68,33 +68,14 @@ def projected_path_goal(path: np.ndarray, center: np.ndarray, radius: float) -> 
     Returns:
         (d,) the projected path goal, or None if the ball misses the path.
     """
+    from drake_gov.planners.pursuit_kernel import last_hit
+
+    path = np.ascontiguousarray(path, dtype=float)
     starts = path[:-1]
     vectors = path[1:] - starts
-    return _projected_goal(starts, vectors, np.einsum("sd,sd->s", vectors, vectors), center, radius)
-
-
-def _projected_goal(starts, vectors, lengths2, center, radius):
-    """projected_path_goal with the path's segments given: starts, vectors (s, d), lengths2 (s,)."""
-    rel = starts - center
-    a = lengths2
-    b = np.einsum("sd,sd->s", vectors, rel)
-    c = np.einsum("sd,sd->s", rel, rel) - radius * radius
-    disc = b * b - a * c
-    root = np.sqrt(np.maximum(disc, 0.0))
-    if a.all():  # no zero-length segment: no division by zero to guard (np.errstate is slow)
-        high = (-b + root) / a
-        low = (-b - root) / a
-    else:
-        with np.errstate(divide="ignore", invalid="ignore"):
-            high = np.where(a > 0.0, (-b + root) / a, np.where(c <= 0.0, 1.0, -1.0))
-            low = np.where(a > 0.0, (-b - root) / a, 0.0)
-    top = np.minimum(high, 1.0)
-    hit = (disc >= 0.0) & (top >= np.maximum(low, 0.0)) & (top >= 0.0)
-    hits = np.flatnonzero(hit)
-    if hits.size == 0:
-        return None
-    j = hits[-1]
-    return starts[j] + top[j] * vectors[j]
+    j, t = last_hit(starts, vectors, np.einsum("sd,sd->s", vectors, vectors),
+                    np.asarray(center, dtype=float), float(radius))
+    return None if j < 0 else starts[j] + t * vectors[j]
 
 
 def closest_path_point(path: np.ndarray, point: np.ndarray) -> np.ndarray:
@@ -137,9 +118,12 @@ class PathPursuitPlanner(LeafSystem):
         self.dim = world.dim
         self.goal = self.path[-1].copy()
         # The segments, once: the projected goal is needed at every derivative evaluation.
-        self._starts = self.path[:-1]
+        self._starts = np.ascontiguousarray(self.path[:-1])
         self._vectors = self.path[1:] - self._starts
         self._lengths2 = np.einsum("sd,sd->s", self._vectors, self._vectors)
+        from drake_gov.planners.pursuit_kernel import last_hit  # numba: loaded with the first planner
+
+        self._last_hit = last_hit
         self.warn = WarnOnce("PathPursuitPlanner")
         self.governor_position_input = self.DeclareVectorInputPort("governor_position", self.dim)
         self.reference_output = self.DeclareVectorOutputPort(
@@ -165,9 +149,12 @@ class PathPursuitPlanner(LeafSystem):
             return y.copy()
         if radius == np.inf:  # nothing to hit: the whole path is in the ball
             return self.goal.copy()
-        goal = (_projected_goal(self._starts, self._vectors, self._lengths2, y, radius)
-                if radius > 0.0 else None)
-        if goal is None:
+        j, t = -1, 0.0
+        if radius > 0.0:
+            j, t = self._last_hit(self._starts, self._vectors, self._lengths2, y, radius)
+        if j >= 0:
+            goal = self._starts[j] + t * self._vectors[j]
+        else:
             self.warn("domain", f"governor {y} left the planner's domain (clearance {radius:.3g} m); "
                       "steering to the nearest path point")
             goal = closest_path_point(self.path, y)
