@@ -3,7 +3,7 @@
 - ``obstacles``: parsing and the Obstacle type.
 - ``merge``: exact merging of 2-D pieces whose union is convex.
 - ``scene``: the broad phase: SceneGraph tiles, slivers, candidate lists.
-- ``narrow_2d``: exact vectorised 2-D distances (polygons, arc hulls).
+- ``narrow_2d``: exact 2-D distances (points, polygons, arc hulls), compiled with numba.
 - ``narrow_3d``: exact 3-D polytope distances (NNLS), certified.
 - ``narrow_qp``: certified convex-program distances (ellipsoids, the 3-D fallback).
 - ``caches``: the query caches, in one place.

@@ -9,7 +9,7 @@ Measured with benchmarks/bench_safety.py (sigma per state, 2 cores):
   avoids repeated queries for a robot that moves a little per step.
 - ``last_set_query``: (point, radius, obstacle ids) of the last 2-D set query
   with many results: the next one, a few centimetres away, is answered from
-  that list with one vectorised exact pass instead of SceneGraph's results one
+  that list with one compiled exact pass instead of SceneGraph's results one
   by one (scene.BroadPhase._reuse; corridor runs about 10% faster).
 - ``distance_programs``: one Drake ``MathematicalProgram`` per (3-D obstacle,
   vertex count), built once and re-solved with new coefficients; building one

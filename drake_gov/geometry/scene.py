@@ -118,7 +118,7 @@ class BroadPhase:
         caches: the World's QueryCaches (the radius hint lives there).
         tile_size: obstacles per SceneGraph (default TILE_SIZE).
         reuse_lists: set queries reuse their last list (see :meth:`_reuse`);
-            worth it where exact_point_distances is one vectorised pass (2-D).
+            worth it where exact_point_distances is one compiled pass (2-D).
     """
 
     def __init__(self, obstacles: list[Obstacle], exact_point_distances, caches: QueryCaches,
@@ -300,7 +300,7 @@ class BroadPhase:
         """candidates() from the last set query's list, if it must hold them, else None.
 
         The last query listed every obstacle within ``threshold`` of its point
-        p0. With exact distances d_i from the new point (one vectorised pass),
+        p0. With exact distances d_i from the new point (one compiled pass),
         the answer needs every obstacle within need = min(upper, min d_i) + reach;
         all of them are in the list when |p - p0| + need <= threshold. A
         governed robot moves centimetres per step, so in a thin-walled world
