@@ -4,7 +4,9 @@ Prints median and 90th-percentile times for Lyapunov and Vandermonde (n = 2,
 3, 4) on (a) the cluttered scenario's world and the corridor, (b) generated
 2-D worlds with 10 to 10,000 random convex obstacles at a fixed density, and
 (c) a 3-D world with 1,000 boxes. States are random but realistic: the robot
-within 0.5 m of the governor, speeds (and higher derivatives) up to 2.
+within 0.5 m of the governor, speeds (and higher derivatives) up to 2. A second
+table: Lyapunov ellipsoids with a custom decay matrix D (order*dim columns, so
+the ellipsoid is not a ball: the general ellipsoid distance).
 
     python benchmarks/bench_safety.py [--samples N] [--max-obstacles N] [--worlds TEXT ...]
 """
@@ -111,6 +113,7 @@ def main() -> None:
     header = "| world | " + " | ".join(f"{p} n={n}" for p in ("Lyapunov", "Vandermonde") for n in (2, 3, 4)) + " |"
     print(header)
     print("|---" * 7 + "|", flush=True)
+    general = []
     for label, make_world, make_sampler in worlds:
         if args.worlds and not any(text in label for text in args.worlds):
             continue
@@ -125,6 +128,18 @@ def main() -> None:
                 median, p90 = time_sigma(world, prediction, states)
                 cells.append(f"{median:.0f} / {p90:.0f}")
         print(f"| {label} | " + " | ".join(cells) + " |", flush=True)
+        cells = []
+        for order in (2, 3, 4):
+            size = order * world.dim
+            mixing = np.random.default_rng(order).normal(size=(size, size))
+            decay = mixing @ mixing.T / size + np.eye(size)  # fixed, anisotropic, positive definite
+            prediction = LyapunovEllipsoid.from_roots(default_roots(order), world.dim, decay=decay)
+            median, p90 = time_sigma(world, prediction, free_states(world, order, args.samples, rng, sample_y))
+            cells.append(f"{median:.0f} / {p90:.0f}")
+        general.append(f"| {label} | " + " | ".join(cells) + " |")
+    print("\nGeneral ellipsoids (Lyapunov with a custom decay matrix D):\n")
+    print("| world | n=2 | n=3 | n=4 |\n|---|---|---|---|")
+    print("\n".join(general))
 
 
 if __name__ == "__main__":

@@ -5,7 +5,8 @@
 - ``scene``: the broad phase: SceneGraph tiles, slivers, candidate lists.
 - ``narrow_2d``: exact 2-D distances (points, polygons, arc hulls), compiled with numba.
 - ``narrow_3d``: exact 3-D polytope distances (NNLS), certified.
-- ``narrow_qp``: certified convex-program distances (ellipsoids, the 3-D fallback).
+- ``narrow_ellipsoid``: exact ellipsoid-polytope distances (2-D and 3-D), compiled with numba.
+- ``narrow_qp``: certified QP distances (the 3-D polytope fallback), SolverFailure.
 - ``caches``: the query caches, in one place.
 - ``world``: the World facade and the WorldLike protocol.
 """

@@ -3,10 +3,10 @@
 Free space F = {x : B(x, rho) inside the workspace and disjoint from every
 obstacle}. SceneGraph tiles (``scene.BroadPhase``) find the few obstacles
 that can matter; set-to-obstacle distances are closed forms where they exist
-(balls, ``narrow_2d`` for 2-D polygons and arc hulls), one NNLS least-distance
-problem for 3-D polytopes (``narrow_3d``), and certified convex programs
-(``narrow_qp``) for general ellipsoids and as the 3-D fallback. The caches are
-in ``caches.QueryCaches``.
+(balls), compiled exact passes (``narrow_2d`` for 2-D polygons and arc hulls,
+``narrow_ellipsoid`` for general ellipsoids), one NNLS least-distance problem
+for 3-D polytopes (``narrow_3d``), and a certified QP (``narrow_qp``) as its
+fallback. The caches are in ``caches.QueryCaches``.
 """
 
 from __future__ import annotations
@@ -143,6 +143,7 @@ class World:
         self.caches = QueryCaches()
         #: 2-D: every polygon edge, stacked (narrow_2d); 3-D obstacles are used as they are.
         self._features = self._narrow = None
+        self._polytopes = None  # narrow_ellipsoid.stack_polytopes, built by the first ellipsoid query
         if parsed and self.dim == 2:
             # Imported here: narrow_2d loads numba (0.2 s), which only 2-D polygon worlds need.
             from drake_gov.geometry import narrow_2d
@@ -307,16 +308,21 @@ class World:
         return best - self.robot_radius
 
     def ellipsoid_clearance(self, center: np.ndarray, axes: np.ndarray) -> float:
-        """set_clearance of {center + axes u : ||u|| <= 1}, axes (d, d) (unchecked)."""
+        """set_clearance of {center + axes u : ||u|| <= 1}, axes (d, d) invertible (unchecked), exact."""
+        from drake_gov.geometry import narrow_ellipsoid  # numba: loaded by the first ellipsoid
+
+        principal = narrow_ellipsoid.principal_axes(axes)
         extent = np.linalg.norm(axes, axis=1)
         best = max(0.0, self._wall_gap(center - extent, center + extent))
-        reach = float(np.linalg.norm(axes, 2))
+        reach = float(principal[0].max())
         candidates = self._candidates(center, reach, best)
         if candidates:
             best = min(best, max(0.0, candidates[0][0]))
-        near = cull(candidates, best, reach, lambda w: -np.linalg.norm(w @ axes, axis=1), self.dim)
-        best = nearest_first(near, best, lambda index: narrow_qp.ellipsoid_distance(
-            center, axes, self._obstacles[index], self._solver, self._options))
+        ids = [i for d, i, _ in candidates if d - reach < best]
+        if ids and best > 0.0:
+            if self._polytopes is None:
+                self._polytopes = narrow_ellipsoid.stack_polytopes(self._obstacles)
+            best = narrow_ellipsoid.ellipsoid_distance(center, axes, self._polytopes, ids, best, principal)
         return best - self.robot_radius
 
     def set_clearance(self, convex_set) -> float:
