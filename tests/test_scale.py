@@ -40,9 +40,9 @@ def test_many_tiles_give_the_answers_of_one(monkeypatch):
     rng = np.random.default_rng(1)
     for dim, make, side in ((2, random_polygons, 14.0), (3, random_boxes, 8.0)):
         obstacles = make(60, rng, side)
-        one = World(obstacles, 0.2)
+        one = World(obstacles, 0.2, broad_phase="scenegraph")
         monkeypatch.setattr(scene, "TILE_SIZE", 7)
-        tiled = World(obstacles, 0.2)
+        tiled = World(obstacles, 0.2, broad_phase="scenegraph")
         monkeypatch.undo()
         assert len(one._broad.tiles) == 1 and len(tiled._broad.tiles) >= 9
         simplex = VandermondeSimplex([-1.0, -2.0], dim)
@@ -96,15 +96,18 @@ def test_building_grows_linearly_with_the_obstacles():
 
 
 def test_reused_set_query_lists_give_the_fresh_answers(monkeypatch):
-    """Slowly moving simplexes in the corridor (many wall pieces per query): answers from
-    the reused candidate list equal a fresh SceneGraph query's, bit for bit, and reuse happens."""
+    """Slowly moving simplexes in the corridor (many wall pieces per query), SceneGraph's broad
+    phase: answers from the reused candidate list equal a fresh SceneGraph query's, bit for bit,
+    and reuse happens."""
     from drake_gov import scenarios
 
     hits = []
     reuse = scene.BroadPhase._reuse
     monkeypatch.setattr(scene.BroadPhase, "_reuse",
                         lambda self, *a: hits.append(reuse(self, *a)) or hits[-1])
-    reusing, fresh = scenarios.corridor().world, scenarios.corridor().world
+    corridor = scenarios.corridor().world
+    reusing, fresh = (World(corridor.obstacles, corridor.robot_radius, broad_phase="scenegraph")
+                      for _ in range(2))
     simplex = VandermondeSimplex([-1.0, -2.0, -3.0], 2)
     rng = np.random.default_rng(5)
     state = np.r_[5.0, 0.3, 0.6, 0.4, 0.0, 0.0]
@@ -159,3 +162,38 @@ def test_pieces_whose_union_is_not_convex_stay_apart():
             assert abs(ell.clearance(p) - pieces) < 1e-12
         else:  # inside: negative either way (the depth in the merged piece can be larger)
             assert ell.clearance(p) <= pieces + 1e-12
+
+
+def test_the_grid_finds_what_scenegraph_finds():
+    """2-D worlds (random polygons with a long wall and slivers, the corridor, two tiny obstacles
+    far apart, no workspace): the grid's candidate lists hold the same obstacles with the same
+    distances (to 1e-12) as SceneGraph's, for points and sets inside, beside and far outside the
+    obstacles, and every clearance agrees."""
+    from drake_gov import scenarios
+    from drake_gov.geometry.grid_2d import GridBroadPhase
+
+    rng = np.random.default_rng(11)
+    wall = np.array([[-1.0, -2.0], [15.0, -2.0], [15.0, -1.9], [-1.0, -1.9]])
+    sliver = np.array([[2.0, 15.0], [9.0, 15.0], [9.0, 15.03]])
+    tiny = [np.array([[0.0, 0.0], [0.01, 0.0], [0.0, 0.01]]),
+            np.array([[500.0, 300.0], [500.02, 300.0], [500.0, 300.01]])]
+    worlds = [random_polygons(80, rng, 14.0) + [wall, sliver], scenarios.corridor().world.obstacles, tiny]
+    simplex = VandermondeSimplex([-1.0, -2.0], 2)
+    for obstacles in worlds:
+        grid, drake = World(obstacles, 0.2), World(obstacles, 0.2, broad_phase="scenegraph")
+        assert isinstance(grid._broad, GridBroadPhase)
+        points = np.vstack(obstacles)
+        low, high = points.min(axis=0), points.max(axis=0)
+        span = high - low
+        for trial in range(200):
+            far = trial % 10 == 0  # far outside the grid
+            p = low + rng.uniform(-20, 20, 2) * span if far else rng.uniform(low - 0.5 * span, high + 0.5 * span)
+            reach = float(rng.choice([0.0, rng.uniform(0.0, 2.0)]))
+            upper = float(rng.choice([np.inf, rng.uniform(0.0, 3.0)]))
+            mine = grid._broad.candidates(p, reach, upper)
+            theirs = drake._broad.candidates(p, reach, upper)
+            assert sorted(i for _, i, _ in mine) == sorted(i for _, i, _ in theirs), (trial, p)
+            assert np.allclose([d for d, _, _ in mine], [d for d, _, _ in theirs], rtol=0, atol=1e-12)
+            assert abs(grid.clearance(p) - drake.clearance(p)) < 1e-12
+            vertices = simplex.vertices(np.r_[p, rng.uniform(-1, 1, 2)], p + rng.uniform(-0.5, 0.5, 2))
+            assert abs(grid.polytope_clearance(vertices) - drake.polytope_clearance(vertices)) < 1e-12

@@ -134,19 +134,24 @@ def _segment_sq(px, py, ax, ay, vx, vy, inverse_length2):
 
 
 @njit(cache=True)
+def point_distance_kernel(px, py, start, vector, inverse_length2, normal, offset, lo, hi):
+    """Signed distance from (px, py) to the polygon of edge rows lo:hi (negative inside: minus the depth)."""
+    facet = -np.inf
+    nearest = np.inf
+    for j in range(lo, hi):
+        facet = max(facet, normal[j, 0] * px + normal[j, 1] * py - offset[j])
+        nearest = min(nearest, _segment_sq(px, py, start[j, 0], start[j, 1], vector[j, 0], vector[j, 1],
+                                           inverse_length2[j]))
+    return math.sqrt(nearest) if facet > 0.0 else facet
+
+
+@njit(cache=True)
 def _point_distances(point, start, vector, inverse_length2, normal, offset, first, count, ids):
     out = np.empty(ids.size)
-    px, py = point[0], point[1]
     for n in range(ids.size):
         lo = first[ids[n]]
-        hi = lo + count[ids[n]]
-        facet = -np.inf
-        nearest = np.inf
-        for j in range(lo, hi):
-            facet = max(facet, normal[j, 0] * px + normal[j, 1] * py - offset[j])
-            nearest = min(nearest, _segment_sq(px, py, start[j, 0], start[j, 1], vector[j, 0],
-                                               vector[j, 1], inverse_length2[j]))
-        out[n] = math.sqrt(nearest) if facet > 0.0 else facet
+        out[n] = point_distance_kernel(point[0], point[1], start, vector, inverse_length2, normal, offset,
+                                       lo, lo + count[ids[n]])
     return out
 
 

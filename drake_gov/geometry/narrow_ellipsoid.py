@@ -51,7 +51,7 @@ def stack_polytopes(obstacles) -> tuple:
 
 def ellipsoid_distance(center: np.ndarray, axes: np.ndarray, polytopes: tuple, ids, best: float = math.inf,
                        principal: tuple | None = None) -> float:
-    """min(best, min over obstacles ``ids`` of dist(E, obstacle)), exact, for E = {center + axes u : |u| <= 1}.
+    """min(best, min over obstacles ``ids`` of dist(E, obstacle)), exact; E = {center + axes u : |u| <= 1}.
 
     Args:
         center: (d,) the ellipsoid's centre, d = 2 or 3.
@@ -65,8 +65,9 @@ def ellipsoid_distance(center: np.ndarray, axes: np.ndarray, polytopes: tuple, i
         The distance [m], 0 when E meets one of them.
     """
     semi, frame = principal_axes(axes) if principal is None else principal
-    return _ellipsoid_distance(np.ascontiguousarray(center, dtype=float), np.ascontiguousarray(axes, dtype=float),
-                               semi, frame, *polytopes, np.asarray(ids, dtype=np.int64), float(best))
+    return _ellipsoid_distance(np.ascontiguousarray(center, dtype=float),
+                               np.ascontiguousarray(axes, dtype=float), semi, frame, *polytopes,
+                               np.asarray(ids, dtype=np.int64), float(best))
 
 
 @njit(cache=True)

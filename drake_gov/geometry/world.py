@@ -96,15 +96,20 @@ class World:
             each (d,); its outside counts as obstacle.
         dim: d, needed only when there are neither obstacles nor a workspace.
         solver: a Drake solver for the distance QPs (default Clarabel).
+        broad_phase: how candidate obstacles are found: "auto" (a compiled grid
+            in 2-D, ``geometry.grid_2d``; SceneGraph tiles in 3-D) or
+            "scenegraph" (SceneGraph tiles in 2-D too). The answers are the same.
     """
 
     def __init__(self, obstacles, robot_radius, workspace=None, *, dim: int | None = None,
-                 solver=None):
+                 solver=None, broad_phase: str = "auto"):
         self.robot_radius = check_positive_float(robot_radius, "robot_radius")
         if obstacles is None:
             obstacles = []
         if isinstance(obstacles, np.ndarray) and obstacles.ndim == 2:
             raise ValueError("obstacles must be a list of obstacles; wrap a single vertex array in a list")
+        if broad_phase not in ("auto", "scenegraph"):
+            raise ValueError(f"broad_phase must be 'auto' or 'scenegraph', got {broad_phase!r}")
         if dim is not None and dim not in (2, 3):
             raise ValueError(f"dim must be 2 or 3, got {dim!r}")
         self.workspace = None
@@ -150,8 +155,15 @@ class World:
 
             self._narrow = narrow_2d
             self._features = narrow_2d.EdgeTable.build(self._obstacles)
-        self._broad = (BroadPhase(self._obstacles, self._exact_point_distances, self.caches,
-                                  reuse_lists=self.dim == 2) if parsed else None)
+        if not parsed:
+            self._broad = None
+        elif self.dim == 2 and broad_phase == "auto":
+            from drake_gov.geometry.grid_2d import GridBroadPhase
+
+            self._broad = GridBroadPhase(self._features)
+        else:
+            self._broad = BroadPhase(self._obstacles, self._exact_point_distances, self.caches,
+                                     reuse_lists=self.dim == 2)
 
     # ------------------------------------------------------------ properties
     @property

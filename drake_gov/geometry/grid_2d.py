@@ -1,0 +1,183 @@
+"""The 2-D broad phase: a uniform grid over the obstacles' bounding boxes, searched ring by ring, compiled.
+
+``GridBroadPhase.candidates`` answers what ``scene.BroadPhase.candidates``
+answers (every obstacle that can be nearer than ``upper`` to a set inside
+B(point, reach), with its exact signed distance from the point), but without
+SceneGraph: the cells around the point are visited in square rings of growing
+Chebyshev radius, each obstacle once, its bounding box first and then its
+exact point distance (``narrow_2d.point_distance_kernel``), until a ring lies
+farther than every distance still needed.
+
+Why our own index in 2-D: with the narrow phase compiled, SceneGraph's query
+and the conversion of its results into Python were most of a 2-D safety level
+(the corridor: about 40 of 55 us for twenty wall pieces; 25 us per query in a
+tile of 256 random polygons), and registering 10,000 polygons took seconds.
+scipy's cKDTree indexes points, not boxes of very different sizes, and costs
+about 5 us per query from Python. The grid answers a query in a few
+microseconds and builds in milliseconds. 3-D worlds keep SceneGraph (its
+distance gradients feed the half-space cull of the 3-D narrow phase), and
+``World(..., broad_phase="scenegraph")`` keeps it in 2-D too (the tests check
+that both give the same candidates).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from drake_gov.geometry.narrow_2d import EdgeTable, point_distance_kernel
+
+#: Cells per obstacle at most: the cell is at least the median obstacle's size,
+#: and at least large enough that the grid has no more than this many cells per
+#: obstacle (a few small obstacles far apart would otherwise need a huge grid).
+CELLS_PER_OBSTACLE = 4
+#: Relative slack in the two culling tests (box distance, ring distance): a
+#: rounding error there must not drop an obstacle at exactly the limit.
+ROUNDING = 1e-9
+
+
+class GridBroadPhase:
+    """Candidate obstacles for 2-D point and set queries (see the module docstring).
+
+    Args:
+        table: the world's polygons (``narrow_2d.EdgeTable``).
+    """
+
+    culled_only = frozenset()  # every polygon is measured exactly (no SceneGraph slivers)
+
+    def __init__(self, table: EdgeTable):
+        self._table = table
+        starts = table.start
+        lows = np.minimum.reduceat(starts, table.first, axis=0)
+        highs = np.maximum.reduceat(starts, table.first, axis=0)
+        count = lows.shape[0]
+        origin, top = lows.min(axis=0), highs.max(axis=0)
+        span = np.maximum(top - origin, 1e-9)
+        size = max(float(np.median((highs - lows).max(axis=1))),
+                   math.sqrt(float(span[0] * span[1]) / (CELLS_PER_OBSTACLE * count)), 1e-9)
+        # One cell more than the span needs: the top edge floors into the last cell, not past it.
+        shape = np.floor(span / size).astype(np.int64) + 1
+        self.cell_size = size
+        self.shape = (int(shape[0]), int(shape[1]))
+        self._origin = origin
+        self._lows, self._highs = np.ascontiguousarray(lows), np.ascontiguousarray(highs)
+        self._cell_start, self._items = _build(lows, highs, origin, size, self.shape[0], self.shape[1])
+        self._stamp = np.zeros(count, dtype=np.int64)
+        self._found_ids = np.empty(count, dtype=np.int64)
+        self._found_distances = np.empty(count)
+        self._query = np.zeros(1, dtype=np.int64)  # the stamp of the last query
+
+    def candidates(self, point: np.ndarray, reach: float, upper: float) -> list[tuple]:
+        """(distance from point, index, None), sorted, for every obstacle with distance - reach
+        <= min(upper, nearest distance): any other is farther from a set inside B(point, reach)
+        than the nearest one is from ``point``. Empty when none is within upper + reach."""
+        table = self._table
+        k = _candidates(float(point[0]), float(point[1]), float(reach), float(upper), self._origin,
+                        self.cell_size, self.shape[0], self.shape[1], self._cell_start, self._items,
+                        self._lows, self._highs, table.start, table.vector, table.inverse_length2,
+                        table.normal, table.offset, table.first, table.count, self._stamp, self._query,
+                        self._found_ids, self._found_distances)
+        ids, distances = self._found_ids[:k], self._found_distances[:k]
+        order = np.lexsort((ids, distances))
+        return [(d, i, None) for d, i in zip(distances[order].tolist(), ids[order].tolist())]
+
+
+@njit(cache=True)
+def _cell_range(low, high, origin, size, cells):
+    first = int(math.floor((low - origin) / size))
+    last = int(math.floor((high - origin) / size))
+    return max(0, min(first, cells - 1)), max(0, min(last, cells - 1))
+
+
+@njit(cache=True)
+def _build(lows, highs, origin, size, nx, ny):
+    """(cell_start (nx ny + 1,), items): cell c = j nx + i holds items[cell_start[c]:cell_start[c + 1]]."""
+    count = np.zeros(nx * ny + 1, dtype=np.int64)
+    for n in range(lows.shape[0]):
+        i0, i1 = _cell_range(lows[n, 0], highs[n, 0], origin[0], size, nx)
+        j0, j1 = _cell_range(lows[n, 1], highs[n, 1], origin[1], size, ny)
+        for j in range(j0, j1 + 1):
+            for i in range(i0, i1 + 1):
+                count[j * nx + i + 1] += 1
+    start = np.cumsum(count)
+    fill = start[:-1].copy()
+    items = np.empty(start[-1], dtype=np.int64)
+    for n in range(lows.shape[0]):
+        i0, i1 = _cell_range(lows[n, 0], highs[n, 0], origin[0], size, nx)
+        j0, j1 = _cell_range(lows[n, 1], highs[n, 1], origin[1], size, ny)
+        for j in range(j0, j1 + 1):
+            for i in range(i0, i1 + 1):
+                items[fill[j * nx + i]] = n
+                fill[j * nx + i] += 1
+    return start, items
+
+
+@njit(cache=True)
+def _visit_cell(c, px, py, cell_start, items, lows, highs, start, vector, inverse_length2, normal, offset,
+                first, count, stamp, query, found_ids, found_distances, k, state):
+    """Measures the cell's obstacles not yet seen; state = [limit, nearest, reach, upper]."""
+    for slot in range(cell_start[c], cell_start[c + 1]):
+        n = items[slot]
+        if stamp[n] == query:
+            continue
+        stamp[n] = query
+        gx = max(lows[n, 0] - px, 0.0, px - highs[n, 0])
+        gy = max(lows[n, 1] - py, 0.0, py - highs[n, 1])
+        if gx * gx + gy * gy > state[0] * state[0] * (1.0 + ROUNDING):
+            continue  # the box is beyond every distance still needed (it only shrinks)
+        lo = first[n]
+        d = point_distance_kernel(px, py, start, vector, inverse_length2, normal, offset, lo, lo + count[n])
+        if d <= state[0]:
+            found_ids[k] = n
+            found_distances[k] = d
+            k += 1
+            if d < state[1]:
+                state[1] = d
+                state[0] = min(state[3], max(d, 0.0)) + state[2]
+    return k
+
+
+@njit(cache=True)
+def _candidates(px, py, reach, upper, origin, size, nx, ny, cell_start, items, lows, highs, start, vector,
+                inverse_length2, normal, offset, first, count, stamp, query_counter, found_ids,
+                found_distances):
+    query_counter[0] += 1
+    query = query_counter[0]
+    # limit: the distance still needed, min(upper, nearest) + reach (upper + reach until one is found).
+    state = np.array([upper + reach, np.inf, reach, upper])
+    cx = int(math.floor((px - origin[0]) / size))
+    cy = int(math.floor((py - origin[1]) / size))
+    # The first ring that touches the grid, and the last.
+    r = max(0, cx - (nx - 1), -cx, cy - (ny - 1), -cy)
+    last = max(cx, nx - 1 - cx, cy, ny - 1 - cy)
+    k = 0
+    while r <= last:
+        # Every cell of ring r lies at least (r - 1) cells away from the point's cell.
+        if (r - 1 - ROUNDING) * size > state[0]:
+            break
+        for j in (cy - r, cy + r):
+            if 0 <= j < ny:
+                for i in range(max(cx - r, 0), min(cx + r, nx - 1) + 1):
+                    k = _visit_cell(j * nx + i, px, py, cell_start, items, lows, highs, start, vector,
+                                    inverse_length2, normal, offset, first, count, stamp, query, found_ids,
+                                    found_distances, k, state)
+                if r == 0:
+                    break
+        if r > 0:
+            for i in (cx - r, cx + r):
+                if 0 <= i < nx:
+                    for j in range(max(cy - r + 1, 0), min(cy + r - 1, ny - 1) + 1):
+                        k = _visit_cell(j * nx + i, px, py, cell_start, items, lows, highs, start, vector,
+                                        inverse_length2, normal, offset, first, count, stamp, query,
+                                        found_ids, found_distances, k, state)
+        r += 1
+    # Keep those within the final limit (earlier ones were kept under a larger one).
+    kept = 0
+    for m in range(k):
+        if found_distances[m] <= state[0]:
+            found_ids[kept] = found_ids[m]
+            found_distances[kept] = found_distances[m]
+            kept += 1
+    return kept
