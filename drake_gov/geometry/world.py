@@ -1,8 +1,9 @@
 """The World facade: workspace, convex obstacles and robot radius, exact clearances.
 
 Free space F = {x : B(x, rho) inside the workspace and disjoint from every
-obstacle}. SceneGraph tiles (``scene.BroadPhase``) find the few obstacles
-that can matter; set-to-obstacle distances are closed forms where they exist
+obstacle}. A broad phase finds the few obstacles that can matter (a compiled
+grid in 2-D, ``grid_2d``; SceneGraph tiles in 3-D, ``scene.BroadPhase``);
+set-to-obstacle distances are closed forms where they exist
 (balls), compiled exact passes (``narrow_2d`` for 2-D polygons and arc hulls,
 ``narrow_ellipsoid`` for general ellipsoids), one NNLS least-distance problem
 for 3-D polytopes (``narrow_3d``), and a certified QP (``narrow_qp``) as its
