@@ -63,7 +63,7 @@ def test_solver_failure_gives_zero_and_warns_once(caplog, monkeypatch):
     from drake_gov.geometry import narrow_3d
 
     def nnls_gives_up(*args, **kwargs):
-        raise RuntimeError("Maximum number of iterations reached.")
+        return float("nan")  # what the compiled solve returns at its iteration limit
 
     class FailingClarabel:
         """A solver whose every solve stops after one iteration (non-optimal)."""
@@ -83,7 +83,7 @@ def test_solver_failure_gives_zero_and_warns_once(caplog, monkeypatch):
     safety, context = _system(VandermondeSimplex([-1, -2, -3], 3), world)
     state = np.r_[1.5, 0.5, 0.5, 0.5, 0.0, 0.0, 0.1, 0.2, 0.0]
     with caplog.at_level(logging.WARNING, logger="drake_gov"), monkeypatch.context() as patch:
-        patch.setattr(narrow_3d, "nnls", nnls_gives_up)
+        patch.setattr(narrow_3d, "solve", nnls_gives_up)
         for k in range(5):
             assert _sigma(safety, context, state + 1e-3 * k, [2.5, 0.5, 0.5]) == 0.0
     failures = [r for r in caplog.records if "distance computation failed" in r.getMessage()]

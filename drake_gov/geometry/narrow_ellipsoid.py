@@ -205,7 +205,8 @@ def _edge_direction(a, b, center, axes, w):
     if semi[1] <= 0.0:
         return False  # E is flat along the line's plane: the edge gives no direction (others do)
     rel = a - center
-    q2 = np.array([b1 @ rel, b2 @ rel])
+    q2 = np.array([b1[0] * rel[0] + b1[1] * rel[1] + b1[2] * rel[2],
+                   b2[0] * rel[0] + b2[1] * rel[1] + b2[2] * rel[2]])
     y = np.array([frame[0, 0] * q2[0] + frame[1, 0] * q2[1], frame[0, 1] * q2[0] + frame[1, 1] * q2[1]])
     offset = np.empty(2)
     if not _nearest_offset(y, semi, offset):
