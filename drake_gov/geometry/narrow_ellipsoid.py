@@ -166,55 +166,62 @@ def _vertex_direction(q, center, frame, semi, w, y, offset):
 
 
 @njit(cache=True)
-def _edge_direction(a, b, center, axes, w):
-    """w perpendicular to the line a-b (3-D), from the line to E's nearest point; False if it meets E."""
-    e = b - a
-    if not _normalise(e):
+def _edge_direction(a, b, center, axes, w, scratch):
+    """w perpendicular to the line a-b (3-D), from the line to E's nearest point; False if it meets E.
+
+    Plain scalars (and ``scratch`` (3, 2) for the planar problem): allocating small arrays per
+    vertex pair cost more than the arithmetic.
+    """
+    ex, ey, ez = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+    length = math.sqrt(ex * ex + ey * ey + ez * ez)
+    if length <= 0.0:
         return False
-    # A basis (b1, b2) of the plane perpendicular to e.
-    k = 0
-    for i in range(1, 3):
-        if abs(e[i]) < abs(e[k]):
-            k = i
-    helper = np.zeros(3)
-    helper[k] = 1.0
-    b1 = np.cross(e, helper)
-    _normalise(b1)
-    b2 = np.cross(e, b1)
-    # The projected ellipse {c2 + M u}: its Gram M M^T in closed form (2 x 2 symmetric).
-    m = np.empty((2, 3))
+    ex, ey, ez = ex / length, ey / length, ez / length
+    # A basis (b1, b2) of the plane perpendicular to e: b1 = e x (the axis least along e).
+    if abs(ex) <= abs(ey) and abs(ex) <= abs(ez):
+        b1x, b1y, b1z = 0.0, ez, -ey
+    elif abs(ey) <= abs(ez):
+        b1x, b1y, b1z = -ez, 0.0, ex
+    else:
+        b1x, b1y, b1z = ey, -ex, 0.0
+    norm = math.sqrt(b1x * b1x + b1y * b1y + b1z * b1z)
+    b1x, b1y, b1z = b1x / norm, b1y / norm, b1z / norm
+    b2x, b2y, b2z = ey * b1z - ez * b1y, ez * b1x - ex * b1z, ex * b1y - ey * b1x
+    # The projected ellipse {c2 + M u}, M = (b1; b2) axes: its Gram M M^T (2 x 2 symmetric).
+    g11 = g22 = g12 = 0.0
     for j in range(3):
-        m[0, j] = b1[0] * axes[0, j] + b1[1] * axes[1, j] + b1[2] * axes[2, j]
-        m[1, j] = b2[0] * axes[0, j] + b2[1] * axes[1, j] + b2[2] * axes[2, j]
-    g11 = m[0, 0] ** 2 + m[0, 1] ** 2 + m[0, 2] ** 2
-    g22 = m[1, 0] ** 2 + m[1, 1] ** 2 + m[1, 2] ** 2
-    g12 = m[0, 0] * m[1, 0] + m[0, 1] * m[1, 1] + m[0, 2] * m[1, 2]
+        m0 = b1x * axes[0, j] + b1y * axes[1, j] + b1z * axes[2, j]
+        m1 = b2x * axes[0, j] + b2y * axes[1, j] + b2z * axes[2, j]
+        g11 += m0 * m0
+        g22 += m1 * m1
+        g12 += m0 * m1
     mean, radius = 0.5 * (g11 + g22), math.hypot(0.5 * (g11 - g22), g12)
-    frame = np.empty((2, 2))
-    semi = np.empty(2)
-    for col, mu in enumerate((mean + radius, mean - radius)):
-        vx, vy = g12, mu - g11
-        ux, uy = mu - g22, g12
-        if vx * vx + vy * vy < ux * ux + uy * uy:
-            vx, vy = ux, uy
-        norm = math.hypot(vx, vy)
-        if norm <= 0.0:  # a multiple of the identity: any orthonormal frame
-            vx, vy, norm = (1.0, 0.0, 1.0) if col == 0 else (0.0, 1.0, 1.0)
-        frame[0, col], frame[1, col] = vx / norm, vy / norm
-        semi[col] = math.sqrt(max(mu, 0.0))
+    y, semi, offset = scratch[0], scratch[1], scratch[2]
+    # Its principal frame: columns (f0x, f0y) for mean + radius, (f1x, f1y) for mean - radius.
+    f0x, f0y = g12, radius + mean - g11
+    if f0x * f0x + f0y * f0y < (radius + mean - g22) ** 2 + g12 * g12:
+        f0x, f0y = radius + mean - g22, g12
+    norm = math.hypot(f0x, f0y)
+    if norm <= 0.0:  # a multiple of the identity: any orthonormal frame
+        f0x, f0y, norm = 1.0, 0.0, 1.0
+    f0x, f0y = f0x / norm, f0y / norm
+    f1x, f1y = -f0y, f0x
+    semi[0] = math.sqrt(max(mean + radius, 0.0))
+    semi[1] = math.sqrt(max(mean - radius, 0.0))
     if semi[1] <= 0.0:
         return False  # E is flat along the line's plane: the edge gives no direction (others do)
-    rel = a - center
-    q2 = np.array([b1[0] * rel[0] + b1[1] * rel[1] + b1[2] * rel[2],
-                   b2[0] * rel[0] + b2[1] * rel[1] + b2[2] * rel[2]])
-    y = np.array([frame[0, 0] * q2[0] + frame[1, 0] * q2[1], frame[0, 1] * q2[0] + frame[1, 1] * q2[1]])
-    offset = np.empty(2)
+    rx, ry, rz = a[0] - center[0], a[1] - center[1], a[2] - center[2]
+    q0 = b1x * rx + b1y * ry + b1z * rz
+    q1 = b2x * rx + b2y * ry + b2z * rz
+    y[0] = f0x * q0 + f0y * q1
+    y[1] = f1x * q0 + f1y * q1
     if not _nearest_offset(y, semi, offset):
         return False
-    w2x = frame[0, 0] * offset[0] + frame[0, 1] * offset[1]
-    w2y = frame[1, 0] * offset[0] + frame[1, 1] * offset[1]
-    for i in range(3):
-        w[i] = w2x * b1[i] + w2y * b2[i]
+    w2x = f0x * offset[0] + f1x * offset[1]
+    w2y = f0y * offset[0] + f1y * offset[1]
+    w[0] = w2x * b1x + w2y * b2x
+    w[1] = w2x * b1y + w2y * b2y
+    w[2] = w2x * b1z + w2y * b2z
     return _normalise(w)
 
 
@@ -225,6 +232,7 @@ def _ellipsoid_distance(center, axes, semi, frame, vertices, vertex_first, verte
     w = np.empty(d)
     y = np.empty(d)
     offset = np.empty(d)
+    scratch = np.empty((3, 2))
     for n in range(ids.size):
         lo = vertex_first[ids[n]]
         hi = lo + vertex_count[ids[n]]
@@ -242,7 +250,7 @@ def _ellipsoid_distance(center, axes, semi, frame, vertices, vertex_first, verte
         if d == 3 and distance < best:
             for i in range(lo, hi):
                 for j in range(i + 1, hi):
-                    if _edge_direction(vertices[i], vertices[j], center, axes, w):
+                    if _edge_direction(vertices[i], vertices[j], center, axes, w, scratch):
                         distance = max(distance, _gap(w, center, axes, vertices, lo, hi))
                 if distance >= best:
                     break
