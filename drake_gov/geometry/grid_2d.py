@@ -73,15 +73,24 @@ class GridBroadPhase:
         """(distance from point, index, None), sorted, for every obstacle with distance - reach
         <= min(upper, nearest distance): any other is farther from a set inside B(point, reach)
         than the nearest one is from ``point``. Empty when none is within upper + reach."""
-        table = self._table
-        k = _candidates(float(point[0]), float(point[1]), float(reach), float(upper), self._origin,
-                        self.cell_size, self.shape[0], self.shape[1], self._cell_start, self._items,
-                        self._lows, self._highs, table.start, table.vector, table.inverse_length2,
-                        table.normal, table.offset, table.first, table.count, self._stamp, self._query,
-                        self._found_ids, self._found_distances)
+        k = self._search(point, reach, upper)
         ids, distances = self._found_ids[:k], self._found_distances[:k]
         order = np.lexsort((ids, distances))
         return [(d, i, None) for d, i in zip(distances[order].tolist(), ids[order].tolist())]
+
+    def nearest(self, point: np.ndarray, upper: float) -> float:
+        """The smallest signed distance from point to an obstacle, if it is <= upper, else inf."""
+        k = self._search(point, 0.0, upper)
+        return float(self._found_distances[:k].min()) if k else math.inf
+
+    def _search(self, point: np.ndarray, reach: float, upper: float) -> int:
+        """Runs the compiled search; its k results are in _found_ids[:k], _found_distances[:k]."""
+        table = self._table
+        return _candidates(float(point[0]), float(point[1]), float(reach), float(upper), self._origin,
+                           self.cell_size, self.shape[0], self.shape[1], self._cell_start, self._items,
+                           self._lows, self._highs, table.start, table.vector, table.inverse_length2,
+                           table.normal, table.offset, table.first, table.count, self._stamp, self._query,
+                           self._found_ids, self._found_distances)
 
 
 @njit(cache=True)

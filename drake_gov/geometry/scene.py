@@ -296,6 +296,11 @@ class BroadPhase:
                     return []
                 threshold = min(4.0 * threshold, cap, far + 1.0)
 
+    def nearest(self, point: np.ndarray, upper: float) -> float:
+        """The smallest signed distance from point to an obstacle, if it is <= upper, else inf."""
+        found = self.candidates(point, 0.0, upper)
+        return found[0][0] if found else math.inf
+
     def _reuse(self, point: np.ndarray, reach: float, upper: float):
         """candidates() from the last set query's list, if it must hold them, else None.
 

@@ -230,8 +230,7 @@ class World:
     def point_clearance(self, p: np.ndarray) -> float:
         """:meth:`clearance` without argument checks (p a finite (d,) float array)."""
         walls = self._wall_gap(p, p)
-        candidates = self._candidates(p, 0.0, max(walls, 0.0))
-        nearest = candidates[0][0] if candidates else math.inf
+        nearest = math.inf if self._broad is None else self._broad.nearest(p, max(walls, 0.0))
         return min(walls, nearest) - self.robot_radius
 
     def contains(self, p) -> bool:
@@ -243,9 +242,8 @@ class World:
         walls = max(0.0, self._wall_gap(center - radius, center + radius))
         # dist(B(c, R), O) = max(0, dist(c, O) - R) grows with dist(c, O): only the
         # nearest obstacle matters, so search as for a point, out to walls + R.
-        candidates = self._candidates(center, 0.0, walls + radius)
-        if candidates:
-            walls = min(walls, max(0.0, candidates[0][0] - radius))
+        nearest = math.inf if self._broad is None else self._broad.nearest(center, walls + radius)
+        walls = min(walls, max(0.0, nearest - radius))
         return walls - self.robot_radius
 
     def polytope_clearance(self, vertices: np.ndarray, upper: float = math.inf) -> float:
