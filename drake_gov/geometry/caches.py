@@ -3,9 +3,6 @@
 Every cache here holds only what a query can rebuild; none changes an answer.
 Measured with benchmarks/bench_safety.py (sigma per state, 2 cores):
 
-The first two serve the SceneGraph broad phase (3-D, and 2-D with
-``broad_phase="scenegraph"``); the 2-D grid needs neither.
-
 - ``radius_hint``: the SceneGraph query radius last needed, per query kind
   (point or set). FCL's cost grows with the geometries inside the radius, so
   starting from the last radius needed (instead of growing from a fixed one)
@@ -17,6 +14,9 @@ The first two serve the SceneGraph broad phase (3-D, and 2-D with
 - ``distance_programs``: one Drake ``MathematicalProgram`` per (3-D obstacle,
   vertex count), built once and re-solved with new coefficients; building one
   costs several times a solve.
+
+The first two serve the SceneGraph broad phase (3-D, and 2-D with
+``broad_phase="scenegraph"``); the 2-D grid needs neither.
 """
 
 from __future__ import annotations
