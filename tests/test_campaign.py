@@ -1,6 +1,5 @@
 """Campaigns: engine-independent rows, errors as rows, killed workers, resume, bad input."""
 
-import json
 import os
 import signal
 import subprocess

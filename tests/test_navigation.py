@@ -8,7 +8,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
-from drake_gov import (IntegratorChainPlant, NavigationResult, PhDController, Scenario, World,
+from drake_gov import (IntegratorChainPlant, NavigationResult, PhDController, Scenario,
                        build_navigation_diagram, default_roots, make_prediction, scenarios,
                        simulate)
 from helpers import hull_violation

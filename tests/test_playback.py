@@ -8,7 +8,7 @@ import tempfile
 import numpy as np
 import pytest
 
-from drake_gov import NavigationResult, Scenario, World, scenarios, simulate
+from drake_gov import Scenario, World, scenarios, simulate
 from drake_gov.visualization.meshcat import SAFE_LEVEL
 from drake_gov.visualization.playback import playback_html
 

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from drake_gov import Scenario, World, scenarios, simulate
+from drake_gov import scenarios, simulate
 from drake_gov.robots import Unicycle
-from drake_gov.robots.unicycle_predictions import (Ball, BoundedCone, HeadwayCircular, HeadwayTriangular,
-                                                   IceCream, TruncatedIceCream)
+from drake_gov.robots.unicycle_predictions import (Ball, BoundedCone, HeadwayTriangular, IceCream,
+                                                   TruncatedIceCream)
 
 TOL = 1e-6
 N = 300

@@ -1,6 +1,5 @@
 """Meshcat playback (live and HTML) and the matplotlib figures."""
 
-import os
 import shutil
 import subprocess
 import sys

@@ -285,7 +285,6 @@ class VisibilityGraph:
         return keep
 
     def _candidate_pairs(self) -> tuple[np.ndarray, np.ndarray]:
-        n = len(self.nodes)
         leaves = self._leaves_own()
         first, second = np.nonzero(np.triu(leaves & leaves.T, 1))
         if self.nodes.shape[1] != 2:
