@@ -29,9 +29,10 @@ from numba import njit
 
 from drake_gov.geometry.narrow_2d import EdgeTable, point_distance_kernel
 
-#: Cells per obstacle at most: the cell is at least the median obstacle's size,
-#: and at least large enough that the grid has no more than this many cells per
-#: obstacle (a few small obstacles far apart would otherwise need a huge grid).
+#: Cells per obstacle, about, at most: the cell is at least the median obstacle's
+#: size, and at least large enough that the grid's area holds no more than this
+#: many cells per obstacle (a few small obstacles far apart would otherwise need
+#: a huge grid).
 CELLS_PER_OBSTACLE = 4
 #: Relative slack in the two culling tests (box distance, ring distance): a
 #: rounding error there must not drop an obstacle at exactly the limit.
