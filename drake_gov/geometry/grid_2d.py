@@ -86,11 +86,9 @@ class GridBroadPhase:
 
     def _search(self, point: np.ndarray, reach: float, upper: float) -> int:
         """Runs the compiled search; its k results are in _found_ids[:k], _found_distances[:k]."""
-        table = self._table
         return _candidates(float(point[0]), float(point[1]), float(reach), float(upper), self._origin,
                            self.cell_size, self.shape[0], self.shape[1], self._cell_start, self._items,
-                           self._lows, self._highs, table.start, table.vector, table.inverse_length2,
-                           table.normal, table.offset, table.first, table.count, self._stamp, self._query,
+                           self._lows, self._highs, *self._table.arrays(), self._stamp, self._query,
                            self._found_ids, self._found_distances)
 
 

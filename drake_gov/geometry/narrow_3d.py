@@ -11,10 +11,10 @@ with one non-negative least squares problem in the p k differences:
 
 Lawson and Hanson's active-set NNLS (it ends in finitely many steps), compiled
 in ``least_distance`` (scipy.optimize.nnls and the arrays around it cost about
-15 us per candidate from Python, the compiled loop about one), against about
-100 us for one Clarabel QP, whose prebuilt programs stay as the fallback. The answer is certified as
-before: w = x / |x| gives the lower bound min_V w.v - max_W w.w, returned when
-it confirms 1 / |x| to CERTIFICATE_TOLERANCE.
+10-15 us per candidate from Python, the compiled loop about 2.5 us), against
+about 100 us for one Clarabel QP, whose prebuilt programs stay as the fallback.
+The answer is certified as before: w = x / |x| gives the lower bound
+min_V w.v - max_W w.w, returned when it confirms 1 / |x| to CERTIFICATE_TOLERANCE.
 """
 
 from __future__ import annotations

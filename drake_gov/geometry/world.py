@@ -149,7 +149,7 @@ class World:
         self.caches = QueryCaches()
         #: 2-D: every polygon edge, stacked (narrow_2d); 3-D obstacles are used as they are.
         self._features = self._narrow = None
-        self._polytopes = None  # narrow_ellipsoid.stack_polytopes, built by the first ellipsoid query
+        self._polytopes = None  # obstacles as narrow_ellipsoid takes them, made by the first ellipsoid query
         if parsed and self.dim == 2:
             # Imported here: narrow_2d loads numba (0.2 s), which only 2-D polygon worlds need.
             from drake_gov.geometry import narrow_2d
@@ -332,7 +332,9 @@ class World:
         ids = [i for d, i, _ in candidates if d - reach < best]
         if ids and best > 0.0:
             if self._polytopes is None:
-                self._polytopes = narrow_ellipsoid.stack_polytopes(self._obstacles)
+                table = self._features  # 2-D: the edge table already stacks vertices and normals
+                self._polytopes = (narrow_ellipsoid.stack_polytopes(self._obstacles) if table is None else
+                                   (table.start, table.first, table.count, table.normal, table.first, table.count))
             best = narrow_ellipsoid.ellipsoid_distance(center, axes, self._polytopes, ids, best, principal)
         return best - self.robot_radius
 
