@@ -13,9 +13,9 @@ chain), ``geometry`` (the World and exact distances), ``planners``,
 
 from drake_gov import scenarios
 from drake_gov.geometry import SolverFailure, World, WorldLike
-from drake_gov.governor import ReferenceGovernor
-from drake_gov.navigation import (NavigationHandles, NavigationResult, Scenario, add_loggers,
-                                  add_navigation, build_navigation_diagram, simulate)
+from drake_gov.governor import ReferenceGovernor, SampledDataGovernor, governor_step_limit
+from drake_gov.navigation import (NavigationHandles, NavigationResult, Scenario, SimulationError,
+                                  add_loggers, add_navigation, build_navigation_diagram, simulate)
 from drake_gov.planners import PathPlan, PathPursuitPlanner, plan_path
 from drake_gov.robots import (IntegratorChain, IntegratorChainPlant, LyapunovEllipsoid,
                               PhDController, Prediction, Robot, RobotSystems, Unicycle,
@@ -28,7 +28,8 @@ __all__ = [
     "Robot", "Prediction", "RobotSystems", "IntegratorChain", "Unicycle", "IntegratorChainPlant",
     "PhDController", "phd_gains", "companion_matrix", "is_non_overshooting", "default_roots",
     "LyapunovEllipsoid", "VandermondeSimplex", "make_prediction", "World", "WorldLike",
-    "SolverFailure", "SafetyAssessment", "ReferenceGovernor", "PathPursuitPlanner", "plan_path", "PathPlan", "Scenario",
+    "SolverFailure", "SafetyAssessment", "ReferenceGovernor", "SampledDataGovernor",
+    "governor_step_limit", "SimulationError", "PathPursuitPlanner", "plan_path", "PathPlan", "Scenario",
     "add_navigation", "add_loggers", "NavigationHandles", "build_navigation_diagram", "simulate",
     "NavigationResult", "scenarios", "load_scenario",
 ]

@@ -86,10 +86,25 @@ def check_writable(path: str | None, option: str, suffixes: tuple[str, ...] | No
         raise CliError(f"{option} {path}: not writable")
 
 
+#: Exit codes of ``drake-gov run`` and ``table``: reached, not reached, user
+#: error (argparse's too), collision (a safety failure, never hidden behind "not reached").
+EXIT_NOT_REACHED, EXIT_USER_ERROR, EXIT_COLLISION, EXIT_SIMULATION_FAILED = 1, 2, 3, 4
+
+
+def _exit_code(results) -> int:
+    if any(r.collision for r in results):
+        return EXIT_COLLISION
+    return 0 if all(r.reached for r in results) else EXIT_NOT_REACHED
+
+
 def _format_summary(result, label: str) -> str:
     s = result.summary()
     travel = f"travel time {s['travel_time']:.2f} s" if s["reached"] else \
         f"did NOT reach the goal within {s['sim_time']:.1f} s"
+    if result.collision:
+        where = ", ".join(f"{v:.3f}" for v in s["collision_position"]) if s["collision_position"] else "?"
+        when = f"{s['collision_time']:.2f}" if s["collision_time"] is not None else "?"
+        travel = f"COLLISION at t = {when} s at [{where}]; " + travel
     return (f"{label}: {travel}, min clearance {s['min_clearance']:.3f} m, "
             f"max speed {s['max_speed']:.3f} m/s, wall time {s['wall_time_s']:.2f} s, "
             f"real-time factor {s['realtime_factor']:.0f}x")
@@ -210,14 +225,26 @@ def _cmd_run(args) -> int:
         if args.host and args.host not in ("localhost", "127.0.0.1", "::1"):
             print(f"warning: meshcat listens on {args.host}: other machines on that network can connect",
                   file=sys.stderr, flush=True)
-        meshcat = Meshcat(MeshcatParams(host=host, port=0 if not args.meshcat else None))
         if args.meshcat:
+            meshcat = Meshcat(MeshcatParams(host=host))
             print(f"meshcat: {meshcat.web_url()}", flush=True)
+        else:  # --html alone: a file was asked for, not a server; Drake logs its URL at INFO
+            import logging
+
+            drake_log = logging.getLogger("drake")
+            level = drake_log.level
+            drake_log.setLevel(logging.WARNING)
+            try:
+                meshcat = Meshcat(MeshcatParams(host=host, port=0))
+            finally:
+                drake_log.setLevel(level)
     robot = _robot_config(scenario, args.robot, args.order, args.prediction)
+    options = dict(t_final=args.t_final, meshcat=meshcat, governor_gain=args.governor_gain,
+                   governor_period=args.governor_period)
     if robot is None:
-        result = simulate(scenario, args.order, args.prediction, t_final=args.t_final, meshcat=meshcat)
+        result = simulate(scenario, args.order, args.prediction, **options)
     else:
-        result = simulate(scenario, robot=robot, t_final=args.t_final, meshcat=meshcat)
+        result = simulate(scenario, robot=robot, **options)
     print(_format_summary(result, _label(result)))
     if args.json:
         summary = result.summary()
@@ -247,7 +274,7 @@ def _cmd_run(args) -> int:
                 time.sleep(1.0)
         except KeyboardInterrupt:
             pass
-    return 0 if result.reached else 1
+    return _exit_code([result])
 
 
 class Progress:
@@ -315,7 +342,9 @@ def _cmd_table(args) -> int:
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"runs": rows, "total_wall_time_s": total}, f, indent=2)
-    return 0 if all(r["reached"] for r in rows) else 1
+    if any(r["collision"] for r in rows):
+        return EXIT_COLLISION
+    return 0 if all(r["reached"] for r in rows) else EXIT_NOT_REACHED
 
 
 def _campaign_command(name: str, args) -> int:
@@ -351,6 +380,11 @@ def build_parser() -> argparse.ArgumentParser:
                      help="motion range prediction (default: the scenario's robot)")
     run.add_argument("--t-final", type=_positive_float, help="simulated seconds at most "
                      "(default: the scenario's, 300 s unless it says otherwise)")
+    run.add_argument("--governor-gain", type=_positive_float,
+                     help="governor gain k_g [1/s] (default: the scenario's, 4 unless it says otherwise)")
+    run.add_argument("--governor-period", type=_positive_float,
+                     help="run a sampled-data governor with this period [s] (e.g. 0.05 for 20 Hz; "
+                     "default: the scenario's governor, else the continuous-time one)")
     run.add_argument("--json", help="write the summary as JSON to this file")
     run.add_argument("--save", help="write the whole run to this .npz file")
     run.add_argument("--plot", help="write a paper-style figure (.png, .pdf or .svg)")
@@ -415,11 +449,17 @@ def main(argv=None) -> int:
         parser.error("--host needs --meshcat")
     if getattr(args, "resume", False) and not getattr(args, "out", None):
         parser.error("--resume needs --out")
+    # Imported once the arguments are parsed: --help and argument errors answer before Drake loads.
+    from drake_gov.navigation.simulate import SimulationError
+
     try:
         return args.func(args)
     except (CliError, ValueError) as error:
         print(f"drake-gov: error: {error}", file=sys.stderr)
-        return 2
+        return EXIT_USER_ERROR
+    except SimulationError as error:
+        print(f"drake-gov: the run failed: {error}", file=sys.stderr)
+        return EXIT_SIMULATION_FAILED
     except KeyboardInterrupt:
         print("drake-gov: interrupted", file=sys.stderr)
         return 130

@@ -17,6 +17,7 @@ A scenario file (2-D or 3-D; the first obstacle kind needs no tag)::
     robot: {order: 3, prediction: vandermonde}         # optional: an integrator chain, or
     # robot: !Unicycle {controller: forward, prediction: icecream, heading: 0.0}
     governor_gain: 4.0                                 # optional
+    governor: {period: 0.05}                           # optional: a sampled-data governor at 20 Hz
     path_gain: 1.0                                     # optional
     t_final: 300                                       # optional
     simulator: {integration_scheme: runge_kutta3, accuracy: 1e-4}  # optional SimulatorConfig
@@ -34,8 +35,10 @@ from typing import Optional, Union
 import numpy as np
 from pydrake.systems.analysis import SimulatorConfig
 
-#: Robot radius when a file gives none: refused, so that nothing is guessed.
-_MISSING = math.nan
+#: The tags each list entry takes, for messages that name them.
+_TAGS = {"obstacles": ("Polygon", "Polytope", "Box"), "robot": ("IntegratorChain", "Unicycle")}
+#: Entries that are lists in the schema (a single mapping there is a mistake).
+_LIST_ENTRIES = ("obstacles", "path", "start", "goal")
 
 
 @dataclass
@@ -132,11 +135,19 @@ class PathPlanner:
 
 
 @dataclass
+class Governor:
+    """How the governor runs: period None for the paper's continuous-time
+    governor, or T > 0 [s] for a sampled-data governor (drake_gov.SampledDataGovernor)."""
+
+    period: Optional[float] = None
+
+
+@dataclass
 class ScenarioConfig:
     """The schema of a scenario file (see the module docstring)."""
 
     name: str = ""
-    robot_radius: float = _MISSING
+    robot_radius: Optional[float] = None
     workspace: Optional[Workspace] = None
     obstacles: list[Union[Polygon, Polytope, Box]] = field(default_factory=list)
     path: list[list[float]] = field(default_factory=list)
@@ -145,6 +156,7 @@ class ScenarioConfig:
     planner: Optional[PathPlanner] = None
     robot: Union[IntegratorChain, Unicycle] = field(default_factory=IntegratorChain)
     governor_gain: float = 4.0
+    governor: Optional[Governor] = None
     path_gain: float = 1.0
     t_final: float = 300.0
     simulator: Optional[SimulatorConfig] = None
@@ -236,11 +248,57 @@ def load_typed(schema, text: str, source: str, error=None):
     from pydrake.common.yaml import yaml_load_typed
 
     error = ScenarioFileError if error is None else error
+    root = _parse(text, source, error)
+    if isinstance(root, dict):
+        for key in _LIST_ENTRIES:
+            if key in root and root[key] is not None and not isinstance(root[key], list):
+                line = _entry_lines(text).get(key, "")
+                raise error(f"{source}: {key}{line}: expected a list (one '- ' item per entry), "
+                            f"got a single {type(root[key]).__name__}")
     try:
         return yaml_load_typed(schema=schema, data=text)
     except Exception as failure:  # noqa: BLE001 (the yaml loader raises several kinds)
         reason = str(failure).strip().splitlines()[0] if str(failure).strip() else type(failure).__name__
-        raise error(f"{source}: {locate_entry(text, schema)}{reason}") from None
+        entry = locate_entry(text, schema)
+        tag = re.search(r"type tag value '(\w+)' did not match", reason)
+        if tag:
+            key = entry.split("[")[0].split(" ")[0].rstrip(":")
+            choices = ", ".join(f"!{t}" for t in _TAGS.get(key, ()))
+            reason = f"unknown tag !{tag.group(1)}" + (f": expected one of {choices}" if choices else "")
+        raise error(f"{source}: {entry}{reason}") from None
+
+
+def _parse(text: str, source: str, error):
+    """The plain YAML data of ``text``, or ``error`` naming the line and column of a
+    syntax error (and the tab that caused it), an empty file or a top level that is
+    not a mapping."""
+    import yaml
+
+    class _AnyTags(yaml.SafeLoader):
+        """Reads any !Tag as its plain value (the schema checks the tags next)."""
+
+    _AnyTags.add_multi_constructor("!", lambda loader, suffix, node: (
+        loader.construct_mapping(node) if isinstance(node, yaml.MappingNode) else
+        loader.construct_sequence(node) if isinstance(node, yaml.SequenceNode) else
+        loader.construct_scalar(node)))
+    try:
+        data = yaml.load(text, Loader=_AnyTags)  # noqa: S506 (a SafeLoader subclass)
+    except yaml.MarkedYAMLError as failure:
+        mark = failure.problem_mark or failure.context_mark
+        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark is not None else ""
+        problem = failure.problem or failure.context or "not valid YAML"
+        line = text.splitlines()[mark.line] if mark is not None and mark.line < len(text.splitlines()) else ""
+        hint = "; YAML indents with spaces, not tabs" if "\t" in line or "\\t" in problem else ""
+        raise error(f"{source}{where}: YAML syntax error: {problem}{hint}") from None
+    except yaml.YAMLError as failure:
+        raise error(f"{source}: YAML syntax error: {failure}") from None
+    if data is None:
+        raise error(f"{source}: the file is empty: expected a scenario (robot_radius, path or start "
+                    "and goal, ...; drake-gov scenario show cluttered prints an example)")
+    if not isinstance(data, dict):
+        raise error(f"{source}: expected entries (key: value) at the top level, got a "
+                    f"{type(data).__name__}")
+    return data
 
 
 def read_text(path, what: str, error=None) -> str:
@@ -276,10 +334,22 @@ def scenario_from_config(cfg: ScenarioConfig, source: str = "<scenario>", text: 
         lines = _entry_lines(text) if text is not None else {}
         raise ScenarioFileError(f"{source}: {entry}{lines.get(entry, '')}: {reason}") from None
 
+    if cfg.robot_radius is None:
+        fail("robot_radius", "missing: expected a number > 0 [m]")
     if not (isinstance(cfg.robot_radius, (int, float)) and cfg.robot_radius > 0
             and math.isfinite(cfg.robot_radius)):
-        fail("robot_radius", f"expected a number > 0 [m], got {cfg.robot_radius}"
-             if not math.isnan(cfg.robot_radius) else "missing: expected a number > 0 [m]")
+        fail("robot_radius", f"expected a finite number > 0 [m], got {cfg.robot_radius}")
+    if cfg.simulator is not None:
+        from drake_gov.navigation.simulate import check_simulator_config
+
+        try:
+            check_simulator_config(cfg.simulator, "")
+        except ValueError as error:
+            fail("simulator", str(error))
+    if cfg.governor is not None and cfg.governor.period is not None and not (
+            isinstance(cfg.governor.period, (int, float)) and 0 < cfg.governor.period < math.inf):
+        fail("governor", f"period: expected a finite number > 0 [s] (or no period for the continuous "
+             f"governor), got {cfg.governor.period}")
     obstacles = []
     for i, entry in enumerate(cfg.obstacles):
         try:
@@ -292,6 +362,15 @@ def scenario_from_config(cfg: ScenarioConfig, source: str = "<scenario>", text: 
             workspace = _corners(cfg.workspace.lower, cfg.workspace.upper, "workspace")
         except ValueError as error:
             fail("workspace", str(error))
+    dims = {len(p) for p in cfg.path} | {len(p) for p in (cfg.start, cfg.goal) if p is not None}
+    dims |= {p.shape[1] for p in obstacles} | ({len(workspace[0])} if workspace is not None else set())
+    if len(dims) > 1:
+        for j, point in enumerate(cfg.path):
+            if len(point) != len(cfg.path[0]):
+                fail("path", f"path[{j}] has {len(point)} coordinates but path[0] has "
+                     f"{len(cfg.path[0])}: every point of a scenario is 2-D or every point is 3-D")
+        fail("path" if cfg.path else "start", f"points of different dimensions {sorted(dims)}: "
+             "every point of a scenario (workspace, obstacles, path) is 2-D or every one is 3-D")
     try:
         world = World(obstacles, cfg.robot_radius, workspace)
     except ValueError as error:
@@ -325,9 +404,14 @@ def scenario_from_config(cfg: ScenarioConfig, source: str = "<scenario>", text: 
                  f"got {len(cfg.path)} waypoints")
         path = np.asarray(cfg.path, dtype=float)
     try:
+        cfg.robot.build(world.dim)  # every robot error here, with the file's line
+    except ValueError as error:
+        fail("robot", str(error))
+    try:
         scenario = Scenario(world, path, cfg.name, robot=cfg.robot,
                             governor_gain=cfg.governor_gain, path_gain=cfg.path_gain,
-                            simulator_config=cfg.simulator, t_final=cfg.t_final)
+                            simulator_config=cfg.simulator, t_final=cfg.t_final,
+                            governor_period=None if cfg.governor is None else cfg.governor.period)
         scenario.plan = plan
         return scenario
     except ValueError as error:

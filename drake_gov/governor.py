@@ -1,4 +1,35 @@
-"""The reference governor: a first-order point that moves only as fast as is safe."""
+"""The reference governor: a first-order point that moves only as fast as is safe.
+
+Two blocks with the same ports:
+
+- ``ReferenceGovernor``: the paper's continuous-time governor
+  dy/dt = k_g min(sigma, ||r||) r/||r||. Integrated by Drake's Simulator, it is
+  safe only when the integrator cannot jump past the safety level within one
+  step: ``governor_step_limit`` gives the largest step that guarantees it.
+- ``SampledDataGovernor``: the discrete-time governor a robot's planning loop
+  runs (period T), which checks every update before taking it: safe for any
+  gain and any period.
+
+Why the continuous governor needs a step limit (the bound ``governor_step_limit``
+uses). Let L bound how fast the safety level can fall per metre of governor
+motion, |sigma(X, y') - sigma(X, y)| <= L ||y' - y|| (``governor_lipschitz`` of
+the prediction: 1 for the Vandermonde simplex, whose only vertex that depends
+on y is y itself; 1 + ||S||^(1/2) ||P_pos||^(1/2) for the Lyapunov ellipsoid).
+The robot's own motion towards a fixed y never lowers sigma (the motion ranges
+nest along the closed loop). Take q = h k_g L. In an explicit Runge-Kutta stage
+the governor moves by at most h k_g sigma, so
+- one stage (Euler): sigma_new >= (1 - q) sigma_0;
+- two stages (Heun, Drake's runge_kutta2): the middle stage has sigma_1 in
+  [(1 - q) sigma_0, (1 + q) sigma_0] and the step moves y by at most
+  (h k_g / 2)(sigma_0 + sigma_1), so sigma_new >= (1 - q - q^2/2) sigma_0;
+- s stages with non-negative coefficients summing to at most 1:
+  sigma_new >= (1 - q (1 + q)^(s-1)) sigma_0.
+q = 1/2 for runge_kutta2 keeps sigma_new >= 3/8 sigma_0 > 0, and q = 1/4 keeps
+sigma_new > 0.6 sigma_0 for up to three stages (runge_kutta3): a step can
+neither reach nor jump past sigma = 0, whatever the gain. At the paper's gain
+(k_g = 4, h = 0.05 s) q <= 0.49 for every integrator-chain prediction up to
+order 4, so the limit does not bind and the paper's runs are unchanged.
+"""
 
 from __future__ import annotations
 
@@ -7,6 +38,15 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_gov._log import WarnOnce
 from drake_gov._validation import as_finite_vector, check_positive_float, check_positive_int
+
+#: q = h k_g L for Drake's two-stage runge_kutta2 (sigma_new >= 3/8 sigma_0; see the module docstring).
+STEP_FRACTION_RK2 = 0.5
+#: q for every other scheme (three stages or fewer keep sigma_new > 0.6 sigma_0;
+#: error-controlled schemes take steps no longer than their maximum step).
+STEP_FRACTION = 0.25
+#: Halvings of a sampled-data update before the governor holds its position:
+#: 2^-12 of the step is below a micrometre for any step a robot takes per period.
+MAX_BISECTIONS = 12
 
 
 def governor_velocity(reference: np.ndarray, safety_level: float, gain: float) -> np.ndarray:
@@ -23,8 +63,34 @@ def governor_velocity(reference: np.ndarray, safety_level: float, gain: float) -
     return (gain * min(safety_level, norm) / norm) * reference
 
 
+def prediction_lipschitz(prediction) -> float:
+    """L: how fast the prediction's safety level can fall per metre of governor motion.
+
+    A prediction states it as ``governor_lipschitz``; one that does not is
+    taken as 1, the value for a set whose only y-dependent part is y itself.
+    """
+    value = getattr(prediction, "governor_lipschitz", 1.0)
+    return check_positive_float(value, "prediction.governor_lipschitz")
+
+
+def governor_step_limit(gain: float, prediction, integration_scheme: str = "runge_kutta2") -> float:
+    """The longest integrator step [s] with which the continuous governor stays safe.
+
+    h = q / (k_g L), q = STEP_FRACTION_RK2 for runge_kutta2, else STEP_FRACTION
+    (the module docstring derives both).
+
+    Args:
+        gain: k_g > 0 [1/s].
+        prediction: the robot's motion range prediction (for L).
+        integration_scheme: a Drake integration scheme name.
+    """
+    gain = check_positive_float(gain, "governor_gain")
+    fraction = STEP_FRACTION_RK2 if integration_scheme == "runge_kutta2" else STEP_FRACTION
+    return fraction / (gain * prediction_lipschitz(prediction))
+
+
 class ReferenceGovernor(LeafSystem):
-    """Governor y with dy/dt = k_g min(sigma, ||r||) r/||r||.
+    """Governor y with dy/dt = k_g min(sigma, ||r||) r/||r|| (continuous time).
 
     Continuous state: y (d,) [m].
 
@@ -34,6 +100,8 @@ class ReferenceGovernor(LeafSystem):
     Output ports:
         governor_position: (d,) y (no direct feedthrough).
 
+    Safe in simulation when the integrator's steps are at most
+    ``governor_step_limit(gain, prediction, scheme)`` (``simulate`` sees to it).
     A NaN or non-positive safety level, or a non-finite reference, stops the
     governor (the safe side); NaN and non-finite ones are also logged once.
     sigma = +inf (nothing to hit) moves at the reference's own speed.
@@ -74,3 +142,110 @@ class ReferenceGovernor(LeafSystem):
             return
         derivatives.get_mutable_vector().SetFromVector(
             governor_velocity(reference, sigma, self.gain))
+
+
+class SampledDataGovernor(LeafSystem):
+    """The governor of a planning loop with period T: y held between checked updates.
+
+    At t_k = k T the update is y+ = y_k + T k_g min(sigma_k, ||r_k||) r_k/||r_k||
+    with sigma_k = sigma(X_k, y_k) and r_k = r(y_k), shortened to at most
+    ``reference_horizon`` ||r_k|| when a horizon is given (1/k_P for path pursuit,
+    whose reference points at P*(y) = y + r/k_P: one update never passes the
+    projected path goal, which keeps y in the planner's domain at any gain and
+    period; the continuous governor cannot pass it either). It is taken only if the
+    motion range from the current state towards it is clear,
+    set_clearance(M(X_k, y+)) >= 0; otherwise the step is halved (at most
+    MAX_BISECTIONS times) and, if no fraction is clear, y is held.
+
+    Why this is safe for every gain and every period (given the robot at rest
+    at y_0 with M(X_0, y_0) in F). Claim: on [t_k, t_(k+1)] the robot stays in
+    M(X_k, y_(k+1)), which lies in F. If the update was taken, its check says
+    M(X_k, y_(k+1)) is in F. Between updates y is held at y_(k+1), so the robot
+    moves under its controller from X_k towards a fixed goal, and by the
+    defining property of a motion range prediction its whole motion lies in
+    M(X_k, y_(k+1)). If y is held (y_(k+1) = y_k), the motion from X_k towards
+    y_k continues the motion from X_(k-1) towards the same y_k, which lies in
+    M(X_(k-1), y_k), in F by the claim for k - 1. The check is exact (the same
+    set distance as the safety assessment); only the integration of the robot's
+    own dynamics is numerical.
+
+    Discrete state: y (d,) [m].
+
+    Input ports:
+        reference: (d,) r(y).
+        safety_level: (1,) sigma(X, y).
+        robot_state: (state_size,) X, for the check of each update.
+    Output ports:
+        governor_position: (d,) y (no direct feedthrough).
+    """
+
+    def __init__(self, dim: int, safety, gain: float = 4.0, period: float = 0.05,
+                 initial_position=None, reference_horizon: float | None = None):
+        """
+        Args:
+            dim: d >= 1.
+            safety: the SafetyAssessment whose ``clearance(state, y)`` checks an update.
+            gain: k_g > 0 [1/s].
+            period: T > 0 [s], the planning loop's period.
+            initial_position: (d,) y(0) [m]; zeros if None.
+            reference_horizon: [s] the longest time one update follows the
+                reference, or None for no limit.
+        """
+        super().__init__()
+        self.dim = check_positive_int(dim, "dim")
+        self.gain = check_positive_float(gain, "gain")
+        self.reference_horizon = None if reference_horizon is None else \
+            check_positive_float(reference_horizon, "reference_horizon")
+        self.period = check_positive_float(period, "governor_period")
+        if not callable(getattr(safety, "clearance", None)):
+            raise ValueError("safety must be a drake_gov.SafetyAssessment (it has no clearance method)")
+        self.safety = safety
+        if initial_position is None:
+            initial_position = np.zeros(self.dim)
+        initial_position = as_finite_vector(initial_position, "initial_position", self.dim)
+        self.warn = WarnOnce("SampledDataGovernor")
+        #: Updates taken whole, taken after halving, and held (for tables and tests).
+        self.counts = {"whole": 0, "halved": 0, "held": 0}
+        self.reference_input = self.DeclareVectorInputPort("reference", self.dim)
+        self.safety_level_input = self.DeclareVectorInputPort("safety_level", 1)
+        self.robot_state_input = self.DeclareVectorInputPort("robot_state", safety.state_size)
+        state_index = self.DeclareDiscreteState(BasicVector(initial_position))
+        self.DeclarePeriodicDiscreteUpdateEvent(self.period, 0.0, self._update)
+        self.governor_position_output = self.DeclareStateOutputPort("governor_position", state_index)
+
+    @property
+    def warnings(self) -> list[str]:
+        """Every distinct warning logged so far."""
+        return list(self.warn.warnings)
+
+    def next_position(self, state: np.ndarray, y: np.ndarray, reference: np.ndarray,
+                      sigma: float) -> np.ndarray:
+        """y_(k+1) from X_k (state_size,), y_k (d,), r(y_k) (d,) and sigma(X_k, y_k)."""
+        if np.isnan(sigma) or not np.all(np.isfinite(reference)):
+            self.warn("nonfinite", "non-finite reference or safety level; the governor holds")
+            return y
+        step = self.period * governor_velocity(reference, sigma, self.gain)
+        if not np.any(step):
+            return y
+        if self.reference_horizon is not None:
+            longest = self.reference_horizon * float(np.linalg.norm(reference))
+            length = float(np.linalg.norm(step))
+            if length > longest:
+                step *= longest / length
+        for halvings in range(MAX_BISECTIONS + 1):
+            candidate = y + step
+            clearance = self.safety.clearance(state, candidate)
+            if clearance is not None and clearance >= 0.0:
+                self.counts["whole" if halvings == 0 else "halved"] += 1
+                return candidate
+            step = 0.5 * step
+        self.counts["held"] += 1
+        return y
+
+    def _update(self, context, discrete_state) -> None:
+        y = np.asarray(context.get_discrete_state(0).get_value())
+        sigma = float(self.safety_level_input.Eval(context)[0])
+        new = self.next_position(self.robot_state_input.Eval(context), y,
+                                 self.reference_input.Eval(context), sigma)
+        discrete_state.get_mutable_vector(0).SetFromVector(new)
+

@@ -8,9 +8,10 @@ separate point query is needed: sigma = max(0, set_clearance(M)) exactly.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
-from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
+from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_gov._log import WarnOnce
 from drake_gov._validation import as_finite_vector, check_positive_int
@@ -62,13 +63,10 @@ class SafetyAssessment(LeafSystem):
         self.warn = WarnOnce("SafetyAssessment")
         self.robot_state_input = self.DeclareVectorInputPort("robot_state", self.state_size)
         self.governor_position_input = self.DeclareVectorInputPort("governor_position", self.dim)
-        self._sigma_cache = self.DeclareCacheEntry(
-            "safety level sigma(X, y)",
-            ValueProducer(allocate=lambda: AbstractValue.Make(BasicVector(1)), calc=self._calc_cache),
-            {self.robot_state_input.ticket(), self.governor_position_input.ticket()})
+        # An output port is cached already: no separate cache entry.
         self.safety_level_output = self.DeclareVectorOutputPort(
             "safety_level", 1, self._calc_output,
-            prerequisites_of_calc={self._sigma_cache.ticket()})
+            prerequisites_of_calc={self.robot_state_input.ticket(), self.governor_position_input.ticket()})
 
     @property
     def warnings(self) -> list[str]:
@@ -84,27 +82,30 @@ class SafetyAssessment(LeafSystem):
     def sigma(self, state: np.ndarray, y: np.ndarray) -> float:
         """sigma for float arrays state (state_size,) and y (d,), unchecked: the
         simulation's own path (non-finite entries give 0 and a warning)."""
+        clearance = self.clearance(state, y)
+        return 0.0 if clearance is None else max(0.0, clearance)
+
+    def clearance(self, state: np.ndarray, y: np.ndarray) -> float | None:
+        """set_clearance(M(X, y)) [m] (negative inside an inflated obstacle), or None
+        when it cannot be computed (a numerical failure or a non-finite input or
+        result, logged once): callers treat None as unsafe. +inf in an empty,
+        unbounded world. Unchecked float arrays state (state_size,) and y (d,)."""
         if not (np.isfinite(state).all() and np.isfinite(y).all()):
             self.warn("nonfinite", "non-finite state or governor position; safety level set to 0 "
                       "(the governor stops)")
-            return 0.0
+            return None
         try:
-            clearance = self.prediction.set_clearance(self.world, state, y)
+            clearance = float(self.prediction.set_clearance(self.world, state, y))
         except (SolverFailure, np.linalg.LinAlgError) as error:
             self.warn("solver", f"distance computation failed ({error}); safety level set to 0 "
                       "(the governor stops)")
-            return 0.0
-        if not np.isfinite(clearance):
-            if clearance == np.inf:  # an empty, unbounded world: nothing to hit
-                return float(clearance)
+            return None
+        if math.isnan(clearance):
             self.warn("nan", "safety level came out NaN; set to 0 (the governor stops)")
-            return 0.0
-        return max(0.0, float(clearance))
-
-    def _calc_cache(self, context, value) -> None:
-        value.get_mutable_value().SetAtIndex(
-            0, self.sigma(self.robot_state_input.Eval(context), self.governor_position_input.Eval(context)))
+            return None
+        return clearance
 
     def _calc_output(self, context, output: BasicVector) -> None:
-        output.SetAtIndex(0, self._sigma_cache.Eval(context).GetAtIndex(0))
+        output.SetAtIndex(
+            0, self.sigma(self.robot_state_input.Eval(context), self.governor_position_input.Eval(context)))
 

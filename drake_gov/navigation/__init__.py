@@ -11,8 +11,9 @@ from drake_gov.navigation.diagram import (NavigationHandles, add_loggers, add_na
                                           build_navigation_diagram)
 from drake_gov.navigation.result import NavigationResult
 from drake_gov.navigation.scenario import Scenario
-from drake_gov.navigation.simulate import ARRIVAL_TOLERANCE, SETTLE_TIME, choose_robot, simulate
+from drake_gov.navigation.simulate import (ARRIVAL_TOLERANCE, SETTLE_TIME, SimulationError, choose_robot,
+                                          simulate)
 
 __all__ = ["Scenario", "add_navigation", "add_loggers", "build_navigation_diagram",
            "NavigationHandles", "simulate", "choose_robot", "NavigationResult",
-           "ARRIVAL_TOLERANCE", "SETTLE_TIME"]
+           "ARRIVAL_TOLERANCE", "SETTLE_TIME", "SimulationError"]

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from drake_gov._validation import check_positive_float
-from drake_gov.governor import ReferenceGovernor
+from drake_gov.governor import ReferenceGovernor, SampledDataGovernor
 from drake_gov.planners.path_pursuit import PathPursuitPlanner
 from drake_gov.robots.base import RobotSystems, check_robot, system_name
 from drake_gov.robots.integrator_chain import LOG_PERIOD
@@ -96,7 +96,8 @@ def _check_port(system, kind: str, name: str, size: int):
 
 
 def add_navigation(builder, scenario, robot, *, planner=None, governor_gain: float | None = None,
-                   path_gain: float | None = None, name: str = "", meshcat=None,
+                   path_gain: float | None = None, governor_period: float | None = None,
+                   name: str = "", meshcat=None,
                    visualizer_period: float = VISUALIZER_PERIOD) -> NavigationHandles:
     """Adds a governed robot (robot, safety, governor, planner) to ``builder``.
 
@@ -115,6 +116,9 @@ def add_navigation(builder, scenario, robot, *, planner=None, governor_gain: flo
             along the scenario's path.
         governor_gain: k_g > 0; None for the scenario's (4 by default).
         path_gain: k_P > 0 of the default planner; None for the scenario's (1).
+        governor_period: None for the paper's continuous-time ReferenceGovernor
+            (or the scenario's ``governor_period``); T > 0 [s] for a
+            SampledDataGovernor with that period.
         name: prefix of the systems' names ("" for none).
         meshcat: a ``pydrake.geometry.Meshcat`` to draw the run in, or None.
         visualizer_period: seconds between meshcat frames (VISUALIZER_PERIOD, a
@@ -136,14 +140,20 @@ def add_navigation(builder, scenario, robot, *, planner=None, governor_gain: flo
     governor_gain = scenario.governor_gain if governor_gain is None else \
         check_positive_float(governor_gain, "governor_gain")
     path_gain = scenario.path_gain if path_gain is None else check_positive_float(path_gain, "path_gain")
+    if governor_period is None:
+        governor_period = scenario.governor_period
     start = scenario.start
     parts = robot.add_to_builder(builder, start, name)
     safety = builder.AddNamedSystem(system_name(name, "safety"),
                                     SafetyAssessment(scenario.world, robot.prediction, robot.state_size))
-    governor = builder.AddNamedSystem(system_name(name, "governor"),
-                                      ReferenceGovernor(dim, governor_gain, initial_position=start))
     if planner is None:
         planner = PathPursuitPlanner(scenario.path, scenario.world, path_gain)
+    if governor_period is None:
+        governor = ReferenceGovernor(dim, governor_gain, initial_position=start)
+    else:
+        governor = SampledDataGovernor(dim, safety, governor_gain, governor_period, initial_position=start,
+                                       reference_horizon=getattr(planner, "reference_horizon", None))
+    builder.AddNamedSystem(system_name(name, "governor"), governor)
     governor_in = _check_port(planner, "input", "governor_position", dim)
     reference = _check_port(planner, "output", "reference", dim)
     builder.AddNamedSystem(system_name(name, "planner"), planner)
@@ -153,6 +163,8 @@ def add_navigation(builder, scenario, robot, *, planner=None, governor_gain: flo
     builder.Connect(governor.governor_position_output, governor_in)
     builder.Connect(safety.safety_level_output, governor.safety_level_input)
     builder.Connect(reference, governor.reference_input)
+    if isinstance(governor, SampledDataGovernor):
+        builder.Connect(parts.robot_state, governor.robot_state_input)
     handles = NavigationHandles(
         name=name, scenario=scenario, robot=robot, robot_systems=parts, safety=safety,
         governor=governor, planner=planner, robot_state=parts.robot_state,
@@ -183,7 +195,8 @@ def add_loggers(builder, handles: NavigationHandles, period: float = LOG_PERIOD)
 
 def build_navigation_diagram(scenario, order: int | None = None, prediction=None, *, robot=None,
                              roots=None, planner=None, governor_gain: float | None = None,
-                             path_gain: float | None = None, meshcat=None,
+                             path_gain: float | None = None, governor_period: float | None = None,
+                             meshcat=None,
                              log_period: float | None = LOG_PERIOD,
                              visualizer_period: float = VISUALIZER_PERIOD, return_handles: bool = False):
     """A Diagram of one governed run (add_navigation in a new builder, plus loggers).
@@ -193,7 +206,8 @@ def build_navigation_diagram(scenario, order: int | None = None, prediction=None
         order, prediction, roots: the short form for an integrator chain
             (see ``navigation.simulate.choose_robot``); or
         robot: a Robot or robot configuration.
-        planner, governor_gain, path_gain, meshcat, visualizer_period: as add_navigation.
+        planner, governor_gain, path_gain, governor_period, meshcat, visualizer_period:
+            as add_navigation.
         log_period: seconds between logged samples, or None for no loggers.
         return_handles: also return the NavigationHandles.
 
@@ -207,7 +221,8 @@ def build_navigation_diagram(scenario, order: int | None = None, prediction=None
     robot = choose_robot(scenario, order, prediction, roots, robot)
     builder = DiagramBuilder()
     handles = add_navigation(builder, scenario, robot, planner=planner, governor_gain=governor_gain,
-                             path_gain=path_gain, meshcat=meshcat, visualizer_period=visualizer_period)
+                             path_gain=path_gain, governor_period=governor_period, meshcat=meshcat,
+                             visualizer_period=visualizer_period)
     if log_period is not None:
         add_loggers(builder, handles, log_period)
     diagram = builder.Build()

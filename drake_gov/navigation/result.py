@@ -10,7 +10,7 @@ import numpy as np
 
 #: Fields stored as JSON metadata in a saved .npz file.
 _META = ("dim", "travel_time", "min_clearance", "max_speed", "wall_time_s", "steps", "sim_time",
-         "scenario", "prediction", "robot", "order", "warnings")
+         "scenario", "prediction", "robot", "order", "warnings", "collision_time")
 
 
 @dataclass
@@ -34,6 +34,9 @@ class NavigationResult:
             order (None for other robots).
         warnings: every distinct warning a block logged.
         headings: (N,) robot headings [rad] for robots that have one, else None.
+        collision_time, collision_position: the first logged sample at which the
+            robot's clearance was negative (it touched an inflated obstacle)
+            [s], (d,) [m]; None when it never did.
     """
 
     times: np.ndarray
@@ -55,6 +58,13 @@ class NavigationResult:
     order: int | None = None
     warnings: list = field(default_factory=list)
     headings: np.ndarray | None = None  # (N,) [rad], for robots with a heading
+    collision_time: float | None = None
+    collision_position: np.ndarray | None = None
+
+    @property
+    def collision(self) -> bool:
+        """True when the robot touched an inflated obstacle at a logged sample."""
+        return self.collision_time is not None or self.min_clearance < 0.0
 
     @property
     def reached(self) -> bool:
@@ -76,6 +86,10 @@ class NavigationResult:
             "sim_time": float(self.sim_time),
             "realtime_factor": float(self.realtime_factor),
             "samples": int(self.times.size),
+            "collision": bool(self.collision),
+            "collision_time": None if self.collision_time is None else float(self.collision_time),
+            "collision_position": None if self.collision_position is None
+            else [float(v) for v in self.collision_position],
             "warnings": list(self.warnings),
         }
 
@@ -83,6 +97,8 @@ class NavigationResult:
         """Writes the result to an .npz file."""
         meta = {k: getattr(self, k) for k in _META}
         extra = {} if self.headings is None else {"headings": self.headings}
+        if self.collision_position is not None:
+            extra["collision_position"] = self.collision_position
         np.savez(path, times=self.times, states=self.states, positions=self.positions,
                  governor=self.governor, safety_level=self.safety_level, speeds=self.speeds,
                  meta=np.array(json.dumps(meta)), **extra)
@@ -98,4 +114,5 @@ class NavigationResult:
             return cls(times=data["times"], states=states, positions=positions,
                        governor=data["governor"], safety_level=data["safety_level"],
                        speeds=data["speeds"], headings=data["headings"] if "headings" in data else None,
+                       collision_position=data["collision_position"] if "collision_position" in data else None,
                        **{k: v for k, v in meta.items() if k in _META})

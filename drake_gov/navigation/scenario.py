@@ -29,11 +29,14 @@ class Scenario:
         simulator_config: a Drake ``SimulatorConfig``, or None for the library's
             default (fixed-step RK2 at the robot's step).
         t_final: simulated seconds at most.
+        governor_period: None for the continuous-time governor, or the period
+            T > 0 [s] of a sampled-data governor.
     """
 
     def __init__(self, world, path, name: str = "", *, robot=None,
                  governor_gain: float = DEFAULT_GOVERNOR_GAIN, path_gain: float = DEFAULT_PATH_GAIN,
-                 simulator_config=None, t_final: float = DEFAULT_T_FINAL):
+                 simulator_config=None, t_final: float = DEFAULT_T_FINAL,
+                 governor_period: float | None = None):
         self.world = world
         self.path = check_path(path, world)
         self.name = str(name)
@@ -42,6 +45,8 @@ class Scenario:
         self.path_gain = check_positive_float(path_gain, "path_gain")
         self.simulator_config = simulator_config
         self.t_final = check_positive_float(t_final, "t_final")
+        self.governor_period = None if governor_period is None else \
+            check_positive_float(governor_period, "governor_period")
         #: The PathPlan the path came from, when it was planned from a start and a goal.
         self.plan = None
 

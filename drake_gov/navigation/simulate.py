@@ -8,6 +8,7 @@ import time
 
 import numpy as np
 
+from drake_gov._log import logger
 from drake_gov._validation import check_positive_float
 from drake_gov.navigation.result import NavigationResult
 
@@ -74,28 +75,101 @@ def choose_robot(scenario, order=None, prediction=None, roots=None, robot=None):
                            prediction=chain.prediction if prediction is None else prediction)
 
 
+class SimulationError(RuntimeError):
+    """A run that cannot go on: a non-finite robot state, or an integrator step
+    that collapsed below MIN_STEP_FRACTION of its maximum. Says when and why."""
+
+
+#: Integrator steps a run may take at most. A continuous governor at a high gain
+#: needs steps of q / (k_g L) (drake_gov.governor); beyond this many the run would
+#: take hours, so it is refused up front and the sampled-data governor offered.
+MAX_STEPS = 2_000_000
+#: An error-controlled step shorter than this fraction of the maximum step ends
+#: the run (SimulationError) instead of creeping on for hours.
+MIN_STEP_FRACTION = 1e-7
+
+
+def check_simulator_config(config, entry: str = "simulator"):
+    """Returns a Drake ``SimulatorConfig`` after checking the fields a run uses.
+
+    Raises:
+        ValueError: "ENTRY.FIELD: expected ..., got ..." ("FIELD: ..." for an
+            empty ``entry``) for an unknown
+            integration scheme, accuracy <= 0 or max_step_size <= 0 (or not finite).
+    """
+    from pydrake.systems.analysis import GetIntegrationSchemes
+
+    prefix = f"{entry}." if entry else ""
+    schemes = GetIntegrationSchemes()
+    if config.integration_scheme not in schemes:
+        raise ValueError(f"{prefix}integration_scheme: expected one of {', '.join(schemes)}, "
+                         f"got {config.integration_scheme!r}")
+    for name in ("accuracy", "max_step_size"):
+        value = getattr(config, name)
+        if not (isinstance(value, (int, float)) and 0.0 < value < math.inf):
+            raise ValueError(f"{prefix}{name}: expected a finite number > 0, got {value!r}")
+    return config
+
+
 def _simulator_config(robot, scenario, integrator, accuracy, max_step_size, simulator_config):
-    from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
+    from pydrake.systems.analysis import SimulatorConfig
 
     if simulator_config is None:
         simulator_config = scenario.simulator_config
     if simulator_config is not None:
-        return simulator_config
+        if accuracy is not None or max_step_size is not None or integrator != DEFAULT_INTEGRATOR:
+            raise ValueError("give either simulator_config or integrator/accuracy/max_step_size, "
+                             "not both (the scenario's simulator: entry counts as a simulator_config)")
+        return check_simulator_config(simulator_config, "simulator_config")
     if accuracy is not None:
         accuracy = check_positive_float(accuracy, "accuracy")
     max_step_size = robot.max_step_size if max_step_size is None else \
         check_positive_float(max_step_size, "max_step_size")
-    schemes = GetIntegrationSchemes()
-    if integrator not in schemes:
-        raise ValueError(f"integrator must be one of {schemes}, got {integrator!r}")
-    return SimulatorConfig(  # (accuracy is unused with fixed steps)
+    config = SimulatorConfig(  # (accuracy is unused with fixed steps)
         integration_scheme=integrator, accuracy=1e-3 if accuracy is None else accuracy,
         max_step_size=max_step_size, use_error_control=accuracy is not None)
+    try:
+        return check_simulator_config(config)
+    except ValueError:
+        from pydrake.systems.analysis import GetIntegrationSchemes
+
+        raise ValueError(f"integrator must be one of {GetIntegrationSchemes()}, got {integrator!r}") from None
+
+
+def _limit_step(config, governor, robot, t_final: float, notes: list):
+    """The config with its step limited so that the continuous governor cannot
+    jump past its safety level (drake_gov.governor), or a ValueError when that
+    needs more than MAX_STEPS steps."""
+    from drake_gov.governor import ReferenceGovernor, governor_step_limit
+
+    if not isinstance(governor, ReferenceGovernor):
+        return config  # a sampled-data governor checks its own updates
+    limit = governor_step_limit(governor.gain, robot.prediction, config.integration_scheme)
+    if config.max_step_size <= limit:
+        return config
+    steps = t_final / limit
+    if steps > MAX_STEPS:
+        raise ValueError(
+            f"governor_gain {governor.gain:g}: the continuous governor needs integrator steps of at "
+            f"most {limit:.2g} s to stay safe, {steps:.2g} steps for t_final {t_final:g} s "
+            f"(more than {MAX_STEPS:,}); use a sampled-data governor (governor_period, "
+            f"--governor-period) or a gain of at most {governor.gain * MAX_STEPS / steps:.3g}")
+    notes.append(f"simulate: integrator steps limited to {limit:.3g} s (from {config.max_step_size:.3g} s) "
+                 f"so that the continuous governor (gain {governor.gain:g} /s, prediction "
+                 f"{getattr(robot.prediction, 'name', '?')}) cannot jump past its safety level; "
+                 "a sampled-data governor (governor_period) runs faster at high gains")
+    from pydrake.systems.analysis import SimulatorConfig
+
+    return SimulatorConfig(
+        integration_scheme=config.integration_scheme, max_step_size=limit, accuracy=config.accuracy,
+        use_error_control=config.use_error_control, target_realtime_rate=config.target_realtime_rate,
+        publish_every_time_step=config.publish_every_time_step)
 
 
 def simulate(scenario, order: int | None = None, prediction=None, *, robot=None, planner=None,
              t_final: float | None = None, roots=None, governor_gain: float | None = None,
-             path_gain: float | None = None, meshcat=None, integrator: str = DEFAULT_INTEGRATOR,
+             path_gain: float | None = None, governor_period: float | None = None, meshcat=None,
+             integrator: str = DEFAULT_INTEGRATOR,
              accuracy: float | None = None, max_step_size: float | None = None,
              simulator_config=None, settle_time: float = SETTLE_TIME,
              stop_at_arrival: bool = True) -> NavigationResult:
@@ -115,7 +189,11 @@ def simulate(scenario, order: int | None = None, prediction=None, *, robot=None,
         robot: a Robot or robot configuration (instead of order/prediction/roots).
         planner: a reference planner system (see add_navigation); None for path pursuit.
         t_final: simulated seconds at most; None for the scenario's (300 s by default).
-        governor_gain, path_gain, meshcat: as add_navigation.
+        governor_gain, path_gain, governor_period, meshcat: as add_navigation.
+            With the continuous governor the integrator's step is limited to
+            ``drake_gov.governor.governor_step_limit`` (noted in the result's
+            warnings when that shortens it), so that no gain can make it jump
+            past the safety level.
         integrator: a Drake integration scheme name.
         accuracy: None for fixed steps of max_step_size; a number for error
             control at that accuracy.
@@ -126,7 +204,13 @@ def simulate(scenario, order: int | None = None, prediction=None, *, robot=None,
         stop_at_arrival: False to always run to t_final.
 
     Returns:
-        A NavigationResult.
+        A NavigationResult (``collision`` says whether the robot ever touched
+        an inflated obstacle).
+
+    Raises:
+        ValueError: a bad argument, or a continuous-governor gain that would
+            need more than MAX_STEPS integrator steps.
+        SimulationError: the run could not go on (non-finite state, collapsed step).
     """
     from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
     from pydrake.systems.framework import EventStatus
@@ -140,18 +224,33 @@ def simulate(scenario, order: int | None = None, prediction=None, *, robot=None,
     config = _simulator_config(robot, scenario, integrator, accuracy, max_step_size, simulator_config)
     diagram, handles = build_navigation_diagram(
         scenario, robot=robot, planner=planner, governor_gain=governor_gain, path_gain=path_gain,
-        meshcat=meshcat, return_handles=True)
+        governor_period=governor_period, meshcat=meshcat, return_handles=True)
+    notes = []
+    config = _limit_step(config, handles.governor, robot, t_final, notes)
+    for note in notes:
+        logger.warning(note)
     simulator = Simulator(diagram)
     ApplySimulatorConfig(config, simulator)
+    if config.use_error_control:
+        integrator_ = simulator.get_mutable_integrator()
+        integrator_.set_requested_minimum_step_size(MIN_STEP_FRACTION * config.max_step_size)
+        integrator_.set_throw_on_minimum_step_size_violation(True)
     root = simulator.get_mutable_context()
     plant_context = handles.plant.GetMyContextFromRoot(root)
     position_port = handles.robot_position
     goal = scenario.goal
     arrival = {"time": None, "previous": (0.0, float(np.linalg.norm(scenario.start - goal)))}
 
+    state_port = handles.robot_state
+    state_context = state_port.get_system().GetMyContextFromRoot(root)
+    failure = []
+
     def monitor(context):
         t = context.get_time()
         x = position_port.Eval(plant_context)
+        if not np.all(np.isfinite(state_port.Eval(state_context))):
+            failure.append(f"the robot state became non-finite at t = {t:.4g} s")
+            return EventStatus.Failed(diagram, failure[-1])
         distance = float(np.linalg.norm(x - goal))
         if arrival["time"] is None:
             if distance <= ARRIVAL_TOLERANCE:
@@ -169,8 +268,18 @@ def simulate(scenario, order: int | None = None, prediction=None, *, robot=None,
     if meshcat is not None:
         meshcat.StartRecording(set_visualizations_while_recording=False)
     start = time.perf_counter()
-    simulator.Initialize()
-    simulator.AdvanceTo(t_final)
+    try:
+        simulator.Initialize()
+        simulator.AdvanceTo(t_final)
+    except RuntimeError as error:
+        if failure:
+            raise SimulationError(f"{scenario.name or 'scenario'}: {failure[0]}; the run stops") from None
+        if "minimum" in str(error) and "step" in str(error):
+            raise SimulationError(
+                f"{scenario.name or 'scenario'}: the integrator's step fell below "
+                f"{MIN_STEP_FRACTION * config.max_step_size:.2g} s at t = {simulator.get_context().get_time():.4g} s "
+                f"(accuracy {config.accuracy:g} cannot be met); the run stops") from None
+        raise
     wall = time.perf_counter() - start
     if meshcat is not None:
         if handles.visualizer is not None:
@@ -184,15 +293,18 @@ def simulate(scenario, order: int | None = None, prediction=None, *, robot=None,
                                    for k in ("robot_state", "robot_position", "governor_position"))
     sigma = np.asarray(logs["safety_level"].data()).reshape(-1).copy()
     world = scenario.world
-    clearances = [world.point_clearance(p) for p in positions]
+    clearances = np.array([world.point_clearance(p) for p in positions])
+    hit = np.flatnonzero(clearances < 0.0)
     speeds = np.asarray(robot.speeds(states, governor), dtype=float)
     labels = robot.describe()
     headings = robot.headings(states) if callable(getattr(robot, "headings", None)) else None
     return NavigationResult(
         times=times, states=states, positions=positions, governor=governor, safety_level=sigma,
         speeds=speeds, dim=scenario.dim, travel_time=arrival["time"],
-        min_clearance=float(np.min(clearances)), max_speed=float(np.max(speeds)), wall_time_s=wall,
+        min_clearance=float(np.min(clearances)),
+        collision_time=float(times[hit[0]]) if hit.size else None,
+        collision_position=positions[hit[0]].copy() if hit.size else None, max_speed=float(np.max(speeds)), wall_time_s=wall,
         steps=int(simulator.get_integrator().get_num_steps_taken()), sim_time=context.get_time(),
         scenario=scenario.name, prediction=str(labels.get("prediction", "")),
-        robot=str(labels.get("robot", "")), order=labels.get("order"), warnings=handles.warnings,
+        robot=str(labels.get("robot", "")), order=labels.get("order"), warnings=notes + handles.warnings,
         headings=headings)

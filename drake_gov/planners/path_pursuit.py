@@ -115,6 +115,9 @@ class PathPursuitPlanner(LeafSystem):
         self.path = check_path(path, world)
         self.world = world
         self.gain = check_positive_float(gain, "gain")
+        #: 1/k_P [s]: y + (1/k_P) r(y) = P*(y), so a governor update that follows r
+        #: for at most this long never passes the projected path goal.
+        self.reference_horizon = 1.0 / self.gain
         self.dim = world.dim
         self.goal = self.path[-1].copy()
         # The segments, once: the projected goal is needed at every derivative evaluation.

@@ -26,6 +26,14 @@ LOG_PERIOD = 0.05
 STEP_ROOT_PRODUCT = 0.25
 
 
+#: Highest order a run accepts. The PhD gains are the coefficients of
+#: prod(lambda - r_i) and grow combinatorially: with the paper's roots, order 12
+#: has gains up to 1.2e4 and a Lyapunov matrix of condition number 1.6e7; by
+#: order 20 (gains 1.4e7) P is no longer numerically positive definite and the
+#: Vandermonde run's states grow instead of settling, in double precision.
+MAX_ORDER = 12
+
+
 def default_step(roots) -> float:
     """Fixed step [s]: the log period, shortened for fast PhD roots (|h r| <= 0.25)."""
     return min(LOG_PERIOD, STEP_ROOT_PRODUCT / float(np.max(np.abs(roots))))
@@ -97,6 +105,9 @@ class IntegratorChain:
 
     def __init__(self, order: int, dim: int, roots=None, prediction="vandermonde", decay=None):
         self.order = check_positive_int(order, "order")
+        if self.order > MAX_ORDER:
+            raise ValueError(f"order must be at most {MAX_ORDER}, got {self.order}: the PhD gains of "
+                             "higher orders are too ill-conditioned to simulate in double precision")
         self.dim = check_positive_int(dim, "dim")
         roots = default_roots(self.order) if roots is None else np.atleast_1d(np.asarray(roots))
         if roots.size != self.order:

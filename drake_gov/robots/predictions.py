@@ -101,6 +101,11 @@ class LyapunovEllipsoid(_Prediction):
         self._max_axis = float(np.sqrt(w[-1]))
         #: True when the projected ellipsoid is a ball (always for D = I).
         self.is_ball = bool(np.allclose(shape, shape[0, 0] * np.eye(d), rtol=1e-12, atol=0.0))
+        #: L = 1 + ||S||^(1/2) ||P_pos||^(1/2): moving y by delta moves the centre by
+        #: ||delta|| and the level ||X - Y||_P by at most ||P_pos||^(1/2) ||delta||
+        #: (drake_gov.governor).
+        self.governor_lipschitz = float(
+            1.0 + np.sqrt(np.linalg.norm(shape, 2)) * np.sqrt(np.linalg.norm(lyapunov[:d, :d], 2)))
         #: eta = ||(P^-1)_pos||^(1/2) ||P||^(1/2), MISSION.md "bounding balls".
         self.eta = float(np.sqrt(np.linalg.norm(shape, 2)) * np.sqrt(np.linalg.norm(lyapunov, 2)))
 
@@ -155,6 +160,9 @@ class VandermondeSimplex(_Prediction):
     """
 
     name = "vandermonde"
+    #: sigma falls at most 1 m per metre of governor motion: y is the only
+    #: vertex that depends on y (drake_gov.governor).
+    governor_lipschitz = 1.0
 
     def __init__(self, roots, dim: int | None = None):
         """

@@ -25,6 +25,27 @@ Adaptive headway control (epsilon in (0, 1), c = cos phi):
   else (the robot first backs up) the circular set. Our construction, checked
   numerically (tests/test_unicycle.py) rather than taken from the paper.
 
+How fast each set's clearance can fall per metre of goal motion (its
+``governor_lipschitz`` L, which bounds the continuous governor's step, see
+drake_gov.governor), with d = ||g - x|| and the perpendicular part of a goal
+move changing phi by at most |delta|/d:
+- ball: the centre and the radius move by at most |delta| each: L = 2.
+- icecream, truncated icecream: the disk's radius d |sin phi| is g's distance
+  from the heading line and the triangle's far vertex x + d cos(phi) t(theta)
+  is g's projection onto it (both 1-Lipschitz): L = 2.
+- bounded cone: its points x + lambda r(beta) e(beta), r(beta) = 2 d cos(beta - psi)
+  (the circle through x about g, psi the direction of g - x), beta from the
+  heading theta to 2 psi - theta, move by at most 2 |delta_par| + 4 |delta_perp|:
+  L = 2 sqrt(5).
+- headway circular: the radius d f(cos phi) has gradient sqrt(f^2 + f'^2 sin^2 phi)
+  (the two parts are orthogonal): L = 1 + its maximum over cos phi in [-1, epsilon].
+- headway triangular: the triangle's vertices move by at most |delta|: L is the
+  circular set's.
+Two sets switch shape where the goal crosses a line through x (bounded cone at
+|phi| = pi/2, headway triangular at cos phi = epsilon): the switch is a jump
+to a larger set that no step limit can see; the sampled-data governor checks
+every update and stays safe across it.
+
 Every set's clearance is exact: closed forms for disks and triangles, the
 exact arc distance for the bounded cone; a union's is the minimum over its
 pieces. The cone predictions need k_omega >= k_v: the heading must turn
@@ -109,6 +130,7 @@ class Ball(_UnicyclePrediction):
     """B(g, d)."""
 
     name = "ball"
+    governor_lipschitz = 2.0
 
     def radius(self, state, y) -> float:
         return self._geometry(state, y)[3]
@@ -155,6 +177,7 @@ class BoundedCone(_ShapeOrFallback):
     """B(g, d) cut by the cone at x between the heading and its mirror about x -> g."""
 
     name = "bounded_cone"
+    governor_lipschitz = 2.0 * math.sqrt(5.0)
 
     def arc(self, state, y):
         """(apex x, centre g, radius d, start angle, span) of conv({x} U arc), or None for the ball."""
@@ -200,6 +223,7 @@ class IceCream(_ShapeOrFallback):
     """conv({x} U B(g, d |sin phi|)): a triangle and a disk."""
 
     name = "icecream"
+    governor_lipschitz = 2.0
 
     def pieces(self, state, y):
         """(triangle vertices (3, 2), disk centre, disk radius), or None for the ball."""
@@ -245,6 +269,26 @@ class TruncatedIceCream(IceCream):
         return np.array([g, x, x + d * np.cos(phi) * _unit(theta)]), g, d * abs(np.sin(phi))
 
 
+#: Points of cos phi in [-1, epsilon] at which headway_lipschitz evaluates the
+#: smooth radius gradient, and the margin on their maximum (the grid's spacing
+#: of 1e-4 misses the maximum by far less than 1%).
+_HEADWAY_GRID = 20001
+_HEADWAY_MARGIN = 1.01
+
+
+def headway_lipschitz(epsilon: float) -> float:
+    """L of the headway circular set: 1 + max sqrt(f^2 + f'^2 (1 - c^2)), c <= epsilon,
+    for its radius d f(c) = d (1 - e c) / sqrt((1 - 2 e c + e^2)(1 - e^2))."""
+    e = float(epsilon)
+    c = np.linspace(-1.0, e, _HEADWAY_GRID)
+    q = 1.0 - 2.0 * e * c + e * e
+    f = (1.0 - e * c) / np.sqrt(q * (1.0 - e * e))
+    # d/dc of (1 - e c) q^(-1/2): -e q^(-1/2) + e (1 - e c) q^(-3/2).
+    df = (-e / np.sqrt(q) + e * (1.0 - e * c) / q ** 1.5) / np.sqrt(1.0 - e * e)
+    gradient = np.sqrt(f * f + df * df * (1.0 - c * c))
+    return float(1.0 + _HEADWAY_MARGIN * max(1.0, float(gradient.max())))
+
+
 class HeadwayCircular(Ball):
     """B(g, d) if cos phi >= epsilon, else B(g, s / sqrt(1 - epsilon^2))."""
 
@@ -252,6 +296,7 @@ class HeadwayCircular(Ball):
 
     def __init__(self, epsilon: float):
         self.epsilon = epsilon
+        self.governor_lipschitz = headway_lipschitz(epsilon)
 
     def radius(self, state, y) -> float:
         _, _, _, d, phi = self._geometry(state, y)
@@ -270,6 +315,7 @@ class HeadwayTriangular(_ShapeOrFallback):
     def __init__(self, epsilon: float):
         self.epsilon = epsilon
         self.fallback = HeadwayCircular(epsilon)
+        self.governor_lipschitz = self.fallback.governor_lipschitz
 
     def shape(self, state, y):
         """The (3, 2) triangle x, h, g, or None for the circular set."""
