@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import os
+import sys
 
-from drake_gov.cli import CliError, check_writable, Progress
+from drake_gov.cli import EXIT_COLLISION, EXIT_NOT_REACHED, CliError, Progress, check_writable
 
 
 def cmd_campaign(args) -> int:
@@ -37,12 +38,27 @@ def cmd_campaign(args) -> int:
     try:
         frame = run_campaign(spec, client, workers=args.workers, out=args.out, resume=args.resume,
                              on_result=on_result)
+    except KeyboardInterrupt:
+        saved = len(read_rows(args.out)) if args.out else 0
+        where = (f"{saved} of {total} runs are saved in {args.out}; resume with: drake-gov campaign "
+                 f"{args.file} --out {args.out} --resume" if args.out else
+                 "no runs were saved (give --out FILE.parquet to keep them)")
+        print(f"\ndrake-gov: interrupted: {where}", file=sys.stderr)
+        return 130
     finally:
         if client is not None:
             client.close()
     print(markdown(frame))
     if args.out:
         print(f"wrote {args.out}")
+    errors = int((frame["error"] != "").sum())
+    collisions = int(((frame["error"] == "") & (frame["min_clearance"] < 0.0)).sum())
+    if collisions:
+        print(f"drake-gov: {collisions} runs collided", file=sys.stderr)
+        return EXIT_COLLISION
+    if errors:
+        print(f"drake-gov: {errors} of {len(frame)} runs failed (see the error column)", file=sys.stderr)
+        return EXIT_NOT_REACHED
     return 0
 
 
@@ -53,9 +69,22 @@ def cmd_report(args) -> int:
         raise CliError(f"reports need the campaign extra: pip install \"drake-gov[campaign]\" ({error})") from None
     from drake_gov.campaign.report import markdown, write_report
 
+    from drake_gov.campaign.run import COLUMNS
+
     if not os.path.exists(args.results):
         raise CliError(f"{args.results}: no such results file")
-    frame = pd.read_parquet(args.results)
+    if args.out and os.path.exists(args.out) and not os.path.isdir(args.out):
+        raise CliError(f"--out {args.out}: is a file; expected a folder for report.md and the figures")
+    if args.out and not os.path.isdir(os.path.dirname(os.path.abspath(args.out))):
+        raise CliError(f"--out {args.out}: folder {os.path.dirname(os.path.abspath(args.out))} does not exist")
+    try:
+        frame = pd.read_parquet(args.results)
+    except Exception as error:  # noqa: BLE001 (pyarrow raises several kinds for a file that is not Parquet)
+        raise CliError(f"{args.results}: not a Parquet file ({type(error).__name__})") from None
+    missing = [c for c in COLUMNS if c not in frame.columns]
+    if missing:
+        raise CliError(f"{args.results}: not a campaign's results file (no column {missing[0]!r}; "
+                       "drake-gov campaign --out writes one)")
     print(markdown(frame))
     if args.out:
         for path in write_report(frame, args.out):

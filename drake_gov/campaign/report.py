@@ -8,10 +8,10 @@ import numpy as np
 
 
 def summary(frame) -> dict:
-    """Counts over all runs: runs, reached, collisions (min clearance <= 0), errors."""
+    """Counts over all runs: runs, reached, collisions (min clearance < 0), errors."""
     ran = frame[frame["error"] == ""]
     return {"runs": int(len(frame)), "reached": int(ran["reached"].sum()),
-            "collisions": int((ran["min_clearance"] <= 0.0).sum()), "errors": int((frame["error"] != "").sum())}
+            "collisions": int((ran["min_clearance"] < 0.0).sum()), "errors": int((frame["error"] != "").sum())}
 
 
 def statistics(frame):
@@ -27,7 +27,7 @@ def statistics(frame):
         t = ok["travel_time"].to_numpy(dtype=float)
         rows.append({"robot": robot, "order": "" if pd.isna(order) else int(order), "prediction": prediction,
                      "runs": len(group), "reached": int(group["reached"].sum()),
-                     "collisions": int(((group["error"] == "") & (group["min_clearance"] <= 0)).sum()),
+                     "collisions": int(((group["error"] == "") & (group["min_clearance"] < 0)).sum()),
                      "errors": int((group["error"] != "").sum()),
                      "travel time mean (s)": float(np.mean(t)) if t.size else float("nan"),
                      "median (s)": float(np.median(t)) if t.size else float("nan"),

@@ -65,9 +65,10 @@ def _scenario(entry: dict):
 
 
 def _inputs(run: dict) -> dict:
+    from drake_gov.campaign.spec import scenario_label
+
     s, r = run["scenario"], run["robot"]
-    label = {"builtin": s.get("name"), "file": s.get("path")}.get(s["kind"], f"random{s.get('dim')}d-{s.get('seed')}")
-    return {"run_id": run["run_id"], "scenario": label, "scenario_kind": s["kind"], "seed": s.get("seed"),
+    return {"run_id": run["run_id"], "scenario": scenario_label(s), "scenario_kind": s["kind"], "seed": s.get("seed"),
             "dim": s.get("dim"), "obstacles": s.get("obstacles"), "robot_radius": s.get("robot_radius"),
             "robot": r["kind"], "order": r.get("order"), "prediction": r["prediction"],
             "governor_gain": run["governor_gain"], "t_final": run["t_final"]}
@@ -75,20 +76,15 @@ def _inputs(run: dict) -> dict:
 
 def run_one(run: dict) -> dict:
     """One governed run from its plain configuration; an exception becomes the row's ``error``."""
-    from drake_gov import config, simulate
-    from drake_gov.robots.unicycle_predictions import controller_of
+    from drake_gov import simulate
+    from drake_gov.campaign.spec import _robot_config
 
     row = _inputs(run)
     began = time.perf_counter()
     try:
         scenario = _scenario(run["scenario"])
         row.update(dim=scenario.dim, robot_radius=scenario.world.robot_radius)
-        r = run["robot"]
-        if r["kind"] == "integrator_chain":
-            robot = config.IntegratorChain(order=r["order"], prediction=r["prediction"])
-        else:
-            controller = controller_of(r["prediction"])
-            robot = config.Unicycle(controller=controller, prediction=r["prediction"], heading=r["heading"])
+        robot = _robot_config(run["robot"])
         result = simulate(scenario, robot=robot, t_final=run["t_final"], governor_gain=run["governor_gain"])
         row.update(travel_time=math.nan if result.travel_time is None else float(result.travel_time),
                    reached=bool(result.reached), min_clearance=float(result.min_clearance),
@@ -139,8 +135,8 @@ def read_rows(out) -> dict:
 class _Writer:
     """Appends rows to ``out``'s journal at once and rewrites the Parquet file now and then."""
 
-    def __init__(self, out, rows: dict):
-        self.out, self.rows, self.pending = out, rows, 0
+    def __init__(self, out, rows: dict, identity: str = ""):
+        self.out, self.rows, self.pending, self.identity = out, rows, 0, identity
         self.journal = open(f"{out}.journal.jsonl", "a", encoding="utf-8") if out else None
 
     def add(self, row: dict) -> None:
@@ -157,7 +153,7 @@ class _Writer:
     def flush(self) -> None:
         if self.out is None:
             return
-        table(list(self.rows.values())).to_parquet(f"{self.out}.tmp", index=False)
+        write_parquet(table(list(self.rows.values())), f"{self.out}.tmp", self.identity)
         os.replace(f"{self.out}.tmp", self.out)
         self.pending = 0
 
@@ -168,6 +164,48 @@ class _Writer:
         self.journal.close()
         if complete:
             os.remove(f"{self.out}.journal.jsonl")
+
+
+#: Parquet metadata key that holds the campaign's identity (spec.campaign_id).
+IDENTITY_KEY = b"drake_gov.campaign_id"
+
+
+def write_parquet(frame, path, identity: str) -> None:
+    """Writes a results table with the campaign's identity in the file's metadata."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    arrow = pa.Table.from_pandas(frame, preserve_index=False)
+    metadata = dict(arrow.schema.metadata or {})
+    metadata[IDENTITY_KEY] = identity.encode()
+    pq.write_table(arrow.replace_schema_metadata(metadata), path)
+
+
+def stored_identity(path) -> str | None:
+    """The campaign identity stored in a results file, or None (not a campaign's file)."""
+    import pyarrow.parquet as pq
+
+    try:
+        metadata = pq.read_schema(path).metadata or {}
+    except (OSError, ValueError):
+        return None
+    value = metadata.get(IDENTITY_KEY)
+    return None if value is None else value.decode()
+
+
+def check_resume(out, runs: list, identity: str) -> None:
+    """Refuses to resume into ``out`` when it holds another campaign's results."""
+    if out and os.path.exists(out):
+        stored = stored_identity(out)
+        if stored != identity:
+            raise ValueError(f"--resume: {out} holds the results of another campaign (or is not a "
+                             "campaign's results file); give a new --out, or run without --resume "
+                             "to start over")
+    ids = {r["run_id"] for r in runs}
+    foreign = [k for k in read_rows(out) if k not in ids]
+    if foreign:
+        raise ValueError(f"--resume: {out} has {len(foreign)} runs that are not in this campaign; "
+                         "give a new --out, or run without --resume to start over")
 
 
 def table(rows: list):
@@ -225,11 +263,15 @@ def run_campaign(spec, client=None, *, workers: int | None = None, out=None, res
         max_speed, sim_time, wall_time_s, steps, warnings and error, in the
         campaign's order.
     """
-    from drake_gov.campaign.spec import expand, load_campaign
+    from drake_gov.campaign.spec import campaign_id, check_runs, expand, load_campaign
 
     if isinstance(spec, (str, os.PathLike)):
         spec = load_campaign(spec)
     runs = expand(spec)
+    check_runs(runs)
+    identity = campaign_id(runs)
+    if resume:
+        check_resume(out, runs, identity)
     order = list(dict.fromkeys(r["run_id"] for r in runs))
     todo = list({r["run_id"]: r for r in runs}.values())
     rows = read_rows(out) if resume else {}
@@ -238,7 +280,7 @@ def run_campaign(spec, client=None, *, workers: int | None = None, out=None, res
             if os.path.exists(stale):
                 os.remove(stale)
     todo = [r for r in todo if r["run_id"] not in rows]
-    writer = _Writer(out, rows)
+    writer = _Writer(out, rows, identity)
     complete = False
     try:
         if serial:
@@ -275,6 +317,14 @@ def _run_on_dask(todo, client, workers, writer, on_result) -> None:
                 writer.add(row)
                 if on_result is not None:
                     on_result(row)
+    except KeyboardInterrupt:
+        # Closing a cluster mid-task makes Dask log a warning per worker: the
+        # user pressed Ctrl-C and is told what was saved instead.
+        import logging
+
+        for name in ("distributed", "tornado", "asyncio"):
+            logging.getLogger(name).setLevel(logging.CRITICAL)
+        raise
     finally:
         if own:
             client.close()

@@ -28,8 +28,12 @@ def choose_robot(scenario, order=None, prediction=None, roots=None, robot=None):
     """The robot of a run: ``robot`` if given, else the scenario's robot
     configuration (default: a second-order integrator chain with the Vandermonde
     prediction) with ``order``, ``prediction`` and ``roots`` overriding its fields.
-    An order, roots or "lyapunov"/"vandermonde" ask for an integrator chain and a
-    unicycle prediction for a unicycle, whatever robot the scenario names.
+
+    One rule picks the robot kind, both ways: a prediction name belongs to one
+    kind ("lyapunov" / "vandermonde" to the integrator chain, the unicycle's six
+    to the unicycle) and an order or roots to the integrator chain; that kind is
+    run, whatever robot the scenario names. Without any of them the scenario's
+    own robot runs.
 
     Returns:
         A Robot, or a robot configuration that add_navigation builds.
@@ -48,14 +52,19 @@ def choose_robot(scenario, order=None, prediction=None, roots=None, robot=None):
     base = scenario.robot if scenario.robot is not None else config.IntegratorChain()
     if order is None and prediction is None and roots is None:
         return base
+    from drake_gov.robots.predictions import PREDICTIONS as CHAIN_PREDICTIONS
     from drake_gov.robots.unicycle_predictions import UNICYCLE_PREDICTIONS, controller_of
 
-    # An order, roots or a chain prediction ask for an integrator chain, a unicycle
-    # prediction for a unicycle, whatever the scenario's own robot is.
-    wants_unicycle = isinstance(prediction, str) and prediction in UNICYCLE_PREDICTIONS
+    if isinstance(prediction, str):
+        if prediction not in UNICYCLE_PREDICTIONS + CHAIN_PREDICTIONS:
+            raise ValueError(f"prediction must be one of {', '.join(CHAIN_PREDICTIONS + UNICYCLE_PREDICTIONS)} "
+                             f"or a prediction object, got {prediction!r}")
+        wants_unicycle = prediction in UNICYCLE_PREDICTIONS
+    else:  # a prediction object (or none): an order or roots ask for a chain
+        wants_unicycle = isinstance(base, config.Unicycle) and order is None and roots is None
     if wants_unicycle and (order is not None or roots is not None):
         raise ValueError(f"prediction {prediction!r} is a unicycle's, which takes no order or roots")
-    if wants_unicycle or (isinstance(base, config.Unicycle) and order is None and roots is None):
+    if wants_unicycle:
         unicycle = base if isinstance(base, config.Unicycle) else config.Unicycle()
         if not isinstance(prediction, str):
             from drake_gov.robots.unicycle import Unicycle

@@ -29,6 +29,15 @@ def scenario_text(name: str) -> str:
     return resources.files(__package__).joinpath(f"{name}.yaml").read_text(encoding="utf-8")
 
 
+def scenario_dim(name: str) -> int:
+    """The dimension of the built-in scenario ``name``, read from its file (no world built)."""
+    from drake_gov import config
+
+    cfg = config.load_config(scenario_text(name), f"built-in {name}")
+    points = cfg.path or [cfg.start]
+    return len(points[0])
+
+
 def is_scenario_file(name: str) -> bool:
     """True when ``name`` looks like a path rather than a built-in name."""
     return name.lower().endswith((".yaml", ".yml")) or os.sep in name or os.path.exists(name)
