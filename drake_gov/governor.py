@@ -73,20 +73,29 @@ def prediction_lipschitz(prediction) -> float:
     return check_positive_float(value, "prediction.governor_lipschitz")
 
 
-def governor_step_limit(gain: float, prediction, integration_scheme: str = "runge_kutta2") -> float:
+def governor_step_limit(gain: float, prediction, integration_scheme: str = "runge_kutta2",
+                        reference_horizon: float | None = None) -> float:
     """The longest integrator step [s] with which the continuous governor stays safe.
 
     h = q / (k_g L), q = STEP_FRACTION_RK2 for runge_kutta2, else STEP_FRACTION
-    (the module docstring derives both).
+    (the module docstring derives both). With a planner's ``reference_horizon``
+    tau (1/k_P for path pursuit) also h <= q tau / k_g: where ||r|| < sigma the
+    governor follows dy/dt = -(k_g / tau)(y - P*), which an explicit step of
+    h k_g / tau <= 1/2 approaches without overshoot (a larger step makes the
+    governor chatter about the goal instead of settling).
 
     Args:
         gain: k_g > 0 [1/s].
         prediction: the robot's motion range prediction (for L).
         integration_scheme: a Drake integration scheme name.
+        reference_horizon: tau [s] of the planner, or None.
     """
     gain = check_positive_float(gain, "governor_gain")
     fraction = STEP_FRACTION_RK2 if integration_scheme == "runge_kutta2" else STEP_FRACTION
-    return fraction / (gain * prediction_lipschitz(prediction))
+    limit = fraction / (gain * prediction_lipschitz(prediction))
+    if reference_horizon is not None:
+        limit = min(limit, fraction * check_positive_float(reference_horizon, "reference_horizon") / gain)
+    return limit
 
 
 class ReferenceGovernor(LeafSystem):

@@ -51,16 +51,36 @@ def test_rows_do_not_depend_on_the_engine(cluster2):
     assert list(serial.columns) == list(campaign_run.COLUMNS)
 
 
-def test_a_run_that_raises_is_a_row(tmp_path):
+def test_a_bad_scenario_file_is_refused_before_the_first_run(tmp_path):
     good = tmp_path / "room.yaml"
     good.write_text("robot_radius: 0.2\nworkspace: {lower: [0, 0], upper: [5, 5]}\npath: [[1, 1], [4, 4]]\n")
     bad = tmp_path / "broken.yaml"
     bad.write_text("robot_radius: 0.2\npath: [[1, 1], [4, 4]]\nobstacels: []\n")
     spec = CampaignSpec(scenarios=[str(good), str(bad)], robots=[IntegratorChain(orders=[2], predictions=["vandermonde"])])
+    out = tmp_path / "rows.parquet"
+    with pytest.raises(ValueError, match="broken.yaml.*obstacels"):
+        campaign_run.run_campaign(spec, serial=True, out=str(out))
+    assert not out.exists()
+
+
+def test_a_run_that_raises_is_a_row(tmp_path, monkeypatch):
+    import drake_gov
+
+    room = tmp_path / "room.yaml"
+    room.write_text("robot_radius: 0.2\nworkspace: {lower: [0, 0], upper: [5, 5]}\npath: [[1, 1], [4, 4]]\n")
+    real = drake_gov.simulate
+
+    def flaky(scenario, **options):
+        if options["robot"].order == 3:
+            raise drake_gov.SimulationError("the robot state became non-finite")
+        return real(scenario, **options)
+
+    monkeypatch.setattr(drake_gov, "simulate", flaky)
+    spec = CampaignSpec(scenarios=[str(room)], robots=[IntegratorChain(orders=[2, 3], predictions=["vandermonde"])])
     rows = campaign_run.run_campaign(spec, serial=True)
     assert len(rows) == 2
     assert rows.iloc[0]["reached"] and rows.iloc[0]["error"] == ""
-    assert "obstacels" in rows.iloc[1]["error"] and not rows.iloc[1]["reached"]
+    assert "non-finite" in rows.iloc[1]["error"] and not rows.iloc[1]["reached"]
 
 
 def test_killed_worker_loses_and_duplicates_nothing(cluster2, tmp_path):

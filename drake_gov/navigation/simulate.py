@@ -145,7 +145,7 @@ def _simulator_config(robot, scenario, integrator, accuracy, max_step_size, simu
         raise ValueError(f"integrator must be one of {GetIntegrationSchemes()}, got {integrator!r}") from None
 
 
-def _limit_step(config, governor, robot, t_final: float, notes: list):
+def _limit_step(config, governor, robot, planner, t_final: float, notes: list):
     """The config with its step limited so that the continuous governor cannot
     jump past its safety level (drake_gov.governor), or a ValueError when that
     needs more than MAX_STEPS steps."""
@@ -153,7 +153,8 @@ def _limit_step(config, governor, robot, t_final: float, notes: list):
 
     if not isinstance(governor, ReferenceGovernor):
         return config  # a sampled-data governor checks its own updates
-    limit = governor_step_limit(governor.gain, robot.prediction, config.integration_scheme)
+    limit = governor_step_limit(governor.gain, robot.prediction, config.integration_scheme,
+                                getattr(planner, "reference_horizon", None))
     if config.max_step_size <= limit:
         return config
     steps = t_final / limit
@@ -165,7 +166,8 @@ def _limit_step(config, governor, robot, t_final: float, notes: list):
             f"--governor-period) or a gain of at most {governor.gain * MAX_STEPS / steps:.3g}")
     notes.append(f"simulate: integrator steps limited to {limit:.3g} s (from {config.max_step_size:.3g} s) "
                  f"so that the continuous governor (gain {governor.gain:g} /s, prediction "
-                 f"{getattr(robot.prediction, 'name', '?')}) cannot jump past its safety level; "
+                 f"{getattr(robot.prediction, 'name', '?')}) cannot jump past its safety level or its "
+                 "reference's goal; "
                  "a sampled-data governor (governor_period) runs faster at high gains")
     from pydrake.systems.analysis import SimulatorConfig
 
@@ -235,7 +237,7 @@ def simulate(scenario, order: int | None = None, prediction=None, *, robot=None,
         scenario, robot=robot, planner=planner, governor_gain=governor_gain, path_gain=path_gain,
         governor_period=governor_period, meshcat=meshcat, return_handles=True)
     notes = []
-    config = _limit_step(config, handles.governor, robot, t_final, notes)
+    config = _limit_step(config, handles.governor, robot, handles.planner, t_final, notes)
     for note in notes:
         logger.warning(note)
     simulator = Simulator(diagram)

@@ -3,7 +3,9 @@
 Iris grows convex regions of the free box that avoid the inflated obstacles
 (the circumscribed polytopes of ``visibility``, which hold the true inflated
 obstacles: every region is certified free), seeded at the start and the goal
-first and then at uncovered free samples until they cover the free space.
+first and then at uncovered free samples until they cover the free space;
+if those regions do not join start and goal, again with seeds along the exact
+visibility path, which puts regions into the narrow passages samples miss.
 The shortest path through the regions is the classic GCS program: a pair of
 points (in, out) per region, cost ||out - in||, an edge where two regions meet
 with out_u = in_v. No mixed-integer solver is available here (no commercial
@@ -58,9 +60,26 @@ def _domain(world, start, goal, inflation):
     return box
 
 
-def iris_regions(world, start, goal, inflation, *, seed: int = 0, max_regions: int = 30):
-    """Iris regions of the free box avoiding the inflated obstacles (start and goal seeds first,
-    then uncovered samples until COVERAGE of them is covered and the regions join start and goal).
+#: Seeds per segment of the visibility path (at these fractions of its length):
+#: regions grown there cover narrow passages that random samples rarely hit.
+PATH_SEED_FRACTIONS = (0.25, 0.5, 0.75)
+
+
+def _path_seeds(world, start, goal, inflation) -> list:
+    """Points along the exact visibility path (if there is one) to seed regions in its passages."""
+    from drake_gov.planners.paths import _visibility
+
+    path = _visibility(world, start, goal, inflation)
+    if path is None:
+        return []
+    return [a + t * (b - a) for a, b in zip(path[:-1], path[1:], strict=True) for t in PATH_SEED_FRACTIONS]
+
+
+def iris_regions(world, start, goal, inflation, *, seed: int = 0, max_regions: int = 30,
+                 path_seeds: bool = False):
+    """Iris regions of the free box avoiding the inflated obstacles (seeds at the start,
+    the goal and, with ``path_seeds``, along the visibility path first, then at
+    uncovered samples until COVERAGE of them is covered and the regions join start and goal).
 
     Returns:
         (regions, obstacles): lists of ``HPolyhedron``.
@@ -84,6 +103,8 @@ def iris_regions(world, start, goal, inflation, *, seed: int = 0, max_regions: i
     samples = np.array(samples[:COVERAGE_SAMPLES]).reshape(-1, lower.size)
     regions, adjacent = [], []
     seeds = [start, goal]
+    if path_seeds:
+        seeds += [p for p in _path_seeds(world, start, goal, inflation) if free(p)]
 
     def joined() -> bool:
         """Whether some chain of overlapping regions joins the start's region to the goal's."""
@@ -123,15 +144,26 @@ def gcs_path(world, start, goal, inflation, *, seed: int = 0, max_regions: int =
         (waypoints (m, d) or None when the regions do not join start and goal,
         the convex relaxation's optimal cost: a lower bound on the path length).
     """
-    from pydrake.geometry.optimization import (CartesianProduct, GraphOfConvexSets,
-                                               GraphOfConvexSetsOptions, Point)
-    from pydrake.solvers import Binding, ClarabelSolver, Cost, L2NormCost
-
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
         raise ValueError(f"seed must be an integer, got {seed!r}")
     if isinstance(max_regions, bool) or not isinstance(max_regions, (int, np.integer)) or max_regions < 2:
         raise ValueError(f"max_regions must be an integer >= 2, got {max_regions!r}")
-    regions, _ = iris_regions(world, start, goal, inflation + SOLVER_PAD, seed=seed, max_regions=max_regions)
+    waypoints, bound = _solve(world, start, goal, inflation, seed, max_regions, path_seeds=False)
+    if waypoints is None:
+        # Random samples rarely land in a narrow passage: seed regions along the
+        # exact visibility path and try again (only then: on open worlds the
+        # sampled regions give shorter paths).
+        waypoints, bound = _solve(world, start, goal, inflation, seed, max_regions, path_seeds=True)
+    return waypoints, bound
+
+
+def _solve(world, start, goal, inflation, seed, max_regions, path_seeds: bool):
+    from pydrake.geometry.optimization import (CartesianProduct, GraphOfConvexSets,
+                                               GraphOfConvexSetsOptions, Point)
+    from pydrake.solvers import Binding, ClarabelSolver, Cost, L2NormCost
+
+    regions, _ = iris_regions(world, start, goal, inflation + SOLVER_PAD, seed=seed, max_regions=max_regions,
+                              path_seeds=path_seeds)
     d = start.size
     graph = GraphOfConvexSets()
     source = graph.AddVertex(Point(start), "start")

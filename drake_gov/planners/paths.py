@@ -138,6 +138,11 @@ def plan_path(world, start, goal, *, margin: float = 0.05, method: str = "visibi
         from drake_gov.planners.gcs import gcs_path
 
         waypoints, lower_bound = gcs_path(world, start, goal, inflation, **options)
+    if waypoints is None and method == "gcs":
+        raise ValueError(
+            f"gcs found no path from start {start.tolist()} to goal {goal.tolist()} through its Iris "
+            "regions (they do not join start and goal, or the rounding failed); method visibility "
+            "searches every passage exactly and may find one")
     if waypoints is None:
         raise ValueError(
             f"no path from start {start.tolist()} to goal {goal.tolist()}: the goal is walled off, or "
