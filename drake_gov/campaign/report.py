@@ -77,7 +77,9 @@ def write_report(frame, out_dir: str) -> list[str]:
         f.write(markdown(frame))
     written.append(path)
     ok = frame[(frame["error"] == "") & frame["reached"].astype(bool)]
-    fig = Figure(figsize=(10, 4.5))
+    from matplotlib.ticker import MaxNLocator
+
+    fig = Figure(figsize=(10, 4.5), layout="constrained")
     ax = fig.add_subplot(1, 1, 1)
     labels, data = [], []
     for (robot, order, prediction), group in ok.groupby(["robot", "order", "prediction"], dropna=False):
@@ -89,10 +91,9 @@ def write_report(frame, out_dir: str) -> list[str]:
     ax.set_ylabel("travel time [s]")
     ax.set_title("Travel time per robot and prediction")
     ax.grid(alpha=0.3)
-    fig.tight_layout()
     written.append(os.path.join(out_dir, "travel_times.png"))
     fig.savefig(written[-1], dpi=100)
-    fig = Figure(figsize=(10, 4))
+    fig = Figure(figsize=(10, 4), layout="constrained")
     left, right = fig.subplots(1, 2)
     ratio = speedups(frame)
     if len(ratio):
@@ -103,7 +104,9 @@ def write_report(frame, out_dir: str) -> list[str]:
     right.hist(ran["min_clearance"].to_numpy(dtype=float), bins=40, color="#1f4fd6")
     right.axvline(0.0, color="red", lw=1)
     right.set_xlabel("min clearance along the run [m] (red: collision)")
-    fig.tight_layout()
+    right.set_ylabel("count")
+    for ax in (left, right):
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
     written.append(os.path.join(out_dir, "speedup_clearance.png"))
     fig.savefig(written[-1], dpi=100)
     return written

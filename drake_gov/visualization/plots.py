@@ -134,25 +134,40 @@ def _title(result) -> str:
     return f"{result.scenario} {robot} {result.prediction}: {travel}"
 
 
-def scene_legend(ax, *, headings: bool = False, ranges: bool = False) -> None:
-    """A legend of the scene's colours on ``ax`` (and x, y axis labels)."""
+def scene_legend(fig, axes, *, trajectory: bool = True, field: bool = True, headings: bool = False,
+                 waypoints: bool = False) -> None:
+    """A legend of what the scene axes draw, below them, outside the world
+    (``fig`` has constrained layout), and x, y axis labels on ``axes``.
+
+    Args:
+        trajectory: the robot, its speed bars and the governor are drawn.
+        field: the planner's reference arrows are drawn.
+        headings: heading arrows are drawn.
+        waypoints: the path's waypoints and its start are drawn as markers.
+    """
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
     handles = [Patch(color="black", label="obstacles, walls"), Patch(color="0.72", label="inflated by robot radius"),
-               Line2D([], [], color=RED, lw=1.8, label="reference path"),
-               Line2D([], [], color=RED, lw=0, marker="*", ms=10, label="goal"),
-               Line2D([], [], color=BLUE, lw=1.6, label="robot"),
-               Line2D([], [], color=BLUE, lw=1.0, alpha=0.8, label="speed bars (0.35 m per m/s)"),
-               Line2D([], [], color=GREEN, lw=1.6, label="governor")]
+               Line2D([], [], color=RED, lw=1.8, label="reference path",
+                      marker="o" if waypoints else None, ms=3)]
+    if waypoints:
+        handles.append(Line2D([], [], color=GREEN, lw=0, marker="s", ms=7, label="start"))
+    handles.append(Line2D([], [], color=RED, lw=0, marker="*", ms=10, label="goal"))
+    if field:
+        handles.append(Line2D([], [], color=RED, alpha=0.55, lw=1.0, marker=">", ms=4,
+                              label="reference field r(y)"))
+    if trajectory:
+        handles += [Line2D([], [], color=BLUE, lw=1.6, label="robot"),
+                    Line2D([], [], color=BLUE, lw=1.0, alpha=0.8, label="speed bars (0.35 m per m/s)"),
+                    Line2D([], [], color=GREEN, lw=1.6, label="governor")]
     if headings:
         handles.append(Line2D([], [], color="#0b2a80", lw=0, marker=">", ms=7, label="heading"))
-    if ranges:
-        handles += [Patch(facecolor="none", edgecolor=YELLOW, label="Lyapunov ball"),
-                    Patch(facecolor=ORANGE, alpha=0.4, label="Vandermonde simplex")]
-    ax.legend(handles=handles, loc="upper left", fontsize=7, framealpha=0.85)
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
+    fig.legend(handles=handles, loc="outside lower center", ncols=min(len(handles), 5), fontsize=8,
+               frameon=False)
+    for ax in np.atleast_1d(axes):
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
 
 
 def plot_height(ax, result) -> None:
@@ -170,12 +185,12 @@ def plot_run(result, scenario, out):
     """One run: the scene and trajectories with a legend, plus the time plots (and the
     height for 3-D runs), written to ``out``. Returns the Figure."""
     rows = 4 if scenario.dim == 3 else 3
-    fig = Figure(figsize=(12, 6 if rows == 3 else 7.5))
+    fig = Figure(figsize=(12, 6.6 if rows == 3 else 8.1), layout="constrained")
     grid = fig.add_gridspec(rows, 2, width_ratios=[1.25, 1.0])
     ax = fig.add_subplot(grid[:, 0])
     plot_scene(ax, scenario)
     plot_trajectory(ax, result)
-    scene_legend(ax, headings=getattr(result, "headings", None) is not None)
+    scene_legend(fig, ax, field=scenario.dim == 2, headings=getattr(result, "headings", None) is not None)
     ax.set_title(_title(result) + ("  (x-y view; height at the right)" if scenario.dim == 3 else ""))
     series = [fig.add_subplot(grid[i, 1]) for i in range(rows)]
     if rows == 4:
@@ -185,26 +200,24 @@ def plot_run(result, scenario, out):
     series[0].legend(handles=[series[0].lines[0]] + ([series[0].lines[-1]] if result.travel_time is not None else []),
                      labels=["robot speed"] + (["arrival"] if result.travel_time is not None else []),
                      fontsize=7, loc="best")
-    fig.tight_layout()
     fig.savefig(out, dpi=110)
     return fig
 
 
 def plot_planned_path(scenario, out) -> None:
     """The world, the inflated obstacles and a scenario's (planned) path, written to ``out``."""
-    fig = Figure(figsize=(7, 7))
+    fig = Figure(figsize=(7, 7.4), layout="constrained")
     ax = fig.add_subplot(1, 1, 1)
     plot_scene(ax, scenario, field=False)
     path = scenario.path
     ax.plot(path[:, 0], path[:, 1], "o", color=RED, ms=3, zorder=5)
     ax.plot(*path[0, :2], "s", color=GREEN, ms=8, zorder=6)
-    scene_legend(ax)
+    scene_legend(fig, ax, trajectory=False, field=False, waypoints=True)
     plan = getattr(scenario, "plan", None)
     title = f"{scenario.name or 'scenario'}: path of {len(path)} waypoints"
     if plan is not None:
         title += f", {plan.length:.2f} m ({plan.method})"
     ax.set_title(title + ("  (x-y view)" if scenario.dim == 3 else ""))
-    fig.tight_layout()
     fig.savefig(out, dpi=110)
 
 
@@ -213,7 +226,7 @@ def _prediction_demo(out) -> None:
     from drake_gov.robots.phd import companion_matrix, phd_gains
     from scipy.linalg import expm
 
-    fig = Figure(figsize=(11, 5.5))
+    fig = Figure(figsize=(11, 5.5), layout="constrained")
     axes = fig.subplots(1, 2)
     y = np.zeros(2)
     for ax, order in zip(axes, (2, 3)):
@@ -253,7 +266,6 @@ def _prediction_demo(out) -> None:
         lim = 1.1 * max(max(p.radius for p in ax.patches if isinstance(p, Circle)), 1.2)
         ax.set_xlim(-lim, lim)
         ax.set_ylim(-lim, lim)
-    fig.tight_layout()
     fig.savefig(out, dpi=110)
 
 
@@ -262,7 +274,7 @@ def _runs_figure(scenario_name, cases, out, columns) -> None:
 
     scenario = scenarios.get_scenario(scenario_name)
     rows = int(np.ceil(len(cases) / columns))
-    fig = Figure(figsize=(5.2 * columns, 5.2 * rows))
+    fig = Figure(figsize=(5.2 * columns, 5.2 * rows + 0.6), layout="constrained")
     axes = fig.subplots(rows, columns, squeeze=False)
     for ax, (label, order, prediction) in zip(axes.ravel(), cases):
         if order is None:  # the scenario's unicycle with this prediction
@@ -275,10 +287,9 @@ def _runs_figure(scenario_name, cases, out, columns) -> None:
         plot_trajectory(ax, result)
         ax.set_title(f"({label}) {prediction.replace('_', ' ').capitalize()} {robot}: "
                      f"{result.travel_time:.1f} s" if result.reached else f"({label}) not reached")
-    scene_legend(axes.ravel()[0], headings=order is None)
+    scene_legend(fig, axes.ravel()[:len(cases)], field=scenario.dim == 2, headings=order is None)
     for ax in axes.ravel()[len(cases):]:
         ax.axis("off")
-    fig.tight_layout()
     fig.savefig(out, dpi=100)
 
 
