@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 import sys
 
-from drake_gov.cli import EXIT_COLLISION, EXIT_NOT_REACHED, CliError, Progress, check_writable
+from drake_gov.cli.common import EXIT_COLLISION, EXIT_NOT_REACHED, CliError, Progress, check_writable
 
 
 def cmd_campaign(args) -> int:

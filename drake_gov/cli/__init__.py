@@ -1,0 +1,142 @@
+"""The ``drake-gov`` command: run scenarios, print tables, draw figures, run campaigns.
+
+    drake-gov list
+    drake-gov run SCENARIO [--order 3] [--prediction vandermonde] [--governor-gain K]
+                  [--governor-period T] [--json F] [--save F.npz] [--plot F.png]
+                  [--html F.html] [--meshcat [--wait]]
+    drake-gov scenario show NAME
+    drake-gov plan FILE.yaml [--method visibility|gcs] [--margin M] [--out F.yaml] [--plot F.png]
+    drake-gov table [--scenarios corridor cluttered] [--orders 2 3 4] [--json F]
+    drake-gov campaign FILE.yaml [--workers N] [--out F.parquet [--resume]]
+    drake-gov report F.parquet [--out FOLDER]
+    drake-gov figure NAME [--out F.png]
+
+SCENARIO is a built-in name (``drake-gov list``) or a scenario file (.yaml).
+Modules: ``common`` (shared, no Drake), ``commands``, ``campaign`` (the
+campaign extra), loaded only when their command runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from drake_gov.cli.common import (EXIT_COLLISION, EXIT_NOT_REACHED, EXIT_SIMULATION_FAILED, EXIT_USER_ERROR,
+                                  FIGURE_NAMES, PREDICTION_NAMES, ROBOT_NAMES, SCENARIO_NAMES, CliError,
+                                  Progress, non_negative_float, order_argument, positive_float,
+                                  scenario_argument)
+
+__all__ = ["main", "build_parser", "CliError", "Progress", "EXIT_NOT_REACHED", "EXIT_USER_ERROR",
+           "EXIT_COLLISION", "EXIT_SIMULATION_FAILED"]
+
+
+def _command(module: str, name: str):
+    """A subcommand's function, imported when it runs (Drake, Dask: seconds to load)."""
+    def run(args):
+        from importlib import import_module
+
+        return getattr(import_module(f"drake_gov.cli.{module}"), name)(args)
+    return run
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="drake-gov", description="Safe navigation of high-order robots with a reference governor.")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    sub.add_parser("list", help="list the built-in scenarios").set_defaults(func=_command("commands", "cmd_list"))
+
+    run = sub.add_parser("run", help="run one scenario (a built-in name or a .yaml file)")
+    run.add_argument("scenario", type=scenario_argument,
+                     help=f"a built-in scenario ({', '.join(SCENARIO_NAMES)}) or a scenario file")
+    run.add_argument("--robot", choices=ROBOT_NAMES, help="the robot kind (default: the scenario's robot)")
+    run.add_argument("--order", type=order_argument,
+                     help="integrator-chain order n >= 1 (default: the scenario's robot)")
+    run.add_argument("--prediction", choices=PREDICTION_NAMES,
+                     help="motion range prediction (default: the scenario's robot)")
+    run.add_argument("--t-final", type=positive_float, help="simulated seconds at most "
+                     "(default: the scenario's, 300 s unless it says otherwise)")
+    run.add_argument("--governor-gain", type=positive_float,
+                     help="governor gain k_g [1/s] (default: the scenario's, 4 unless it says otherwise)")
+    run.add_argument("--governor-period", type=positive_float,
+                     help="run a sampled-data governor with this period [s] (e.g. 0.05 for 20 Hz; "
+                     "default: the scenario's governor, else the continuous-time one)")
+    run.add_argument("--json", help="write the summary as JSON to this file")
+    run.add_argument("--save", help="write the whole run to this .npz file")
+    run.add_argument("--plot", help="write a paper-style figure (.png, .pdf or .svg)")
+    run.add_argument("--html", help="record the run in meshcat and write a self-contained playback file")
+    run.add_argument("--meshcat", action="store_true", help="serve the run live in meshcat")
+    run.add_argument("--wait", action="store_true", help="with --meshcat: keep serving until Ctrl-C")
+    run.add_argument("--host", help="with --meshcat: listen on this address (default localhost only; "
+                     "0.0.0.0 opens it to the network, with a warning)")
+    run.set_defaults(func=_command("commands", "cmd_run"))
+
+    scenario = sub.add_parser("scenario", help="show a built-in scenario as a YAML file")
+    scenario_sub = scenario.add_subparsers(dest="scenario_command", required=True)
+    show = scenario_sub.add_parser("show", help="print a built-in scenario's YAML file")
+    show.add_argument("name", choices=SCENARIO_NAMES)
+    show.set_defaults(func=_command("commands", "cmd_scenario_show"))
+
+    plan = sub.add_parser("plan", help="plan the path of a scenario file that gives a start and a goal")
+    plan.add_argument("file", help="a scenario file (.yaml) with start and goal")
+    plan.add_argument("--method", choices=("visibility", "gcs"), help="default: the file's planner, else visibility")
+    plan.add_argument("--margin", type=non_negative_float, help="clearance beyond the robot radius [m] "
+                      "(default: the file's, else 0.05)")
+    plan.add_argument("--out", help="write the scenario with the planned path to this .yaml file")
+    plan.add_argument("--plot", help="draw the world and the planned path (.png, .pdf or .svg)")
+    plan.set_defaults(func=_command("commands", "cmd_plan"))
+
+    table = sub.add_parser("table", help="run scenarios x orders x predictions, print a Markdown table")
+    table.add_argument("--scenarios", nargs="+", choices=SCENARIO_NAMES,
+                       help="default: corridor cluttered (office cluttered with --robot unicycle)")
+    table.add_argument("--robot", choices=ROBOT_NAMES, default="integrator_chain",
+                       help="integrator_chain: orders x lyapunov, vandermonde; unicycle: every unicycle prediction")
+    table.add_argument("--orders", nargs="+", type=order_argument, default=[2, 3, 4])
+    table.add_argument("--t-final", type=positive_float, default=300.0)
+    table.add_argument("--json", help="write every run's summary as JSON to this file")
+    table.set_defaults(func=_command("commands", "cmd_table"))
+
+    campaign = sub.add_parser("campaign", help="run a campaign file on Dask (needs the campaign extra)")
+    campaign.add_argument("file", help="a campaign file (.yaml)")
+    campaign.add_argument("--workers", type=order_argument, help="local worker processes (default: one per core)")
+    campaign.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://host:8786)")
+    campaign.add_argument("--out", help="write the rows to this .parquet file as they arrive")
+    campaign.add_argument("--resume", action="store_true", help="skip the runs already in --out")
+    campaign.set_defaults(func=_command("campaign", "cmd_campaign"))
+
+    report = sub.add_parser("report", help="statistics and figures of a campaign's results")
+    report.add_argument("results", help="a campaign's .parquet file")
+    report.add_argument("--out", help="folder for report.md and the figures")
+    report.set_defaults(func=_command("campaign", "cmd_report"))
+
+    figure = sub.add_parser("figure", help="re-make one of the paper's figures")
+    figure.add_argument("name", choices=FIGURE_NAMES)
+    figure.add_argument("--out", help="output image (.png, .pdf or .svg); default NAME.png")
+    figure.set_defaults(func=_command("commands", "cmd_figure"))
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if getattr(args, "wait", False) and not getattr(args, "meshcat", False):
+        parser.error("--wait needs --meshcat")
+    if getattr(args, "host", None) and not getattr(args, "meshcat", False):
+        parser.error("--host needs --meshcat")
+    if getattr(args, "resume", False) and not getattr(args, "out", None):
+        parser.error("--resume needs --out")
+    # Imported once the arguments are parsed: --help and argument errors answer before Drake loads.
+    from drake_gov.navigation.simulate import SimulationError
+
+    try:
+        return args.func(args)
+    except (CliError, ValueError) as error:
+        print(f"drake-gov: error: {error}", file=sys.stderr)
+        return EXIT_USER_ERROR
+    except SimulationError as error:
+        print(f"drake-gov: the run failed: {error}", file=sys.stderr)
+        return EXIT_SIMULATION_FAILED
+    except KeyboardInterrupt:
+        print("drake-gov: interrupted", file=sys.stderr)
+        return 130
+

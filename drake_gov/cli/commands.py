@@ -1,0 +1,227 @@
+"""The run, table, plan, figure, list and scenario commands."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import sys
+import time
+
+from drake_gov.cli.common import (CHAIN_PREDICTIONS, EXIT_COLLISION, EXIT_NOT_REACHED, SCENARIO_DESCRIPTIONS,
+                                  SCENARIO_NAMES, UNICYCLE_PREDICTIONS, CliError, Progress, check_writable,
+                                  exit_code, format_summary)
+
+def cmd_list(args) -> int:
+    for name in SCENARIO_NAMES:
+        print(f"{name:10s} {SCENARIO_DESCRIPTIONS[name]}")
+    print("\nAny scenario file runs too: drake-gov run FILE.yaml "
+          "(start from drake-gov scenario show NAME > FILE.yaml)")
+    return 0
+
+
+def cmd_scenario_show(args) -> int:
+    from drake_gov.scenarios import scenario_text
+
+    sys.stdout.write(scenario_text(args.name))
+    return 0
+
+
+def _robot_config(scenario, kind, order, prediction):
+    """A robot configuration when --robot asks for a kind other than the scenario's, else None."""
+    from drake_gov import config
+    from drake_gov.robots.unicycle_predictions import controller_of
+
+    if kind is None:
+        return None
+    wanted = config.Unicycle if kind == "unicycle" else config.IntegratorChain
+    base = scenario.robot if isinstance(scenario.robot, wanted) else wanted()
+    if kind == "unicycle":
+        if order is not None:
+            raise CliError("--order applies to --robot integrator_chain, not to the unicycle")
+        if prediction is not None:
+            if prediction not in UNICYCLE_PREDICTIONS:
+                raise CliError(f"--prediction {prediction} is not a unicycle prediction; "
+                               f"choose one of {', '.join(UNICYCLE_PREDICTIONS)}")
+            controller = controller_of(prediction)
+            base = dataclasses.replace(base, prediction=prediction, controller=controller)
+        return base
+    if prediction is not None and prediction not in CHAIN_PREDICTIONS:
+        raise CliError(f"--prediction {prediction} is a unicycle prediction; for the integrator chain "
+                       f"choose one of {', '.join(CHAIN_PREDICTIONS)}")
+    changes = {k: v for k, v in (("order", order), ("prediction", prediction)) if v is not None}
+    if "order" in changes:
+        changes["roots"] = None
+    return dataclasses.replace(base, **changes)
+
+
+def _plan_line(plan) -> str:
+    bound = f", lower bound {plan.lower_bound:.3f} m" if plan.lower_bound is not None else ""
+    return (f"planned a path first ({plan.method}): {len(plan.waypoints)} waypoints, length "
+            f"{plan.length:.3f} m{bound}, clearance {plan.clearance:.3f} m, in {plan.planning_time_s:.2f} s")
+
+
+def cmd_plan(args) -> int:
+    check_writable(args.out, "--out", (".yaml", ".yml"))
+    check_writable(args.plot, "--plot", (".png", ".pdf", ".svg"))
+    import dataclasses
+
+    from drake_gov import config
+
+    text = config.read_text(args.file, "scenario")
+    cfg = config.load_config(text, args.file)
+    if cfg.start is None or cfg.goal is None:
+        raise CliError(f"{args.file}: start and goal are needed to plan a path "
+                       "(the file gives a path: nothing to plan)")
+    planner = cfg.planner if cfg.planner is not None else config.PathPlanner()
+    if args.method is not None:
+        planner = dataclasses.replace(planner, method=args.method)
+    if args.margin is not None:
+        planner = dataclasses.replace(planner, margin=args.margin)
+    scenario = config.scenario_from_config(dataclasses.replace(cfg, planner=planner), args.file, text)
+    print(_plan_line(scenario.plan))
+    if args.out:
+        planned = dataclasses.replace(cfg, path=[[float(v) for v in p] for p in scenario.path],
+                                      start=None, goal=None, planner=None)
+        with open(args.out, "w", encoding="utf-8") as f:
+            f.write(f"# Planned by drake-gov plan from {args.file} ({planner.method}, margin {planner.margin} m)\n")
+            f.write(config.dump_config(planned))
+        print(f"wrote {args.out}")
+    if args.plot:
+        from drake_gov.visualization.plots import plot_planned_path
+
+        plot_planned_path(scenario, args.plot)
+        print(f"wrote {args.plot}")
+    return 0
+
+
+def _label(result) -> str:
+    robot = f"n={result.order}" if result.order is not None else result.robot
+    return f"{result.scenario or 'scenario'} {robot} {result.prediction}"
+
+
+def cmd_run(args) -> int:
+    check_writable(args.json, "--json")
+    check_writable(args.save, "--save", (".npz",))
+    check_writable(args.html, "--html", (".html", ".htm"))
+    check_writable(args.plot, "--plot", (".png", ".pdf", ".svg"))
+    from drake_gov import scenarios, simulate
+
+    scenario = scenarios.get_scenario(args.scenario)
+    if scenario.plan is not None:
+        print(_plan_line(scenario.plan), flush=True)
+    meshcat = None
+    if args.html or args.meshcat:
+        from pydrake.geometry import Meshcat, MeshcatParams
+
+        # Localhost only unless --host says otherwise; --html alone needs no reachable server.
+        host = args.host if args.host else "localhost"
+        if args.host and args.host not in ("localhost", "127.0.0.1", "::1"):
+            print(f"warning: meshcat listens on {args.host}: other machines on that network can connect",
+                  file=sys.stderr, flush=True)
+        if args.meshcat:
+            meshcat = Meshcat(MeshcatParams(host=host))
+            print(f"meshcat: {meshcat.web_url()}", flush=True)
+        else:  # --html alone: a file was asked for, not a server; Drake logs its URL at INFO
+            import logging
+
+            drake_log = logging.getLogger("drake")
+            level = drake_log.level
+            drake_log.setLevel(logging.WARNING)
+            try:
+                meshcat = Meshcat(MeshcatParams(host=host, port=0))
+            finally:
+                drake_log.setLevel(level)
+    robot = _robot_config(scenario, args.robot, args.order, args.prediction)
+    options = dict(t_final=args.t_final, meshcat=meshcat, governor_gain=args.governor_gain,
+                   governor_period=args.governor_period)
+    if robot is None:
+        result = simulate(scenario, args.order, args.prediction, **options)
+    else:
+        result = simulate(scenario, robot=robot, **options)
+    print(format_summary(result, _label(result)))
+    if args.json:
+        summary = result.summary()
+        summary.update(scenario=result.scenario, robot=result.robot, order=result.order,
+                       prediction=result.prediction)
+        with open(args.json, "w") as f:
+            json.dump(summary, f, indent=2)
+    if args.save:
+        result.save(args.save)
+    if args.html:
+        from drake_gov.visualization.playback import playback_html
+
+        with open(args.html, "w") as f:
+            f.write(playback_html(meshcat, result, has_heading=result.headings is not None))
+        print(f"wrote {args.html} (open it in a browser to play the run back)")
+    if args.plot:
+        from drake_gov.visualization.plots import plot_run
+
+        plot_run(result, scenario, args.plot)
+        print(f"wrote {args.plot}")
+    if args.meshcat and not args.wait:
+        print("meshcat stops serving when drake-gov exits; add --wait to keep it open")
+    if args.meshcat and args.wait:
+        print("serving meshcat until Ctrl-C", flush=True)
+        try:
+            while True:
+                time.sleep(1.0)
+        except KeyboardInterrupt:
+            pass
+    return exit_code([result])
+
+
+def cmd_table(args) -> int:
+    check_writable(args.json, "--json")
+    from drake_gov import config, scenarios, simulate
+
+    if args.robot == "unicycle":
+        names = args.scenarios or ["office", "cluttered"]
+        cases = [(s, None, p) for s in names for p in UNICYCLE_PREDICTIONS]
+    else:
+        names = args.scenarios or ["corridor", "cluttered"]
+        cases = [(s, n, p) for s in names for n in args.orders for p in CHAIN_PREDICTIONS]
+    progress = Progress(len(cases))
+    rows, start = [], time.perf_counter()
+    worlds = {}
+    for name, order, prediction in cases:
+        if name not in worlds:
+            worlds[name] = scenarios.get_scenario(name)
+        if order is None:
+            robot = _robot_config(worlds[name], "unicycle", None, prediction)
+        else:
+            robot = config.IntegratorChain(order=order, prediction=prediction)
+        result = simulate(worlds[name], robot=robot, t_final=args.t_final)
+        summary = result.summary()
+        summary.update(scenario=name, robot=result.robot, order=order, prediction=prediction)
+        rows.append(summary)
+        progress.step()
+    total = time.perf_counter() - start
+    first = "order" if args.robot != "unicycle" else "robot"
+    print(f"| scenario | {first} | prediction | travel time (s) | max speed (m/s) | "
+          "min clearance (m) | wall time (s) | real-time factor |")
+    print("|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        travel = f"{r['travel_time']:.2f}" if r["reached"] else "not reached"
+        print(f"| {r['scenario']} | {r['order'] if r['order'] is not None else r['robot']} | {r['prediction']} | "
+              f"{travel} | {r['max_speed']:.3f} | {r['min_clearance']:.3f} | {r['wall_time_s']:.2f} | "
+              f"{r['realtime_factor']:.0f}x |")
+    print(f"\n{len(rows)} runs in {total:.1f} s wall time ({os.cpu_count()} cores)")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"runs": rows, "total_wall_time_s": total}, f, indent=2)
+    if any(r["collision"] for r in rows):
+        return EXIT_COLLISION
+    return 0 if all(r["reached"] for r in rows) else EXIT_NOT_REACHED
+
+
+def cmd_figure(args) -> int:
+    out = args.out or f"{args.name}.png"
+    check_writable(out, "--out", (".png", ".pdf", ".svg"))
+    from drake_gov.visualization import plots
+
+    plots.make_figure(args.name, out)
+    print(f"wrote {out}")
+    return 0
+
+

@@ -1,0 +1,135 @@
+"""What every ``drake-gov`` command shares: name tables, argument types, errors,
+exit codes, output checks and the progress bar. Imports no Drake, so that
+--help and argument errors answer at once."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+# Kept here (not imported from the library) so that --help and argument errors
+# answer before Drake is imported.
+SCENARIO_NAMES = ("corridor", "cluttered", "forest3d", "office")
+CHAIN_PREDICTIONS = ("lyapunov", "vandermonde")
+UNICYCLE_PREDICTIONS = ("ball", "bounded_cone", "icecream", "truncated_icecream", "headway_circular",
+                        "headway_triangular")
+PREDICTION_NAMES = CHAIN_PREDICTIONS + UNICYCLE_PREDICTIONS
+ROBOT_NAMES = ("integrator_chain", "unicycle")
+FIGURE_NAMES = ("prediction-demo", "corridor", "cluttered", "office")
+SCENARIO_DESCRIPTIONS = {
+    "corridor": "2-D circular corridor (radii 4 to 6, three quarters of a turn), the paper's first scenario",
+    "cluttered": "2-D room [0,10]^2 with seven convex polygons, the paper's second scenario",
+    "forest3d": "3-D room 10 x 10 x 5 with pillars and floating boxes, corner to corner",
+    "office": "2-D office [0,10]^2 with eleven walls for a differential-drive robot (radius 0.35)",
+}
+
+
+class CliError(Exception):
+    """A user-facing error: printed without a traceback."""
+
+
+def positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}") from None
+    if not value > 0 or value != value or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text!r}")
+    return value
+
+
+def non_negative_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}") from None
+    if not (value >= 0 and value != float("inf")):
+        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
+    return value
+
+
+def order_argument(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {value}")
+    return value
+
+
+def scenario_argument(text: str) -> str:
+    """A built-in name or a path to a scenario file (checked when loaded)."""
+    if text in SCENARIO_NAMES or text.lower().endswith((".yaml", ".yml")) or os.path.exists(text):
+        return text
+    raise argparse.ArgumentTypeError(
+        f"expected a built-in scenario ({', '.join(SCENARIO_NAMES)}) or a .yaml scenario file, got {text!r}")
+
+
+def check_writable(path: str | None, option: str, suffixes: tuple[str, ...] | None = None) -> None:
+    """Fails before any simulation when an output file cannot be written."""
+    if path is None:
+        return
+    if suffixes is not None and not path.lower().endswith(suffixes):
+        raise CliError(f"{option} {path}: expected a file name ending in {' or '.join(suffixes)}")
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise CliError(f"{option} {path}: folder {folder} does not exist")
+    if os.path.isdir(path):
+        raise CliError(f"{option} {path}: is a folder, expected a file")
+    if (os.path.exists(path) and not os.access(path, os.W_OK)) or not os.access(folder, os.W_OK):
+        raise CliError(f"{option} {path}: not writable")
+
+
+#: Exit codes of ``drake-gov run`` and ``table``: reached, not reached, user
+#: error (argparse's too), collision (a safety failure, never hidden behind "not reached").
+EXIT_NOT_REACHED, EXIT_USER_ERROR, EXIT_COLLISION, EXIT_SIMULATION_FAILED = 1, 2, 3, 4
+
+
+def exit_code(results) -> int:
+    if any(r.collision for r in results):
+        return EXIT_COLLISION
+    return 0 if all(r.reached for r in results) else EXIT_NOT_REACHED
+
+
+def format_summary(result, label: str) -> str:
+    s = result.summary()
+    travel = f"travel time {s['travel_time']:.2f} s" if s["reached"] else \
+        f"did NOT reach the goal within {s['sim_time']:.1f} s"
+    if result.collision:
+        where = ", ".join(f"{v:.3f}" for v in s["collision_position"]) if s["collision_position"] else "?"
+        when = f"{s['collision_time']:.2f}" if s["collision_time"] is not None else "?"
+        travel = f"COLLISION at t = {when} s at [{where}]; " + travel
+    return (f"{label}: {travel}, min clearance {s['min_clearance']:.3f} m, "
+            f"max speed {s['max_speed']:.3f} m/s, wall time {s['wall_time_s']:.2f} s, "
+            f"real-time factor {s['realtime_factor']:.0f}x")
+
+
+class Progress:
+    """A one-line progress bar on a terminal (stderr); silent otherwise."""
+
+    def __init__(self, total: int, stream=None):
+        self.total, self.done, self.failed, self.start = total, 0, 0, time.perf_counter()
+        self.stream = stream if stream is not None else sys.stderr
+        self.enabled = hasattr(self.stream, "isatty") and self.stream.isatty()
+
+    def line(self) -> str:
+        elapsed = time.perf_counter() - self.start
+        remaining = elapsed / self.done * (self.total - self.done) if self.done else float("nan")
+        failed = f", {self.failed} failed" if self.failed else ""
+        width = 30
+        filled = int(width * self.done / self.total) if self.total else width
+        eta = f"{remaining:.0f}s" if remaining == remaining else "?"
+        return (f"[{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} runs{failed}, "
+                f"{elapsed:.0f}s elapsed, ~{eta} remaining")
+
+    def step(self) -> None:
+        self.done += 1
+        if self.enabled:
+            end = "\n" if self.done == self.total else ""
+            self.stream.write("\r" + self.line() + end)
+            self.stream.flush()
+
+
