@@ -149,10 +149,12 @@ def test_figures_have_a_legend_and_3d_runs_a_height_view(name, tmp_path):
     out = tmp_path / "run.png"
     fig = plot_run(result, scenario, out)
     scene = fig.axes[0]
-    legend = scene.get_legend()
+    legend = fig.legends[0]  # below the world, not on it
     labels = [t.get_text() for t in legend.get_texts()]
     for label in ("obstacles, walls", "inflated by robot radius", "reference path", "robot", "governor"):
         assert label in labels
+    assert ("reference field r(y)" in labels) == (scenario.dim == 2)  # only what is drawn
+    assert scene.get_legend() is None
     assert scene.get_xlabel() == "x [m]" and scene.get_ylabel() == "y [m]"
     image = _image(out)
     for colour in (BLUE, GREEN, RED, "0.72", "black"):  # every legend colour is drawn
