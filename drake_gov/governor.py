@@ -156,15 +156,20 @@ class ReferenceGovernor(LeafSystem):
 class SampledDataGovernor(LeafSystem):
     """The governor of a planning loop with period T: y held between checked updates.
 
-    At t_k = k T the update is y+ = y_k + T k_g min(sigma_k, ||r_k||) r_k/||r_k||
-    with sigma_k = sigma(X_k, y_k) and r_k = r(y_k), shortened to at most
-    ``reference_horizon`` ||r_k|| when a horizon is given (1/k_P for path pursuit,
-    whose reference points at P*(y) = y + r/k_P: one update never passes the
-    projected path goal, which keeps y in the planner's domain at any gain and
-    period; the continuous governor cannot pass it either). It is taken only if the
-    motion range from the current state towards it is clear,
-    set_clearance(M(X_k, y+)) >= 0; otherwise the step is halved (at most
-    MAX_BISECTIONS times) and, if no fraction is clear, y is held.
+    At t_k = k T the update is y+ = y_k + T k_g min(s_k, ||r_k||) r_k/||r_k||
+    with r_k = r(y_k) and s_k the safety level this governor checked at the
+    previous update, s_k = clearance(M(X_(k-1), y_k)) (s_0 = sigma(X_0, y_0)),
+    shortened to at most ``reference_horizon`` ||r_k|| when a horizon is given
+    (1/k_P for path pursuit, whose reference points at P*(y) = y + r/k_P: one
+    update never passes the projected path goal, which keeps y in the
+    planner's domain at any gain and period). It is taken only if the motion
+    range from the current state towards it is clear, s_(k+1) =
+    clearance(M(X_k, y+)) >= 0; otherwise the step is halved (at most
+    MAX_BISECTIONS times) and, if no fraction is clear, y is held (and s_(k+1)
+    is the clearance of holding). One clearance per period, more only when a
+    step is halved: s_k <= sigma(X_k, y_k) (the motion ranges nest as the robot
+    moves towards y_k), so the step is a little shorter than with a fresh
+    sigma, never less safe.
 
     Why this is safe for every gain and every period (given the robot at rest
     at y_0 with M(X_0, y_0) in F). Claim: on [t_k, t_(k+1)] the robot stays in
@@ -178,14 +183,15 @@ class SampledDataGovernor(LeafSystem):
     set distance as the safety assessment); only the integration of the robot's
     own dynamics is numerical.
 
-    Discrete state: y (d,) [m].
+    Discrete state: y (d,) [m] and s (1,) [m].
 
     Input ports:
         reference: (d,) r(y).
-        safety_level: (1,) sigma(X, y).
         robot_state: (state_size,) X, for the check of each update.
     Output ports:
         governor_position: (d,) y (no direct feedthrough).
+        safety_level: (1,) s, the safety level of the held y as last checked
+            (no direct feedthrough).
     """
 
     def __init__(self, dim: int, safety, gain: float = 4.0, period: float = 0.05,
@@ -216,11 +222,13 @@ class SampledDataGovernor(LeafSystem):
         #: Updates taken whole, taken after halving, and held (for tables and tests).
         self.counts = {"whole": 0, "halved": 0, "held": 0}
         self.reference_input = self.DeclareVectorInputPort("reference", self.dim)
-        self.safety_level_input = self.DeclareVectorInputPort("safety_level", 1)
         self.robot_state_input = self.DeclareVectorInputPort("robot_state", safety.state_size)
-        state_index = self.DeclareDiscreteState(BasicVector(initial_position))
+        position = self.DeclareDiscreteState(BasicVector(initial_position))
+        # NaN: not yet checked; the first update measures sigma(X_0, y_0).
+        level = self.DeclareDiscreteState(BasicVector([np.nan]))
         self.DeclarePeriodicDiscreteUpdateEvent(self.period, 0.0, self._update)
-        self.governor_position_output = self.DeclareStateOutputPort("governor_position", state_index)
+        self.governor_position_output = self.DeclareStateOutputPort("governor_position", position)
+        self.safety_level_output = self.DeclareStateOutputPort("safety_level", level)
 
     @property
     def warnings(self) -> list[str]:
@@ -228,33 +236,36 @@ class SampledDataGovernor(LeafSystem):
         return list(self.warn.warnings)
 
     def next_position(self, state: np.ndarray, y: np.ndarray, reference: np.ndarray,
-                      sigma: float) -> np.ndarray:
-        """y_(k+1) from X_k (state_size,), y_k (d,), r(y_k) (d,) and sigma(X_k, y_k)."""
-        if np.isnan(sigma) or not np.all(np.isfinite(reference)):
-            self.warn("nonfinite", "non-finite reference or safety level; the governor holds")
-            return y
+                      sigma: float) -> tuple[np.ndarray, float]:
+        """(y_(k+1), its checked clearance) from X_k (state_size,), y_k (d,), r(y_k) (d,)
+        and the safety level s_k the step length uses."""
+        if not np.all(np.isfinite(reference)):
+            self.warn("nonfinite", "non-finite reference; the governor holds")
+            reference = np.zeros_like(y)
         step = self.period * governor_velocity(reference, sigma, self.gain)
-        if not np.any(step):
-            return y
-        if self.reference_horizon is not None:
+        if self.reference_horizon is not None and np.any(step):
             longest = self.reference_horizon * float(np.linalg.norm(reference))
             length = float(np.linalg.norm(step))
             if length > longest:
                 step *= longest / length
-        for halvings in range(MAX_BISECTIONS + 1):
-            candidate = y + step
-            clearance = self.safety.clearance(state, candidate)
-            if clearance is not None and clearance >= 0.0:
-                self.counts["whole" if halvings == 0 else "halved"] += 1
-                return candidate
-            step = 0.5 * step
-        self.counts["held"] += 1
-        return y
+        if np.any(step):
+            for halvings in range(MAX_BISECTIONS + 1):
+                candidate = y + step
+                clearance = self.safety.clearance(state, candidate)
+                if clearance is not None and clearance >= 0.0:
+                    self.counts["whole" if halvings == 0 else "halved"] += 1
+                    return candidate, clearance
+                step = 0.5 * step
+            self.counts["held"] += 1
+        held = self.safety.clearance(state, y)
+        return y, 0.0 if held is None else max(0.0, held)
 
     def _update(self, context, discrete_state) -> None:
         y = np.asarray(context.get_discrete_state(0).get_value())
-        sigma = float(self.safety_level_input.Eval(context)[0])
-        new = self.next_position(self.robot_state_input.Eval(context), y,
-                                 self.reference_input.Eval(context), sigma)
+        state = self.robot_state_input.Eval(context)
+        level = float(context.get_discrete_state(1).get_value()[0])
+        if np.isnan(level):  # the first update: nothing checked yet
+            level = self.safety.sigma(state, y)
+        new, checked = self.next_position(state, y, self.reference_input.Eval(context), level)
         discrete_state.get_mutable_vector(0).SetFromVector(new)
-
+        discrete_state.get_mutable_vector(1).SetAtIndex(0, checked)

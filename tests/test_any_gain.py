@@ -146,8 +146,8 @@ def test_sampled_update_is_checked_halved_and_held():
             state = robot.rest_state(y)
             reference = rng.normal(size=2)
             sigma = safety.sigma(state, y)
-            new = governor.next_position(state, y, reference, sigma)
-            assert safety.clearance(state, new) >= 0.0
+            new, checked = governor.next_position(state, y, reference, sigma)
+            assert safety.clearance(state, new) == checked >= 0.0
             moved = new - y
             # Along the reference and never longer than the whole step T k_g min(sigma, |r|).
             assert moved[0] * reference[1] - moved[1] * reference[0] == pytest.approx(0.0, abs=1e-12)

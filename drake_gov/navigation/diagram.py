@@ -33,7 +33,9 @@ class NavigationHandles:
         robot_systems: the robot's RobotSystems (plant, controller, ports).
         safety, governor, planner: the blocks.
         robot_state, robot_position, governor_position, safety_level, reference:
-            the output ports carrying those quantities.
+            the output ports carrying those quantities (safety_level: the safety
+            assessment's sigma(X, y), or a sampled-data governor's level of its
+            held position as checked at its last update).
         visualizer: the MeshcatNavigationVisualizer, or None.
     """
 
@@ -161,15 +163,19 @@ def add_navigation(builder, scenario, robot, *, planner=None, governor_gain: flo
     builder.Connect(governor.governor_position_output, parts.governor_position)
     builder.Connect(governor.governor_position_output, safety.governor_position_input)
     builder.Connect(governor.governor_position_output, governor_in)
-    builder.Connect(safety.safety_level_output, governor.safety_level_input)
     builder.Connect(reference, governor.reference_input)
     if isinstance(governor, SampledDataGovernor):
+        # It checks its own updates, one clearance per period: its held level is the one logged.
         builder.Connect(parts.robot_state, governor.robot_state_input)
+        safety_level = governor.safety_level_output
+    else:
+        builder.Connect(safety.safety_level_output, governor.safety_level_input)
+        safety_level = safety.safety_level_output
     handles = NavigationHandles(
         name=name, scenario=scenario, robot=robot, robot_systems=parts, safety=safety,
         governor=governor, planner=planner, robot_state=parts.robot_state,
         robot_position=parts.robot_position, governor_position=governor.governor_position_output,
-        safety_level=safety.safety_level_output, reference=reference)
+        safety_level=safety_level, reference=reference)
     if meshcat is not None:
         from drake_gov.visualization.meshcat import add_meshcat_visualizer
 

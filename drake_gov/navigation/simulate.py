@@ -247,22 +247,20 @@ def simulate(scenario, order: int | None = None, prediction=None, *, robot=None,
         integrator_.set_requested_minimum_step_size(MIN_STEP_FRACTION * config.max_step_size)
         integrator_.set_throw_on_minimum_step_size_violation(True)
     root = simulator.get_mutable_context()
-    plant_context = handles.plant.GetMyContextFromRoot(root)
     position_port = handles.robot_position
+    position_context = position_port.get_system().GetMyContextFromRoot(root)
     goal = scenario.goal
     arrival = {"time": None, "previous": (0.0, float(np.linalg.norm(scenario.start - goal)))}
 
-    state_port = handles.robot_state
-    state_context = state_port.get_system().GetMyContextFromRoot(root)
     failure = []
 
     def monitor(context):
         t = context.get_time()
-        x = position_port.Eval(plant_context)
-        if not np.all(np.isfinite(state_port.Eval(state_context))):
+        x = position_port.Eval(position_context)
+        distance = float(np.linalg.norm(x - goal))
+        if not math.isfinite(distance):  # a NaN anywhere in the state reaches the position
             failure.append(f"the robot state became non-finite at t = {t:.4g} s")
             return EventStatus.Failed(diagram, failure[-1])
-        distance = float(np.linalg.norm(x - goal))
         if arrival["time"] is None:
             if distance <= ARRIVAL_TOLERANCE:
                 t0, d0 = arrival["previous"]
