@@ -33,6 +33,8 @@ order 4, so the limit does not bind and the paper's runs are unchanged.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
@@ -239,16 +241,16 @@ class SampledDataGovernor(LeafSystem):
                       sigma: float) -> tuple[np.ndarray, float]:
         """(y_(k+1), its checked clearance) from X_k (state_size,), y_k (d,), r(y_k) (d,)
         and the safety level s_k the step length uses."""
-        if not np.all(np.isfinite(reference)):
+        # Plain floats for the step's few scalars: numpy's per-call cost would dominate.
+        norm = math.sqrt(float(reference @ reference))
+        if not math.isfinite(norm):
             self.warn("nonfinite", "non-finite reference; the governor holds")
-            reference = np.zeros_like(y)
-        step = self.period * governor_velocity(reference, sigma, self.gain)
-        if self.reference_horizon is not None and np.any(step):
-            longest = self.reference_horizon * float(np.linalg.norm(reference))
-            length = float(np.linalg.norm(step))
-            if length > longest:
-                step *= longest / length
-        if np.any(step):
+            norm = 0.0
+        length = self.period * self.gain * min(sigma, norm) if norm > 0.0 and sigma > 0.0 else 0.0
+        if self.reference_horizon is not None:
+            length = min(length, self.reference_horizon * norm)
+        if length > 0.0:
+            step = (length / norm) * reference
             for halvings in range(MAX_BISECTIONS + 1):
                 candidate = y + step
                 clearance = self.safety.clearance(state, candidate)

@@ -57,3 +57,37 @@ def test_same_name_twice_is_refused():
     add_navigation(builder, scenarios.cluttered(), IntegratorChain(2, 2))
     with pytest.raises(ValueError, match="already has a navigation named ''"):
         add_navigation(builder, scenarios.cluttered(), IntegratorChain(2, 2))
+
+
+@pytest.mark.parametrize("order, dim", [(1, 2), (2, 2), (3, 3), (4, 2)])
+def test_compiled_chain_equals_the_python_blocks(order, dim):
+    """IntegratorChain.add_to_builder's C++ plant and controller follow the same
+    trajectory as IntegratorChainPlant + PhDController (the documented equations)."""
+    from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+
+    from drake_gov.robots import IntegratorChainPlant, PhDController
+
+    robot = IntegratorChain(order, dim)
+    rng = np.random.default_rng(order)
+    start, goal = rng.normal(size=dim), rng.normal(size=dim)
+    runs = []
+    for compiled in (True, False):
+        builder = DiagramBuilder()
+        if compiled:
+            parts = robot.add_to_builder(builder, start)
+            state, goal_in = parts.robot_state, parts.governor_position
+        else:
+            plant = builder.AddSystem(IntegratorChainPlant(order, dim, initial_position=start))
+            controller = builder.AddSystem(PhDController(robot.gains, dim))
+            builder.Connect(plant.robot_state_output, controller.robot_state_input)
+            builder.Connect(controller.u_output, plant.u_input)
+            state, goal_in = plant.robot_state_output, controller.governor_position_input
+        builder.Connect(builder.AddSystem(ConstantVectorSource(goal)).get_output_port(), goal_in)
+        logger = LogVectorOutput(state, builder, publish_period=0.05)
+        simulator = Simulator(builder.Build())
+        ApplySimulatorConfig(_config(0.05), simulator)
+        simulator.AdvanceTo(8.0)
+        runs.append(logger.FindLog(simulator.get_context()).data())
+    np.testing.assert_allclose(runs[0], runs[1], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(runs[0][:dim, 0], start, rtol=0, atol=0)  # at rest at the start
+    assert np.linalg.norm(runs[0][:dim, -1] - goal) < 0.05 * np.linalg.norm(start - goal)

@@ -88,6 +88,53 @@ class IntegratorChainPlant(LeafSystem):
         derivatives.get_mutable_vector().SetFromVector(xdot)
 
 
+def chain_plant_diagram(order: int, dim: int, start):
+    """x^(n) = u as a Diagram of n Drake ``Integrator`` s (C++), at rest at ``start``.
+
+    Input ports: u (d,). Output ports: robot_state (n*d,) stacked position
+    first, robot_position (d,) [m]. The same system as IntegratorChainPlant.
+    """
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import Integrator, Multiplexer
+
+    builder = DiagramBuilder()
+    levels = []
+    for i in range(order):  # levels[i] integrates x^(i+1) into x^(i)
+        level = builder.AddNamedSystem(f"x{i}", Integrator(dim))
+        level.set_default_integral_value(np.asarray(start, float) if i == 0 else np.zeros(dim))
+        levels.append(level)
+    for lower, upper in zip(levels[:-1], levels[1:], strict=True):
+        builder.Connect(upper.get_output_port(), lower.get_input_port())
+    stack = builder.AddNamedSystem("state", Multiplexer([dim] * order))
+    for i, level in enumerate(levels):
+        builder.Connect(level.get_output_port(), stack.get_input_port(i))
+    builder.ExportInput(levels[-1].get_input_port(), "u")
+    builder.ExportOutput(stack.get_output_port(), "robot_state")
+    builder.ExportOutput(levels[0].get_output_port(), "robot_position")
+    return builder.Build()
+
+
+def phd_controller_diagram(gains, dim: int):
+    """u = -sum_i kappa_i x^(i) + kappa_0 y as a Diagram of Drake primitives (C++).
+
+    Input ports: robot_state (n*d,), governor_position (d,). Output port: u (d,).
+    The same law as PhDController (one gain matrix on the stacked [X; y]).
+    """
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import MatrixGain, Multiplexer
+
+    gains = np.asarray(gains, float)
+    builder = DiagramBuilder()
+    inputs = builder.AddNamedSystem("inputs", Multiplexer([gains.size * dim, dim]))
+    law = builder.AddNamedSystem("law", MatrixGain(np.hstack([-np.kron(gains, np.eye(dim)),
+                                                              gains[0] * np.eye(dim)])))
+    builder.Connect(inputs.get_output_port(), law.get_input_port())
+    builder.ExportInput(inputs.get_input_port(0), "robot_state")
+    builder.ExportInput(inputs.get_input_port(1), "governor_position")
+    builder.ExportOutput(law.get_output_port(), "u")
+    return builder.Build()
+
+
 class IntegratorChain:
     """An n-th order, fully actuated robot x^(n) = u under PhD control (a Robot).
 
@@ -123,17 +170,24 @@ class IntegratorChain:
                 f"prediction={getattr(self.prediction, 'name', 'custom')!r})")
 
     def add_to_builder(self, builder, start, name: str = "") -> RobotSystems:
-        """Adds the plant (at rest at ``start``) and the PhD controller, wired together."""
-        plant = builder.AddNamedSystem(
-            system_name(name, "plant"), IntegratorChainPlant(self.order, self.dim, initial_position=start))
+        """Adds the plant (at rest at ``start``) and the PhD controller, wired together.
+
+        Both are built from Drake's C++ primitives (``chain_plant_diagram``,
+        ``phd_controller_diagram``): the same equations as IntegratorChainPlant
+        and PhDController (tests/test_composition.py compares the trajectories),
+        without a Python call at every integrator stage.
+        """
+        start = as_finite_vector(start, "start", self.dim)
+        plant = builder.AddNamedSystem(system_name(name, "plant"),
+                                       chain_plant_diagram(self.order, self.dim, start))
         controller = builder.AddNamedSystem(system_name(name, "controller"),
-                                            PhDController(self.gains, self.dim))
-        builder.Connect(plant.robot_state_output, controller.robot_state_input)
-        builder.Connect(controller.u_output, plant.u_input)
+                                            phd_controller_diagram(self.gains, self.dim))
+        builder.Connect(plant.GetOutputPort("robot_state"), controller.GetInputPort("robot_state"))
+        builder.Connect(controller.GetOutputPort("u"), plant.GetInputPort("u"))
         return RobotSystems(plant=plant, controller=controller,
-                            governor_position=controller.governor_position_input,
-                            robot_state=plant.robot_state_output,
-                            robot_position=plant.robot_position_output)
+                            governor_position=controller.GetInputPort("governor_position"),
+                            robot_state=plant.GetOutputPort("robot_state"),
+                            robot_position=plant.GetOutputPort("robot_position"))
 
     def rest_state(self, position) -> np.ndarray:
         """[position; 0; ...; 0], (n*d,)."""
