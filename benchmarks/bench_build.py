@@ -19,24 +19,7 @@ import time
 import numpy as np
 
 from drake_gov import World
-
-
-def random_polygons(count: int, rng) -> list[np.ndarray]:
-    """count random convex polygons (3-7 sides, about 1 m across), one per 9 m^2."""
-    side = 3.0 * np.sqrt(count)
-    obstacles = []
-    for _ in range(count):
-        centre = rng.uniform(0, side, 2)
-        angles = np.sort(rng.uniform(0, 2 * np.pi, rng.integers(3, 8)))
-        obstacles.append(centre + rng.uniform(0.3, 0.6) * np.column_stack([np.cos(angles), np.sin(angles)]))
-    return obstacles
-
-
-def random_boxes(count: int, rng) -> list[np.ndarray]:
-    """count random axis-aligned boxes (0.3-1 m sides), one per 27 m^3."""
-    side = 3.0 * count ** (1 / 3)
-    corners = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)], float)
-    return [rng.uniform(0, side, 3) + corners * rng.uniform(0.3, 1.0, 3) for _ in range(count)]
+from drake_gov.scenarios.random import random_boxes, random_polygons
 
 
 def build_time(obstacles: list[np.ndarray]) -> float:

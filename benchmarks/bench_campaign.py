@@ -15,7 +15,7 @@ import time
 
 from drake_gov.campaign import CampaignSpec
 from drake_gov.campaign.run import local_client, run_campaign, run_one
-from drake_gov.campaign.spec import IntegratorChain, RandomWorlds, expand
+from drake_gov.campaign.spec import RandomWorlds, RobotEntry, expand
 
 
 def _nothing(_):
@@ -29,7 +29,7 @@ def main() -> None:
     args = parser.parse_args()
     worlds = max(1, args.runs // 4)
     spec = CampaignSpec(name="bench", scenarios=[RandomWorlds(count=worlds, obstacles=[10, 15])],
-                        robots=[IntegratorChain(orders=[1, 2], predictions=["lyapunov", "vandermonde"])])
+                        robots=[RobotEntry(orders=[1, 2], predictions=["lyapunov", "vandermonde"])])
     runs = expand(spec)
     for run in runs[:4]:
         run_one(run)  # warm this process's imports

@@ -29,7 +29,7 @@ def main() -> None:
         robot = Unicycle(controller, name, heading=heading)
         result = simulate(office, robot=robot)
         safety = SafetyAssessment(office.world, robot.prediction, robot.state_size)
-        pairs = list(zip(result.states, result.governor))
+        pairs = list(zip(result.states, result.governor, strict=False))
         for state, y in pairs[:50]:
             safety.sigma(state, y)
         times = []

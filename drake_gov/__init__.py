@@ -5,39 +5,51 @@ governor that moves along the plan only as fast as the predicted motion range
 of the controlled robot stays clear of obstacles. Every block is a Drake
 ``LeafSystem``; ``add_navigation`` adds them to your ``DiagramBuilder``.
 
-Packages: ``robots`` (the Robot and Prediction protocols, the integrator
-chain), ``geometry`` (the World and exact distances), ``planners``,
-``navigation`` (wiring, simulation, results), ``scenarios`` (built-ins as YAML),
-``config`` (scenario file schemas), ``visualization``.
+Packages: ``robots`` (the Robot and Prediction protocols, the robot registry,
+the integrator chain and the unicycle), ``geometry`` (the World and exact
+distances), ``planners``, ``navigation`` (wiring, simulation, results),
+``scenarios`` (built-ins as YAML), ``config`` (scenario file schemas),
+``campaign`` (Dask), ``visualization``, ``cli``.
+
+The names below load on first use (PEP 562), so that ``import drake_gov`` and
+``drake-gov --help`` do not import Drake.
 """
 
-from drake_gov import scenarios
-from drake_gov.geometry import SolverFailure, World, WorldLike
-from drake_gov.governor import ReferenceGovernor, SampledDataGovernor, governor_step_limit
-from drake_gov.navigation import (NavigationHandles, NavigationResult, Scenario, SimulationError,
-                                  add_loggers, add_navigation, build_navigation_diagram, simulate)
-from drake_gov.planners import PathPlan, PathPursuitPlanner, plan_path
-from drake_gov.robots import (IntegratorChain, IntegratorChainPlant, LyapunovEllipsoid,
-                              PhDController, Prediction, Robot, RobotSystems, Unicycle,
-                              VandermondeSimplex,
-                              companion_matrix, default_roots, is_non_overshooting,
-                              make_prediction, phd_gains)
-from drake_gov.safety import SafetyAssessment
+from importlib import import_module
 
-__all__ = [
-    "Robot", "Prediction", "RobotSystems", "IntegratorChain", "Unicycle", "IntegratorChainPlant",
-    "PhDController", "phd_gains", "companion_matrix", "is_non_overshooting", "default_roots",
-    "LyapunovEllipsoid", "VandermondeSimplex", "make_prediction", "World", "WorldLike",
-    "SolverFailure", "SafetyAssessment", "ReferenceGovernor", "SampledDataGovernor",
-    "governor_step_limit", "SimulationError", "PathPursuitPlanner", "plan_path", "PathPlan", "Scenario",
-    "add_navigation", "add_loggers", "NavigationHandles", "build_navigation_diagram", "simulate",
-    "NavigationResult", "scenarios", "load_scenario",
-]
-__version__ = "0.2.0"
+#: Public name -> the module that defines it.
+_EXPORTS = {
+    "scenarios": "drake_gov.scenarios",
+    "SolverFailure": "drake_gov.geometry", "World": "drake_gov.geometry", "WorldLike": "drake_gov.geometry",
+    "ReferenceGovernor": "drake_gov.governor", "SampledDataGovernor": "drake_gov.governor",
+    "governor_step_limit": "drake_gov.governor",
+    "NavigationHandles": "drake_gov.navigation", "NavigationResult": "drake_gov.navigation",
+    "Scenario": "drake_gov.navigation", "SimulationError": "drake_gov.navigation",
+    "add_loggers": "drake_gov.navigation", "add_navigation": "drake_gov.navigation",
+    "build_navigation_diagram": "drake_gov.navigation", "simulate": "drake_gov.navigation",
+    "PathPlan": "drake_gov.planners", "PathPursuitPlanner": "drake_gov.planners", "plan_path": "drake_gov.planners",
+    "IntegratorChain": "drake_gov.robots", "IntegratorChainPlant": "drake_gov.robots",
+    "LyapunovEllipsoid": "drake_gov.robots", "PhDController": "drake_gov.robots", "Prediction": "drake_gov.robots",
+    "Robot": "drake_gov.robots", "RobotSystems": "drake_gov.robots", "Unicycle": "drake_gov.robots",
+    "VandermondeSimplex": "drake_gov.robots", "companion_matrix": "drake_gov.robots",
+    "default_roots": "drake_gov.robots", "is_non_overshooting": "drake_gov.robots",
+    "make_prediction": "drake_gov.robots", "phd_gains": "drake_gov.robots",
+    "RobotKind": "drake_gov.robots.registry", "register_robot": "drake_gov.robots.registry",
+    "SafetyAssessment": "drake_gov.safety",
+    "load_scenario": "drake_gov.config",
+}
+__all__ = sorted(_EXPORTS)
+__version__ = "0.3.0"
 
 
-def load_scenario(path):
-    """The Scenario in a YAML scenario file (see drake_gov.config)."""
-    from drake_gov.config import load_scenario as load
+def __getattr__(name: str):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'drake_gov' has no attribute {name!r}")
+    value = import_module(module) if module.endswith(name) else getattr(import_module(module), name)
+    globals()[name] = value  # once loaded, an ordinary attribute
+    return value
 
-    return load(path)
+
+def __dir__():
+    return sorted(set(globals()) | set(_EXPORTS))

@@ -27,6 +27,7 @@ The schema classes are named by their YAML tags (``Box`` here is a scenario
 entry, not ``pydrake.geometry.Box``).
 """
 
+import dataclasses
 import math
 import re
 from dataclasses import dataclass, field
@@ -35,8 +36,12 @@ from typing import Optional, Union
 import numpy as np
 from pydrake.systems.analysis import SimulatorConfig
 
-#: The tags each list entry takes, for messages that name them.
-_TAGS = {"obstacles": ("Polygon", "Polytope", "Box"), "robot": ("IntegratorChain", "Unicycle")}
+from drake_gov.robots import registry
+# The built-in robots' schemas (robot: {...} / robot: !Unicycle {...}), defined with their kinds.
+from drake_gov.robots.kinds import IntegratorChain, Unicycle
+
+#: The tags of the obstacle entries, for messages that name them (robots: the registry's).
+_OBSTACLE_TAGS = ("Polygon", "Polytope", "Box")
 #: Entries that are lists in the schema (a single mapping there is a mistake).
 _LIST_ENTRIES = ("obstacles", "path", "start", "goal")
 
@@ -47,18 +52,12 @@ class Polygon:
 
     vertices: list[list[float]] = field(default_factory=list)
 
-    def points(self) -> np.ndarray:
-        return _points(self.vertices, 2, "Polygon")
-
 
 @dataclass
 class Polytope:
     """A 3-D convex obstacle: the convex hull of its (k, 3) vertices."""
 
     vertices: list[list[float]] = field(default_factory=list)
-
-    def points(self) -> np.ndarray:
-        return _points(self.vertices, 3, "Polytope")
 
 
 @dataclass
@@ -68,12 +67,6 @@ class Box:
     lower: list[float] = field(default_factory=list)
     upper: list[float] = field(default_factory=list)
 
-    def points(self) -> np.ndarray:
-        from drake_gov.geometry.obstacles import box_vertices
-
-        lower, upper = _corners(self.lower, self.upper, "Box")
-        return box_vertices(lower, upper)
-
 
 @dataclass
 class Workspace:
@@ -81,48 +74,6 @@ class Workspace:
 
     lower: list[float] = field(default_factory=list)
     upper: list[float] = field(default_factory=list)
-
-
-@dataclass
-class IntegratorChain:
-    """An n-th order integrator chain under PhD control (drake_gov.robots.IntegratorChain).
-
-    roots: None for the paper's n roots evenly spaced over [-2, -1].
-    """
-
-    order: int = 2
-    prediction: str = "vandermonde"
-    roots: Optional[list[float]] = None
-
-    def build(self, dim: int):
-        """The Robot for a world of dimension ``dim``."""
-        from drake_gov.robots import IntegratorChain as Robot
-
-        return Robot(self.order, dim, roots=self.roots, prediction=self.prediction)
-
-
-@dataclass
-class Unicycle:
-    """A differential-drive robot (drake_gov.robots.Unicycle): forward or headway control.
-
-    prediction: None for the controller's default (icecream / headway_circular).
-    heading: the initial heading [rad].
-    """
-
-    controller: str = "forward"
-    prediction: Optional[str] = None
-    k_v: float = 1.0
-    k_omega: float = 1.5
-    k_r: float = 1.0
-    epsilon: float = 0.5
-    heading: float = 0.0
-
-    def build(self, dim: int):
-        """The Robot (a unicycle needs dim = 2)."""
-        from drake_gov.robots.unicycle import Unicycle as Robot
-
-        return Robot(self.controller, self.prediction, k_v=self.k_v, k_omega=self.k_omega, k_r=self.k_r,
-                     epsilon=self.epsilon, heading=self.heading, dim=dim)
 
 
 @dataclass
@@ -164,6 +115,34 @@ class ScenarioConfig:
 
 class ScenarioFileError(ValueError):
     """A scenario file that cannot be loaded: names the file, the entry and the reason."""
+
+
+def obstacle_points(entry) -> np.ndarray:
+    """The (k, d) vertices of an obstacle entry (Polygon, Polytope or Box), checked."""
+    if isinstance(entry, Box):
+        from drake_gov.geometry.obstacles import box_vertices
+
+        return box_vertices(*_corners(entry.lower, entry.upper, "Box"))
+    return _points(entry.vertices, 2 if isinstance(entry, Polygon) else 3, type(entry).__name__)
+
+
+def scenario_schema():
+    """The ScenarioConfig schema with every registered robot kind in ``robot:``
+    (ScenarioConfig itself while only the built-in kinds are registered)."""
+    key = registry.registry_version()
+    if _SCHEMAS.get("version") != key:
+        kinds = registry.robot_kinds()
+        if [k.schema for k in kinds] == [IntegratorChain, Unicycle]:
+            schema = ScenarioConfig
+        else:  # the same schema, its robot entry taking every registered kind's tag
+            schema = dataclasses.make_dataclass(
+                "ScenarioConfig", [("robot", registry.schema_union(), field(default_factory=kinds[0].schema))],
+                bases=(ScenarioConfig,))
+        _SCHEMAS.update(version=key, schema=schema)
+    return _SCHEMAS["schema"]
+
+
+_SCHEMAS: dict = {}
 
 
 def _points(vertices, dim: int, kind: str) -> np.ndarray:
@@ -263,7 +242,9 @@ def load_typed(schema, text: str, source: str, error=None):
         tag = re.search(r"type tag value '(\w+)' did not match", reason)
         if tag:
             key = entry.split("[")[0].split(" ")[0].rstrip(":")
-            choices = ", ".join(f"!{t}" for t in _TAGS.get(key, ()))
+            tags = {"obstacles": _OBSTACLE_TAGS,
+                    "robot": tuple(k.schema.__name__ for k in registry.robot_kinds())}.get(key, ())
+            choices = ", ".join(f"!{t}" for t in tags)
             reason = f"unknown tag !{tag.group(1)}" + (f": expected one of {choices}" if choices else "")
         raise error(f"{source}: {entry}{reason}") from None
 
@@ -317,7 +298,7 @@ def load_config(text: str, source: str = "<scenario>") -> ScenarioConfig:
     Raises:
         ScenarioFileError: "SOURCE: ENTRY (line L): reason".
     """
-    return load_typed(ScenarioConfig, text, source)
+    return load_typed(scenario_schema(), text, source)
 
 
 def scenario_from_config(cfg: ScenarioConfig, source: str = "<scenario>", text: Optional[str] = None):
@@ -353,7 +334,7 @@ def scenario_from_config(cfg: ScenarioConfig, source: str = "<scenario>", text: 
     obstacles = []
     for i, entry in enumerate(cfg.obstacles):
         try:
-            obstacles.append(entry.points())
+            obstacles.append(obstacle_points(entry))
         except ValueError as error:
             fail(f"obstacles[{i}]", str(error))
     workspace = None
@@ -404,7 +385,7 @@ def scenario_from_config(cfg: ScenarioConfig, source: str = "<scenario>", text: 
                  f"got {len(cfg.path)} waypoints")
         path = np.asarray(cfg.path, dtype=float)
     try:
-        cfg.robot.build(world.dim)  # every robot error here, with the file's line
+        registry.make_robot(cfg.robot, world.dim)  # every robot error here, with the file's line
     except ValueError as error:
         fail("robot", str(error))
     try:

@@ -12,14 +12,15 @@ pd = pytest.importorskip("pandas")
 
 from drake_gov.campaign import CampaignError, CampaignSpec, expand, load_campaign  # noqa: E402
 from drake_gov.campaign import run as campaign_run  # noqa: E402
-from drake_gov.campaign.spec import IntegratorChain, RandomWorlds, Unicycle  # noqa: E402
+from drake_gov.campaign.spec import RandomWorlds, RobotEntry  # noqa: E402
+from drake_gov.config import Unicycle  # noqa: E402
 
 EXAMPLES = os.path.join(os.path.dirname(__file__), "..", "examples", "campaigns")
 
 
 def _small(seeds=(0, 1), orders=(1, 2)):
     return CampaignSpec(name="small", scenarios=["cluttered", RandomWorlds(seeds=list(seeds), obstacles=[6, 9])],
-                        robots=[IntegratorChain(orders=list(orders), predictions=["vandermonde"])])
+                        robots=[RobotEntry(orders=list(orders), predictions=["vandermonde"])])
 
 
 def _same(a, b):
@@ -56,7 +57,7 @@ def test_a_bad_scenario_file_is_refused_before_the_first_run(tmp_path):
     good.write_text("robot_radius: 0.2\nworkspace: {lower: [0, 0], upper: [5, 5]}\npath: [[1, 1], [4, 4]]\n")
     bad = tmp_path / "broken.yaml"
     bad.write_text("robot_radius: 0.2\npath: [[1, 1], [4, 4]]\nobstacels: []\n")
-    spec = CampaignSpec(scenarios=[str(good), str(bad)], robots=[IntegratorChain(orders=[2], predictions=["vandermonde"])])
+    spec = CampaignSpec(scenarios=[str(good), str(bad)], robots=[RobotEntry(orders=[2], predictions=["vandermonde"])])
     out = tmp_path / "rows.parquet"
     with pytest.raises(ValueError, match="broken.yaml.*obstacels"):
         campaign_run.run_campaign(spec, serial=True, out=str(out))
@@ -70,13 +71,13 @@ def test_a_run_that_raises_is_a_row(tmp_path, monkeypatch):
     room.write_text("robot_radius: 0.2\nworkspace: {lower: [0, 0], upper: [5, 5]}\npath: [[1, 1], [4, 4]]\n")
     real = drake_gov.simulate
 
-    def flaky(scenario, **options):
-        if options["robot"].order == 3:
+    def flaky(scenario, robot, **options):
+        if robot.order == 3:
             raise drake_gov.SimulationError("the robot state became non-finite")
-        return real(scenario, **options)
+        return real(scenario, robot, **options)
 
     monkeypatch.setattr(drake_gov, "simulate", flaky)
-    spec = CampaignSpec(scenarios=[str(room)], robots=[IntegratorChain(orders=[2, 3], predictions=["vandermonde"])])
+    spec = CampaignSpec(scenarios=[str(room)], robots=[RobotEntry(orders=[2, 3], predictions=["vandermonde"])])
     rows = campaign_run.run_campaign(spec, serial=True)
     assert len(rows) == 2
     assert rows.iloc[0]["reached"] and rows.iloc[0]["error"] == ""
@@ -131,14 +132,17 @@ def test_ci_campaign_on_two_workers(cluster2):
 
 
 @pytest.mark.parametrize("text, message", [
-    ("name: x\nscenarios: [cluttered]\nrobots: [!IntegratorChain {orders: [2]}]\nt_finale: 3\n", "t_finale"),
-    ("name: x\nscenarios: []\nrobots: [!IntegratorChain {orders: [2]}]\n", "expands to no runs"),
-    ("name: x\nscenarios: [!RandomWorlds {seeds: [0], obstacles: [-1, 5]}]\nrobots: [!IntegratorChain {}]\n",
+    ("name: x\nscenarios: [cluttered]\nrobots: [{orders: [2]}]\nt_finale: 3\n", "t_finale"),
+    ("name: x\nscenarios: []\nrobots: [{orders: [2]}]\n", "expands to no runs"),
+    ("name: x\nscenarios: [!RandomWorlds {seeds: [0], obstacles: [-1, 5]}]\nrobots: [{}]\n",
      r"scenarios\[0\]: obstacles must be \[min, max\]"),
-    ("name: x\nscenarios: [!RandomWorlds {seeds: [0], robot_radius: [0.4, 0.1]}]\nrobots: [!IntegratorChain {}]\n",
+    ("name: x\nscenarios: [!RandomWorlds {seeds: [0], robot_radius: [0.4, 0.1]}]\nrobots: [{}]\n",
      r"scenarios\[0\]: robot_radius"),
-    ("name: x\nscenarios: [maze]\nrobots: [!IntegratorChain {}]\n", r"scenarios\[0\]: 'maze' is neither"),
-    ("name: x\nscenarios: [cluttered]\nrobots: [!Unicycle {predictions: [cone]}]\n", r"robots\[0\]: predictions"),
+    ("name: x\nscenarios: [maze]\nrobots: [{}]\n", r"scenarios\[0\]: 'maze' is neither"),
+    ("name: x\nscenarios: [cluttered]\nrobots: [{robot: !Unicycle {}, predictions: [cone]}]\n",
+     r"robots\[0\]: prediction 'cone' is not one of the unicycle"),
+    ("name: x\nscenarios: [cluttered]\nrobots: [{robot: !Unicycle {}, orders: [2]}]\n",
+     r"robots\[0\]: the unicycle robot takes no orders"),
 ])
 def test_bad_campaign_files(text, message, tmp_path):
     path = tmp_path / "bad.yaml"
@@ -165,8 +169,9 @@ def test_unreachable_scheduler_fails_before_any_run(tmp_path, monkeypatch):
 
 
 def test_report(tmp_path):
-    spec = CampaignSpec(scenarios=["cluttered"], robots=[IntegratorChain(orders=[2], predictions=["lyapunov", "vandermonde"]),
-                                                         Unicycle(predictions=["ball"])])
+    spec = CampaignSpec(scenarios=["cluttered"],
+                        robots=[RobotEntry(orders=[2], predictions=["lyapunov", "vandermonde"]),
+                                RobotEntry(Unicycle(), predictions=["ball"])])
     out = tmp_path / "runs.parquet"
     campaign_run.run_campaign(spec, serial=True, out=str(out))
     result = subprocess.run([sys.executable, "-m", "drake_gov.cli", "report", str(out), "--out", str(tmp_path / "r")],

@@ -44,7 +44,8 @@ def test_run_that_does_not_arrive_says_so():
 
 
 @pytest.mark.parametrize("args, message", [
-    (("run", "maze", "--order", "2", "--prediction", "lyapunov"), "expected a built-in scenario (corridor, cluttered, forest3d, office)"),
+    (("run", "maze", "--order", "2", "--prediction", "lyapunov"),
+     "expected a built-in scenario (corridor, cluttered, forest3d, office)"),
     (("run", "corridor", "--order", "0", "--prediction", "lyapunov"), "integer >= 1"),
     (("run", "corridor", "--order", "2", "--prediction", "ellipse"), "invalid choice"),
     (("run", "corridor", "--order", "2", "--prediction", "lyapunov", "--t-final", "-1"), "number > 0"),
@@ -79,7 +80,7 @@ def test_table_prints_markdown(tmp_path):
     out_json = tmp_path / "t.json"
     out = run("table", "--scenarios", "cluttered", "--orders", "2", "--json", str(out_json))
     assert out.returncode == 0, out.stderr
-    lines = [l for l in out.stdout.splitlines() if l.startswith("|")]
+    lines = [line for line in out.stdout.splitlines() if line.startswith("|")]
     assert len(lines) == 2 + 2  # header, rule, two predictions
     assert "travel time" in lines[0] and "wall time" in lines[0]
     assert len(json.loads(out_json.read_text())["runs"]) == 2

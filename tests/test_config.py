@@ -20,12 +20,12 @@ def _cli(*args):
 def _same_world(a, b):
     assert a.dim == b.dim and a.robot_radius == b.robot_radius
     assert len(a.obstacles) == len(b.obstacles)
-    for p, q in zip(a.obstacles, b.obstacles):
+    for p, q in zip(a.obstacles, b.obstacles, strict=False):
         np.testing.assert_array_equal(p, q)
     if a.workspace is None:
         assert b.workspace is None
     else:
-        for p, q in zip(a.workspace, b.workspace):
+        for p, q in zip(a.workspace, b.workspace, strict=False):
             np.testing.assert_array_equal(p, q)
 
 

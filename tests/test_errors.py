@@ -76,9 +76,10 @@ CLI_CASES = [
     ("a continuous gain that needs too many steps", ["run", "cluttered", "--governor-gain", "1e9"],
      2, ["governor_gain 1e+09", "sampled-data governor"]),
     ("a chain prediction with --robot unicycle", ["run", "office", "--robot", "unicycle", "--prediction",
-                                                   "lyapunov"], 2, ["not a unicycle prediction"]),
+                                                   "lyapunov"], 2,
+     ["--robot: prediction 'lyapunov' is not one of the unicycle robot's"]),
     ("an order for the unicycle", ["run", "office", "--robot", "unicycle", "--order", "2"], 2,
-     ["--order applies to"]),
+     ["order does not apply to the unicycle robot"]),
     ("an order above the bound", ["run", "cluttered", "--order", "50"], 2, ["order must be at most 12"]),
     ("a report on a file that is not a campaign's", ["report", "README.md"], 2, ["not a Parquet file"]),
 ]

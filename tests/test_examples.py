@@ -20,5 +20,5 @@ def test_examples_reach_their_goals():
     root = pathlib.Path(__file__).parent.parent / "examples"
     out = subprocess.run([sys.executable, str(root / "custom_world.py")], capture_output=True, text=True,
                          timeout=300)
-    lines = [l for l in out.stdout.splitlines() if "reached=" in l]
-    assert len(lines) == 2 and all("reached=True" in l for l in lines)
+    lines = [line for line in out.stdout.splitlines() if "reached=" in line]
+    assert len(lines) == 2 and all("reached=True" in line for line in lines)

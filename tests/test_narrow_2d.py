@@ -49,7 +49,7 @@ def brute(apex, center, radius, start, span, polygon):
         if distances.min() == 0.0:
             return 0.0
         k = int(np.argmin(distances))
-        found = minimize_scalar(lambda s: _point_polygon(curve(s)[None], polygon)[0], method="bounded",
+        found = minimize_scalar(lambda s, curve=curve: _point_polygon(curve(s)[None], polygon)[0], method="bounded",
                                 bounds=(grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]),
                                 options={"xatol": 1e-12})
         best = min(best, distances.min(), found.fun)

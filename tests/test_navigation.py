@@ -69,7 +69,7 @@ def test_paper_claims(paper_runs):
             assert vandermonde < lyapunov, (name, order)
         for prediction in PREDICTIONS:
             times = [paper_runs[name, order, prediction].travel_time for order in ORDERS]
-            assert all(a < b for a, b in zip(times, times[1:])), (name, prediction, times)
+            assert all(a < b for a, b in zip(times, times[1:], strict=False)), (name, prediction, times)
 
 
 def test_travel_times_unchanged_by_the_refactors(paper_runs):

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from drake_gov import Scenario, World, plan_path, scenarios, simulate
-from drake_gov.planners import paths
+from drake_gov.planners import free_space
 from drake_gov.planners.paths import VISIBILITY_TOLERANCE, path_clearance, path_length
 
 RHO, MARGIN = 0.3, 0.05
@@ -54,9 +54,9 @@ def test_more_directions_never_make_the_path_longer(monkeypatch):
     start, goal = (0.7, 0.7), (9.2, 9.2)
     lengths = []
     for step in (np.deg2rad(20), np.deg2rad(10), np.deg2rad(5), np.deg2rad(2.5)):
-        monkeypatch.setattr(paths, "ANGLE_STEP_2D", step)
+        monkeypatch.setattr(free_space, "ANGLE_STEP_2D", step)
         lengths.append(path_length(plan_path(world, start, goal)))
-    assert all(b <= a + 1e-12 for a, b in zip(lengths, lengths[1:])), lengths
+    assert all(b <= a + 1e-12 for a, b in zip(lengths, lengths[1:], strict=False)), lengths
     assert lengths[0] > lengths[-1]  # coarse polygons cost length
 
 
@@ -125,9 +125,9 @@ def test_forest3d_and_its_refinement(monkeypatch):
     plan = plan_path(scenario.world, scenario.start, scenario.goal, details=True)
     _check(scenario.world, plan.waypoints, scenario.start, scenario.goal)
     assert plan.length < path_length(scenario.path)  # shorter than the hand-drawn path
-    monkeypatch.setattr(paths, "FIRST_EDGE_SPACING", paths.FIRST_EDGE_SPACING / 4)
+    monkeypatch.setattr(free_space, "FIRST_EDGE_SPACING", free_space.FIRST_EDGE_SPACING / 4)
     finer = plan_path(scenario.world, scenario.start, scenario.goal)
-    assert path_length(finer) >= plan.length * (1 - paths.REFINE_TOLERANCE)
+    assert path_length(finer) >= plan.length * (1 - free_space.REFINE_TOLERANCE)
 
 
 def test_pillar_in_3d_matches_the_2d_detour():

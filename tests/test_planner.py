@@ -113,8 +113,8 @@ def test_projected_goal_against_dense_samples():
         s = np.linspace(0.0, 1.0, 801)
         lengths = np.linalg.norm(np.diff(path, axis=0), axis=1)
         before = np.r_[0.0, np.cumsum(lengths)[:-1]]  # arc length at each segment's start
-        samples = np.concatenate([a + s[:, None] * (b - a) for a, b in zip(path[:-1], path[1:])])
-        arc = np.concatenate([b0 + s * length for b0, length in zip(before, lengths)])
+        samples = np.concatenate([a + s[:, None] * (b - a) for a, b in zip(path[:-1], path[1:], strict=False)])
+        arc = np.concatenate([b0 + s * length for b0, length in zip(before, lengths, strict=False)])
         inside = np.linalg.norm(samples - center, axis=1) < radius - 1e-9
         goal = projected_path_goal(path, center, radius)
         if goal is None:
@@ -123,7 +123,7 @@ def test_projected_goal_against_dense_samples():
         assert np.linalg.norm(goal - center) <= radius * (1 + 1e-12), trial
         # Its arc length: the furthest segment it lies on.
         along = []
-        for j, (a, b) in enumerate(zip(path[:-1], path[1:])):
+        for j, (a, b) in enumerate(zip(path[:-1], path[1:], strict=False)):
             t = float(np.clip(np.dot(goal - a, b - a) / max(lengths[j] ** 2, 1e-300), 0.0, 1.0))
             if np.linalg.norm(a + t * (b - a) - goal) < 1e-9:
                 along.append(before[j] + t * lengths[j])

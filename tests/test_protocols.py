@@ -218,7 +218,7 @@ def test_robot_missing_a_member_is_refused():
     with pytest.raises(ValueError, match="dimension 3 but the world has dimension 2"):
         simulate(scenarios.cluttered(), robot=PointRobot(3))
     with pytest.raises(ValueError, match="either robot= or order"):
-        simulate(scenarios.cluttered(), 2, robot=PointRobot(2))
+        simulate(scenarios.cluttered(), PointRobot(2), order=2)
 
 
 def test_empty_unbounded_world_drives_to_the_goal():

@@ -4,25 +4,12 @@ import gc
 import time
 
 import numpy as np
+import pytest
 from pydrake.geometry.optimization import VPolytope
 
 from drake_gov import VandermondeSimplex, World
 from drake_gov.geometry import scene
-
-CORNERS = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)], float)
-
-
-def random_polygons(count, rng, side):
-    obstacles = []
-    for _ in range(count):
-        angles = np.sort(rng.uniform(0, 2 * np.pi, rng.integers(3, 8)))
-        obstacles.append(rng.uniform(0, side, 2) + rng.uniform(0.3, 0.6) * np.column_stack([np.cos(angles), np.sin(angles)]))
-    return obstacles
-
-
-def random_boxes(count, rng, side):
-    return [rng.uniform(0, side, 3) + CORNERS * rng.uniform(0.3, 1.0, 3) for _ in range(count)]
-
+from drake_gov.scenarios.random import random_boxes, random_polygons
 
 def test_tile_partition_covers_every_obstacle_once_in_compact_groups():
     rng = np.random.default_rng(0)
@@ -44,7 +31,7 @@ def test_many_tiles_give_the_answers_of_one(monkeypatch):
         monkeypatch.setattr(scene, "TILE_SIZE", 7)
         tiled = World(obstacles, 0.2, broad_phase="scenegraph")
         monkeypatch.undo()
-        assert len(one._broad.tiles) == 1 and len(tiled._broad.tiles) >= 9
+        assert len(one.broad_phase.tiles) == 1 and len(tiled.broad_phase.tiles) >= 9
         simplex = VandermondeSimplex([-1.0, -2.0], dim)
         for _ in range(150):
             p = rng.uniform(-1.0, side + 1.0, dim)
@@ -82,6 +69,7 @@ def _build_time(obstacles):
         gc.enable()
 
 
+@pytest.mark.timing
 def test_building_grows_linearly_with_the_obstacles():
     """4,000 boxes build in at most about 2.5x the time of 2,000 (one SceneGraph was
     quadratic: 6x). Best of three builds each, interleaved, against scheduling noise."""
@@ -95,16 +83,12 @@ def test_building_grows_linearly_with_the_obstacles():
     assert large <= 2.5 * small, (small, large)
 
 
-def test_reused_set_query_lists_give_the_fresh_answers(monkeypatch):
+def test_reused_set_query_lists_give_the_fresh_answers():
     """Slowly moving simplexes in the corridor (many wall pieces per query), SceneGraph's broad
     phase: answers from the reused candidate list equal a fresh SceneGraph query's, bit for bit,
     and reuse happens."""
     from drake_gov import scenarios
 
-    hits = []
-    reuse = scene.BroadPhase._reuse
-    monkeypatch.setattr(scene.BroadPhase, "_reuse",
-                        lambda self, *a: hits.append(reuse(self, *a)) or hits[-1])
     corridor = scenarios.corridor().world
     reusing, fresh = (World(corridor.obstacles, corridor.robot_radius, broad_phase="scenegraph")
                       for _ in range(2))
@@ -119,7 +103,7 @@ def test_reused_set_query_lists_give_the_fresh_answers(monkeypatch):
         vertices = simplex.vertices(state, y)
         fresh.caches.clear()
         assert reusing.polytope_clearance(vertices) == fresh.polytope_clearance(vertices)
-    assert sum(hit is not None for hit in hits) > 100
+    assert reusing.broad_phase.reuse_count > 100 and fresh.broad_phase.reuse_count == 0
 
 
 def _square(x, y, size=1.0):
@@ -181,7 +165,7 @@ def test_the_grid_finds_what_scenegraph_finds():
     simplex = VandermondeSimplex([-1.0, -2.0], 2)
     for obstacles in worlds:
         grid, drake = World(obstacles, 0.2), World(obstacles, 0.2, broad_phase="scenegraph")
-        assert isinstance(grid._broad, GridBroadPhase)
+        assert isinstance(grid.broad_phase, GridBroadPhase)
         points = np.vstack(obstacles)
         low, high = points.min(axis=0), points.max(axis=0)
         span = high - low
@@ -190,10 +174,15 @@ def test_the_grid_finds_what_scenegraph_finds():
             p = low + rng.uniform(-20, 20, 2) * span if far else rng.uniform(low - 0.5 * span, high + 0.5 * span)
             reach = float(rng.choice([0.0, rng.uniform(0.0, 2.0)]))
             upper = float(rng.choice([np.inf, rng.uniform(0.0, 3.0)]))
-            mine = grid._broad.candidates(p, reach, upper)
-            theirs = drake._broad.candidates(p, reach, upper)
-            assert sorted(i for _, i, _ in mine) == sorted(i for _, i, _ in theirs), (trial, p)
-            assert np.allclose([d for d, _, _ in mine], [d for d, _, _ in theirs], rtol=0, atol=1e-12)
+            mine = {i: d for d, i, _ in grid.broad_phase.candidates(p, reach, upper)}
+            theirs = {i: d for d, i, _ in drake.broad_phase.candidates(p, reach, upper)}
+            # The same obstacles, except one tied with the cut-off to rounding (two corridor
+            # pieces whose shared corner is the nearest point: 1e-15 apart, on either side).
+            need = min(upper, max(min(mine.values(), default=np.inf), 0.0)) + reach
+            for i in set(mine) ^ set(theirs):
+                assert abs({**mine, **theirs}[i] - need) < 1e-12, (trial, p, i)
+            for i in set(mine) & set(theirs):
+                assert abs(mine[i] - theirs[i]) < 1e-12
             assert abs(grid.clearance(p) - drake.clearance(p)) < 1e-12
             vertices = simplex.vertices(np.r_[p, rng.uniform(-1, 1, 2)], p + rng.uniform(-0.5, 0.5, 2))
             assert abs(grid.polytope_clearance(vertices) - drake.polytope_clearance(vertices)) < 1e-12

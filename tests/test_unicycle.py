@@ -93,7 +93,8 @@ def _member(name, state, goal, p, epsilon=0.5):
     if name == "icecream":
         # p = (1 - l) x + l (g + r u) for some l in [0, 1], |u| <= 1: the convex function
         # f(l) = |p - x - l (g - x)| - l r has min <= 0; ternary search on all points at once.
-        f = lambda l: np.linalg.norm(p - x - l[:, None] * (goal - x), axis=1) - l * r  # noqa: E731
+        def f(weight):
+            return np.linalg.norm(p - x - weight[:, None] * (goal - x), axis=1) - weight * r
         low, high = np.zeros(len(p)), np.ones(len(p))
         for _ in range(80):
             a, b = low + (high - low) / 3, high - (high - low) / 3
@@ -141,7 +142,7 @@ def test_library_sets_match_their_definitions_and_nest():
         for name, prediction in predictions.items():
             # The outline lies in the set as defined here.
             assert _member(name, state, goal, _boundary(prediction, state, goal)).all(), name
-        for inner, outer in zip(order, order[1:]):
+        for inner, outer in zip(order, order[1:], strict=False):
             assert _member(outer, state, goal, _boundary(predictions[inner], state, goal)).all(), (inner, outer)
 
 
@@ -202,7 +203,7 @@ def _brute_clearance(world, name, state, goal):
         if distances.min() <= 0.0:
             return -rho
         k = int(np.argmin(distances))
-        found = minimize_scalar(lambda v: world.point_clearance(curve(v)), method="bounded",
+        found = minimize_scalar(lambda v, curve=curve: world.point_clearance(curve(v)), method="bounded",
                                 bounds=(s[max(k - 1, 0)], s[min(k + 1, len(s) - 1)]), options={"xatol": 1e-12})
         best = min(best, distances.min(), found.fun + rho)
         lower, upper = world.workspace
@@ -249,7 +250,7 @@ def test_closed_loop_on_office(office_runs):
         moved = np.linalg.norm(np.diff(result.governor, axis=0), axis=1)
         assert np.all(moved[still] == 0.0), name
     times = [office_runs[n].travel_time for n in ("truncated_icecream", "icecream", "bounded_cone", "ball")]
-    assert all(a <= b for a, b in zip(times, times[1:])), times
+    assert all(a <= b for a, b in zip(times, times[1:], strict=False)), times
 
 
 def test_closed_loop_on_cluttered():
@@ -261,7 +262,7 @@ def test_closed_loop_on_cluttered():
         assert result.reached and result.min_clearance > 0.0, name
         times[name] = result.travel_time
     ordered = [times[n] for n in ("truncated_icecream", "icecream", "bounded_cone", "ball")]
-    assert all(a <= b for a, b in zip(ordered, ordered[1:])), times
+    assert all(a <= b for a, b in zip(ordered, ordered[1:], strict=False)), times
 
 
 def test_bad_input():
@@ -303,7 +304,7 @@ def test_cli_unicycle_and_yaml(tmp_path):
     assert set(json.loads(out.read_text())) == chain_keys  # the same keys for every robot
     bad = subprocess.run([sys.executable, "-m", "drake_gov.cli", "run", "office", "--robot", "unicycle",
                           "--prediction", "lyapunov"], capture_output=True, text=True, timeout=300)
-    assert bad.returncode == 2 and "not a unicycle prediction" in bad.stderr
+    assert bad.returncode == 2 and "is not one of the unicycle robot's" in bad.stderr
     room = tmp_path / "room.yaml"
     room.write_text("robot_radius: 0.3\nworkspace: {lower: [0, 0], upper: [6, 4]}\n"
                     "obstacles: [!Box {lower: [2.5, 0], upper: [3.5, 2.5]}]\n"

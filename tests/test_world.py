@@ -117,10 +117,12 @@ def primal_closest_points(kind, data, obstacle):
         def point_a(z):
             return c + L @ z[:dim]
         z0 = np.r_[np.zeros(dim), np.full(k, 1 / k)]
-        cons = [{"type": "ineq", "fun": lambda z: 1 - z[:dim] @ z[:dim]}, {"type": "eq", "fun": lambda z: z[dim:].sum() - 1}]
+        cons = [{"type": "ineq", "fun": lambda z: 1 - z[:dim] @ z[:dim]},
+                {"type": "eq", "fun": lambda z: z[dim:].sum() - 1}]
         bounds = [(None, None)] * dim + [(0, 1)] * k
         split = dim
-    fun = lambda z: float(np.sum((point_a(z) - obstacle.T @ z[split:]) ** 2))
+    def fun(z):
+        return float(np.sum((point_a(z) - obstacle.T @ z[split:]) ** 2))
     result = scipy.optimize.minimize(fun, z0, method="SLSQP", bounds=bounds, constraints=cons,
                                      options={"ftol": 1e-16, "maxiter": 500})
     z = result.x
@@ -341,7 +343,8 @@ def test_workspace_walls():
     ([np.array([[0, 0], [1, 0], [0, 1]], float)], {"workspace": ([0, 0, 0], [5, 5, 5])}, "dimension"),
     ([], {}, "dimension"),
     ([np.array([[0, 0], [1, 0], [0, 1]], float)], {"workspace": ([5, 5], [0, 0])}, "workspace"),
-    ([np.array([[0, 0, 0, 0], [1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]], float)], {}, "\\(k, 2\\) or \\(k, 3\\)"),
+    ([np.array([[0, 0, 0, 0], [1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]], float)], {},
+     "\\(k, 2\\) or \\(k, 3\\)"),
 ])
 def test_bad_worlds_are_refused(obstacles, kwargs, match):
     with pytest.raises(ValueError, match=match):

@@ -45,7 +45,7 @@ def markdown(frame) -> str:
              "| " + " | ".join(stats.columns) + " |", "|" + "---|" * len(stats.columns)]
     for row in stats.itertuples(index=False):
         cells = [f"{v:.2f}" if isinstance(v, float) and "clearance" not in c else
-                 f"{v:.3f}" if isinstance(v, float) else str(v) for c, v in zip(stats.columns, row)]
+                 f"{v:.3f}" if isinstance(v, float) else str(v) for c, v in zip(stats.columns, row, strict=False)]
         lines.append("| " + " | ".join(cells) + " |")
     failed = frame[(frame["error"] != "") | ~frame["reached"].astype(bool)]
     if len(failed):
@@ -58,9 +58,11 @@ def markdown(frame) -> str:
 
 
 def speedups(frame):
-    """Lyapunov / Vandermonde travel-time ratio per (scenario, order) where both reached."""
-    chain = frame[(frame["robot"] == "integrator_chain") & frame["reached"] & (frame["error"] == "")]
-    pivot = chain.pivot_table(index=["scenario", "order"], columns="prediction", values="travel_time")
+    """Lyapunov / Vandermonde travel-time ratio per (scenario, robot, order) where both reached."""
+    done = frame[frame["reached"].astype(bool) & (frame["error"] == "")].copy()
+    # A label, not a number: robots without an order group too (pivot_table drops NA keys).
+    done["order"] = done["order"].astype("Int64").astype(str)
+    pivot = done.pivot_table(index=["scenario", "robot", "order"], columns="prediction", values="travel_time")
     if not {"lyapunov", "vandermonde"} <= set(pivot.columns):
         return pivot.iloc[:0, :0]
     return (pivot["lyapunov"] / pivot["vandermonde"]).dropna()
@@ -83,7 +85,8 @@ def write_report(frame, out_dir: str) -> list[str]:
     ax = fig.add_subplot(1, 1, 1)
     labels, data = [], []
     for (robot, order, prediction), group in ok.groupby(["robot", "order", "prediction"], dropna=False):
-        labels.append(f"n={int(order)} {prediction}" if robot == "integrator_chain" else prediction)
+        labels.append(f"{robot} n={int(order)} {prediction}" if order == order and order is not None
+                      else f"{robot} {prediction}")
         data.append(group["travel_time"].to_numpy(dtype=float))
     if data:
         ax.boxplot(data)

@@ -65,27 +65,28 @@ def _scenario(entry: dict):
 
 
 def _inputs(run: dict) -> dict:
-    from drake_gov.campaign.spec import scenario_label
+    from drake_gov.campaign.spec import robot_labels, scenario_label
 
     s, r = run["scenario"], run["robot"]
+    labels = robot_labels(r)
     return {"run_id": run["run_id"], "scenario": scenario_label(s), "scenario_kind": s["kind"], "seed": s.get("seed"),
             "dim": s.get("dim"), "obstacles": s.get("obstacles"), "robot_radius": s.get("robot_radius"),
-            "robot": r["kind"], "order": r.get("order"), "prediction": r["prediction"],
+            "robot": r["kind"], "order": labels.get("order"), "prediction": labels["prediction"],
             "governor_gain": run["governor_gain"], "t_final": run["t_final"]}
 
 
 def run_one(run: dict) -> dict:
     """One governed run from its plain configuration; an exception becomes the row's ``error``."""
     from drake_gov import simulate
-    from drake_gov.campaign.spec import _robot_config
+    from drake_gov.campaign.spec import robot_config
 
     row = _inputs(run)
     began = time.perf_counter()
     try:
         scenario = _scenario(run["scenario"])
         row.update(dim=scenario.dim, robot_radius=scenario.world.robot_radius)
-        robot = _robot_config(run["robot"])
-        result = simulate(scenario, robot=robot, t_final=run["t_final"], governor_gain=run["governor_gain"])
+        result = simulate(scenario, robot_config(run["robot"]), t_final=run["t_final"],
+                          governor_gain=run["governor_gain"])
         row.update(travel_time=math.nan if result.travel_time is None else float(result.travel_time),
                    reached=bool(result.reached), min_clearance=float(result.min_clearance),
                    max_speed=float(result.max_speed), sim_time=float(result.sim_time),

@@ -4,12 +4,15 @@
     scenarios:
       - cluttered                                   # a built-in name or a scenario file path
       - !RandomWorlds {seeds: [0, 1, 2], dim: 2, obstacles: [10, 25], robot_radius: [0.1, 0.4]}
-    robots:
-      - !IntegratorChain {orders: [1, 2, 3], predictions: [lyapunov, vandermonde]}
-      - !Unicycle {predictions: [icecream, truncated_icecream]}
+    robots:                                         # a robot (as in scenario files) and its sweep
+      - {orders: [1, 2, 3], predictions: [lyapunov, vandermonde]}   # the integrator chain
+      - {robot: !Unicycle {heading: 0.0}, predictions: [icecream, truncated_icecream]}
     governor_gains: [4.0]                           # optional
     t_final: 300
 
+Each ``robots`` item is a robot configuration of any registered kind
+(``robot: !Tag {...}``, the first kind needs no tag) swept over ``orders`` and
+``predictions`` where the kind takes them (drake_gov.robots.registry).
 A ``RandomWorlds`` entry gives ``seeds`` (or ``count`` seeds from ``first_seed``);
 ``obstacles`` and ``robot_radius`` are [min, max] ranges, each world drawing
 its own from its seed. The campaign is the product of scenarios x robots x
@@ -20,6 +23,7 @@ gains; each run is a plain dict (picklable, no Drake objects) with a stable
 
 import dataclasses
 import hashlib
+import itertools
 import json
 import math
 import os
@@ -27,6 +31,10 @@ from dataclasses import dataclass, field
 from typing import Union
 
 import numpy as np
+
+from drake_gov.robots import registry
+# The robots' schemas are the scenario files' (one class per tag), defined with their kinds.
+from drake_gov.robots.kinds import IntegratorChain, Unicycle
 
 
 @dataclass
@@ -44,19 +52,14 @@ class RandomWorlds:
 
 
 @dataclass
-class IntegratorChain:
-    """Integrator chains of every order with every prediction."""
+class RobotEntry:
+    """One ``robots:`` item: a robot configuration (any registered kind's schema,
+    the first needs no tag) swept over ``orders`` and ``predictions`` (each
+    empty for the configuration's own)."""
 
-    orders: list[int] = field(default_factory=lambda: [2])
-    predictions: list[str] = field(default_factory=lambda: ["lyapunov", "vandermonde"])
-
-
-@dataclass
-class Unicycle:
-    """Unicycles with every prediction (the controller follows from the prediction's name)."""
-
-    predictions: list[str] = field(default_factory=lambda: ["icecream"])
-    heading: float = 0.0
+    robot: Union[IntegratorChain, Unicycle] = field(default_factory=IntegratorChain)
+    orders: list[int] = field(default_factory=list)
+    predictions: list[str] = field(default_factory=list)
 
 
 @dataclass
@@ -65,7 +68,7 @@ class CampaignSpec:
 
     name: str = "campaign"
     scenarios: list[Union[str, RandomWorlds]] = field(default_factory=list)
-    robots: list[Union[IntegratorChain, Unicycle]] = field(default_factory=list)
+    robots: list[RobotEntry] = field(default_factory=list)
     governor_gains: list[float] = field(default_factory=lambda: [4.0])
     t_final: float = 300.0
 
@@ -79,7 +82,7 @@ def load_campaign(path) -> CampaignSpec:
     from drake_gov.config import load_typed, read_text
 
     source = str(path)
-    spec = load_typed(CampaignSpec, read_text(path, "campaign", CampaignError), source, CampaignError)
+    spec = load_typed(campaign_schema(), read_text(path, "campaign", CampaignError), source, CampaignError)
     try:
         runs = expand(spec, base=os.path.dirname(os.path.abspath(source)))
         check_runs(runs)
@@ -88,15 +91,30 @@ def load_campaign(path) -> CampaignSpec:
     return spec
 
 
-def _robot_config(robot: dict):
-    """The scenario-file robot configuration of a run's plain robot dict."""
-    from drake_gov import config
-    from drake_gov.robots.unicycle_predictions import controller_of
+def campaign_schema():
+    """CampaignSpec with every registered robot kind in ``robots[].robot``
+    (CampaignSpec itself while only the built-in kinds are registered)."""
+    key = registry.registry_version()
+    if _SCHEMAS.get("version") != key:
+        kinds = registry.robot_kinds()
+        if [k.schema for k in kinds] == [IntegratorChain, Unicycle]:
+            schema = CampaignSpec
+        else:  # the same schemas, robot entries taking every registered kind's tag
+            entry = dataclasses.make_dataclass(
+                "RobotEntry", [("robot", registry.schema_union(), field(default_factory=kinds[0].schema))],
+                bases=(RobotEntry,))
+            schema = dataclasses.make_dataclass(
+                "CampaignSpec", [("robots", list[entry], field(default_factory=list))], bases=(CampaignSpec,))
+        _SCHEMAS.update(version=key, schema=schema)
+    return _SCHEMAS["schema"]
 
-    if robot["kind"] == "integrator_chain":
-        return config.IntegratorChain(order=robot["order"], prediction=robot["prediction"])
-    return config.Unicycle(controller=controller_of(robot["prediction"]), prediction=robot["prediction"],
-                           heading=robot["heading"])
+
+_SCHEMAS: dict = {}
+
+
+def robot_config(robot: dict):
+    """The robot configuration of a run's plain robot dict {"kind", "config"}."""
+    return registry.robot_kind(robot["kind"]).schema(**robot["config"])
 
 
 def scenario_label(entry: dict) -> str:
@@ -130,10 +148,9 @@ def check_runs(runs: list) -> None:
                 dims[key] = entry["dim"]
         robot = run["robot"]
         try:
-            _robot_config(robot).build(dims[key])
+            registry.make_robot(robot_config(robot), dims[key])
         except ValueError as error:
-            name = robot.get("prediction") if robot["kind"] == "unicycle" else f"order {robot.get('order')}"
-            raise ValueError(f"{robot['kind']} ({name}) on {scenario_label(entry)}: {error}") from None
+            raise ValueError(f"{robot_label(robot)} on {scenario_label(entry)}: {error}") from None
 
 
 def campaign_id(runs: list) -> str:
@@ -182,27 +199,38 @@ def _random_scenarios(entry: RandomWorlds, index: int) -> list[dict]:
     return out
 
 
-def _robots(entry, index: int) -> list[dict]:
-    from drake_gov.robots.unicycle_predictions import UNICYCLE_PREDICTIONS
+def robot_labels(robot: dict) -> dict:
+    """{"order", "prediction"} of a run's plain robot dict, for its row."""
+    kind = registry.robot_kind(robot["kind"])
+    return kind.labels(robot_config(robot))
 
+
+def robot_label(robot: dict) -> str:
+    """A run's robot as a short label ("integrator_chain order 2 lyapunov")."""
+    labels = robot_labels(robot)
+    order = f" order {labels['order']}" if labels.get("order") is not None else ""
+    return f"{robot['kind']}{order} {labels['prediction']}"
+
+
+def _robots(entry, index: int) -> list[dict]:
+    """The plain robot dicts {"kind", "config"} of a robots: item (its sweep expanded)."""
     where = f"robots[{index}]"
-    if isinstance(entry, IntegratorChain):
-        if not entry.orders or not entry.predictions:
-            raise ValueError(f"{where}: orders and predictions must not be empty")
-        for order in entry.orders:
-            if order < 1:
-                raise ValueError(f"{where}: orders must be >= 1, got {order}")
-        for p in entry.predictions:
-            if p not in ("lyapunov", "vandermonde"):
-                raise ValueError(f"{where}: predictions must be lyapunov or vandermonde, got {p!r}")
-        return [{"kind": "integrator_chain", "order": int(n), "prediction": p}
-                for n in entry.orders for p in entry.predictions]
-    if not entry.predictions:
-        raise ValueError(f"{where}: predictions must not be empty")
-    for p in entry.predictions:
-        if p not in UNICYCLE_PREDICTIONS:
-            raise ValueError(f"{where}: predictions must be among {UNICYCLE_PREDICTIONS}, got {p!r}")
-    return [{"kind": "unicycle", "prediction": p, "heading": entry.heading} for p in entry.predictions]
+    kind = registry.kind_of(entry.robot)
+    sweeps = []
+    for axis, values in (("order", entry.orders), ("prediction", entry.predictions)):
+        if values and axis not in kind.takes:
+            raise ValueError(f"{where}: the {kind.name} robot takes no {axis}s")
+        sweeps.append([(axis, v) for v in values] or [(axis, None)])
+    robots = []
+    for (_, order), (_, prediction) in itertools.product(*sweeps):
+        try:
+            config = kind.configure(entry.robot, {"order": order, "prediction": prediction})
+        except ValueError as error:
+            raise ValueError(f"{where}: {error}") from None
+        if "order" in kind.takes and (not isinstance(config.order, int) or config.order < 1):
+            raise ValueError(f"{where}: orders must be >= 1, got {config.order}")
+        robots.append({"kind": kind.name, "config": dataclasses.asdict(config)})
+    return robots
 
 
 def run_id(run: dict) -> str:

@@ -22,8 +22,8 @@ import argparse
 import sys
 
 from drake_gov.cli.common import (EXIT_COLLISION, EXIT_NOT_REACHED, EXIT_SIMULATION_FAILED, EXIT_USER_ERROR,
-                                  FIGURE_NAMES, PREDICTION_NAMES, ROBOT_NAMES, SCENARIO_NAMES, CliError,
-                                  Progress, non_negative_float, order_argument, positive_float,
+                                  FIGURE_NAMES, SCENARIO_NAMES, CliError, Progress, non_negative_float,
+                                  order_argument, positive_float, prediction_names, robot_names,
                                   scenario_argument)
 
 __all__ = ["main", "build_parser", "CliError", "Progress", "EXIT_NOT_REACHED", "EXIT_USER_ERROR",
@@ -49,10 +49,11 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run one scenario (a built-in name or a .yaml file)")
     run.add_argument("scenario", type=scenario_argument,
                      help=f"a built-in scenario ({', '.join(SCENARIO_NAMES)}) or a scenario file")
-    run.add_argument("--robot", choices=ROBOT_NAMES, help="the robot kind (default: the scenario's robot)")
+    run.add_argument("--robot", choices=robot_names(), help="the robot kind (default: the scenario's robot; "
+                     "a --prediction or --order picks the kind that takes it)")
     run.add_argument("--order", type=order_argument,
                      help="integrator-chain order n >= 1 (default: the scenario's robot)")
-    run.add_argument("--prediction", choices=PREDICTION_NAMES,
+    run.add_argument("--prediction", choices=prediction_names(),
                      help="motion range prediction (default: the scenario's robot)")
     run.add_argument("--t-final", type=positive_float, help="simulated seconds at most "
                      "(default: the scenario's, 300 s unless it says otherwise)")
@@ -89,8 +90,8 @@ def build_parser() -> argparse.ArgumentParser:
     table = sub.add_parser("table", help="run scenarios x orders x predictions, print a Markdown table")
     table.add_argument("--scenarios", nargs="+", choices=SCENARIO_NAMES,
                        help="default: corridor cluttered (office cluttered with --robot unicycle)")
-    table.add_argument("--robot", choices=ROBOT_NAMES, default="integrator_chain",
-                       help="integrator_chain: orders x lyapunov, vandermonde; unicycle: every unicycle prediction")
+    table.add_argument("--robot", choices=robot_names(), default=robot_names()[0],
+                       help="the robot kind: every one of its predictions (x --orders where it takes an order)")
     table.add_argument("--orders", nargs="+", type=order_argument, default=[2, 3, 4])
     table.add_argument("--t-final", type=positive_float, default=300.0)
     table.add_argument("--json", help="write every run's summary as JSON to this file")

@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import os
 import sys
 import time
 
-from drake_gov.cli.common import (CHAIN_PREDICTIONS, EXIT_COLLISION, EXIT_NOT_REACHED, SCENARIO_DESCRIPTIONS,
-                                  SCENARIO_NAMES, UNICYCLE_PREDICTIONS, CliError, Progress, check_writable,
-                                  exit_code, format_summary)
+from drake_gov.cli.common import (EXIT_COLLISION, EXIT_NOT_REACHED, SCENARIO_DESCRIPTIONS, SCENARIO_NAMES,
+                                  CliError, Progress, check_writable, exit_code, format_summary)
+
 
 def cmd_list(args) -> int:
     for name in SCENARIO_NAMES:
@@ -28,31 +27,15 @@ def cmd_scenario_show(args) -> int:
 
 
 def _robot_config(scenario, kind, order, prediction):
-    """A robot configuration when --robot asks for a kind other than the scenario's, else None."""
-    from drake_gov import config
-    from drake_gov.robots.unicycle_predictions import controller_of
+    """The robot configuration a run uses: the scenario's with the overrides, of
+    ``kind`` when --robot gives one (the registry's one rule otherwise)."""
+    from drake_gov.robots.registry import configure
 
-    if kind is None:
-        return None
-    wanted = config.Unicycle if kind == "unicycle" else config.IntegratorChain
-    base = scenario.robot if isinstance(scenario.robot, wanted) else wanted()
-    if kind == "unicycle":
-        if order is not None:
-            raise CliError("--order applies to --robot integrator_chain, not to the unicycle")
-        if prediction is not None:
-            if prediction not in UNICYCLE_PREDICTIONS:
-                raise CliError(f"--prediction {prediction} is not a unicycle prediction; "
-                               f"choose one of {', '.join(UNICYCLE_PREDICTIONS)}")
-            controller = controller_of(prediction)
-            base = dataclasses.replace(base, prediction=prediction, controller=controller)
-        return base
-    if prediction is not None and prediction not in CHAIN_PREDICTIONS:
-        raise CliError(f"--prediction {prediction} is a unicycle prediction; for the integrator chain "
-                       f"choose one of {', '.join(CHAIN_PREDICTIONS)}")
-    changes = {k: v for k, v in (("order", order), ("prediction", prediction)) if v is not None}
-    if "order" in changes:
-        changes["roots"] = None
-    return dataclasses.replace(base, **changes)
+    try:
+        return configure(scenario.robot, kind=kind, order=order, prediction=prediction)
+    except ValueError as error:
+        option = "--robot" if kind is not None else "--prediction/--order"
+        raise CliError(f"{option}: {error}") from None
 
 
 def _plan_line(plan) -> str:
@@ -133,12 +116,8 @@ def cmd_run(args) -> int:
             finally:
                 drake_log.setLevel(level)
     robot = _robot_config(scenario, args.robot, args.order, args.prediction)
-    options = dict(t_final=args.t_final, meshcat=meshcat, governor_gain=args.governor_gain,
-                   governor_period=args.governor_period)
-    if robot is None:
-        result = simulate(scenario, args.order, args.prediction, **options)
-    else:
-        result = simulate(scenario, robot=robot, **options)
+    result = simulate(scenario, robot, t_final=args.t_final, meshcat=meshcat, governor_gain=args.governor_gain,
+                      governor_period=args.governor_period)
     print(format_summary(result, _label(result)))
     if args.json:
         summary = result.summary()
@@ -173,31 +152,28 @@ def cmd_run(args) -> int:
 
 def cmd_table(args) -> int:
     check_writable(args.json, "--json")
-    from drake_gov import config, scenarios, simulate
+    from drake_gov import scenarios, simulate
+    from drake_gov.robots.registry import robot_kind
 
-    if args.robot == "unicycle":
-        names = args.scenarios or ["office", "cluttered"]
-        cases = [(s, None, p) for s in names for p in UNICYCLE_PREDICTIONS]
-    else:
-        names = args.scenarios or ["corridor", "cluttered"]
-        cases = [(s, n, p) for s in names for n in args.orders for p in CHAIN_PREDICTIONS]
+    kind = robot_kind(args.robot)
+    names = args.scenarios or list(kind.table_scenarios)
+    orders = args.orders if "order" in kind.takes else [None]
+    cases = [(s, n, p) for s in names for n in orders for p in kind.predictions]
     progress = Progress(len(cases))
     rows, start = [], time.perf_counter()
     worlds = {}
     for name, order, prediction in cases:
         if name not in worlds:
             worlds[name] = scenarios.get_scenario(name)
-        if order is None:
-            robot = _robot_config(worlds[name], "unicycle", None, prediction)
-        else:
-            robot = config.IntegratorChain(order=order, prediction=prediction)
-        result = simulate(worlds[name], robot=robot, t_final=args.t_final)
+        base = worlds[name].robot if isinstance(worlds[name].robot, kind.schema) else kind.schema()
+        robot = kind.configure(base, {"order": order, "prediction": prediction})
+        result = simulate(worlds[name], robot, t_final=args.t_final)
         summary = result.summary()
         summary.update(scenario=name, robot=result.robot, order=order, prediction=prediction)
         rows.append(summary)
         progress.step()
     total = time.perf_counter() - start
-    first = "order" if args.robot != "unicycle" else "robot"
+    first = "order" if "order" in kind.takes else "robot"
     print(f"| scenario | {first} | prediction | travel time (s) | max speed (m/s) | "
           "min clearance (m) | wall time (s) | real-time factor |")
     print("|---|---|---|---|---|---|---|---|")

@@ -9,21 +9,22 @@ import os
 import sys
 import time
 
-# Kept here (not imported from the library) so that --help and argument errors
-# answer before Drake is imported.
-SCENARIO_NAMES = ("corridor", "cluttered", "forest3d", "office")
-CHAIN_PREDICTIONS = ("lyapunov", "vandermonde")
-UNICYCLE_PREDICTIONS = ("ball", "bounded_cone", "icecream", "truncated_icecream", "headway_circular",
-                        "headway_triangular")
-PREDICTION_NAMES = CHAIN_PREDICTIONS + UNICYCLE_PREDICTIONS
-ROBOT_NAMES = ("integrator_chain", "unicycle")
+# Both modules import no Drake: --help and argument errors answer before it loads.
+from drake_gov.robots import registry
+from drake_gov.scenarios import SCENARIOS as SCENARIO_DESCRIPTIONS
+
+SCENARIO_NAMES = tuple(SCENARIO_DESCRIPTIONS)
 FIGURE_NAMES = ("prediction-demo", "corridor", "cluttered", "office")
-SCENARIO_DESCRIPTIONS = {
-    "corridor": "2-D circular corridor (radii 4 to 6, three quarters of a turn), the paper's first scenario",
-    "cluttered": "2-D room [0,10]^2 with seven convex polygons, the paper's second scenario",
-    "forest3d": "3-D room 10 x 10 x 5 with pillars and floating boxes, corner to corner",
-    "office": "2-D office [0,10]^2 with eleven walls for a differential-drive robot (radius 0.35)",
-}
+
+
+def robot_names() -> tuple:
+    """The registered robot kinds' names (``--robot`` choices)."""
+    return tuple(kind.name for kind in registry.robot_kinds())
+
+
+def prediction_names() -> tuple:
+    """Every registered kind's prediction names (``--prediction`` choices)."""
+    return registry.prediction_names()
 
 
 class CliError(Exception):

@@ -77,7 +77,7 @@ class GridBroadPhase:
         k = self._search(point, reach, upper)
         ids, distances = self._found_ids[:k], self._found_distances[:k]
         order = np.lexsort((ids, distances))
-        return [(d, i, None) for d, i in zip(distances[order].tolist(), ids[order].tolist())]
+        return [(d, i, None) for d, i in zip(distances[order].tolist(), ids[order].tolist(), strict=False)]
 
     def nearest(self, point: np.ndarray, upper: float) -> float:
         """The smallest signed distance from point to an obstacle, if it is <= upper, else inf."""

@@ -78,6 +78,6 @@ def merge_convex_unions(obstacles: list[Obstacle]) -> list[Obstacle]:
                 if union is not None:
                     items[i], alive[j], merged = union, False, True
                     lows[i], highs[i] = union.vertices.min(axis=0), union.vertices.max(axis=0)
-        items = [o for o, keep in zip(items, alive) if keep]
+        items = [o for o, keep in zip(items, alive, strict=False) if keep]
         if not merged:
             return items

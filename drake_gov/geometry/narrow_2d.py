@@ -49,7 +49,7 @@ class EdgeTable:
     count: np.ndarray  # (c,) int64
 
     @classmethod
-    def build(cls, obstacles: list[Obstacle]) -> "EdgeTable":
+    def build(cls, obstacles: list[Obstacle]) -> EdgeTable:
         count = np.array([o.vertices.shape[0] for o in obstacles], dtype=np.int64)
         return cls(start=np.ascontiguousarray(np.vstack([o.vertices for o in obstacles]), float),
                    vector=np.ascontiguousarray(np.vstack([o.edges for o in obstacles]), float),

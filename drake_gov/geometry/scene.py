@@ -86,7 +86,7 @@ class _Tile:
         self.scene_graph = SceneGraph()
         source = self.scene_graph.RegisterSource("world")
         self.index = {}  # GeometryId value (int) -> obstacle index (ints hash faster than ids)
-        for (pose, shape), i in zip(shapes, indices):
+        for (pose, shape), i in zip(shapes, indices, strict=False):
             instance = GeometryInstance(pose, shape, f"obstacle{i}")
             instance.set_proximity_properties(ProximityProperties())
             self.index[self.scene_graph.RegisterAnchoredGeometry(source, instance).get_value()] = int(i)
@@ -135,16 +135,18 @@ class BroadPhase:
         self.centre = points.mean(axis=0)
         self.radius = float(np.linalg.norm(points - self.centre, axis=1).max())
         self.tiles = []
+        #: Set queries answered from the last query's list (see _reuse), for tests and profiles.
+        self.reuse_count = 0
         for group in tile_partition(0.5 * (lows + highs), tile_size or TILE_SIZE):
             shapes = [self.shape(obstacles[i]) for i in group]
             tile = _Tile([(pose, shape) for pose, shape, _ in shapes], group,
                          lows[group].min(axis=0), highs[group].max(axis=0))
             if not tile.all_queries_work():
                 # Rare: some Convex is a sliver Drake refuses; find it alone, box it.
-                shapes = [self._checked(obstacles[i], s) for i, s in zip(group, shapes)]
+                shapes = [self._checked(obstacles[i], s) for i, s in zip(group, shapes, strict=False)]
                 tile = _Tile([(pose, shape) for pose, shape, _ in shapes], group,
                              tile.lower, tile.upper)
-            self.culled_only.update(int(i) for i, s in zip(group, shapes) if not s[2])
+            self.culled_only.update(int(i) for i, s in zip(group, shapes, strict=False) if not s[2])
             self.tiles.append(tile)
         self._lowers = np.array([t.lower for t in self.tiles])
         self._uppers = np.array([t.upper for t in self.tiles])
@@ -233,7 +235,7 @@ class BroadPhase:
             boxed = tuple(sorted(i for _, i, _ in found if i in self.culled_only))
             if boxed:
                 found = [item for item in found if item[1] not in self.culled_only]
-                found.extend((d, i, None) for d, i in zip(self._exact(point, boxed).tolist(), boxed))
+                found.extend((d, i, None) for d, i in zip(self._exact(point, boxed).tolist(), boxed, strict=False))
         return found
 
     def _tiles_within(self, point: np.ndarray, threshold: float) -> list[_Tile]:
@@ -242,13 +244,13 @@ class BroadPhase:
         if len(self.tiles) > PYTHON_TILE_TEST:
             gap = np.maximum(np.maximum(self._lowers - point, point - self._uppers), 0.0)
             reached = np.einsum("ij,ij->i", gap, gap) <= limit
-            return [tile for tile, hit in zip(self.tiles, reached.tolist()) if hit]
+            return [tile for tile, hit in zip(self.tiles, reached.tolist(), strict=False) if hit]
         # A few tiles: plain floats cost a tenth of numpy's per-call overhead here.
         coordinates = point.tolist()
         found = []
-        for tile, lower, upper in zip(self.tiles, self._lower_lists, self._upper_lists):
+        for tile, lower, upper in zip(self.tiles, self._lower_lists, self._upper_lists, strict=False):
             gap2 = 0.0
-            for x, low, high in zip(coordinates, lower, upper):
+            for x, low, high in zip(coordinates, lower, upper, strict=False):
                 if x < low:
                     gap2 += (low - x) * (low - x)
                 elif x > high:
@@ -322,8 +324,9 @@ class BroadPhase:
         need = min(upper, max(nearest, 0.0)) + reach
         if moved + need > threshold:
             return None
-        found = [(d, i, None) for d, i in zip(distances.tolist(), ids) if d <= need]
+        found = [(d, i, None) for d, i in zip(distances.tolist(), ids, strict=True) if d <= need]
         found.sort(key=_distance_then_index)
+        self.reuse_count += 1
         return found
 
 

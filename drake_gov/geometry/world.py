@@ -79,9 +79,9 @@ def cull(candidates, best: float, reach: float, support_min, dim: int) -> list[t
              if bounds[k] < best and item[2] is not None and item[0] > 0.0]
     if known:
         directions = np.array([candidates[k][2].grad_W[:dim] for k in known])
-        for k, low in zip(known, support_min(directions).tolist()):
+        for k, low in zip(known, support_min(directions).tolist(), strict=False):
             bounds[k] = candidates[k][0] + low
-    return [(bound, item[1]) for bound, item in zip(bounds, candidates) if bound < best]
+    return [(bound, item[1]) for bound, item in zip(bounds, candidates, strict=False) if bound < best]
 
 
 class World:
@@ -184,6 +184,13 @@ class World:
         return [o.hpolyhedron() for o in self._given]
 
     @property
+    def broad_phase(self):
+        """What finds the candidate obstacles of a query: a GridBroadPhase (2-D, the
+        default) or a SceneGraph BroadPhase (3-D, or ``broad_phase="scenegraph"``),
+        each with ``candidates(point, reach, upper)``; None without obstacles."""
+        return self._broad
+
+    @property
     def merged_count(self) -> int:
         """How many given obstacles were merged away (2-D pieces whose union is convex)."""
         return len(self._given) - len(self._obstacles)
@@ -215,8 +222,8 @@ class World:
             return math.inf
         # Plain floats: two or three coordinates, where numpy's per-call cost dominates.
         lower, upper = self._workspace_lists
-        return min(min(a - b for a, b in zip(lowest.tolist(), lower)),
-                   min(b - a for a, b in zip(highest.tolist(), upper)))
+        return min(min(a - b for a, b in zip(lowest.tolist(), lower, strict=False)),
+                   min(b - a for a, b in zip(highest.tolist(), upper, strict=False)))
 
     def clearance(self, p) -> float:
         """Signed distance [m] of point p (d,) to the boundary of free space (positive in F).
@@ -375,7 +382,8 @@ class World:
         if isinstance(convex_set, VPolytope):
             return self.polytope_clearance(np.asarray(convex_set.vertices(), float).T)
         raise ValueError(
-            f"convex_set must be a Drake Point, Hyperellipsoid, VPolytope or HPolyhedron, got {type(convex_set).__name__}")
+            "convex_set must be a Drake Point, Hyperellipsoid, VPolytope or HPolyhedron, "
+            f"got {type(convex_set).__name__}")
 
     # -------------------------------------------------------- narrow phase
     def _polytope_distance(self, vertices: np.ndarray, index: int) -> float:

@@ -13,14 +13,16 @@ from typing import Any
 from drake_gov._validation import check_positive_float
 from drake_gov.governor import ReferenceGovernor, SampledDataGovernor
 from drake_gov.planners.path_pursuit import PathPursuitPlanner
-from drake_gov.robots.base import RobotSystems, check_robot, system_name
-from drake_gov.robots.integrator_chain import LOG_PERIOD
+from drake_gov.robots.base import RobotSystems, system_name
+from drake_gov.safety import SafetyAssessment
 
+#: Simulated seconds between logged samples: the robots' own fixed steps are
+#: this or a divisor of it, so logging adds no integrator steps.
+LOG_PERIOD = 0.05
 #: Seconds between meshcat frames: a multiple of the log period, so frames add
 #: no integrator steps (results do not change), and 10 Hz keeps a recorded
 #: 100 s run under 5 MB.
 VISUALIZER_PERIOD = 2 * LOG_PERIOD
-from drake_gov.safety import SafetyAssessment
 
 
 @dataclass
@@ -79,13 +81,6 @@ class NavigationHandles:
         return found
 
 
-def resolve_robot(robot, dim: int):
-    """A Robot from a Robot or a robot configuration (``drake_gov.config``), checked."""
-    if not hasattr(robot, "add_to_builder") and callable(getattr(robot, "build", None)):
-        robot = robot.build(dim)
-    return check_robot(robot, dim)
-
-
 def _check_port(system, kind: str, name: str, size: int):
     has = system.HasInputPort(name) if kind == "input" else system.HasOutputPort(name)
     if not has:
@@ -137,8 +132,10 @@ def add_navigation(builder, scenario, robot, *, planner=None, governor_gain: flo
     if builder.HasSubsystemNamed(system_name(name, "governor")):
         raise ValueError(f"this builder already has a navigation named {name!r}; "
                          "pass a different name= to add another")
+    from drake_gov.robots.registry import make_robot
+
     dim = scenario.dim
-    robot = resolve_robot(robot, dim)
+    robot = make_robot(robot=robot, dim=dim)  # a Robot is only checked
     governor_gain = scenario.governor_gain if governor_gain is None else \
         check_positive_float(governor_gain, "governor_gain")
     path_gain = scenario.path_gain if path_gain is None else check_positive_float(path_gain, "path_gain")
@@ -199,7 +196,7 @@ def add_loggers(builder, handles: NavigationHandles, period: float = LOG_PERIOD)
     return handles.loggers
 
 
-def build_navigation_diagram(scenario, order: int | None = None, prediction=None, *, robot=None,
+def build_navigation_diagram(scenario, robot=None, prediction=None, *, order: int | None = None,
                              roots=None, planner=None, governor_gain: float | None = None,
                              path_gain: float | None = None, governor_period: float | None = None,
                              meshcat=None,
@@ -209,9 +206,8 @@ def build_navigation_diagram(scenario, order: int | None = None, prediction=None
 
     Args:
         scenario: the Scenario.
-        order, prediction, roots: the short form for an integrator chain
-            (see ``navigation.simulate.choose_robot``); or
-        robot: a Robot or robot configuration.
+        robot, prediction, order, roots: as ``simulate`` (a Robot or robot
+            configuration, None for the scenario's, an int for the short form's order).
         planner, governor_gain, path_gain, governor_period, meshcat, visualizer_period:
             as add_navigation.
         log_period: seconds between logged samples, or None for no loggers.
@@ -222,9 +218,9 @@ def build_navigation_diagram(scenario, order: int | None = None, prediction=None
     """
     from pydrake.systems.framework import DiagramBuilder
 
-    from drake_gov.navigation.simulate import choose_robot
+    from drake_gov.navigation.scenario import run_robot
 
-    robot = choose_robot(scenario, order, prediction, roots, robot)
+    robot = run_robot(scenario, robot, order=order, prediction=prediction, roots=roots)
     builder = DiagramBuilder()
     handles = add_navigation(builder, scenario, robot, planner=planner, governor_gain=governor_gain,
                              path_gain=path_gain, governor_period=governor_period, meshcat=meshcat,

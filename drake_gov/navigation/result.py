@@ -104,7 +104,7 @@ class NavigationResult:
                  meta=np.array(json.dumps(meta)), **extra)
 
     @classmethod
-    def load(cls, path) -> "NavigationResult":
+    def load(cls, path) -> NavigationResult:
         """Reads a result written by :meth:`save` (files of version 0.1 too)."""
         with np.load(path, allow_pickle=False) as data:
             meta = json.loads(str(data["meta"]))

@@ -64,3 +64,29 @@ class Scenario:
 
     def __repr__(self) -> str:
         return f"Scenario(name={self.name!r}, world={self.world!r}, waypoints={len(self.path)})"
+
+
+def run_robot(scenario, robot=None, *, order=None, prediction=None, roots=None, kind=None):
+    """The Robot of a run on ``scenario``, resolved once (drake_gov.robots.registry.make_robot).
+
+    Args:
+        scenario: the Scenario (its ``robot`` configuration is the default).
+        robot: a Robot or a robot configuration, or None for the scenario's;
+            an int is the short form's order.
+        order, prediction, roots, kind: overrides; a prediction name or an
+            order picks the robot kind that takes it (see make_robot).
+    """
+    from drake_gov.robots.registry import make_robot
+
+    if not isinstance(scenario, Scenario):
+        raise ValueError(f"scenario must be a drake_gov.Scenario, got {type(scenario).__name__} "
+                         "(drake_gov.scenarios.get_scenario loads one by name or file)")
+    if isinstance(robot, (int, np.integer)) and not isinstance(robot, bool):
+        if order is not None:
+            raise ValueError("give the order once (simulate(scenario, 3, ...) or order=3)")
+        robot, order = None, int(robot)
+    if robot is not None:
+        if order is not None or prediction is not None or roots is not None or kind is not None:
+            raise ValueError("give either robot= or order/prediction/roots, not both")
+        return make_robot(robot=robot, dim=scenario.dim)
+    return make_robot(scenario.robot, scenario.dim, kind=kind, order=order, prediction=prediction, roots=roots)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 
@@ -22,66 +21,6 @@ SETTLE_TIME = 1.0
 #: costs 0.6x the error-controlled RK3, because logging forces a step every
 #: log period anyway. Fastest setting measured that stays within 0.5%.
 DEFAULT_INTEGRATOR = "runge_kutta2"
-
-
-def choose_robot(scenario, order=None, prediction=None, roots=None, robot=None):
-    """The robot of a run: ``robot`` if given, else the scenario's robot
-    configuration (default: a second-order integrator chain with the Vandermonde
-    prediction) with ``order``, ``prediction`` and ``roots`` overriding its fields.
-
-    One rule picks the robot kind, both ways: a prediction name belongs to one
-    kind ("lyapunov" / "vandermonde" to the integrator chain, the unicycle's six
-    to the unicycle) and an order or roots to the integrator chain; that kind is
-    run, whatever robot the scenario names. Without any of them the scenario's
-    own robot runs.
-
-    Returns:
-        A Robot, or a robot configuration that add_navigation builds.
-    """
-    from drake_gov.navigation.scenario import Scenario
-
-    if not isinstance(scenario, Scenario):
-        raise ValueError(f"scenario must be a drake_gov.Scenario, got {type(scenario).__name__} "
-                         "(drake_gov.scenarios.get_scenario loads one by name or file)")
-    if robot is not None:
-        if order is not None or prediction is not None or roots is not None:
-            raise ValueError("give either robot= or order/prediction/roots, not both")
-        return robot
-    from drake_gov import config
-
-    base = scenario.robot if scenario.robot is not None else config.IntegratorChain()
-    if order is None and prediction is None and roots is None:
-        return base
-    from drake_gov.robots.predictions import PREDICTIONS as CHAIN_PREDICTIONS
-    from drake_gov.robots.unicycle_predictions import UNICYCLE_PREDICTIONS, controller_of
-
-    if isinstance(prediction, str):
-        if prediction not in UNICYCLE_PREDICTIONS + CHAIN_PREDICTIONS:
-            raise ValueError(f"prediction must be one of {', '.join(CHAIN_PREDICTIONS + UNICYCLE_PREDICTIONS)} "
-                             f"or a prediction object, got {prediction!r}")
-        wants_unicycle = prediction in UNICYCLE_PREDICTIONS
-    else:  # a prediction object (or none): an order or roots ask for a chain
-        wants_unicycle = isinstance(base, config.Unicycle) and order is None and roots is None
-    if wants_unicycle and (order is not None or roots is not None):
-        raise ValueError(f"prediction {prediction!r} is a unicycle's, which takes no order or roots")
-    if wants_unicycle:
-        unicycle = base if isinstance(base, config.Unicycle) else config.Unicycle()
-        if not isinstance(prediction, str):
-            from drake_gov.robots.unicycle import Unicycle
-
-            return Unicycle(unicycle.controller, prediction, k_v=unicycle.k_v, k_omega=unicycle.k_omega,
-                            k_r=unicycle.k_r, epsilon=unicycle.epsilon, heading=unicycle.heading,
-                            dim=scenario.dim)
-        controller = controller_of(prediction)
-        return dataclasses.replace(unicycle, prediction=prediction, controller=controller)
-    from drake_gov.robots import IntegratorChain
-
-    chain = base if isinstance(base, config.IntegratorChain) else config.IntegratorChain()
-    # The file's roots belong to the file's order: a new order takes the default roots.
-    if roots is None and order is None:
-        roots = chain.roots
-    return IntegratorChain(chain.order if order is None else order, scenario.dim, roots=roots,
-                           prediction=chain.prediction if prediction is None else prediction)
 
 
 class SimulationError(RuntimeError):
@@ -177,7 +116,7 @@ def _limit_step(config, governor, robot, planner, t_final: float, notes: list):
         publish_every_time_step=config.publish_every_time_step)
 
 
-def simulate(scenario, order: int | None = None, prediction=None, *, robot=None, planner=None,
+def simulate(scenario, robot=None, prediction=None, *, order: int | None = None, planner=None,
              t_final: float | None = None, roots=None, governor_gain: float | None = None,
              path_gain: float | None = None, governor_period: float | None = None, meshcat=None,
              integrator: str = DEFAULT_INTEGRATOR,
@@ -186,18 +125,20 @@ def simulate(scenario, order: int | None = None, prediction=None, *, robot=None,
              stop_at_arrival: bool = True) -> NavigationResult:
     """Runs the governed robot along the scenario's path.
 
-    The short form ``simulate(scenario, 3, "vandermonde")`` runs an integrator
-    chain of that order; ``simulate(scenario, robot=...)`` runs any Robot;
-    ``simulate(scenario)`` runs the scenario's own robot (its file's ``robot:``).
+    ``simulate(scenario, robot)`` runs any Robot or robot configuration;
+    ``simulate(scenario)`` runs the scenario's own robot (its file's ``robot:``);
+    the short form ``simulate(scenario, 3, "vandermonde")`` runs an integrator
+    chain of that order with that prediction.
     Stops ``settle_time`` after the robot first comes within
     ARRIVAL_TOLERANCE of the goal, or at ``t_final``.
 
     Args:
         scenario: the Scenario.
-        order, prediction, roots: integrator-chain order n, "lyapunov" /
-            "vandermonde" / a Prediction, PhD roots; each overrides the
-            scenario's robot configuration.
-        robot: a Robot or robot configuration (instead of order/prediction/roots).
+        robot: a Robot or robot configuration (drake_gov.config), or None for
+            the scenario's; an int is the short form's order.
+        prediction, order, roots: overrides of the scenario's robot
+            configuration (a prediction name or an order picks the kind that
+            takes it; see drake_gov.robots.registry.make_robot).
         planner: a reference planner system (see add_navigation); None for path pursuit.
         t_final: simulated seconds at most; None for the scenario's (300 s by default).
         governor_gain, path_gain, governor_period, meshcat: as add_navigation.
@@ -226,12 +167,14 @@ def simulate(scenario, order: int | None = None, prediction=None, *, robot=None,
     from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
     from pydrake.systems.framework import EventStatus
 
-    from drake_gov.navigation.diagram import build_navigation_diagram, resolve_robot
+    from drake_gov.navigation.diagram import build_navigation_diagram
 
     t_final = scenario.t_final if t_final is None else check_positive_float(t_final, "t_final")
     if not (isinstance(settle_time, (int, float)) and 0.0 <= settle_time < math.inf):
         raise ValueError(f"settle_time must be a finite number >= 0, got {settle_time!r}")
-    robot = resolve_robot(choose_robot(scenario, order, prediction, roots, robot), scenario.dim)
+    from drake_gov.navigation.scenario import run_robot
+
+    robot = run_robot(scenario, robot, order=order, prediction=prediction, roots=roots)
     config = _simulator_config(robot, scenario, integrator, accuracy, max_step_size, simulator_config)
     diagram, handles = build_navigation_diagram(
         scenario, robot=robot, planner=planner, governor_gain=governor_gain, path_gain=path_gain,
@@ -312,7 +255,8 @@ def simulate(scenario, order: int | None = None, prediction=None, *, robot=None,
         speeds=speeds, dim=scenario.dim, travel_time=arrival["time"],
         min_clearance=float(np.min(clearances)),
         collision_time=float(times[hit[0]]) if hit.size else None,
-        collision_position=positions[hit[0]].copy() if hit.size else None, max_speed=float(np.max(speeds)), wall_time_s=wall,
+        collision_position=positions[hit[0]].copy() if hit.size else None,
+        max_speed=float(np.max(speeds)), wall_time_s=wall,
         steps=int(simulator.get_integrator().get_num_steps_taken()), sim_time=context.get_time(),
         scenario=scenario.name, prediction=str(labels.get("prediction", "")),
         robot=str(labels.get("robot", "")), order=labels.get("order"), warnings=notes + handles.warnings,

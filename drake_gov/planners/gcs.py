@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from drake_gov.planners.free_space import free_box, inflated_obstacles, visibility_path
+
 #: Random free samples that measure how much of the free box the regions cover.
 COVERAGE_SAMPLES = 200
 #: Regions are added until this fraction of the coverage samples is covered.
@@ -50,8 +52,6 @@ class _QuietDrake:
 
 
 def _domain(world, start, goal, inflation):
-    from drake_gov.planners.paths import free_box
-
     box = free_box(world, inflation)
     if box is None:  # unbounded: the scene's box with room to go around everything
         points = np.vstack([start, goal] + [o.vertices for o in world.convex_obstacles])
@@ -67,9 +67,7 @@ PATH_SEED_FRACTIONS = (0.25, 0.5, 0.75)
 
 def _path_seeds(world, start, goal, inflation) -> list:
     """Points along the exact visibility path (if there is one) to seed regions in its passages."""
-    from drake_gov.planners.paths import _visibility
-
-    path = _visibility(world, start, goal, inflation)
+    path = visibility_path(world, start, goal, inflation)
     if path is None:
         return []
     return [a + t * (b - a) for a, b in zip(path[:-1], path[1:], strict=True) for t in PATH_SEED_FRACTIONS]
@@ -85,8 +83,6 @@ def iris_regions(world, start, goal, inflation, *, seed: int = 0, max_regions: i
         (regions, obstacles): lists of ``HPolyhedron``.
     """
     from pydrake.geometry.optimization import HPolyhedron, Iris, IrisOptions
-
-    from drake_gov.planners.paths import inflated_obstacles
 
     obstacles = [HPolyhedron(A, b) for A, b, _ in inflated_obstacles(world, inflation, keep_outside=(start, goal))]
     lower, upper = _domain(world, start, goal, inflation)
@@ -174,7 +170,7 @@ def _solve(world, start, goal, inflation, seed, max_regions, path_seeds: bool):
         v = graph.AddVertex(CartesianProduct(region, region), f"region{k}")
         v.AddCost(Binding[Cost](length, v.x()))
         vertices.append(v)
-    for k, (region, v) in enumerate(zip(regions, vertices)):
+    for k, (region, v) in enumerate(zip(regions, vertices, strict=False)):
         if region.PointInSet(start):
             e = graph.AddEdge(source, v)
             for i in range(d):
@@ -183,7 +179,7 @@ def _solve(world, start, goal, inflation, seed, max_regions, path_seeds: bool):
             e = graph.AddEdge(v, target)
             for i in range(d):
                 e.AddConstraint(e.xu()[d + i] == e.xv()[i])
-        for j, (other, w) in enumerate(zip(regions, vertices)):
+        for j, (other, w) in enumerate(zip(regions, vertices, strict=False)):
             if j != k and region.IntersectsWith(other):
                 e = graph.AddEdge(v, w)
                 for i in range(d):

@@ -44,7 +44,8 @@ def sphere_directions(level: int) -> np.ndarray:
         index = {tuple(np.round(p, 12)): i for i, p in enumerate(points)}
         new_points, new_faces = list(points), []
 
-        def middle(a, b):
+        # The current level's tables bound as defaults: each level's midpoints are its own.
+        def middle(a, b, points=points, index=index, new_points=new_points):
             m = points[a] + points[b]
             m /= np.linalg.norm(m)
             key = tuple(np.round(m, 12))
@@ -179,7 +180,7 @@ class VisibilityGraph:
         corner = [np.full(len(extra_nodes), -1)]
         edge_of = [np.full((len(extra_nodes), 2), -1)]
         self.edges = edges_per_polytope
-        for i, (A, b, corners) in enumerate(polytopes):
+        for i, (_, _, corners) in enumerate(polytopes):
             points = [corners]
             corner_ids = [np.arange(len(corners))]
             edge_ids = [np.full((len(corners), 2), -1)]
@@ -227,7 +228,8 @@ class VisibilityGraph:
             corners = np.column_stack([(b * A[nxt, 1] - b[nxt] * A[:, 1]) / det,
                                        (A[:, 0] * b[nxt] - A[nxt, 0] * b) / det])
         else:
-            corners = HalfspaceIntersection(np.column_stack([A, -b]), _interior_point(np.column_stack([A, -b]))).intersections
+            halfspaces = np.column_stack([A, -b])
+            corners = HalfspaceIntersection(halfspaces, _interior_point(halfspaces)).intersections
         return corners.min(axis=0), corners.max(axis=0)
 
     def _active_normals(self) -> np.ndarray:
@@ -239,7 +241,7 @@ class VisibilityGraph:
         """
         n, dim = self.nodes.shape
         lists = []
-        for p, i in zip(self.nodes, self.owner):
+        for p, i in zip(self.nodes, self.owner, strict=False):
             if i < 0:
                 lists.append(None)
                 continue
@@ -324,7 +326,7 @@ class VisibilityGraph:
             p, q = self.nodes[a], self.nodes[c]
             # (The ends' own polytopes were tested exactly in _candidate_pairs.)
             ok = np.ones(len(a), bool)
-            for i, ((A, b, _), sides) in enumerate(zip(self.polytopes, self.sides)):
+            for i, ((A, b, _), sides) in enumerate(zip(self.polytopes, self.sides, strict=False)):
                 near = ok & ((sides[a] & sides[c]) == 0)
                 near &= (self.owner[a] != i) & (self.owner[c] != i)
                 if near.any():

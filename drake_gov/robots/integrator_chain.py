@@ -15,12 +15,13 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_gov._validation import as_finite_vector, check_positive_int
 from drake_gov.robots.base import RobotSystems, system_name
-from drake_gov.robots.phd import PhDController, default_roots, phd_gains
+from drake_gov.robots.phd import default_roots, phd_gains
 from drake_gov.robots.predictions import make_prediction
 
-#: Simulated seconds between logged samples; the fixed integrator step is this
-#: unless the PhD roots are fast (see default_step).
-LOG_PERIOD = 0.05
+#: The longest fixed integrator step [s]: RK2 at this step keeps travel times
+#: within 0.1% of RK5 at 1e-8 for the paper's roots (benchmarks/bench_integrator.py);
+#: it equals navigation's LOG_PERIOD, so logging adds no steps.
+MAX_STEP = 0.05
 #: Largest |h r| for the fixed step h and the fastest PhD root r: RK2 is
 #: accurate to 0.1% of travel time there (benchmarks/bench_integrator.py).
 STEP_ROOT_PRODUCT = 0.25
@@ -35,8 +36,8 @@ MAX_ORDER = 12
 
 
 def default_step(roots) -> float:
-    """Fixed step [s]: the log period, shortened for fast PhD roots (|h r| <= 0.25)."""
-    return min(LOG_PERIOD, STEP_ROOT_PRODUCT / float(np.max(np.abs(roots))))
+    """Fixed step [s]: MAX_STEP, shortened for fast PhD roots (|h r| <= 0.25)."""
+    return min(MAX_STEP, STEP_ROOT_PRODUCT / float(np.max(np.abs(roots))))
 
 
 class IntegratorChainPlant(LeafSystem):

@@ -149,7 +149,7 @@ class PhDController(LeafSystem):
                                    self.governor_position_input.ticket()})
 
     @classmethod
-    def from_roots(cls, roots, dim: int) -> "PhDController":
+    def from_roots(cls, roots, dim: int) -> PhDController:
         """A controller whose closed loop has the characteristic ``roots``."""
         return cls(phd_gains(roots), dim)
 

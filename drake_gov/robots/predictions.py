@@ -14,6 +14,8 @@ import scipy.linalg
 from pydrake.geometry.optimization import Hyperellipsoid, Point, VPolytope
 
 from drake_gov._validation import as_finite_matrix, as_finite_vector, check_positive_int
+# The names make_prediction accepts, kept with the kind's registration.
+from drake_gov.robots.names import CHAIN_PREDICTIONS as PREDICTIONS
 from drake_gov.robots.phd import check_hurwitz_gains, companion_matrix, default_roots, phd_gains
 
 
@@ -110,7 +112,7 @@ class LyapunovEllipsoid(_Prediction):
         self.eta = float(np.sqrt(np.linalg.norm(shape, 2)) * np.sqrt(np.linalg.norm(lyapunov, 2)))
 
     @classmethod
-    def from_roots(cls, roots, dim: int, decay=None) -> "LyapunovEllipsoid":
+    def from_roots(cls, roots, dim: int, decay=None) -> LyapunovEllipsoid:
         """The prediction for the PhD controller with characteristic ``roots``."""
         return cls(phd_gains(roots), dim, decay)
 
@@ -264,6 +266,3 @@ def make_prediction(prediction, order: int, dim: int, roots=None, *, decay=None)
         raise ValueError(f"prediction has order {prediction.order} but order is {order}")
     return prediction
 
-
-#: The names ``make_prediction`` accepts.
-PREDICTIONS = ("lyapunov", "vandermonde")

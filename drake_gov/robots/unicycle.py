@@ -22,19 +22,13 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_gov._validation import as_finite_vector, check_positive_float
 from drake_gov.robots.base import RobotSystems, system_name
+from drake_gov.robots.unicycle_kinematics import (CONTROLLERS, check_controller, check_epsilon,  # noqa: F401
+                                                  command, goal_geometry)
+from drake_gov.robots.unicycle_predictions import make_unicycle_prediction
 
 #: Fixed integrator step [s]: the log period. With k_omega <= 4 the heading
 #: turns at most 4 pi rad/s, about 0.6 rad per step with RK2's two stages.
 UNICYCLE_STEP = 0.05
-CONTROLLERS = ("forward", "headway")
-
-
-def goal_geometry(state: np.ndarray, goal: np.ndarray) -> tuple[float, float]:
-    """(d, phi): the distance to the goal and the signed angle from the heading to it."""
-    rel = goal - state[:2]
-    c, s = np.cos(state[2]), np.sin(state[2])
-    along, across = c * rel[0] + s * rel[1], -s * rel[0] + c * rel[1]
-    return float(np.hypot(rel[0], rel[1])), float(np.arctan2(across, along))
 
 
 class UnicyclePlant(LeafSystem):
@@ -99,34 +93,6 @@ class UnicycleController(LeafSystem):
                                           self.governor_position_input.Eval(context)))
 
 
-def command(controller: str, state: np.ndarray, goal: np.ndarray, k_v: float, k_omega: float,
-            k_r: float, epsilon: float) -> np.ndarray:
-    """(v, omega) of forward or adaptive headway control (see the module docstring)."""
-    d, phi = goal_geometry(state, goal)
-    if d == 0.0:
-        return np.zeros(2)
-    if controller == "forward":
-        return np.array([k_v * max(0.0, d * np.cos(phi)), k_omega * phi])
-    c = np.cos(phi)
-    return np.array([k_r * d * (c - epsilon) / (1.0 - epsilon * c), k_r / epsilon * np.sin(phi)])
-
-
-def check_controller(controller) -> str:
-    if controller not in CONTROLLERS:
-        raise ValueError(f"controller must be one of {CONTROLLERS}, got {controller!r}")
-    return controller
-
-
-def check_epsilon(epsilon) -> float:
-    try:
-        value = float(epsilon)
-    except (TypeError, ValueError):
-        raise ValueError(f"epsilon must be a number in (0, 1), got {epsilon!r}") from None
-    if not 0.0 < value < 1.0:
-        raise ValueError(f"epsilon must be in (0, 1) (the headway distance is epsilon d), got {epsilon!r}")
-    return value
-
-
 class Unicycle:
     """A differential-drive robot under forward or adaptive headway control (a Robot).
 
@@ -146,8 +112,6 @@ class Unicycle:
     def __init__(self, controller: str = "forward", prediction=None, *, k_v: float = 1.0,
                  k_omega: float = 1.5, k_r: float = 1.0, epsilon: float = 0.5, heading: float = 0.0,
                  dim: int = 2):
-        from drake_gov.robots.unicycle_predictions import make_unicycle_prediction
-
         if dim != 2:
             raise ValueError(f"a unicycle drives in a 2-D world, got a {dim}-D one")
         self.dim, self.state_size, self.max_step_size = 2, 3, UNICYCLE_STEP
@@ -188,7 +152,8 @@ class Unicycle:
 
     def speeds(self, states: np.ndarray, governor: np.ndarray) -> np.ndarray:
         """(N,) |v| [m/s], the commanded forward speed."""
-        return np.array([abs(command(self.controller, s, g, **self.gains)[0]) for s, g in zip(states, governor)])
+        return np.array([abs(command(self.controller, s, g, **self.gains)[0])
+                         for s, g in zip(states, governor, strict=True)])
 
     def describe(self) -> dict:
         return {"robot": self.kind, "controller": self.controller,

@@ -61,16 +61,11 @@ import math
 import numpy as np
 from pydrake.geometry.optimization import HPolyhedron, Hyperellipsoid, Intersection, Point, VPolytope
 
-from drake_gov.robots.unicycle import goal_geometry
+from drake_gov.robots.unicycle_kinematics import goal_geometry
 
-FORWARD_PREDICTIONS = ("ball", "bounded_cone", "icecream", "truncated_icecream")
-HEADWAY_PREDICTIONS = ("headway_circular", "headway_triangular")
-UNICYCLE_PREDICTIONS = FORWARD_PREDICTIONS + HEADWAY_PREDICTIONS
-
-
-def controller_of(prediction: str) -> str:
-    """The controller a unicycle prediction name belongs to: "headway" or "forward"."""
-    return "headway" if prediction in HEADWAY_PREDICTIONS else "forward"
+# The names live with the kind's registration (no Drake there); re-exported here.
+from drake_gov.robots.names import (FORWARD_PREDICTIONS, HEADWAY_PREDICTIONS,  # noqa: F401
+                                    UNICYCLE_PREDICTIONS, controller_of)
 
 
 TWO_PI = 2.0 * math.pi
@@ -123,7 +118,7 @@ class _UnicyclePrediction:
         pieces = self._outline_pieces(state, y)
         shares = np.full(len(pieces), count // len(pieces))
         shares[:count - shares.sum()] += 1
-        return np.vstack([p(int(k)) for p, k in zip(pieces, shares) if k > 0])
+        return np.vstack([p(int(k)) for p, k in zip(pieces, shares, strict=False) if k > 0])
 
 
 class Ball(_UnicyclePrediction):

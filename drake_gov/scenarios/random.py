@@ -98,7 +98,7 @@ def random_world(seed: int, dim: int = 2, *, obstacles: int = 15, size=None, rob
         for _ in range(PLACEMENT_TRIES):
             radius = rng.uniform(low, high)
             centre = rng.uniform(radius + gap, size - radius - gap)
-            if all(np.linalg.norm(centre - c) > radius + r + gap for c, r in zip(centres, radii)):
+            if all(np.linalg.norm(centre - c) > radius + r + gap for c, r in zip(centres, radii, strict=False)):
                 break
         else:
             raise ValueError(f"cannot place {count} obstacles of radius {obstacle_size} in a box of size "
@@ -120,3 +120,25 @@ def random_world(seed: int, dim: int = 2, *, obstacles: int = 15, size=None, rob
     scenario = Scenario(world, plan.waypoints, name=f"random{dim}d-{seed}")
     scenario.plan = plan
     return scenario
+
+
+def random_polygons(count: int, rng, side: float | None = None) -> list[np.ndarray]:
+    """``count`` random convex polygons (3-7 sides, about 1 m across), uniformly placed in the
+    square [0, side]^2 (default one per 9 m^2), overlapping as they fall: clutter for scale
+    tests and benchmarks (random_world places obstacles with a path between them)."""
+    side = 3.0 * np.sqrt(count) if side is None else side
+    obstacles = []
+    for _ in range(count):
+        centre = rng.uniform(0, side, 2)
+        angles = np.sort(rng.uniform(0, 2 * np.pi, rng.integers(3, 8)))
+        obstacles.append(centre + rng.uniform(0.3, 0.6) * np.column_stack([np.cos(angles), np.sin(angles)]))
+    return obstacles
+
+
+def random_boxes(count: int, rng, side: float | None = None) -> list[np.ndarray]:
+    """``count`` random axis-aligned boxes (0.3-1 m sides, as (8, 3) corners) in the cube
+    [0, side]^3 (default one per 27 m^3), overlapping as they fall."""
+    side = 3.0 * count ** (1 / 3) if side is None else side
+    corners = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)], float)
+    return [rng.uniform(0, side, 3) + corners * rng.uniform(0.3, 1.0, 3) for _ in range(count)]
+

@@ -33,7 +33,7 @@ def _edge_points(vertices: np.ndarray, edges: list[tuple[int, int]], count: int)
         return np.repeat(vertices[:1], count, axis=0)
     shares = np.maximum(1, np.round(count * lengths / lengths.sum()).astype(int))
     points = []
-    for (i, j), k in zip(edges, shares):
+    for (i, j), k in zip(edges, shares, strict=False):
         t = np.linspace(0.0, 1.0, k, endpoint=False)[:, None]
         points.append(vertices[i] + t * (vertices[j] - vertices[i]))
     points = np.vstack(points)
@@ -97,7 +97,7 @@ def motion_range_outline(prediction, state: np.ndarray, y: np.ndarray, count: in
         return _set_outline(sets, count)
     shares = np.full(len(sets), count // len(sets))
     shares[:count - shares.sum()] += 1
-    return np.vstack([_set_outline(piece, int(k)) for piece, k in zip(sets, shares) if k > 0])
+    return np.vstack([_set_outline(piece, int(k)) for piece, k in zip(sets, shares, strict=False) if k > 0])
 
 
 def prism_mesh(polygon: np.ndarray, z0: float, z1: float):

@@ -81,7 +81,7 @@ def readout_html(times, safety_level, speeds) -> str:
   show();
   setInterval(show, 50);
 })();
-""" % data
+""" % data  # noqa: UP031 (the script's braces would all need doubling for format())
     return (f'<div id="drake-gov-readout" style="{_STYLE};top:8px;font-family:monospace"></div>'
             f"<script>{script}</script>")
 

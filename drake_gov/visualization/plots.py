@@ -229,7 +229,7 @@ def _prediction_demo(out) -> None:
     fig = Figure(figsize=(11, 5.5), layout="constrained")
     axes = fig.subplots(1, 2)
     y = np.zeros(2)
-    for ax, order in zip(axes, (2, 3)):
+    for ax, order in zip(axes, (2, 3), strict=False):
         roots = default_roots(order)
         lyapunov = LyapunovEllipsoid.from_roots(roots, 2)
         vandermonde = VandermondeSimplex(roots, 2)
@@ -237,7 +237,7 @@ def _prediction_demo(out) -> None:
         times = np.linspace(0, 15, 600)
         flows = [expm(K * t) for t in times]
         rng = np.random.default_rng(order)
-        for k, angle in enumerate(np.linspace(0.3, 2 * np.pi + 0.3, 6, endpoint=False)):
+        for angle in np.linspace(0.3, 2 * np.pi + 0.3, 6, endpoint=False):
             x0 = 1.0 * np.array([np.cos(angle), np.sin(angle)])
             direction = np.array([np.cos(angle + 2.2), np.sin(angle + 2.2)])
             state = np.vstack([x0] + [0.8 * direction * (0.7 ** i) + 0.2 * rng.normal(size=2)
@@ -276,18 +276,15 @@ def _runs_figure(scenario_name, cases, out, columns) -> None:
     rows = int(np.ceil(len(cases) / columns))
     fig = Figure(figsize=(5.2 * columns, 5.2 * rows + 0.6), layout="constrained")
     axes = fig.subplots(rows, columns, squeeze=False)
-    for ax, (label, order, prediction) in zip(axes.ravel(), cases):
-        if order is None:  # the scenario's unicycle with this prediction
-            result = simulate(scenario, prediction=prediction)
-            robot = "unicycle"
-        else:
-            result = simulate(scenario, order, prediction)
-            robot = f"n={order}"
+    for ax, (label, order, prediction) in zip(axes.ravel(), cases, strict=False):
+        result = simulate(scenario, order, prediction)  # order None: the scenario's own robot
+        robot = result.robot if result.order is None else f"n={result.order}"
         plot_scene(ax, scenario)
         plot_trajectory(ax, result)
         ax.set_title(f"({label}) {prediction.replace('_', ' ').capitalize()} {robot}: "
                      f"{result.travel_time:.1f} s" if result.reached else f"({label}) not reached")
-    scene_legend(fig, axes.ravel()[:len(cases)], field=scenario.dim == 2, headings=order is None)
+    scene_legend(fig, axes.ravel()[:len(cases)], field=scenario.dim == 2,
+                 headings=result.headings is not None)
     for ax in axes.ravel()[len(cases):]:
         ax.axis("off")
     fig.savefig(out, dpi=100)

@@ -5,6 +5,6 @@ scenarios:
   - cluttered
   - !RandomWorlds {seeds: [0, 1], dim: 2, obstacles: [8, 12], robot_radius: [0.15, 0.3]}
 robots:
-  - !IntegratorChain {orders: [1, 2, 3], predictions: [lyapunov, vandermonde]}
-  - !Unicycle {predictions: [truncated_icecream]}
+  - {orders: [1, 2, 3], predictions: [lyapunov, vandermonde]}      # the integrator chain
+  - {robot: !Unicycle {}, predictions: [truncated_icecream]}
 t_final: 300

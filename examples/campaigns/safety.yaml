@@ -6,5 +6,5 @@ name: safety
 scenarios:
   - !RandomWorlds {count: 1000, dim: 2, obstacles: [10, 25], robot_radius: [0.1, 0.4]}
 robots:
-  - !IntegratorChain {orders: [1, 2, 3, 4, 5], predictions: [lyapunov, vandermonde]}
+  - {orders: [1, 2, 3, 4, 5], predictions: [lyapunov, vandermonde]}      # the integrator chain
 t_final: 300

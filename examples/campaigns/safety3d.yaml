@@ -4,5 +4,5 @@ name: safety3d
 scenarios:
   - !RandomWorlds {count: 100, dim: 3, obstacles: [10, 25], robot_radius: [0.1, 0.4]}
 robots:
-  - !IntegratorChain {orders: [1, 2, 3, 4], predictions: [lyapunov, vandermonde]}
+  - {orders: [1, 2, 3, 4], predictions: [lyapunov, vandermonde]}      # the integrator chain
 t_final: 300

@@ -1,0 +1,70 @@
+"""A robot kind's registration record (see drake_gov.robots.registry). No Drake import."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+from collections.abc import Callable
+
+#: The overrides the command line and campaign files can give a robot.
+OVERRIDES = ("order", "prediction", "roots")
+
+
+@dataclass(frozen=True)
+class RobotKind:
+    """A robot kind's registration.
+
+    Attributes:
+        name: the kind's name ("integrator_chain"), for ``--robot``, tables and files.
+        schema: the configuration dataclass (plain data; its class name is the
+            YAML tag, its fields the tag's entries; every field needs a default).
+        predictions: the prediction names this kind accepts.
+        default_prediction: the prediction used when a configuration names none.
+        build: ``build(config, dim) -> Robot``; raises ValueError for a bad
+            configuration or dimension (the message becomes the file's error).
+        takes: which OVERRIDES apply (always "prediction" when there are predictions).
+        apply: ``apply(config, overrides) -> config`` with overrides a dict of
+            some of ``takes``; None for ``dataclasses.replace`` of those fields.
+        label: ``label(config) -> {"order": ..., "prediction": ...}`` for tables;
+            None for the configuration's own ``order`` and ``prediction`` fields.
+        table_scenarios: the built-in scenarios ``drake-gov table --robot NAME``
+            runs by default.
+    """
+
+    name: str
+    schema: type
+    predictions: tuple = ()
+    default_prediction: str | None = None
+    build: Callable[[Any, int], Any] = None
+    takes: tuple = ("prediction",)
+    apply: Callable[[Any, dict], Any] | None = None
+    label: Callable[[Any], dict] | None = None
+    table_scenarios: tuple = ("corridor", "cluttered")
+
+    def configure(self, config, overrides: dict):
+        """``config`` with ``overrides`` applied (checked against ``takes``)."""
+        given = {k: v for k, v in overrides.items() if v is not None}
+        extra = sorted(set(given) - set(self.takes))
+        if extra:
+            raise ValueError(f"{extra[0]} does not apply to the {self.name} robot "
+                             f"(it takes {', '.join(self.takes) or 'no overrides'})")
+        if "prediction" in given and isinstance(given["prediction"], str) and \
+                given["prediction"] not in self.predictions:
+            raise ValueError(f"prediction {given['prediction']!r} is not one of the {self.name} robot's: "
+                             f"{', '.join(self.predictions)}")
+        if not given:
+            return config
+        if self.apply is not None:
+            return self.apply(config, given)
+        return dataclasses.replace(config, **given)
+
+    def labels(self, config) -> dict:
+        """{"order": ... or None, "prediction": name} of a configuration, for tables."""
+        if self.label is not None:
+            return self.label(config)
+        prediction = getattr(config, "prediction", None)
+        return {"order": getattr(config, "order", None),
+                "prediction": prediction if isinstance(prediction, str) else self.default_prediction}
+
+

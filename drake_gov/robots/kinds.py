@@ -1,0 +1,90 @@
+"""The built-in robot kinds: their scenario-file schemas and their registration records.
+
+``robot: {order: 3, prediction: lyapunov}`` (the first kind needs no tag) or
+``robot: !Unicycle {controller: forward, prediction: icecream}``. Each schema is
+plain data; building, overrides and defaults are in the registration. No Drake
+import here: the robots' modules load when a robot is built. (No
+``from __future__ import annotations``: yaml_load_typed reads the field types.)
+"""
+
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Optional
+
+from drake_gov.robots.kind import RobotKind
+from drake_gov.robots.names import (CHAIN_PREDICTIONS, FORWARD_PREDICTIONS, HEADWAY_PREDICTIONS,  # noqa: F401
+                                    UNICYCLE_PREDICTIONS, controller_of)
+
+@dataclass
+class IntegratorChain:
+    """An n-th order integrator chain under PhD control (drake_gov.robots.IntegratorChain).
+
+    roots: None for the paper's n roots evenly spaced over [-2, -1].
+    """
+
+    order: int = 2
+    prediction: str = "vandermonde"
+    roots: Optional[list[float]] = None
+
+
+@dataclass
+class Unicycle:
+    """A differential-drive robot (drake_gov.robots.Unicycle): forward or headway control.
+
+    prediction: None for the controller's default (icecream / headway_circular).
+    heading: the initial heading [rad].
+    """
+
+    controller: str = "forward"
+    prediction: Optional[str] = None
+    k_v: float = 1.0
+    k_omega: float = 1.5
+    k_r: float = 1.0
+    epsilon: float = 0.5
+    heading: float = 0.0
+
+
+def _build_chain(config: IntegratorChain, dim: int):
+    from drake_gov.robots.integrator_chain import IntegratorChain as Robot
+
+    return Robot(config.order, dim, roots=config.roots, prediction=config.prediction)
+
+
+def _apply_chain(config: IntegratorChain, overrides: dict) -> IntegratorChain:
+    # The file's roots belong to the file's order: a new order takes the default roots.
+    if "order" in overrides and "roots" not in overrides:
+        overrides = {**overrides, "roots": None}
+    return dataclasses.replace(config, **overrides)
+
+
+def _build_unicycle(config: Unicycle, dim: int):
+    from drake_gov.robots.unicycle import Unicycle as Robot
+
+    return Robot(config.controller, config.prediction, k_v=config.k_v, k_omega=config.k_omega,
+                 k_r=config.k_r, epsilon=config.epsilon, heading=config.heading, dim=dim)
+
+
+def _apply_unicycle(config: Unicycle, overrides: dict) -> Unicycle:
+    prediction = overrides["prediction"]
+    if isinstance(prediction, str):  # the prediction names its controller
+        return dataclasses.replace(config, prediction=prediction, controller=controller_of(prediction))
+    return dataclasses.replace(config, prediction=prediction)
+
+
+def _label_unicycle(config: Unicycle) -> dict:
+    default = "icecream" if config.controller == "forward" else "headway_circular"
+    prediction = config.prediction if isinstance(config.prediction, str) else default
+    return {"order": None, "prediction": prediction}
+
+
+#: Registered by drake_gov.robots.registry when it loads, the integrator chain first
+#: (the kind a scenario without ``robot:`` runs, and the untagged member of the schema).
+BUILTIN_KINDS = (
+    RobotKind(name="integrator_chain", schema=IntegratorChain, predictions=CHAIN_PREDICTIONS,
+              default_prediction="vandermonde", build=_build_chain, takes=("order", "prediction", "roots"),
+              apply=_apply_chain),
+    RobotKind(name="unicycle", schema=Unicycle, predictions=UNICYCLE_PREDICTIONS, default_prediction="icecream",
+              build=_build_unicycle, takes=("prediction",), apply=_apply_unicycle, label=_label_unicycle,
+              table_scenarios=("office", "cluttered")),
+)
