@@ -5,6 +5,28 @@ from __future__ import annotations
 import numpy as np
 
 
+class InputError(ValueError):
+    """Bad input from a user (an argument, a file entry): the CLI prints it as one line.
+
+    Any other exception is a bug and shows its traceback.
+    """
+
+
+class EntryError(InputError):
+    """Bad input that names its argument or file entry (``entry``: "governor_gain",
+    "obstacles[3]", "path[1]"); scenario files map the entry to its line.
+
+    Args:
+        entry: the argument or entry name.
+        reason: what is wrong, starting as a continuation of the name
+            ("must be a finite number > 0, got -1").
+    """
+
+    def __init__(self, entry: str, reason: str):
+        super().__init__(f"{entry} {reason}")
+        self.entry, self.reason = entry, reason
+
+
 def as_finite_vector(value, name: str, size: int | None = None) -> np.ndarray:
     """Returns ``value`` as a 1-D float array, refusing NaN/inf and wrong sizes.
 
@@ -16,15 +38,15 @@ def as_finite_vector(value, name: str, size: int | None = None) -> np.ndarray:
     try:
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as error:
-        raise ValueError(f"{name} must be a real vector, got {value!r}") from error
+        raise EntryError(name, f"must be a real vector, got {value!r}") from error
     if array.ndim != 1:
         array = array.reshape(-1) if array.ndim == 2 and 1 in array.shape else array
     if array.ndim != 1:
-        raise ValueError(f"{name} must be a 1-D vector, got shape {array.shape}")
+        raise EntryError(name, f"must be a 1-D vector, got shape {array.shape}")
     if size is not None and array.shape[0] != size:
-        raise ValueError(f"{name} must have length {size}, got length {array.shape[0]}")
+        raise EntryError(name, f"must have length {size}, got length {array.shape[0]}")
     if not np.all(np.isfinite(array)):
-        raise ValueError(f"{name} must have finite entries (no NaN or inf), got {array}")
+        raise EntryError(name, f"must have finite entries (no NaN or inf), got {array}")
     return array
 
 
@@ -33,22 +55,22 @@ def as_finite_matrix(value, name: str, columns: int | None = None) -> np.ndarray
     try:
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as error:
-        raise ValueError(f"{name} must be a real 2-D array, got {value!r}") from error
+        raise EntryError(name, f"must be a real 2-D array, got {value!r}") from error
     if array.ndim != 2:
-        raise ValueError(f"{name} must be a 2-D array, got shape {array.shape}")
+        raise EntryError(name, f"must be a 2-D array, got shape {array.shape}")
     if columns is not None and array.shape[1] != columns:
-        raise ValueError(f"{name} must have {columns} columns, got shape {array.shape}")
+        raise EntryError(name, f"must have {columns} columns, got shape {array.shape}")
     if not np.all(np.isfinite(array)):
-        raise ValueError(f"{name} must have finite entries (no NaN or inf)")
+        raise EntryError(name, "must have finite entries (no NaN or inf)")
     return array
 
 
 def check_positive_int(value, name: str, minimum: int = 1) -> int:
     """Returns ``value`` as an int >= ``minimum`` or raises a ValueError."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+        raise EntryError(name, f"must be an integer >= {minimum}, got {value!r}")
     if value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value}")
+        raise EntryError(name, f"must be an integer >= {minimum}, got {value}")
     return int(value)
 
 
@@ -57,7 +79,7 @@ def check_positive_float(value, name: str) -> float:
     try:
         number = float(value)
     except (TypeError, ValueError) as error:
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}") from error
+        raise EntryError(name, f"must be a finite number > 0, got {value!r}") from error
     if not np.isfinite(number) or number <= 0.0:
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+        raise EntryError(name, f"must be a finite number > 0, got {value!r}")
     return number

@@ -36,6 +36,7 @@ from typing import Optional, Union
 import numpy as np
 from pydrake.systems.analysis import SimulatorConfig
 
+from drake_gov._validation import EntryError, InputError
 from drake_gov.robots import registry
 # The built-in robots' schemas (robot: {...} / robot: !Unicycle {...}), defined with their kinds.
 from drake_gov.robots.kinds import IntegratorChain, Unicycle
@@ -113,7 +114,7 @@ class ScenarioConfig:
     simulator: Optional[SimulatorConfig] = None
 
 
-class ScenarioFileError(ValueError):
+class ScenarioFileError(InputError):
     """A scenario file that cannot be loaded: names the file, the entry and the reason."""
 
 
@@ -149,19 +150,19 @@ def _points(vertices, dim: int, kind: str) -> np.ndarray:
     try:
         array = np.asarray(vertices, dtype=float)
     except ValueError:
-        raise ValueError(f"{kind} vertices must be a list of {dim}-D points") from None
+        raise InputError(f"{kind} vertices must be a list of {dim}-D points") from None
     if array.ndim != 2 or array.shape[1] != dim:
-        raise ValueError(f"{kind} vertices must be a list of {dim}-D points, got shape {array.shape}")
+        raise InputError(f"{kind} vertices must be a list of {dim}-D points, got shape {array.shape}")
     return array
 
 
 def _corners(lower, upper, kind: str):
     lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
     if lower.ndim != 1 or lower.size not in (2, 3) or upper.shape != lower.shape:
-        raise ValueError(f"{kind} lower and upper must be two points of the same dimension (2 or 3), "
+        raise InputError(f"{kind} lower and upper must be two points of the same dimension (2 or 3), "
                          f"got {lower.tolist()} and {upper.tolist()}")
     if np.any(upper <= lower):
-        raise ValueError(f"{kind} upper {upper.tolist()} must exceed lower {lower.tolist()} on every axis")
+        raise InputError(f"{kind} upper {upper.tolist()} must exceed lower {lower.tolist()} on every axis")
     return lower, upper
 
 
@@ -354,11 +355,8 @@ def scenario_from_config(cfg: ScenarioConfig, source: str = "<scenario>", text: 
              "every point of a scenario (workspace, obstacles, path) is 2-D or every one is 3-D")
     try:
         world = World(obstacles, cfg.robot_radius, workspace)
-    except ValueError as error:
-        found = re.match(r"(obstacles\[\d+\]) ?(.*)", str(error))
-        if found:
-            fail(found.group(1), found.group(2))
-        fail("workspace" if "workspace" in str(error) else "obstacles", str(error))
+    except InputError as error:
+        fail(*_entry_of(error, "obstacles"))
     plan = None
     if cfg.start is not None or cfg.goal is not None:
         if cfg.path:
@@ -373,9 +371,8 @@ def scenario_from_config(cfg: ScenarioConfig, source: str = "<scenario>", text: 
         try:
             plan = plan_path(world, cfg.start, cfg.goal, margin=planner.margin, method=planner.method,
                              details=True, **options)
-        except ValueError as error:
-            key = next((k for k in ("start", "goal") if str(error).startswith(k)), "planner")
-            fail(key, str(error))
+        except InputError as error:
+            fail(*_entry_of(error, "planner"))
         path = plan.waypoints
     else:
         if cfg.planner is not None:
@@ -386,7 +383,7 @@ def scenario_from_config(cfg: ScenarioConfig, source: str = "<scenario>", text: 
         path = np.asarray(cfg.path, dtype=float)
     try:
         registry.make_robot(cfg.robot, world.dim)  # every robot error here, with the file's line
-    except ValueError as error:
+    except InputError as error:
         fail("robot", str(error))
     try:
         scenario = Scenario(world, path, cfg.name, robot=cfg.robot,
@@ -395,15 +392,16 @@ def scenario_from_config(cfg: ScenarioConfig, source: str = "<scenario>", text: 
                             governor_period=None if cfg.governor is None else cfg.governor.period)
         scenario.plan = plan
         return scenario
-    except ValueError as error:
-        found = re.match(r"path (segment (path\[\d+\])-path\[\d+\] .*)", str(error))
-        if found:
-            fail(found.group(2), found.group(1))
-        found = re.match(r"(path\[\d+\]) ?(.*)", str(error))
-        if found:
-            fail(found.group(1), found.group(2))
-        name = next((k for k in ("governor_gain", "path_gain", "t_final") if k in str(error)), "path")
-        fail(name, str(error))
+    except InputError as error:
+        fail(*_entry_of(error, "path"))
+
+
+def _entry_of(error, default: str) -> tuple[str, str]:
+    """(file entry, reason) of a check's error: the entry an EntryError names (mapped to
+    the file's key when it is a top-level one or a list item), else ``default``."""
+    if isinstance(error, EntryError):
+        return error.entry, error.reason
+    return default, str(error)
 
 
 def load_scenario(path):

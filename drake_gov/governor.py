@@ -39,7 +39,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_gov._log import WarnOnce
-from drake_gov._validation import as_finite_vector, check_positive_float, check_positive_int
+from drake_gov._validation import InputError, as_finite_vector, check_positive_float, check_positive_int
 
 #: q = h k_g L for Drake's two-stage runge_kutta2 (sigma_new >= 3/8 sigma_0; see the module docstring).
 STEP_FRACTION_RK2 = 0.5
@@ -215,7 +215,7 @@ class SampledDataGovernor(LeafSystem):
             check_positive_float(reference_horizon, "reference_horizon")
         self.period = check_positive_float(period, "governor_period")
         if not callable(getattr(safety, "clearance", None)):
-            raise ValueError("safety must be a drake_gov.SafetyAssessment (it has no clearance method)")
+            raise InputError("safety must be a drake_gov.SafetyAssessment (it has no clearance method)")
         self.safety = safety
         if initial_position is None:
             initial_position = np.zeros(self.dim)

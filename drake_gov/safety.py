@@ -14,7 +14,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_gov._log import WarnOnce
-from drake_gov._validation import as_finite_vector, check_positive_int
+from drake_gov._validation import InputError, as_finite_vector, check_positive_int
 from drake_gov.geometry import SolverFailure
 from drake_gov.robots.base import check_prediction
 
@@ -46,15 +46,15 @@ class SafetyAssessment(LeafSystem):
         super().__init__()
         for member in ("dim", "robot_radius", "set_clearance"):
             if not hasattr(world, member):
-                raise ValueError(f"world must be a drake_gov.World (or WorldLike); "
+                raise InputError(f"world must be a drake_gov.World (or WorldLike); "
                                  f"{type(world).__name__} has no {member}")
         check_prediction(prediction)
         dim = getattr(prediction, "dim", None)
         if dim is not None and dim != world.dim:
-            raise ValueError(f"prediction has dimension {dim} but the world has dimension {world.dim}")
+            raise InputError(f"prediction has dimension {dim} but the world has dimension {world.dim}")
         if state_size is None:
             if not hasattr(prediction, "order"):
-                raise ValueError("state_size is needed for a prediction without an order")
+                raise InputError("state_size is needed for a prediction without an order")
             state_size = int(prediction.order) * world.dim
         self.world = world
         self.prediction = prediction

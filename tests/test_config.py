@@ -105,7 +105,8 @@ BAD = [
     ("robot_radius: 0.25\nobstacles:\n  - !Box {lower: [1, 1], upper: [2, 2]}\n"
      "path: [[0, 0], [1.5, 1.5], [3, 3]]\n", r"path\[1\] \(line 4\): .*outside free space"),
     ("robot_radius: 0.25\nobstacles:\n  - !Box {lower: [1, 1], upper: [2, 2]}\n"
-     "path: [[0, 0], [3, 3]]\n", r"path\[0\] \(line 4\): segment path\[0\]-path\[1\] .*crosses an inflated obstacle"),
+     "path: [[0, 0], [3, 3]]\n",
+     r"path\[0\] \(line 4\): starts the segment path\[0\]-path\[1\] .*crosses an inflated obstacle"),
     ("robot_radius: 0.25\nobstacles:\n  - !Polygon {vertices: [[1, 1, 1], [2, 1, 1], [2, 2, 1]]}\n"
      "path: [[0, 0], [3, 3]]\n", r"obstacles\[0\] \(line 3\): Polygon vertices must be a list of 2-D"),
     ("obstacles: []\npath: [[0, 0], [3, 3]]\n", r"robot_radius: missing"),

@@ -165,3 +165,94 @@ def test_collapsing_step_ends_the_run():
                              use_error_control=True)
     with pytest.raises(SimulationError, match="step fell below"):
         simulate(scenarios.cluttered(), 2, "vandermonde", simulator_config=config, t_final=5.0)
+
+
+def test_a_bug_shows_its_traceback_and_a_user_error_one_line(monkeypatch, capsys):
+    """The CLI prints InputError (bad input) as one line and lets any other exception,
+    an internal bug, propagate with its traceback."""
+    from drake_gov import cli
+    from drake_gov._validation import EntryError
+    from drake_gov.cli import commands
+
+    def broken(args):
+        raise ValueError("a bug deep inside")
+
+    monkeypatch.setattr(commands, "cmd_list", broken)
+    with pytest.raises(ValueError, match="a bug deep inside"):
+        cli.main(["list"])
+
+    def refused(args):
+        raise EntryError("governor_gain", "must be a finite number > 0, got -1")
+
+    monkeypatch.setattr(commands, "cmd_list", refused)
+    assert cli.main(["list"]) == cli.EXIT_USER_ERROR
+    assert capsys.readouterr().err.strip() == "drake-gov: error: governor_gain must be a finite number > 0, got -1"
+
+
+@pytest.mark.timeout(300)
+def test_html_alone_prints_no_server_address(tmp_path):
+    out = tmp_path / "run.html"
+    result = _cli("run", "cluttered", "--order", "1", "--t-final", "2", "--html", str(out))
+    assert result.returncode == 1, result.stderr  # not reached in 2 s
+    assert "http" not in result.stdout + result.stderr and out.stat().st_size > 10_000
+
+
+@pytest.mark.timeout(300)
+def test_gcs_finds_the_slot_visibility_passes():
+    """A 0.7 m slot for a robot of diameter 0.6 m with margin 0.03: sampled Iris seeds miss it;
+    seeded along the visibility path, gcs finds a path through it too."""
+    import numpy as np
+
+    from drake_gov import World, plan_path
+    from drake_gov.planners import gcs
+
+    walls = [np.array([[4.8, 0], [5.2, 0], [5.2, 4.65], [4.8, 4.65]]),
+             np.array([[4.8, 5.35], [5.2, 5.35], [5.2, 10], [4.8, 10]])]
+    world = World(walls, 0.3, (np.zeros(2), np.full(2, 10.0)))
+    visibility = plan_path(world, [1, 2], [9, 8], margin=0.03, details=True)
+    found = plan_path(world, [1, 2], [9, 8], margin=0.03, method="gcs", details=True)
+    assert found.clearance >= 0.03 - 1e-9 and found.length <= 1.05 * visibility.length
+    points = found.waypoints
+    crossings = [a[1] + (5.0 - a[0]) / (b[0] - a[0]) * (b[1] - a[1])
+                 for a, b in zip(points[:-1], points[1:], strict=True)
+                 if (a[0] - 5.0) * (b[0] - 5.0) <= 0 and a[0] != b[0]]
+    # Through the slot, with the robot radius plus margin to spare on both sides.
+    assert crossings and all(4.65 + 0.33 - 1e-9 <= y <= 5.35 - 0.33 + 1e-9 for y in crossings)
+    original = gcs.PATH_SEED_FRACTIONS
+    try:
+        gcs.PATH_SEED_FRACTIONS = ()  # without path seeds: the message says gcs found none
+        with pytest.raises(ValueError, match="gcs found no path.*visibility"):
+            plan_path(world, [1, 2], [9, 8], margin=0.03, method="gcs")
+    finally:
+        gcs.PATH_SEED_FRACTIONS = original
+
+
+@pytest.mark.timeout(600)
+def test_a_large_path_gain_settles_at_the_goal():
+    """k_P = 1000 doubled the travel time (the governor chattered about the goal with 0.05 s
+    steps); the step limit h k_g / tau <= 1/2 with tau = 1/k_P lets it settle."""
+    from drake_gov import scenarios, simulate
+
+    room = scenarios.get_scenario("examples/my_room.yaml")
+    base = simulate(room, path_gain=1.0, governor_period=0.05)
+    for period in (None, 0.05):
+        fast = simulate(room, path_gain=1000.0, governor_period=period)
+        assert fast.reached and not fast.collision
+        assert fast.travel_time <= 1.05 * base.travel_time, (period, fast.travel_time, base.travel_time)
+
+
+@pytest.mark.timeout(300)
+def test_resume_refuses_another_campaigns_file(tmp_path):
+    pytest.importorskip("pandas")
+    from drake_gov.campaign import CampaignSpec
+    from drake_gov.campaign.run import run_campaign
+    from drake_gov.campaign.spec import RobotEntry
+
+    out = tmp_path / "rows.parquet"
+    first = CampaignSpec(name="a", scenarios=["cluttered"], robots=[RobotEntry(orders=[1])], t_final=60.0)
+    run_campaign(first, serial=True, out=str(out))
+    again = run_campaign(first, serial=True, out=str(out), resume=True)  # the same campaign: nothing to do
+    assert len(again) == 1
+    other = CampaignSpec(name="b", scenarios=["cluttered"], robots=[RobotEntry(orders=[2])], t_final=60.0)
+    with pytest.raises(ValueError, match="holds the results of another campaign"):
+        run_campaign(other, serial=True, out=str(out), resume=True)

@@ -14,6 +14,7 @@ import json
 import math
 import os
 import time
+from drake_gov._validation import InputError
 
 #: Columns of a campaign's table, inputs first.
 INPUTS = ("run_id", "scenario", "scenario_kind", "seed", "dim", "obstacles", "robot_radius", "robot",
@@ -199,13 +200,13 @@ def check_resume(out, runs: list, identity: str) -> None:
     if out and os.path.exists(out):
         stored = stored_identity(out)
         if stored != identity:
-            raise ValueError(f"--resume: {out} holds the results of another campaign (or is not a "
+            raise InputError(f"--resume: {out} holds the results of another campaign (or is not a "
                              "campaign's results file); give a new --out, or run without --resume "
                              "to start over")
     ids = {r["run_id"] for r in runs}
     foreign = [k for k in read_rows(out) if k not in ids]
     if foreign:
-        raise ValueError(f"--resume: {out} has {len(foreign)} runs that are not in this campaign; "
+        raise InputError(f"--resume: {out} has {len(foreign)} runs that are not in this campaign; "
                          "give a new --out, or run without --resume to start over")
 
 
@@ -223,7 +224,7 @@ def connect(scheduler: str):
     try:
         return Client(scheduler, timeout=CONNECT_TIMEOUT)
     except (OSError, TimeoutError, ValueError) as error:
-        raise ValueError(f"cannot reach the Dask scheduler at {scheduler!r}: {error}") from None
+        raise InputError(f"cannot reach the Dask scheduler at {scheduler!r}: {error}") from None
 
 
 def local_client(workers: int | None = None):

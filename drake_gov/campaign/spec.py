@@ -35,6 +35,7 @@ import numpy as np
 from drake_gov.robots import registry
 # The robots' schemas are the scenario files' (one class per tag), defined with their kinds.
 from drake_gov.robots.kinds import IntegratorChain, Unicycle
+from drake_gov._validation import InputError
 
 
 @dataclass
@@ -73,7 +74,7 @@ class CampaignSpec:
     t_final: float = 300.0
 
 
-class CampaignError(ValueError):
+class CampaignError(InputError):
     """A campaign file that cannot be run: names the file, the entry and the reason."""
 
 
@@ -150,7 +151,7 @@ def check_runs(runs: list) -> None:
         try:
             registry.make_robot(robot_config(robot), dims[key])
         except ValueError as error:
-            raise ValueError(f"{robot_label(robot)} on {scenario_label(entry)}: {error}") from None
+            raise InputError(f"{robot_label(robot)} on {scenario_label(entry)}: {error}") from None
 
 
 def campaign_id(runs: list) -> str:
@@ -160,33 +161,33 @@ def campaign_id(runs: list) -> str:
 
 def _range(values, name: str, kind, low, high):
     if len(values) != 2 or any(not isinstance(v, (int, float)) for v in values):
-        raise ValueError(f"{name} must be [min, max], got {values}")
+        raise InputError(f"{name} must be [min, max], got {values}")
     a, b = (kind(v) for v in values)
     if not (low <= a <= b <= high):
-        raise ValueError(f"{name} must be [min, max] with {low} <= min <= max <= {high}, got {values}")
+        raise InputError(f"{name} must be [min, max] with {low} <= min <= max <= {high}, got {values}")
     return a, b
 
 
 def _random_scenarios(entry: RandomWorlds, index: int) -> list[dict]:
     where = f"scenarios[{index}]"
     if entry.dim not in (2, 3):
-        raise ValueError(f"{where}: dim must be 2 or 3, got {entry.dim}")
+        raise InputError(f"{where}: dim must be 2 or 3, got {entry.dim}")
     if entry.seeds and entry.count:
-        raise ValueError(f"{where}: give seeds or count, not both")
+        raise InputError(f"{where}: give seeds or count, not both")
     seeds = list(entry.seeds) or list(range(entry.first_seed, entry.first_seed + entry.count))
     if not seeds:
-        raise ValueError(f"{where}: no seeds (give seeds: [...] or count: N)")
+        raise InputError(f"{where}: no seeds (give seeds: [...] or count: N)")
     if any(s < 0 for s in seeds):
-        raise ValueError(f"{where}: seeds must be >= 0")
+        raise InputError(f"{where}: seeds must be >= 0")
     try:
         count = _range(entry.obstacles, "obstacles", int, 0, 10_000)
         radius = _range(entry.robot_radius, "robot_radius", float, 1e-6, 10.0)
     except ValueError as error:
-        raise ValueError(f"{where}: {error}") from None
+        raise InputError(f"{where}: {error}") from None
     if not (math.isfinite(entry.margin) and entry.margin >= 0):
-        raise ValueError(f"{where}: margin must be >= 0, got {entry.margin}")
+        raise InputError(f"{where}: margin must be >= 0, got {entry.margin}")
     if entry.method not in ("visibility", "gcs"):
-        raise ValueError(f"{where}: method must be visibility or gcs, got {entry.method!r}")
+        raise InputError(f"{where}: method must be visibility or gcs, got {entry.method!r}")
     out = []
     for seed in seeds:
         # Each world's count and radius come from its own seed: reproducible, and
@@ -219,16 +220,16 @@ def _robots(entry, index: int) -> list[dict]:
     sweeps = []
     for axis, values in (("order", entry.orders), ("prediction", entry.predictions)):
         if values and axis not in kind.takes:
-            raise ValueError(f"{where}: the {kind.name} robot takes no {axis}s")
+            raise InputError(f"{where}: the {kind.name} robot takes no {axis}s")
         sweeps.append([(axis, v) for v in values] or [(axis, None)])
     robots = []
     for (_, order), (_, prediction) in itertools.product(*sweeps):
         try:
             config = kind.configure(entry.robot, {"order": order, "prediction": prediction})
         except ValueError as error:
-            raise ValueError(f"{where}: {error}") from None
+            raise InputError(f"{where}: {error}") from None
         if "order" in kind.takes and (not isinstance(config.order, int) or config.order < 1):
-            raise ValueError(f"{where}: orders must be >= 1, got {config.order}")
+            raise InputError(f"{where}: orders must be >= 1, got {config.order}")
         robots.append({"kind": kind.name, "config": dataclasses.asdict(config)})
     return robots
 
@@ -255,7 +256,7 @@ def expand(spec: CampaignSpec, base: str = ".") -> list[dict]:
             else:
                 path = entry if os.path.isabs(entry) else os.path.join(base, entry)
                 if not os.path.exists(path):
-                    raise ValueError(f"scenarios[{index}]: {entry!r} is neither a built-in scenario "
+                    raise InputError(f"scenarios[{index}]: {entry!r} is neither a built-in scenario "
                                      f"({', '.join(sorted(SCENARIOS))}) nor an existing scenario file")
                 scenarios.append({"kind": "file", "path": os.path.abspath(path)})
         else:
@@ -263,13 +264,13 @@ def expand(spec: CampaignSpec, base: str = ".") -> list[dict]:
     robots = [r for index, entry in enumerate(spec.robots) for r in _robots(entry, index)]
     for gain in spec.governor_gains:
         if not (math.isfinite(gain) and gain > 0):
-            raise ValueError(f"governor_gains must be numbers > 0, got {gain}")
+            raise InputError(f"governor_gains must be numbers > 0, got {gain}")
     if not (math.isfinite(spec.t_final) and spec.t_final > 0):
-        raise ValueError(f"t_final must be a number > 0, got {spec.t_final}")
+        raise InputError(f"t_final must be a number > 0, got {spec.t_final}")
     runs = [{"scenario": s, "robot": r, "governor_gain": float(g), "t_final": float(spec.t_final)}
             for s in scenarios for r in robots for g in spec.governor_gains]
     if not runs:
-        raise ValueError("the campaign expands to no runs: it needs at least one scenario, one robot "
+        raise InputError("the campaign expands to no runs: it needs at least one scenario, one robot "
                          "and one governor gain")
     for run in runs:
         run["run_id"] = run_id(run)

@@ -127,11 +127,12 @@ def main(argv=None) -> int:
     if getattr(args, "resume", False) and not getattr(args, "out", None):
         parser.error("--resume needs --out")
     # Imported once the arguments are parsed: --help and argument errors answer before Drake loads.
+    from drake_gov._validation import InputError
     from drake_gov.navigation.simulate import SimulationError
 
     try:
         return args.func(args)
-    except (CliError, ValueError) as error:
+    except (CliError, InputError) as error:  # a user's mistake: one line; anything else is a bug
         print(f"drake-gov: error: {error}", file=sys.stderr)
         return EXIT_USER_ERROR
     except SimulationError as error:

@@ -13,7 +13,7 @@ import numpy as np
 from pydrake.geometry.optimization import HPolyhedron, VPolytope
 from scipy.spatial import ConvexHull, QhullError
 
-from drake_gov._validation import as_finite_matrix
+from drake_gov._validation import EntryError, as_finite_matrix
 
 
 @dataclass
@@ -109,7 +109,7 @@ def parse_obstacle(raw, index: int, dim: int | None) -> Obstacle:
     check_convex = False
     if isinstance(raw, HPolyhedron):
         if not raw.IsBounded():
-            raise ValueError(f"{name} must be a bounded HPolyhedron")
+            raise EntryError(name, "must be a bounded HPolyhedron")
         points = np.asarray(VPolytope(raw).vertices()).T
     elif isinstance(raw, VPolytope):
         points = np.asarray(raw.vertices()).T
@@ -117,22 +117,22 @@ def parse_obstacle(raw, index: int, dim: int | None) -> Obstacle:
         points = as_finite_matrix(raw, name)
         check_convex = True
     if points.ndim != 2 or points.shape[1] not in (2, 3):
-        raise ValueError(f"{name} must be a (k, 2) or (k, 3) vertex array, got shape {points.shape}")
+        raise EntryError(name, f"must be a (k, 2) or (k, 3) vertex array, got shape {points.shape}")
     if not np.all(np.isfinite(points)):
-        raise ValueError(f"{name} must have finite coordinates (no NaN or inf)")
+        raise EntryError(name, "must have finite coordinates (no NaN or inf)")
     d = points.shape[1]
     if dim is not None and d != dim:
-        raise ValueError(f"{name} has dimension {d} but the world has dimension {dim}")
+        raise EntryError(name, f"has dimension {d} but the world has dimension {dim}")
     centred = points - points.mean(axis=0)
     scale = max(1.0, float(np.abs(centred).max())) if points.size else 1.0
     if points.shape[0] < d + 1 or np.linalg.matrix_rank(centred, tol=1e-9 * scale) < d:
-        raise ValueError(
-            f"{name} is degenerate: a {d}-D obstacle needs at least {d + 1} affinely "
+        raise EntryError(
+            name, f"is degenerate: a {d}-D obstacle needs at least {d + 1} affinely "
             f"independent vertices, got {points.shape[0]} points spanning fewer dimensions")
     try:
         hull = ConvexHull(points)
     except QhullError as error:
-        raise ValueError(f"{name} is degenerate: {error}") from error
+        raise EntryError(name, f"is degenerate: {error}") from error
     normals = hull.equations[:, :d]
     offsets = -hull.equations[:, d]
     if check_convex:
@@ -140,8 +140,8 @@ def parse_obstacle(raw, index: int, dim: int | None) -> Obstacle:
         depth = (points @ normals.T - offsets).max(axis=1)
         inner = np.flatnonzero(depth < -1e-9 * scale)
         if inner.size:
-            raise ValueError(
-                f"{name} is not convex: vertex {int(inner[0])} {points[inner[0]]} lies inside "
+            raise EntryError(
+                name, f"is not convex: vertex {int(inner[0])} {points[inner[0]]} lies inside "
                 "the convex hull of the others; split the shape into convex pieces and pass "
                 "each piece as its own obstacle")
     vertices = points[hull.vertices]

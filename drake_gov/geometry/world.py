@@ -18,7 +18,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from pydrake.geometry.optimization import HPolyhedron, Hyperellipsoid, Point, VPolytope
 
-from drake_gov._validation import as_finite_vector, check_positive_float
+from drake_gov._validation import EntryError, InputError, as_finite_vector, check_positive_float
 from drake_gov.geometry import narrow_3d, narrow_qp
 from drake_gov.geometry.caches import QueryCaches
 from drake_gov.geometry.merge import merge_convex_unions
@@ -108,27 +108,27 @@ class World:
         if obstacles is None:
             obstacles = []
         if isinstance(obstacles, np.ndarray) and obstacles.ndim == 2:
-            raise ValueError("obstacles must be a list of obstacles; wrap a single vertex array in a list")
+            raise InputError("obstacles must be a list of obstacles; wrap a single vertex array in a list")
         if broad_phase not in ("auto", "scenegraph"):
-            raise ValueError(f"broad_phase must be 'auto' or 'scenegraph', got {broad_phase!r}")
+            raise InputError(f"broad_phase must be 'auto' or 'scenegraph', got {broad_phase!r}")
         if dim is not None and dim not in (2, 3):
-            raise ValueError(f"dim must be 2 or 3, got {dim!r}")
+            raise InputError(f"dim must be 2 or 3, got {dim!r}")
         self.workspace = None
         if workspace is not None:
             try:
                 lower, upper = workspace
             except (TypeError, ValueError) as error:
-                raise ValueError("workspace must be None or a pair (lower, upper) of corner vectors") from error
+                raise EntryError("workspace", "must be None or a pair (lower, upper) of corner vectors") from error
             lower = as_finite_vector(lower, "workspace lower corner")
             upper = as_finite_vector(upper, "workspace upper corner", lower.size)
             if lower.size not in (2, 3):
-                raise ValueError(f"workspace corners must have 2 or 3 entries, got {lower.size}")
+                raise EntryError("workspace", f"corners must have 2 or 3 entries, got {lower.size}")
             if np.any(upper - lower <= 2.0 * self.robot_radius):
-                raise ValueError(
-                    f"workspace upper corner {upper} must exceed the lower corner {lower} by more "
+                raise EntryError(
+                    "workspace", f"upper corner {upper} must exceed the lower corner {lower} by more "
                     f"than the robot diameter {2 * self.robot_radius} on every axis")
             if dim is not None and lower.size != dim:
-                raise ValueError(f"workspace has dimension {lower.size} but dim is {dim}")
+                raise EntryError("workspace", f"has dimension {lower.size} but dim is {dim}")
             dim = lower.size
             self.workspace = (lower, upper)
             self._workspace_lists = (lower.tolist(), upper.tolist())
@@ -137,7 +137,7 @@ class World:
             parsed.append(parse_obstacle(raw, index, dim))
             dim = parsed[-1].dim
         if dim is None:
-            raise ValueError("World needs obstacles, a workspace, or dim= to know its dimension")
+            raise InputError("World needs obstacles, a workspace, or dim= to know its dimension")
         self.dim = int(dim)
         self._given = parsed
         #: What the queries measure: in 2-D, pieces whose union is convex merged
@@ -294,7 +294,7 @@ class World:
         (the unicycle's bounded cone prediction).
         """
         if self.dim != 2:
-            raise ValueError("arc_hull_clearance is 2-D only")
+            raise InputError("arc_hull_clearance is 2-D only")
         # Plain floats: a handful of scalars, where numpy's per-call cost would dominate.
         cx, cy = float(center[0]), float(center[1])
         ax, ay = float(apex[0]), float(apex[1])
@@ -358,13 +358,13 @@ class World:
         """
         if isinstance(convex_set, (list, tuple)):
             if not convex_set:
-                raise ValueError("convex_set must be a convex set or a non-empty list of them")
+                raise InputError("convex_set must be a convex set or a non-empty list of them")
             return min(self.set_clearance(piece) for piece in convex_set)
         if not hasattr(convex_set, "ambient_dimension"):
-            raise ValueError(
+            raise InputError(
                 f"convex_set must be a Drake Point, Hyperellipsoid, VPolytope or HPolyhedron, got {convex_set!r}")
         if convex_set.ambient_dimension() != self.dim:
-            raise ValueError(
+            raise InputError(
                 f"convex_set has dimension {convex_set.ambient_dimension()} but the world has dimension {self.dim}")
         if isinstance(convex_set, Point):
             return self.polytope_clearance(np.asarray(convex_set.x(), float).reshape(1, -1))
@@ -377,11 +377,11 @@ class World:
             return self.ellipsoid_clearance(center, axes)
         if isinstance(convex_set, HPolyhedron):
             if not convex_set.IsBounded():
-                raise ValueError("convex_set must be bounded")
+                raise InputError("convex_set must be bounded")
             convex_set = VPolytope(convex_set)
         if isinstance(convex_set, VPolytope):
             return self.polytope_clearance(np.asarray(convex_set.vertices(), float).T)
-        raise ValueError(
+        raise InputError(
             "convex_set must be a Drake Point, Hyperellipsoid, VPolytope or HPolyhedron, "
             f"got {type(convex_set).__name__}")
 

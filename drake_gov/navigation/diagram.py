@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from drake_gov._validation import check_positive_float
+from drake_gov._validation import InputError, check_positive_float
 from drake_gov.governor import ReferenceGovernor, SampledDataGovernor
 from drake_gov.planners.path_pursuit import PathPursuitPlanner
 from drake_gov.robots.base import RobotSystems, system_name
@@ -84,11 +84,11 @@ class NavigationHandles:
 def _check_port(system, kind: str, name: str, size: int):
     has = system.HasInputPort(name) if kind == "input" else system.HasOutputPort(name)
     if not has:
-        raise ValueError(f"planner must have a {kind} port named {name!r} (size {size}); "
+        raise InputError(f"planner must have a {kind} port named {name!r} (size {size}); "
                          f"{system.get_name() or type(system).__name__} has none")
     port = system.GetInputPort(name) if kind == "input" else system.GetOutputPort(name)
     if port.size() != size:
-        raise ValueError(f"planner port {name!r} has size {port.size()}, expected {size}")
+        raise InputError(f"planner port {name!r} has size {port.size()}, expected {size}")
     return port
 
 
@@ -127,10 +127,10 @@ def add_navigation(builder, scenario, robot, *, planner=None, governor_gain: flo
     from drake_gov.navigation.scenario import Scenario
 
     if not isinstance(scenario, Scenario):
-        raise ValueError(f"scenario must be a drake_gov.Scenario, got {type(scenario).__name__}")
+        raise InputError(f"scenario must be a drake_gov.Scenario, got {type(scenario).__name__}")
     name = str(name).strip("/")
     if builder.HasSubsystemNamed(system_name(name, "governor")):
-        raise ValueError(f"this builder already has a navigation named {name!r}; "
+        raise InputError(f"this builder already has a navigation named {name!r}; "
                          "pass a different name= to add another")
     from drake_gov.robots.registry import make_robot
 

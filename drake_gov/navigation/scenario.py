@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from drake_gov._validation import check_positive_float
+from drake_gov._validation import InputError, check_positive_float
 from drake_gov.planners.path_pursuit import check_path
 
 #: The paper's governor gain k_g [1/s] and path gain k_P [1/s].
@@ -79,14 +79,14 @@ def run_robot(scenario, robot=None, *, order=None, prediction=None, roots=None, 
     from drake_gov.robots.registry import make_robot
 
     if not isinstance(scenario, Scenario):
-        raise ValueError(f"scenario must be a drake_gov.Scenario, got {type(scenario).__name__} "
+        raise InputError(f"scenario must be a drake_gov.Scenario, got {type(scenario).__name__} "
                          "(drake_gov.scenarios.get_scenario loads one by name or file)")
     if isinstance(robot, (int, np.integer)) and not isinstance(robot, bool):
         if order is not None:
-            raise ValueError("give the order once (simulate(scenario, 3, ...) or order=3)")
+            raise InputError("give the order once (simulate(scenario, 3, ...) or order=3)")
         robot, order = None, int(robot)
     if robot is not None:
         if order is not None or prediction is not None or roots is not None or kind is not None:
-            raise ValueError("give either robot= or order/prediction/roots, not both")
+            raise InputError("give either robot= or order/prediction/roots, not both")
         return make_robot(robot=robot, dim=scenario.dim)
     return make_robot(scenario.robot, scenario.dim, kind=kind, order=order, prediction=prediction, roots=roots)

@@ -8,7 +8,7 @@ import time
 import numpy as np
 
 from drake_gov._log import logger
-from drake_gov._validation import check_positive_float
+from drake_gov._validation import InputError, check_positive_float
 from drake_gov.navigation.result import NavigationResult
 
 #: The robot has arrived when ||x - x*|| <= this [m].
@@ -50,12 +50,12 @@ def check_simulator_config(config, entry: str = "simulator"):
     prefix = f"{entry}." if entry else ""
     schemes = GetIntegrationSchemes()
     if config.integration_scheme not in schemes:
-        raise ValueError(f"{prefix}integration_scheme: expected one of {', '.join(schemes)}, "
+        raise InputError(f"{prefix}integration_scheme: expected one of {', '.join(schemes)}, "
                          f"got {config.integration_scheme!r}")
     for name in ("accuracy", "max_step_size"):
         value = getattr(config, name)
         if not (isinstance(value, (int, float)) and 0.0 < value < math.inf):
-            raise ValueError(f"{prefix}{name}: expected a finite number > 0, got {value!r}")
+            raise InputError(f"{prefix}{name}: expected a finite number > 0, got {value!r}")
     return config
 
 
@@ -66,7 +66,7 @@ def _simulator_config(robot, scenario, integrator, accuracy, max_step_size, simu
         simulator_config = scenario.simulator_config
     if simulator_config is not None:
         if accuracy is not None or max_step_size is not None or integrator != DEFAULT_INTEGRATOR:
-            raise ValueError("give either simulator_config or integrator/accuracy/max_step_size, "
+            raise InputError("give either simulator_config or integrator/accuracy/max_step_size, "
                              "not both (the scenario's simulator: entry counts as a simulator_config)")
         return check_simulator_config(simulator_config, "simulator_config")
     if accuracy is not None:
@@ -81,7 +81,7 @@ def _simulator_config(robot, scenario, integrator, accuracy, max_step_size, simu
     except ValueError:
         from pydrake.systems.analysis import GetIntegrationSchemes
 
-        raise ValueError(f"integrator must be one of {GetIntegrationSchemes()}, got {integrator!r}") from None
+        raise InputError(f"integrator must be one of {GetIntegrationSchemes()}, got {integrator!r}") from None
 
 
 def _limit_step(config, governor, robot, planner, t_final: float, notes: list):
@@ -98,7 +98,7 @@ def _limit_step(config, governor, robot, planner, t_final: float, notes: list):
         return config
     steps = t_final / limit
     if steps > MAX_STEPS:
-        raise ValueError(
+        raise InputError(
             f"governor_gain {governor.gain:g}: the continuous governor needs integrator steps of at "
             f"most {limit:.2g} s to stay safe, {steps:.2g} steps for t_final {t_final:g} s "
             f"(more than {MAX_STEPS:,}); use a sampled-data governor (governor_period, "
@@ -171,7 +171,7 @@ def simulate(scenario, robot=None, prediction=None, *, order: int | None = None,
 
     t_final = scenario.t_final if t_final is None else check_positive_float(t_final, "t_final")
     if not (isinstance(settle_time, (int, float)) and 0.0 <= settle_time < math.inf):
-        raise ValueError(f"settle_time must be a finite number >= 0, got {settle_time!r}")
+        raise InputError(f"settle_time must be a finite number >= 0, got {settle_time!r}")
     from drake_gov.navigation.scenario import run_robot
 
     robot = run_robot(scenario, robot, order=order, prediction=prediction, roots=roots)

@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from drake_gov.planners.free_space import free_box, inflated_obstacles, visibility_path
+from drake_gov._validation import InputError
 
 #: Random free samples that measure how much of the free box the regions cover.
 COVERAGE_SAMPLES = 200
@@ -141,9 +142,9 @@ def gcs_path(world, start, goal, inflation, *, seed: int = 0, max_regions: int =
         the convex relaxation's optimal cost: a lower bound on the path length).
     """
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
-        raise ValueError(f"seed must be an integer, got {seed!r}")
+        raise InputError(f"seed must be an integer, got {seed!r}")
     if isinstance(max_regions, bool) or not isinstance(max_regions, (int, np.integer)) or max_regions < 2:
-        raise ValueError(f"max_regions must be an integer >= 2, got {max_regions!r}")
+        raise InputError(f"max_regions must be an integer >= 2, got {max_regions!r}")
     waypoints, bound = _solve(world, start, goal, inflation, seed, max_regions, path_seeds=False)
     if waypoints is None:
         # Random samples rarely land in a narrow passage: seed regions along the

@@ -10,14 +10,14 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_gov._log import WarnOnce
-from drake_gov._validation import as_finite_matrix, check_positive_float
+from drake_gov._validation import EntryError, InputError, as_finite_matrix, check_positive_float
 from drake_gov.geometry import SolverFailure
 
 
 def _check_world(world) -> None:
     for member in ("dim", "robot_radius", "point_clearance", "set_clearance"):
         if not hasattr(world, member):
-            raise ValueError(f"world must be a drake_gov.World (or WorldLike); "
+            raise InputError(f"world must be a drake_gov.World (or WorldLike); "
                              f"{type(world).__name__} has no {member}")
 
 
@@ -34,21 +34,21 @@ def check_path(path, world) -> np.ndarray:
     _check_world(world)
     path = as_finite_matrix(path, "path")
     if path.shape[0] < 2:
-        raise ValueError(f"path must have at least 2 waypoints, got {path.shape[0]}")
+        raise InputError(f"path must have at least 2 waypoints, got {path.shape[0]}")
     if path.shape[1] != world.dim:
-        raise ValueError(
+        raise InputError(
             f"path has dimension {path.shape[1]} but the world has dimension {world.dim}")
     for j, waypoint in enumerate(path):
         clearance = world.point_clearance(waypoint)
         if clearance <= 0.0:
-            raise ValueError(
-                f"path[{j}] {waypoint.tolist()} is outside free space: its clearance from the "
+            raise EntryError(
+                f"path[{j}]", f"{waypoint.tolist()} is outside free space: its clearance from the "
                 f"obstacles and walls, inflated by the robot radius, is {clearance:.4g} m")
     for j in range(path.shape[0] - 1):
         clearance = world.set_clearance(VPolytope(path[j:j + 2].T))
         if clearance <= 0.0:
-            raise ValueError(
-                f"path segment path[{j}]-path[{j + 1}] from {path[j].tolist()} to "
+            raise EntryError(
+                f"path[{j}]", f"starts the segment path[{j}]-path[{j + 1}] from {path[j].tolist()} to "
                 f"{path[j + 1].tolist()} crosses an inflated obstacle (clearance {clearance:.4g} m)")
     return path
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_gov._validation import as_finite_vector
+from drake_gov._validation import EntryError, InputError, as_finite_vector
 from drake_gov.planners.free_space import path_length, visibility_path  # noqa: F401 (re-exported)
 
 #: Stated tolerance of 2-D visibility paths: at most this much (relative)
@@ -61,13 +61,13 @@ def _check_end(world, point, name: str, margin: float) -> np.ndarray:
     if world.workspace is not None:
         lower, upper = world.workspace
         if np.any(point < lower) or np.any(point > upper):
-            raise ValueError(f"{name} {point.tolist()} is outside the workspace "
+            raise EntryError(name, f"{point.tolist()} is outside the workspace "
                              f"[{lower.tolist()}, {upper.tolist()}]")
     clearance = world.point_clearance(point)
     if clearance < margin:
         where = "in an obstacle or a wall, inflated by the robot radius" if clearance <= 0 else \
             f"closer than margin = {margin} m to the inflated obstacles"
-        raise ValueError(f"{name} {point.tolist()} is not free: it is {where} (clearance {clearance:.4g} m)")
+        raise EntryError(name, f"{point.tolist()} is not free: it is {where} (clearance {clearance:.4g} m)")
     return point
 
 
@@ -93,13 +93,13 @@ def plan_path(world, start, goal, *, margin: float = 0.05, method: str = "visibi
             free, or no path (the goal walled off, a passage too narrow).
     """
     if method not in METHODS:
-        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+        raise InputError(f"method must be one of {METHODS}, got {method!r}")
     try:
         margin = float(margin)
     except (TypeError, ValueError):
-        raise ValueError(f"margin must be a number >= 0 [m], got {margin!r}") from None
+        raise InputError(f"margin must be a number >= 0 [m], got {margin!r}") from None
     if not (np.isfinite(margin) and margin >= 0.0):
-        raise ValueError(f"margin must be a finite number >= 0 [m], got {margin!r}")
+        raise InputError(f"margin must be a finite number >= 0 [m], got {margin!r}")
     began = time.perf_counter()
     start = _check_end(world, start, "start", margin)
     goal = _check_end(world, goal, "goal", margin)
@@ -107,19 +107,19 @@ def plan_path(world, start, goal, *, margin: float = 0.05, method: str = "visibi
     lower_bound = None
     if method == "visibility":
         if options:
-            raise ValueError(f"method 'visibility' takes no options, got {sorted(options)}")
+            raise InputError(f"method 'visibility' takes no options, got {sorted(options)}")
         waypoints = visibility_path(world, start, goal, inflation)
     else:
         from drake_gov.planners.gcs import gcs_path
 
         waypoints, lower_bound = gcs_path(world, start, goal, inflation, **options)
     if waypoints is None and method == "gcs":
-        raise ValueError(
+        raise InputError(
             f"gcs found no path from start {start.tolist()} to goal {goal.tolist()} through its Iris "
             "regions (they do not join start and goal, or the rounding failed); method visibility "
             "searches every passage exactly and may find one")
     if waypoints is None:
-        raise ValueError(
+        raise InputError(
             f"no path from start {start.tolist()} to goal {goal.tolist()}: the goal is walled off, or "
             f"every passage is narrower than the robot's diameter plus 2 margin "
             f"({2 * inflation:.4g} m)")

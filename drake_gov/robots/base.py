@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
+from drake_gov._validation import InputError
 
 
 @runtime_checkable
@@ -107,10 +108,10 @@ def check_robot(robot, dim: int | None = None):
     for member in ("dim", "state_size", "prediction", "max_step_size", "add_to_builder",
                    "rest_state", "speeds", "describe"):
         if not hasattr(robot, member):
-            raise ValueError(f"robot must implement drake_gov.robots.Robot; {robot!r} has no {member}")
+            raise InputError(f"robot must implement drake_gov.robots.Robot; {robot!r} has no {member}")
     check_prediction(robot.prediction)
     if dim is not None and robot.dim != dim:
-        raise ValueError(f"robot has dimension {robot.dim} but the world has dimension {dim}")
+        raise InputError(f"robot has dimension {robot.dim} but the world has dimension {dim}")
     return robot
 
 
@@ -118,7 +119,7 @@ def check_prediction(prediction):
     """Returns ``prediction`` after checking it has every Prediction member."""
     for member in ("motion_range", "set_clearance"):
         if not callable(getattr(prediction, member, None)):
-            raise ValueError(
+            raise InputError(
                 f"prediction must implement drake_gov.robots.Prediction (motion_range and "
                 f"set_clearance); {prediction!r} has no {member}")
     return prediction

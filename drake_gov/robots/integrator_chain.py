@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_gov._validation import as_finite_vector, check_positive_int
+from drake_gov._validation import InputError, as_finite_vector, check_positive_int
 from drake_gov.robots.base import RobotSystems, system_name
 from drake_gov.robots.phd import default_roots, phd_gains
 from drake_gov.robots.predictions import make_prediction
@@ -154,12 +154,12 @@ class IntegratorChain:
     def __init__(self, order: int, dim: int, roots=None, prediction="vandermonde", decay=None):
         self.order = check_positive_int(order, "order")
         if self.order > MAX_ORDER:
-            raise ValueError(f"order must be at most {MAX_ORDER}, got {self.order}: the PhD gains of "
+            raise InputError(f"order must be at most {MAX_ORDER}, got {self.order}: the PhD gains of "
                              "higher orders are too ill-conditioned to simulate in double precision")
         self.dim = check_positive_int(dim, "dim")
         roots = default_roots(self.order) if roots is None else np.atleast_1d(np.asarray(roots))
         if roots.size != self.order:
-            raise ValueError(f"roots must have order = {self.order} entries, got {roots.size}")
+            raise InputError(f"roots must have order = {self.order} entries, got {roots.size}")
         self.roots = roots
         self.gains = phd_gains(roots)
         self.prediction = make_prediction(prediction, self.order, self.dim, roots, decay=decay)

@@ -7,6 +7,8 @@ from dataclasses import dataclass
 from typing import Any
 from collections.abc import Callable
 
+from drake_gov._validation import InputError
+
 #: The overrides the command line and campaign files can give a robot.
 OVERRIDES = ("order", "prediction", "roots")
 
@@ -47,11 +49,11 @@ class RobotKind:
         given = {k: v for k, v in overrides.items() if v is not None}
         extra = sorted(set(given) - set(self.takes))
         if extra:
-            raise ValueError(f"{extra[0]} does not apply to the {self.name} robot "
+            raise InputError(f"{extra[0]} does not apply to the {self.name} robot "
                              f"(it takes {', '.join(self.takes) or 'no overrides'})")
         if "prediction" in given and isinstance(given["prediction"], str) and \
                 given["prediction"] not in self.predictions:
-            raise ValueError(f"prediction {given['prediction']!r} is not one of the {self.name} robot's: "
+            raise InputError(f"prediction {given['prediction']!r} is not one of the {self.name} robot's: "
                              f"{', '.join(self.predictions)}")
         if not given:
             return config

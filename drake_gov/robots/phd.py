@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_gov._validation import as_finite_vector, check_positive_int
+from drake_gov._validation import InputError, as_finite_vector, check_positive_int
 
 #: Imaginary parts below this (relative to the root's size) count as real in
 #: :func:`is_non_overshooting`. A root of multiplicity m computed by np.roots
@@ -38,11 +38,11 @@ def _check_roots(roots) -> np.ndarray:
     try:
         array = np.atleast_1d(np.asarray(roots, dtype=complex))
     except (TypeError, ValueError) as error:
-        raise ValueError(f"roots must be a list of numbers, got {roots!r}") from error
+        raise InputError(f"roots must be a list of numbers, got {roots!r}") from error
     if array.ndim != 1 or array.size == 0:
-        raise ValueError(f"roots must be a non-empty 1-D list, got shape {array.shape}")
+        raise InputError(f"roots must be a non-empty 1-D list, got shape {array.shape}")
     if not np.all(np.isfinite(array)):
-        raise ValueError(f"roots must be finite (no NaN or inf), got {array}")
+        raise InputError(f"roots must be finite (no NaN or inf), got {array}")
     return array
 
 
@@ -61,7 +61,7 @@ def phd_gains(roots) -> np.ndarray:
     array = _check_roots(roots)
     coefficients = np.poly(array)  # highest power first, leading 1
     if np.max(np.abs(np.imag(coefficients))) > 1e-9 * max(1.0, np.max(np.abs(coefficients))):
-        raise ValueError(
+        raise InputError(
             f"roots must be real or come in complex-conjugate pairs (real gains), got {array}")
     return np.real(coefficients[::-1][:-1]).copy()
 
@@ -78,7 +78,7 @@ def companion_matrix(gains) -> np.ndarray:
     """
     gains = as_finite_vector(gains, "gains")
     if gains.size == 0:
-        raise ValueError("gains must have at least one entry (order >= 1)")
+        raise InputError("gains must have at least one entry (order >= 1)")
     order = gains.size
     matrix = np.zeros((order, order))
     matrix[:-1, 1:] = np.eye(order - 1)
@@ -113,9 +113,9 @@ def check_hurwitz_gains(gains) -> np.ndarray:
     """Returns the gains as an array, or raises if K is not Hurwitz."""
     gains = as_finite_vector(gains, "gains")
     if gains.size == 0:
-        raise ValueError("gains must have at least one entry (order >= 1)")
+        raise InputError("gains must have at least one entry (order >= 1)")
     if not is_hurwitz(gains):
-        raise ValueError(
+        raise InputError(
             "gains must make the companion matrix Hurwitz (every characteristic root "
             f"with negative real part); gains {gains} have roots {characteristic_roots(gains)}")
     return gains

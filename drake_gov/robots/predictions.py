@@ -13,7 +13,7 @@ import numpy as np
 import scipy.linalg
 from pydrake.geometry.optimization import Hyperellipsoid, Point, VPolytope
 
-from drake_gov._validation import as_finite_matrix, as_finite_vector, check_positive_int
+from drake_gov._validation import InputError, as_finite_matrix, as_finite_vector, check_positive_int
 # The names make_prediction accepts, kept with the kind's registration.
 from drake_gov.robots.names import CHAIN_PREDICTIONS as PREDICTIONS
 from drake_gov.robots.phd import check_hurwitz_gains, companion_matrix, default_roots, phd_gains
@@ -83,12 +83,12 @@ class LyapunovEllipsoid(_Prediction):
             big = np.kron(companion, np.eye(d))
             lyapunov = scipy.linalg.solve_continuous_lyapunov(big.T, -decay.T @ decay)
         else:
-            raise ValueError(
+            raise InputError(
                 f"decay must have {n} (order) or {n * d} (order*dim) columns, got shape {decay.shape}")
         lyapunov = 0.5 * (lyapunov + lyapunov.T)
         eigenvalues = np.linalg.eigvalsh(lyapunov)
         if eigenvalues[0] <= 1e-12 * max(1.0, eigenvalues[-1]):
-            raise ValueError(
+            raise InputError(
                 "decay must make (K kron I_d, D) observable so that P is positive definite; "
                 f"P has eigenvalues {eigenvalues}")
         #: (n*d, n*d) Lyapunov matrix P.
@@ -128,7 +128,7 @@ class LyapunovEllipsoid(_Prediction):
     def radius(self, state, y) -> float:
         """Radius [m] of the ball motion range (only when ``is_ball``)."""
         if not self.is_ball:
-            raise ValueError("radius() needs a ball motion range; this decay D gives an ellipsoid")
+            raise InputError("radius() needs a ball motion range; this decay D gives an ellipsoid")
         return self.level(state, y) * float(np.sqrt(self.shape[0, 0]))
 
     def enclosing_radius(self, state, y) -> float:
@@ -175,23 +175,23 @@ class VandermondeSimplex(_Prediction):
         try:
             array = np.atleast_1d(np.asarray(roots))
         except (TypeError, ValueError) as error:
-            raise ValueError(f"roots must be a list of real numbers, got {roots!r}") from error
+            raise InputError(f"roots must be a list of real numbers, got {roots!r}") from error
         if array.ndim != 1 or array.size == 0:
-            raise ValueError(f"roots must be a non-empty 1-D list, got {roots!r}")
+            raise InputError(f"roots must be a non-empty 1-D list, got {roots!r}")
         if np.iscomplexobj(array):
             if np.any(np.imag(array) != 0.0):
-                raise ValueError(
+                raise InputError(
                     "roots must be real and strictly negative: the Vandermonde simplex bounds "
                     f"only non-overshooting PhD control, got complex roots {array}")
             array = np.real(array)
         try:
             array = array.astype(float)
         except (TypeError, ValueError) as error:
-            raise ValueError(f"roots must be real numbers, got {roots!r}") from error
+            raise InputError(f"roots must be real numbers, got {roots!r}") from error
         if not np.all(np.isfinite(array)):
-            raise ValueError(f"roots must be finite (no NaN or inf), got {array}")
+            raise InputError(f"roots must be finite (no NaN or inf), got {array}")
         if np.any(array >= 0.0):
-            raise ValueError(
+            raise InputError(
                 "roots must be real and strictly negative: the Vandermonde simplex bounds "
                 f"only non-overshooting PhD control, got {array}")
         self.roots = array
@@ -254,15 +254,15 @@ def make_prediction(prediction, order: int, dim: int, roots=None, *, decay=None)
     if isinstance(prediction, str):
         key = prediction.strip().lower()
         if decay is not None and key != "lyapunov":
-            raise ValueError(f"decay applies only to the lyapunov prediction, not {prediction!r}")
+            raise InputError(f"decay applies only to the lyapunov prediction, not {prediction!r}")
         if key == "lyapunov":
             return LyapunovEllipsoid.from_roots(roots, dim, decay)
         if key == "vandermonde":
             return VandermondeSimplex(roots, dim)
-        raise ValueError(
+        raise InputError(
             f"prediction must be one of {PREDICTIONS} or a prediction object, got {prediction!r}")
     check_prediction(prediction)
     if getattr(prediction, "order", order) != order:
-        raise ValueError(f"prediction has order {prediction.order} but order is {order}")
+        raise InputError(f"prediction has order {prediction.order} but order is {order}")
     return prediction
 

@@ -28,6 +28,7 @@ from typing import Union
 
 from drake_gov.robots.kind import OVERRIDES, RobotKind
 from drake_gov.robots.kinds import BUILTIN_KINDS
+from drake_gov._validation import InputError
 
 __all__ = ["RobotKind", "OVERRIDES", "register_robot", "unregister_robot", "robot_kinds", "robot_kind",
            "kind_of", "prediction_names", "schema_union", "make_robot", "configure", "registry_version"]
@@ -46,28 +47,28 @@ def register_robot(kind: RobotKind) -> RobotKind:
             in ``predictions``.
     """
     if not isinstance(kind, RobotKind):
-        raise ValueError(f"register_robot takes a RobotKind, got {type(kind).__name__}")
+        raise InputError(f"register_robot takes a RobotKind, got {type(kind).__name__}")
     if not dataclasses.is_dataclass(kind.schema) or not isinstance(kind.schema, type):
-        raise ValueError(f"robot kind {kind.name!r}: schema must be a dataclass type, got {kind.schema!r}")
+        raise InputError(f"robot kind {kind.name!r}: schema must be a dataclass type, got {kind.schema!r}")
     try:
         kind.schema()
     except TypeError as error:
-        raise ValueError(f"robot kind {kind.name!r}: every field of {kind.schema.__name__} needs a "
+        raise InputError(f"robot kind {kind.name!r}: every field of {kind.schema.__name__} needs a "
                          f"default ({error})") from None
     if not callable(kind.build):
-        raise ValueError(f"robot kind {kind.name!r}: build must be callable (config, dim) -> Robot")
+        raise InputError(f"robot kind {kind.name!r}: build must be callable (config, dim) -> Robot")
     for other in _KINDS.values():
         if other.name == kind.name:
-            raise ValueError(f"a robot kind named {kind.name!r} is already registered")
+            raise InputError(f"a robot kind named {kind.name!r} is already registered")
         if other.schema.__name__ == kind.schema.__name__:
-            raise ValueError(f"robot kind {kind.name!r}: the tag !{kind.schema.__name__} is already "
+            raise InputError(f"robot kind {kind.name!r}: the tag !{kind.schema.__name__} is already "
                              f"the {other.name} robot's")
     if kind.default_prediction is not None and kind.default_prediction not in kind.predictions:
-        raise ValueError(f"robot kind {kind.name!r}: default_prediction {kind.default_prediction!r} "
+        raise InputError(f"robot kind {kind.name!r}: default_prediction {kind.default_prediction!r} "
                          f"is not among its predictions {kind.predictions}")
     unknown = sorted(set(kind.takes) - set(OVERRIDES))
     if unknown:
-        raise ValueError(f"robot kind {kind.name!r}: takes {unknown[0]!r}, expected some of {OVERRIDES}")
+        raise InputError(f"robot kind {kind.name!r}: takes {unknown[0]!r}, expected some of {OVERRIDES}")
     _KINDS[kind.name] = kind
     _VERSION[0] += 1
     return kind
@@ -76,7 +77,7 @@ def register_robot(kind: RobotKind) -> RobotKind:
 def unregister_robot(name: str) -> None:
     """Removes a registered kind (for tests that register their own)."""
     if name not in _KINDS:
-        raise ValueError(f"no robot kind named {name!r} is registered")
+        raise InputError(f"no robot kind named {name!r} is registered")
     del _KINDS[name]
     _VERSION[0] += 1
 
@@ -94,7 +95,7 @@ def robot_kinds() -> list[RobotKind]:
 def robot_kind(name: str) -> RobotKind:
     """The kind registered under ``name``."""
     if name not in _KINDS:
-        raise ValueError(f"robot must be one of {', '.join(_KINDS)}, got {name!r}")
+        raise InputError(f"robot must be one of {', '.join(_KINDS)}, got {name!r}")
     return _KINDS[name]
 
 
@@ -103,7 +104,7 @@ def kind_of(config) -> RobotKind:
     for kind in _KINDS.values():
         if isinstance(config, kind.schema):
             return kind
-    raise ValueError(f"{type(config).__name__} is not a registered robot configuration "
+    raise InputError(f"{type(config).__name__} is not a registered robot configuration "
                      f"(registered: {', '.join(k.schema.__name__ for k in _KINDS.values())})")
 
 
@@ -137,10 +138,10 @@ def _choose_kind(base: RobotKind, overrides: dict) -> RobotKind:
     if not fitting:
         prediction = overrides.get("prediction")
         if isinstance(prediction, str) and prediction not in prediction_names():
-            raise ValueError(f"prediction must be one of {', '.join(prediction_names())} or a prediction "
+            raise InputError(f"prediction must be one of {', '.join(prediction_names())} or a prediction "
                              f"object, got {prediction!r}")
-        raise ValueError(f"no registered robot takes {wanted}")
-    raise ValueError(f"{wanted} fits the robots {', '.join(k.name for k in fitting)}: say which "
+        raise InputError(f"no registered robot takes {wanted}")
+    raise InputError(f"{wanted} fits the robots {', '.join(k.name for k in fitting)}: say which "
                      "(robot= in Python, --robot on the command line)")
 
 
@@ -169,7 +170,7 @@ def make_robot(config=None, dim: int = 2, *, robot=None, kind: str | None = None
                  if v is not None}
     if robot is not None:
         if overrides or kind is not None:
-            raise ValueError("give either robot= or kind/order/prediction/roots, not both")
+            raise InputError("give either robot= or kind/order/prediction/roots, not both")
         if hasattr(robot, "add_to_builder"):
             return check_robot(robot, dim)
         config = robot

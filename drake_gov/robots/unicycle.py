@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_gov._validation import as_finite_vector, check_positive_float
+from drake_gov._validation import InputError, as_finite_vector, check_positive_float
 from drake_gov.robots.base import RobotSystems, system_name
 from drake_gov.robots.unicycle_kinematics import (CONTROLLERS, check_controller, check_epsilon,  # noqa: F401
                                                   command, goal_geometry)
@@ -113,7 +113,7 @@ class Unicycle:
                  k_omega: float = 1.5, k_r: float = 1.0, epsilon: float = 0.5, heading: float = 0.0,
                  dim: int = 2):
         if dim != 2:
-            raise ValueError(f"a unicycle drives in a 2-D world, got a {dim}-D one")
+            raise InputError(f"a unicycle drives in a 2-D world, got a {dim}-D one")
         self.dim, self.state_size, self.max_step_size = 2, 3, UNICYCLE_STEP
         self.controller = check_controller(controller)
         self.gains = dict(k_v=check_positive_float(k_v, "k_v"), k_omega=check_positive_float(k_omega, "k_omega"),
@@ -121,9 +121,9 @@ class Unicycle:
         try:
             self.heading = float(heading)
         except (TypeError, ValueError):
-            raise ValueError(f"heading must be a number [rad], got {heading!r}") from None
+            raise InputError(f"heading must be a number [rad], got {heading!r}") from None
         if not np.isfinite(self.heading):
-            raise ValueError(f"heading must be finite, got {heading!r}")
+            raise InputError(f"heading must be finite, got {heading!r}")
         if prediction is None:
             prediction = "icecream" if self.controller == "forward" else "headway_circular"
         self.prediction = make_unicycle_prediction(prediction, self.controller, **self.gains)

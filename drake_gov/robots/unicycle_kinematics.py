@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from drake_gov._validation import InputError
+
 CONTROLLERS = ("forward", "headway")
 
 
@@ -34,7 +36,7 @@ def command(controller: str, state: np.ndarray, goal: np.ndarray, k_v: float, k_
 
 def check_controller(controller) -> str:
     if controller not in CONTROLLERS:
-        raise ValueError(f"controller must be one of {CONTROLLERS}, got {controller!r}")
+        raise InputError(f"controller must be one of {CONTROLLERS}, got {controller!r}")
     return controller
 
 
@@ -42,7 +44,7 @@ def check_epsilon(epsilon) -> float:
     try:
         value = float(epsilon)
     except (TypeError, ValueError):
-        raise ValueError(f"epsilon must be a number in (0, 1), got {epsilon!r}") from None
+        raise InputError(f"epsilon must be a number in (0, 1), got {epsilon!r}") from None
     if not 0.0 < value < 1.0:
-        raise ValueError(f"epsilon must be in (0, 1) (the headway distance is epsilon d), got {epsilon!r}")
+        raise InputError(f"epsilon must be in (0, 1) (the headway distance is epsilon d), got {epsilon!r}")
     return value

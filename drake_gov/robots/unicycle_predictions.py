@@ -61,6 +61,7 @@ import math
 import numpy as np
 from pydrake.geometry.optimization import HPolyhedron, Hyperellipsoid, Intersection, Point, VPolytope
 
+from drake_gov._validation import InputError
 from drake_gov.robots.unicycle_kinematics import goal_geometry
 
 # The names live with the kind's registration (no Drake there); re-exported here.
@@ -338,11 +339,11 @@ def make_unicycle_prediction(prediction, controller: str, *, k_v: float, k_omega
         return check_prediction(prediction)
     names = FORWARD_PREDICTIONS if controller == "forward" else HEADWAY_PREDICTIONS
     if prediction not in names:
-        raise ValueError(f"prediction for {controller} control must be one of {names}, got {prediction!r}"
+        raise InputError(f"prediction for {controller} control must be one of {names}, got {prediction!r}"
                          + ("" if prediction not in UNICYCLE_PREDICTIONS else
                             f" (that one belongs to {'headway' if controller == 'forward' else 'forward'} control)"))
     if prediction in ("bounded_cone", "icecream", "truncated_icecream") and k_omega < k_v:
-        raise ValueError(f"the {prediction} prediction needs k_omega >= k_v (the heading must turn "
+        raise InputError(f"the {prediction} prediction needs k_omega >= k_v (the heading must turn "
                          f"towards the goal at least as fast as the robot advances), got k_omega = "
                          f"{k_omega} < k_v = {k_v}")
     return {"ball": Ball, "bounded_cone": BoundedCone, "icecream": IceCream,

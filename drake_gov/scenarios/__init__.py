@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 from importlib import resources
+from drake_gov._validation import InputError
 
 #: Built-in scenario name -> one-line description.
 SCENARIOS = {
@@ -25,7 +26,7 @@ ROBOT_RADIUS = 0.2
 def scenario_text(name: str) -> str:
     """The YAML text of the built-in scenario ``name``."""
     if name not in SCENARIOS:
-        raise ValueError(f"scenario must be one of {sorted(SCENARIOS)}, got {name!r}")
+        raise InputError(f"scenario must be one of {sorted(SCENARIOS)}, got {name!r}")
     return resources.files(__package__).joinpath(f"{name}.yaml").read_text(encoding="utf-8")
 
 
@@ -58,7 +59,7 @@ def get_scenario(name: str):
                                            f"built-in {name}", text)
     if is_scenario_file(name):
         return config.load_scenario(name)
-    raise ValueError(f"scenario must be one of {sorted(SCENARIOS)} or a scenario file (.yaml), "
+    raise InputError(f"scenario must be one of {sorted(SCENARIOS)} or a scenario file (.yaml), "
                      f"got {name!r}")
 
 

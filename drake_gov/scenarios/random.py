@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from drake_gov._validation import check_positive_float, check_positive_int
+from drake_gov._validation import InputError, check_positive_float, check_positive_int
 
 #: Attempts to place one obstacle before the world is declared too crowded.
 PLACEMENT_TRIES = 200
@@ -75,23 +75,23 @@ def random_world(seed: int, dim: int = 2, *, obstacles: int = 15, size=None, rob
     from drake_gov.planners.paths import plan_path
 
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+        raise InputError(f"seed must be an integer >= 0, got {seed!r}")
     if dim not in (2, 3):
-        raise ValueError(f"dim must be 2 or 3, got {dim!r}")
+        raise InputError(f"dim must be 2 or 3, got {dim!r}")
     count = check_positive_int(obstacles, "obstacles", minimum=0)
     rho = check_positive_float(robot_radius, "robot_radius")
     try:
         low, high = (float(v) for v in obstacle_size)
     except (TypeError, ValueError):
-        raise ValueError(f"obstacle_size must be (min, max) [m], got {obstacle_size!r}") from None
+        raise InputError(f"obstacle_size must be (min, max) [m], got {obstacle_size!r}") from None
     if not (0 < low <= high < np.inf):
-        raise ValueError(f"obstacle_size must be (min, max) with 0 < min <= max, got {obstacle_size}")
+        raise InputError(f"obstacle_size must be (min, max) with 0 < min <= max, got {obstacle_size}")
     gap = 2.0 * (rho + margin) + EXTRA_GAP
     size = default_size(dim, count, high, gap) if size is None else np.asarray(size, dtype=float)
     if size.shape != (dim,) or not np.all(np.isfinite(size)) or np.any(size <= 0):
-        raise ValueError(f"size must be {dim} positive numbers, got {np.asarray(size).tolist()}")
+        raise InputError(f"size must be {dim} positive numbers, got {np.asarray(size).tolist()}")
     if np.any(size <= 2.0 * gap):
-        raise ValueError(f"size {size.tolist()} is too small for robot_radius {rho} and margin {margin}")
+        raise InputError(f"size {size.tolist()} is too small for robot_radius {rho} and margin {margin}")
     rng = np.random.default_rng(seed)
     centres, radii, shapes = [], [], []
     for k in range(count):
@@ -101,7 +101,7 @@ def random_world(seed: int, dim: int = 2, *, obstacles: int = 15, size=None, rob
             if all(np.linalg.norm(centre - c) > radius + r + gap for c, r in zip(centres, radii, strict=False)):
                 break
         else:
-            raise ValueError(f"cannot place {count} obstacles of radius {obstacle_size} in a box of size "
+            raise InputError(f"cannot place {count} obstacles of radius {obstacle_size} in a box of size "
                              f"{size.tolist()} (placed {k}): lower obstacles or obstacle_size")
         centres.append(centre)
         radii.append(radius)
@@ -114,7 +114,7 @@ def random_world(seed: int, dim: int = 2, *, obstacles: int = 15, size=None, rob
                 and world.point_clearance(goal) > margin):
             break
     else:
-        raise ValueError("cannot find a free start and goal far apart: lower obstacles or obstacle_size")
+        raise InputError("cannot find a free start and goal far apart: lower obstacles or obstacle_size")
     options = {"seed": int(seed)} if method == "gcs" else {}
     plan = plan_path(world, start, goal, margin=margin, method=method, details=True, **options)
     scenario = Scenario(world, plan.waypoints, name=f"random{dim}d-{seed}")

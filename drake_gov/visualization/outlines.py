@@ -6,6 +6,8 @@ import numpy as np
 from pydrake.geometry.optimization import HPolyhedron, Hyperellipsoid, Point, VPolytope
 from scipy.spatial import ConvexHull, QhullError
 
+from drake_gov._validation import InputError
+
 
 def circle(count: int) -> np.ndarray:
     angles = np.linspace(0.0, 2.0 * np.pi, count, endpoint=False)
@@ -52,7 +54,7 @@ def _set_outline(convex_set, count: int) -> np.ndarray:
         convex_set = VPolytope(convex_set)
     if isinstance(convex_set, VPolytope):
         return _polytope_outline(np.asarray(convex_set.vertices(), float).T, count)
-    raise ValueError(f"cannot outline a {type(convex_set).__name__}: expected a Drake Point, "
+    raise InputError(f"cannot outline a {type(convex_set).__name__}: expected a Drake Point, "
                      "Hyperellipsoid, VPolytope or HPolyhedron")
 
 

@@ -14,6 +14,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Polygon
 from scipy.spatial import ConvexHull
+from drake_gov._validation import InputError
 
 FIGURES = ("prediction-demo", "corridor", "cluttered", "office")
 BLUE, GREEN, RED = "#1f4fd6", "#1a9e3a", "#d62020"
@@ -304,4 +305,4 @@ def make_figure(name: str, out) -> None:
         _runs_figure("cluttered", [("a", 2, "lyapunov"), ("b", 2, "vandermonde"), ("c", 3, "vandermonde")],
                      out, columns=3)
     else:
-        raise ValueError(f"figure must be one of {FIGURES}, got {name!r}")
+        raise InputError(f"figure must be one of {FIGURES}, got {name!r}")
