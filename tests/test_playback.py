@@ -38,7 +38,7 @@ def _record(scenario, tmp_path, name, t_final=None, **options):
     meshcat = Meshcat(MeshcatParams(host="localhost", port=0))
     result = simulate(scenario, meshcat=meshcat, t_final=t_final, **options)
     path = tmp_path / f"{name}.html"
-    path.write_text(playback_html(meshcat, result))
+    path.write_text(playback_html(meshcat, result, scenario=scenario))
     return path, result
 
 
@@ -53,27 +53,69 @@ ROOM = Scenario(World([np.array([[4.0, 3.0], [6.0, 3.0], [6.0, 5.0], [4.0, 5.0]]
                 [[1.0, 1.0], [3.0, 6.5], [11.0, 6.5], [11.0, 4.5]], name="room12x8")
 
 
-@needs_chromium
-@pytest.mark.parametrize("name", ["cluttered", "room12x8", "corridor", "forest3d"])
-def test_playback_is_framed_on_the_scene(name, tmp_path):
-    scenario = ROOM if name == "room12x8" else scenarios.get_scenario(name)
-    path, result = _record(scenario, tmp_path, name, t_final=6.0, order=2, prediction="vandermonde")
-    shot = tmp_path / "shot.png"
-    _, log = _browser(f"{path.as_uri()}#t=3", screenshot=shot)
-    image = _image(shot)
+WINDOWS = [(1000, 800), (1920, 1080), (1280, 720), (900, 900), (700, 1000)]
+
+
+def _scene_pixels(image, dim=2):
+    """Where the 2-D scene's black (obstacles, walls) and the 3-D obstacles' dark faces and
+    the box's edges are (darker than 3-D's grey floor grid and background), with the HTML
+    overlays masked: the readout (top left), the legend (bottom left), meshcat's controls."""
     height, width = image.shape[:2]
-    body = image[30:height - 5, 5:width - 5]  # below the readout's row
-    if scenario.dim == 2:
-        drawn = body.max(axis=2) < 0.25  # obstacles and walls are black
-    else:
-        drawn = body.max(axis=2) < 0.45  # 3-D: the shaded boxes and the walls' lines
-    rows, cols = np.flatnonzero(drawn.any(axis=1)), np.flatnonzero(drawn.any(axis=0))
-    span_x, span_y = (cols[-1] - cols[0]) / body.shape[1], (rows[-1] - rows[0]) / body.shape[0]
-    print(f"\n{name}: drawn extent {span_x:.2f} of the width, {span_y:.2f} of the height")
-    assert max(span_x, span_y) >= 0.6, (span_x, span_y)
-    if scenario.dim == 2:  # nothing cut off: the walls' frame stays inside the picture
-        assert cols[0] > 2 and cols[-1] < body.shape[1] - 3 and rows[-1] < body.shape[0] - 3
-    assert "PropertyBinding" not in log
+    dark = image.max(axis=2) < (0.45 if dim == 2 else 0.25)
+    dark[:40, :400] = False
+    dark[height - 125:, :270] = False
+    dark[:25, width - 250:] = False
+    return dark
+
+
+@needs_chromium
+@pytest.mark.parametrize("name", ["cluttered", "room12x8", "corridor", "office", "forest3d"])
+def test_playback_is_framed_and_centred_in_any_window(name, tmp_path):
+    """At five window shapes, landscape to portrait: nothing of the scene is cut at the border,
+    a 2-D scene's box is centred within 3% and spans at least 60% of the limiting dimension."""
+    scenario = ROOM if name == "room12x8" else scenarios.get_scenario(name)
+    robot = {} if name == "office" else {"order": 2, "prediction": "vandermonde"}
+    path, result = _record(scenario, tmp_path, name, t_final=6.0, **robot)
+    for size in (WINDOWS if scenario.dim == 2 else WINDOWS[:2] + WINDOWS[-1:]):
+        shot = tmp_path / f"shot-{size[0]}x{size[1]}.png"
+        _, log = _browser(f"{path.as_uri()}#t=3", screenshot=shot, size=size)
+        drawn = _scene_pixels(_image(shot), scenario.dim)
+        height, width = drawn.shape
+        rows, cols = np.flatnonzero(drawn.any(axis=1)), np.flatnonzero(drawn.any(axis=0))
+        span_x, span_y = (cols[-1] - cols[0]) / width, (rows[-1] - rows[0]) / height
+        centre_x, centre_y = (cols[0] + cols[-1]) / 2 / width, (rows[0] + rows[-1]) / 2 / height
+        print(f"\n{name} {size}: span {span_x:.2f} x {span_y:.2f}, centre {centre_x:.3f} {centre_y:.3f}")
+        assert cols[0] > 2 and cols[-1] < width - 3 and rows[0] > 2 and rows[-1] < height - 3, size  # not cut
+        assert max(span_x, span_y) >= 0.6, (size, span_x, span_y)
+        if scenario.dim == 2:
+            assert abs(centre_x - 0.5) <= 0.03 and abs(centre_y - 0.5) <= 0.03, (size, centre_x, centre_y)
+        assert "PropertyBinding" not in log and "Uncaught" not in log
+
+
+def test_two_navigations_draw_the_world_once():
+    """Two navigations on one meshcat (one world): its obstacles are drawn once, each
+    navigation adds its own robot and governor under its name."""
+    from pydrake.geometry import Meshcat, MeshcatParams
+    from pydrake.systems.framework import DiagramBuilder
+
+    from drake_gov import IntegratorChain, add_navigation
+    from drake_gov.visualization import meshcat as visual
+
+    meshcat = Meshcat(MeshcatParams(host="localhost", port=0))
+    calls = []
+    original = visual.MeshcatNavigationVisualizer._draw_world
+    visual.MeshcatNavigationVisualizer._draw_world = lambda self: calls.append(self) or original(self)
+    try:
+        builder = DiagramBuilder()
+        world = scenarios.cluttered()
+        a = add_navigation(builder, world, IntegratorChain(2, 2), name="a", meshcat=meshcat)
+        b = add_navigation(builder, world, IntegratorChain(3, 2), name="b", meshcat=meshcat)
+    finally:
+        visual.MeshcatNavigationVisualizer._draw_world = original
+    assert len(calls) == 1
+    assert a.visualizer.world_path == b.visualizer.world_path
+    assert meshcat.HasPath(a.visualizer.world_path + "/obstacles/0")
+    assert meshcat.HasPath("/drake_gov/a/robot") and meshcat.HasPath("/drake_gov/b/robot")
 
 
 @needs_chromium

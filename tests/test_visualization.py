@@ -33,9 +33,10 @@ def test_visualizer_does_not_change_the_result(meshcat):
 
 def test_visualizer_draws_into_meshcat(meshcat):
     simulate(scenarios.forest3d(), 3, "lyapunov", meshcat=meshcat, t_final=2.0)
-    for path in ("/drake_gov/robot", "/drake_gov/governor", "/drake_gov/obstacles/0", "/drake_gov/path",
+    for path in ("/drake_gov/robot", "/drake_gov/governor", "/drake_gov/path", "/drake_gov/goal",
                  "/drake_gov/range/0", "/drake_gov/robot_trail/0"):
         assert meshcat.HasPath(path), path
+    assert meshcat.HasPath("/drake_gov_world")  # the world, drawn once per meshcat
 
 
 def test_html_playback_has_scene_and_animation(tmp_path):
@@ -44,7 +45,7 @@ def test_html_playback_has_scene_and_animation(tmp_path):
     assert result.returncode == 0, result.stderr
     html = out.read_text()
     commands = meshcat_commands(html)
-    assert b"set_object" in commands and b"/drake_gov/obstacles/0" in commands
+    assert b"set_object" in commands and b"/drake_gov_world/" in commands and b"/obstacles/0" in commands
     assert b"set_animation" in commands
     animation = commands[commands.index(b"set_animation"):]
     # tracks for the robot and for the motion range's outline dots

@@ -131,7 +131,7 @@ def cmd_run(args) -> int:
         from drake_gov.visualization.playback import playback_html
 
         with open(args.html, "w") as f:
-            f.write(playback_html(meshcat, result, has_heading=result.headings is not None))
+            f.write(playback_html(meshcat, result, has_heading=result.headings is not None, scenario=scenario))
         print(f"wrote {args.html} (open it in a browser to play the run back)")
     if args.plot:
         from drake_gov.visualization.plots import plot_run

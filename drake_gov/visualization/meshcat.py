@@ -12,7 +12,7 @@ through yellow, to red at sigma = 0).
 from __future__ import annotations
 
 import numpy as np
-from pydrake.geometry import Cylinder, Rgba, Sphere
+from pydrake.geometry import Box, Cylinder, Rgba, Sphere
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import LeafSystem
 from scipy.spatial import ConvexHull
@@ -31,6 +31,17 @@ RANGE = Rgba(1.0, 0.55, 0.0, 1.0)
 SAFE_LEVEL = 0.5
 #: Colour steps of the governor and the outline between sigma = 0 and SAFE_LEVEL.
 COLOUR_BINS = 8
+#: Worlds already drawn, by (id(meshcat), id(world)): each is drawn once per meshcat.
+_DRAWN_WORLDS: set = set()
+#: Width of the 2-D workspace walls drawn (fraction of the workspace's size).
+WALL_WIDTH = 0.004
+#: Marker radii as fractions of the scene's size: the motion range's dots overlap
+#: into an outline on a set a metre across, trails and the governor show at any zoom.
+RANGE_DOT_SIZE = 0.005
+TRAIL_DOT_SIZE = 0.003
+GOVERNOR_SIZE = 0.009
+#: Seconds before a reused trail dot's jump at which its old place is keyframed.
+TRAIL_JUMP = 1e-3
 #: Empty space around the scene in a 2-D view (fraction of its size).
 FRAME_MARGIN = 0.08
 #: A keyframe is recorded only where the player's linear interpolation between
@@ -95,7 +106,7 @@ class MeshcatNavigationVisualizer(LeafSystem):
     """
 
     def __init__(self, meshcat, scenario, prediction, state_size: int, *, headings=None,
-                 period: float = 0.1, prefix: str = "drake_gov", outline_points: int = 24,
+                 period: float = 0.1, prefix: str = "drake_gov", outline_points: int = 32,
                  outline_every: int = 1, trail_points: int = 240, trail_spacing: float = 0.5):
         """
         Args:
@@ -118,6 +129,9 @@ class MeshcatNavigationVisualizer(LeafSystem):
         self.world = scenario.world
         self.dim = scenario.dim
         self.prefix = "/" + prefix.strip("/")
+        #: Where the world is drawn: one drawing per meshcat and world, shared by every
+        #: navigation on it (two navigations drew the translucent bands twice, darker).
+        self.world_path = f"/drake_gov_world/{id(self.world):x}"
         self.outline_count = int(outline_points)
         self.outline_every = max(1, int(outline_every))
         self.trail_count = int(trail_points)
@@ -139,6 +153,7 @@ class MeshcatNavigationVisualizer(LeafSystem):
         without this would show from t = 0 where it is placed later.
         """
         self._next_trail = 0
+        self._trail_places = {}
         self._last_trail_time = -np.inf
         self._colour_bin = None
         self._frame = 0
@@ -159,31 +174,68 @@ class MeshcatNavigationVisualizer(LeafSystem):
         return np.r_[p, z] if self.dim == 2 else np.asarray(p, float)
 
     def _draw_scene(self) -> None:
-        m, root, rho = self.meshcat, self.prefix, self.world.robot_radius
-        m.Delete(root)
+        """The world once per meshcat (every navigation on it shares the drawing), then the run's objects."""
+        key = (id(self.meshcat), id(self.world))
+        world = self.world_path
+        if key not in _DRAWN_WORLDS or not self.meshcat.HasPath(world):
+            _DRAWN_WORLDS.add(key)
+            self._draw_world()
+        self._draw_run()
+        self._draw_moving()
+
+    def _draw_world(self) -> None:
+        m, world, rho = self.meshcat, self.world_path, self.world.robot_radius
+        m.Delete(world)
         for i, vertices in enumerate(self.world.obstacles):
             if self.dim == 2:
                 v, f = prism_mesh(vertices, -0.02, 0.0)
-                m.SetTriangleMesh(f"{root}/obstacles/{i}", v, f, OBSTACLE)
+                m.SetTriangleMesh(f"{world}/obstacles/{i}", v, f, OBSTACLE)
                 v, f = prism_mesh(inflated_polygon(vertices, rho), -0.04, -0.03)
-                m.SetTriangleMesh(f"{root}/inflated/{i}", v, f, INFLATED)
+                m.SetTriangleMesh(f"{world}/inflated/{i}", v, f, INFLATED)
             else:
                 hull = ConvexHull(vertices)
-                m.SetTriangleMesh(f"{root}/obstacles/{i}", vertices.T.copy(),
+                m.SetTriangleMesh(f"{world}/obstacles/{i}", vertices.T.copy(),
                                   hull.simplices.T.astype(np.int32).copy(), Rgba(0.2, 0.2, 0.2, 0.6))
         if self.world.workspace is not None:
             lower, upper = self.world.workspace
             if self.dim == 2:
-                corners = np.array([[lower[0], lower[1]], [upper[0], lower[1]], [upper[0], upper[1]],
-                                    [lower[0], upper[1]], [lower[0], lower[1]]])
-                m.SetLine(f"{root}/workspace", np.column_stack([corners, np.zeros(5)]).T.copy(), 3.0, OBSTACLE)
+                # Thin black boxes, not a line: WebGL draws lines one pixel wide at any zoom.
+                width = WALL_WIDTH * float(np.max(upper - lower))
+                walls = [((lower[0], lower[1] - width), (upper[0], lower[1])),
+                         ((lower[0], upper[1]), (upper[0], upper[1] + width)),
+                         ((lower[0] - width, lower[1] - width), (lower[0], upper[1] + width)),
+                         ((upper[0], lower[1] - width), (upper[0] + width, upper[1] + width))]
+                for k, (a, b) in enumerate(walls):
+                    a, b = np.asarray(a), np.asarray(b)
+                    m.SetObject(f"{world}/workspace/{k}", Box(*(b - a), 0.02), OBSTACLE)
+                    m.SetTransform(f"{world}/workspace/{k}", RigidTransform(np.r_[0.5 * (a + b), -0.01]))
             else:
                 c = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)], float)
                 c = lower + c * (upper - lower)
                 order = [0, 1, 3, 2, 0, 4, 5, 7, 6, 4, 5, 1, 3, 7, 6, 2]
-                m.SetLine(f"{root}/workspace", c[order].T.copy(), 2.0, OBSTACLE)
+                m.SetLine(f"{world}/workspace", c[order].T.copy(), 2.0, OBSTACLE)
+
+    def _draw_run(self) -> None:
+        """This navigation's own objects: path, goal, robot, governor, motion range, trails."""
+        m, root, rho = self.meshcat, self.prefix, self.world.robot_radius
+        m.Delete(root)
         path = self.scenario.path
         m.SetLine(f"{root}/path", np.array([self._point3(p, 0.01) for p in path]).T.copy(), 3.0, PATH)
+        goal = self._point3(path[-1], 0.005)
+        if self.dim == 2:  # a red ring of the robot's size where it is to stop
+            m.SetObject(f"{root}/goal/outer", Cylinder(rho, 0.004), PATH)
+            m.SetObject(f"{root}/goal/inner", Cylinder(0.7 * rho, 0.006), Rgba(1.0, 1.0, 1.0, 1.0))
+            m.SetTransform(f"{root}/goal/inner", RigidTransform([0.0, 0.0, 0.002]))
+        else:
+            m.SetObject(f"{root}/goal", Sphere(0.5 * rho), Rgba(0.85, 0.1, 0.1, 0.35))
+        m.SetTransform(f"{root}/goal", RigidTransform(goal))
+        self._set_camera()
+
+    def _draw_moving(self) -> None:
+        m, root, rho = self.meshcat, self.prefix, self.world.robot_radius
+        path = self.scenario.path
+        low, high = scene_box(self.scenario)
+        size = float(np.max(high - low))  # markers in proportion to the scene: visible at the fitted zoom
         if self.dim == 2:
             m.SetObject(f"{root}/robot", Cylinder(rho, 0.02), ROBOT)
         else:
@@ -192,19 +244,18 @@ class MeshcatNavigationVisualizer(LeafSystem):
             m.SetObject(f"{root}/heading", Sphere(0.35 * rho), Rgba(1.0, 1.0, 1.0, 1.0))
         for b in range(COLOUR_BINS + 1):
             colour = Rgba(*_safety_colour(b / COLOUR_BINS * SAFE_LEVEL))
-            m.SetObject(f"{root}/governor/{b}", Sphere(0.07), colour)
+            m.SetObject(f"{root}/governor/{b}", Sphere(max(0.07, GOVERNOR_SIZE * size)), colour)
             m.SetProperty(f"{root}/governor/{b}", "visible", False)
             for k in range(self.outline_count):
-                m.SetObject(f"{root}/range/{b}/{k}", Sphere(0.025), colour)
+                m.SetObject(f"{root}/range/{b}/{k}", Sphere(RANGE_DOT_SIZE * size), colour)
             m.SetProperty(f"{root}/range/{b}", "visible", False)
         for name, colour in (("robot_trail", ROBOT), ("governor_trail", GOVERNOR)):
             for k in range(self.trail_count):
-                m.SetObject(f"{root}/{name}/{k}", Sphere(0.02), colour)
+                m.SetObject(f"{root}/{name}/{k}", Sphere(TRAIL_DOT_SIZE * size), colour)
                 m.SetProperty(f"{root}/{name}/{k}", "visible", False)
         start = self._point3(path[0])
         for name in ("robot", "governor"):
             m.SetTransform(f"{root}/{name}", RigidTransform(start))
-        self._set_camera()
 
     def _set_camera(self) -> None:
         low, high = scene_box(self.scenario)
@@ -280,8 +331,16 @@ class MeshcatNavigationVisualizer(LeafSystem):
             k = self._next_trail
             self._next_trail = (k + 1) % self.trail_count
             for name, p in (("robot_trail", x), ("governor_trail", y)):
-                m.SetTransform(f"{root}/{name}/{k}", RigidTransform(self._point3(p, 0.015)), t)
-                m.SetProperty(f"{root}/{name}/{k}", "visible", True, t)
+                dot = f"{root}/{name}/{k}"
+                old = self._trail_places.get(dot)
+                if old is not None:
+                    # A reused dot holds its old place until just before it jumps: the
+                    # player interpolates between keyframes, and would slide it there.
+                    m.SetTransform(dot, RigidTransform(old), t - TRAIL_JUMP)
+                place = self._point3(p, 0.015)
+                m.SetTransform(dot, RigidTransform(place), t)
+                m.SetProperty(dot, "visible", True, t)
+                self._trail_places[dot] = place
 
 
 def scene_box(scenario) -> tuple[np.ndarray, np.ndarray]:

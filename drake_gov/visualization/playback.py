@@ -13,7 +13,7 @@ import json
 
 import numpy as np
 
-from drake_gov.visualization.meshcat import SAFE_LEVEL, _safety_colour
+from drake_gov.visualization.meshcat import FRAME_MARGIN, SAFE_LEVEL, _safety_colour, scene_box
 
 _STYLE = ("position:absolute;left:8px;background:rgba(255,255,255,0.88);font:11px/1.3 sans-serif;"
           "padding:6px 9px;border:1px solid #999;border-radius:4px;z-index:10;pointer-events:none")
@@ -23,8 +23,8 @@ def _hex(rgba) -> str:
     return "#" + "".join(f"{int(round(255 * c)):02x}" for c in rgba[:3])
 
 
-def legend_html(has_heading: bool = False) -> str:
-    """The legend overlay: what each colour in the scene is."""
+def legend_html(has_heading: bool = False, dim: int = 2) -> str:
+    """The legend overlay: what each colour in the scene is (only what a scene of ``dim`` draws)."""
     from drake_gov.visualization.meshcat import GOVERNOR, INFLATED, OBSTACLE, PATH, ROBOT
 
     safe, middle, unsafe = (_hex(_safety_colour(s)) for s in (SAFE_LEVEL, 0.5 * SAFE_LEVEL, 0.0))
@@ -32,9 +32,11 @@ def legend_html(has_heading: bool = False) -> str:
             (_hex((GOVERNOR.r(), GOVERNOR.g(), GOVERNOR.b())), "governor trail"),
             (f"linear-gradient(90deg,{unsafe},{middle},{safe})",
              f"governor, motion range: safety 0 to {SAFE_LEVEL:g} m"),
-            (_hex((PATH.r(), PATH.g(), PATH.b())), "reference path"),
+            (_hex((PATH.r(), PATH.g(), PATH.b())), "reference path, goal ring"),
             (_hex((OBSTACLE.r(), OBSTACLE.g(), OBSTACLE.b())), "obstacles, walls"),
             (_hex((INFLATED.r(), INFLATED.g(), INFLATED.b())), "inflated by robot radius")]
+    if dim == 3:  # translucent grey obstacles, a box's edges, no inflated bands
+        rows[-2:] = [("#666666", "obstacles (translucent), workspace edges")]
     if has_heading:
         rows.insert(1, ("#ffffff", "heading (white dot)"))
     items = "".join(f'<div><span style="display:inline-block;width:22px;height:10px;margin-right:6px;'
@@ -86,12 +88,96 @@ def readout_html(times, safety_level, speeds) -> str:
             f"<script>{script}</script>")
 
 
-def playback_html(meshcat, result=None, *, has_heading: bool = False) -> str:
-    """``meshcat.StaticHtml()`` with the legend, and the readout when ``result`` is given."""
+#: Milliseconds between the framing script's checks of the window and the camera
+#: (meshcat replaces the camera while it replays the scene; a resize also refits).
+FIT_INTERVAL_MS = 250
+
+
+def framing_html(dim: int, low, high) -> str:
+    """A script that keeps the scene box [low, high] whole and centred in any window.
+
+    Meshcat keeps an orthographic camera's left, top and bottom on a resize and
+    stretches only its right edge, so a 2-D scene is left-anchored and cut in a
+    narrow window. The script sets the frustum to the window's aspect instead:
+    half height max(h/2, (w/2)/aspect) about the scene's centre (the camera
+    looks straight down at it). In 3-D it moves the perspective camera along its
+    view line until the box's bounding sphere fits both the vertical and the
+    horizontal field of view. It refits when the window's size or the camera
+    object changes, so zooming and panning stay the user's.
+    """
+    low, high = np.asarray(low, float), np.asarray(high, float)
+    half = 0.5 * (high - low) * (1.0 + FRAME_MARGIN)
+    centre = np.r_[0.5 * (low + high), 0.0][:3]
+    radius = float(np.linalg.norm(half))
+    return """<script>
+(function () {
+  var half = [%.6g, %.6g], centre = [%.6g, %.6g, %.6g], radius = %.6g, dim = %d;
+  var seen = {w: 0, h: 0, camera: null}, hooked = false;
+  function fit(force) {
+    if (typeof viewer === "undefined" || !viewer.camera) return;
+    if (!hooked && viewer.set_3d_pane_size) {
+      // Refit right after meshcat's own resize, which stretches only the right edge.
+      var resize = viewer.set_3d_pane_size.bind(viewer);
+      viewer.set_3d_pane_size = function (w, h) { resize(w, h); fit(true); };
+      hooked = true;
+    }
+    var c = viewer.camera, el = viewer.dom_element || document.body;
+    var w = el.offsetWidth || window.innerWidth, h = el.offsetHeight || window.innerHeight;
+    if (!(w > 0 && h > 0) || (!force && w === seen.w && h === seen.h && c === seen.camera)) return;
+    seen = {w: w, h: h, camera: c};
+    var aspect = w / h;
+    if (c.isOrthographicCamera && dim === 2) {
+      // The scene's centre in the camera's frame: the frustum is centred on it.
+      // The camera's pose as it will be drawn: the orbit controls turn it to their target
+      // at every frame, and it hangs in meshcat's frames.
+      if (viewer.controls) viewer.controls.update();
+      c.updateWorldMatrix(true, false);
+      // three.js is y-up: meshcat's (x, y, z) is its (x, z, -y).
+      var p = c.position.clone().set(centre[0], centre[2], -centre[1]).applyMatrix4(c.matrixWorldInverse);
+      var top = Math.max(half[1], half[0] / aspect);
+      c.left = p.x - top * aspect; c.right = p.x + top * aspect; c.top = p.y + top; c.bottom = p.y - top;
+    } else if (c.isPerspectiveCamera && viewer.controls) {
+      var vertical = c.fov * Math.PI / 180, horizontal = 2 * Math.atan(Math.tan(vertical / 2) * aspect);
+      var distance = radius / Math.sin(Math.min(vertical, horizontal) / 2);
+      var target = viewer.controls.target, offset = c.position.clone().sub(target);
+      if (offset.length() > 0) c.position.copy(target).add(offset.setLength(distance));
+      c.aspect = aspect;
+      seen.w = w;  // only on a resize: zooming stays the user's
+    } else {
+      return;
+    }
+    c.updateProjectionMatrix();
+    viewer.set_dirty();
+  }
+  window.addEventListener("resize", function () { fit(true); });
+  setInterval(fit, %d);
+  fit(true);
+})();
+</script>""" % (half[0], half[1], centre[0], centre[1], centre[2], radius, dim,  # noqa: UP031 (JS braces)
+                FIT_INTERVAL_MS)
+
+
+def playback_html(meshcat, result=None, *, has_heading: bool = False, scenario=None) -> str:
+    """``meshcat.StaticHtml()`` with the legend, the readout when ``result`` is given,
+    and a script framing the scene in any window.
+
+    Args:
+        meshcat: the Meshcat the run was recorded in.
+        result: the NavigationResult (for the readout), or None.
+        has_heading: the legend lists the heading dot.
+        scenario: the Scenario, whose scene box is framed; None frames the run's
+            robot and governor positions.
+    """
     html = meshcat.StaticHtml()
-    extra = legend_html(has_heading)
+    dim = scenario.dim if scenario is not None else (result.dim if result is not None else 2)
+    extra = legend_html(has_heading, dim)
     if result is not None:
         extra += readout_html(result.times, result.safety_level, result.speeds)
+    if scenario is not None:
+        extra += framing_html(scenario.dim, *scene_box(scenario))
+    elif result is not None:
+        points = np.vstack([result.positions, result.governor])
+        extra += framing_html(result.dim, points.min(axis=0), points.max(axis=0))
     marker = "</body>"
     index = html.rfind(marker)
     if index < 0:  # not the page meshcat writes: append
