@@ -96,6 +96,7 @@ def test_two_navigations_draw_the_world_once():
     """Two navigations on one meshcat (one world): its obstacles are drawn once, each
     navigation adds its own robot and governor under its name."""
     from pydrake.geometry import Meshcat, MeshcatParams
+    from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder
 
     from drake_gov import IntegratorChain, add_navigation
@@ -110,6 +111,8 @@ def test_two_navigations_draw_the_world_once():
         world = scenarios.cluttered()
         a = add_navigation(builder, world, IntegratorChain(2, 2), name="a", meshcat=meshcat)
         b = add_navigation(builder, world, IntegratorChain(3, 2), name="b", meshcat=meshcat)
+        assert not calls  # drawn on the initialization event, not in the constructor
+        Simulator(builder.Build()).Initialize()
     finally:
         visual.MeshcatNavigationVisualizer._draw_world = original
     assert len(calls) == 1
@@ -203,3 +206,24 @@ def test_figures_have_a_legend_and_3d_runs_a_height_view(name, tmp_path):
         assert np.sum(np.all(np.abs(image - np.array(to_rgb(colour))) < 0.06, axis=2)) > 20, colour
     heights = [ax for ax in fig.axes if ax.get_ylabel() == "z [m]"]
     assert len(heights) == (1 if scenario.dim == 3 else 0)
+
+
+def test_visualizer_params_and_add_to_builder():
+    """Drake's idiom: one params dataclass, AddToBuilder wiring a navigation's ports."""
+    from pydrake.geometry import Meshcat, MeshcatParams
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+
+    from drake_gov import IntegratorChain, add_navigation
+    from drake_gov.visualization.meshcat import MeshcatNavigationVisualizer, MeshcatNavigationVisualizerParams
+
+    meshcat = Meshcat(MeshcatParams(host="localhost", port=0))
+    builder = DiagramBuilder()
+    handles = add_navigation(builder, scenarios.cluttered(), IntegratorChain(2, 2), name="mine")
+    params = MeshcatNavigationVisualizerParams(publish_period=0.2, outline_points=12, trail_points=10)
+    visualizer = MeshcatNavigationVisualizer.AddToBuilder(builder, handles, meshcat, params)
+    assert visualizer.get_name() == "mine/meshcat_visualizer" and visualizer.outline_count == 12
+    simulator = Simulator(builder.Build())
+    simulator.AdvanceTo(1.0)
+    assert meshcat.HasPath("/drake_gov/mine/range/0/11") and not meshcat.HasPath("/drake_gov/mine/range/0/12")
+    assert meshcat.HasPath("/drake_gov/mine/robot_trail/9")

@@ -19,9 +19,8 @@ from drake_gov.safety import SafetyAssessment
 #: Simulated seconds between logged samples: the robots' own fixed steps are
 #: this or a divisor of it, so logging adds no integrator steps.
 LOG_PERIOD = 0.05
-#: Seconds between meshcat frames: a multiple of the log period, so frames add
-#: no integrator steps (results do not change), and 10 Hz keeps a recorded
-#: 100 s run under 5 MB.
+#: Seconds between meshcat frames (visualization.meshcat.FRAME_PERIOD, twice the
+#: log period: frames add no integrator steps).
 VISUALIZER_PERIOD = 2 * LOG_PERIOD
 
 

@@ -7,7 +7,7 @@ so that ``import drake_gov`` stays light.
 
 
 def __getattr__(name):
-    if name in ("MeshcatNavigationVisualizer", "add_meshcat_visualizer"):
+    if name in ("MeshcatNavigationVisualizer", "MeshcatNavigationVisualizerParams", "add_meshcat_visualizer"):
         from drake_gov.visualization import meshcat
 
         return getattr(meshcat, name)

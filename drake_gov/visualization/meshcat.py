@@ -11,16 +11,18 @@ through yellow, to red at sigma = 0).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from pydrake.geometry import Box, Cylinder, Rgba, Sphere
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import LeafSystem
 from scipy.spatial import ConvexHull
 
-from drake_gov.visualization.outlines import inflated_polygon, motion_range_outline, prism_mesh
+from drake_gov.visualization.outlines import motion_range_outline, prism_mesh
 
 OBSTACLE = Rgba(0.05, 0.05, 0.05, 1.0)
-INFLATED = Rgba(0.6, 0.6, 0.6, 0.5)
+INFLATED = Rgba(0.72, 0.72, 0.72, 1.0)  # opaque: the bands are one union, nothing overlaps
 PATH = Rgba(0.85, 0.1, 0.1, 1.0)
 ROBOT = Rgba(0.1, 0.3, 0.9, 0.9)
 GOVERNOR = Rgba(0.1, 0.7, 0.2, 1.0)
@@ -31,6 +33,31 @@ RANGE = Rgba(1.0, 0.55, 0.0, 1.0)
 SAFE_LEVEL = 0.5
 #: Colour steps of the governor and the outline between sigma = 0 and SAFE_LEVEL.
 COLOUR_BINS = 8
+#: Seconds between meshcat frames: twice navigation's 0.05 s log period, so frames
+#: add no integrator steps (results do not change) and a 100 s run records under 5 MB.
+FRAME_PERIOD = 0.1
+
+
+@dataclass
+class MeshcatNavigationVisualizerParams:
+    """How a MeshcatNavigationVisualizer draws (Drake's ``MeshcatVisualizerParams`` idiom).
+
+    Attributes:
+        publish_period: seconds between frames.
+        prefix: meshcat path of the run's objects; None for "drake_gov" (plus
+            "/NAME" for a named navigation, so that several share one meshcat).
+        outline_points: dots drawing the motion range's boundary.
+        trail_points: dots in each trail's ring buffer.
+        trail_spacing: simulated seconds between trail dots.
+    """
+
+    publish_period: float = FRAME_PERIOD
+    prefix: str | None = None
+    outline_points: int = 32
+    trail_points: int = 240
+    trail_spacing: float = 0.5
+
+
 #: Worlds already drawn, by (id(meshcat), id(world)): each is drawn once per meshcat.
 _DRAWN_WORLDS: set = set()
 #: Width of the 2-D workspace walls drawn (fraction of the workspace's size).
@@ -106,7 +133,7 @@ class MeshcatNavigationVisualizer(LeafSystem):
     """
 
     def __init__(self, meshcat, scenario, prediction, state_size: int, *, headings=None,
-                 period: float = 0.1, prefix: str = "drake_gov", outline_points: int = 32,
+                 period: float = FRAME_PERIOD, prefix: str = "drake_gov", outline_points: int = 32,
                  outline_every: int = 1, trail_points: int = 240, trail_spacing: float = 0.5):
         """
         Args:
@@ -141,9 +168,28 @@ class MeshcatNavigationVisualizer(LeafSystem):
         self.governor_position_input = self.DeclareVectorInputPort("governor_position", self.dim)
         self.safety_level_input = self.DeclareVectorInputPort("safety_level", 1)
         self.DeclarePeriodicPublishEvent(period, 0.0, self._publish)
-        self.DeclareInitializationPublishEvent(self._reset)
+        self.DeclareInitializationPublishEvent(self._initialize)
         self._reset(None)
+
+    @staticmethod
+    def AddToBuilder(builder, handles, meshcat, params: MeshcatNavigationVisualizerParams | None = None):
+        """Adds a visualizer of one navigation to ``builder``, named and wired (Drake's idiom).
+
+        Args:
+            builder: the DiagramBuilder holding the navigation.
+            handles: the NavigationHandles that ``add_navigation`` returned.
+            meshcat: a ``pydrake.geometry.Meshcat``.
+            params: MeshcatNavigationVisualizerParams; None for the defaults.
+
+        Returns:
+            The visualizer, named ``meshcat_visualizer`` (prefixed like the navigation).
+        """
+        return add_meshcat_visualizer(builder, meshcat, handles, params=params)
+
+    def _initialize(self, context) -> None:
+        """The initialization event: draws the scene (the world once per meshcat) and starts a run."""
         self._draw_scene()
+        self._reset(context)
 
     def _reset(self, context) -> None:
         """Starts a new run: empty trails, colour unknown.
@@ -186,12 +232,13 @@ class MeshcatNavigationVisualizer(LeafSystem):
     def _draw_world(self) -> None:
         m, world, rho = self.meshcat, self.world_path, self.world.robot_radius
         m.Delete(world)
+        if self.dim == 2 and self.world.obstacles:
+            v, f = band_mesh(self.world.obstacles, rho, -0.035)
+            m.SetTriangleMesh(f"{world}/inflated", v, f, INFLATED)
         for i, vertices in enumerate(self.world.obstacles):
             if self.dim == 2:
                 v, f = prism_mesh(vertices, -0.02, 0.0)
                 m.SetTriangleMesh(f"{world}/obstacles/{i}", v, f, OBSTACLE)
-                v, f = prism_mesh(inflated_polygon(vertices, rho), -0.04, -0.03)
-                m.SetTriangleMesh(f"{world}/inflated/{i}", v, f, INFLATED)
             else:
                 hull = ConvexHull(vertices)
                 m.SetTriangleMesh(f"{world}/obstacles/{i}", vertices.T.copy(),
@@ -343,6 +390,28 @@ class MeshcatNavigationVisualizer(LeafSystem):
                 self._trail_places[dot] = place
 
 
+#: Segments per quarter circle of the drawn bands' rounded corners (drawing only:
+#: the safety levels use the exact inflated obstacles).
+BAND_SEGMENTS = 16
+
+
+def band_mesh(obstacles, radius: float, z: float):
+    """(3, V) vertices and (3, F) faces of the union of the obstacles inflated by ``radius``
+    (shapely's buffer, its arcs as chords of BAND_SEGMENTS per quarter turn), flat at height z:
+    one smooth outline where the bands of neighbouring pieces meet, no overlapping disks."""
+    import shapely
+
+    union = shapely.unary_union([shapely.Polygon(v).buffer(radius, quad_segs=BAND_SEGMENTS)
+                                 for v in obstacles])
+    vertices, faces = [], []
+    for triangle in shapely.get_parts(shapely.constrained_delaunay_triangles(union)):
+        corners = np.asarray(triangle.exterior.coords)[:3]
+        faces.append([len(vertices), len(vertices) + 1, len(vertices) + 2])
+        vertices.extend(corners)
+    vertices = np.column_stack([np.asarray(vertices), np.full(len(vertices), z)])
+    return vertices.T.copy(), np.asarray(faces, dtype=np.int32).T.copy()
+
+
 def scene_box(scenario) -> tuple[np.ndarray, np.ndarray]:
     """(low, high) of what a view must show: the workspace, else the obstacles and the path."""
     world = scenario.world
@@ -353,30 +422,40 @@ def scene_box(scenario) -> tuple[np.ndarray, np.ndarray]:
     return points.min(axis=0) - world.robot_radius, points.max(axis=0) + world.robot_radius
 
 
-def add_meshcat_visualizer(builder, meshcat, handles, *, period: float = 1.0 / 30.0,
-                           prefix: str | None = None) -> MeshcatNavigationVisualizer:
-    """Adds a MeshcatNavigationVisualizer to ``builder``, wired to one navigation.
+def add_meshcat_visualizer(builder, meshcat, handles, *, params: MeshcatNavigationVisualizerParams | None = None,
+                           period: float | None = None, prefix: str | None = None) -> MeshcatNavigationVisualizer:
+    """Adds a MeshcatNavigationVisualizer to ``builder``, wired to one navigation
+    (``MeshcatNavigationVisualizer.AddToBuilder`` is the same).
 
     Args:
         builder: the DiagramBuilder holding the navigation.
         meshcat: a ``pydrake.geometry.Meshcat``.
         handles: the NavigationHandles that ``add_navigation`` returned.
-        period: seconds between frames.
-        prefix: meshcat path of the drawing; None for "drake_gov" (plus
-            "/NAME" for a named navigation, so that several share one meshcat).
+        params: MeshcatNavigationVisualizerParams; None for the defaults.
+        period, prefix: shorthands overriding ``params.publish_period`` and ``params.prefix``.
 
     Returns:
         The visualizer, named ``meshcat_visualizer`` (prefixed like the navigation).
     """
+    import dataclasses
+
     from drake_gov.robots.base import system_name
 
+    params = MeshcatNavigationVisualizerParams() if params is None else params
+    if period is not None:
+        params = dataclasses.replace(params, publish_period=period)
+    if prefix is not None:
+        params = dataclasses.replace(params, prefix=prefix)
+    prefix = params.prefix
     if prefix is None:
         prefix = system_name("drake_gov", handles.name) if handles.name else "drake_gov"
     visualizer = builder.AddNamedSystem(
         system_name(handles.name, "meshcat_visualizer"),
         MeshcatNavigationVisualizer(meshcat, handles.scenario, handles.robot.prediction,
                                     handles.robot.state_size, headings=getattr(handles.robot, "headings", None),
-                                    period=period, prefix=prefix))
+                                    period=params.publish_period, prefix=prefix,
+                                    outline_points=params.outline_points, trail_points=params.trail_points,
+                                    trail_spacing=params.trail_spacing))
     builder.Connect(handles.robot_state, visualizer.robot_state_input)
     builder.Connect(handles.robot_position, visualizer.robot_position_input)
     builder.Connect(handles.governor_position, visualizer.governor_position_input)
