@@ -38,8 +38,8 @@ from pydrake.systems.analysis import SimulatorConfig
 
 from drake_gov._validation import EntryError, InputError
 from drake_gov.robots import registry
-# The built-in robots' schemas (robot: {...} / robot: !Unicycle {...}), defined with their kinds.
-from drake_gov.robots.kinds import IntegratorChain, Unicycle
+# Re-exported for scripts that write configurations (config.IntegratorChain(order=3)).
+from drake_gov.robots.kinds import IntegratorChain, Unicycle  # noqa: F401
 
 #: The tags of the obstacle entries, for messages that name them (robots: the registry's).
 _OBSTACLE_TAGS = ("Polygon", "Polytope", "Box")
@@ -106,7 +106,8 @@ class ScenarioConfig:
     start: Optional[list[float]] = None
     goal: Optional[list[float]] = None
     planner: Optional[PathPlanner] = None
-    robot: Union[IntegratorChain, Unicycle] = field(default_factory=IntegratorChain)
+    # The built-in kinds, registered when the registry loads (scenario_schema adds later ones).
+    robot: registry.schema_union() = field(default_factory=registry.robot_kinds()[0].schema)
     governor_gain: float = 4.0
     governor: Optional[Governor] = None
     path_gain: float = 1.0
@@ -133,7 +134,7 @@ def scenario_schema():
     key = registry.registry_version()
     if _SCHEMAS.get("version") != key:
         kinds = registry.robot_kinds()
-        if [k.schema for k in kinds] == [IntegratorChain, Unicycle]:
+        if registry.schema_union() == ScenarioConfig.__dataclass_fields__["robot"].type:
             schema = ScenarioConfig
         else:  # the same schema, its robot entry taking every registered kind's tag
             schema = dataclasses.make_dataclass(

@@ -76,7 +76,9 @@ def test_playback_is_framed_and_centred_in_any_window(name, tmp_path):
     scenario = ROOM if name == "room12x8" else scenarios.get_scenario(name)
     robot = {} if name == "office" else {"order": 2, "prediction": "vandermonde"}
     path, result = _record(scenario, tmp_path, name, t_final=6.0, **robot)
-    for size in (WINDOWS if scenario.dim == 2 else WINDOWS[:2] + WINDOWS[-1:]):
+    # Every shape for the square and the off-origin rooms, the extremes for the others (suite time).
+    sizes = WINDOWS if name in ("cluttered", "room12x8") else [WINDOWS[1], WINDOWS[3], WINDOWS[4]]
+    for size in sizes:
         shot = tmp_path / f"shot-{size[0]}x{size[1]}.png"
         _, log = _browser(f"{path.as_uri()}#t=3", screenshot=shot, size=size)
         drawn = _scene_pixels(_image(shot), scenario.dim)
@@ -227,3 +229,81 @@ def test_visualizer_params_and_add_to_builder():
     simulator.AdvanceTo(1.0)
     assert meshcat.HasPath("/drake_gov/mine/range/0/11") and not meshcat.HasPath("/drake_gov/mine/range/0/12")
     assert meshcat.HasPath("/drake_gov/mine/robot_trail/9")
+
+
+class _RecordingMeshcat:
+    """A Meshcat that remembers every timed SetTransform and SetProperty (and forwards all)."""
+
+    def __init__(self, meshcat):
+        self._meshcat, self.transforms, self.visible = meshcat, {}, {}
+
+    def __getattr__(self, name):
+        return getattr(self._meshcat, name)
+
+    def SetTransform(self, path, X, time=None):
+        if time is not None:
+            self.transforms.setdefault(path, []).append((time, np.asarray(X.translation())))
+        return self._meshcat.SetTransform(path, X, time) if time is not None else self._meshcat.SetTransform(path, X)
+
+    def SetProperty(self, path, name, value, time=None):
+        if time is not None and name == "visible":
+            self.visible.setdefault(path, []).append((time, value))
+        if time is None:
+            return self._meshcat.SetProperty(path, name, value)
+        return self._meshcat.SetProperty(path, name, value, time)
+
+
+def test_trail_dots_stay_where_they_were_dropped():
+    """A run long enough that the trail's ring of dots is reused several times: at every
+    time a dot is visible, the place the player shows (linear between its keyframes) is a
+    place the robot was."""
+    from pydrake.geometry import Meshcat, MeshcatParams
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+
+    from drake_gov import IntegratorChain, add_loggers, add_navigation
+    from drake_gov.visualization.meshcat import (KEYFRAME_TOLERANCE, MeshcatNavigationVisualizer,
+                                                 MeshcatNavigationVisualizerParams)
+
+    meshcat = _RecordingMeshcat(Meshcat(MeshcatParams(host="localhost", port=0)))
+    builder = DiagramBuilder()
+    scenario = scenarios.corridor()
+    handles = add_navigation(builder, scenario, IntegratorChain(2, 2, prediction="lyapunov"))
+    logs = add_loggers(builder, handles, period=0.01)
+    MeshcatNavigationVisualizer.AddToBuilder(builder, handles, meshcat,
+                                             MeshcatNavigationVisualizerParams(trail_points=12, trail_spacing=0.5))
+    simulator = Simulator(builder.Build())
+    simulator.AdvanceTo(40.0)  # the ring of 12 dots every 0.5 s is reused six times
+    path = logs["robot_position"].FindLog(simulator.get_context()).data().T
+    checked = 0
+    for dot in (f"/drake_gov/robot_trail/{k}" for k in range(12)):
+        keys = sorted(meshcat.transforms[dot], key=lambda item: item[0])
+        shown = [t for t, v in meshcat.visible[dot] if v]
+        assert len(keys) >= 6
+        times = np.array([t for t, _ in keys])
+        places = np.array([p[:2] for _, p in keys])
+        for tau in np.arange(min(shown) + 0.0123, 40.0, 0.05):
+            place = np.array([np.interp(tau, times, places[:, i]) for i in range(2)])
+            assert np.min(np.linalg.norm(path - place, axis=1)) <= KEYFRAME_TOLERANCE + 0.01, (dot, tau)
+            checked += 1
+    assert checked > 5000
+
+
+@needs_chromium
+def test_the_motion_range_is_visible_and_the_file_small(tmp_path):
+    """At t = 5 s on cluttered (order 2, Vandermonde) in a 1000 x 800 window, the motion
+    range's outline covers hundreds of pixels in the safety colour near the robot; a 100 s
+    corridor run records in at most 5 MB."""
+    path, _ = _record(scenarios.cluttered(), tmp_path, "cluttered", t_final=6.0, order=2, prediction="vandermonde")
+    shot = tmp_path / "shot.png"
+    _browser(f"{path.as_uri()}#t=5", screenshot=shot, size=(1000, 800))
+    image = _image(shot)
+    robot = (image[:, :, 2] > 0.7) & (image[:, :, 0] < 0.3) & (image[:, :, 1] < 0.5)
+    ys, xs = np.nonzero(robot)
+    rows, cols = np.mgrid[:image.shape[0], :image.shape[1]]
+    near = np.hypot(rows - ys.mean(), cols - xs.mean()) < 200
+    # The red-yellow-green ramp at sigma ~ 0.25 m: yellow (the red path has green 0.1).
+    safety = (image[:, :, :2].max(axis=2) >= 0.85) & (image[:, :, 2] <= 0.55) & (image[:, :, :2].min(axis=2) >= 0.3)
+    assert robot.sum() > 300 and (safety & near).sum() >= 300, (robot.sum(), (safety & near).sum())
+    long_path, result = _record(scenarios.corridor(), tmp_path, "corridor", order=4, prediction="lyapunov")
+    assert result.travel_time > 100.0 and long_path.stat().st_size <= 5_000_000

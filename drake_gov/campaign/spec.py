@@ -33,8 +33,6 @@ from typing import Union
 import numpy as np
 
 from drake_gov.robots import registry
-# The robots' schemas are the scenario files' (one class per tag), defined with their kinds.
-from drake_gov.robots.kinds import IntegratorChain, Unicycle
 from drake_gov._validation import InputError
 
 
@@ -58,7 +56,7 @@ class RobotEntry:
     the first needs no tag) swept over ``orders`` and ``predictions`` (each
     empty for the configuration's own)."""
 
-    robot: Union[IntegratorChain, Unicycle] = field(default_factory=IntegratorChain)
+    robot: registry.schema_union() = field(default_factory=registry.robot_kinds()[0].schema)
     orders: list[int] = field(default_factory=list)
     predictions: list[str] = field(default_factory=list)
 
@@ -98,7 +96,7 @@ def campaign_schema():
     key = registry.registry_version()
     if _SCHEMAS.get("version") != key:
         kinds = registry.robot_kinds()
-        if [k.schema for k in kinds] == [IntegratorChain, Unicycle]:
+        if registry.schema_union() == RobotEntry.__dataclass_fields__["robot"].type:
             schema = CampaignSpec
         else:  # the same schemas, robot entries taking every registered kind's tag
             entry = dataclasses.make_dataclass(

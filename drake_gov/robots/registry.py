@@ -181,7 +181,14 @@ def make_robot(config=None, dim: int = 2, *, robot=None, kind: str | None = None
     if chosen is not base:
         config = chosen.schema()
     # A prediction object rides in the configuration to the robot's constructor.
-    return check_robot(chosen.build(chosen.configure(config, overrides), dim), dim)
+    configured = chosen.configure(config, overrides)
+    try:
+        built = chosen.build(configured, dim)
+    except InputError:
+        raise
+    except ValueError as error:  # by the RobotKind contract, a bad configuration: the user's input
+        raise InputError(str(error)) from error
+    return check_robot(built, dim)
 
 
 def configure(config, *, kind: str | None = None, **overrides):

@@ -15,11 +15,11 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.geometry import Box, Cylinder, Rgba, Sphere
-from pydrake.math import RigidTransform
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import LeafSystem
 from scipy.spatial import ConvexHull
 
-from drake_gov.visualization.outlines import motion_range_outline, prism_mesh
+from drake_gov.visualization.outlines import motion_range_loops, motion_range_outline, prism_mesh
 
 OBSTACLE = Rgba(0.05, 0.05, 0.05, 1.0)
 INFLATED = Rgba(0.72, 0.72, 0.72, 1.0)  # opaque: the bands are one union, nothing overlaps
@@ -65,8 +65,15 @@ WALL_WIDTH = 0.004
 #: Marker radii as fractions of the scene's size: the motion range's dots overlap
 #: into an outline on a set a metre across, trails and the governor show at any zoom.
 RANGE_DOT_SIZE = 0.005
+RANGE_LINE_WIDTH = 0.004
+#: Shortest drawn edge [m]: a zero scale would make the box's transform singular.
+MIN_EDGE = 1e-6
 TRAIL_DOT_SIZE = 0.003
 GOVERNOR_SIZE = 0.009
+#: Ambient light intensity of 2-D scenes, the only light there: three.js's Phong
+#: materials then show about their own colour (measured in Chromium: black stays black,
+#: the grey band its grey, the robot one blue).
+FLAT_LIGHT = 3.0
 #: Seconds before a reused trail dot's jump at which its old place is keyframed.
 TRAIL_JUMP = 1e-3
 #: Empty space around the scene in a 2-D view (fraction of its size).
@@ -294,7 +301,10 @@ class MeshcatNavigationVisualizer(LeafSystem):
             m.SetObject(f"{root}/governor/{b}", Sphere(max(0.07, GOVERNOR_SIZE * size)), colour)
             m.SetProperty(f"{root}/governor/{b}", "visible", False)
             for k in range(self.outline_count):
-                m.SetObject(f"{root}/range/{b}/{k}", Sphere(RANGE_DOT_SIZE * size), colour)
+                if self.dim == 2:  # an edge of the outline: a unit box stretched by its "scale"
+                    m.SetObject(f"{root}/range/{b}/{k}", Box(1.0, RANGE_LINE_WIDTH * size, 0.004), colour)
+                else:
+                    m.SetObject(f"{root}/range/{b}/{k}", Sphere(RANGE_DOT_SIZE * size), colour)
             m.SetProperty(f"{root}/range/{b}", "visible", False)
         for name, colour in (("robot_trail", ROBOT), ("governor_trail", GOVERNOR)):
             for k in range(self.trail_count):
@@ -320,6 +330,11 @@ class MeshcatNavigationVisualizer(LeafSystem):
             self.meshcat.SetCameraPose(np.r_[centre, 10.0] - [0.0, 1e-3, 0.0], np.r_[centre, 0.0])
             for path in ("/Background", "/Grid", "/Axes"):
                 self.meshcat.SetProperty(path, "visible", False)
+            # Flat colours, the same on every side of a 2-D scene: only the ambient light,
+            # bright enough that each material shows its own colour (no white-washed faces).
+            for light in ("PointLightNegativeX", "PointLightPositiveX", "FillLight", "SpotLight"):
+                self.meshcat.SetProperty(f"/Lights/{light}", "visible", False)
+            self.meshcat.SetProperty("/Lights/AmbientLight/<object>", "intensity", FLAT_LIGHT)
         else:
             self.meshcat.SetCameraPose(centre + np.array([-0.55, -0.75, 0.6]) * (high - low).max() * 1.3, centre)
 
@@ -336,9 +351,27 @@ class MeshcatNavigationVisualizer(LeafSystem):
                 self._key_outline(self._colour_bin, ok, tk)
 
     def _key_outline(self, colour_bin: int, outline: np.ndarray, t: float) -> None:
-        for k, p in enumerate(outline):
-            self.meshcat.SetTransform(f"{self.prefix}/range/{colour_bin}/{k}",
-                                      RigidTransform(self._point3(p, 0.02)), t)
+        """Places the outline: 2-D edges (k, 4) [ax, ay, bx, by] as stretched boxes, 3-D points as dots."""
+        for k, item in enumerate(outline):
+            path = f"{self.prefix}/range/{colour_bin}/{k}"
+            if self.dim == 2:
+                a, b = item[:2], item[2:]
+                length = float(np.hypot(*(b - a)))
+                pose = RigidTransform(RotationMatrix.MakeZRotation(float(np.arctan2(*(b - a)[::-1]))),
+                                      np.r_[0.5 * (a + b), 0.02])
+                self.meshcat.SetTransform(path, pose, t)
+                # Recordings animate transforms and properties, not shapes: the length is a scale.
+                self.meshcat.SetProperty(path, "scale", [max(length, MIN_EDGE), 1.0, 1.0], t)
+            else:
+                self.meshcat.SetTransform(path, RigidTransform(self._point3(item, 0.02)), t)
+
+    def _outline(self, state: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """What _key_outline draws: 2-D, the closed loops' edges (outline_count, 4); 3-D, points."""
+        if self.dim != 2:
+            return motion_range_outline(self.prediction, state, y, self.outline_count)
+        edges = [np.hstack([loop, np.roll(loop, -1, axis=0)])
+                 for loop in motion_range_loops(self.prediction, state, y, self.outline_count)]
+        return np.vstack(edges)
 
     def _publish(self, context) -> None:
         m, root = self.meshcat, self.prefix
@@ -369,7 +402,7 @@ class MeshcatNavigationVisualizer(LeafSystem):
             self._colour_bin = colour_bin
             self._frame = 0  # a newly shown outline is placed at once
         if self._frame % self.outline_every == 0 and np.all(np.isfinite(state)) and np.all(np.isfinite(y)):
-            outline = motion_range_outline(self.prediction, state, y, self.outline_count)
+            outline = self._outline(state, y)
             for tk, ok in self._outline_keys.add(t, outline):
                 self._key_outline(colour_bin, ok, tk)
         self._frame += 1

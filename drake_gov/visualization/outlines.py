@@ -102,6 +102,21 @@ def motion_range_outline(prediction, state: np.ndarray, y: np.ndarray, count: in
     return np.vstack([_set_outline(piece, int(k)) for piece, k in zip(sets, shares, strict=False) if k > 0])
 
 
+def motion_range_loops(prediction, state: np.ndarray, y: np.ndarray, count: int) -> list[np.ndarray]:
+    """The boundary of the predicted motion range as closed loops, one per piece of a union
+    ((k_i, d) points, sum k_i = count), so that a drawing joins no two pieces."""
+    pieces = getattr(prediction, "_outline_pieces", None)
+    if callable(pieces):  # the unicycle's sets: one drawing function per piece
+        drawers = pieces(state, y)
+    else:
+        sets = prediction.motion_range(state, y)
+        sets = list(sets) if isinstance(sets, (list, tuple)) else [sets]
+        drawers = [lambda k, s=s: _set_outline(s, k) for s in sets]
+    shares = np.full(len(drawers), count // len(drawers))
+    shares[:count - shares.sum()] += 1
+    return [np.asarray(draw(int(k)), float) for draw, k in zip(drawers, shares, strict=True) if k > 0]
+
+
 def prism_mesh(polygon: np.ndarray, z0: float, z1: float):
     """Vertices (3, 2k) and faces (3, m) of a convex polygon extruded over [z0, z1]."""
     k = polygon.shape[0]
