@@ -143,11 +143,11 @@ def test_safety_colour_and_readout_follow_the_animation(tmp_path):
         assert "PropertyBinding" not in log
         image = _image(shot)
         image[-160:, :330] = 1.0  # the legend (its colour bar has every safety colour)
-        # Lit red spheres (the governor and the outline dots near sigma = 0) render dark red;
-        # the path is an unlit, bright red line and the trails are blue and green.
+        # The safety colour at sigma = 0 is pure red (1, 0, 0.1), drawn flat (ambient light):
+        # brighter than the path's red line (0.85, 0.1, 0.1) and the goal ring's lit red.
         r, g, b = image[:, :, 0], image[:, :, 1], image[:, :, 2]
-        found[when] = int(np.sum((r > 0.12) & (r < 0.6) & (g < 0.5 * r) & (b < 0.5 * r)))
-    print(f"\ndark red pixels: {found}")
+        found[when] = int(np.sum((r >= 0.95) & (g < 0.1) & (b < 0.2)))
+    print(f"\nsafety-red pixels: {found}")
     assert found[low] >= 30 and found[high] <= 0.2 * found[low], found
 
 

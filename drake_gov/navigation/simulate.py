@@ -168,12 +168,11 @@ def simulate(scenario, robot=None, prediction=None, *, order: int | None = None,
     from pydrake.systems.framework import EventStatus
 
     from drake_gov.navigation.diagram import build_navigation_diagram
+    from drake_gov.navigation.scenario import run_robot
 
     t_final = scenario.t_final if t_final is None else check_positive_float(t_final, "t_final")
     if not (isinstance(settle_time, (int, float)) and 0.0 <= settle_time < math.inf):
         raise InputError(f"settle_time must be a finite number >= 0, got {settle_time!r}")
-    from drake_gov.navigation.scenario import run_robot
-
     robot = run_robot(scenario, robot, order=order, prediction=prediction, roots=roots)
     config = _simulator_config(robot, scenario, integrator, accuracy, max_step_size, simulator_config)
     diagram, handles = build_navigation_diagram(
