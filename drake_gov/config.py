@@ -34,10 +34,18 @@ from dataclasses import dataclass, field
 from typing import Optional, Union
 
 import numpy as np
+import yaml
+from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 from pydrake.systems.analysis import SimulatorConfig
 
 from drake_gov._validation import EntryError, InputError
+from drake_gov.geometry import World
+from drake_gov.geometry.obstacles import box_vertices
+from drake_gov.navigation.scenario import Scenario
+from drake_gov.navigation.simulate import check_simulator_config
+from drake_gov.planners.paths import plan_path
 from drake_gov.robots import registry
+
 # Re-exported for scripts that write configurations (config.IntegratorChain(order=3)).
 from drake_gov.robots.kinds import IntegratorChain, Unicycle  # noqa: F401
 
@@ -122,7 +130,6 @@ class ScenarioFileError(InputError):
 def obstacle_points(entry) -> np.ndarray:
     """The (k, d) vertices of an obstacle entry (Polygon, Polytope or Box), checked."""
     if isinstance(entry, Box):
-        from drake_gov.geometry.obstacles import box_vertices
 
         return box_vertices(*_corners(entry.lower, entry.upper, "Box"))
     return _points(entry.vertices, 2 if isinstance(entry, Polygon) else 3, type(entry).__name__)
@@ -173,8 +180,6 @@ def _line_of(node) -> str:
 
 def locate_entry(text: str, schema) -> str:
     """The entry of ``text`` that fails to load alone, as "key[i] (line L): ", or ""."""
-    import yaml
-    from pydrake.common.yaml import yaml_load_typed
 
     try:
         root = yaml.compose(text, Loader=yaml.SafeLoader)
@@ -204,7 +209,6 @@ def locate_entry(text: str, schema) -> str:
 
 def _entry_lines(text: str) -> dict:
     """{"obstacles[3]": " (line 12)", ...} for the list entries of a file."""
-    import yaml
 
     lines = {}
     try:
@@ -226,7 +230,6 @@ def load_typed(schema, text: str, source: str, error=None):
     Raises:
         error (default ScenarioFileError): "SOURCE: ENTRY (line L): reason".
     """
-    from pydrake.common.yaml import yaml_load_typed
 
     error = ScenarioFileError if error is None else error
     root = _parse(text, source, error)
@@ -255,7 +258,6 @@ def _parse(text: str, source: str, error):
     """The plain YAML data of ``text``, or ``error`` naming the line and column of a
     syntax error (and the tab that caused it), an empty file or a top level that is
     not a mapping."""
-    import yaml
 
     class _AnyTags(yaml.SafeLoader):
         """Reads any !Tag as its plain value (the schema checks the tags next)."""
@@ -309,8 +311,6 @@ def scenario_from_config(cfg: ScenarioConfig, source: str = "<scenario>", text: 
     Raises:
         ScenarioFileError: "SOURCE: ENTRY (line L): reason" (lines when ``text`` is given).
     """
-    from drake_gov.geometry import World
-    from drake_gov.navigation.scenario import Scenario
 
     def fail(entry: str, reason: str):
         # Line numbers only for an error: composing the file again costs as much as loading it.
@@ -323,7 +323,6 @@ def scenario_from_config(cfg: ScenarioConfig, source: str = "<scenario>", text: 
             and math.isfinite(cfg.robot_radius)):
         fail("robot_radius", f"expected a finite number > 0 [m], got {cfg.robot_radius}")
     if cfg.simulator is not None:
-        from drake_gov.navigation.simulate import check_simulator_config
 
         try:
             check_simulator_config(cfg.simulator, "")
@@ -365,7 +364,6 @@ def scenario_from_config(cfg: ScenarioConfig, source: str = "<scenario>", text: 
         for key in ("start", "goal"):
             if getattr(cfg, key) is None:
                 fail(key, f"missing: start and goal go together (got only {'goal' if key == 'start' else 'start'})")
-        from drake_gov.planners.paths import plan_path
 
         planner = cfg.planner if cfg.planner is not None else PathPlanner()
         options = {"seed": planner.seed} if planner.method == "gcs" else {}
@@ -418,6 +416,5 @@ def load_scenario(path):
 
 def dump_config(cfg: ScenarioConfig) -> str:
     """The YAML text of a ScenarioConfig (``yaml_dump_typed``)."""
-    from pydrake.common.yaml import yaml_dump_typed
 
     return yaml_dump_typed(cfg)

@@ -69,14 +69,14 @@ def test_a_run_that_raises_is_a_row(tmp_path, monkeypatch):
 
     room = tmp_path / "room.yaml"
     room.write_text("robot_radius: 0.2\nworkspace: {lower: [0, 0], upper: [5, 5]}\npath: [[1, 1], [4, 4]]\n")
-    real = drake_gov.simulate
+    real = campaign_run.simulate
 
     def flaky(scenario, robot, **options):
         if robot.order == 3:
             raise drake_gov.SimulationError("the robot state became non-finite")
         return real(scenario, robot, **options)
 
-    monkeypatch.setattr(drake_gov, "simulate", flaky)
+    monkeypatch.setattr(campaign_run, "simulate", flaky)
     spec = CampaignSpec(scenarios=[str(room)], robots=[RobotEntry(orders=[2, 3], predictions=["vandermonde"])])
     rows = campaign_run.run_campaign(spec, serial=True)
     assert len(rows) == 2

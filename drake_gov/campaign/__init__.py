@@ -12,7 +12,7 @@ from drake_gov.campaign.spec import CampaignError, CampaignSpec, expand, load_ca
 
 def run_campaign(spec, client=None, **options):
     """See drake_gov.campaign.run.run_campaign."""
-    from drake_gov.campaign.run import run_campaign as run
+    from drake_gov.campaign.run import run_campaign as run  # run.py needs the campaign extra
 
     return run(spec, client, **options)
 

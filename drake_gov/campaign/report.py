@@ -16,7 +16,7 @@ def summary(frame) -> dict:
 
 def statistics(frame):
     """Travel-time statistics per robot, order and prediction (a DataFrame)."""
-    import pandas as pd
+    import pandas as pd  # the campaign extra: loaded where used
 
     frame = frame.copy()
     frame["order"] = frame["order"].astype("Int64")
@@ -70,7 +70,7 @@ def speedups(frame):
 
 def write_report(frame, out_dir: str) -> list[str]:
     """Writes report.md and the figures into ``out_dir``; returns the files written."""
-    from matplotlib.figure import Figure
+    from matplotlib.figure import Figure  # matplotlib loads only when a report is drawn
 
     os.makedirs(out_dir, exist_ok=True)
     written = []
@@ -79,7 +79,7 @@ def write_report(frame, out_dir: str) -> list[str]:
         f.write(markdown(frame))
     written.append(path)
     ok = frame[(frame["error"] == "") & frame["reached"].astype(bool)]
-    from matplotlib.ticker import MaxNLocator
+    from matplotlib.ticker import MaxNLocator  # (as above)
 
     fig = Figure(figsize=(10, 4.5), layout="constrained")
     ax = fig.add_subplot(1, 1, 1)

@@ -11,10 +11,23 @@ run, and ``resume=True`` skips the runs already written.
 from __future__ import annotations
 
 import json
+import logging
 import math
 import os
 import time
+
+from drake_gov import load_scenario, scenarios, simulate
 from drake_gov._validation import InputError
+from drake_gov.campaign.spec import (
+    campaign_id,
+    check_runs,
+    expand,
+    load_campaign,
+    robot_config,
+    robot_labels,
+    run_id,
+    scenario_label,
+)
 
 #: Columns of a campaign's table, inputs first.
 INPUTS = ("run_id", "scenario", "scenario_kind", "seed", "dim", "obstacles", "robot_radius", "robot",
@@ -49,7 +62,6 @@ def _scenario(entry: dict):
     key = json.dumps(entry, sort_keys=True)
     found = _SCENARIOS.get(key)
     if found is None:
-        from drake_gov import load_scenario, scenarios
 
         if entry["kind"] == "builtin":
             found = scenarios.get_scenario(entry["name"])
@@ -66,7 +78,6 @@ def _scenario(entry: dict):
 
 
 def _inputs(run: dict) -> dict:
-    from drake_gov.campaign.spec import robot_labels, scenario_label
 
     s, r = run["scenario"], run["robot"]
     labels = robot_labels(r)
@@ -78,8 +89,6 @@ def _inputs(run: dict) -> dict:
 
 def run_one(run: dict) -> dict:
     """One governed run from its plain configuration; an exception becomes the row's ``error``."""
-    from drake_gov import simulate
-    from drake_gov.campaign.spec import robot_config
 
     row = _inputs(run)
     began = time.perf_counter()
@@ -117,7 +126,7 @@ def read_rows(out) -> dict:
     """{run_id: row} already in ``out`` (the Parquet file and its journal)."""
     rows = {}
     if out and os.path.exists(out):
-        import pandas as pd
+        import pandas as pd  # the campaign extra: loaded where used
 
         for row in pd.read_parquet(out).to_dict("records"):
             rows[row["run_id"]] = row
@@ -174,8 +183,8 @@ IDENTITY_KEY = b"drake_gov.campaign_id"
 
 def write_parquet(frame, path, identity: str) -> None:
     """Writes a results table with the campaign's identity in the file's metadata."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
+    import pyarrow as pa  # the campaign extra: loaded where used
+    import pyarrow.parquet as pq  # the campaign extra: loaded where used
 
     arrow = pa.Table.from_pandas(frame, preserve_index=False)
     metadata = dict(arrow.schema.metadata or {})
@@ -185,7 +194,7 @@ def write_parquet(frame, path, identity: str) -> None:
 
 def stored_identity(path) -> str | None:
     """The campaign identity stored in a results file, or None (not a campaign's file)."""
-    import pyarrow.parquet as pq
+    import pyarrow.parquet as pq  # the campaign extra: loaded where used
 
     try:
         metadata = pq.read_schema(path).metadata or {}
@@ -212,14 +221,14 @@ def check_resume(out, runs: list, identity: str) -> None:
 
 def table(rows: list):
     """A pandas DataFrame of rows with the campaign's columns, in order."""
-    import pandas as pd
+    import pandas as pd  # the campaign extra: loaded where used
 
     return pd.DataFrame(rows, columns=list(COLUMNS))
 
 
 def connect(scheduler: str):
     """A dask.distributed Client of a running scheduler, or a clear error."""
-    from distributed import Client
+    from distributed import Client  # the campaign extra: loaded where used
 
     try:
         return Client(scheduler, timeout=CONNECT_TIMEOUT)
@@ -229,8 +238,8 @@ def connect(scheduler: str):
 
 def local_client(workers: int | None = None):
     """A LocalCluster of worker processes, one thread each (Python systems hold the GIL)."""
-    import dask
-    from distributed import Client, LocalCluster
+    import dask  # the campaign extra: loaded where used
+    from distributed import Client, LocalCluster  # the campaign extra: loaded where used
 
     count = workers or os.cpu_count() or 1
     # No dashboard, and its HTTP server on a free port: no collision with another cluster.
@@ -265,7 +274,6 @@ def run_campaign(spec, client=None, *, workers: int | None = None, out=None, res
         max_speed, sim_time, wall_time_s, steps, warnings and error, in the
         campaign's order.
     """
-    from drake_gov.campaign.spec import campaign_id, check_runs, expand, load_campaign
 
     if isinstance(spec, (str, os.PathLike)):
         spec = load_campaign(spec)
@@ -300,9 +308,7 @@ def run_campaign(spec, client=None, *, workers: int | None = None, out=None, res
 
 
 def _run_on_dask(todo, client, workers, writer, on_result) -> None:
-    from distributed import as_completed
-
-    from drake_gov.campaign.spec import run_id
+    from distributed import as_completed  # the campaign extra: loaded where used
 
     own = client is None
     cluster = None
@@ -322,7 +328,6 @@ def _run_on_dask(todo, client, workers, writer, on_result) -> None:
     except KeyboardInterrupt:
         # Closing a cluster mid-task makes Dask log a warning per worker: the
         # user pressed Ctrl-C and is told what was saved instead.
-        import logging
 
         for name in ("distributed", "tornado", "asyncio"):
             logging.getLogger(name).setLevel(logging.CRITICAL)

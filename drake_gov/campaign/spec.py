@@ -32,8 +32,11 @@ from typing import Union
 
 import numpy as np
 
-from drake_gov.robots import registry
+from drake_gov import load_scenario
 from drake_gov._validation import InputError
+from drake_gov.config import load_typed, read_text
+from drake_gov.robots import registry
+from drake_gov.scenarios import SCENARIOS, scenario_dim
 
 
 @dataclass
@@ -78,7 +81,6 @@ class CampaignError(InputError):
 
 def load_campaign(path) -> CampaignSpec:
     """Reads and checks a campaign file (errors name the entry)."""
-    from drake_gov.config import load_typed, read_text
 
     source = str(path)
     spec = load_typed(campaign_schema(), read_text(path, "campaign", CampaignError), source, CampaignError)
@@ -131,8 +133,6 @@ def check_runs(runs: list) -> None:
     Raises:
         ValueError: naming the scenario and the robot.
     """
-    from drake_gov import load_scenario
-    from drake_gov.scenarios import scenario_dim
 
     dims = {}
     for run in runs:
@@ -244,7 +244,6 @@ def expand(spec: CampaignSpec, base: str = ".") -> list[dict]:
     Raises:
         ValueError: an empty expansion, an unknown scenario, a parameter out of range.
     """
-    from drake_gov.scenarios import SCENARIOS
 
     scenarios = []
     for index, entry in enumerate(spec.scenarios):

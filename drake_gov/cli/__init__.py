@@ -21,10 +21,22 @@ from __future__ import annotations
 import argparse
 import sys
 
-from drake_gov.cli.common import (EXIT_COLLISION, EXIT_NOT_REACHED, EXIT_SIMULATION_FAILED, EXIT_USER_ERROR,
-                                  FIGURE_NAMES, SCENARIO_NAMES, CliError, Progress, non_negative_float,
-                                  order_argument, positive_float, prediction_names, robot_names,
-                                  scenario_argument)
+from drake_gov.cli.common import (
+    EXIT_COLLISION,
+    EXIT_NOT_REACHED,
+    EXIT_SIMULATION_FAILED,
+    EXIT_USER_ERROR,
+    FIGURE_NAMES,
+    SCENARIO_NAMES,
+    CliError,
+    Progress,
+    non_negative_float,
+    order_argument,
+    positive_float,
+    prediction_names,
+    robot_names,
+    scenario_argument,
+)
 
 __all__ = ["main", "build_parser", "CliError", "Progress", "EXIT_NOT_REACHED", "EXIT_USER_ERROR",
            "EXIT_COLLISION", "EXIT_SIMULATION_FAILED"]
@@ -33,7 +45,7 @@ __all__ = ["main", "build_parser", "CliError", "Progress", "EXIT_NOT_REACHED", "
 def _command(module: str, name: str):
     """A subcommand's function, imported when it runs (Drake, Dask: seconds to load)."""
     def run(args):
-        from importlib import import_module
+        from importlib import import_module  # the command's module, when it runs
 
         return getattr(import_module(f"drake_gov.cli.{module}"), name)(args)
     return run
@@ -128,7 +140,7 @@ def main(argv=None) -> int:
         parser.error("--resume needs --out")
     # Imported once the arguments are parsed: --help and argument errors answer before Drake loads.
     from drake_gov._validation import InputError
-    from drake_gov.navigation.simulate import SimulationError
+    from drake_gov.navigation.simulate import SimulationError  # Drake, once the arguments are parsed
 
     try:
         return args.func(args)

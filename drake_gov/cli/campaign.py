@@ -1,4 +1,8 @@
-"""The ``drake-gov campaign`` and ``drake-gov report`` commands (the campaign extra)."""
+"""The ``drake-gov campaign`` and ``drake-gov report`` commands (the campaign extra).
+
+The campaign modules import pandas, pyarrow and Dask: they load inside the commands,
+after the check that the extra is installed, so that the message says what to install.
+"""
 
 from __future__ import annotations
 
@@ -64,11 +68,10 @@ def cmd_campaign(args) -> int:
 
 def cmd_report(args) -> int:
     try:
-        import pandas as pd
+        import pandas as pd  # the campaign extra: loaded where used
     except ImportError as error:
         raise CliError(f"reports need the campaign extra: pip install \"drake-gov[campaign]\" ({error})") from None
     from drake_gov.campaign.report import markdown, write_report
-
     from drake_gov.campaign.run import COLUMNS
 
     if not os.path.exists(args.results):

@@ -1,4 +1,8 @@
-"""The run, table, plan, figure, list and scenario commands."""
+"""The run, table, plan, figure, list and scenario commands.
+
+Each command imports the library where it runs: ``list`` and ``scenario show`` answer
+without loading Drake, and a bad output path is refused before anything heavy loads.
+"""
 
 from __future__ import annotations
 
@@ -7,8 +11,17 @@ import os
 import sys
 import time
 
-from drake_gov.cli.common import (EXIT_COLLISION, EXIT_NOT_REACHED, SCENARIO_DESCRIPTIONS, SCENARIO_NAMES,
-                                  CliError, Progress, check_writable, exit_code, format_summary)
+from drake_gov.cli.common import (
+    EXIT_COLLISION,
+    EXIT_NOT_REACHED,
+    SCENARIO_DESCRIPTIONS,
+    SCENARIO_NAMES,
+    CliError,
+    Progress,
+    check_writable,
+    exit_code,
+    format_summary,
+)
 
 
 def cmd_list(args) -> int:

@@ -46,6 +46,6 @@ def polytope_distance(vertices: np.ndarray, obstacle_vertices: np.ndarray) -> fl
     """
     global solve
     if solve is None:
-        from drake_gov.geometry.least_distance import least_distance as solve
+        from drake_gov.geometry.least_distance import least_distance as solve  # numba: the first 3-D query
     return solve(np.ascontiguousarray(vertices, dtype=float), obstacle_vertices, TOUCHING_RESIDUAL,
                  CERTIFICATE_TOLERANCE)

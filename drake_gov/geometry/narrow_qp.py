@@ -9,6 +9,7 @@ solved here as second-order cone programs until narrow_ellipsoid replaced them.)
 from __future__ import annotations
 
 import numpy as np
+from pydrake.solvers import ClarabelSolver, MathematicalProgram, SolverOptions
 
 from drake_gov.geometry.obstacles import Obstacle
 
@@ -27,14 +28,12 @@ class SolverFailure(RuntimeError):
 
 def default_solver():
     """Clarabel (open source, bundled with Drake)."""
-    from pydrake.solvers import ClarabelSolver
 
     return ClarabelSolver()
 
 
 def solver_options(solver):
     """Tight tolerances for Clarabel (SOLVER_TOLERANCE); none for other solvers."""
-    from pydrake.solvers import ClarabelSolver, SolverOptions
 
     options = SolverOptions()
     if solver.solver_id() == ClarabelSolver.id():
@@ -52,7 +51,6 @@ class PolytopeDistanceQP:
     """
 
     def __init__(self, obstacle: Obstacle, count: int, solver, options):
-        from pydrake.solvers import MathematicalProgram
 
         dim = obstacle.vertices.shape[1]
         self.count, self.dim, self.solver, self.options = count, dim, solver, options

@@ -159,7 +159,7 @@ class World:
         if not parsed:
             self._broad = None
         elif self.dim == 2 and broad_phase == "auto":
-            from drake_gov.geometry.grid_2d import GridBroadPhase
+            from drake_gov.geometry.grid_2d import GridBroadPhase  # numba, as narrow_2d above
 
             self._broad = GridBroadPhase(self._features)
         else:

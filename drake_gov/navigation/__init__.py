@@ -7,11 +7,10 @@
 - ``result``: NavigationResult and its .npz file.
 """
 
-from drake_gov.navigation.diagram import (NavigationHandles, add_loggers, add_navigation,
-                                          build_navigation_diagram)
+from drake_gov.navigation.diagram import NavigationHandles, add_loggers, add_navigation, build_navigation_diagram
 from drake_gov.navigation.result import NavigationResult
 from drake_gov.navigation.scenario import Scenario, run_robot
-from drake_gov.navigation.simulate import (ARRIVAL_TOLERANCE, SETTLE_TIME, SimulationError, simulate)
+from drake_gov.navigation.simulate import ARRIVAL_TOLERANCE, SETTLE_TIME, SimulationError, simulate
 
 __all__ = ["Scenario", "add_navigation", "add_loggers", "build_navigation_diagram",
            "NavigationHandles", "simulate", "run_robot", "NavigationResult",

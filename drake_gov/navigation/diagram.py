@@ -10,10 +10,15 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput
+
 from drake_gov._validation import InputError, check_positive_float
 from drake_gov.governor import ReferenceGovernor, SampledDataGovernor
+from drake_gov.navigation.scenario import Scenario, run_robot
 from drake_gov.planners.path_pursuit import PathPursuitPlanner
 from drake_gov.robots.base import RobotSystems, system_name
+from drake_gov.robots.registry import make_robot
 from drake_gov.safety import SafetyAssessment
 
 #: Simulated seconds between logged samples: the robots' own fixed steps are
@@ -123,7 +128,6 @@ def add_navigation(builder, scenario, robot, *, planner=None, governor_gain: flo
     Returns:
         NavigationHandles.
     """
-    from drake_gov.navigation.scenario import Scenario
 
     if not isinstance(scenario, Scenario):
         raise InputError(f"scenario must be a drake_gov.Scenario, got {type(scenario).__name__}")
@@ -131,7 +135,6 @@ def add_navigation(builder, scenario, robot, *, planner=None, governor_gain: flo
     if builder.HasSubsystemNamed(system_name(name, "governor")):
         raise InputError(f"this builder already has a navigation named {name!r}; "
                          "pass a different name= to add another")
-    from drake_gov.robots.registry import make_robot
 
     dim = scenario.dim
     robot = make_robot(robot=robot, dim=dim)  # a Robot is only checked
@@ -173,7 +176,7 @@ def add_navigation(builder, scenario, robot, *, planner=None, governor_gain: flo
         robot_position=parts.robot_position, governor_position=governor.governor_position_output,
         safety_level=safety_level, reference=reference)
     if meshcat is not None:
-        from drake_gov.visualization.meshcat import add_meshcat_visualizer
+        from drake_gov.visualization.meshcat import add_meshcat_visualizer  # only with a meshcat
 
         handles.visualizer = add_meshcat_visualizer(builder, meshcat, handles, period=visualizer_period)
     return handles
@@ -185,7 +188,6 @@ def add_loggers(builder, handles: NavigationHandles, period: float = LOG_PERIOD)
     Returns:
         {quantity: VectorLogSink}, also stored in ``handles.loggers``.
     """
-    from pydrake.systems.primitives import LogVectorOutput
 
     period = check_positive_float(period, "log_period")
     for quantity in ("robot_state", "robot_position", "governor_position", "safety_level"):
@@ -215,9 +217,6 @@ def build_navigation_diagram(scenario, robot=None, prediction=None, *, order: in
     Returns:
         The built ``Diagram`` (and the handles when asked).
     """
-    from pydrake.systems.framework import DiagramBuilder
-
-    from drake_gov.navigation.scenario import run_robot
 
     robot = run_robot(scenario, robot, order=order, prediction=prediction, roots=roots)
     builder = DiagramBuilder()

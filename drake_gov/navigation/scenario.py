@@ -6,6 +6,7 @@ import numpy as np
 
 from drake_gov._validation import InputError, check_positive_float
 from drake_gov.planners.path_pursuit import check_path
+from drake_gov.robots.registry import make_robot
 
 #: The paper's governor gain k_g [1/s] and path gain k_P [1/s].
 DEFAULT_GOVERNOR_GAIN = 4.0
@@ -76,7 +77,6 @@ def run_robot(scenario, robot=None, *, order=None, prediction=None, roots=None, 
         order, prediction, roots, kind: overrides; a prediction name or an
             order picks the robot kind that takes it (see make_robot).
     """
-    from drake_gov.robots.registry import make_robot
 
     if not isinstance(scenario, Scenario):
         raise InputError(f"scenario must be a drake_gov.Scenario, got {type(scenario).__name__} "

@@ -6,10 +6,15 @@ import math
 import time
 
 import numpy as np
+from pydrake.systems.analysis import ApplySimulatorConfig, GetIntegrationSchemes, Simulator, SimulatorConfig
+from pydrake.systems.framework import EventStatus
 
 from drake_gov._log import logger
 from drake_gov._validation import InputError, check_positive_float
+from drake_gov.governor import ReferenceGovernor, governor_step_limit
+from drake_gov.navigation.diagram import build_navigation_diagram
 from drake_gov.navigation.result import NavigationResult
+from drake_gov.navigation.scenario import run_robot
 
 #: The robot has arrived when ||x - x*|| <= this [m].
 ARRIVAL_TOLERANCE = 0.01
@@ -45,7 +50,6 @@ def check_simulator_config(config, entry: str = "simulator"):
             empty ``entry``) for an unknown
             integration scheme, accuracy <= 0 or max_step_size <= 0 (or not finite).
     """
-    from pydrake.systems.analysis import GetIntegrationSchemes
 
     prefix = f"{entry}." if entry else ""
     schemes = GetIntegrationSchemes()
@@ -60,7 +64,6 @@ def check_simulator_config(config, entry: str = "simulator"):
 
 
 def _simulator_config(robot, scenario, integrator, accuracy, max_step_size, simulator_config):
-    from pydrake.systems.analysis import SimulatorConfig
 
     if simulator_config is None:
         simulator_config = scenario.simulator_config
@@ -79,7 +82,6 @@ def _simulator_config(robot, scenario, integrator, accuracy, max_step_size, simu
     try:
         return check_simulator_config(config)
     except ValueError:
-        from pydrake.systems.analysis import GetIntegrationSchemes
 
         raise InputError(f"integrator must be one of {GetIntegrationSchemes()}, got {integrator!r}") from None
 
@@ -88,7 +90,6 @@ def _limit_step(config, governor, robot, planner, t_final: float, notes: list):
     """The config with its step limited so that the continuous governor cannot
     jump past its safety level (drake_gov.governor), or a ValueError when that
     needs more than MAX_STEPS steps."""
-    from drake_gov.governor import ReferenceGovernor, governor_step_limit
 
     if not isinstance(governor, ReferenceGovernor):
         return config  # a sampled-data governor checks its own updates
@@ -108,7 +109,6 @@ def _limit_step(config, governor, robot, planner, t_final: float, notes: list):
                  f"{getattr(robot.prediction, 'name', '?')}) cannot jump past its safety level or its "
                  "reference's goal; "
                  "a sampled-data governor (governor_period) runs faster at high gains")
-    from pydrake.systems.analysis import SimulatorConfig
 
     return SimulatorConfig(
         integration_scheme=config.integration_scheme, max_step_size=limit, accuracy=config.accuracy,
@@ -164,11 +164,6 @@ def simulate(scenario, robot=None, prediction=None, *, order: int | None = None,
             need more than MAX_STEPS integrator steps.
         SimulationError: the run could not go on (non-finite state, collapsed step).
     """
-    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
-    from pydrake.systems.framework import EventStatus
-
-    from drake_gov.navigation.diagram import build_navigation_diagram
-    from drake_gov.navigation.scenario import run_robot
 
     t_final = scenario.t_final if t_final is None else check_positive_float(t_final, "t_final")
     if not (isinstance(settle_time, (int, float)) and 0.0 <= settle_time < math.inf):

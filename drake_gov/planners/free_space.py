@@ -7,6 +7,16 @@ circumscribed inflated polytopes, and the visibility path among them.
 from __future__ import annotations
 
 import numpy as np
+from pydrake.solvers import ClarabelSolver, MathematicalProgram
+
+from drake_gov.planners.sliding import slide
+from drake_gov.planners.visibility import (
+    VisibilityGraph,
+    circle_directions,
+    outer_polytope,
+    polytope_edges,
+    sphere_directions,
+)
 
 #: Largest angle between neighbouring support directions of a circumscribed
 #: 2-D obstacle [rad]: its corners then lie within r (1/cos(2.25 deg) - 1)
@@ -37,7 +47,6 @@ def free_box(world, inflation: float):
 
 def _nearest_point(vertices: np.ndarray, point: np.ndarray) -> np.ndarray:
     """The point of conv(vertices) nearest to ``point`` (a small QP: Drake, Clarabel)."""
-    from pydrake.solvers import ClarabelSolver, MathematicalProgram
 
     prog = MathematicalProgram()
     weights = prog.NewContinuousVariables(len(vertices), "w")
@@ -58,7 +67,6 @@ def inflated_obstacles(world, inflation: float, level: int | None = None, keep_o
     direction from the obstacle's nearest point to it is added, which leaves
     the point outside (any direction keeps the polytope circumscribed).
     """
-    from drake_gov.planners.visibility import circle_directions, outer_polytope, sphere_directions
 
     if world.dim == 2:
         count = int(np.ceil(2.0 * np.pi / ANGLE_STEP_2D))
@@ -86,8 +94,6 @@ def inflated_obstacles(world, inflation: float, level: int | None = None, keep_o
 def visibility_path(world, start, goal, inflation):
     """The shortest path from start to goal among the circumscribed inflated obstacles
     (2-D: exact on them; 3-D: refined along the polytope edges), or None."""
-    from drake_gov.planners.sliding import slide
-    from drake_gov.planners.visibility import VisibilityGraph, polytope_edges
 
     polytopes = inflated_obstacles(world, inflation, keep_outside=(start, goal))
     box = free_box(world, inflation)

@@ -17,9 +17,21 @@ path through those regions.
 from __future__ import annotations
 
 import numpy as np
+from pydrake.geometry.optimization import (
+    CartesianProduct,
+    GraphOfConvexSets,
+    GraphOfConvexSetsOptions,
+    HPolyhedron,
+    Iris,
+    IrisOptions,
+    Point,
+)
+from pydrake.solvers import Binding, ClarabelSolver, Cost, L2NormCost
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components
 
-from drake_gov.planners.free_space import free_box, inflated_obstacles, visibility_path
 from drake_gov._validation import InputError
+from drake_gov.planners.free_space import free_box, inflated_obstacles, visibility_path
 
 #: Random free samples that measure how much of the free box the regions cover.
 COVERAGE_SAMPLES = 200
@@ -42,7 +54,7 @@ class _QuietDrake:
     """Lowers Drake's INFO chatter from SolveShortestPath for the duration (and restores it)."""
 
     def __enter__(self):
-        import logging
+        import logging  # only for the quiet context
 
         self.logger = logging.getLogger("drake")
         self.level = self.logger.level
@@ -83,7 +95,6 @@ def iris_regions(world, start, goal, inflation, *, seed: int = 0, max_regions: i
     Returns:
         (regions, obstacles): lists of ``HPolyhedron``.
     """
-    from pydrake.geometry.optimization import HPolyhedron, Iris, IrisOptions
 
     obstacles = [HPolyhedron(A, b) for A, b, _ in inflated_obstacles(world, inflation, keep_outside=(start, goal))]
     lower, upper = _domain(world, start, goal, inflation)
@@ -105,8 +116,6 @@ def iris_regions(world, start, goal, inflation, *, seed: int = 0, max_regions: i
 
     def joined() -> bool:
         """Whether some chain of overlapping regions joins the start's region to the goal's."""
-        from scipy.sparse import csr_matrix
-        from scipy.sparse.csgraph import connected_components
 
         n = len(regions)
         rows = [i for i, j in adjacent] + [j for i, j in adjacent]
@@ -155,9 +164,6 @@ def gcs_path(world, start, goal, inflation, *, seed: int = 0, max_regions: int =
 
 
 def _solve(world, start, goal, inflation, seed, max_regions, path_seeds: bool):
-    from pydrake.geometry.optimization import (CartesianProduct, GraphOfConvexSets,
-                                               GraphOfConvexSetsOptions, Point)
-    from pydrake.solvers import Binding, ClarabelSolver, Cost, L2NormCost
 
     regions, _ = iris_regions(world, start, goal, inflation + SOLVER_PAD, seed=seed, max_regions=max_regions,
                               path_seeds=path_seeds)

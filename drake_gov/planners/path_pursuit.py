@@ -7,6 +7,7 @@ piecewise-linear path P that lies inside the ball B(y, dist(y, boundary F)).
 from __future__ import annotations
 
 import numpy as np
+from pydrake.geometry.optimization import VPolytope
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_gov._log import WarnOnce
@@ -29,7 +30,6 @@ def check_path(path, world) -> np.ndarray:
             outside free space, or a segment that touches an inflated obstacle
             (the message names it, ``path[j]`` or ``path[j]-path[j+1]``, and its clearance).
     """
-    from pydrake.geometry.optimization import VPolytope
 
     _check_world(world)
     path = as_finite_matrix(path, "path")

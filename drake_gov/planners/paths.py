@@ -13,9 +13,11 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.geometry.optimization import VPolytope
 
 from drake_gov._validation import EntryError, InputError, as_finite_vector
 from drake_gov.planners.free_space import path_length, visibility_path  # noqa: F401 (re-exported)
+from drake_gov.planners.gcs import gcs_path
 
 #: Stated tolerance of 2-D visibility paths: at most this much (relative)
 #: longer than the exact shortest path (never shorter: the polygons hold the
@@ -48,7 +50,6 @@ class PathPlan:
 
 def path_clearance(world, waypoints: np.ndarray) -> float:
     """min over waypoints and segments of the World's exact clearance [m]."""
-    from pydrake.geometry.optimization import VPolytope
 
     best = min(world.point_clearance(p) for p in waypoints)
     for a, b in zip(waypoints[:-1], waypoints[1:], strict=False):
@@ -110,7 +111,6 @@ def plan_path(world, start, goal, *, margin: float = 0.05, method: str = "visibi
             raise InputError(f"method 'visibility' takes no options, got {sorted(options)}")
         waypoints = visibility_path(world, start, goal, inflation)
     else:
-        from drake_gov.planners.gcs import gcs_path
 
         waypoints, lower_bound = gcs_path(world, start, goal, inflation, **options)
     if waypoints is None and method == "gcs":

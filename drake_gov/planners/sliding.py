@@ -8,6 +8,7 @@ is a second-order cone program (Drake MathematicalProgram, Clarabel).
 from __future__ import annotations
 
 import numpy as np
+from pydrake.solvers import ClarabelSolver, MathematicalProgram
 
 
 def shortest_on_segments(points, segments):
@@ -23,7 +24,6 @@ def shortest_on_segments(points, segments):
     Returns:
         (m, d) the optimised polyline, or None if the solver failed.
     """
-    from pydrake.solvers import ClarabelSolver, MathematicalProgram
 
     m, dim = points.shape
     prog = MathematicalProgram()

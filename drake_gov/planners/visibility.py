@@ -15,6 +15,7 @@ joined where the segment enters no polytope's interior, holds it;
 from __future__ import annotations
 
 import numpy as np
+from scipy.optimize import linprog
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import ConvexHull, HalfspaceIntersection
@@ -114,7 +115,6 @@ def outer_polytope(vertices: np.ndarray, normals: np.ndarray, radius: float, dir
 
 def _interior_point(halfspaces: np.ndarray):
     """A point strictly inside {x : A x + c <= 0} (Chebyshev centre by linear programming), or None."""
-    from scipy.optimize import linprog
 
     A, c = halfspaces[:, :-1], halfspaces[:, -1]
     norms = np.linalg.norm(A, axis=1)

@@ -11,7 +11,8 @@ These three modules are the only ones that know the state layout.
 from __future__ import annotations
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import Integrator, MatrixGain, Multiplexer
 
 from drake_gov._validation import InputError, as_finite_vector, check_positive_int
 from drake_gov.robots.base import RobotSystems, system_name
@@ -95,8 +96,6 @@ def chain_plant_diagram(order: int, dim: int, start):
     Input ports: u (d,). Output ports: robot_state (n*d,) stacked position
     first, robot_position (d,) [m]. The same system as IntegratorChainPlant.
     """
-    from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import Integrator, Multiplexer
 
     builder = DiagramBuilder()
     levels = []
@@ -121,8 +120,6 @@ def phd_controller_diagram(gains, dim: int):
     Input ports: robot_state (n*d,), governor_position (d,). Output port: u (d,).
     The same law as PhDController (one gain matrix on the stacked [X; y]).
     """
-    from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import MatrixGain, Multiplexer
 
     gains = np.asarray(gains, float)
     builder = DiagramBuilder()

@@ -13,8 +13,14 @@ from dataclasses import dataclass
 from typing import Optional
 
 from drake_gov.robots.kind import RobotKind
-from drake_gov.robots.names import (CHAIN_PREDICTIONS, FORWARD_PREDICTIONS, HEADWAY_PREDICTIONS,  # noqa: F401
-                                    UNICYCLE_PREDICTIONS, controller_of)
+from drake_gov.robots.names import (  # noqa: F401
+    CHAIN_PREDICTIONS,
+    FORWARD_PREDICTIONS,
+    HEADWAY_PREDICTIONS,
+    UNICYCLE_PREDICTIONS,
+    controller_of,
+)
+
 
 @dataclass
 class IntegratorChain:
@@ -46,7 +52,7 @@ class Unicycle:
 
 
 def _build_chain(config: IntegratorChain, dim: int):
-    from drake_gov.robots.integrator_chain import IntegratorChain as Robot
+    from drake_gov.robots.integrator_chain import IntegratorChain as Robot  # Drake, when built
 
     return Robot(config.order, dim, roots=config.roots, prediction=config.prediction)
 
@@ -59,7 +65,7 @@ def _apply_chain(config: IntegratorChain, overrides: dict) -> IntegratorChain:
 
 
 def _build_unicycle(config: Unicycle, dim: int):
-    from drake_gov.robots.unicycle import Unicycle as Robot
+    from drake_gov.robots.unicycle import Unicycle as Robot  # Drake, when built
 
     return Robot(config.controller, config.prediction, k_v=config.k_v, k_omega=config.k_omega,
                  k_r=config.k_r, epsilon=config.epsilon, heading=config.heading, dim=dim)

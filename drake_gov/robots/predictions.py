@@ -14,6 +14,8 @@ import scipy.linalg
 from pydrake.geometry.optimization import Hyperellipsoid, Point, VPolytope
 
 from drake_gov._validation import InputError, as_finite_matrix, as_finite_vector, check_positive_int
+from drake_gov.robots.base import check_prediction
+
 # The names make_prediction accepts, kept with the kind's registration.
 from drake_gov.robots.names import CHAIN_PREDICTIONS as PREDICTIONS
 from drake_gov.robots.phd import check_hurwitz_gains, companion_matrix, default_roots, phd_gains
@@ -246,7 +248,6 @@ def make_prediction(prediction, order: int, dim: int, roots=None, *, decay=None)
         roots: PhD roots; None for the paper's default (evenly over [-2, -1]).
         decay: the Lyapunov D (see LyapunovEllipsoid); only with "lyapunov".
     """
-    from drake_gov.robots.base import check_prediction
 
     order = check_positive_int(order, "order")
     if roots is None:

@@ -26,9 +26,10 @@ from __future__ import annotations
 import dataclasses
 from typing import Union
 
+from drake_gov._validation import InputError
+from drake_gov.robots.base import check_robot
 from drake_gov.robots.kind import OVERRIDES, RobotKind
 from drake_gov.robots.kinds import BUILTIN_KINDS
-from drake_gov._validation import InputError
 
 __all__ = ["RobotKind", "OVERRIDES", "register_robot", "unregister_robot", "robot_kinds", "robot_kind",
            "kind_of", "prediction_names", "schema_union", "make_robot", "configure", "registry_version"]
@@ -164,7 +165,6 @@ def make_robot(config=None, dim: int = 2, *, robot=None, kind: str | None = None
     Returns:
         A Robot (checked against the Robot protocol and ``dim``).
     """
-    from drake_gov.robots.base import check_robot
 
     overrides = {k: v for k, v in (("order", order), ("prediction", prediction), ("roots", roots))
                  if v is not None}

@@ -22,8 +22,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_gov._validation import InputError, as_finite_vector, check_positive_float
 from drake_gov.robots.base import RobotSystems, system_name
-from drake_gov.robots.unicycle_kinematics import (CONTROLLERS, check_controller, check_epsilon,  # noqa: F401
-                                                  command, goal_geometry)
+from drake_gov.robots.unicycle_kinematics import CONTROLLERS, check_controller, check_epsilon, command, goal_geometry  # noqa: F401
 from drake_gov.robots.unicycle_predictions import make_unicycle_prediction
 
 #: Fixed integrator step [s]: the log period. With k_omega <= 4 the heading

@@ -62,12 +62,11 @@ import numpy as np
 from pydrake.geometry.optimization import HPolyhedron, Hyperellipsoid, Intersection, Point, VPolytope
 
 from drake_gov._validation import InputError
-from drake_gov.robots.unicycle_kinematics import goal_geometry
+from drake_gov.robots.base import check_prediction
 
 # The names live with the kind's registration (no Drake there); re-exported here.
-from drake_gov.robots.names import (FORWARD_PREDICTIONS, HEADWAY_PREDICTIONS,  # noqa: F401
-                                    UNICYCLE_PREDICTIONS, controller_of)
-
+from drake_gov.robots.names import FORWARD_PREDICTIONS, HEADWAY_PREDICTIONS, UNICYCLE_PREDICTIONS, controller_of  # noqa: F401
+from drake_gov.robots.unicycle_kinematics import goal_geometry
 
 TWO_PI = 2.0 * math.pi
 
@@ -333,7 +332,6 @@ class HeadwayTriangular(_ShapeOrFallback):
 def make_unicycle_prediction(prediction, controller: str, *, k_v: float, k_omega: float, k_r: float,
                              epsilon: float):
     """A unicycle prediction from its name (checked against the controller) or an object."""
-    from drake_gov.robots.base import check_prediction
 
     if not isinstance(prediction, str):
         return check_prediction(prediction)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 from importlib import resources
+
 from drake_gov._validation import InputError
 
 #: Built-in scenario name -> one-line description.
@@ -32,7 +33,7 @@ def scenario_text(name: str) -> str:
 
 def scenario_dim(name: str) -> int:
     """The dimension of the built-in scenario ``name``, read from its file (no world built)."""
-    from drake_gov import config
+    from drake_gov import config  # Drake: this module stays light for the CLI
 
     cfg = config.load_config(scenario_text(name), f"built-in {name}")
     points = cfg.path or [cfg.start]
@@ -51,7 +52,7 @@ def get_scenario(name: str):
         ValueError: an unknown name (lists the built-ins), or an invalid file
             (a ScenarioFileError naming the file, the entry and the reason).
     """
-    from drake_gov import config
+    from drake_gov import config  # Drake: this module stays light for the CLI
 
     if name in SCENARIOS:
         text = scenario_text(name)

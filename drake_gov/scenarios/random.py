@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import ConvexHull
 
 from drake_gov._validation import InputError, check_positive_float, check_positive_int
+from drake_gov.geometry import World
+from drake_gov.navigation.scenario import Scenario
+from drake_gov.planners.paths import plan_path
 
 #: Attempts to place one obstacle before the world is declared too crowded.
 PLACEMENT_TRIES = 200
@@ -25,7 +29,6 @@ def _polygon(rng, radius: float) -> np.ndarray:
 
 
 def _polytope(rng, radius: float) -> np.ndarray:
-    from scipy.spatial import ConvexHull
 
     if rng.uniform() < 0.5:  # a box
         half = radius * rng.uniform(0.4, 0.57, 3)
@@ -70,9 +73,6 @@ def random_world(seed: int, dim: int = 2, *, obstacles: int = 15, size=None, rob
     Returns:
         A Scenario named ``random{dim}d-{seed}`` (with ``plan``).
     """
-    from drake_gov.geometry import World
-    from drake_gov.navigation.scenario import Scenario
-    from drake_gov.planners.paths import plan_path
 
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise InputError(f"seed must be an integer >= 0, got {seed!r}")

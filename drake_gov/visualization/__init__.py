@@ -8,7 +8,7 @@ so that ``import drake_gov`` stays light.
 
 def __getattr__(name):
     if name in ("MeshcatNavigationVisualizer", "MeshcatNavigationVisualizerParams", "add_meshcat_visualizer"):
-        from drake_gov.visualization import meshcat
+        from drake_gov.visualization import meshcat  # lazily: import drake_gov stays light
 
         return getattr(meshcat, name)
     raise AttributeError(name)

@@ -11,6 +11,7 @@ through yellow, to red at sigma = 0).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,6 +20,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import LeafSystem
 from scipy.spatial import ConvexHull
 
+from drake_gov.robots.base import system_name
 from drake_gov.visualization.outlines import motion_range_loops, motion_range_outline, prism_mesh
 
 OBSTACLE = Rgba(0.05, 0.05, 0.05, 1.0)
@@ -432,7 +434,7 @@ def band_mesh(obstacles, radius: float, z: float):
     """(3, V) vertices and (3, F) faces of the union of the obstacles inflated by ``radius``
     (shapely's buffer, its arcs as chords of BAND_SEGMENTS per quarter turn), flat at height z:
     one smooth outline where the bands of neighbouring pieces meet, no overlapping disks."""
-    import shapely
+    import shapely  # (GEOS) only to draw a 2-D world
 
     union = shapely.unary_union([shapely.Polygon(v).buffer(radius, quad_segs=BAND_SEGMENTS)
                                  for v in obstacles])
@@ -470,10 +472,6 @@ def add_meshcat_visualizer(builder, meshcat, handles, *, params: MeshcatNavigati
     Returns:
         The visualizer, named ``meshcat_visualizer`` (prefixed like the navigation).
     """
-    import dataclasses
-
-    from drake_gov.robots.base import system_name
-
     params = MeshcatNavigationVisualizerParams() if params is None else params
     if period is not None:
         params = dataclasses.replace(params, publish_period=period)

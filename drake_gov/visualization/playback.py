@@ -13,7 +13,8 @@ import json
 
 import numpy as np
 
-from drake_gov.visualization.meshcat import FRAME_MARGIN, SAFE_LEVEL, _safety_colour, scene_box
+from drake_gov.visualization.meshcat import (FRAME_MARGIN, GOVERNOR, INFLATED, OBSTACLE, PATH, ROBOT, SAFE_LEVEL,
+                                             _safety_colour, scene_box)
 
 _STYLE = ("position:absolute;left:8px;background:rgba(255,255,255,0.88);font:11px/1.3 sans-serif;"
           "padding:6px 9px;border:1px solid #999;border-radius:4px;z-index:10;pointer-events:none")
@@ -25,8 +26,6 @@ def _hex(rgba) -> str:
 
 def legend_html(has_heading: bool = False, dim: int = 2) -> str:
     """The legend overlay: what each colour in the scene is (only what a scene of ``dim`` draws)."""
-    from drake_gov.visualization.meshcat import GOVERNOR, INFLATED, OBSTACLE, PATH, ROBOT
-
     safe, middle, unsafe = (_hex(_safety_colour(s)) for s in (SAFE_LEVEL, 0.5 * SAFE_LEVEL, 0.0))
     rows = [(_hex((ROBOT.r(), ROBOT.g(), ROBOT.b())), "robot, its trail"),
             (_hex((GOVERNOR.r(), GOVERNOR.g(), GOVERNOR.b())), "governor trail"),

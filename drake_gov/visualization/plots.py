@@ -9,12 +9,19 @@ trajectory, the governor green, Lyapunov ranges yellow, Vandermonde orange.
 from __future__ import annotations
 
 import numpy as np
+
 # Figure objects, not pyplot: files are written without touching the user's
 # backend or pyplot's global state.
 from matplotlib.figure import Figure
-from matplotlib.patches import Circle, Polygon
+from matplotlib.lines import Line2D
+from matplotlib.patches import Circle, Patch, Polygon
+from scipy.linalg import expm
 from scipy.spatial import ConvexHull
+
+from drake_gov import LyapunovEllipsoid, VandermondeSimplex, default_roots, scenarios, simulate
 from drake_gov._validation import InputError
+from drake_gov.planners.path_pursuit import PathPursuitPlanner, closest_path_point
+from drake_gov.robots.phd import companion_matrix, phd_gains
 
 FIGURES = ("prediction-demo", "corridor", "cluttered", "office")
 BLUE, GREEN, RED = "#1f4fd6", "#1a9e3a", "#d62020"
@@ -62,7 +69,6 @@ def plot_scene(ax, scenario, *, field: bool = True) -> None:
 
 
 def _plot_reference_field(ax, scenario, count: int = 22) -> None:
-    from drake_gov.planners.path_pursuit import PathPursuitPlanner, closest_path_point
 
     planner = PathPursuitPlanner(scenario.path, scenario.world)
     world = scenario.world
@@ -146,8 +152,6 @@ def scene_legend(fig, axes, *, trajectory: bool = True, field: bool = True, head
         headings: heading arrows are drawn.
         waypoints: the path's waypoints and its start are drawn as markers.
     """
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Patch
 
     handles = [Patch(color="black", label="obstacles, walls"), Patch(color="0.72", label="inflated by robot radius"),
                Line2D([], [], color=RED, lw=1.8, label="reference path",
@@ -223,9 +227,6 @@ def plot_planned_path(scenario, out) -> None:
 
 
 def _prediction_demo(out) -> None:
-    from drake_gov import LyapunovEllipsoid, VandermondeSimplex, default_roots
-    from drake_gov.robots.phd import companion_matrix, phd_gains
-    from scipy.linalg import expm
 
     fig = Figure(figsize=(11, 5.5), layout="constrained")
     axes = fig.subplots(1, 2)
@@ -254,8 +255,6 @@ def _prediction_demo(out) -> None:
         ax.plot(0, 0, "o", color=GREEN, ms=7, zorder=5)
         ax.set_aspect("equal")
         ax.set_title(f"order {order}: Lyapunov (yellow) vs Vandermonde (orange)")
-        from matplotlib.lines import Line2D
-        from matplotlib.patches import Patch
 
         ax.legend(handles=[Patch(facecolor="none", edgecolor=YELLOW, label="Lyapunov ball"),
                            Patch(facecolor=ORANGE, alpha=0.4, label="Vandermonde simplex"),
@@ -271,7 +270,6 @@ def _prediction_demo(out) -> None:
 
 
 def _runs_figure(scenario_name, cases, out, columns) -> None:
-    from drake_gov import scenarios, simulate
 
     scenario = scenarios.get_scenario(scenario_name)
     rows = int(np.ceil(len(cases) / columns))
