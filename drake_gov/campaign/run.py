@@ -250,7 +250,27 @@ def local_client(workers: int | None = None):
                                scheduler_kwargs={"dashboard": False},
                                lifetime=WORKER_LIFETIME, lifetime_stagger="2 minutes", lifetime_restart=True,
                                host="127.0.0.1")
-    return Client(cluster), cluster
+    client = Client(cluster)
+    client.register_plugin(_quiet_worker_logs())
+    return client, cluster
+
+
+def _quiet_worker_logs():
+    """A worker plugin (made here: distributed is the optional extra)."""
+    from distributed import WorkerPlugin  # the campaign extra: loaded where used
+
+    class QuietWorkerLogs(WorkerPlugin):
+        """Ctrl-C reaches the local workers too (one process group): their warnings about
+        cancelled tasks would bury the one line that says what is saved. Errors still show."""
+
+        name = "drake-gov-quiet-logs"
+
+        def setup(self, worker):
+            import logging
+
+            logging.getLogger("distributed").setLevel(logging.ERROR)
+
+    return QuietWorkerLogs()
 
 
 def run_campaign(spec, client=None, *, workers: int | None = None, out=None, resume: bool = False,
