@@ -29,6 +29,7 @@ entry, not ``pydrake.geometry.Box``).
 
 import dataclasses
 import math
+import os
 import re
 from dataclasses import dataclass, field
 from typing import Optional, Union
@@ -39,6 +40,7 @@ from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 from pydrake.systems.analysis import SimulatorConfig
 
 from drake_gov._validation import EntryError, InputError
+from drake_gov.geometry.maps import load_map, map_world
 from drake_gov.geometry import World
 from drake_gov.geometry.obstacles import box_vertices
 from drake_gov.navigation.scenario import Scenario
@@ -86,6 +88,18 @@ class Workspace:
 
 
 @dataclass
+class Map:
+    """An occupancy-grid map (ROS map_server YAML, relative to the scenario file) whose
+    occupied cells are obstacles and whose border is the workspace (drake_gov.geometry.maps).
+
+    unknown: "occupied" (the safe side, default) or "free".
+    """
+
+    file: str = ""
+    unknown: str = "occupied"
+
+
+@dataclass
 class PathPlanner:
     """How a path is planned from ``start`` to ``goal`` (drake_gov.planners.plan_path)."""
 
@@ -109,6 +123,7 @@ class ScenarioConfig:
     name: str = ""
     robot_radius: Optional[float] = None
     workspace: Optional[Workspace] = None
+    map: Optional[Map] = None
     obstacles: list[Union[Polygon, Polytope, Box]] = field(default_factory=list)
     path: list[list[float]] = field(default_factory=list)
     start: Optional[list[float]] = None
@@ -344,6 +359,16 @@ def scenario_from_config(cfg: ScenarioConfig, source: str = "<scenario>", text: 
             workspace = _corners(cfg.workspace.lower, cfg.workspace.upper, "workspace")
         except ValueError as error:
             fail("workspace", str(error))
+    if cfg.map is not None:
+        folder = os.path.dirname(os.path.abspath(source)) if os.path.exists(source) else os.getcwd()
+        try:
+            grid = load_map(os.path.join(folder, cfg.map.file), unknown=cfg.map.unknown)
+            walls = map_world(grid, cfg.robot_radius)
+        except InputError as error:
+            fail("map", str(error))
+        obstacles += walls.obstacles
+        if workspace is None:
+            workspace = walls.workspace
     dims = {len(p) for p in cfg.path} | {len(p) for p in (cfg.start, cfg.goal) if p is not None}
     dims |= {p.shape[1] for p in obstacles} | ({len(workspace[0])} if workspace is not None else set())
     if len(dims) > 1:

@@ -127,3 +127,24 @@ def test_a_governed_run_on_a_loaded_map(tmp_path):
     result = simulate(Scenario(world, path, "map"), 2, "vandermonde")
     assert result.reached and not result.collision and result.min_clearance > 0.0
     assert len(map_obstacles(grid)) == 2
+
+
+def test_map_in_a_scenario_file_and_the_cli_round_trip(tmp_path):
+    """`drake-gov scenario rasterize` writes a map; a scenario file with `map:` and a start
+    and a goal runs on it, safe and reaching the goal."""
+    from drake_gov import cli, load_scenario
+
+    assert cli.main(["scenario", "rasterize", "cluttered", "--resolution", "0.05",
+                     "--out", str(tmp_path / "floor.yaml")]) == 0
+    assert (tmp_path / "floor.pgm").exists()
+    (tmp_path / "room.yaml").write_text("name: on_a_map\nrobot_radius: 0.2\nmap: {file: floor.yaml}\n"
+                                         "start: [0.7, 0.7]\ngoal: [9.2, 9.2]\n")
+    scenario = load_scenario(tmp_path / "room.yaml")
+    np.testing.assert_allclose(scenario.world.workspace[0], [0, 0])
+    result = simulate(scenario, 2, "vandermonde")
+    assert result.reached and not result.collision
+    truth = scenarios.cluttered().world  # clear of the true obstacles too (cells hold them)
+    assert min(truth.point_clearance(p) for p in result.positions) > 0.0
+    (tmp_path / "bad.yaml").write_text("robot_radius: 0.2\nmap: {file: nowhere.yaml}\npath: [[1, 1], [2, 2]]\n")
+    with pytest.raises(ValueError, match=r"map \(line 2\): .*nowhere.yaml: cannot read the map file"):
+        load_scenario(tmp_path / "bad.yaml")

@@ -89,6 +89,11 @@ def build_parser() -> argparse.ArgumentParser:
     show = scenario_sub.add_parser("show", help="print a built-in scenario's YAML file")
     show.add_argument("name", choices=SCENARIO_NAMES)
     show.set_defaults(func=_command("commands", "cmd_scenario_show"))
+    raster = scenario_sub.add_parser("rasterize", help="write a scenario's world as a ROS map_server map")
+    raster.add_argument("file", type=scenario_argument, help="a built-in scenario or a scenario file (2-D)")
+    raster.add_argument("--resolution", type=positive_float, required=True, help="cell size [m]")
+    raster.add_argument("--out", required=True, help="the map's .yaml file (the .pgm image is written beside it)")
+    raster.set_defaults(func=_command("commands", "cmd_scenario_rasterize"))
 
     plan = sub.add_parser("plan", help="plan the path of a scenario file that gives a start and a goal")
     plan.add_argument("file", help="a scenario file (.yaml) with start and goal")

@@ -39,6 +39,18 @@ def cmd_scenario_show(args) -> int:
     return 0
 
 
+def cmd_scenario_rasterize(args) -> int:
+    check_writable(args.out, "--out", (".yaml", ".yml"))
+    from drake_gov import scenarios
+    from drake_gov.geometry.maps import rasterize
+
+    grid = rasterize(scenarios.get_scenario(args.file).world, args.resolution, args.out)
+    rows, cols = grid.shape
+    print(f"wrote {args.out} and its image: {cols} x {rows} cells of {args.resolution:g} m, "
+          f"{grid.occupied.mean():.1%} occupied")
+    return 0
+
+
 def _robot_config(scenario, kind, order, prediction):
     """The robot configuration a run uses: the scenario's with the overrides, of
     ``kind`` when --robot gives one (the registry's one rule otherwise)."""
