@@ -1,0 +1,92 @@
+"""BARN worlds: the .world reader (against the real file), a BARN-like generator, the metric."""
+
+import math
+import os
+
+import numpy as np
+import pytest
+
+from drake_gov import simulate
+from drake_gov.scenarios.barn import (CIRCLE_SIDES, GOAL, START, BarnWorldError, barn_like, barn_like_cylinders,
+                                      barn_metric, cylinder_polygon, load_barn, read_cylinders)
+
+WORLD_0 = os.path.join(os.path.dirname(__file__), "data", "barn", "world_0.world")
+
+MODEL = """<model name='unit_cylinder_{k}'><static>1</static><pose frame=''>{x} {y} 0 0 -0 0</pose>
+<link name='link'><collision name='collision'><geometry><cylinder><radius>{r}</radius><length>1</length>
+</cylinder></geometry></collision></link></model>"""
+
+
+def _world_file(tmp_path, cylinders):
+    models = "\n".join(MODEL.format(k=k, x=x, y=y, r=r) for k, (x, y, r) in enumerate(cylinders))
+    # BARN lists every model again in <state>: read once.
+    text = (f"<sdf version='1.6'><world name='default'>{models}"
+            f"<state world_name='default'>{models}</state></world></sdf>")
+    path = tmp_path / "few.world"
+    path.write_text(text)
+    return path
+
+
+def _true_clearance(cylinders, positions, rho):
+    """min over samples of the distance to the true disks, minus the robot radius."""
+    gaps = np.linalg.norm(positions[:, None, :2] - cylinders[None, :, :2], axis=2) - cylinders[None, :, 2]
+    return float(gaps.min()) - rho
+
+
+def test_a_world_file_loads_with_circumscribed_polygons(tmp_path):
+    cylinders = [(-3.0, 6.0, 0.075), (-1.0, 7.5, 0.075), (-2.5, 8.0, 0.2)]
+    found = read_cylinders(_world_file(tmp_path, cylinders))
+    np.testing.assert_allclose(found, cylinders)
+    for x, y, r in cylinders:
+        polygon = cylinder_polygon((x, y), r)
+        edges = np.roll(polygon, -1, axis=0) - polygon
+        normals = np.column_stack([edges[:, 1], -edges[:, 0]]) / np.linalg.norm(edges, axis=1)[:, None]
+        # Each edge is tangent to the circle (the disk inside, touching every side)...
+        np.testing.assert_allclose(np.abs(np.einsum("kd,kd->k", polygon - [x, y], normals)), r, rtol=1e-12)
+        # ...and the corners are the stated bound away.
+        np.testing.assert_allclose(np.linalg.norm(polygon - [x, y], axis=1), r / math.cos(math.pi / CIRCLE_SIDES))
+    scenario = load_barn(_world_file(tmp_path, cylinders))
+    np.testing.assert_allclose(scenario.start, START)
+    np.testing.assert_allclose(scenario.goal, GOAL)
+    assert scenario.t_final == 100.0 and abs(scenario.robot.heading - math.pi / 2) < 1e-12
+
+
+def test_bad_world_files(tmp_path):
+    (tmp_path / "x.world").write_text("<sdf><world name='w'></world></sdf>")
+    with pytest.raises(BarnWorldError, match="no cylinder models"):
+        read_cylinders(tmp_path / "x.world")
+    (tmp_path / "y.world").write_text("not xml")
+    with pytest.raises(BarnWorldError, match="not an SDF world file"):
+        read_cylinders(tmp_path / "y.world")
+
+
+def test_barn_world_0_runs_safely():
+    cylinders = read_cylinders(WORLD_0)
+    assert len(cylinders) == 209 and np.all(cylinders[:, 2] == 0.075)
+    scenario = load_barn(WORLD_0)
+    result = simulate(scenario)
+    assert result.reached and not result.collision
+    assert _true_clearance(cylinders, result.positions, scenario.world.robot_radius) > 0.0
+    score = barn_metric(result.reached, result.travel_time, scenario.plan.length)
+    assert 0.0 < score <= 0.5
+
+
+def test_barn_like_worlds_are_reproducible_and_navigable():
+    np.testing.assert_array_equal(barn_like_cylinders(3), barn_like_cylinders(3))
+    assert not np.array_equal(barn_like_cylinders(3), barn_like_cylinders(4))
+    walls = barn_like_cylinders(0, fill=0.0)
+    assert np.all(np.isin(np.round(walls[:, 0], 6), [-4.425, -0.075]) | np.isclose(walls[:, 1], 0.075))
+    for seed in (0, 1, 2):
+        scenario = barn_like(seed)
+        cylinders = np.array([[*np.mean(v, axis=0), 0.075] for v in scenario.world.obstacles])
+        result = simulate(scenario)
+        assert result.reached and not result.collision, seed
+        assert _true_clearance(cylinders, result.positions, scenario.world.robot_radius) > 0.0
+
+
+def test_barn_metric():
+    # OT = 5 s for a 10 m path: the best score is OT / (2 OT) = 0.5, the worst OT / (8 OT).
+    assert barn_metric(True, 3.0, 10.0) == pytest.approx(0.5)
+    assert barn_metric(True, 20.0, 10.0) == pytest.approx(0.25)
+    assert barn_metric(True, 99.0, 10.0) == pytest.approx(0.125)
+    assert barn_metric(False, 20.0, 10.0) == 0.0 and barn_metric(True, None, 10.0) == 0.0
