@@ -314,3 +314,44 @@ def test_cli_unicycle_and_yaml(tmp_path):
 
     result = simulate(load_scenario(room))
     assert result.reached and result.robot == "unicycle" and result.prediction == "headway_triangular"
+
+
+@pytest.mark.parametrize("controller", ["forward", "headway"])
+def test_speed_limits_keep_the_path_and_only_slow_it(controller):
+    """max_speed and max_turn_rate scale (v, omega) by one factor: towards a fixed goal the
+    limited robot drives the unlimited robot's very path (so every prediction holds), slower,
+    within its limits."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+
+    from drake_gov.robots.unicycle import UnicycleController, UnicyclePlant
+
+    goal = np.array([2.0, 1.5])
+    runs = {}
+    for limits in ({}, {"max_speed": 0.3, "max_turn_rate": 0.5}):
+        builder = DiagramBuilder()
+        plant = builder.AddSystem(UnicyclePlant([0.0, 0.0], 2.5))
+        control = builder.AddSystem(UnicycleController(controller, **limits))
+        builder.Connect(plant.robot_state_output, control.robot_state_input)
+        builder.Connect(control.u_output, plant.u_input)
+        builder.Connect(builder.AddSystem(ConstantVectorSource(goal)).get_output_port(),
+                        control.governor_position_input)
+        states = LogVectorOutput(plant.robot_state_output, builder, publish_period=0.01)
+        commands = LogVectorOutput(control.u_output, builder, publish_period=0.01)
+        simulator = Simulator(builder.Build())
+        simulator.get_mutable_integrator().set_target_accuracy(1e-6)
+        simulator.AdvanceTo(40.0 if limits else 15.0)
+        context = simulator.get_context()
+        runs[bool(limits)] = (states.FindLog(context).data().T, commands.FindLog(context).data().T)
+    free, _ = runs[False]
+    limited, u = runs[True]
+    assert np.max(np.abs(u[:, 0])) <= 0.3 + 1e-12 and np.max(np.abs(u[:, 1])) <= 0.5 + 1e-12
+    assert np.max(np.abs(u[:, 0])) > 0.29  # the limit bound
+    # Every limited position lies on the unlimited path (its dense samples' polyline).
+    starts, vectors = free[:-1, :2], np.diff(free[:, :2], axis=0)
+    for p in limited[::10, :2]:
+        t = np.clip(np.einsum("kd,kd->k", p - starts, vectors) / np.maximum(np.einsum("kd,kd->k", vectors, vectors),
+                                                                            1e-300), 0, 1)
+        assert np.min(np.linalg.norm(starts + t[:, None] * vectors - p, axis=1)) < 2e-3
+    assert np.linalg.norm(limited[-1, :2] - goal) < 0.05

@@ -40,6 +40,8 @@ class Unicycle:
 
     prediction: None for the controller's default (icecream / headway_circular).
     heading: the initial heading [rad].
+    max_speed, max_turn_rate: limits [m/s], [rad/s] (None for none), kept by scaling
+        (v, omega) by one common factor: the same path, slower.
     """
 
     controller: str = "forward"
@@ -49,6 +51,8 @@ class Unicycle:
     k_r: float = 1.0
     epsilon: float = 0.5
     heading: float = 0.0
+    max_speed: Optional[float] = None
+    max_turn_rate: Optional[float] = None
 
 
 def _build_chain(config: IntegratorChain, dim: int):
@@ -68,7 +72,8 @@ def _build_unicycle(config: Unicycle, dim: int):
     from drake_gov.robots.unicycle import Unicycle as Robot  # Drake, when built
 
     return Robot(config.controller, config.prediction, k_v=config.k_v, k_omega=config.k_omega,
-                 k_r=config.k_r, epsilon=config.epsilon, heading=config.heading, dim=dim)
+                 k_r=config.k_r, epsilon=config.epsilon, heading=config.heading, max_speed=config.max_speed,
+                 max_turn_rate=config.max_turn_rate, dim=dim)
 
 
 def _apply_unicycle(config: Unicycle, overrides: dict) -> Unicycle:

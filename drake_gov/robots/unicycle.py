@@ -22,7 +22,8 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_gov._validation import InputError, as_finite_vector, check_positive_float
 from drake_gov.robots.base import RobotSystems, system_name
-from drake_gov.robots.unicycle_kinematics import CONTROLLERS, check_controller, check_epsilon, command, goal_geometry  # noqa: F401
+from drake_gov.robots.unicycle_kinematics import (  # noqa: F401 (re-exported)
+    CONTROLLERS, check_controller, check_epsilon, command, goal_geometry, limit_speeds)
 from drake_gov.robots.unicycle_predictions import make_unicycle_prediction
 
 #: Fixed integrator step [s]: the log period. With k_omega <= 4 the heading
@@ -72,9 +73,12 @@ class UnicycleController(LeafSystem):
     """
 
     def __init__(self, controller: str = "forward", *, k_v: float = 1.0, k_omega: float = 1.5,
-                 k_r: float = 1.0, epsilon: float = 0.5):
+                 k_r: float = 1.0, epsilon: float = 0.5, max_speed: float | None = None,
+                 max_turn_rate: float | None = None):
         super().__init__()
         self.controller = check_controller(controller)
+        self.max_speed = None if max_speed is None else check_positive_float(max_speed, "max_speed")
+        self.max_turn_rate = None if max_turn_rate is None else check_positive_float(max_turn_rate, "max_turn_rate")
         self.k_v, self.k_omega = check_positive_float(k_v, "k_v"), check_positive_float(k_omega, "k_omega")
         self.k_r, self.epsilon = check_positive_float(k_r, "k_r"), check_epsilon(epsilon)
         self.robot_state_input = self.DeclareVectorInputPort("robot_state", 3)
@@ -84,8 +88,9 @@ class UnicycleController(LeafSystem):
                                                           self.governor_position_input.ticket()})
 
     def control(self, state: np.ndarray, goal: np.ndarray) -> np.ndarray:
-        """(v, omega) for a state (3,) and a goal (2,)."""
-        return command(self.controller, state, goal, self.k_v, self.k_omega, self.k_r, self.epsilon)
+        """(v, omega) for a state (3,) and a goal (2,), within the speed limits (limit_speeds)."""
+        return limit_speeds(command(self.controller, state, goal, self.k_v, self.k_omega, self.k_r, self.epsilon),
+                            self.max_speed, self.max_turn_rate)
 
     def _calc_u(self, context, output: BasicVector) -> None:
         output.SetFromVector(self.control(self.robot_state_input.Eval(context),
@@ -110,13 +115,16 @@ class Unicycle:
 
     def __init__(self, controller: str = "forward", prediction=None, *, k_v: float = 1.0,
                  k_omega: float = 1.5, k_r: float = 1.0, epsilon: float = 0.5, heading: float = 0.0,
-                 dim: int = 2):
+                 max_speed: float | None = None, max_turn_rate: float | None = None, dim: int = 2):
         if dim != 2:
             raise InputError(f"a unicycle drives in a 2-D world, got a {dim}-D one")
         self.dim, self.state_size, self.max_step_size = 2, 3, UNICYCLE_STEP
         self.controller = check_controller(controller)
         self.gains = dict(k_v=check_positive_float(k_v, "k_v"), k_omega=check_positive_float(k_omega, "k_omega"),
                           k_r=check_positive_float(k_r, "k_r"), epsilon=check_epsilon(epsilon))
+        self.limits = dict(max_speed=None if max_speed is None else check_positive_float(max_speed, "max_speed"),
+                           max_turn_rate=None if max_turn_rate is None else
+                           check_positive_float(max_turn_rate, "max_turn_rate"))
         try:
             self.heading = float(heading)
         except (TypeError, ValueError):
@@ -134,7 +142,7 @@ class Unicycle:
         """Adds the plant (at rest at ``start``, facing ``heading``) and the controller."""
         plant = builder.AddNamedSystem(system_name(name, "plant"), UnicyclePlant(start, self.heading))
         controller = builder.AddNamedSystem(system_name(name, "controller"),
-                                            UnicycleController(self.controller, **self.gains))
+                                            UnicycleController(self.controller, **self.gains, **self.limits))
         builder.Connect(plant.robot_state_output, controller.robot_state_input)
         builder.Connect(controller.u_output, plant.u_input)
         return RobotSystems(plant=plant, controller=controller,
@@ -151,7 +159,8 @@ class Unicycle:
 
     def speeds(self, states: np.ndarray, governor: np.ndarray) -> np.ndarray:
         """(N,) |v| [m/s], the commanded forward speed."""
-        return np.array([abs(command(self.controller, s, g, **self.gains)[0])
+        return np.array([abs(limit_speeds(command(self.controller, s, g, **self.gains),
+                                          self.limits["max_speed"], self.limits["max_turn_rate"])[0])
                          for s, g in zip(states, governor, strict=True)])
 
     def describe(self) -> dict:

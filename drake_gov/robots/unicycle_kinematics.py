@@ -48,3 +48,20 @@ def check_epsilon(epsilon) -> float:
     if not 0.0 < value < 1.0:
         raise InputError(f"epsilon must be in (0, 1) (the headway distance is epsilon d), got {epsilon!r}")
     return value
+
+
+def limit_speeds(u: np.ndarray, max_speed: float | None, max_turn_rate: float | None) -> np.ndarray:
+    """(v, omega) scaled by one common factor s = min(1, v_max/|v|, omega_max/|omega|).
+
+    Scaling both by the same s > 0 is a change of time along the same closed-loop
+    path (d/dtau = s d/dt): the robot drives the very same curve towards a fixed goal,
+    only slower. Every motion prediction holds the path, not the timing, so each one
+    stays valid unchanged (tests/test_unicycle.py checks the path is the same).
+    """
+    scale = 1.0
+    if max_speed is not None and abs(u[0]) > max_speed:
+        scale = max_speed / abs(u[0])
+    if max_turn_rate is not None and abs(u[1]) > max_turn_rate:
+        scale = min(scale, max_turn_rate / abs(u[1]))
+    return u * scale if scale < 1.0 else u
+
