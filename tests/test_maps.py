@@ -148,3 +148,15 @@ def test_map_in_a_scenario_file_and_the_cli_round_trip(tmp_path):
     (tmp_path / "bad.yaml").write_text("robot_radius: 0.2\nmap: {file: nowhere.yaml}\npath: [[1, 1], [2, 2]]\n")
     with pytest.raises(ValueError, match=r"map \(line 2\): .*nowhere.yaml: cannot read the map file"):
         load_scenario(tmp_path / "bad.yaml")
+
+
+def test_run_a_bare_map_file_from_the_cli(tmp_path):
+    from drake_gov import cli
+
+    pixels = np.full((60, 100), 254)
+    pixels[0:40, 30:36] = 0
+    path = _write(tmp_path, pixels, name="floor")
+    assert cli.main(["run", str(path), "--start", "1", "1", "--goal", "9", "5", "--json",
+                     str(tmp_path / "run.json")]) == 0
+    assert cli.main(["run", str(path)]) == cli.EXIT_USER_ERROR  # a map needs --start and --goal
+    assert cli.main(["run", "cluttered", "--start", "1", "1", "--goal", "2", "2"]) == cli.EXIT_USER_ERROR

@@ -69,6 +69,11 @@ def build_parser() -> argparse.ArgumentParser:
                      help="motion range prediction (default: the scenario's robot)")
     run.add_argument("--t-final", type=positive_float, help="simulated seconds at most "
                      "(default: the scenario's, 300 s unless it says otherwise)")
+    run.add_argument("--start", type=float, nargs=2, metavar=("X", "Y"),
+                     help="with a ROS map file (YAML + image): where the robot starts [m]")
+    run.add_argument("--goal", type=float, nargs=2, metavar=("X", "Y"), help="with a map file: the goal [m]")
+    run.add_argument("--robot-radius", type=positive_float, default=0.25,
+                     help="with a map file: the robot's radius [m] (default 0.25)")
     run.add_argument("--governor-gain", type=positive_float,
                      help="governor gain k_g [1/s] (default: the scenario's, 4 unless it says otherwise)")
     run.add_argument("--governor-period", type=positive_float,

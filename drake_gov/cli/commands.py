@@ -63,6 +63,34 @@ def _robot_config(scenario, kind, order, prediction):
         raise CliError(f"{option}: {error}") from None
 
 
+def _is_map_file(path: str) -> bool:
+    """A ROS map_server YAML (its image entry), rather than a scenario file."""
+    import yaml
+
+    if not os.path.isfile(path):
+        return False
+    try:
+        with open(path, encoding="utf-8") as f:
+            data = yaml.safe_load(f)
+    except (OSError, yaml.YAMLError):
+        return False
+    return isinstance(data, dict) and "image" in data and "resolution" in data
+
+
+def _map_scenario(args):
+    """The Scenario of a bare map file: its cells, a path planned from --start to --goal."""
+    from drake_gov import Scenario, plan_path
+    from drake_gov.geometry.maps import load_map, map_world
+
+    if args.start is None or args.goal is None:
+        raise CliError(f"{args.scenario}: a map file needs --start X Y and --goal X Y")
+    world = map_world(load_map(args.scenario), args.robot_radius)
+    plan = plan_path(world, args.start, args.goal, details=True)
+    scenario = Scenario(world, plan.waypoints, os.path.splitext(os.path.basename(args.scenario))[0])
+    scenario.plan = plan
+    return scenario
+
+
 def _plan_line(plan) -> str:
     bound = f", lower bound {plan.lower_bound:.3f} m" if plan.lower_bound is not None else ""
     return (f"planned a path first ({plan.method}): {len(plan.waypoints)} waypoints, length "
@@ -115,7 +143,13 @@ def cmd_run(args) -> int:
     check_writable(args.plot, "--plot", (".png", ".pdf", ".svg"))
     from drake_gov import scenarios, simulate
 
-    scenario = scenarios.get_scenario(args.scenario)
+    if _is_map_file(args.scenario):
+        scenario = _map_scenario(args)
+    elif args.start is not None or args.goal is not None:
+        raise CliError("--start and --goal go with a map file (drake-gov run floor.yaml --start X Y --goal X Y); "
+                       "a scenario gives its own")
+    else:
+        scenario = scenarios.get_scenario(args.scenario)
     if scenario.plan is not None:
         print(_plan_line(scenario.plan), flush=True)
     meshcat = None
