@@ -24,9 +24,13 @@ the governor moves by at most h k_g sigma, so
   (h k_g / 2)(sigma_0 + sigma_1), so sigma_new >= (1 - q - q^2/2) sigma_0;
 - s stages with non-negative coefficients summing to at most 1:
   sigma_new >= (1 - q (1 + q)^(s-1)) sigma_0.
+(Where the robot's own motion raises sigma by D >= 0 within the step, the
+two-stage bound becomes (1 - q - q^2/2) sigma_0 + (1 - q/2) D: higher still.)
 q = 1/2 for runge_kutta2 keeps sigma_new >= 3/8 sigma_0 > 0, and q = 1/4 keeps
 sigma_new > 0.6 sigma_0 for up to three stages (runge_kutta3): a step can
-neither reach nor jump past sigma = 0, whatever the gain. At the paper's gain
+neither reach nor jump past sigma = 0, whatever the gain. Schemes with more
+stages or negative coefficients (runge_kutta5) and implicit ones get q = 1/4
+too, without this proof; the default and the tests use runge_kutta2. At the paper's gain
 (k_g = 4, h = 0.05 s) q <= 0.49 for every integrator-chain prediction up to
 order 4, so the limit does not bind and the paper's runs are unchanged.
 """
