@@ -27,7 +27,6 @@ The schema classes are named by their YAML tags (``Box`` here is a scenario
 entry, not ``pydrake.geometry.Box``).
 """
 
-import dataclasses
 import math
 import os
 import re
@@ -40,7 +39,7 @@ from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 from pydrake.systems.analysis import SimulatorConfig
 
 from drake_gov._validation import EntryError, InputError
-from drake_gov.geometry.maps import load_map, map_world
+from drake_gov.geometry.maps import load_map, map_bounds
 from drake_gov.geometry import World
 from drake_gov.geometry.obstacles import box_vertices
 from drake_gov.navigation.scenario import Scenario
@@ -145,7 +144,6 @@ class ScenarioFileError(InputError):
 def obstacle_points(entry) -> np.ndarray:
     """The (k, d) vertices of an obstacle entry (Polygon, Polytope or Box), checked."""
     if isinstance(entry, Box):
-
         return box_vertices(*_corners(entry.lower, entry.upper, "Box"))
     return _points(entry.vertices, 2 if isinstance(entry, Polygon) else 3, type(entry).__name__)
 
@@ -153,20 +151,7 @@ def obstacle_points(entry) -> np.ndarray:
 def scenario_schema():
     """The ScenarioConfig schema with every registered robot kind in ``robot:``
     (ScenarioConfig itself while only the built-in kinds are registered)."""
-    key = registry.registry_version()
-    if _SCHEMAS.get("version") != key:
-        kinds = registry.robot_kinds()
-        if registry.schema_union() == ScenarioConfig.__dataclass_fields__["robot"].type:
-            schema = ScenarioConfig
-        else:  # the same schema, its robot entry taking every registered kind's tag
-            schema = dataclasses.make_dataclass(
-                "ScenarioConfig", [("robot", registry.schema_union(), field(default_factory=kinds[0].schema))],
-                bases=(ScenarioConfig,))
-        _SCHEMAS.update(version=key, schema=schema)
-    return _SCHEMAS["schema"]
-
-
-_SCHEMAS: dict = {}
+    return registry.with_registered_robots(ScenarioConfig)
 
 
 def _points(vertices, dim: int, kind: str) -> np.ndarray:
@@ -338,7 +323,6 @@ def scenario_from_config(cfg: ScenarioConfig, source: str = "<scenario>", text: 
             and math.isfinite(cfg.robot_radius)):
         fail("robot_radius", f"expected a finite number > 0 [m], got {cfg.robot_radius}")
     if cfg.simulator is not None:
-
         try:
             check_simulator_config(cfg.simulator, "")
         except ValueError as error:
@@ -362,13 +346,12 @@ def scenario_from_config(cfg: ScenarioConfig, source: str = "<scenario>", text: 
     if cfg.map is not None:
         folder = os.path.dirname(os.path.abspath(source)) if os.path.exists(source) else os.getcwd()
         try:
-            grid = load_map(os.path.join(folder, cfg.map.file), unknown=cfg.map.unknown)
-            walls = map_world(grid, cfg.robot_radius)
+            cells, border = map_bounds(load_map(os.path.join(folder, cfg.map.file), unknown=cfg.map.unknown))
         except InputError as error:
             fail("map", str(error))
-        obstacles += walls.obstacles
+        obstacles += cells  # the World below parses them once, with the file's obstacles
         if workspace is None:
-            workspace = walls.workspace
+            workspace = border
     dims = {len(p) for p in cfg.path} | {len(p) for p in (cfg.start, cfg.goal) if p is not None}
     dims |= {p.shape[1] for p in obstacles} | ({len(workspace[0])} if workspace is not None else set())
     if len(dims) > 1:

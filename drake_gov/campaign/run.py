@@ -62,7 +62,6 @@ def _scenario(entry: dict):
     key = json.dumps(entry, sort_keys=True)
     found = _SCENARIOS.get(key)
     if found is None:
-
         if entry["kind"] == "builtin":
             found = scenarios.get_scenario(entry["name"])
         elif entry["kind"] == "file":
@@ -78,7 +77,6 @@ def _scenario(entry: dict):
 
 
 def _inputs(run: dict) -> dict:
-
     s, r = run["scenario"], run["robot"]
     labels = robot_labels(r)
     return {"run_id": run["run_id"], "scenario": scenario_label(s), "scenario_kind": s["kind"], "seed": s.get("seed"),

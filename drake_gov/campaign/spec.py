@@ -95,22 +95,17 @@ def load_campaign(path) -> CampaignSpec:
 def campaign_schema():
     """CampaignSpec with every registered robot kind in ``robots[].robot``
     (CampaignSpec itself while only the built-in kinds are registered)."""
-    key = registry.registry_version()
-    if _SCHEMAS.get("version") != key:
-        kinds = registry.robot_kinds()
-        if registry.schema_union() == RobotEntry.__dataclass_fields__["robot"].type:
-            schema = CampaignSpec
-        else:  # the same schemas, robot entries taking every registered kind's tag
-            entry = dataclasses.make_dataclass(
-                "RobotEntry", [("robot", registry.schema_union(), field(default_factory=kinds[0].schema))],
-                bases=(RobotEntry,))
-            schema = dataclasses.make_dataclass(
-                "CampaignSpec", [("robots", list[entry], field(default_factory=list))], bases=(CampaignSpec,))
-        _SCHEMAS.update(version=key, schema=schema)
-    return _SCHEMAS["schema"]
+    entry = registry.with_registered_robots(RobotEntry)
+    if entry is RobotEntry:
+        return CampaignSpec
+    if entry not in _SPECS:  # the same schema, its robot entries the widened ones
+        _SPECS[entry] = dataclasses.make_dataclass(
+            "CampaignSpec", [("robots", list[entry], field(default_factory=list))], bases=(CampaignSpec,))
+    return _SPECS[entry]
 
 
-_SCHEMAS: dict = {}
+#: CampaignSpec schemas by their (widened) robot entry class.
+_SPECS: dict = {}
 
 
 def robot_config(robot: dict):

@@ -185,23 +185,30 @@ def map_obstacles(grid: OccupancyMap) -> list[np.ndarray]:
     return out
 
 
-def map_world(grid: OccupancyMap, robot_radius: float):
-    """The World of a map: its occupied cells as obstacles, its border as the workspace
-    (walls one cell thick around a rotated map)."""
-    from drake_gov.geometry import World
-
+def map_bounds(grid: OccupancyMap) -> tuple[list[np.ndarray], tuple | None]:
+    """(obstacles, workspace) of a map: its occupied cells' rectangles and its border as
+    the workspace (lower, upper), or, for a rotated map, walls one cell thick around it
+    among the obstacles and no workspace."""
     obstacles = map_obstacles(grid)
     rows, cols = grid.shape
     size = np.array([cols, rows]) * grid.resolution
     if grid.origin[2] == 0.0:
         lower = np.array(grid.origin[:2])
-        return World(obstacles, robot_radius, (lower, lower + size))
+        return obstacles, (lower, lower + size)
     w = grid.resolution
     walls = [(-w, -w, size[0] + w, 0.0), (-w, size[1], size[0] + w, size[1] + w),
              (-w, 0.0, 0.0, size[1]), (size[0], 0.0, size[0] + w, size[1])]
     for x0, y0, x1, y1 in walls:
         obstacles.append(grid.to_world(np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])))
-    return World(obstacles, robot_radius)
+    return obstacles, None
+
+
+def map_world(grid: OccupancyMap, robot_radius: float):
+    """The World of a map (map_bounds: its cells as obstacles, its border as the workspace)."""
+    from drake_gov.geometry import World
+
+    obstacles, workspace = map_bounds(grid)
+    return World(obstacles, robot_radius, workspace)
 
 
 def rasterize(world, resolution: float, out_yaml, image_name: str | None = None) -> OccupancyMap:

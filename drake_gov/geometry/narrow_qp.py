@@ -51,7 +51,6 @@ class PolytopeDistanceQP:
     """
 
     def __init__(self, obstacle: Obstacle, count: int, solver, options):
-
         dim = obstacle.vertices.shape[1]
         self.count, self.dim, self.solver, self.options = count, dim, solver, options
         prog = MathematicalProgram()

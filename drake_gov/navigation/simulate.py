@@ -64,7 +64,6 @@ def check_simulator_config(config, entry: str = "simulator"):
 
 
 def _simulator_config(robot, scenario, integrator, accuracy, max_step_size, simulator_config):
-
     if simulator_config is None:
         simulator_config = scenario.simulator_config
     if simulator_config is not None:
@@ -82,7 +81,6 @@ def _simulator_config(robot, scenario, integrator, accuracy, max_step_size, simu
     try:
         return check_simulator_config(config)
     except ValueError:
-
         raise InputError(f"integrator must be one of {GetIntegrationSchemes()}, got {integrator!r}") from None
 
 

@@ -164,7 +164,6 @@ def gcs_path(world, start, goal, inflation, *, seed: int = 0, max_regions: int =
 
 
 def _solve(world, start, goal, inflation, seed, max_regions, path_seeds: bool):
-
     regions, _ = iris_regions(world, start, goal, inflation + SOLVER_PAD, seed=seed, max_regions=max_regions,
                               path_seeds=path_seeds)
     d = start.size

@@ -111,7 +111,6 @@ def plan_path(world, start, goal, *, margin: float = 0.05, method: str = "visibi
             raise InputError(f"method 'visibility' takes no options, got {sorted(options)}")
         waypoints = visibility_path(world, start, goal, inflation)
     else:
-
         waypoints, lower_bound = gcs_path(world, start, goal, inflation, **options)
     if waypoints is None and method == "gcs":
         raise InputError(

@@ -32,7 +32,8 @@ from drake_gov.robots.kind import OVERRIDES, RobotKind
 from drake_gov.robots.kinds import BUILTIN_KINDS
 
 __all__ = ["RobotKind", "OVERRIDES", "register_robot", "unregister_robot", "robot_kinds", "robot_kind",
-           "kind_of", "prediction_names", "schema_union", "make_robot", "configure", "registry_version"]
+           "kind_of", "prediction_names", "schema_union", "with_registered_robots", "make_robot", "configure",
+           "registry_version"]
 
 _KINDS: dict[str, RobotKind] = {}
 #: Bumped at every registration, so that schemas built from the registry are rebuilt.
@@ -119,6 +120,25 @@ def schema_union():
     schemas = tuple(kind.schema for kind in _KINDS.values())
     # typing.Union, not X | Y: pydrake's yaml_load_typed reads typing's unions.
     return Union[schemas] if len(schemas) > 1 else schemas[0]  # noqa: UP007
+
+
+#: Schemas widened to the registered kinds, by (base schema, field, registry version).
+_WIDENED: dict = {}
+
+
+def with_registered_robots(base: type, field_name: str = "robot") -> type:
+    """``base`` (a dataclass whose ``field_name`` holds a robot configuration) with that
+    field taking every registered kind's tag: ``base`` itself while its declared type is
+    already the registry's union, else a subclass, made once per registry version."""
+    union = schema_union()
+    if union == base.__dataclass_fields__[field_name].type:
+        return base
+    key = (base, field_name, _VERSION[0])
+    if key not in _WIDENED:
+        _WIDENED[key] = dataclasses.make_dataclass(
+            base.__name__, [(field_name, union, dataclasses.field(default_factory=robot_kinds()[0].schema))],
+            bases=(base,))
+    return _WIDENED[key]
 
 
 def _choose_kind(base: RobotKind, overrides: dict) -> RobotKind:

@@ -29,7 +29,6 @@ def _polygon(rng, radius: float) -> np.ndarray:
 
 
 def _polytope(rng, radius: float) -> np.ndarray:
-
     if rng.uniform() < 0.5:  # a box
         half = radius * rng.uniform(0.4, 0.57, 3)
         corners = np.array(np.meshgrid(*[(-1.0, 1.0)] * 3, indexing="ij")).reshape(3, -1).T

@@ -69,7 +69,6 @@ def plot_scene(ax, scenario, *, field: bool = True) -> None:
 
 
 def _plot_reference_field(ax, scenario, count: int = 22) -> None:
-
     planner = PathPursuitPlanner(scenario.path, scenario.world)
     world = scenario.world
     points = np.vstack(world.obstacles + [scenario.path])
@@ -227,7 +226,6 @@ def plot_planned_path(scenario, out) -> None:
 
 
 def _prediction_demo(out) -> None:
-
     fig = Figure(figsize=(11, 5.5), layout="constrained")
     axes = fig.subplots(1, 2)
     y = np.zeros(2)
@@ -270,7 +268,6 @@ def _prediction_demo(out) -> None:
 
 
 def _runs_figure(scenario_name, cases, out, columns) -> None:
-
     scenario = scenarios.get_scenario(scenario_name)
     rows = int(np.ceil(len(cases) / columns))
     fig = Figure(figsize=(5.2 * columns, 5.2 * rows + 0.6), layout="constrained")
