@@ -353,7 +353,8 @@ def scenario_from_config(cfg: ScenarioConfig, source: str = "<scenario>", text: 
         if workspace is None:
             workspace = border
     dims = {len(p) for p in cfg.path} | {len(p) for p in (cfg.start, cfg.goal) if p is not None}
-    dims |= {p.shape[1] for p in obstacles} | ({len(workspace[0])} if workspace is not None else set())
+    dims |= {getattr(p, "vertices", p).shape[1] for p in obstacles}  # map cells are Obstacles
+    dims |= {len(workspace[0])} if workspace is not None else set()
     if len(dims) > 1:
         for j, point in enumerate(cfg.path):
             if len(point) != len(cfg.path[0]):

@@ -130,6 +130,29 @@ def test_pieces_whose_union_is_convex_are_merged_exactly():
     assert triangles.merged_count == 1
 
 
+def test_cells_merged_in_closed_form_cover_the_same_cells_and_no_pair_is_left():
+    """Random grids of unit cells (as a map gives them, one obstacle per cell): the closed-form
+    box merge keeps every occupied cell's centre inside and every free one outside, and no two
+    boxes it leaves have a convex union (checked pairwise with the hull test)."""
+    from drake_gov.geometry.merge import convex_union
+
+    rng = np.random.default_rng(12)
+    for _ in range(5):
+        occupied = rng.uniform(size=(9, 9)) < 0.5
+        cells = [_square(c, r) for r, c in zip(*np.nonzero(occupied), strict=True)]
+        merged = World(cells, 0.2).convex_obstacles
+        assert len(merged) < len(cells)
+        centres = np.array([[c + 0.5, r + 0.5] for r in range(9) for c in range(9)])
+        inside = np.zeros(len(centres), bool)
+        for o in merged:
+            inside |= np.all(centres @ o.normals.T <= o.offsets, axis=1)
+        assert np.array_equal(inside, occupied.ravel())
+        assert sum(len(o.vertices) == 4 for o in merged) == len(merged)
+        for i in range(len(merged)):
+            for j in range(i + 1, len(merged)):
+                assert convex_union(merged[i], merged[j]) is None
+
+
 def test_pieces_whose_union_is_not_convex_stay_apart():
     """An L of three cells keeps two pieces; cells touching at a corner, overlapping cells and
     a gap of 1e-6 m stay apart; clearances match the pieces' own minimum."""

@@ -171,18 +171,20 @@ def rectangles(occupied: np.ndarray) -> list[tuple[int, int, int, int]]:
     return found
 
 
-def map_obstacles(grid: OccupancyMap) -> list[np.ndarray]:
-    """(4, 2) corner arrays of the rectangles of occupied cells, in the world."""
+def map_obstacles(grid: OccupancyMap) -> list:
+    """The rectangles of occupied cells as Obstacles (their corners, counter-clockwise, in the
+    world), built without a hull each (geometry.obstacles.rectangle_obstacles)."""
+    from drake_gov.geometry.obstacles import rectangle_obstacles
+
     rows = grid.shape[0]
-    res = grid.resolution
-    out = []
-    for r0, r1, c0, c1 in rectangles(grid.occupied):
-        # Image row r spans y in [(rows - 1 - r) res, (rows - r) res] in the map frame.
-        low = np.array([c0 * res, (rows - r1) * res])
-        high = np.array([c1 * res, (rows - r0) * res])
-        corners = np.array([[low[0], low[1]], [high[0], low[1]], [high[0], high[1]], [low[0], high[1]]])
-        out.append(grid.to_world(corners))
-    return out
+    found = np.array(rectangles(grid.occupied), float).reshape(-1, 4)
+    r0, r1, c0, c1 = found.T * grid.resolution
+    # Image row r spans y in [(rows - 1 - r) res, (rows - r) res] in the map frame.
+    top = rows * grid.resolution
+    low_y, high_y = top - r1, top - r0
+    corners = np.stack([np.column_stack([c0, low_y]), np.column_stack([c1, low_y]),
+                        np.column_stack([c1, high_y]), np.column_stack([c0, high_y])], axis=1)
+    return rectangle_obstacles(grid.to_world(corners))
 
 
 def map_bounds(grid: OccupancyMap) -> tuple[list[np.ndarray], tuple | None]:
@@ -198,9 +200,10 @@ def map_bounds(grid: OccupancyMap) -> tuple[list[np.ndarray], tuple | None]:
     w = grid.resolution
     walls = [(-w, -w, size[0] + w, 0.0), (-w, size[1], size[0] + w, size[1] + w),
              (-w, 0.0, 0.0, size[1]), (size[0], 0.0, size[0] + w, size[1])]
-    for x0, y0, x1, y1 in walls:
-        obstacles.append(grid.to_world(np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])))
-    return obstacles, None
+    from drake_gov.geometry.obstacles import rectangle_obstacles
+
+    corners = np.array([[[x0, y0], [x1, y0], [x1, y1], [x0, y1]] for x0, y0, x1, y1 in walls])
+    return obstacles + rectangle_obstacles(grid.to_world(corners)), None
 
 
 def map_world(grid: OccupancyMap, robot_radius: float):

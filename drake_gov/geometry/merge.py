@@ -37,6 +37,48 @@ def _interiors_disjoint(a: Obstacle, b: Obstacle, slack: float) -> bool:
     return False
 
 
+def _axis_boxes(items: list[Obstacle]) -> np.ndarray:
+    """(n,) True for the axis-aligned rectangles (four vertices, every normal along an
+    axis), tested at once for the quadrilaterals."""
+    flags = np.zeros(len(items), bool)
+    quads = [i for i, o in enumerate(items) if len(o.vertices) == 4]
+    if quads:
+        normals = np.stack([items[i].normals for i in quads])
+        flags[quads] = np.all(np.abs(normals).max(axis=2) == 1.0, axis=1)
+    return flags
+
+
+def _merge_boxes(lows: np.ndarray, highs: np.ndarray, slack: float) -> tuple[np.ndarray, np.ndarray]:
+    """Axis-aligned boxes (n, 2) lows and highs with disjoint interiors, merged while two
+    share a whole side: the closed form of "their union is convex" for two such boxes.
+
+    Grouped by their extent across the side (rounded to ``slack``: a pair split by
+    the rounding is only left unmerged, never wrongly merged) and chained along
+    it in sorted order: linear after a sort, where a hull per pair of a map's
+    tens of thousands of touching cells took seconds.
+    """
+    changed = True
+    while changed:
+        changed = False
+        for axis in (0, 1):
+            other = 1 - axis
+            keys = np.round(np.column_stack([lows[:, other], highs[:, other]]) / slack).astype(np.int64)
+            order = np.lexsort((lows[:, axis], keys[:, 1], keys[:, 0]))
+            keep = np.ones(len(lows), bool)
+            key, low, high = [tuple(k) for k in keys.tolist()], lows[:, axis].tolist(), highs[:, axis].tolist()
+            head = int(order[0])
+            for k in order[1:].tolist():
+                if key[k] == key[head] and abs(low[k] - high[head]) <= slack:
+                    high[head] = high[k]  # k joins head: one box
+                    keep[k] = False
+                    changed = True
+                else:
+                    head = k
+            highs[:, axis] = high
+            lows, highs = lows[keep], highs[keep]
+    return lows, highs
+
+
 def convex_union(a: Obstacle, b: Obstacle) -> Obstacle | None:
     """conv(a U b) if a U b is convex (and their interiors are disjoint), else None."""
     points = np.vstack([a.vertices, b.vertices])
@@ -52,32 +94,48 @@ def convex_union(a: Obstacle, b: Obstacle) -> Obstacle | None:
 def merge_convex_unions(obstacles: list[Obstacle]) -> list[Obstacle]:
     """2-D obstacles with every pair whose union is convex merged, until none is left.
 
-    Candidate pairs come from a sweep over the bounding boxes (sorted by their
-    lower x), so the cost is about linear in the obstacles for scattered worlds.
-    Obstacles of other dimensions are returned as they are.
+    Axis-aligned boxes are merged among themselves in closed form (_merge_boxes);
+    every pair with another polygon in it whose bounding boxes meet is tested with
+    a hull (convex_union). Obstacles of other dimensions are returned as they are.
     """
     if len(obstacles) < 2 or obstacles[0].dim != 2:
         return list(obstacles)
+    from drake_gov.geometry.obstacles import rectangle_obstacles
+
     items = list(obstacles)
+    scale = max(1.0, float(np.abs(np.concatenate([o.vertices for o in items])).max()))
+    slack = MERGE_TOLERANCE * scale
     while True:
+        flags = _axis_boxes(items)
+        boxes = [o for o, box in zip(items, flags, strict=True) if box]
+        others = [o for o, box in zip(items, flags, strict=True) if not box]
+        if len(boxes) > 1:
+            corners = np.stack([o.vertices for o in boxes])
+            lows, highs = corners.min(axis=1), corners.max(axis=1)
+            merged_lows, merged_highs = _merge_boxes(lows, highs, slack)
+            if len(merged_lows) < len(boxes):
+                x0, y0 = merged_lows.T
+                x1, y1 = merged_highs.T
+                corners = np.stack([np.column_stack([x0, y0]), np.column_stack([x1, y0]),
+                                    np.column_stack([x1, y1]), np.column_stack([x0, y1])], axis=1)
+                boxes = rectangle_obstacles(corners)
+        items = others + boxes
+        if not others:
+            return items
         lows = np.array([o.vertices.min(axis=0) for o in items])
-        highs = np.array([o.vertices.max(axis=0) for o in items])
-        slack = MERGE_TOLERANCE * max(1.0, float(np.abs(np.vstack([lows, highs])).max()))
-        order = np.argsort(lows[:, 0], kind="stable")
-        alive = [True] * len(items)
+        highs = np.array([o.vertices.max(axis=0) for o in items])  # (a polygon's vertex count varies)
+        alive = np.ones(len(items), bool)
         merged = False
-        for position, i in enumerate(order.tolist()):
-            for j in order[position + 1:].tolist():
-                if lows[j, 0] > highs[i, 0] + slack:
-                    break  # sorted by lower x: no later box reaches i
-                if not (alive[i] and alive[j]):
-                    continue
-                if lows[j, 1] > highs[i, 1] + slack or lows[i, 1] > highs[j, 1] + slack:
-                    continue
+        for i in range(len(others)):  # the polygons come first in items
+            if not alive[i]:
+                continue
+            meets = alive & np.all(lows <= highs[i] + slack, axis=1) & np.all(highs >= lows[i] - slack, axis=1)
+            meets[i] = False
+            for j in np.flatnonzero(meets).tolist():
                 union = convex_union(items[i], items[j])
                 if union is not None:
                     items[i], alive[j], merged = union, False, True
                     lows[i], highs[i] = union.vertices.min(axis=0), union.vertices.max(axis=0)
-        items = [o for o, keep in zip(items, alive, strict=False) if keep]
+        items = [o for o, keep in zip(items, alive, strict=True) if keep]
         if not merged:
             return items

@@ -92,8 +92,24 @@ def box_vertices(lower, upper) -> np.ndarray:
     return lower + corners * (upper - lower)
 
 
+def rectangle_obstacles(corners: np.ndarray) -> list[Obstacle]:
+    """Obstacles of n rectangles given by their corners (n, 4, 2), counter-clockwise.
+
+    The fast path for occupancy-grid maps (tens of thousands of cells' rectangles):
+    the facets come from the edges directly, without a convex hull per obstacle, so
+    the caller must pass true rectangles (maps.map_obstacles does).
+    """
+    corners = np.ascontiguousarray(corners, dtype=float)
+    edges = np.roll(corners, -1, axis=1) - corners
+    lengths2 = np.einsum("nkd,nkd->nk", edges, edges)
+    normals = np.stack([edges[..., 1], -edges[..., 0]], axis=-1) / np.sqrt(lengths2)[..., None]
+    offsets = np.einsum("nkd,nkd->nk", normals, corners)
+    return [Obstacle(corners[i], normals[i], offsets[i], edges[i], lengths2[i]) for i in range(len(corners))]
+
+
 def parse_obstacle(raw, index: int, dim: int | None) -> Obstacle:
-    """An Obstacle from a vertex array, HPolyhedron or VPolytope (checked).
+    """An Obstacle from a vertex array, HPolyhedron or VPolytope (checked), or an
+    Obstacle made by this module (rectangle_obstacles), taken as it is.
 
     Args:
         raw: the obstacle as given.
@@ -107,6 +123,10 @@ def parse_obstacle(raw, index: int, dim: int | None) -> Obstacle:
     """
     name = f"obstacles[{index}]"
     check_convex = False
+    if isinstance(raw, Obstacle):
+        if dim is not None and raw.dim != dim:
+            raise EntryError(name, f"has dimension {raw.dim} but the world has dimension {dim}")
+        return raw
     if isinstance(raw, HPolyhedron):
         if not raw.IsBounded():
             raise EntryError(name, "must be a bounded HPolyhedron")

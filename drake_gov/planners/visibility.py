@@ -200,6 +200,7 @@ class VisibilityGraph:
             edge_of.append(np.vstack(edge_ids))
         nodes, owner, corner = np.vstack(nodes), np.concatenate(owner), np.concatenate(corner)
         edge_of = np.vstack(edge_of)
+        self.boxes = [self._box_of(A, b) for A, b, _ in polytopes]
         keep = np.ones(len(nodes), bool)
         keep[len(extra_nodes):] = self._free(nodes[len(extra_nodes):], box)
         #: (n, d) graph nodes; the polytope each belongs to (-1: extra) and its corner index.
@@ -210,8 +211,7 @@ class VisibilityGraph:
         # bounding box on side k (above or below an axis); a segment can meet the
         # box only if its two ends share no such side.
         self.sides = []
-        for A, b, _ in polytopes:
-            low, high = self._box_of(A, b)
+        for low, high in self.boxes:
             bits = np.zeros(len(self.nodes), np.uint8)
             for k in range(dim):
                 bits |= (self.nodes[:, k] >= high[k]).astype(np.uint8) << k
@@ -282,8 +282,11 @@ class VisibilityGraph:
         keep = np.ones(len(points), bool)
         if box is not None:
             keep &= np.all((points >= box[0] - self.graze) & (points <= box[1] + self.graze), axis=1)
-        for A, b, _ in self.polytopes:
-            keep &= (points @ A.T - (b - self.graze)[None, :]).max(axis=1) >= 0.0
+        for (A, b, _), (low, high) in zip(self.polytopes, self.boxes, strict=True):
+            # Only points inside the polytope's bounding box can be inside it.
+            near = np.flatnonzero(keep & np.all((points > low) & (points < high), axis=1))
+            if near.size:
+                keep[near] = (points[near] @ A.T - (b - self.graze)[None, :]).max(axis=1) >= 0.0
         return keep
 
     def _candidate_pairs(self) -> tuple[np.ndarray, np.ndarray]:
