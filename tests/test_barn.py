@@ -90,3 +90,61 @@ def test_barn_metric():
     assert barn_metric(True, 20.0, 10.0) == pytest.approx(0.25)
     assert barn_metric(True, 99.0, 10.0) == pytest.approx(0.125)
     assert barn_metric(False, 20.0, 10.0) == 0.0 and barn_metric(True, None, 10.0) == 0.0
+
+
+def test_benchmark_barn_on_20_generated_worlds(tmp_path, capsys):
+    """``drake-gov benchmark barn`` on 20 generated worlds (2 Dask workers, the Jackal-like
+    default): every world reached with clearance > 0 against its circumscribed polygons (so
+    against the true cylinders inside them), each row's metric is BARN's formula from its own
+    travel time and path length, and the report and the table agree with the rows."""
+    import pandas as pd
+
+    from drake_gov.cli import main
+
+    out, report = tmp_path / "barn.parquet", tmp_path / "barn.md"
+    code = main(["benchmark", "barn", "--worlds", "0:20", "--workers", "2", "--out", str(out),
+                 "--report", str(report)])
+    assert code == 0
+    rows = pd.read_parquet(out)
+    assert sorted(rows["scenario"]) == sorted(f"barn_like-{s}" for s in range(20))
+    assert rows["reached"].all() and (rows["min_clearance"] > 0.0).all() and (rows["error"] == "").all()
+    optimal = rows["path_length"] / 2.0
+    expected = optimal / np.clip(rows["travel_time"], 2.0 * optimal, 8.0 * optimal)
+    np.testing.assert_allclose(rows["barn_metric"], expected, rtol=1e-12)
+    # The path is the shortest one: at least the straight line from the start to the goal.
+    assert (rows["path_length"] >= math.dist(START, GOAL) - 1e-9).all()
+    text = report.read_text()
+    mean = f"| 20 | 100.0 | 0.0 | 0.0 | 0.0 | {rows['barn_metric'].mean():.3f} |"
+    assert mean in text and mean in capsys.readouterr().out
+    assert text.count("| barn_like-") == 20
+
+
+def test_barn_campaign_entries_and_bad_worlds(tmp_path, capsys):
+    """!BarnWorlds takes files and folders (every .world in a folder, sorted); !BarnLike
+    seeds; a folder without worlds, a bad range and a missing file are one-line errors."""
+    import shutil
+
+    from drake_gov.campaign.spec import BarnLike, BarnWorlds, CampaignSpec, RobotEntry, expand
+    from drake_gov.cli import main
+    from drake_gov.scenarios.barn import jackal
+
+    folder = tmp_path / "worlds"
+    folder.mkdir()
+    for name in ("world_2.world", "world_10.world"):
+        shutil.copy(WORLD_0, folder / name)
+    spec = CampaignSpec(scenarios=[BarnWorlds(paths=[str(folder), WORLD_0]), BarnLike(seeds=[4, 7])],
+                        robots=[RobotEntry(robot=jackal())], t_final=100.0)
+    runs = expand(spec)
+    kinds = [(r["scenario"]["kind"], os.path.basename(r["scenario"].get("path", "")) or r["scenario"]["seed"])
+             for r in runs]
+    assert kinds == [("barn", "world_10.world"), ("barn", "world_2.world"), ("barn", "world_0.world"),
+                     ("barn_like", 4), ("barn_like", 7)]
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(ValueError, match="holds no .world files"):
+        expand(CampaignSpec(scenarios=[BarnWorlds(paths=[str(tmp_path / "empty")])],
+                            robots=[RobotEntry(robot=jackal())]))
+    for worlds, message in (("5:2", "0 <= A < B"), ("a:b", "expected A:B"),
+                            (str(tmp_path / "none.world"), "neither a .world file nor a folder")):
+        assert main(["benchmark", "barn", "--worlds", worlds]) == 2
+        err = capsys.readouterr().err
+        assert message in err and len(err.strip().splitlines()) == 1

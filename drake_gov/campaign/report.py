@@ -36,17 +36,51 @@ def statistics(frame):
     return pd.DataFrame(rows)
 
 
+def barn_statistics(frame):
+    """BARN's table per robot, order and prediction, over the BARN rows: worlds, success
+    (reached without touching an obstacle), collision, timeout and error rates [%], the
+    mean metric (0 for a failure, at most 0.5) and the mean travel time of successes."""
+    import pandas as pd  # the campaign extra: loaded where used
+
+    barn = frame[frame["scenario_kind"].isin(("barn", "barn_like"))].copy()
+    barn["order"] = barn["order"].astype("Int64")
+    rows = []
+    for (robot, order, prediction), group in barn.groupby(["robot", "order", "prediction"], dropna=False):
+        ran = group["error"] == ""
+        collided = ran & (group["min_clearance"] < 0.0)
+        success = ran & group["reached"].astype(bool) & ~collided
+        timeout = ran & ~group["reached"].astype(bool) & ~collided
+        count = len(group)
+        rows.append({"robot": robot, "order": "" if pd.isna(order) else int(order), "prediction": prediction,
+                     "worlds": count, "success %": 100.0 * success.sum() / count,
+                     "collision %": 100.0 * collided.sum() / count, "timeout %": 100.0 * timeout.sum() / count,
+                     "error %": 100.0 * (~ran).sum() / count,
+                     "mean metric": float(group["barn_metric"].fillna(0.0).mean()),
+                     "travel time (s)": float(group.loc[success, "travel_time"].mean()) if success.any()
+                     else float("nan")})
+    return pd.DataFrame(rows)
+
+
+def _table(stats) -> list[str]:
+    lines = ["| " + " | ".join(stats.columns) + " |", "|" + "---|" * len(stats.columns)]
+    for row in stats.itertuples(index=False):
+        cells = [f"{v:.3f}" if isinstance(v, float) and ("clearance" in c or "metric" in c) else
+                 f"{v:.1f}" if isinstance(v, float) and "%" in c else
+                 f"{v:.2f}" if isinstance(v, float) else str(v) for c, v in zip(stats.columns, row, strict=False)]
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
 def markdown(frame) -> str:
-    """The summary line and the statistics table as Markdown."""
+    """The summary line and the statistics table as Markdown (and BARN's table when
+    the campaign ran BARN worlds)."""
     counts = summary(frame)
     stats = statistics(frame)
     lines = [f"{counts['runs']} runs: {counts['reached']} reached, {counts['collisions']} collisions, "
-             f"{counts['errors']} errors", "",
-             "| " + " | ".join(stats.columns) + " |", "|" + "---|" * len(stats.columns)]
-    for row in stats.itertuples(index=False):
-        cells = [f"{v:.2f}" if isinstance(v, float) and "clearance" not in c else
-                 f"{v:.3f}" if isinstance(v, float) else str(v) for c, v in zip(stats.columns, row, strict=False)]
-        lines.append("| " + " | ".join(cells) + " |")
+             f"{counts['errors']} errors", ""] + _table(stats)
+    if "scenario_kind" in frame and frame["scenario_kind"].isin(("barn", "barn_like")).any():
+        lines += ["", "BARN (success: reached without a collision; metric: BARN's, at most 0.5):", ""]
+        lines += _table(barn_statistics(frame))
     failed = frame[(frame["error"] != "") | ~frame["reached"].astype(bool)]
     if len(failed):
         lines += ["", "Failures:", ""]

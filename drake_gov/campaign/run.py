@@ -17,8 +17,10 @@ import os
 import time
 
 from drake_gov import load_scenario, scenarios, simulate
+from drake_gov.planners.free_space import path_length
 from drake_gov._validation import InputError
 from drake_gov.campaign.spec import (
+    BARN_KINDS,
     campaign_id,
     check_runs,
     expand,
@@ -33,7 +35,7 @@ from drake_gov.campaign.spec import (
 INPUTS = ("run_id", "scenario", "scenario_kind", "seed", "dim", "obstacles", "robot_radius", "robot",
           "order", "prediction", "governor_gain", "t_final")
 OUTPUTS = ("travel_time", "reached", "min_clearance", "max_speed", "sim_time", "wall_time_s", "steps",
-           "warnings", "error")
+           "warnings", "error", "path_length", "barn_metric")
 COLUMNS = INPUTS + OUTPUTS
 #: Rows between rewrites of the Parquet file (the journal has every row at once).
 FLUSH_EVERY = 100
@@ -66,6 +68,14 @@ def _scenario(entry: dict):
             found = scenarios.get_scenario(entry["name"])
         elif entry["kind"] == "file":
             found = load_scenario(entry["path"])
+        elif entry["kind"] == "barn":
+            from drake_gov.scenarios import barn  # BARN worlds: loaded where used
+
+            found = barn.load_barn(entry["path"], robot_radius=entry["robot_radius"])
+        elif entry["kind"] == "barn_like":
+            from drake_gov.scenarios import barn  # (as above)
+
+            found = barn.barn_like(entry["seed"], entry["fill"], entry["smoothing"], robot_radius=entry["robot_radius"])
         else:
             found = scenarios.random_world(entry["seed"], entry["dim"], obstacles=entry["obstacles"],
                                            robot_radius=entry["robot_radius"], margin=entry["margin"],
@@ -92,18 +102,25 @@ def run_one(run: dict) -> dict:
     began = time.perf_counter()
     try:
         scenario = _scenario(run["scenario"])
-        row.update(dim=scenario.dim, robot_radius=scenario.world.robot_radius)
+        length = path_length(scenario.path)
+        row.update(dim=scenario.dim, robot_radius=scenario.world.robot_radius, path_length=length)
         result = simulate(scenario, robot_config(run["robot"]), t_final=run["t_final"],
                           governor_gain=run["governor_gain"])
         row.update(travel_time=math.nan if result.travel_time is None else float(result.travel_time),
                    reached=bool(result.reached), min_clearance=float(result.min_clearance),
                    max_speed=float(result.max_speed), sim_time=float(result.sim_time),
                    wall_time_s=float(result.wall_time_s), steps=int(result.steps),
-                   warnings="; ".join(result.warnings), error="")
+                   warnings="; ".join(result.warnings), error="", barn_metric=math.nan)
+        if run["scenario"]["kind"] in BARN_KINDS:
+            from drake_gov.scenarios.barn import barn_metric  # (as above)
+
+            # BARN counts a run that touched an obstacle as a failure.
+            row["barn_metric"] = barn_metric(result.reached and not result.collision, result.travel_time, length)
     except Exception as error:  # noqa: BLE001 (a failed run is a row, the campaign goes on)
         row.update(travel_time=math.nan, reached=False, min_clearance=math.nan, max_speed=math.nan,
                    sim_time=math.nan, wall_time_s=time.perf_counter() - began, steps=0, warnings="",
-                   error=f"{type(error).__name__}: {error}")
+                   error=f"{type(error).__name__}: {error}", barn_metric=math.nan)
+        row.setdefault("path_length", math.nan)
     return row
 
 

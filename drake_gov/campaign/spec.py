@@ -4,6 +4,8 @@
     scenarios:
       - cluttered                                   # a built-in name or a scenario file path
       - !RandomWorlds {seeds: [0, 1, 2], dim: 2, obstacles: [10, 25], robot_radius: [0.1, 0.4]}
+      - !BarnWorlds {paths: [barn/worlds]}          # BARN .world files, or folders of them
+      - !BarnLike {count: 50, fill: 0.25, smoothing: 1}   # generated BARN-like worlds
     robots:                                         # a robot (as in scenario files) and its sweep
       - {orders: [1, 2, 3], predictions: [lyapunov, vandermonde]}   # the integrator chain
       - {robot: !Unicycle {heading: 0.0}, predictions: [icecream, truncated_icecream]}
@@ -15,7 +17,9 @@ Each ``robots`` item is a robot configuration of any registered kind
 ``predictions`` where the kind takes them (drake_gov.robots.registry).
 A ``RandomWorlds`` entry gives ``seeds`` (or ``count`` seeds from ``first_seed``);
 ``obstacles`` and ``robot_radius`` are [min, max] ranges, each world drawing
-its own from its seed. The campaign is the product of scenarios x robots x
+its own from its seed. ``BarnWorlds`` and ``BarnLike`` are BARN benchmark worlds
+(drake_gov.scenarios.barn; a robot radius each, the Jackal's 0.25 m by default):
+their rows carry BARN's metric. The campaign is the product of scenarios x robots x
 gains; each run is a plain dict (picklable, no Drake objects) with a stable
 ``run_id``.
 """
@@ -54,6 +58,30 @@ class RandomWorlds:
 
 
 @dataclass
+class BarnWorlds:
+    """BARN .world files: ``paths`` are files or folders (every ``*.world`` in them, sorted)."""
+
+    paths: list[str] = field(default_factory=list)
+    robot_radius: float = 0.25
+
+
+@dataclass
+class BarnLike:
+    """Generated BARN-like worlds (scenarios.barn.barn_like), by ``seeds`` or ``count`` from ``first_seed``."""
+
+    seeds: list[int] = field(default_factory=list)
+    count: int = 0
+    first_seed: int = 0
+    fill: float = 0.25
+    smoothing: int = 1
+    robot_radius: float = 0.25
+
+
+#: Scenario kinds of BARN worlds (their rows carry BARN's metric).
+BARN_KINDS = ("barn", "barn_like")
+
+
+@dataclass
 class RobotEntry:
     """One ``robots:`` item: a robot configuration (any registered kind's schema,
     the first needs no tag) swept over ``orders`` and ``predictions`` (each
@@ -69,7 +97,7 @@ class CampaignSpec:
     """The schema of a campaign file (see the module docstring)."""
 
     name: str = "campaign"
-    scenarios: list[Union[str, RandomWorlds]] = field(default_factory=list)
+    scenarios: list[Union[str, RandomWorlds, BarnWorlds, BarnLike]] = field(default_factory=list)
     robots: list[RobotEntry] = field(default_factory=list)
     governor_gains: list[float] = field(default_factory=lambda: [4.0])
     t_final: float = 300.0
@@ -114,9 +142,15 @@ def robot_config(robot: dict):
 
 
 def scenario_label(entry: dict) -> str:
-    """A run's scenario as a short label (a built-in's name, a file's path, random2d-SEED)."""
+    """A run's scenario as a short label (a built-in's name, a file's path, random2d-SEED,
+    a BARN file's name, barn_like-SEED)."""
+    kind = entry["kind"]
+    if kind == "barn":
+        return os.path.splitext(os.path.basename(entry["path"]))[0]
+    if kind == "barn_like":
+        return f"barn_like-{entry['seed']}"
     return {"builtin": entry.get("name"), "file": entry.get("path")}.get(
-        entry["kind"], f"random{entry.get('dim')}d-{entry.get('seed')}")
+        kind, f"random{entry.get('dim')}d-{entry.get('seed')}")
 
 
 def check_runs(runs: list) -> None:
@@ -138,6 +172,8 @@ def check_runs(runs: list) -> None:
                 dims[key] = load_scenario(entry["path"]).dim
             elif entry["kind"] == "builtin":
                 dims[key] = scenario_dim(entry["name"])
+            elif entry["kind"] in BARN_KINDS:
+                dims[key] = 2
             else:
                 dims[key] = entry["dim"]
         robot = run["robot"]
@@ -165,13 +201,7 @@ def _random_scenarios(entry: RandomWorlds, index: int) -> list[dict]:
     where = f"scenarios[{index}]"
     if entry.dim not in (2, 3):
         raise InputError(f"{where}: dim must be 2 or 3, got {entry.dim}")
-    if entry.seeds and entry.count:
-        raise InputError(f"{where}: give seeds or count, not both")
-    seeds = list(entry.seeds) or list(range(entry.first_seed, entry.first_seed + entry.count))
-    if not seeds:
-        raise InputError(f"{where}: no seeds (give seeds: [...] or count: N)")
-    if any(s < 0 for s in seeds):
-        raise InputError(f"{where}: seeds must be >= 0")
+    seeds = _seeds(entry, where)
     try:
         count = _range(entry.obstacles, "obstacles", int, 0, 10_000)
         radius = _range(entry.robot_radius, "robot_radius", float, 1e-6, 10.0)
@@ -191,6 +221,56 @@ def _random_scenarios(entry: RandomWorlds, index: int) -> list[dict]:
                     "robot_radius": float(rng.uniform(*radius)) if radius[1] > radius[0] else radius[0],
                     "margin": entry.margin, "method": entry.method})
     return out
+
+
+def _seeds(entry, where: str) -> list[int]:
+    if entry.seeds and entry.count:
+        raise InputError(f"{where}: give seeds or count, not both")
+    seeds = list(entry.seeds) or list(range(entry.first_seed, entry.first_seed + entry.count))
+    if not seeds:
+        raise InputError(f"{where}: no seeds (give seeds: [...] or count: N)")
+    if any(s < 0 for s in seeds):
+        raise InputError(f"{where}: seeds must be >= 0")
+    return seeds
+
+
+def _radius(value: float, where: str) -> float:
+    if not (math.isfinite(value) and value > 0):
+        raise InputError(f"{where}: robot_radius must be a number > 0 [m], got {value}")
+    return float(value)
+
+
+def barn_files(paths: list[str], base: str = ".", where: str = "worlds") -> list[str]:
+    """Absolute paths of the BARN .world files named by ``paths`` (files, or folders of *.world)."""
+    found = []
+    for entry in paths:
+        path = entry if os.path.isabs(entry) else os.path.join(base, entry)
+        if os.path.isdir(path):
+            inside = sorted(f for f in os.listdir(path) if f.endswith(".world"))
+            if not inside:
+                raise InputError(f"{where}: folder {entry!r} holds no .world files")
+            found += [os.path.abspath(os.path.join(path, f)) for f in inside]
+        elif os.path.isfile(path):
+            found.append(os.path.abspath(path))
+        else:
+            raise InputError(f"{where}: {entry!r} is neither a .world file nor a folder")
+    if not found:
+        raise InputError(f"{where}: no paths (give paths: [a file or folder, ...])")
+    return found
+
+
+def _barn_scenarios(entry, index: int, base: str) -> list[dict]:
+    where = f"scenarios[{index}]"
+    radius = _radius(entry.robot_radius, where)
+    if isinstance(entry, BarnWorlds):
+        return [{"kind": "barn", "path": path, "robot_radius": radius}
+                for path in barn_files(entry.paths, base, where)]
+    if not 0.0 <= entry.fill <= 1.0:
+        raise InputError(f"{where}: fill must be in [0, 1], got {entry.fill}")
+    if entry.smoothing < 0:
+        raise InputError(f"{where}: smoothing must be an integer >= 0, got {entry.smoothing}")
+    return [{"kind": "barn_like", "seed": int(seed), "fill": float(entry.fill), "smoothing": int(entry.smoothing),
+             "robot_radius": radius} for seed in _seeds(entry, where)]
 
 
 def robot_labels(robot: dict) -> dict:
@@ -251,8 +331,10 @@ def expand(spec: CampaignSpec, base: str = ".") -> list[dict]:
                     raise InputError(f"scenarios[{index}]: {entry!r} is neither a built-in scenario "
                                      f"({', '.join(sorted(SCENARIOS))}) nor an existing scenario file")
                 scenarios.append({"kind": "file", "path": os.path.abspath(path)})
-        else:
+        elif isinstance(entry, RandomWorlds):
             scenarios.extend(_random_scenarios(entry, index))
+        else:
+            scenarios.extend(_barn_scenarios(entry, index, base))
     robots = [r for index, entry in enumerate(spec.robots) for r in _robots(entry, index)]
     for gain in spec.governor_gains:
         if not (math.isfinite(gain) and gain > 0):

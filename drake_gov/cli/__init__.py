@@ -9,6 +9,8 @@
     drake-gov table [--scenarios corridor cluttered] [--orders 2 3 4] [--json F]
     drake-gov campaign FILE.yaml [--workers N] [--out F.parquet [--resume]]
     drake-gov report F.parquet [--out FOLDER]
+    drake-gov benchmark barn --worlds DIR_OR_A:B [--robot unicycle] [--workers N] [--out F.parquet]
+                  [--report F.md]
     drake-gov figure NAME [--out F.png]
 
 SCENARIO is a built-in name (``drake-gov list``) or a scenario file (.yaml).
@@ -131,6 +133,27 @@ def build_parser() -> argparse.ArgumentParser:
     report.add_argument("results", help="a campaign's .parquet file")
     report.add_argument("--out", help="folder for report.md and the figures")
     report.set_defaults(func=_command("campaign", "cmd_report"))
+
+    benchmark = sub.add_parser("benchmark", help="run a navigation benchmark (needs the campaign extra)")
+    benchmark_sub = benchmark.add_subparsers(dest="benchmark", required=True)
+    barn = benchmark_sub.add_parser("barn", help="BARN worlds: success, collision and timeout rates, BARN's metric")
+    barn.add_argument("--worlds", nargs="+", required=True, metavar="DIR_OR_A:B",
+                      help="BARN .world files or folders of them, or A:B for the generated BARN-like "
+                      "worlds of seeds A to B-1")
+    barn.add_argument("--fill", type=non_negative_float, default=0.25,
+                      help="generated worlds: the cellular automaton's initial fill (default 0.25)")
+    barn.add_argument("--smoothing", type=int, default=1, help="generated worlds: smoothing passes (default 1)")
+    barn.add_argument("--robot", choices=robot_names(), default="unicycle",
+                      help="the robot kind (default: a Jackal-like unicycle, at most 2 m/s and 3.14 rad/s)")
+    barn.add_argument("--order", type=order_argument, help="integrator-chain order (with --robot integrator_chain)")
+    barn.add_argument("--prediction", choices=prediction_names(), help="motion range prediction")
+    barn.add_argument("--robot-radius", type=positive_float, default=0.25, help="[m] (default 0.25, the Jackal's)")
+    barn.add_argument("--governor-gain", type=positive_float,
+                      help="k_g [1/s] (default: the gain chosen for the metric, scenarios.barn.GOVERNOR_GAIN)")
+    barn.add_argument("--workers", type=order_argument, help="local worker processes (default: one per core)")
+    barn.add_argument("--out", help="write the per-world rows to this .parquet file")
+    barn.add_argument("--report", help="write the Markdown report to this .md file")
+    barn.set_defaults(func=_command("campaign", "cmd_benchmark_barn"))
 
     figure = sub.add_parser("figure", help="re-make one of the paper's figures")
     figure.add_argument("name", choices=FIGURE_NAMES)

@@ -12,14 +12,18 @@ import sys
 from drake_gov.cli.common import EXIT_COLLISION, EXIT_NOT_REACHED, CliError, Progress, check_writable
 
 
-def cmd_campaign(args) -> int:
-    check_writable(args.out, "--out", (".parquet",))
+def _check_extra(what: str) -> None:
     try:
         import distributed  # noqa: F401
         import pandas  # noqa: F401
         import pyarrow  # noqa: F401
     except ImportError as error:
-        raise CliError(f"campaigns need the campaign extra: pip install \"drake-gov[campaign]\" ({error})") from None
+        raise CliError(f"{what} need the campaign extra: pip install \"drake-gov[campaign]\" ({error})") from None
+
+
+def cmd_campaign(args) -> int:
+    check_writable(args.out, "--out", (".parquet",))
+    _check_extra("campaigns")
     from drake_gov.campaign import expand, load_campaign
     from drake_gov.campaign.report import markdown
     from drake_gov.campaign.run import connect, read_rows, run_campaign
@@ -93,3 +97,73 @@ def cmd_report(args) -> int:
         for path in write_report(frame, args.out):
             print(f"wrote {path}")
     return 0
+
+
+def _barn_worlds(args):
+    """The campaign's scenario entry of ``--worlds``: BARN files and folders, or A:B seeds."""
+    from drake_gov.campaign.spec import BarnLike, BarnWorlds
+
+    if len(args.worlds) == 1 and ":" in args.worlds[0] and not os.path.exists(args.worlds[0]):
+        first, _, stop = args.worlds[0].partition(":")
+        try:
+            first, stop = int(first), int(stop)
+        except ValueError:
+            raise CliError(f"--worlds {args.worlds[0]}: expected A:B (seeds A to B-1, integers) or "
+                           "BARN .world files or folders") from None
+        if not 0 <= first < stop:
+            raise CliError(f"--worlds {args.worlds[0]}: expected 0 <= A < B")
+        return BarnLike(first_seed=first, count=stop - first, fill=args.fill, smoothing=args.smoothing,
+                        robot_radius=args.robot_radius)
+    return BarnWorlds(paths=list(args.worlds), robot_radius=args.robot_radius)
+
+
+def cmd_benchmark_barn(args) -> int:
+    """BARN worlds through the campaign engine: rows, BARN's table, a Markdown report."""
+    check_writable(args.out, "--out", (".parquet",))
+    check_writable(args.report, "--report", (".md",))
+    _check_extra("benchmarks")
+    from drake_gov.campaign.report import barn_statistics, markdown
+    from drake_gov.campaign.run import run_campaign
+    from drake_gov.campaign.spec import CampaignSpec, RobotEntry, expand
+    from drake_gov.robots import registry
+    from drake_gov.scenarios import barn
+
+    kind = registry.robot_kind(args.robot)
+    robot = barn.jackal() if args.robot == "unicycle" else kind.schema()
+    entry = RobotEntry(robot=robot, orders=[args.order] if args.order else [],
+                       predictions=[args.prediction] if args.prediction else [])
+    gain = args.governor_gain or barn.GOVERNOR_GAIN
+    spec = CampaignSpec(name="barn", scenarios=[_barn_worlds(args)], robots=[entry], governor_gains=[gain],
+                        t_final=barn.TIME_LIMIT)
+    total = len(expand(spec))
+    progress = Progress(total)
+
+    def on_result(row):
+        progress.failed += bool(row["error"]) or not row["reached"]
+        progress.step()
+
+    print(f"BARN: {total} worlds on {args.workers or os.cpu_count()} local workers "
+          f"({args.robot}, governor gain {gain:g} /s, time limit {barn.TIME_LIMIT:g} s)", flush=True)
+    frame = run_campaign(spec, workers=args.workers, out=args.out, on_result=on_result)
+    stats = barn_statistics(frame)
+    print(markdown(frame))
+    if args.out:
+        print(f"wrote {args.out}")
+    if args.report:
+        with open(args.report, "w", encoding="utf-8") as f:
+            f.write(f"# BARN benchmark: {total} worlds\n\n" + markdown(frame) + "\n## Per world\n\n"
+                    + _world_rows(frame))
+        print(f"wrote {args.report}")
+    if float(stats["collision %"].max()) > 0.0:
+        print("drake-gov: runs collided", file=sys.stderr)
+        return EXIT_COLLISION
+    return 0
+
+
+def _world_rows(frame) -> str:
+    lines = ["| world | reached | travel time (s) | path length (m) | metric | min clearance (m) | error |",
+             "|---|---|---|---|---|---|---|"]
+    for row in frame.itertuples(index=False):
+        lines.append(f"| {row.scenario} | {bool(row.reached)} | {row.travel_time:.2f} | {row.path_length:.2f} | "
+                     f"{row.barn_metric:.3f} | {row.min_clearance:.3f} | {row.error} |")
+    return "\n".join(lines) + "\n"

@@ -33,6 +33,14 @@ CELL = 0.15
 GRID_BOTTOM = 5.0
 GRID_LEFT = -4.5
 WALL_TOP = 9.5
+#: The Jackal-like default robot: BARN's Clearpath Jackal (radius about 0.25 m, at most
+#: 2 m/s, which BARN's metric assumes, and 3.14 rad/s). Its gains and the governor gain
+#: were chosen for the metric on generated worlds (benchmarks/README.md, "BARN").
+JACKAL_RADIUS = 0.25
+JACKAL_MAX_SPEED = 2.0
+JACKAL_MAX_TURN_RATE = 3.14
+JACKAL_GAINS = {"k_v": 4.0, "k_omega": 6.0}
+GOVERNOR_GAIN = 16.0
 #: The workspace is the box around the cylinders, the start and the goal, this much larger [m]
 #: (BARN's world is open beyond them: a bounded box keeps the planner's search finite).
 WORKSPACE_PAD = 1.0
@@ -83,18 +91,27 @@ def barn_world(cylinders: np.ndarray, robot_radius: float):
     return World(obstacles, robot_radius, (lower, upper))
 
 
-def barn_scenario(cylinders: np.ndarray, name: str = "barn", *, robot=None, robot_radius: float = 0.25,
+def jackal(**overrides):
+    """The Jackal-like unicycle configuration (config.Unicycle), facing the goal (+y)."""
+    from drake_gov.robots.kinds import Unicycle
+
+    settings = {"heading": math.pi / 2, "max_speed": JACKAL_MAX_SPEED, "max_turn_rate": JACKAL_MAX_TURN_RATE,
+                **JACKAL_GAINS, **overrides}
+    return Unicycle(**settings)
+
+
+def barn_scenario(cylinders: np.ndarray, name: str = "barn", *, robot=None, robot_radius: float = JACKAL_RADIUS,
                   margin: float = 0.02):
     """A Scenario on a BARN world: the planned path from the start to the goal, the robot
-    (default: a Jackal-like unicycle facing +y), BARN's time limit."""
+    (default: the Jackal-like unicycle, ``jackal()``), BARN's time limit and the governor
+    gain chosen for its metric."""
     from drake_gov.navigation.scenario import Scenario
     from drake_gov.planners.paths import plan_path
-    from drake_gov.robots.kinds import Unicycle
 
     world = barn_world(cylinders, robot_radius)
     plan = plan_path(world, START, GOAL, margin=margin, details=True)
-    scenario = Scenario(world, plan.waypoints, name, t_final=TIME_LIMIT,
-                        robot=robot if robot is not None else Unicycle(heading=math.pi / 2))
+    scenario = Scenario(world, plan.waypoints, name, t_final=TIME_LIMIT, governor_gain=GOVERNOR_GAIN,
+                        robot=robot if robot is not None else jackal())
     scenario.plan = plan
     return scenario
 
@@ -138,7 +155,7 @@ def barn_like_cylinders(seed: int, fill: float = 0.25, smoothing: int = 1) -> np
     return np.column_stack([unique, np.full(len(unique), CYLINDER_RADIUS)])
 
 
-def barn_like(seed: int, fill: float = 0.25, smoothing: int = 1, *, robot_radius: float = 0.25,
+def barn_like(seed: int, fill: float = 0.25, smoothing: int = 1, *, robot_radius: float = JACKAL_RADIUS,
               tries: int = 50, **options):
     """A BARN-like Scenario with a path for the robot: seeds seed, seed + 1000, ... are
     drawn until one has a path (at most ``tries``), so a seed always names the same world."""
