@@ -63,10 +63,17 @@ class SafetyAssessment(LeafSystem):
         self.warn = WarnOnce("SafetyAssessment")
         self.robot_state_input = self.DeclareVectorInputPort("robot_state", self.state_size)
         self.governor_position_input = self.DeclareVectorInputPort("governor_position", self.dim)
+        self._declare_more_inputs()
         # An output port is cached already: no separate cache entry.
         self.safety_level_output = self.DeclareVectorOutputPort(
-            "safety_level", 1, self._calc_output,
-            prerequisites_of_calc={self.robot_state_input.ticket(), self.governor_position_input.ticket()})
+            "safety_level", 1, self._calc_output, prerequisites_of_calc=self._prerequisites())
+
+    def _declare_more_inputs(self) -> None:
+        """A subclass's extra input ports (sensing.safety: the known map), declared before the output."""
+
+    def _prerequisites(self) -> set:
+        """The tickets safety_level depends on (narrow: no feedthrough from anything else)."""
+        return {self.robot_state_input.ticket(), self.governor_position_input.ticket()}
 
     @property
     def warnings(self) -> list[str]:
@@ -85,17 +92,18 @@ class SafetyAssessment(LeafSystem):
         clearance = self.clearance(state, y)
         return 0.0 if clearance is None else max(0.0, clearance)
 
-    def clearance(self, state: np.ndarray, y: np.ndarray) -> float | None:
+    def clearance(self, state: np.ndarray, y: np.ndarray, world=None) -> float | None:
         """set_clearance(M(X, y)) [m] (negative inside an inflated obstacle), or None
         when it cannot be computed (a numerical failure or a non-finite input or
         result, logged once): callers treat None as unsafe. +inf in an empty,
-        unbounded world. Unchecked float arrays state (state_size,) and y (d,)."""
+        unbounded world. Unchecked float arrays state (state_size,) and y (d,);
+        ``world``: measure in this WorldLike instead (a sensed world's known map)."""
         if not (np.isfinite(state).all() and np.isfinite(y).all()):
             self.warn("nonfinite", "non-finite state or governor position; safety level set to 0 "
                       "(the governor stops)")
             return None
         try:
-            clearance = float(self.prediction.set_clearance(self.world, state, y))
+            clearance = float(self.prediction.set_clearance(self.world if world is None else world, state, y))
         except (SolverFailure, np.linalg.LinAlgError) as error:
             self.warn("solver", f"distance computation failed ({error}); safety level set to 0 "
                       "(the governor stops)")

@@ -173,8 +173,8 @@ def rectangles(occupied: np.ndarray) -> list[tuple[int, int, int, int]]:
 
 def map_obstacles(grid: OccupancyMap) -> list:
     """The rectangles of occupied cells as Obstacles (their corners, counter-clockwise, in the
-    world), built without a hull each (geometry.obstacles.rectangle_obstacles)."""
-    from drake_gov.geometry.obstacles import rectangle_obstacles
+    world), built without a hull each (geometry.obstacles.polygon_obstacles)."""
+    from drake_gov.geometry.obstacles import polygon_obstacles
 
     rows = grid.shape[0]
     found = np.array(rectangles(grid.occupied), float).reshape(-1, 4)
@@ -184,7 +184,7 @@ def map_obstacles(grid: OccupancyMap) -> list:
     low_y, high_y = top - r1, top - r0
     corners = np.stack([np.column_stack([c0, low_y]), np.column_stack([c1, low_y]),
                         np.column_stack([c1, high_y]), np.column_stack([c0, high_y])], axis=1)
-    return rectangle_obstacles(grid.to_world(corners))
+    return polygon_obstacles(grid.to_world(corners))
 
 
 def map_bounds(grid: OccupancyMap) -> tuple[list[np.ndarray], tuple | None]:
@@ -200,10 +200,10 @@ def map_bounds(grid: OccupancyMap) -> tuple[list[np.ndarray], tuple | None]:
     w = grid.resolution
     walls = [(-w, -w, size[0] + w, 0.0), (-w, size[1], size[0] + w, size[1] + w),
              (-w, 0.0, 0.0, size[1]), (size[0], 0.0, size[0] + w, size[1])]
-    from drake_gov.geometry.obstacles import rectangle_obstacles
+    from drake_gov.geometry.obstacles import polygon_obstacles
 
     corners = np.array([[[x0, y0], [x1, y0], [x1, y1], [x0, y1]] for x0, y0, x1, y1 in walls])
-    return obstacles + rectangle_obstacles(grid.to_world(corners)), None
+    return obstacles + polygon_obstacles(grid.to_world(corners)), None
 
 
 def map_world(grid: OccupancyMap, robot_radius: float):

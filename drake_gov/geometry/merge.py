@@ -100,7 +100,7 @@ def merge_convex_unions(obstacles: list[Obstacle]) -> list[Obstacle]:
     """
     if len(obstacles) < 2 or obstacles[0].dim != 2:
         return list(obstacles)
-    from drake_gov.geometry.obstacles import rectangle_obstacles
+    from drake_gov.geometry.obstacles import polygon_obstacles
 
     items = list(obstacles)
     scale = max(1.0, float(np.abs(np.concatenate([o.vertices for o in items])).max()))
@@ -118,7 +118,7 @@ def merge_convex_unions(obstacles: list[Obstacle]) -> list[Obstacle]:
                 x1, y1 = merged_highs.T
                 corners = np.stack([np.column_stack([x0, y0]), np.column_stack([x1, y0]),
                                     np.column_stack([x1, y1]), np.column_stack([x0, y1])], axis=1)
-                boxes = rectangle_obstacles(corners)
+                boxes = polygon_obstacles(corners)
         items = others + boxes
         if not others:
             return items

@@ -92,12 +92,13 @@ def box_vertices(lower, upper) -> np.ndarray:
     return lower + corners * (upper - lower)
 
 
-def rectangle_obstacles(corners: np.ndarray) -> list[Obstacle]:
-    """Obstacles of n rectangles given by their corners (n, 4, 2), counter-clockwise.
+def polygon_obstacles(corners: np.ndarray) -> list[Obstacle]:
+    """Obstacles of n convex polygons given by their corners (n, k, 2), counter-clockwise.
 
-    The fast path for occupancy-grid maps (tens of thousands of cells' rectangles):
-    the facets come from the edges directly, without a convex hull per obstacle, so
-    the caller must pass true rectangles (maps.map_obstacles does).
+    The fast path for occupancy-grid maps (tens of thousands of cells' rectangles) and a
+    sensed world's triangles (rebuilt every scan): the facets come from the edges
+    directly, without a convex hull per obstacle, so the caller must pass convex
+    polygons in order (maps.map_obstacles and sensing.known do).
     """
     corners = np.ascontiguousarray(corners, dtype=float)
     edges = np.roll(corners, -1, axis=1) - corners
@@ -109,7 +110,7 @@ def rectangle_obstacles(corners: np.ndarray) -> list[Obstacle]:
 
 def parse_obstacle(raw, index: int, dim: int | None) -> Obstacle:
     """An Obstacle from a vertex array, HPolyhedron or VPolytope (checked), or an
-    Obstacle made by this module (rectangle_obstacles), taken as it is.
+    Obstacle made by this module (polygon_obstacles), taken as it is.
 
     Args:
         raw: the obstacle as given.

@@ -100,10 +100,13 @@ class World:
         broad_phase: how candidate obstacles are found: "auto" (a compiled grid
             in 2-D, ``geometry.grid_2d``; SceneGraph tiles in 3-D) or
             "scenegraph" (SceneGraph tiles in 2-D too). The answers are the same.
+        merge: merge 2-D pieces whose union is convex (geometry.merge; the same set,
+            fewer candidates); False takes the obstacles as given (a sensed world's
+            triangles, rebuilt every scan, where merging would cost more than it saves).
     """
 
     def __init__(self, obstacles, robot_radius, workspace=None, *, dim: int | None = None,
-                 solver=None, broad_phase: str = "auto"):
+                 solver=None, broad_phase: str = "auto", merge: bool = True):
         self.robot_radius = check_positive_float(robot_radius, "robot_radius")
         if obstacles is None:
             obstacles = []
@@ -142,7 +145,7 @@ class World:
         self._given = parsed
         #: What the queries measure: in 2-D, pieces whose union is convex merged
         #: exactly into one (geometry.merge: the same set, fewer candidates).
-        self._obstacles = merge_convex_unions(parsed)
+        self._obstacles = merge_convex_unions(parsed) if merge else list(parsed)
         self._solver = solver if solver is not None else narrow_qp.default_solver()
         self._options = narrow_qp.solver_options(self._solver)
         #: The query caches (see drake_gov.geometry.caches).

@@ -20,6 +20,8 @@ from drake_gov.planners.path_pursuit import PathPursuitPlanner
 from drake_gov.robots.base import RobotSystems, system_name
 from drake_gov.robots.registry import make_robot
 from drake_gov.safety import SafetyAssessment
+from drake_gov.sensing.replanning import ReplanningPlanner
+from drake_gov.sensing.safety import SensedSafetyAssessment
 
 #: Simulated seconds between logged samples: the robots' own fixed steps are
 #: this or a divisor of it, so logging adds no integrator steps.
@@ -43,6 +45,8 @@ class NavigationHandles:
             assessment's sigma(X, y), or a sampled-data governor's level of its
             held position as checked at its last update).
         visualizer: the MeshcatNavigationVisualizer, or None.
+        sensor, known_space: the RangeSensor and KnownFreeSpace of a run in an unknown
+            world (drake_gov.sensing), or None.
     """
 
     name: str
@@ -59,6 +63,8 @@ class NavigationHandles:
     reference: Any
     visualizer: Any = None
     loggers: dict = field(default_factory=dict)
+    sensor: Any = None
+    known_space: Any = None
 
     @property
     def plant(self):
@@ -72,6 +78,7 @@ class NavigationHandles:
     def systems(self) -> list:
         """Every system added, plant first."""
         found = [self.plant, self.controller, self.safety, self.governor, self.planner]
+        found += [s for s in (self.sensor, self.known_space) if s is not None]
         if self.visualizer is not None:
             found.append(self.visualizer)
         return found + list(self.loggers.values())
@@ -98,7 +105,7 @@ def _check_port(system, kind: str, name: str, size: int):
 
 def add_navigation(builder, scenario, robot, *, planner=None, governor_gain: float | None = None,
                    path_gain: float | None = None, governor_period: float | None = None,
-                   name: str = "", meshcat=None,
+                   name: str = "", meshcat=None, sensor=None,
                    visualizer_period: float = VISUALIZER_PERIOD) -> NavigationHandles:
     """Adds a governed robot (robot, safety, governor, planner) to ``builder``.
 
@@ -122,6 +129,10 @@ def add_navigation(builder, scenario, robot, *, planner=None, governor_gain: flo
             SampledDataGovernor with that period.
         name: prefix of the systems' names ("" for none).
         meshcat: a ``pydrake.geometry.Meshcat`` to draw the run in, or None.
+        sensor: a ``sensing.SensorParams`` to navigate the world unknown, seeing it
+            through that sensor (2-D; the sensed safety level and a replanning
+            planner from the start to the path's goal); None for the scenario's
+            (``scenario.sensor``), which is None unless its file says ``sensor:``.
         visualizer_period: seconds between meshcat frames (VISUALIZER_PERIOD, a
             multiple of the log period, so that frames add no integrator steps).
 
@@ -145,8 +156,21 @@ def add_navigation(builder, scenario, robot, *, planner=None, governor_gain: flo
         governor_period = scenario.governor_period
     start = scenario.start
     parts = robot.add_to_builder(builder, start, name)
-    safety = builder.AddNamedSystem(system_name(name, "safety"),
-                                    SafetyAssessment(scenario.world, robot.prediction, robot.state_size))
+    if sensor is None:
+        sensor = getattr(scenario, "sensor", None)
+    sensing = None
+    if sensor is not None:
+        if governor_period is not None:
+            raise InputError("a sensed world runs with the continuous-time governor (no governor_period)")
+        sensing = _add_sensing(builder, scenario, robot, parts, sensor, name)
+        safety = SensedSafetyAssessment(scenario.world, robot.prediction, robot.state_size)
+    else:
+        safety = SafetyAssessment(scenario.world, robot.prediction, robot.state_size)
+    builder.AddNamedSystem(system_name(name, "safety"), safety)
+    if sensing is not None:
+        builder.Connect(sensing[1].known_map_output, safety.known_map_input)
+    if planner is None and sensing is not None:
+        planner = ReplanningPlanner(scenario.world, start, scenario.goal, path_gain, sensor.period)
     if planner is None:
         planner = PathPursuitPlanner(scenario.path, scenario.world, path_gain)
     if governor_period is None:
@@ -158,6 +182,8 @@ def add_navigation(builder, scenario, robot, *, planner=None, governor_gain: flo
     governor_in = _check_port(planner, "input", "governor_position", dim)
     reference = _check_port(planner, "output", "reference", dim)
     builder.AddNamedSystem(system_name(name, "planner"), planner)
+    if sensing is not None and isinstance(planner, ReplanningPlanner):
+        builder.Connect(sensing[1].known_map_output, planner.known_map_input)
     builder.Connect(parts.robot_state, safety.robot_state_input)
     builder.Connect(governor.governor_position_output, parts.governor_position)
     builder.Connect(governor.governor_position_output, safety.governor_position_input)
@@ -174,12 +200,29 @@ def add_navigation(builder, scenario, robot, *, planner=None, governor_gain: flo
         name=name, scenario=scenario, robot=robot, robot_systems=parts, safety=safety,
         governor=governor, planner=planner, robot_state=parts.robot_state,
         robot_position=parts.robot_position, governor_position=governor.governor_position_output,
-        safety_level=safety_level, reference=reference)
+        safety_level=safety_level, reference=reference,
+        sensor=None if sensing is None else sensing[0], known_space=None if sensing is None else sensing[1])
     if meshcat is not None:
         from drake_gov.visualization.meshcat import add_meshcat_visualizer  # only with a meshcat
 
         handles.visualizer = add_meshcat_visualizer(builder, meshcat, handles, period=visualizer_period)
     return handles
+
+
+def _add_sensing(builder, scenario, robot, parts, params, name: str) -> tuple:
+    """The RangeSensor and KnownFreeSpace of a sensed run, added and fed by the robot."""
+    from drake_gov.sensing.known import KnownFreeSpace
+    from drake_gov.sensing.sensor import RangeSensor
+
+    if scenario.dim != 2:
+        raise InputError("a sensor needs a 2-D scenario (3-D: see docs/design.md, 'Sensing in 3-D')")
+    sensor = builder.AddNamedSystem(system_name(name, "sensor"), RangeSensor(scenario.world, params, robot))
+    known = builder.AddNamedSystem(system_name(name, "known_space"),
+                                   KnownFreeSpace(scenario.world.robot_radius, params))
+    builder.Connect(parts.robot_position, sensor.robot_position_input)
+    builder.Connect(parts.robot_state, sensor.robot_state_input)
+    builder.Connect(sensor.scan_output, known.scan_input)
+    return sensor, known
 
 
 def add_loggers(builder, handles: NavigationHandles, period: float = LOG_PERIOD) -> dict:
@@ -200,7 +243,7 @@ def add_loggers(builder, handles: NavigationHandles, period: float = LOG_PERIOD)
 def build_navigation_diagram(scenario, robot=None, prediction=None, *, order: int | None = None,
                              roots=None, planner=None, governor_gain: float | None = None,
                              path_gain: float | None = None, governor_period: float | None = None,
-                             meshcat=None,
+                             meshcat=None, sensor=None,
                              log_period: float | None = LOG_PERIOD,
                              visualizer_period: float = VISUALIZER_PERIOD, return_handles: bool = False):
     """A Diagram of one governed run (add_navigation in a new builder, plus loggers).
@@ -209,7 +252,7 @@ def build_navigation_diagram(scenario, robot=None, prediction=None, *, order: in
         scenario: the Scenario.
         robot, prediction, order, roots: as ``simulate`` (a Robot or robot
             configuration, None for the scenario's, an int for the short form's order).
-        planner, governor_gain, path_gain, governor_period, meshcat, visualizer_period:
+        planner, governor_gain, path_gain, governor_period, meshcat, sensor, visualizer_period:
             as add_navigation.
         log_period: seconds between logged samples, or None for no loggers.
         return_handles: also return the NavigationHandles.
@@ -222,7 +265,7 @@ def build_navigation_diagram(scenario, robot=None, prediction=None, *, order: in
     builder = DiagramBuilder()
     handles = add_navigation(builder, scenario, robot, planner=planner, governor_gain=governor_gain,
                              path_gain=path_gain, governor_period=governor_period, meshcat=meshcat,
-                             visualizer_period=visualizer_period)
+                             sensor=sensor, visualizer_period=visualizer_period)
     if log_period is not None:
         add_loggers(builder, handles, log_period)
     diagram = builder.Build()

@@ -10,7 +10,7 @@ import numpy as np
 
 #: Fields stored as JSON metadata in a saved .npz file.
 _META = ("dim", "travel_time", "min_clearance", "max_speed", "wall_time_s", "steps", "sim_time",
-         "scenario", "prediction", "robot", "order", "warnings", "collision_time")
+         "scenario", "prediction", "robot", "order", "warnings", "collision_time", "sensing")
 
 
 @dataclass
@@ -37,6 +37,8 @@ class NavigationResult:
         collision_time, collision_position: the first logged sample at which the
             robot's clearance was negative (it touched an inflated obstacle)
             [s], (d,) [m]; None when it never did.
+        sensing: for a run that saw its world through a sensor (drake_gov.sensing),
+            {"replans", "explored_area" [m^2], "no_path", "scans"}; else None.
     """
 
     times: np.ndarray
@@ -60,6 +62,7 @@ class NavigationResult:
     headings: np.ndarray | None = None  # (N,) [rad], for robots with a heading
     collision_time: float | None = None
     collision_position: np.ndarray | None = None
+    sensing: dict | None = None
 
     @property
     def collision(self) -> bool:
@@ -91,6 +94,7 @@ class NavigationResult:
             "collision_position": None if self.collision_position is None
             else [float(v) for v in self.collision_position],
             "warnings": list(self.warnings),
+            **({} if self.sensing is None else {k: self.sensing[k] for k in ("replans", "explored_area", "no_path")}),
         }
 
     def save(self, path) -> None:

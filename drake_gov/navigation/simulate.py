@@ -117,7 +117,7 @@ def _limit_step(config, governor, robot, planner, t_final: float, notes: list):
 def simulate(scenario, robot=None, prediction=None, *, order: int | None = None, planner=None,
              t_final: float | None = None, roots=None, governor_gain: float | None = None,
              path_gain: float | None = None, governor_period: float | None = None, meshcat=None,
-             integrator: str = DEFAULT_INTEGRATOR,
+             sensor=None, integrator: str = DEFAULT_INTEGRATOR,
              accuracy: float | None = None, max_step_size: float | None = None,
              simulator_config=None, settle_time: float = SETTLE_TIME,
              stop_at_arrival: bool = True) -> NavigationResult:
@@ -139,7 +139,9 @@ def simulate(scenario, robot=None, prediction=None, *, order: int | None = None,
             takes it; see drake_gov.robots.registry.make_robot).
         planner: a reference planner system (see add_navigation); None for path pursuit.
         t_final: simulated seconds at most; None for the scenario's (300 s by default).
-        governor_gain, path_gain, governor_period, meshcat: as add_navigation.
+        governor_gain, path_gain, governor_period, meshcat, sensor: as add_navigation
+            (a sensed run ends early when its planner finds no path to the goal: the
+            result's ``sensing["no_path"]``).
             With the continuous governor the integrator's step is limited to
             ``drake_gov.governor.governor_step_limit`` (noted in the result's
             warnings when that shortens it), so that no gain can make it jump
@@ -170,7 +172,7 @@ def simulate(scenario, robot=None, prediction=None, *, order: int | None = None,
     config = _simulator_config(robot, scenario, integrator, accuracy, max_step_size, simulator_config)
     diagram, handles = build_navigation_diagram(
         scenario, robot=robot, planner=planner, governor_gain=governor_gain, path_gain=path_gain,
-        governor_period=governor_period, meshcat=meshcat, return_handles=True)
+        governor_period=governor_period, meshcat=meshcat, sensor=sensor, return_handles=True)
     notes = []
     config = _limit_step(config, handles.governor, robot, handles.planner, t_final, notes)
     for note in notes:
@@ -188,6 +190,8 @@ def simulate(scenario, robot=None, prediction=None, *, order: int | None = None,
     arrival = {"time": None, "previous": (0.0, float(np.linalg.norm(scenario.start - goal)))}
 
     failure = []
+    no_path = getattr(handles.planner, "no_path", None)
+    planner_context = handles.planner.GetMyContextFromRoot(root) if callable(no_path) else None
 
     def monitor(context):
         t = context.get_time()
@@ -206,6 +210,8 @@ def simulate(scenario, robot=None, prediction=None, *, order: int | None = None,
                 arrival["previous"] = (t, distance)
         elif stop_at_arrival and t >= arrival["time"] + settle_time:
             return EventStatus.ReachedTermination(diagram, "arrived")
+        if planner_context is not None and no_path(planner_context):
+            return EventStatus.ReachedTermination(diagram, "no path to the goal")
         return EventStatus.DidNothing()
 
     simulator.set_monitor(monitor)
@@ -252,4 +258,15 @@ def simulate(scenario, robot=None, prediction=None, *, order: int | None = None,
         steps=int(simulator.get_integrator().get_num_steps_taken()), sim_time=context.get_time(),
         scenario=scenario.name, prediction=str(labels.get("prediction", "")),
         robot=str(labels.get("robot", "")), order=labels.get("order"), warnings=notes + handles.warnings,
-        headings=headings)
+        headings=headings, sensing=_sensing_summary(handles, context))
+
+
+def _sensing_summary(handles, context) -> dict | None:
+    """{"replans", "explored_area", "no_path", "scans"} of a sensed run, else None."""
+    if handles.known_space is None:
+        return None
+    known = handles.known_space.known_map_output.Eval(handles.known_space.GetMyContextFromRoot(context))
+    plan = handles.planner.plan(handles.planner.GetMyContextFromRoot(context)) \
+        if callable(getattr(handles.planner, "plan", None)) else None
+    return {"replans": 0 if plan is None else int(plan.replans), "no_path": bool(plan is not None and plan.no_path),
+            "explored_area": 0.0 if known is None else known.explored_area}

@@ -1,0 +1,132 @@
+"""The reference path in an unknown world: planned on what is known, replanned when it is blocked.
+
+Unseen space counts as free (optimistic) and what was seen of each obstacle (the convex hull
+of its boundary points the scans met, inside the true convex obstacle) as obstacle. Every
+scan period the path still ahead of the governor is checked against those hulls inflated by
+the robot radius; when one blocks it, a new path is planned (planners.plan_path, visibility)
+from the governor's position. When none exists even with unseen space free, no path exists
+at all: the planner says so (``no_path``) and ``simulate`` ends the run with that outcome.
+The planner decides progress only: safety is the sensed safety level's (sensing.known).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from pydrake.common.value import Value
+from pydrake.systems.framework import BasicVector, LeafSystem
+from shapely.geometry import LineString
+
+from drake_gov._validation import InputError
+from drake_gov.geometry import World
+from drake_gov.planners.path_pursuit import PathPursuitPlanner, closest_path_point
+from drake_gov.planners.paths import plan_path
+
+#: The planner's clearance beyond the robot radius [m], plan_path's default; half the
+#: governor's own clearance when it is nearer than that to what it has seen.
+MARGIN = 0.05
+#: Seen hulls are widened by this much [m] to be polygons for the planner even where they are
+#: a segment or a point (an edge seen edge-on, one corner): progress only.
+THICKNESS = 1e-3
+
+
+@dataclass
+class _Plan:
+    """The planner's state, immutable once made."""
+
+    pursuit: PathPursuitPlanner
+    seen_points: int  # the known map's seen_version it was checked against
+    replans: int
+    no_path: bool
+
+    def __deepcopy__(self, memo):
+        return self
+
+
+class ReplanningPlanner(LeafSystem):
+    """Path pursuit (planners.path_pursuit) along a path replanned on the known map.
+
+    Input ports:
+        governor_position: (2,) y [m].
+        known_map: the KnownMap (abstract).
+    Output ports:
+        reference: (2,) r(y) [m/s].
+    """
+
+    def __init__(self, world, start, goal, gain: float, period: float):
+        super().__init__()
+        self.world, self.gain, self.goal = world, float(gain), np.asarray(goal, float)
+        #: 1/k_P [s], as path pursuit's (the governor's step limit uses it).
+        self.reference_horizon = 1.0 / self.gain
+        self.dim = 2
+        first = self._pursuit([], np.asarray(start, float))
+        if not first:
+            raise InputError(f"no path from {list(start)} to the goal {list(goal)} even in the empty workspace")
+        self._index = self.DeclareAbstractState(Value[object](_Plan(first, 0, 0, False)))
+        self.governor_position_input = self.DeclareVectorInputPort("governor_position", 2)
+        self.known_map_input = self.DeclareAbstractInputPort("known_map", Value[object](None))
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
+        self.reference_output = self.DeclareVectorOutputPort(
+            "reference", 2, self._calc_reference,
+            prerequisites_of_calc={self.governor_position_input.ticket(), self.abstract_state_ticket(self._index)})
+
+    def _pursuit(self, hulls: list, start: np.ndarray):
+        """Path pursuit along a path planned from ``start`` among the seen hulls; None when no
+        path exists; False when the start is too near what was seen to plan from (keep the old)."""
+        obstacles = []
+        for hull in hulls:
+            shape = hull.buffer(THICKNESS, quad_segs=1)  # a polygon even where the hull is a sliver
+            obstacles.append(np.asarray(shape.exterior.coords)[:-1])
+        planning = World(obstacles, self.world.robot_radius, self.world.workspace)
+        margin = min(MARGIN, 0.5 * planning.point_clearance(start), 0.5 * planning.point_clearance(self.goal))
+        if margin <= 0.0:
+            return False
+        try:
+            return PathPursuitPlanner(plan_path(planning, start, self.goal, margin=margin), planning, self.gain)
+        except InputError as error:
+            if str(error).startswith("no path"):
+                return None
+            raise
+
+    def _update(self, context, state) -> None:
+        plan = context.get_abstract_state(self._index).get_value()
+        known = self.known_map_input.Eval(context)
+        if known is None or plan.no_path:
+            return
+        count = known.seen_version
+        if count == plan.seen_points:
+            return
+        y = self.governor_position_input.Eval(context)
+        path = plan.pursuit.path
+        here = closest_path_point(path, y)
+        ahead = np.vstack([here, path[1 + int(np.argmin(np.linalg.norm(path[:-1] - here, axis=1))):]])
+        hulls = list(known.seen.values())
+        line = LineString(ahead) if len(ahead) >= 2 else shapely.Point(ahead[0])
+        blocked = any(line.distance(hull) < self.world.robot_radius for hull in hulls)
+        new = _Plan(plan.pursuit, count, plan.replans, False)
+        if blocked:
+            pursuit = self._pursuit(hulls, y)
+            if pursuit is None:
+                new = _Plan(plan.pursuit, count, plan.replans, True)
+            elif pursuit is not False:
+                new = _Plan(pursuit, count, plan.replans + 1, False)
+            else:  # try again at the next scan, with what it brings
+                new = _Plan(plan.pursuit, plan.seen_points, plan.replans, False)
+        state.get_mutable_abstract_state(self._index).set_value(new)
+
+    def plan(self, context) -> _Plan:
+        """The planner's current plan (its path: ``plan(context).pursuit.path``)."""
+        return context.get_abstract_state(self._index).get_value()
+
+    def no_path(self, context) -> bool:
+        """True once no path to the goal exists even with unseen space free."""
+        return self.plan(context).no_path
+
+    def _calc_reference(self, context, output: BasicVector) -> None:
+        plan = self.plan(context)
+        if plan.no_path:
+            output.SetFromVector(np.zeros(2))
+            return
+        output.SetFromVector(plan.pursuit.reference(self.governor_position_input.Eval(context)))

@@ -1,0 +1,225 @@
+"""What a planar range sensor sees: the exact visible region and exact beam ranges, compiled.
+
+The sensor at x with range R and field of view Phi sees
+V(x) = {z : |z - x| <= R, z in the field of view, [x, z] meets no obstacle}
+(obstacles not inflated). Between consecutive *critical angles* (the angles of
+the edges' ends, of the points where an edge crosses the range circle, of the
+points where two edges cross, and the field of view's ends) the same edge is the
+nearest along every ray, or none is within R: the boundary of V there is that
+edge's piece between the two rays (exact), or the range arc, replaced by chords
+at most ARC_STEP apart. A chord lies inside the disk sector, which holds no
+obstacle, so the polygon is inscribed in V: it misses at most
+R (1 - cos(ARC_STEP / 2)) of V's depth along a ray (6.1e-5 R for 1 degree).
+
+A beam lidar is the same sensor sampled: ``cast_rays`` gives each beam's exact
+free length, min(R, the nearest hit).
+
+Why compiled (numba): a scan meets tens to hundreds of edges; each critical
+interval needs the nearest edge along one ray. In numpy that is thousands of
+small calls per scan; compiled it is well under a millisecond.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+#: Largest angle between the chords' ends on a range arc [rad] (see the docstring's bound).
+ARC_STEP = math.radians(4.0)
+#: Critical angles closer than this are one [rad].
+ANGLE_TOLERANCE = 1e-13
+_TWO_PI = 2.0 * math.pi
+
+
+@njit(cache=True)
+def _ray_hit(px, py, c, s, sx, sy, vx, vy):
+    """Distance along the ray p + u (c, s), u >= 0, to the segment s + t v, t in [0, 1]; inf if none."""
+    den = c * vy - s * vx
+    if den == 0.0:
+        return math.inf
+    wx, wy = sx - px, sy - py
+    u = (wx * vy - wy * vx) / den
+    t = (wx * s - wy * c) / den
+    if u < 0.0 or t < -1e-12 or t > 1.0 + 1e-12:
+        return math.inf
+    return u
+
+
+@njit(cache=True)
+def _line_hit(px, py, c, s, sx, sy, vx, vy):
+    """Distance along the ray to the line through the segment (its piece spans the ray)."""
+    den = c * vy - s * vx
+    if den == 0.0:
+        return math.inf
+    return ((sx - px) * vy - (sy - py) * vx) / den
+
+
+@njit(cache=True)
+def _local_edges(px, py, radius, starts, vectors):
+    """Indices and [t0, t1] of the edges' pieces inside the closed disk B(p, R)."""
+    count = starts.shape[0]
+    keep = np.empty(count, np.int64)
+    t0s = np.empty(count)
+    t1s = np.empty(count)
+    k = 0
+    r2 = radius * radius
+    for e in range(count):
+        wx, wy = starts[e, 0] - px, starts[e, 1] - py
+        vx, vy = vectors[e, 0], vectors[e, 1]
+        a = vx * vx + vy * vy
+        b = 2.0 * (wx * vx + wy * vy)
+        cc = wx * wx + wy * wy - r2
+        disc = b * b - 4.0 * a * cc
+        if a == 0.0 or disc < 0.0:
+            continue
+        root = math.sqrt(disc)
+        lo = max(0.0, (-b - root) / (2.0 * a))
+        hi = min(1.0, (-b + root) / (2.0 * a))
+        if lo > hi:
+            continue
+        keep[k] = e
+        t0s[k] = lo
+        t1s[k] = hi
+        k += 1
+    return keep[:k], t0s[:k], t1s[:k]
+
+
+@njit(cache=True)
+def _relative(angle, base):
+    a = (angle - base) % _TWO_PI
+    return a
+
+
+@njit(cache=True)
+def visible_polygon(px, py, radius, base, fov, starts, vectors, owners, arc_step):
+    """The visible region's polygon (k, 2) and each vertex's owner (k,).
+
+    Angles are measured from ``base`` (the field of view's first edge) over
+    [0, fov]; fov = 2 pi for all around. An owner is the obstacle index of the
+    edge the vertex lies on, -1 for the range arc and the apex.
+    """
+    ids, t0s, t1s = _local_edges(px, py, radius, starts, vectors)
+    m = ids.shape[0]
+    # Clipped pieces' ends.
+    ax = np.empty(m)
+    ay = np.empty(m)
+    bx = np.empty(m)
+    by = np.empty(m)
+    for k in range(m):
+        e = ids[k]
+        ax[k] = starts[e, 0] + t0s[k] * vectors[e, 0]
+        ay[k] = starts[e, 1] + t0s[k] * vectors[e, 1]
+        bx[k] = starts[e, 0] + t1s[k] * vectors[e, 0]
+        by[k] = starts[e, 1] + t1s[k] * vectors[e, 1]
+    full = fov >= _TWO_PI - 1e-12
+    angles = [0.0]
+    if not full:
+        angles.append(fov)
+    for k in range(m):
+        for qx, qy in ((ax[k], ay[k]), (bx[k], by[k])):
+            if qx != px or qy != py:
+                a = _relative(math.atan2(qy - py, qx - px), base)
+                if full or a <= fov:
+                    angles.append(a)
+    # Where two pieces cross (overlapping obstacles): the nearest edge changes there.
+    for i in range(m):
+        for j in range(i + 1, m):
+            dx1, dy1 = bx[i] - ax[i], by[i] - ay[i]
+            dx2, dy2 = bx[j] - ax[j], by[j] - ay[j]
+            den = dx1 * dy2 - dy1 * dx2
+            if den == 0.0:
+                continue
+            wx, wy = ax[j] - ax[i], ay[j] - ay[i]
+            t = (wx * dy2 - wy * dx2) / den
+            u = (wx * dy1 - wy * dx1) / den
+            if 0.0 < t < 1.0 and 0.0 < u < 1.0:
+                qx, qy = ax[i] + t * dx1, ay[i] + t * dy1
+                a = _relative(math.atan2(qy - py, qx - px), base)
+                if full or a <= fov:
+                    angles.append(a)
+    critical = np.sort(np.array(angles))
+    stop = _TWO_PI if full else fov
+    points = []
+    owner = []
+    if not full:
+        points.append((px, py))
+        owner.append(-1)
+    n = critical.shape[0]
+    for k in range(n):
+        a = critical[k]
+        b = critical[k + 1] if k + 1 < n else stop
+        if b - a <= ANGLE_TOLERANCE:
+            continue
+        mid = base + 0.5 * (a + b)
+        c, s = math.cos(mid), math.sin(mid)
+        best, nearest = radius, -1
+        for q in range(m):
+            hit = _ray_hit(px, py, c, s, ax[q], ay[q], bx[q] - ax[q], by[q] - ay[q])
+            if hit < best:
+                best, nearest = hit, q
+        if nearest >= 0:
+            e = ids[nearest]
+            for end in (a, b):
+                ce, se = math.cos(base + end), math.sin(base + end)
+                u = _line_hit(px, py, ce, se, ax[nearest], ay[nearest], bx[nearest] - ax[nearest],
+                              by[nearest] - ay[nearest])
+                u = min(max(u, 0.0), radius)
+                points.append((px + u * ce, py + u * se))
+                owner.append(owners[e])
+        else:
+            steps = max(1, int(math.ceil((b - a) / arc_step)))
+            for j in range(steps + 1):
+                end = a + (b - a) * j / steps
+                points.append((px + radius * math.cos(base + end), py + radius * math.sin(base + end)))
+                owner.append(-1)
+    out = np.empty((len(points), 2))
+    ids_out = np.empty(len(points), np.int64)
+    k = 0
+    for j in range(len(points)):
+        x, y = points[j]
+        if k > 0 and x == out[k - 1, 0] and y == out[k - 1, 1]:
+            continue
+        out[k, 0], out[k, 1] = x, y
+        ids_out[k] = owner[j]
+        k += 1
+    if k > 1 and out[0, 0] == out[k - 1, 0] and out[0, 1] == out[k - 1, 1]:
+        k -= 1
+    return out[:k], ids_out[:k]
+
+
+@njit(cache=True)
+def cast_rays(px, py, radius, angles, starts, vectors):
+    """(N,) free length of each ray p + u (cos a, sin a): min(R, the nearest edge hit)."""
+    ids, t0s, t1s = _local_edges(px, py, radius, starts, vectors)
+    out = np.full(angles.shape[0], radius)
+    for k in range(angles.shape[0]):
+        c, s = math.cos(angles[k]), math.sin(angles[k])
+        for q in range(ids.shape[0]):
+            e = ids[q]
+            hit = _ray_hit(px, py, c, s, starts[e, 0], starts[e, 1], vectors[e, 0], vectors[e, 1])
+            if hit < out[k]:
+                out[k] = hit
+    return out
+
+
+def sensor_edges(world) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(starts (e, 2), vectors (e, 2), owners (e,)) of every obstacle edge of a 2-D World and of
+    its workspace walls (owner -2), the true obstacles, not inflated."""
+    starts, vectors, owners = [], [], []
+    for i, obstacle in enumerate(world.convex_obstacles):
+        v = obstacle.vertices
+        starts.append(v)
+        vectors.append(np.roll(v, -1, axis=0) - v)
+        owners.append(np.full(len(v), i))
+    if world.workspace is not None:
+        (x0, y0), (x1, y1) = world.workspace
+        corners = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], float)
+        starts.append(corners)
+        vectors.append(np.roll(corners, -1, axis=0) - corners)
+        owners.append(np.full(4, -2))
+    if not starts:
+        return np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0, np.int64)
+    return (np.ascontiguousarray(np.vstack(starts), float), np.ascontiguousarray(np.vstack(vectors), float),
+            np.concatenate(owners).astype(np.int64))

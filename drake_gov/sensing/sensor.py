@@ -1,0 +1,141 @@
+"""The range sensor: its parameters, its scans against the true world, and its LeafSystem."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.common.value import Value
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from drake_gov._validation import InputError
+from drake_gov.sensing.scan import ARC_STEP, cast_rays, sensor_edges, visible_polygon
+
+
+@dataclass
+class SensorParams:
+    """A planar range sensor (the scenario file's ``sensor:`` entry).
+
+    Attributes:
+        range: R > 0 [m].
+        fov: field of view in (0, 360] [deg], centred on the heading (a unicycle's; an
+            integrator chain has none and needs 360).
+        beams: N >= 1 beams of the lidar's ``ranges`` output (the visible region is exact
+            whatever N is).
+        period: the scan period T > 0 [s].
+        memory: True to keep everything seen (K_t grows), False to trust only the last scan.
+    """
+
+    range: float = 4.0
+    fov: float = 360.0
+    beams: int = 360
+    period: float = 0.1
+    memory: bool = True
+
+    def check(self) -> SensorParams:
+        """Returns self after checking every field (a one-line ValueError naming it)."""
+        for name in ("range", "period"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (0 < value < math.inf):
+                raise InputError(f"sensor {name} must be a number > 0, got {value!r}")
+        if isinstance(self.fov, bool) or not isinstance(self.fov, (int, float)) or not 0 < self.fov <= 360:
+            raise InputError(f"sensor fov must be in (0, 360] degrees, got {self.fov!r}")
+        if isinstance(self.beams, bool) or not isinstance(self.beams, int) or self.beams < 1:
+            raise InputError(f"sensor beams must be an integer >= 1, got {self.beams!r}")
+        if not isinstance(self.memory, bool):
+            raise InputError(f"sensor memory must be true or false, got {self.memory!r}")
+        return self
+
+
+@dataclass
+class Scan:
+    """One scan: where it was taken, what it saw. Immutable once made.
+
+    Attributes:
+        position: (2,) [m]; heading [rad].
+        visible: (k, 2) the visible region's polygon (inscribed, scan.py).
+        owners: (k,) the obstacle index each vertex lies on (-1: range arc or apex, -2: wall).
+        ranges: (N,) the beams' free lengths [m].
+    """
+
+    position: np.ndarray
+    heading: float
+    visible: np.ndarray
+    owners: np.ndarray
+    ranges: np.ndarray
+
+    def __deepcopy__(self, memo):
+        return self  # immutable: Drake's copies of a context share it
+
+
+class RangeSensorModel:
+    """The sensor's geometry against a World's true obstacles and workspace walls."""
+
+    def __init__(self, world, params: SensorParams):
+        if world.dim != 2:
+            raise InputError("a range sensor needs a 2-D world (3-D: see docs/design.md, 'Sensing in 3-D')")
+        self.params = params.check()
+        self.starts, self.vectors, self.owners = sensor_edges(world)
+        self.fov = math.radians(params.fov)
+        self.full = params.fov >= 360.0
+
+    def beam_angles(self, heading: float) -> np.ndarray:
+        """(N,) the beams' absolute angles [rad]: spread over the field of view, centred on the heading."""
+        n = self.params.beams
+        if self.full:
+            return heading + 2.0 * math.pi * np.arange(n) / n
+        return heading - 0.5 * self.fov + self.fov * (np.arange(n) + 0.5) / n
+
+    def scan(self, position, heading: float = 0.0) -> Scan:
+        """The scan at ``position`` (2,) facing ``heading`` [rad]."""
+        px, py = float(position[0]), float(position[1])
+        base = heading - 0.5 * self.fov if not self.full else heading
+        visible, owners = visible_polygon(px, py, float(self.params.range), base, self.fov if not self.full
+                                          else 2.0 * math.pi, self.starts, self.vectors, self.owners, ARC_STEP)
+        ranges = cast_rays(px, py, float(self.params.range), self.beam_angles(heading), self.starts, self.vectors)
+        return Scan(np.array([px, py]), float(heading), visible, owners, ranges)
+
+
+class RangeSensor(LeafSystem):
+    """A planar range sensor, scanning every period (and at initialization).
+
+    Input ports:
+        robot_position: (2,) [m].
+        robot_state: (state_size,) for the heading (robots with ``headings``; else 0).
+    Output ports:
+        ranges: (N,) the beams' free lengths [m] of the last scan.
+        scan: the last Scan (abstract: its visible region, owners and ranges).
+    """
+
+    def __init__(self, world, params: SensorParams, robot):
+        super().__init__()
+        self.model = RangeSensorModel(world, params)
+        self._headings = getattr(robot, "headings", None)
+        if not self.model.full and not callable(self._headings):
+            raise InputError(f"sensor fov {params.fov:g} < 360 needs a robot with a heading (a unicycle)")
+        self.robot_position_input = self.DeclareVectorInputPort("robot_position", 2)
+        self.robot_state_input = self.DeclareVectorInputPort("robot_state", robot.state_size)
+        self._scan_index = self.DeclareAbstractState(Value[object](None))
+        self.DeclarePeriodicUnrestrictedUpdateEvent(params.period, 0.0, self._update)
+        self.DeclareInitializationUnrestrictedUpdateEvent(self._update)
+        ticket = {self.abstract_state_ticket(self._scan_index)}
+        self.ranges_output = self.DeclareVectorOutputPort("ranges", params.beams, self._calc_ranges,
+                                                          prerequisites_of_calc=ticket)
+        self.scan_output = self.DeclareAbstractOutputPort("scan", lambda: Value[object](None), self._calc_scan,
+                                                          prerequisites_of_calc=ticket)
+
+    def _update(self, context, state) -> None:
+        position = self.robot_position_input.Eval(context)
+        heading = 0.0
+        if callable(self._headings):
+            heading = float(self._headings(self.robot_state_input.Eval(context)[None, :])[0])
+        state.get_mutable_abstract_state(self._scan_index).set_value(self.model.scan(position, heading))
+
+    def _calc_ranges(self, context, output: BasicVector) -> None:
+        scan = context.get_abstract_state(self._scan_index).get_value()
+        output.SetFromVector(np.full(self.model.params.beams, self.model.params.range) if scan is None
+                             else scan.ranges)
+
+    def _calc_scan(self, context, output) -> None:
+        output.set_value(context.get_abstract_state(self._scan_index).get_value())
