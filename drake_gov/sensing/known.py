@@ -18,7 +18,8 @@ from its complement, and M + B(d) lies in K, inside the free space. Every obstac
 therefore at least d from M: dist(M, obstacles) >= d and sigma >= sigma_K. This holds
 whatever K_t is, so with memory off a shrinking K can only stop the governor, never let
 the robot leave a set that was seen free. Near the frame's edge the complement holds the
-frame's outside too (more obstacle, a smaller sigma_K: the safe side). K is snapped to a
+frame's outside too, walled off as the World's workspace (more obstacle, a smaller sigma_K:
+the safe side), so a robot position outside K gives sigma_K = 0 wherever it is. K is snapped to a
 grid of GRID (1 um) in its unions and simplified within GRID, which moves its boundary by at
 most 2 GRID: that, and rounding, is covered by ROUNDING_MARGIN (10 um), added to rho.
 """
@@ -133,7 +134,10 @@ class KnownMap:
         if self._world is None:
             half = FRAME_RANGES * self.sensor_range
             corners = complement_triangles(self.region, self.position, half)
-            self._world = World(polygon_obstacles(corners), self.robot_radius + ROUNDING_MARGIN, merge=False)
+            # Beyond the outer box is unknown too: the World's workspace walls it off.
+            reach = half + FRAME_RING
+            self._world = World(polygon_obstacles(corners), self.robot_radius + ROUNDING_MARGIN,
+                                (self.position - reach, self.position + reach), merge=False)
         return self._world
 
     @property

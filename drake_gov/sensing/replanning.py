@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 from pydrake.common.value import Value
+from pydrake.geometry.optimization import VPolytope
 from pydrake.systems.framework import BasicVector, LeafSystem
 from shapely.geometry import LineString
 
@@ -27,6 +28,10 @@ from drake_gov.planners.paths import plan_path
 #: The planner's clearance beyond the robot radius [m], plan_path's default; half the
 #: governor's own clearance when it is nearer than that to what it has seen.
 MARGIN = 0.05
+#: The finite-difference step of the clearance's gradient [m], and how far past the margin the
+#: governor's first waypoint steps when it is nearer than the margin to what it has seen [m].
+FINITE_DIFFERENCE = 1e-6
+STEP_SLACK = 1e-3
 #: Seen hulls are widened by this much [m] to be polygons for the planner even where they are
 #: a segment or a point (an edge seen edge-on, one corner): progress only.
 THICKNESS = 1e-3
@@ -43,6 +48,21 @@ class _Plan:
 
     def __deepcopy__(self, memo):
         return self
+
+
+def _step_away(world, point: np.ndarray, margin: float) -> np.ndarray | None:
+    """A point at clearance >= margin reached from ``point`` straight along the clearance's
+    gradient (finite differences of the exact clearance), with the segment clear; else None."""
+    step = FINITE_DIFFERENCE
+    base = world.point_clearance(point)
+    gradient = np.array([world.point_clearance(point + step * e) - base for e in np.eye(2)]) / step
+    norm = float(np.linalg.norm(gradient))
+    if not np.isfinite(norm) or norm < 0.5:  # not a clean distance gradient (at a ridge): give up
+        return None
+    target = point + (margin - base + STEP_SLACK) * gradient / norm
+    if world.point_clearance(target) < margin or world.set_clearance(VPolytope(np.column_stack([point, target]))) <= 0:
+        return None
+    return target
 
 
 class ReplanningPlanner(LeafSystem):
@@ -79,16 +99,26 @@ class ReplanningPlanner(LeafSystem):
         for hull in hulls:
             shape = hull.buffer(THICKNESS, quad_segs=1)  # a polygon even where the hull is a sliver
             obstacles.append(np.asarray(shape.exterior.coords)[:-1])
-        planning = World(obstacles, self.world.robot_radius, self.world.workspace)
-        margin = min(MARGIN, 0.5 * planning.point_clearance(start), 0.5 * planning.point_clearance(self.goal))
+        planning = World(obstacles, self.world.robot_radius, self.world.workspace, dim=2)
+        margin = min(MARGIN, 0.5 * planning.point_clearance(self.goal))
         if margin <= 0.0:
             return False
+        lead = [start]
+        if planning.point_clearance(start) < margin:
+            # The governor is nearer than the margin to what it has seen: step away first, so
+            # that the new path keeps the margin instead of hugging the obstacle (where path
+            # pursuit's ball, and so the governor's speed, would shrink to nothing).
+            start = _step_away(planning, start, margin)
+            if start is None:
+                return False
+            lead.append(start)
         try:
-            return PathPursuitPlanner(plan_path(planning, start, self.goal, margin=margin), planning, self.gain)
+            path = plan_path(planning, start, self.goal, margin=margin)
         except InputError as error:
             if str(error).startswith("no path"):
                 return None
             raise
+        return PathPursuitPlanner(np.vstack(lead[:-1] + [path]), planning, self.gain)
 
     def _update(self, context, state) -> None:
         plan = context.get_abstract_state(self._index).get_value()

@@ -9,7 +9,7 @@ nearest along every ray, or none is within R: the boundary of V there is that
 edge's piece between the two rays (exact), or the range arc, replaced by chords
 at most ARC_STEP apart. A chord lies inside the disk sector, which holds no
 obstacle, so the polygon is inscribed in V: it misses at most
-R (1 - cos(ARC_STEP / 2)) of V's depth along a ray (6.1e-5 R for 1 degree).
+R (1 - cos(ARC_STEP / 2)) of V's depth along a ray (6.1e-4 R for 4 degrees).
 
 A beam lidar is the same sensor sampled: ``cast_rays`` gives each beam's exact
 free length, min(R, the nearest hit).
@@ -30,6 +30,8 @@ from numba import njit
 ARC_STEP = math.radians(4.0)
 #: Critical angles closer than this are one [rad].
 ANGLE_TOLERANCE = 1e-13
+#: Consecutive boundary vertices closer than this [m] on both axes are one (rounding).
+MERGE_DISTANCE = 1e-12
 _TWO_PI = 2.0 * math.pi
 
 
@@ -179,12 +181,14 @@ def visible_polygon(px, py, radius, base, fov, starts, vectors, owners, arc_step
     k = 0
     for j in range(len(points)):
         x, y = points[j]
-        if k > 0 and x == out[k - 1, 0] and y == out[k - 1, 1]:
+        # One vertex where two edges meet at a critical angle: their two roundings of the
+        # same point (1e-15 m apart) would otherwise fold the ring back on itself.
+        if k > 0 and abs(x - out[k - 1, 0]) <= MERGE_DISTANCE and abs(y - out[k - 1, 1]) <= MERGE_DISTANCE:
             continue
         out[k, 0], out[k, 1] = x, y
         ids_out[k] = owner[j]
         k += 1
-    if k > 1 and out[0, 0] == out[k - 1, 0] and out[0, 1] == out[k - 1, 1]:
+    if k > 1 and abs(out[0, 0] - out[k - 1, 0]) <= MERGE_DISTANCE and abs(out[0, 1] - out[k - 1, 1]) <= MERGE_DISTANCE:
         k -= 1
     return out[:k], ids_out[:k]
 

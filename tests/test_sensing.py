@@ -1,0 +1,198 @@
+"""Sensing: the visible region against brute-force ray casting, K_t inside the free space,
+sigma_K <= sigma for every prediction, closed-loop runs in unknown worlds, bad input."""
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+
+from drake_gov import LyapunovEllipsoid, Scenario, VandermondeSimplex, World, default_roots, scenarios, simulate
+from drake_gov.sensing import SensorParams
+from drake_gov.sensing import known as known_space
+from drake_gov.sensing.scan import ARC_STEP, cast_rays, sensor_edges, visible_polygon
+from drake_gov.sensing.sensor import RangeSensorModel
+
+
+def _random_world(seed: int) -> World:
+    """Random convex polygons, thin walls (1 cm) and pairs of touching squares in [0, 10]^2."""
+    rng = np.random.default_rng(seed)
+    obstacles = []
+    for _ in range(8):
+        centre = rng.uniform(1, 9, 2)
+        angles = np.sort(rng.uniform(0, 2 * np.pi, rng.integers(3, 7)))
+        obstacles.append(centre + rng.uniform(0.2, 0.8) * np.column_stack([np.cos(angles), np.sin(angles)]))
+    for _ in range(3):
+        x, y = rng.uniform(1, 8, 2)
+        obstacles.append(np.array([[x, y], [x + 1.5, y], [x + 1.5, y + 0.01], [x, y + 0.01]]))
+    x, y = rng.uniform(1, 8, 2)
+    for dx in (0.0, 0.5):  # two squares sharing a side, and a third touching at a corner
+        obstacles.append(np.array([[x + dx, y], [x + dx + 0.5, y], [x + dx + 0.5, y + 0.5], [x + dx, y + 0.5]]))
+    obstacles.append(np.array([[x + 1.0, y + 0.5], [x + 1.4, y + 0.5], [x + 1.4, y + 0.9], [x + 1.0, y + 0.9]]))
+    return World(obstacles, 0.1, ([0.0, 0.0], [10.0, 10.0]))
+
+
+def _free_point(world, rng):
+    while True:
+        p = rng.uniform(0.3, 9.7, 2)
+        if world.clearance(p) > -world.robot_radius + 1e-3:  # outside every obstacle (not inflated)
+            return p
+
+
+def _brute_hits(p, angles, starts, vectors):
+    """(N,) nearest hit of each ray against every edge, by numpy over all edges at once."""
+    c, s = np.cos(angles)[:, None], np.sin(angles)[:, None]
+    wx, wy = starts[None, :, 0] - p[0], starts[None, :, 1] - p[1]
+    vx, vy = vectors[None, :, 0], vectors[None, :, 1]
+    den = c * vy - s * vx
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = (wx * vy - wy * vx) / den
+        t = (wx * s - wy * c) / den
+    u = np.where((den != 0) & (u >= 0) & (t >= 0) & (t <= 1), u, np.inf)
+    return u.min(axis=1)
+
+
+def _free_lengths(p, angles, polygon):
+    """(N,) distance from p along each ray to the polygon's boundary (p inside it)."""
+    starts = polygon
+    return _brute_hits(p, angles, starts, np.roll(polygon, -1, axis=0) - polygon)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_visible_region_matches_brute_force_ray_casting(seed):
+    world = _random_world(seed)
+    starts, vectors, owners = sensor_edges(world)
+    rng = np.random.default_rng(100 + seed)
+    radius = 4.0
+    angles = rng.uniform(0, 2 * np.pi, 3000)
+    for _ in range(3):
+        p = _free_point(world, rng)
+        polygon, _ = visible_polygon(p[0], p[1], radius, 0.0, 2 * np.pi, starts, vectors, owners, ARC_STEP)
+        hits = _brute_hits(p, angles, starts, vectors)
+        lengths = _free_lengths(p, angles, polygon)
+        near = hits < radius - 1e-9
+        assert near.any() and (~near).any()
+        assert np.abs(lengths[near] - hits[near]).max() <= 1e-9
+        # Out of range: the chords, inside the circle by at most R (1 - cos(ARC_STEP / 2)).
+        far = lengths[~near]
+        assert far.max() <= radius + 1e-9 and far.min() >= radius * math.cos(0.5 * ARC_STEP) - 1e-9
+        np.testing.assert_allclose(cast_rays(p[0], p[1], radius, angles, starts, vectors), np.minimum(hits, radius),
+                                   rtol=0, atol=1e-9)
+        region = shapely.Polygon(polygon)
+        assert region.is_valid
+        for o in world.obstacles:  # never past an obstacle
+            assert region.intersection(shapely.Polygon(o)).area <= 1e-12
+
+
+def _known_map(world, stops, memory: bool = True):
+    """The KnownMaps of scans taken at each of the stops (k, 2) (every one kept)."""
+    model = RangeSensorModel(world, SensorParams(range=3.0))
+    maps, previous = [], None
+    for p in stops:
+        scan = model.scan(p)
+        previous = known_space.update(previous, scan.visible, scan.owners, p, world.robot_radius, 3.0, memory)
+        maps.append(previous)
+    return maps
+
+
+def test_known_free_space_lies_in_the_free_space_and_grows_with_memory():
+    for world_seed in range(3):
+        world = _random_world(world_seed)
+        rng = np.random.default_rng(world_seed)
+        stops = []  # scan positions where the robot's disk is free, as the closed loop keeps it
+        while len(stops) < 12:
+            p = _free_point(world, rng)
+            if world.clearance(p) > 0.0:
+                stops.append(p)
+        maps = _known_map(world, np.array(stops))
+        slack = 2 * known_space.GRID  # snapping and simplifying move K's boundary by at most this
+        for before, after in zip(maps[:-1], maps[1:], strict=True):
+            assert before.region.difference(after.region.buffer(slack)).area <= 1e-12
+        samples = rng.uniform(-0.5, 10.5, (60000, 2))
+        inside = samples[known_space.is_inside(maps[-1], samples)][:10000]
+        assert len(inside) > 1000
+        distance = np.array([world.clearance(p) for p in inside]) + world.robot_radius
+        # No point of K is inside an obstacle or outside the walls, beyond the snapping,
+        # which ROUNDING_MARGIN covers in sigma_K.
+        assert distance.min() >= -slack and slack < known_space.ROUNDING_MARGIN
+
+
+def _unicycle_predictions():
+    from drake_gov.robots.unicycle import Unicycle
+
+    found = []
+    for name in ("ball", "bounded_cone", "icecream", "truncated_icecream"):
+        found.append(Unicycle("forward", name).prediction)
+    for name in ("headway_circular", "headway_triangular"):
+        found.append(Unicycle("headway", name).prediction)
+    return found
+
+
+def test_the_sensed_safety_level_never_exceeds_the_true_one():
+    scenario = scenarios.cluttered()
+    world = scenario.world
+    path = scenario.path  # scans along its first two segments (free: the robot's disk fits)
+    stops = [a + t * (b - a) for a, b in zip(path[:2], path[1:3], strict=True) for t in np.linspace(0, 1, 5)]
+    known = _known_map(world, stops)[-1]
+    rng = np.random.default_rng(3)
+    chains = [(VandermondeSimplex(default_roots(n), 2), LyapunovEllipsoid.from_roots(default_roots(n), 2))
+              for n in (1, 2, 3, 4)]
+    predictions = [(p, n) for n, pair in zip((1, 2, 3, 4), chains, strict=True) for p in pair]
+    predictions += [(p, None) for p in _unicycle_predictions()]
+    positive = 0
+    low, high = np.array(known.region.bounds[:2]), np.array(known.region.bounds[2:])
+    candidates = rng.uniform(low, high, (20000, 2))
+    inside = candidates[known_space.is_inside(known, candidates)]
+    outside = candidates[~known_space.is_inside(known, candidates)]
+    for prediction, order in predictions:
+        for k in range(150):  # robot positions in K mostly, a few outside it (sigma_K must be 0)
+            x = inside[rng.integers(len(inside))] if k % 10 else outside[rng.integers(len(outside))]
+            y = x + rng.uniform(-0.5, 0.5, 2)
+            state = (np.r_[x, rng.uniform(-0.5, 0.5, 2 * (order - 1))] if order is not None
+                     else np.r_[x, rng.uniform(-np.pi, np.pi)])
+            sensed = max(0.0, prediction.set_clearance(known.world, state, y))
+            true = max(0.0, prediction.set_clearance(world, state, y))
+            assert sensed <= true + 1e-12
+            positive += sensed > 0
+    assert positive > 0.15 * 150 * len(predictions)  # the comparison is not vacuous (about 20%)
+
+
+@pytest.mark.parametrize("name,range_", [("cluttered", 4.0), ("office", 3.0), ("corridor", 2.0)])
+def test_closed_loop_in_an_unknown_world(name, range_):
+    """Reached without a collision, and not much faster than with the world known (the known
+    run follows the scenario's own path, the sensed one paths replanned on what it saw: in the
+    office those are a slightly quicker route, 19.4 s against 20.2 s)."""
+    scenario = scenarios.get_scenario(name)
+    known = simulate(scenario)
+    sensed = simulate(scenario, sensor=SensorParams(range=range_))
+    assert sensed.reached and not sensed.collision and sensed.min_clearance > 0.0
+    assert sensed.travel_time >= 0.9 * known.travel_time
+    assert sensed.sensing["explored_area"] > 0.0 and not sensed.sensing["no_path"]
+
+
+def test_an_enclosed_goal_ends_with_no_path():
+    """The goal inside a closed box of walls (unknown to the robot): the run ends, says no path."""
+    open_world = World([], 0.2, ([0.0, 0.0], [10.0, 10.0]))
+    scenario = Scenario(open_world, [[1.0, 1.0], [7.0, 7.0]], "enclosed", t_final=120.0)
+    walls = [np.array([[a, b], [c, b], [c, d], [a, d]], float) for a, b, c, d in
+             ((5.5, 5.5, 8.5, 5.7), (5.5, 8.3, 8.5, 8.5), (5.5, 5.7, 5.7, 8.3), (8.3, 5.7, 8.5, 8.3))]
+    scenario.world = World(walls, 0.2, ([0.0, 0.0], [10.0, 10.0]))
+    result = simulate(scenario, sensor=SensorParams(range=4.0))
+    assert result.sensing["no_path"] and not result.reached and not result.collision
+    assert result.sim_time < 120.0
+
+
+@pytest.mark.parametrize("params,message", [
+    (dict(range=0.0), "sensor range must be a number > 0"),
+    (dict(fov=0.0), "sensor fov must be in (0, 360]"),
+    (dict(fov=400.0), "sensor fov must be in (0, 360]"),
+    (dict(beams=0), "sensor beams must be an integer >= 1"),
+    (dict(period=-1.0), "sensor period must be a number > 0")])
+def test_bad_sensor_parameters(params, message):
+    with pytest.raises(ValueError, match=message.replace("(", r"\(").replace("]", r"\]")):
+        simulate(scenarios.cluttered(), sensor=SensorParams(**params), t_final=1.0)
+
+
+def test_a_sensor_needs_a_2d_world():
+    with pytest.raises(ValueError, match="needs a 2-D"):
+        simulate(scenarios.forest3d(), sensor=SensorParams(), t_final=1.0)
