@@ -18,6 +18,7 @@ A scenario file (2-D or 3-D; the first obstacle kind needs no tag)::
     # robot: !Unicycle {controller: forward, prediction: icecream, heading: 0.0}
     governor_gain: 4.0                                 # optional
     governor: {period: 0.05}                           # optional: a sampled-data governor at 20 Hz
+    sensor: {range: 4.0, fov: 360, beams: 360, period: 0.1, memory: true}  # optional: world unknown
     path_gain: 1.0                                     # optional
     t_final: 300                                       # optional
     simulator: {integration_scheme: runge_kutta3, accuracy: 1e-4}  # optional SimulatorConfig
@@ -40,6 +41,7 @@ from pydrake.systems.analysis import SimulatorConfig
 
 from drake_gov._validation import EntryError, InputError
 from drake_gov.geometry.maps import load_map, map_bounds
+from drake_gov.sensing.params import SensorParams
 from drake_gov.geometry import World
 from drake_gov.geometry.obstacles import box_vertices
 from drake_gov.navigation.scenario import Scenario
@@ -132,6 +134,7 @@ class ScenarioConfig:
     robot: registry.schema_union() = field(default_factory=registry.robot_kinds()[0].schema)
     governor_gain: float = 4.0
     governor: Optional[Governor] = None
+    sensor: Optional[SensorParams] = None
     path_gain: float = 1.0
     t_final: float = 300.0
     simulator: Optional[SimulatorConfig] = None
@@ -331,6 +334,11 @@ def scenario_from_config(cfg: ScenarioConfig, source: str = "<scenario>", text: 
             isinstance(cfg.governor.period, (int, float)) and 0 < cfg.governor.period < math.inf):
         fail("governor", f"period: expected a finite number > 0 [s] (or no period for the continuous "
              f"governor), got {cfg.governor.period}")
+    if cfg.sensor is not None:
+        try:
+            cfg.sensor.check()
+        except InputError as error:
+            fail("sensor", str(error))
     obstacles = []
     for i, entry in enumerate(cfg.obstacles):
         try:
@@ -399,6 +407,10 @@ def scenario_from_config(cfg: ScenarioConfig, source: str = "<scenario>", text: 
                             simulator_config=cfg.simulator, t_final=cfg.t_final,
                             governor_period=None if cfg.governor is None else cfg.governor.period)
         scenario.plan = plan
+        if cfg.sensor is not None:
+            if world.dim != 2:
+                fail("sensor", "a range sensor needs a 2-D scenario")
+            scenario.sensor = cfg.sensor
         return scenario
     except InputError as error:
         fail(*_entry_of(error, "path"))

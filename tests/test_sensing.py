@@ -196,3 +196,26 @@ def test_bad_sensor_parameters(params, message):
 def test_a_sensor_needs_a_2d_world():
     with pytest.raises(ValueError, match="needs a 2-D"):
         simulate(scenarios.forest3d(), sensor=SensorParams(), t_final=1.0)
+
+
+def test_a_unicycle_with_a_180_degree_view_looks_around_first():
+    """It turns in place at the start (its position fixed, the governor held at it), then
+    reaches the goal safely; a chain cannot turn, and without memory it could not move."""
+    from drake_gov.robots.kinds import Unicycle
+
+    scenario = scenarios.office()
+    result = simulate(scenario, sensor=SensorParams(range=3.0, fov=180.0))
+    assert result.reached and not result.collision
+    turning = result.times < 0.9 * math.pi  # half a turn at 1 rad/s
+    assert np.abs(result.positions[turning] - scenario.start).max() <= 1e-12
+    assert np.abs(result.governor[turning] - scenario.start).max() <= 1e-12
+    assert result.headings[turning][-1] - result.headings[0] > 2.5
+    with pytest.raises(ValueError, match="turn in place"):
+        simulate(scenarios.cluttered(), sensor=SensorParams(fov=180.0), t_final=1.0)
+    with pytest.raises(ValueError, match="needs memory"):
+        simulate(scenario, Unicycle(), sensor=SensorParams(fov=180.0, memory=False), t_final=1.0)
+
+
+def test_without_memory_the_chain_still_reaches_the_goal():
+    result = simulate(scenarios.cluttered(), sensor=SensorParams(range=4.0, memory=False))
+    assert result.reached and not result.collision

@@ -2,7 +2,8 @@
 
     drake-gov list
     drake-gov run SCENARIO [--order 3] [--prediction vandermonde] [--governor-gain K]
-                  [--governor-period T] [--json F] [--save F.npz] [--plot F.png]
+                  [--governor-period T] [--sensor-range R [--fov DEG] [--no-memory]
+                  [--compare-known]] [--json F] [--save F.npz] [--plot F.png]
                   [--html F.html] [--meshcat [--wait]]
     drake-gov scenario show NAME
     drake-gov plan FILE.yaml [--method visibility|gcs] [--margin M] [--out F.yaml] [--plot F.png]
@@ -81,6 +82,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--governor-period", type=positive_float,
                      help="run a sampled-data governor with this period [s] (e.g. 0.05 for 20 Hz; "
                      "default: the scenario's governor, else the continuous-time one)")
+    run.add_argument("--sensor-range", type=positive_float, help="navigate the world unknown, seeing it "
+                     "through a range sensor of this range [m] (default: the scenario's sensor, else none)")
+    run.add_argument("--fov", type=positive_float, help="with a sensor: its field of view [deg] (default 360)")
+    run.add_argument("--no-memory", action="store_true", help="with a sensor: trust only the last scan")
+    run.add_argument("--compare-known", action="store_true",
+                     help="with a sensor: also run with the whole world known, report its travel time")
     run.add_argument("--json", help="write the summary as JSON to this file")
     run.add_argument("--save", help="write the whole run to this .npz file")
     run.add_argument("--plot", help="write a paper-style figure (.png, .pdf or .svg)")

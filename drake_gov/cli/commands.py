@@ -175,13 +175,24 @@ def cmd_run(args) -> int:
             finally:
                 drake_log.setLevel(level)
     robot = _robot_config(scenario, args.robot, args.order, args.prediction)
+    sensor = _sensor(scenario, args)
     result = simulate(scenario, robot, t_final=args.t_final, meshcat=meshcat, governor_gain=args.governor_gain,
-                      governor_period=args.governor_period)
+                      governor_period=args.governor_period, sensor=sensor)
     print(format_summary(result, _label(result)))
+    known_time = None
+    if sensor is not None:
+        print(f"sensed: {result.sensing['replans']} replans, {result.sensing['explored_area']:.1f} m^2 explored"
+              + ("; no path to the goal" if result.sensing["no_path"] else ""))
+        if args.compare_known:
+            known = simulate(scenario, robot, t_final=args.t_final, governor_gain=args.governor_gain, sensor=False)
+            known_time = known.travel_time
+            print(f"known map: travel time {'-' if known_time is None else f'{known_time:.2f} s'}")
     if args.json:
         summary = result.summary()
         summary.update(scenario=result.scenario, robot=result.robot, order=result.order,
                        prediction=result.prediction)
+        if args.compare_known and sensor is not None:
+            summary["known_map_travel_time"] = known_time
         with open(args.json, "w") as f:
             json.dump(summary, f, indent=2)
     if args.save:
@@ -207,6 +218,26 @@ def cmd_run(args) -> int:
         except KeyboardInterrupt:
             pass
     return exit_code([result])
+
+
+def _sensor(scenario, args):
+    """The run's SensorParams: the scenario's, changed or given by --sensor-range, --fov, --no-memory."""
+    from drake_gov.sensing.params import SensorParams
+
+    base = scenario.sensor
+    if base is None and args.sensor_range is None:
+        if args.fov is not None or args.no_memory or args.compare_known:
+            raise CliError("--fov, --no-memory and --compare-known need a sensor: give --sensor-range R "
+                           "(or a scenario with sensor:)")
+        return None
+    params = SensorParams(**vars(base)) if base is not None else SensorParams()
+    if args.sensor_range is not None:
+        params.range = args.sensor_range
+    if args.fov is not None:
+        params.fov = args.fov
+    if args.no_memory:
+        params.memory = False
+    return params.check()
 
 
 def cmd_table(args) -> int:

@@ -7,6 +7,8 @@
 
 from __future__ import annotations
 
+import copy
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -26,6 +28,8 @@ from drake_gov.sensing.safety import SensedSafetyAssessment
 #: Simulated seconds between logged samples: the robots' own fixed steps are
 #: this or a divisor of it, so logging adds no integrator steps.
 LOG_PERIOD = 0.05
+#: How fast a unicycle with a field of view below 360 degrees turns in place at the start [rad/s].
+LOOK_AROUND_RATE = 1.0
 #: Seconds between meshcat frames (visualization.meshcat.FRAME_PERIOD, twice the
 #: log period: frames add no integrator steps).
 VISUALIZER_PERIOD = 2 * LOG_PERIOD
@@ -132,7 +136,8 @@ def add_navigation(builder, scenario, robot, *, planner=None, governor_gain: flo
         sensor: a ``sensing.SensorParams`` to navigate the world unknown, seeing it
             through that sensor (2-D; the sensed safety level and a replanning
             planner from the start to the path's goal); None for the scenario's
-            (``scenario.sensor``), which is None unless its file says ``sensor:``.
+            (``scenario.sensor``), which is None unless its file says ``sensor:``;
+            False for the world known even when the scenario has a sensor.
         visualizer_period: seconds between meshcat frames (VISUALIZER_PERIOD, a
             multiple of the log period, so that frames add no integrator steps).
 
@@ -155,15 +160,21 @@ def add_navigation(builder, scenario, robot, *, planner=None, governor_gain: flo
     if governor_period is None:
         governor_period = scenario.governor_period
     start = scenario.start
-    parts = robot.add_to_builder(builder, start, name)
     if sensor is None:
         sensor = getattr(scenario, "sensor", None)
+    elif sensor is False:  # the world known, whatever the scenario says
+        sensor = None
+    hold = 0.0
+    if sensor is not None:
+        sensor = sensor.check()
+        robot, hold = _look_around(robot, sensor)
+    parts = robot.add_to_builder(builder, start, name)
     sensing = None
     if sensor is not None:
         if governor_period is not None:
             raise InputError("a sensed world runs with the continuous-time governor (no governor_period)")
         sensing = _add_sensing(builder, scenario, robot, parts, sensor, name)
-        safety = SensedSafetyAssessment(scenario.world, robot.prediction, robot.state_size)
+        safety = SensedSafetyAssessment(scenario.world, robot.prediction, robot.state_size, hold_until=hold)
     else:
         safety = SafetyAssessment(scenario.world, robot.prediction, robot.state_size)
     builder.AddNamedSystem(system_name(name, "safety"), safety)
@@ -207,6 +218,28 @@ def add_navigation(builder, scenario, robot, *, planner=None, governor_gain: flo
 
         handles.visualizer = add_meshcat_visualizer(builder, meshcat, handles, period=visualizer_period)
     return handles
+
+
+def _look_around(robot, sensor) -> tuple:
+    """(robot, hold): with a field of view below 360 degrees the robot's position is on the edge
+    of what it sees and sigma_K is 0 until it has looked around. A unicycle turns in place
+    first (the unseen part of the circle at LOOK_AROUND_RATE), its position fixed, while the
+    governor holds at it; then M(X, y) is the point it stands on, and the run goes on safely."""
+    if sensor.fov >= 360.0:
+        return robot, 0.0
+    if not hasattr(robot, "initial_turn"):
+        raise InputError(f"sensor fov {sensor.fov:g} < 360 needs a robot that can turn in place (a unicycle)")
+    if not sensor.memory:
+        raise InputError(f"sensor fov {sensor.fov:g} < 360 needs memory: without it the robot's own position "
+                         "is on the edge of what it knows, and it cannot move")
+    robot = copy.copy(robot)  # the caller's robot keeps no turn
+    rate = LOOK_AROUND_RATE
+    limit = getattr(robot, "limits", {}).get("max_turn_rate")
+    if limit is not None:
+        rate = min(rate, limit)
+    duration = (2.0 * math.pi - math.radians(sensor.fov)) / rate + sensor.period  # and one scan more
+    robot.initial_turn = (rate, duration)
+    return robot, duration
 
 
 def _add_sensing(builder, scenario, robot, parts, params, name: str) -> tuple:

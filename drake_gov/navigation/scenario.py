@@ -32,12 +32,14 @@ class Scenario:
         t_final: simulated seconds at most.
         governor_period: None for the continuous-time governor, or the period
             T > 0 [s] of a sampled-data governor.
+        sensor: None (the world is known), or a ``sensing.SensorParams``: the robot
+            navigates the world unknown, seeing it through that sensor.
     """
 
     def __init__(self, world, path, name: str = "", *, robot=None,
                  governor_gain: float = DEFAULT_GOVERNOR_GAIN, path_gain: float = DEFAULT_PATH_GAIN,
                  simulator_config=None, t_final: float = DEFAULT_T_FINAL,
-                 governor_period: float | None = None):
+                 governor_period: float | None = None, sensor=None):
         self.world = world
         self.path = check_path(path, world)
         self.name = str(name)
@@ -48,6 +50,7 @@ class Scenario:
         self.t_final = check_positive_float(t_final, "t_final")
         self.governor_period = None if governor_period is None else \
             check_positive_float(governor_period, "governor_period")
+        self.sensor = None if sensor is None else sensor.check()
         #: The PathPlan the path came from, when it was planned from a start and a goal.
         self.plan = None
 

@@ -74,8 +74,11 @@ class UnicycleController(LeafSystem):
 
     def __init__(self, controller: str = "forward", *, k_v: float = 1.0, k_omega: float = 1.5,
                  k_r: float = 1.0, epsilon: float = 0.5, max_speed: float | None = None,
-                 max_turn_rate: float | None = None):
+                 max_turn_rate: float | None = None, initial_turn: tuple[float, float] | None = None):
+        """initial_turn: (omega [rad/s], duration [s]) to turn in place at the start, whatever the
+        goal (a sensed world's look around, sensing.sensor: the position stays where it is)."""
         super().__init__()
+        self.initial_turn = initial_turn
         self.controller = check_controller(controller)
         self.max_speed = None if max_speed is None else check_positive_float(max_speed, "max_speed")
         self.max_turn_rate = None if max_turn_rate is None else check_positive_float(max_turn_rate, "max_turn_rate")
@@ -85,7 +88,7 @@ class UnicycleController(LeafSystem):
         self.governor_position_input = self.DeclareVectorInputPort("governor_position", 2)
         self.u_output = self.DeclareVectorOutputPort(
             "u", 2, self._calc_u, prerequisites_of_calc={self.robot_state_input.ticket(),
-                                                          self.governor_position_input.ticket()})
+                                                          self.governor_position_input.ticket(), self.time_ticket()})
 
     def control(self, state: np.ndarray, goal: np.ndarray) -> np.ndarray:
         """(v, omega) for a state (3,) and a goal (2,), within the speed limits (limit_speeds)."""
@@ -93,6 +96,9 @@ class UnicycleController(LeafSystem):
                             self.max_speed, self.max_turn_rate)
 
     def _calc_u(self, context, output: BasicVector) -> None:
+        if self.initial_turn is not None and context.get_time() < self.initial_turn[1]:
+            output.SetFromVector([0.0, self.initial_turn[0]])
+            return
         output.SetFromVector(self.control(self.robot_state_input.Eval(context),
                                           self.governor_position_input.Eval(context)))
 
@@ -134,6 +140,8 @@ class Unicycle:
         if prediction is None:
             prediction = "icecream" if self.controller == "forward" else "headway_circular"
         self.prediction = make_unicycle_prediction(prediction, self.controller, **self.gains)
+        #: (omega [rad/s], duration [s]) of a turn in place at the start, or None (sensing sets it).
+        self.initial_turn = None
 
     def __repr__(self) -> str:
         return f"Unicycle(controller={self.controller!r}, prediction={getattr(self.prediction, 'name', 'custom')!r})"
@@ -142,7 +150,8 @@ class Unicycle:
         """Adds the plant (at rest at ``start``, facing ``heading``) and the controller."""
         plant = builder.AddNamedSystem(system_name(name, "plant"), UnicyclePlant(start, self.heading))
         controller = builder.AddNamedSystem(system_name(name, "controller"),
-                                            UnicycleController(self.controller, **self.gains, **self.limits))
+                                            UnicycleController(self.controller, **self.gains, **self.limits,
+                                                               initial_turn=self.initial_turn))
         builder.Connect(plant.robot_state_output, controller.robot_state_input)
         builder.Connect(controller.u_output, plant.u_input)
         return RobotSystems(plant=plant, controller=controller,

@@ -1,7 +1,8 @@
 """Sensor-based navigation in worlds the robot has not been told (2-D).
 
 - ``scan``: the exact visible region of a planar range sensor and its beam ranges (compiled).
-- ``sensor``: SensorParams, the sensor's model against a World, the RangeSensor LeafSystem.
+- ``params``: SensorParams (the scenario file's ``sensor:`` entry).
+- ``sensor``: the sensor's model against a World, the RangeSensor LeafSystem.
 - ``known``: the known free space K_t (KnownMap, KnownFreeSpace) and why sigma_K <= sigma.
 - ``safety``: SensedSafetyAssessment, the safety level measured against K_t.
 - ``replanning``: ReplanningPlanner, path pursuit along a path replanned on what is known.
@@ -9,6 +10,6 @@
 ``simulate(scenario, sensor=SensorParams(range=4.0))`` runs a scenario with its world unknown.
 """
 
-from drake_gov.sensing.sensor import SensorParams
+from drake_gov.sensing.params import SensorParams
 
 __all__ = ["SensorParams"]

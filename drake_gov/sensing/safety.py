@@ -17,18 +17,23 @@ class SensedSafetyAssessment(SafetyAssessment):
     Output ports:
         safety_level: (1,) sigma_K >= 0 [m].
 
-    ``world`` is the true world: only its dimension and robot radius are used.
+    ``world`` is the true world: only its dimension and robot radius are used. ``hold_until``
+    [s]: the level is 0 before then (the governor holds while a unicycle looks around).
     """
+
+    def __init__(self, world, prediction, state_size: int | None = None, hold_until: float = 0.0):
+        self.hold_until = float(hold_until)
+        super().__init__(world, prediction, state_size)
 
     def _declare_more_inputs(self) -> None:
         self.known_map_input = self.DeclareAbstractInputPort("known_map", Value[object](None))
 
     def _prerequisites(self) -> set:
-        return super()._prerequisites() | {self.known_map_input.ticket()}
+        return super()._prerequisites() | {self.known_map_input.ticket(), self.time_ticket()}
 
     def _calc_output(self, context, output: BasicVector) -> None:
         known = self.known_map_input.Eval(context)
-        if known is None:
+        if known is None or context.get_time() < self.hold_until:
             output.SetAtIndex(0, 0.0)
             return
         clearance = self.clearance(self.robot_state_input.Eval(context), self.governor_position_input.Eval(context),
