@@ -219,3 +219,21 @@ def test_a_unicycle_with_a_180_degree_view_looks_around_first():
 def test_without_memory_the_chain_still_reaches_the_goal():
     result = simulate(scenarios.cluttered(), sensor=SensorParams(range=4.0, memory=False))
     assert result.reached and not result.collision
+
+
+def test_sensors_are_an_axis_of_campaigns():
+    """A campaign's sensors multiply its runs; each row says its range and field of view, and a
+    run without a sensor keeps the id it always had."""
+    from drake_gov.campaign import expand
+    from drake_gov.campaign.run import run_campaign
+    from drake_gov.campaign.spec import CampaignSpec, RobotEntry
+
+    base = CampaignSpec(scenarios=["cluttered"], robots=[RobotEntry(orders=[2])])
+    sensed = CampaignSpec(scenarios=["cluttered"], robots=[RobotEntry(orders=[2])],
+                          sensors=[SensorParams(range=4.0), SensorParams(range=3.0, memory=False)])
+    assert len(expand(sensed)) == 2 and "sensor" not in expand(base)[0]
+    rows = run_campaign(sensed, serial=True)
+    assert sorted(rows["sensor_range"]) == [3.0, 4.0] and rows["reached"].all()
+    assert (rows["min_clearance"] > 0).all() and (rows["replans"] >= 0).all()
+    with pytest.raises(ValueError, match=r"sensors\[0\]: sensor range must be a number > 0"):
+        expand(CampaignSpec(scenarios=["cluttered"], robots=[RobotEntry()], sensors=[SensorParams(range=-1.0)]))

@@ -18,6 +18,7 @@ import time
 
 from drake_gov import load_scenario, scenarios, simulate
 from drake_gov.planners.free_space import path_length
+from drake_gov.sensing.params import SensorParams
 from drake_gov._validation import InputError
 from drake_gov.campaign.spec import (
     BARN_KINDS,
@@ -33,10 +34,12 @@ from drake_gov.campaign.spec import (
 
 #: Columns of a campaign's table, inputs first.
 INPUTS = ("run_id", "scenario", "scenario_kind", "seed", "dim", "obstacles", "robot_radius", "robot",
-          "order", "prediction", "governor_gain", "t_final")
+          "order", "prediction", "governor_gain", "t_final", "sensor_range", "sensor_fov")
 OUTPUTS = ("travel_time", "reached", "min_clearance", "max_speed", "sim_time", "wall_time_s", "steps",
-           "warnings", "error", "path_length", "barn_metric")
+           "warnings", "error", "path_length", "barn_metric", "replans")
 COLUMNS = INPUTS + OUTPUTS
+#: Columns added since the first results files (maps, BARN, sensing): a report fills them in.
+ADDED = ("sensor_range", "sensor_fov", "path_length", "barn_metric", "replans")
 #: Rows between rewrites of the Parquet file (the journal has every row at once).
 FLUSH_EVERY = 100
 #: Scenarios a worker keeps built (a random world's SceneGraph costs milliseconds to seconds).
@@ -92,7 +95,9 @@ def _inputs(run: dict) -> dict:
     return {"run_id": run["run_id"], "scenario": scenario_label(s), "scenario_kind": s["kind"], "seed": s.get("seed"),
             "dim": s.get("dim"), "obstacles": s.get("obstacles"), "robot_radius": s.get("robot_radius"),
             "robot": r["kind"], "order": labels.get("order"), "prediction": labels["prediction"],
-            "governor_gain": run["governor_gain"], "t_final": run["t_final"]}
+            "governor_gain": run["governor_gain"], "t_final": run["t_final"],
+            "sensor_range": run["sensor"]["range"] if "sensor" in run else math.nan,
+            "sensor_fov": run["sensor"]["fov"] if "sensor" in run else math.nan}
 
 
 def run_one(run: dict) -> dict:
@@ -104,13 +109,15 @@ def run_one(run: dict) -> dict:
         scenario = _scenario(run["scenario"])
         length = path_length(scenario.path)
         row.update(dim=scenario.dim, robot_radius=scenario.world.robot_radius, path_length=length)
+        sensor = SensorParams(**run["sensor"]) if "sensor" in run else None
         result = simulate(scenario, robot_config(run["robot"]), t_final=run["t_final"],
-                          governor_gain=run["governor_gain"])
+                          governor_gain=run["governor_gain"], sensor=sensor)
         row.update(travel_time=math.nan if result.travel_time is None else float(result.travel_time),
                    reached=bool(result.reached), min_clearance=float(result.min_clearance),
                    max_speed=float(result.max_speed), sim_time=float(result.sim_time),
                    wall_time_s=float(result.wall_time_s), steps=int(result.steps),
-                   warnings="; ".join(result.warnings), error="", barn_metric=math.nan)
+                   warnings="; ".join(result.warnings), error="", barn_metric=math.nan,
+                   replans=math.nan if result.sensing is None else result.sensing["replans"])
         if run["scenario"]["kind"] in BARN_KINDS:
             from drake_gov.scenarios.barn import barn_metric  # (as above)
 
@@ -119,7 +126,7 @@ def run_one(run: dict) -> dict:
     except Exception as error:  # noqa: BLE001 (a failed run is a row, the campaign goes on)
         row.update(travel_time=math.nan, reached=False, min_clearance=math.nan, max_speed=math.nan,
                    sim_time=math.nan, wall_time_s=time.perf_counter() - began, steps=0, warnings="",
-                   error=f"{type(error).__name__}: {error}", barn_metric=math.nan)
+                   error=f"{type(error).__name__}: {error}", barn_metric=math.nan, replans=math.nan)
         row.setdefault("path_length", math.nan)
     return row
 

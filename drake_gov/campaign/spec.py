@@ -10,6 +10,7 @@
       - {orders: [1, 2, 3], predictions: [lyapunov, vandermonde]}   # the integrator chain
       - {robot: !Unicycle {heading: 0.0}, predictions: [icecream, truncated_icecream]}
     governor_gains: [4.0]                           # optional
+    sensors: [{range: 4.0}, {range: 2.0, fov: 270}]  # optional: every world unknown, per sensor
     t_final: 300
 
 Each ``robots`` item is a robot configuration of any registered kind
@@ -41,6 +42,7 @@ from drake_gov._validation import InputError
 from drake_gov.config import load_typed, read_text
 from drake_gov.robots import registry
 from drake_gov.scenarios import SCENARIOS, scenario_dim
+from drake_gov.sensing.params import SensorParams
 
 
 @dataclass
@@ -100,6 +102,8 @@ class CampaignSpec:
     scenarios: list[Union[str, RandomWorlds, BarnWorlds, BarnLike]] = field(default_factory=list)
     robots: list[RobotEntry] = field(default_factory=list)
     governor_gains: list[float] = field(default_factory=lambda: [4.0])
+    #: Range sensors to run every world unknown with (an axis; empty: the world known).
+    sensors: list[SensorParams] = field(default_factory=list)
     t_final: float = 300.0
 
 
@@ -341,8 +345,16 @@ def expand(spec: CampaignSpec, base: str = ".") -> list[dict]:
             raise InputError(f"governor_gains must be numbers > 0, got {gain}")
     if not (math.isfinite(spec.t_final) and spec.t_final > 0):
         raise InputError(f"t_final must be a number > 0, got {spec.t_final}")
+    sensors = []
+    for index, sensor in enumerate(spec.sensors):
+        try:
+            sensors.append(dataclasses.asdict(sensor.check()))
+        except ValueError as error:
+            raise InputError(f"sensors[{index}]: {error}") from None
     runs = [{"scenario": s, "robot": r, "governor_gain": float(g), "t_final": float(spec.t_final)}
             for s in scenarios for r in robots for g in spec.governor_gains]
+    if sensors:  # (a run without a sensor has no key: its id is the one it always had)
+        runs = [{**run, "sensor": sensor} for run in runs for sensor in sensors]
     if not runs:
         raise InputError("the campaign expands to no runs: it needs at least one scenario, one robot "
                          "and one governor gain")

@@ -157,6 +157,9 @@ def build_parser() -> argparse.ArgumentParser:
     barn.add_argument("--robot-radius", type=positive_float, default=0.25, help="[m] (default 0.25, the Jackal's)")
     barn.add_argument("--governor-gain", type=positive_float,
                       help="k_g [1/s] (default: the gain chosen for the metric, scenarios.barn.GOVERNOR_GAIN)")
+    barn.add_argument("--sensor-range", type=positive_float, help="run the worlds unknown, seen by a range "
+                      "sensor of this range [m] (BARN's Jackal carries a 270-degree lidar)")
+    barn.add_argument("--fov", type=positive_float, default=360.0, help="with --sensor-range: [deg] (default 360)")
     barn.add_argument("--workers", type=order_argument, help="local worker processes (default: one per core)")
     barn.add_argument("--out", help="write the per-world rows to this .parquet file")
     barn.add_argument("--report", help="write the Markdown report to this .md file")

@@ -76,7 +76,7 @@ def cmd_report(args) -> int:
     except ImportError as error:
         raise CliError(f"reports need the campaign extra: pip install \"drake-gov[campaign]\" ({error})") from None
     from drake_gov.campaign.report import markdown, write_report
-    from drake_gov.campaign.run import COLUMNS
+    from drake_gov.campaign.run import ADDED, COLUMNS
 
     if not os.path.exists(args.results):
         raise CliError(f"{args.results}: no such results file")
@@ -88,6 +88,9 @@ def cmd_report(args) -> int:
         frame = pd.read_parquet(args.results)
     except Exception as error:  # noqa: BLE001 (pyarrow raises several kinds for a file that is not Parquet)
         raise CliError(f"{args.results}: not a Parquet file ({type(error).__name__})") from None
+    for column in ADDED:  # a file written before these columns existed
+        if column not in frame.columns:
+            frame[column] = float("nan")
     missing = [c for c in COLUMNS if c not in frame.columns]
     if missing:
         raise CliError(f"{args.results}: not a campaign's results file (no column {missing[0]!r}; "
@@ -127,14 +130,16 @@ def cmd_benchmark_barn(args) -> int:
     from drake_gov.campaign.spec import CampaignSpec, RobotEntry, expand
     from drake_gov.robots import registry
     from drake_gov.scenarios import barn
+    from drake_gov.sensing.params import SensorParams
 
     kind = registry.robot_kind(args.robot)
     robot = barn.jackal() if args.robot == "unicycle" else kind.schema()
     entry = RobotEntry(robot=robot, orders=[args.order] if args.order else [],
                        predictions=[args.prediction] if args.prediction else [])
     gain = args.governor_gain or barn.GOVERNOR_GAIN
+    sensors = [] if args.sensor_range is None else [SensorParams(range=args.sensor_range, fov=args.fov)]
     spec = CampaignSpec(name="barn", scenarios=[_barn_worlds(args)], robots=[entry], governor_gains=[gain],
-                        t_final=barn.TIME_LIMIT)
+                        sensors=sensors, t_final=barn.TIME_LIMIT)
     total = len(expand(spec))
     progress = Progress(total)
 
@@ -142,8 +147,9 @@ def cmd_benchmark_barn(args) -> int:
         progress.failed += bool(row["error"]) or not row["reached"]
         progress.step()
 
+    seen = "the whole map known" if not sensors else f"seen by a {args.sensor_range:g} m, {args.fov:g} deg sensor"
     print(f"BARN: {total} worlds on {args.workers or os.cpu_count()} local workers "
-          f"({args.robot}, governor gain {gain:g} /s, time limit {barn.TIME_LIMIT:g} s)", flush=True)
+          f"({args.robot}, governor gain {gain:g} /s, time limit {barn.TIME_LIMIT:g} s, {seen})", flush=True)
     frame = run_campaign(spec, workers=args.workers, out=args.out, on_result=on_result)
     stats = barn_statistics(frame)
     print(markdown(frame))
