@@ -179,4 +179,4 @@ def test_bad_registrations(crawler):
 
     with pytest.raises(ValueError, match="default_prediction"):
         register_robot(RobotKind(name="x", schema=Fresh, predictions=("a",), default_prediction="b", build=_build))
-    assert [k.name for k in robot_kinds()] == ["integrator_chain", "unicycle", "crawler"]
+    assert [k.name for k in robot_kinds()] == ["integrator_chain", "unicycle", "quadrotor", "crawler"]

@@ -168,6 +168,9 @@ def test_closed_loop_in_an_unknown_world(name, range_):
     assert sensed.reached and not sensed.collision and sensed.min_clearance > 0.0
     assert sensed.travel_time >= 0.9 * known.travel_time
     assert sensed.sensing["explored_area"] > 0.0 and not sensed.sensing["no_path"]
+    # The robot never left what it knew, and the last path ends at the goal.
+    assert known_space.is_inside(sensed.known_map, sensed.positions).all()
+    np.testing.assert_allclose(sensed.planned_path[-1], scenario.goal)
 
 
 def test_an_enclosed_goal_ends_with_no_path():

@@ -132,7 +132,8 @@ def cmd_plan(args) -> int:
 
 
 def _label(result) -> str:
-    robot = f"n={result.order}" if result.order is not None else result.robot
+    robot = result.robot if result.order is None else \
+        f"n={result.order}" if result.robot == "integrator_chain" else f"{result.robot} n={result.order}"
     return f"{result.scenario or 'scenario'} {robot} {result.prediction}"
 
 

@@ -38,7 +38,9 @@ class NavigationResult:
             robot's clearance was negative (it touched an inflated obstacle)
             [s], (d,) [m]; None when it never did.
         sensing: for a run that saw its world through a sensor (drake_gov.sensing),
-            {"replans", "explored_area" [m^2], "no_path", "scans"}; else None.
+            {"replans", "explored_area" [m^2], "no_path"}; else None.
+        known_map, planned_path: a sensed run's last KnownMap and (m, 2) planned path, for
+            figures (not saved to .npz); else None.
     """
 
     times: np.ndarray
@@ -63,6 +65,8 @@ class NavigationResult:
     collision_time: float | None = None
     collision_position: np.ndarray | None = None
     sensing: dict | None = None
+    known_map: object = None
+    planned_path: np.ndarray | None = None
 
     @property
     def collision(self) -> bool:

@@ -258,15 +258,17 @@ def simulate(scenario, robot=None, prediction=None, *, order: int | None = None,
         steps=int(simulator.get_integrator().get_num_steps_taken()), sim_time=context.get_time(),
         scenario=scenario.name, prediction=str(labels.get("prediction", "")),
         robot=str(labels.get("robot", "")), order=labels.get("order"), warnings=notes + handles.warnings,
-        headings=headings, sensing=_sensing_summary(handles, context))
+        headings=headings, **_sensing_summary(handles, context))
 
 
-def _sensing_summary(handles, context) -> dict | None:
-    """{"replans", "explored_area", "no_path", "scans"} of a sensed run, else None."""
+def _sensing_summary(handles, context) -> dict:
+    """The result's sensing fields: {"replans", "explored_area", "no_path"}, the last known map
+    and planned path of a sensed run (none for a run in a known world)."""
     if handles.known_space is None:
-        return None
+        return {}
     known = handles.known_space.known_map_output.Eval(handles.known_space.GetMyContextFromRoot(context))
     plan = handles.planner.plan(handles.planner.GetMyContextFromRoot(context)) \
         if callable(getattr(handles.planner, "plan", None)) else None
-    return {"replans": 0 if plan is None else int(plan.replans), "no_path": bool(plan is not None and plan.no_path),
-            "explored_area": 0.0 if known is None else known.explored_area}
+    sensing = {"replans": 0 if plan is None else int(plan.replans), "no_path": bool(plan is not None and plan.no_path),
+               "explored_area": 0.0 if known is None else known.explored_area}
+    return {"sensing": sensing, "known_map": known, "planned_path": None if plan is None else plan.pursuit.path}

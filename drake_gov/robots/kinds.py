@@ -55,6 +55,15 @@ class Unicycle:
     max_turn_rate: Optional[float] = None
 
 
+@dataclass
+class Quadrotor:
+    """Drake's QuadrotorPlant by dynamic feedback linearization (drake_gov.robots.quadrotor.Quadrotor):
+    a fourth-order chain in 3-D. roots: None for the paper's four over [-2, -1]."""
+
+    prediction: str = "vandermonde"
+    roots: Optional[list[float]] = None
+
+
 def _build_chain(config: IntegratorChain, dim: int):
     from drake_gov.robots.integrator_chain import IntegratorChain as Robot  # Drake, when built
 
@@ -74,6 +83,16 @@ def _build_unicycle(config: Unicycle, dim: int):
     return Robot(config.controller, config.prediction, k_v=config.k_v, k_omega=config.k_omega,
                  k_r=config.k_r, epsilon=config.epsilon, heading=config.heading, max_speed=config.max_speed,
                  max_turn_rate=config.max_turn_rate, dim=dim)
+
+
+def _build_quadrotor(config: Quadrotor, dim: int):
+    from drake_gov.robots.quadrotor import Quadrotor as Robot  # Drake, when built
+
+    return Robot(config.roots, config.prediction, dim=dim)
+
+
+def _label_quadrotor(config: Quadrotor) -> dict:
+    return {"order": 4, "prediction": config.prediction}
 
 
 def _apply_unicycle(config: Unicycle, overrides: dict) -> Unicycle:
@@ -98,4 +117,7 @@ BUILTIN_KINDS = (
     RobotKind(name="unicycle", schema=Unicycle, predictions=UNICYCLE_PREDICTIONS, default_prediction="icecream",
               build=_build_unicycle, takes=("prediction",), apply=_apply_unicycle, label=_label_unicycle,
               table_scenarios=("office", "cluttered")),
+    RobotKind(name="quadrotor", schema=Quadrotor, predictions=CHAIN_PREDICTIONS, default_prediction="vandermonde",
+              build=_build_quadrotor, takes=("prediction", "roots"), label=_label_quadrotor,
+              table_scenarios=("forest3d",)),
 )

@@ -141,7 +141,7 @@ def _title(result) -> str:
 
 
 def scene_legend(fig, axes, *, trajectory: bool = True, field: bool = True, headings: bool = False,
-                 waypoints: bool = False) -> None:
+                 waypoints: bool = False, extra=()) -> None:
     """A legend of what the scene axes draw, below them, outside the world
     (``fig`` has constrained layout), and x, y axis labels on ``axes``.
 
@@ -150,6 +150,7 @@ def scene_legend(fig, axes, *, trajectory: bool = True, field: bool = True, head
         field: the planner's reference arrows are drawn.
         headings: heading arrows are drawn.
         waypoints: the path's waypoints and its start are drawn as markers.
+        extra: more legend handles (a sensed run's known map).
     """
 
     handles = [Patch(color="black", label="obstacles, walls"), Patch(color="0.72", label="inflated by robot radius"),
@@ -167,6 +168,7 @@ def scene_legend(fig, axes, *, trajectory: bool = True, field: bool = True, head
                     Line2D([], [], color=GREEN, lw=1.6, label="governor")]
     if headings:
         handles.append(Line2D([], [], color="#0b2a80", lw=0, marker=">", ms=7, label="heading"))
+    handles += list(extra)
     fig.legend(handles=handles, loc="outside lower center", ncols=min(len(handles), 5), fontsize=8,
                frameon=False)
     for ax in np.atleast_1d(axes):
@@ -192,9 +194,16 @@ def plot_run(result, scenario, out):
     fig = Figure(figsize=(12, 6.6 if rows == 3 else 8.1), layout="constrained")
     grid = fig.add_gridspec(rows, 2, width_ratios=[1.25, 1.0])
     ax = fig.add_subplot(grid[:, 0])
-    plot_scene(ax, scenario)
+    known = getattr(result, "known_map", None)
+    plot_scene(ax, scenario, field=scenario.dim == 2 and known is None)
+    extra = []
+    if known is not None:  # a sensed run: what it knew at the end
+        from drake_gov.visualization.known_map import plot_known_map
+
+        extra = plot_known_map(ax, known, result.planned_path)
     plot_trajectory(ax, result)
-    scene_legend(fig, ax, field=scenario.dim == 2, headings=getattr(result, "headings", None) is not None)
+    scene_legend(fig, ax, field=scenario.dim == 2 and known is None,
+                 headings=getattr(result, "headings", None) is not None, extra=extra)
     ax.set_title(_title(result) + ("  (x-y view; height at the right)" if scenario.dim == 3 else ""))
     series = [fig.add_subplot(grid[i, 1]) for i in range(rows)]
     if rows == 4:

@@ -1,0 +1,242 @@
+"""A quadrotor (Drake's QuadrotorPlant) governed as a fourth-order chain by dynamic feedback linearization.
+
+Drake's QuadrotorPlant, used as it is: state (12) = position p, roll-pitch-yaw, and their
+rates; input the four propeller forces u_i (force kF u_i along the body z axis b3 = R e3;
+torques Mx = L kF (u1 - u3), My = L kF (u2 - u0), Mz = kM (u0 - u1 + u2 - u3) in the body
+frame; Euler's equations for the body's angular acceleration alpha).
+
+Dynamic extension: the controller's own state is the thrust f and its rate f', with
+f'' = w. Then m p'' = f b3 - m g e3 and, differentiating twice,
+
+    m p'''' = w b3 + 2 f' R (omega x e3) + f R (omega x (omega x e3)) + f R (alpha x e3),
+
+with omega, alpha the body's angular velocity and acceleration in its own frame and
+alpha = I^-1 (tau - omega x I omega). Only alpha_x, alpha_y reach the position, so with
+the yaw's second derivative psi'' (affine in alpha through Drake's
+CalcRpyDDtFromRpyDtAndAngularAccelInParent) as the fourth output,
+
+    [p''''; psi''] = A + B [w; tau],   B = [[b3 / m, (f / m) R S I^-1], [0, c R I^-1]],
+
+S alpha = alpha x e3 = (alpha_y, -alpha_x, 0), c the yaw row of the map from the angular
+acceleration to rpy''. Its determinant is f^2 cos(roll) / (m^3 cos(pitch) Ixx Iyy Izz)
+(tests/test_quadrotor.py checks it against the numerical one), so B is invertible exactly
+when f != 0 and cos(roll) != 0, away from the Euler angles' own singularity cos(pitch) = 0
+(where the plant's rpy rates are undefined). Choosing [w; tau] = B^-1 (v - A), with v = [the PhD
+law of order 4 towards the governor; a PD law holding the yaw at 0], makes p'''' = v
+exactly: in the chain coordinates (p, p', p'', p''') = (p, p', f b3 / m - g e3,
+(f' b3 + f R (omega x e3)) / m) the closed loop is the fourth-order integrator chain, so
+the chain's motion range predictions hold unchanged while the linearization stays valid.
+The robot starts hovering at rest (f = m g, f' = 0): the chain state (p0, 0, 0, 0).
+
+What this module does not do yet: fold the rotor, thrust and tilt limits into the safety
+level (so a gain or a world can ask for rotor forces a real drone does not have; the run's
+``max_rotor_force``, ``min_rotor_force`` and ``max_tilt_deg`` say whether it did).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydrake.math import RollPitchYaw
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
+
+from drake_gov._validation import InputError, as_finite_vector
+from drake_gov.robots.base import RobotSystems, system_name
+from drake_gov.robots.phd import default_roots, phd_gains
+from drake_gov.robots.predictions import make_prediction
+
+#: The chain's order: a quadrotor's position is flat with relative degree four.
+ORDER = 4
+#: Fixed integrator step [s]: the attitude moves about ten times faster than the chain's
+#: slowest mode; 0.01 s keeps RK2's error on the chain state far below a millimetre.
+QUADROTOR_STEP = 0.01
+#: PD gains of the yaw hold (psi'' = -k_p psi - k_d psi', double root at -2).
+YAW_GAINS = (4.0, 4.0)
+#: B is refused as singular when |f cos(roll)| [N] or |cos(pitch)| falls below this.
+SINGULAR = 1e-6
+
+
+class QuadrotorFailure(RuntimeError):
+    """The feedback linearization failed (thrust or cos(pitch) reached 0): the model broke."""
+
+
+def _skew_e3(vector: np.ndarray) -> np.ndarray:
+    """vector x e3 (3,)."""
+    return np.array([vector[1], -vector[0], 0.0])
+
+
+class FeedbackLinearization(LeafSystem):
+    """Dynamic feedback linearization of a QuadrotorPlant to x'''' = v (see the module docstring).
+
+    Input ports:
+        quadrotor_state: (12,) the plant's state, its position relative to ``start``.
+        governor_position: (3,) y [m].
+    Output ports:
+        propeller_force: (4,) u [N / kF].
+        robot_state: (12,) the chain state (p, p', p'', p''') the prediction sees.
+        robot_position: (3,) p [m].
+    Continuous state: (f, f') [N, N/s], starting at (m g, 0).
+    """
+
+    def __init__(self, plant, roots, start):
+        super().__init__()
+        self.m, self.g = float(plant.m()), float(plant.g())
+        self.length, self.kf, self.km = float(plant.length()), float(plant.force_constant()), \
+            float(plant.moment_constant())
+        self.inertia = np.asarray(plant.inertia(), float)
+        self.inverse_inertia = np.linalg.inv(self.inertia)
+        self.gains = phd_gains(roots)
+        self.start = np.asarray(start, float)
+        # [f; Mx; My; Mz] = mix u.
+        kf, km, arm = self.kf, self.km, self.length
+        self.mix = np.array([[kf, kf, kf, kf], [0.0, arm * kf, 0.0, -arm * kf],
+                             [-arm * kf, 0.0, arm * kf, 0.0], [km, -km, km, -km]])
+        self.unmix = np.linalg.inv(self.mix)
+        self.quadrotor_state_input = self.DeclareVectorInputPort("quadrotor_state", 12)
+        self.governor_position_input = self.DeclareVectorInputPort("governor_position", 3)
+        # Hovering at rest: f = m g, f' = 0 (the model vector is the default state).
+        self._thrust = self.DeclareContinuousState(BasicVector([self.m * self.g, 0.0]), 0, 0, 2)
+        state_tickets = {self.quadrotor_state_input.ticket(), self.all_state_ticket()}
+        # (u, w) once per state: the plant's input and this system's derivatives share it.
+        self._command = self.DeclareCacheEntry(
+            "command", ValueProducer(allocate=AbstractValue.Make(np.zeros(5)).Clone, calc=self._calc_command),
+            prerequisites_of_calc=state_tickets | {self.governor_position_input.ticket()})
+        self.propeller_force_output = self.DeclareVectorOutputPort(
+            "propeller_force", 4, self._calc_force,
+            prerequisites_of_calc=state_tickets | {self.governor_position_input.ticket()})
+        self.robot_state_output = self.DeclareVectorOutputPort("robot_state", 12, self._calc_chain,
+                                                               prerequisites_of_calc=state_tickets)
+        self.robot_position_output = self.DeclareVectorOutputPort(
+            "robot_position", 3, self._calc_position, prerequisites_of_calc={self.quadrotor_state_input.ticket()})
+
+    # ----------------------------------------------------------- the math
+    def kinematics(self, quadrotor_state: np.ndarray):
+        """(R, omega_B, rpy) of a plant state."""
+        rpy = RollPitchYaw(quadrotor_state[3:6])
+        rotation = rpy.ToRotationMatrix().matrix()
+        omega = rpy.CalcAngularVelocityInChildFromRpyDt(quadrotor_state[9:12])
+        return rotation, omega, rpy
+
+    def chain_state(self, quadrotor_state: np.ndarray, thrust: np.ndarray) -> np.ndarray:
+        """(12,) (p, p', p'', p''') from the plant's state and (f, f')."""
+        rotation, omega, _ = self.kinematics(quadrotor_state)
+        f, f_dot = thrust
+        b3 = rotation[:, 2]
+        acceleration = f * b3 / self.m - np.array([0.0, 0.0, self.g])
+        jerk = (f_dot * b3 + f * rotation @ _skew_e3(omega)) / self.m
+        return np.concatenate([quadrotor_state[:3] + self.start, quadrotor_state[6:9], acceleration, jerk])
+
+    def decoupling(self, quadrotor_state: np.ndarray, thrust: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(A (4,), B (4, 4)): [p''''; psi''] = A + B [w; tau]."""
+        rotation, omega, rpy = self.kinematics(quadrotor_state)
+        f, f_dot = thrust
+        m = self.m
+        gyroscopic = -np.cross(omega, self.inertia @ omega)  # alpha = I^-1 (tau + this)
+        b3 = rotation[:, 2]
+        rpy_dot = quadrotor_state[9:12]
+        # psi'' is affine in the angular acceleration (world frame): its constant and its row.
+        base = rpy.CalcRpyDDtFromRpyDtAndAngularAccelInParent(rpy_dot, np.zeros(3))[2]
+        # The yaw row of the inverse map from world angular velocity to rpy rates (its
+        # derivative's part is in ``base``): (cos y tan p, sin y tan p, 1).
+        pitch, yaw = quadrotor_state[4], quadrotor_state[5]
+        row = np.array([math.cos(yaw) * math.tan(pitch), math.sin(yaw) * math.tan(pitch), 1.0])
+        s = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])  # S alpha = alpha x e3
+        drift = (2.0 * f_dot * rotation @ _skew_e3(omega) + f * rotation @ np.cross(omega, _skew_e3(omega))
+                 + f * rotation @ s @ self.inverse_inertia @ gyroscopic) / m
+        a = np.r_[drift, base + row @ rotation @ self.inverse_inertia @ gyroscopic]
+        b = np.zeros((4, 4))
+        b[:3, 0] = b3 / m
+        b[:3, 1:] = f / m * rotation @ s @ self.inverse_inertia
+        b[3, 1:] = row @ rotation @ self.inverse_inertia
+        return a, b
+
+    def command(self, quadrotor_state, thrust, y) -> tuple[np.ndarray, float]:
+        """(u (4,), w): the propeller forces and f'' that make p'''' the PhD law towards y."""
+        chain = self.chain_state(quadrotor_state, thrust)
+        levels = chain.reshape(ORDER, 3)
+        snap = -self.gains @ levels + self.gains[0] * np.asarray(y, float)
+        yaw, yaw_rate = quadrotor_state[5], quadrotor_state[11]
+        a, b = self.decoupling(quadrotor_state, thrust)
+        if abs(thrust[0] * math.cos(quadrotor_state[3])) < SINGULAR or abs(math.cos(quadrotor_state[4])) < SINGULAR:
+            raise QuadrotorFailure(f"thrust {thrust[0]:.3g} N, roll {quadrotor_state[3]:.3g} rad, pitch "
+                                   f"{quadrotor_state[4]:.3g} rad: the feedback linearization is singular")
+        w_tau = np.linalg.solve(b, np.r_[snap, -YAW_GAINS[0] * yaw - YAW_GAINS[1] * yaw_rate] - a)
+        u = self.unmix @ np.r_[thrust[0], w_tau[1:]]
+        return u, float(w_tau[0])
+
+    # ------------------------------------------------------------ ports
+    def _inputs(self, context):
+        return (self.quadrotor_state_input.Eval(context), context.get_continuous_state_vector().CopyToVector(),
+                self.governor_position_input.Eval(context))
+
+    def _calc_command(self, context, value) -> None:
+        u, w = self.command(*self._inputs(context))
+        value.set_value(np.r_[u, w])
+
+    def _calc_force(self, context, output: BasicVector) -> None:
+        output.SetFromVector(self._command.Eval(context)[:4])
+
+    def _calc_chain(self, context, output: BasicVector) -> None:
+        output.SetFromVector(self.chain_state(self.quadrotor_state_input.Eval(context),
+                                              context.get_continuous_state_vector().CopyToVector()))
+
+    def _calc_position(self, context, output: BasicVector) -> None:
+        output.SetFromVector(self.quadrotor_state_input.Eval(context)[:3] + self.start)
+
+    def DoCalcTimeDerivatives(self, context, derivatives) -> None:  # noqa: N802 (Drake's name)
+        thrust = context.get_continuous_state_vector().CopyToVector()
+        derivatives.get_mutable_vector().SetFromVector([thrust[1], self._command.Eval(context)[4]])
+
+class Quadrotor:
+    """Drake's QuadrotorPlant under dynamic feedback linearization (a Robot): its chain
+    state (p, p', p'', p''') follows the fourth-order PhD law, so the chain's predictions apply.
+
+    Args:
+        roots: (4,) PhD roots; None for the paper's four over [-2, -1].
+        prediction: "vandermonde" (default) or "lyapunov" (order 4, 3-D), or a Prediction.
+        dim: must be 3.
+    """
+
+    kind = "quadrotor"
+
+    def __init__(self, roots=None, prediction="vandermonde", dim: int = 3):
+        if dim != 3:
+            raise InputError(f"a quadrotor flies in a 3-D world, got a {dim}-D one")
+        self.dim, self.order, self.state_size, self.max_step_size = 3, ORDER, 3 * ORDER, QUADROTOR_STEP
+        self.roots = default_roots(ORDER) if roots is None else np.atleast_1d(np.asarray(roots, float))
+        if self.roots.size != ORDER:
+            raise InputError(f"roots must have 4 entries (a quadrotor is a fourth-order chain), got {self.roots.size}")
+        self.gains = phd_gains(self.roots)
+        self.prediction = make_prediction(prediction, ORDER, 3, self.roots)
+
+    def __repr__(self) -> str:
+        return f"Quadrotor(prediction={getattr(self.prediction, 'name', 'custom')!r})"
+
+    def add_to_builder(self, builder, start, name: str = "") -> RobotSystems:
+        """Adds the QuadrotorPlant (hovering at rest at ``start``: its state is relative to it)
+        and the feedback linearization."""
+        from pydrake.examples import QuadrotorPlant
+
+        start = as_finite_vector(start, "start", 3)
+        plant = builder.AddNamedSystem(system_name(name, "plant"), QuadrotorPlant())
+        controller = builder.AddNamedSystem(system_name(name, "controller"),
+                                            FeedbackLinearization(plant, self.roots, start))
+        builder.Connect(plant.get_output_port(0), controller.quadrotor_state_input)
+        builder.Connect(controller.propeller_force_output, plant.get_input_port(0))
+        return RobotSystems(plant=plant, controller=controller,
+                            governor_position=controller.governor_position_input,
+                            robot_state=controller.robot_state_output, robot_position=controller.robot_position_output)
+
+    def rest_state(self, position) -> np.ndarray:
+        """The chain state at rest: [position; 0; 0; 0]."""
+        return np.r_[as_finite_vector(position, "position", 3), np.zeros(9)]
+
+    def speeds(self, states: np.ndarray, governor: np.ndarray) -> np.ndarray:
+        """(N,) ||p'|| [m/s]."""
+        return np.linalg.norm(np.asarray(states)[:, 3:6], axis=1)
+
+    def describe(self) -> dict:
+        return {"robot": self.kind, "order": ORDER,
+                "prediction": getattr(self.prediction, "name", type(self.prediction).__name__)}

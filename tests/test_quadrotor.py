@@ -1,0 +1,83 @@
+"""The quadrotor: Drake's QuadrotorPlant by dynamic feedback linearization, a fourth-order chain."""
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import SimulatorConfig
+
+from drake_gov import scenarios, simulate
+from drake_gov.robots.quadrotor import FeedbackLinearization, Quadrotor
+
+#: Both runs integrated to this accuracy, so that what is compared is the closed loop, not the step.
+ACCURATE = SimulatorConfig(integration_scheme="runge_kutta3", accuracy=1e-8, max_step_size=0.01,
+                           use_error_control=True)
+
+
+def test_the_decoupling_matrix_determinant_is_the_closed_form():
+    """det B = f^2 cos(roll) / (m^3 cos(pitch) Ixx Iyy Izz) at random states: B is singular
+    exactly at f = 0 or cos(roll) = 0."""
+    from pydrake.examples import QuadrotorPlant
+
+    plant = QuadrotorPlant()
+    law = FeedbackLinearization(plant, [-1.0, -1.25, -1.5, -2.0], np.zeros(3))
+    inertia = np.diag(plant.inertia()).prod()
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        state = np.r_[rng.normal(size=3), rng.uniform(-1.2, 1.2, 3), rng.normal(size=6)]
+        thrust = np.array([rng.uniform(0.5, 15.0), rng.normal()])
+        _, b = law.decoupling(state, thrust)
+        roll, pitch = state[3], state[4]
+        expected = thrust[0] ** 2 * np.cos(roll) / (plant.m() ** 3 * np.cos(pitch) * inertia)
+        assert np.linalg.det(b) == pytest.approx(expected, rel=1e-9)
+
+
+def test_the_snap_is_the_commanded_one():
+    """At random states the plant's own dynamics (Drake's QuadrotorPlant, differentiated by
+    finite differences of its derivatives) give p'''' = the PhD law and psi'' = the yaw hold."""
+    from pydrake.examples import QuadrotorPlant
+
+    plant = QuadrotorPlant()
+    law = FeedbackLinearization(plant, [-1.0, -1.25, -1.5, -2.0], np.zeros(3))
+    context = plant.CreateDefaultContext()
+    rng = np.random.default_rng(1)
+
+    def chain_rate(state, thrust, w, u):
+        """d/dt of the chain state, by a tiny explicit step of the plant and of (f, f')."""
+        h = 1e-7
+        plant.get_input_port(0).FixValue(context, u)
+        context.SetContinuousState(state)
+        rate = plant.EvalTimeDerivatives(context).CopyToVector()
+        after = law.chain_state(state + h * rate, thrust + h * np.array([thrust[1], w]))
+        return (after - law.chain_state(state, thrust)) / h, rate
+
+    for _ in range(10):
+        state = np.r_[rng.normal(size=3), rng.uniform(-0.5, 0.5, 3), 0.3 * rng.normal(size=6)]
+        thrust = np.array([rng.uniform(4.0, 12.0), rng.normal()])
+        y = rng.normal(size=3)
+        u, w = law.command(state, thrust, y)
+        rate, plant_rate = chain_rate(state, thrust, w, u)
+        chain = law.chain_state(state, thrust).reshape(4, 3)
+        snap = -law.gains @ chain + law.gains[0] * y
+        np.testing.assert_allclose(rate[9:], snap, atol=2e-4 * max(1.0, np.abs(snap).max()))
+        np.testing.assert_allclose(rate[:9], law.chain_state(state, thrust)[3:], atol=1e-5)
+        assert plant_rate[11] == pytest.approx(-4.0 * state[5] - 4.0 * state[11], abs=1e-3)  # yaw hold
+
+
+def test_the_quadrotor_flies_forest3d_as_the_fourth_order_chain():
+    """Hovering at the start, it follows the n = 4 chain run with the same roots, governor and
+    world: the same positions to 1e-6 m, the same travel time (both integrated accurately)."""
+    scenario = scenarios.forest3d()
+    drone = simulate(scenario, Quadrotor(), simulator_config=ACCURATE, t_final=3.0)
+    chain = simulate(scenario, 4, "vandermonde", simulator_config=ACCURATE, t_final=3.0)
+    assert drone.times.size == chain.times.size
+    assert np.abs(drone.positions - chain.positions).max() <= 1e-6
+    assert np.abs(drone.states - chain.states).max() <= 1e-5
+    np.testing.assert_allclose(drone.positions[0], scenario.start)
+
+
+def test_quadrotor_runs_and_bad_input():
+    result = simulate(scenarios.forest3d(), Quadrotor(prediction="lyapunov"), t_final=5.0)
+    assert not result.collision and result.robot == "quadrotor" and result.order == 4
+    with pytest.raises(ValueError, match="a quadrotor flies in a 3-D world"):
+        simulate(scenarios.cluttered(), Quadrotor(dim=2))
+    with pytest.raises(ValueError, match="roots must have 4 entries"):
+        Quadrotor(roots=[-1.0, -2.0])
