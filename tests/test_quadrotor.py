@@ -7,6 +7,8 @@ from pydrake.systems.analysis import SimulatorConfig
 from drake_gov import scenarios, simulate
 from drake_gov.robots.quadrotor import FeedbackLinearization, Quadrotor
 
+#: Limits so loose that their margin is never the smaller term of sigma.
+LOOSE = dict(thrust_to_weight=100.0, max_tilt_deg=89.0, min_thrust_ratio=0.01)
 #: Both runs integrated to this accuracy, so that what is compared is the closed loop, not the step.
 ACCURATE = SimulatorConfig(integration_scheme="runge_kutta3", accuracy=1e-8, max_step_size=0.01,
                            use_error_control=True)
@@ -66,7 +68,7 @@ def test_the_quadrotor_flies_forest3d_as_the_fourth_order_chain():
     """Hovering at the start, it follows the n = 4 chain run with the same roots, governor and
     world: the same positions to 1e-6 m, the same travel time (both integrated accurately)."""
     scenario = scenarios.forest3d()
-    drone = simulate(scenario, Quadrotor(), simulator_config=ACCURATE, t_final=3.0)
+    drone = simulate(scenario, Quadrotor(**LOOSE), simulator_config=ACCURATE, t_final=3.0)
     chain = simulate(scenario, 4, "vandermonde", simulator_config=ACCURATE, t_final=3.0)
     assert drone.times.size == chain.times.size
     assert np.abs(drone.positions - chain.positions).max() <= 1e-6
@@ -81,3 +83,38 @@ def test_quadrotor_runs_and_bad_input():
         simulate(scenarios.cluttered(), Quadrotor(dim=2))
     with pytest.raises(ValueError, match="roots must have 4 entries"):
         Quadrotor(roots=[-1.0, -2.0])
+    with pytest.raises(ValueError, match="thrust_to_weight must be a number > 1"):
+        Quadrotor(thrust_to_weight=1.0)
+    with pytest.raises(ValueError, match=r"max_tilt_deg must be in \(0, 90\)"):
+        Quadrotor(max_tilt_deg=90.0)
+
+
+def test_the_thrust_margin_matters():
+    """Aggressive roots and a thrust-to-weight ratio of 1.05: without the margin the run asks
+    for more thrust than the rotors give; with it the thrust stays within [0.2, 1.05] m g and
+    the tilt within 35 degrees, and the goal is still reached."""
+    from drake_gov.robots.quadrotor import GRAVITY, MASS
+
+    scenario = scenarios.forest3d()
+    roots = [-3.0, -4.0, -5.0, -6.0]
+    free = simulate(scenario, Quadrotor(roots=roots, **LOOSE), t_final=60.0)
+    kept = simulate(scenario, Quadrotor(roots=roots, thrust_to_weight=1.05), t_final=60.0)
+    weight = MASS * GRAVITY
+    assert free.robot_figures["max_thrust_n"] > 1.05 * weight
+    assert kept.reached and not kept.collision
+    assert kept.robot_figures["max_thrust_n"] <= 1.05 * weight
+    assert kept.robot_figures["min_thrust_n"] >= 0.2 * weight and kept.robot_figures["max_tilt_deg"] <= 35.0
+
+
+def test_chain_speed_and_acceleration_limits_hold():
+    """!IntegratorChain {max_speed: 1, max_acceleration: 1} on cluttered: never exceeded at a
+    logged sample, reached, and no sooner than without limits."""
+    from drake_gov import IntegratorChain
+
+    scenario = scenarios.cluttered()
+    free = simulate(scenario, IntegratorChain(3, 2))
+    kept = simulate(scenario, IntegratorChain(3, 2, max_speed=1.0, max_acceleration=1.0))
+    assert np.linalg.norm(free.states[:, 2:4], axis=1).max() > 1.0  # the limit would bind
+    assert np.linalg.norm(kept.states[:, 2:4], axis=1).max() <= 1.0
+    assert np.linalg.norm(kept.states[:, 4:6], axis=1).max() <= 1.0
+    assert kept.reached and not kept.collision and kept.travel_time >= free.travel_time

@@ -41,6 +41,8 @@ class NavigationResult:
             {"replans", "explored_area" [m^2], "no_path"}; else None.
         known_map, planned_path: a sensed run's last KnownMap and (m, 2) planned path, for
             figures (not saved to .npz); else None.
+        robot_figures: the robot's own figures of the run (a quadrotor's max_tilt_deg,
+            min_thrust_n, max_thrust_n), in the summary; else None.
     """
 
     times: np.ndarray
@@ -67,6 +69,7 @@ class NavigationResult:
     sensing: dict | None = None
     known_map: object = None
     planned_path: np.ndarray | None = None
+    robot_figures: dict | None = None
 
     @property
     def collision(self) -> bool:
@@ -99,6 +102,7 @@ class NavigationResult:
             else [float(v) for v in self.collision_position],
             "warnings": list(self.warnings),
             **({} if self.sensing is None else {k: self.sensing[k] for k in ("replans", "explored_area", "no_path")}),
+            **(self.robot_figures or {}),
         }
 
     def save(self, path) -> None:

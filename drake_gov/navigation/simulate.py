@@ -258,7 +258,8 @@ def simulate(scenario, robot=None, prediction=None, *, order: int | None = None,
         steps=int(simulator.get_integrator().get_num_steps_taken()), sim_time=context.get_time(),
         scenario=scenario.name, prediction=str(labels.get("prediction", "")),
         robot=str(labels.get("robot", "")), order=labels.get("order"), warnings=notes + handles.warnings,
-        headings=headings, **_sensing_summary(handles, context))
+        headings=headings, **_sensing_summary(handles, context),
+        robot_figures=robot.figures(states) if callable(getattr(robot, "figures", None)) else None)
 
 
 def _sensing_summary(handles, context) -> dict:

@@ -144,11 +144,14 @@ class IntegratorChain:
         prediction: "vandermonde" (default; needs real negative roots),
             "lyapunov", or a Prediction object.
         decay: the Lyapunov prediction's D (see LyapunovEllipsoid); None for I.
+        max_speed, max_acceleration: limits on |x'| [m/s] and |x''| [m/s^2] kept along
+            the predicted motion by a margin in the safety level (robots.limits); None for none.
     """
 
     kind = "integrator_chain"
 
-    def __init__(self, order: int, dim: int, roots=None, prediction="vandermonde", decay=None):
+    def __init__(self, order: int, dim: int, roots=None, prediction="vandermonde", decay=None,
+                 max_speed: float | None = None, max_acceleration: float | None = None):
         self.order = check_positive_int(order, "order")
         if self.order > MAX_ORDER:
             raise InputError(f"order must be at most {MAX_ORDER}, got {self.order}: the PhD gains of "
@@ -160,6 +163,11 @@ class IntegratorChain:
         self.roots = roots
         self.gains = phd_gains(roots)
         self.prediction = make_prediction(prediction, self.order, self.dim, roots, decay=decay)
+        limits = {k: v for k, v in ((1, max_speed), (2, max_acceleration)) if v is not None}
+        if limits:
+            from drake_gov.robots.limits import DerivativeLimits, LimitedPrediction
+
+            self.prediction = LimitedPrediction(self.prediction, DerivativeLimits(self.gains, self.dim, limits))
         self.state_size = self.order * self.dim
         self.max_step_size = default_step(roots)
 

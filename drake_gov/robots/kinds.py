@@ -27,11 +27,15 @@ class IntegratorChain:
     """An n-th order integrator chain under PhD control (drake_gov.robots.IntegratorChain).
 
     roots: None for the paper's n roots evenly spaced over [-2, -1].
+    max_speed, max_acceleration: |x'| [m/s], |x''| [m/s^2] kept along the predicted motion
+        (drake_gov.robots.limits); None for none.
     """
 
     order: int = 2
     prediction: str = "vandermonde"
     roots: Optional[list[float]] = None
+    max_speed: Optional[float] = None
+    max_acceleration: Optional[float] = None
 
 
 @dataclass
@@ -58,16 +62,21 @@ class Unicycle:
 @dataclass
 class Quadrotor:
     """Drake's QuadrotorPlant by dynamic feedback linearization (drake_gov.robots.quadrotor.Quadrotor):
-    a fourth-order chain in 3-D. roots: None for the paper's four over [-2, -1]."""
+    a fourth-order chain in 3-D. roots: None for the paper's four over [-2, -1]; its thrust,
+    thrust rate and tilt limits are kept by a margin in the safety level."""
 
     prediction: str = "vandermonde"
     roots: Optional[list[float]] = None
+    thrust_to_weight: float = 2.0
+    max_tilt_deg: float = 35.0
+    min_thrust_ratio: float = 0.2
 
 
 def _build_chain(config: IntegratorChain, dim: int):
     from drake_gov.robots.integrator_chain import IntegratorChain as Robot  # Drake, when built
 
-    return Robot(config.order, dim, roots=config.roots, prediction=config.prediction)
+    return Robot(config.order, dim, roots=config.roots, prediction=config.prediction, max_speed=config.max_speed,
+                 max_acceleration=config.max_acceleration)
 
 
 def _apply_chain(config: IntegratorChain, overrides: dict) -> IntegratorChain:
@@ -88,7 +97,8 @@ def _build_unicycle(config: Unicycle, dim: int):
 def _build_quadrotor(config: Quadrotor, dim: int):
     from drake_gov.robots.quadrotor import Quadrotor as Robot  # Drake, when built
 
-    return Robot(config.roots, config.prediction, dim=dim)
+    return Robot(config.roots, config.prediction, thrust_to_weight=config.thrust_to_weight,
+                 max_tilt_deg=config.max_tilt_deg, min_thrust_ratio=config.min_thrust_ratio, dim=dim)
 
 
 def _label_quadrotor(config: Quadrotor) -> dict:

@@ -28,9 +28,16 @@ exactly: in the chain coordinates (p, p', p'', p''') = (p, p', f b3 / m - g e3,
 the chain's motion range predictions hold unchanged while the linearization stays valid.
 The robot starts hovering at rest (f = m g, f' = 0): the chain state (p0, 0, 0, 0).
 
-What this module does not do yet: fold the rotor, thrust and tilt limits into the safety
-level (so a gain or a world can ask for rotor forces a real drone does not have; the run's
-``max_rotor_force``, ``min_rotor_force`` and ``max_tilt_deg`` say whether it did).
+Limits in the safety level: with a = p'' + g e3 the thrust is f = m |a| and the tilt the
+angle between a and e3, so |p''| <= A guarantees f in [m (g - A), m (g + A)] and a tilt of
+at most asin(A / g). The robot keeps |p''| <= A2 = min(g sin(tilt_max), (1 - r_min) g,
+(T/W - 1) g) along the whole predicted motion (robots.limits: a margin in sigma), so the
+thrust stays within [r_min m g, T/W m g] (and positive: B stays invertible while the roll
+stays below 90 degrees, which the tilt limit keeps) and the tilt within tilt_max. Assumed:
+the exact model (no drag, no motor lag), the full state, rho covering the arms and rotors.
+Not folded in yet: the individual rotor forces 0 <= u_i <= u_max, which also carry the
+torques (bounded by p''' and p''''); the run reports them (``max_rotor_force``,
+``min_rotor_force``) so a violation is seen, not hidden.
 """
 
 from __future__ import annotations
@@ -52,6 +59,10 @@ ORDER = 4
 #: Fixed integrator step [s]: the attitude moves about ten times faster than the chain's
 #: slowest mode; 0.01 s keeps RK2's error on the chain state far below a millimetre.
 QUADROTOR_STEP = 0.01
+#: QuadrotorPlant's default mass [kg] and gravity [m/s^2] (the plant's own values are used
+#: in the control law; these set the limits and the reported thrust).
+MASS = 0.775
+GRAVITY = 9.81
 #: PD gains of the yaw hold (psi'' = -k_p psi - k_d psi', double root at -2).
 YAW_GAINS = (4.0, 4.0)
 #: B is refused as singular when |f cos(roll)| [N] or |cos(pitch)| falls below this.
@@ -201,15 +212,39 @@ class Quadrotor:
 
     kind = "quadrotor"
 
-    def __init__(self, roots=None, prediction="vandermonde", dim: int = 3):
+    def __init__(self, roots=None, prediction="vandermonde", *, thrust_to_weight: float = 2.0,
+                 max_tilt_deg: float = 35.0, min_thrust_ratio: float = 0.2, dim: int = 3):
         if dim != 3:
             raise InputError(f"a quadrotor flies in a 3-D world, got a {dim}-D one")
+        if not (isinstance(thrust_to_weight, (int, float)) and 1.0 < thrust_to_weight < math.inf):
+            raise InputError(f"thrust_to_weight must be a number > 1 (it must lift itself), got {thrust_to_weight!r}")
+        if not (isinstance(max_tilt_deg, (int, float)) and 0.0 < max_tilt_deg < 90.0):
+            raise InputError(f"max_tilt_deg must be in (0, 90) degrees, got {max_tilt_deg!r}")
+        if not (isinstance(min_thrust_ratio, (int, float)) and 0.0 < min_thrust_ratio < 1.0):
+            raise InputError(f"min_thrust_ratio must be in (0, 1), got {min_thrust_ratio!r}")
+        self.thrust_to_weight, self.max_tilt_deg = float(thrust_to_weight), float(max_tilt_deg)
+        self.min_thrust_ratio = float(min_thrust_ratio)
         self.dim, self.order, self.state_size, self.max_step_size = 3, ORDER, 3 * ORDER, QUADROTOR_STEP
         self.roots = default_roots(ORDER) if roots is None else np.atleast_1d(np.asarray(roots, float))
         if self.roots.size != ORDER:
             raise InputError(f"roots must have 4 entries (a quadrotor is a fourth-order chain), got {self.roots.size}")
         self.gains = phd_gains(self.roots)
-        self.prediction = make_prediction(prediction, ORDER, 3, self.roots)
+        from drake_gov.robots.limits import DerivativeLimits, LimitedPrediction
+
+        g = GRAVITY
+        #: |p''| kept along the motion [m/s^2]: the tilt, the least and the most thrust.
+        self.max_acceleration = min(g * math.sin(math.radians(self.max_tilt_deg)),
+                                    (1.0 - self.min_thrust_ratio) * g, (self.thrust_to_weight - 1.0) * g)
+        self.prediction = LimitedPrediction(make_prediction(prediction, ORDER, 3, self.roots),
+                                            DerivativeLimits(self.gains, 3, {2: self.max_acceleration}))
+
+    def figures(self, states: np.ndarray) -> dict:
+        """The run's thrust and tilt from its chain states (N, 12): f = m |p'' + g e3|."""
+        a = np.asarray(states)[:, 6:9] + np.array([0.0, 0.0, GRAVITY])
+        norm = np.linalg.norm(a, axis=1)
+        tilt = np.degrees(np.arccos(np.clip(a[:, 2] / norm, -1.0, 1.0)))
+        return {"max_tilt_deg": float(tilt.max()), "min_thrust_n": float(MASS * norm.min()),
+                "max_thrust_n": float(MASS * norm.max())}
 
     def __repr__(self) -> str:
         return f"Quadrotor(prediction={getattr(self.prediction, 'name', 'custom')!r})"
