@@ -32,6 +32,23 @@ def test_the_decoupling_matrix_determinant_is_the_closed_form():
         assert np.linalg.det(b) == pytest.approx(expected, rel=1e-9)
 
 
+def test_the_compiled_law_is_the_reference_one():
+    """The numba kernel's chain state and command equal the reference built on Drake's
+    RollPitchYaw (body rates, rotation, rpy'' from the angular acceleration) at random states."""
+    from pydrake.examples import QuadrotorPlant
+
+    law = FeedbackLinearization(QuadrotorPlant(), [-1.0, -1.25, -1.5, -2.0], np.array([1.0, 2.0, 0.5]))
+    rng = np.random.default_rng(2)
+    for _ in range(50):
+        state = np.r_[rng.normal(size=3), rng.uniform(-1.2, 1.2, 3), rng.normal(size=6)]
+        thrust, y = np.array([rng.uniform(0.5, 15.0), rng.normal()]), rng.normal(size=3)
+        np.testing.assert_allclose(law.chain_state(state, thrust), law.reference_chain_state(state, thrust),
+                                   rtol=1e-12, atol=1e-12)
+        u, w = law.command(state, thrust, y)
+        u_ref, w_ref = law.reference_command(state, thrust, y)
+        np.testing.assert_allclose(np.r_[u, w], np.r_[u_ref, w_ref], rtol=1e-9, atol=1e-9)
+
+
 def test_the_snap_is_the_commanded_one():
     """At random states the plant's own dynamics (Drake's QuadrotorPlant, differentiated by
     finite differences of its derivatives) give p'''' = the PhD law and psi'' = the yaw hold."""

@@ -56,9 +56,6 @@ from drake_gov.robots.predictions import make_prediction
 
 #: The chain's order: a quadrotor's position is flat with relative degree four.
 ORDER = 4
-#: Fixed integrator step [s]: the attitude moves about ten times faster than the chain's
-#: slowest mode; 0.01 s keeps RK2's error on the chain state far below a millimetre.
-QUADROTOR_STEP = 0.01
 #: QuadrotorPlant's default mass [kg] and gravity [m/s^2] (the plant's own values are used
 #: in the control law; these set the limits and the reported thrust).
 MASS = 0.775
@@ -105,6 +102,9 @@ class FeedbackLinearization(LeafSystem):
         self.mix = np.array([[kf, kf, kf, kf], [0.0, arm * kf, 0.0, -arm * kf],
                              [-arm * kf, 0.0, arm * kf, 0.0], [km, -km, km, -km]])
         self.unmix = np.linalg.inv(self.mix)
+        from drake_gov.robots import quadrotor_kernel  # numba: loaded with the first quadrotor
+
+        self._kernel = quadrotor_kernel
         self.quadrotor_state_input = self.DeclareVectorInputPort("quadrotor_state", 12)
         self.governor_position_input = self.DeclareVectorInputPort("governor_position", 3)
         # Hovering at rest: f = m g, f' = 0 (the model vector is the default state).
@@ -131,7 +131,12 @@ class FeedbackLinearization(LeafSystem):
         return rotation, omega, rpy
 
     def chain_state(self, quadrotor_state: np.ndarray, thrust: np.ndarray) -> np.ndarray:
-        """(12,) (p, p', p'', p''') from the plant's state and (f, f')."""
+        """(12,) (p, p', p'', p''') from the plant's state and (f, f') (compiled)."""
+        return self._kernel.chain_state(np.asarray(quadrotor_state, float), np.asarray(thrust, float),
+                                        self.start, self.m, self.g)
+
+    def reference_chain_state(self, quadrotor_state: np.ndarray, thrust: np.ndarray) -> np.ndarray:
+        """chain_state with Drake's RollPitchYaw (the compiled one's reference)."""
         rotation, omega, _ = self.kinematics(quadrotor_state)
         f, f_dot = thrust
         b3 = rotation[:, 2]
@@ -164,8 +169,19 @@ class FeedbackLinearization(LeafSystem):
         return a, b
 
     def command(self, quadrotor_state, thrust, y) -> tuple[np.ndarray, float]:
-        """(u (4,), w): the propeller forces and f'' that make p'''' the PhD law towards y."""
-        chain = self.chain_state(quadrotor_state, thrust)
+        """(u (4,), w): the propeller forces and f'' that make p'''' the PhD law towards y
+        (compiled, robots.quadrotor_kernel)."""
+        u, w, ok = self._kernel.command(np.asarray(quadrotor_state, float), np.asarray(thrust, float),
+                                        np.asarray(y, float), self.start, self.gains, self.m, self.g, self.inertia,
+                                        self.inverse_inertia, self.unmix, np.asarray(YAW_GAINS))
+        if not ok:
+            raise QuadrotorFailure(f"thrust {thrust[0]:.3g} N, roll {quadrotor_state[3]:.3g} rad, pitch "
+                                   f"{quadrotor_state[4]:.3g} rad: the feedback linearization is singular")
+        return u, w
+
+    def reference_command(self, quadrotor_state, thrust, y) -> tuple[np.ndarray, float]:
+        """command with Drake's RollPitchYaw and numpy (the compiled one's reference)."""
+        chain = self.reference_chain_state(quadrotor_state, thrust)
         levels = chain.reshape(ORDER, 3)
         snap = -self.gains @ levels + self.gains[0] * np.asarray(y, float)
         yaw, yaw_rate = quadrotor_state[5], quadrotor_state[11]
@@ -224,10 +240,15 @@ class Quadrotor:
             raise InputError(f"min_thrust_ratio must be in (0, 1), got {min_thrust_ratio!r}")
         self.thrust_to_weight, self.max_tilt_deg = float(thrust_to_weight), float(max_tilt_deg)
         self.min_thrust_ratio = float(min_thrust_ratio)
-        self.dim, self.order, self.state_size, self.max_step_size = 3, ORDER, 3 * ORDER, QUADROTOR_STEP
+        self.dim, self.order, self.state_size = 3, ORDER, 3 * ORDER
         self.roots = default_roots(ORDER) if roots is None else np.atleast_1d(np.asarray(roots, float))
         if self.roots.size != ORDER:
             raise InputError(f"roots must have 4 entries (a quadrotor is a fourth-order chain), got {self.roots.size}")
+        # The chain's own step: exactly linearized, the attitude has no faster mode of its own
+        # (forest3d at 0.05 s: within 0.4 mm and 4 ms of travel time of an accurate run).
+        from drake_gov.robots.integrator_chain import default_step
+
+        self.max_step_size = default_step(self.roots)
         self.gains = phd_gains(self.roots)
         from drake_gov.robots.limits import DerivativeLimits, LimitedPrediction
 
