@@ -240,3 +240,26 @@ def test_sensors_are_an_axis_of_campaigns():
     assert (rows["min_clearance"] > 0).all() and (rows["replans"] >= 0).all()
     with pytest.raises(ValueError, match=r"sensors\[0\]: sensor range must be a number > 0"):
         expand(CampaignSpec(scenarios=["cluttered"], robots=[RobotEntry()], sensors=[SensorParams(range=-1.0)]))
+
+
+def test_sensor_entries_in_scenario_and_campaign_files(tmp_path):
+    """sensor: in a scenario file makes the run sensed (a bad field is a one-line error naming
+    its line); sensors: in a campaign file is read with the same schema."""
+    from drake_gov import load_scenario
+    from drake_gov.campaign import expand, load_campaign
+
+    text = ("name: sensed_room\nrobot_radius: 0.2\nworkspace: {lower: [0, 0], upper: [10, 10]}\n"
+            "obstacles:\n  - !Box {lower: [4, 3], upper: [6, 7]}\npath: [[1, 5], [3, 8], [7, 8], [9, 5]]\n"
+            "sensor: {range: 3.0, fov: 360}\n")
+    path = tmp_path / "room.yaml"
+    path.write_text(text)
+    scenario = load_scenario(path)
+    assert scenario.sensor.range == 3.0
+    result = simulate(scenario, t_final=3.0)
+    assert result.sensing is not None and result.sensing["explored_area"] > 0.0
+    path.write_text(text.replace("fov: 360", "fov: 400"))
+    with pytest.raises(ValueError, match=r"sensor \(line 7\): sensor fov must be in"):
+        load_scenario(path)
+    campaign = tmp_path / "c.yaml"
+    campaign.write_text("scenarios: [cluttered]\nrobots: [{orders: [2]}]\nsensors: [{range: 4.0}, {range: 2.0}]\n")
+    assert sorted(run["sensor"]["range"] for run in expand(load_campaign(campaign))) == [2.0, 4.0]

@@ -129,5 +129,5 @@ BUILTIN_KINDS = (
               table_scenarios=("office", "cluttered")),
     RobotKind(name="quadrotor", schema=Quadrotor, predictions=CHAIN_PREDICTIONS, default_prediction="vandermonde",
               build=_build_quadrotor, takes=("prediction", "roots"), label=_label_quadrotor,
-              table_scenarios=("forest3d",)),
+              table_scenarios=("forest3d", "drone_warehouse")),
 )

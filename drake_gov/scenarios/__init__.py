@@ -19,6 +19,7 @@ SCENARIOS = {
     "cluttered": "2-D room [0,10]^2 with seven convex polygons, the paper's second scenario",
     "forest3d": "3-D room 10 x 10 x 5 with pillars and floating boxes, corner to corner",
     "office": "2-D office [0,10]^2 with eleven walls for a differential-drive robot (radius 0.35)",
+    "drone_warehouse": "3-D warehouse 20 x 12 x 6 with shelving rows and a mezzanine, flown by a quadrotor",
 }
 #: The paper's robot radius [m] in every built-in scenario.
 ROBOT_RADIUS = 0.2
@@ -74,6 +75,11 @@ def random_world(seed: int, dim: int = 2, **options):
 def office():
     """The office: eleven walls in [0, 10]^2, a unicycle facing down at (3, 9)."""
     return get_scenario("office")
+
+
+def drone_warehouse():
+    """The drone warehouse: shelving rows and a mezzanine in 20 x 12 x 6 m, a quadrotor."""
+    return get_scenario("drone_warehouse")
 
 
 def corridor():

@@ -1,6 +1,7 @@
-"""The range sensor's parameters (light: no Drake, no numba; the scenario file's ``sensor:``)."""
+"""The range sensor's parameters (light: no Drake, no numba; the scenario file's ``sensor:``).
 
-from __future__ import annotations
+(No ``from __future__ import annotations``: yaml_load_typed reads the field types.)
+"""
 
 import math
 from dataclasses import dataclass
@@ -28,7 +29,7 @@ class SensorParams:
     period: float = 0.1
     memory: bool = True
 
-    def check(self) -> SensorParams:
+    def check(self) -> "SensorParams":
         """Returns self after checking every field (a one-line ValueError naming it)."""
         for name in ("range", "period"):
             value = getattr(self, name)
