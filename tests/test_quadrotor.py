@@ -96,6 +96,8 @@ def test_the_quadrotor_flies_forest3d_as_the_fourth_order_chain():
 def test_quadrotor_runs_and_bad_input():
     result = simulate(scenarios.forest3d(), Quadrotor(prediction="lyapunov"), t_final=5.0)
     assert not result.collision and result.robot == "quadrotor" and result.order == 4
+    figures = result.robot_figures  # the logged rotor forces: within [0, u_max] on this run (not yet a guarantee)
+    assert 0.0 < figures["min_rotor_force"] <= figures["max_rotor_force"] < figures["rotor_force_limit"]
     with pytest.raises(ValueError, match="a quadrotor flies in a 3-D world"):
         simulate(scenarios.cluttered(), Quadrotor(dim=2))
     with pytest.raises(ValueError, match="roots must have 4 entries"):

@@ -270,6 +270,10 @@ def add_loggers(builder, handles: NavigationHandles, period: float = LOG_PERIOD)
         logger = LogVectorOutput(getattr(handles, quantity), builder, publish_period=period)
         logger.set_name(system_name(handles.name, f"{quantity}_logger"))
         handles.loggers[quantity] = logger
+    for quantity, port in handles.robot_systems.logged.items():  # the robot's own quantities
+        logger = LogVectorOutput(port, builder, publish_period=period)
+        logger.set_name(system_name(handles.name, f"{quantity}_logger"))
+        handles.loggers[quantity] = logger
     return handles.loggers
 
 

@@ -242,6 +242,7 @@ def simulate(scenario, robot=None, prediction=None, *, order: int | None = None,
     states, positions, governor = (np.asarray(logs[k].data()).T.copy()
                                    for k in ("robot_state", "robot_position", "governor_position"))
     sigma = np.asarray(logs["safety_level"].data()).reshape(-1).copy()
+    extra = {k: np.asarray(logs[k].data()).T.copy() for k in handles.robot_systems.logged}  # the robot's own logs
     world = scenario.world
     clearances = np.array([world.point_clearance(p) for p in positions])
     hit = np.flatnonzero(clearances < 0.0)
@@ -259,7 +260,7 @@ def simulate(scenario, robot=None, prediction=None, *, order: int | None = None,
         scenario=scenario.name, prediction=str(labels.get("prediction", "")),
         robot=str(labels.get("robot", "")), order=labels.get("order"), warnings=notes + handles.warnings,
         headings=headings, **_sensing_summary(handles, context),
-        robot_figures=robot.figures(states) if callable(getattr(robot, "figures", None)) else None)
+        robot_figures=robot.figures(states, extra) if callable(getattr(robot, "figures", None)) else None)
 
 
 def _sensing_summary(handles, context) -> dict:

@@ -17,7 +17,7 @@ tests/test_protocols.py runs a robot and a prediction defined only in a test.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -61,6 +61,8 @@ class RobotSystems:
         governor_position: the controller's (d,) goal input port [m].
         robot_state: the (state_size,) state output port.
         robot_position: the (d,) position output port [m].
+        logged: more output ports to log, {name: port} (a quadrotor's propeller forces);
+            a run's result passes their logs to the robot's ``figures``.
     """
 
     plant: Any
@@ -68,6 +70,7 @@ class RobotSystems:
     governor_position: Any
     robot_state: Any
     robot_position: Any
+    logged: dict = field(default_factory=dict)
 
 
 @runtime_checkable

@@ -259,13 +259,20 @@ class Quadrotor:
         self.prediction = LimitedPrediction(make_prediction(prediction, ORDER, 3, self.roots),
                                             DerivativeLimits(self.gains, 3, {2: self.max_acceleration}))
 
-    def figures(self, states: np.ndarray) -> dict:
-        """The run's thrust and tilt from its chain states (N, 12): f = m |p'' + g e3|."""
+    def figures(self, states: np.ndarray, logged: dict | None = None) -> dict:
+        """The run's thrust and tilt from its chain states (N, 12) (f = m |p'' + g e3|), and the
+        rotor forces kF u_i [N] from the logged propeller forces."""
         a = np.asarray(states)[:, 6:9] + np.array([0.0, 0.0, GRAVITY])
         norm = np.linalg.norm(a, axis=1)
         tilt = np.degrees(np.arccos(np.clip(a[:, 2] / norm, -1.0, 1.0)))
-        return {"max_tilt_deg": float(tilt.max()), "min_thrust_n": float(MASS * norm.min()),
-                "max_thrust_n": float(MASS * norm.max())}
+        found = {"max_tilt_deg": float(tilt.max()), "min_thrust_n": float(MASS * norm.min()),
+                 "max_thrust_n": float(MASS * norm.max())}
+        forces = (logged or {}).get("propeller_force")
+        if forces is not None and len(forces):
+            # QuadrotorPlant's force constant is 1: kF u_i is u_i newtons.
+            found.update(max_rotor_force=float(forces.max()), min_rotor_force=float(forces.min()),
+                         rotor_force_limit=float(self.thrust_to_weight * MASS * GRAVITY / 4.0))
+        return found
 
     def __repr__(self) -> str:
         return f"Quadrotor(prediction={getattr(self.prediction, 'name', 'custom')!r})"
@@ -283,7 +290,8 @@ class Quadrotor:
         builder.Connect(controller.propeller_force_output, plant.get_input_port(0))
         return RobotSystems(plant=plant, controller=controller,
                             governor_position=controller.governor_position_input,
-                            robot_state=controller.robot_state_output, robot_position=controller.robot_position_output)
+                            robot_state=controller.robot_state_output, robot_position=controller.robot_position_output,
+                            logged={"propeller_force": controller.propeller_force_output})
 
     def rest_state(self, position) -> np.ndarray:
         """The chain state at rest: [position; 0; 0; 0]."""
