@@ -36,8 +36,8 @@ thrust stays within [r_min m g, T/W m g] (and positive: B stays invertible while
 stays below 90 degrees, which the tilt limit keeps) and the tilt within tilt_max. Assumed:
 the exact model (no drag, no motor lag), the full state, rho covering the arms and rotors.
 Not folded in yet: the individual rotor forces 0 <= u_i <= u_max, which also carry the
-torques (bounded by p''' and p''''); the run reports them (``max_rotor_force``,
-``min_rotor_force``) so a violation is seen, not hidden.
+torques (bounded by p''' and p''''); the run logs them and reports ``max_rotor_force``,
+``min_rotor_force`` and ``rotor_force_limit`` (T/W m g / 4), so a violation is seen, not hidden.
 """
 
 from __future__ import annotations
