@@ -76,11 +76,15 @@ def test_playback_is_framed_and_centred_in_any_window(name, tmp_path):
     scenario = ROOM if name == "room12x8" else scenarios.get_scenario(name)
     robot = {} if name == "office" else {"order": 2, "prediction": "vandermonde"}
     path, result = _record(scenario, tmp_path, name, t_final=6.0, **robot)
-    # Every shape for the square and the off-origin rooms, the extremes for the others (suite time).
-    sizes = WINDOWS if name in ("cluttered", "room12x8") else [WINDOWS[1], WINDOWS[3], WINDOWS[4]]
-    for size in sizes:
+    from concurrent.futures import ThreadPoolExecutor
+
+    def shoot(size):  # one Chromium per window shape, two at a time (each its own process)
         shot = tmp_path / f"shot-{size[0]}x{size[1]}.png"
-        _, log = _browser(f"{path.as_uri()}#t=3", screenshot=shot, size=size)
+        return size, shot, _browser(f"{path.as_uri()}#t=3", screenshot=shot, size=size)[1]
+
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        shots = list(pool.map(shoot, WINDOWS))
+    for size, shot, log in shots:
         drawn = _scene_pixels(_image(shot), scenario.dim)
         height, width = drawn.shape
         rows, cols = np.flatnonzero(drawn.any(axis=1)), np.flatnonzero(drawn.any(axis=0))
