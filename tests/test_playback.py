@@ -155,6 +155,32 @@ def test_safety_colour_and_readout_follow_the_animation(tmp_path):
     assert found[low] >= 30 and found[high] <= 0.2 * found[low], found
 
 
+@needs_chromium
+def test_the_known_free_space_grows_in_the_playback(tmp_path):
+    """A sensed run's playback shows K (light blue) as it was: at t = 2 s a fraction of what it
+    is at the end, and the legend names it."""
+    from drake_gov.sensing import SensorParams
+    from drake_gov.visualization.known_space import KNOWN
+
+    path, result = _record(scenarios.cluttered(), tmp_path, "sensed", t_final=12.0, sensor=SensorParams(range=4.0))
+    counts = {}
+    for when in (2.0, result.times[-1] - 0.5):
+        shot = tmp_path / f"known{when:.1f}.png"
+        _, log = _browser(f"{path.as_uri()}#t={when:.2f}", screenshot=shot, size=(1000, 800))
+        assert "Uncaught" not in log
+        image = _image(shot)
+        image[-160:, :330] = 1.0  # the legend's own swatch
+        # Light blue as drawn (its channels as KNOWN's, shifted by the flat lighting): bright,
+        # bluer than red by a tenth; not the white floor, the grey bands or the dark blue robot.
+        r, b = image[:, :, 0], image[:, :, 2]
+        assert KNOWN.b() - KNOWN.r() > 0.2
+        counts[when] = int(np.sum((image.min(axis=2) > 0.6) & (b - r > 0.1)))
+    early, late = counts.values()
+    print(f"\nknown-space pixels: {counts}")
+    assert late > 20000 and early < 0.6 * late, counts
+    assert "known free space" in path.read_text()
+
+
 @pytest.mark.skipif(shutil.which("ss") is None, reason="needs ss (iproute2) to list listening sockets")
 def test_meshcat_listens_on_localhost_only(tmp_path):
     code = ("import sys, time, subprocess\n"

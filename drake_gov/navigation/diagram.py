@@ -217,6 +217,13 @@ def add_navigation(builder, scenario, robot, *, planner=None, governor_gain: flo
         from drake_gov.visualization.meshcat import add_meshcat_visualizer  # only with a meshcat
 
         handles.visualizer = add_meshcat_visualizer(builder, meshcat, handles, period=visualizer_period)
+        if sensing is not None:  # what the run knew, growing with the playback
+            from drake_gov.visualization.known_space import MeshcatKnownSpaceVisualizer
+
+            known_view = builder.AddNamedSystem(
+                system_name(name, "known_space_visualizer"),
+                MeshcatKnownSpaceVisualizer(meshcat, f"/drake_gov_known/{name or 'navigation'}"))
+            builder.Connect(sensing[1].known_map_output, known_view.known_map_input)
     return handles
 
 

@@ -24,8 +24,9 @@ def _hex(rgba) -> str:
     return "#" + "".join(f"{int(round(255 * c)):02x}" for c in rgba[:3])
 
 
-def legend_html(has_heading: bool = False, dim: int = 2) -> str:
-    """The legend overlay: what each colour in the scene is (only what a scene of ``dim`` draws)."""
+def legend_html(has_heading: bool = False, dim: int = 2, sensed: bool = False) -> str:
+    """The legend overlay: what each colour in the scene is (only what a scene of ``dim`` draws;
+    ``sensed``: the known free space of a run in an unknown world)."""
     safe, middle, unsafe = (_hex(_safety_colour(s)) for s in (SAFE_LEVEL, 0.5 * SAFE_LEVEL, 0.0))
     rows = [(_hex((ROBOT.r(), ROBOT.g(), ROBOT.b())), "robot, its trail"),
             (_hex((GOVERNOR.r(), GOVERNOR.g(), GOVERNOR.b())), "governor trail"),
@@ -38,6 +39,10 @@ def legend_html(has_heading: bool = False, dim: int = 2) -> str:
         rows[-2:] = [("#666666", "obstacles (translucent), workspace edges")]
     if has_heading:
         rows.insert(1, ("#ffffff", "heading (white dot)"))
+    if sensed:
+        from drake_gov.visualization.known_space import KNOWN
+
+        rows.append((_hex((KNOWN.r(), KNOWN.g(), KNOWN.b())), "known free space (what it has seen)"))
     items = "".join(f'<div><span style="display:inline-block;width:22px;height:10px;margin-right:6px;'
                     f'border:1px solid #666;background:{colour}"></span>{text}</div>' for colour, text in rows)
     return f'<div id="drake-gov-legend" style="{_STYLE};bottom:8px">{items}</div>'
@@ -169,7 +174,7 @@ def playback_html(meshcat, result=None, *, has_heading: bool = False, scenario=N
     """
     html = meshcat.StaticHtml()
     dim = scenario.dim if scenario is not None else (result.dim if result is not None else 2)
-    extra = legend_html(has_heading, dim)
+    extra = legend_html(has_heading, dim, sensed=getattr(result, "sensing", None) is not None)
     if result is not None:
         extra += readout_html(result.times, result.safety_level, result.speeds)
     if scenario is not None:
