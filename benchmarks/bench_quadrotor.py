@@ -1,8 +1,8 @@
 """The quadrotor: real-time factor, sigma with its limit margin, and the price of the limits.
 
 For forest3d and drone_warehouse: the n = 4 chain with the same roots, the quadrotor with its
-default limits (thrust-to-weight 2, tilt 35 degrees, thrust at least 0.2 m g) and with limits
-so loose that their margin never binds; travel time, max speed, max tilt, thrust range,
+default limits (thrust-to-weight 2, tilt 35 degrees, thrust at least 0.2 m g, every rotor
+within [0, T/W m g / 4]) and with none (``limits=False``); travel time, max speed, max tilt, thrust range,
 real-time factor (best of 3). Then microseconds per sigma (obstacles and margin) through the
 safety assessment's port, 5 s into a forest3d run.
 
@@ -20,7 +20,7 @@ import numpy as np
 from drake_gov import IntegratorChain, scenarios, simulate
 from drake_gov.robots.quadrotor import Quadrotor
 
-LOOSE = dict(thrust_to_weight=100.0, max_tilt_deg=89.0, min_thrust_ratio=0.01)
+LOOSE = dict(limits=False)
 
 
 def best_of(count, run):
@@ -31,18 +31,20 @@ def best_of(count, run):
 def main() -> None:
     logging.getLogger("drake_gov").setLevel(logging.ERROR)
     print(f"machine: {os.cpu_count()} cores\n")
-    print("| world | robot | travel (s) | max speed (m/s) | max tilt (deg) | thrust (N) | real-time factor |")
-    print("|---|---|---|---|---|---|---|")
+    print("| world | robot | travel (s) | max speed (m/s) | max tilt (deg) | thrust (N) | rotor forces (N) | "
+          "real-time factor |")
+    print("|---|---|---|---|---|---|---|---|")
     for name in ("forest3d", "drone_warehouse"):
         scenario = scenarios.get_scenario(name)
         for label, robot in (("chain n=4", IntegratorChain(4, 3)), ("quadrotor, limits", Quadrotor()),
-                             ("quadrotor, loose limits", Quadrotor(**LOOSE))):
+                             ("quadrotor, no limits", Quadrotor(**LOOSE))):
             result = best_of(3, lambda robot=robot, scenario=scenario: simulate(scenario, robot))
             figures = result.robot_figures or {}
             tilt = f"{figures['max_tilt_deg']:.1f}" if figures else "-"
             thrust = f"{figures['min_thrust_n']:.2f}-{figures['max_thrust_n']:.2f}" if figures else "-"
+            rotors = f"{figures['min_rotor_force']:.2f}-{figures['max_rotor_force']:.2f}" if figures else "-"
             print(f"| {name} | {label} | {result.travel_time:.2f} | {result.max_speed:.2f} | {tilt} | {thrust} | "
-                  f"{result.realtime_factor:.0f}x |", flush=True)
+                  f"{rotors} | {result.realtime_factor:.0f}x |", flush=True)
     from pydrake.systems.analysis import Simulator
 
     from drake_gov.navigation.diagram import build_navigation_diagram

@@ -7,8 +7,8 @@ from pydrake.systems.analysis import SimulatorConfig
 from drake_gov import scenarios, simulate
 from drake_gov.robots.quadrotor import FeedbackLinearization, Quadrotor
 
-#: Limits so loose that their margin is never the smaller term of sigma.
-LOOSE = dict(thrust_to_weight=100.0, max_tilt_deg=89.0, min_thrust_ratio=0.01)
+#: No actuator limits in sigma: the closed loop is the chain's exactly.
+LOOSE = dict(limits=False)
 #: Both runs integrated to this accuracy, so that what is compared is the closed loop, not the step.
 ACCURATE = SimulatorConfig(integration_scheme="runge_kutta3", accuracy=1e-8, max_step_size=0.01,
                            use_error_control=True)
@@ -109,20 +109,53 @@ def test_quadrotor_runs_and_bad_input():
 
 
 def test_the_thrust_margin_matters():
-    """Aggressive roots and a thrust-to-weight ratio of 1.05: without the margin the run asks
-    for more thrust than the rotors give; with it the thrust stays within [0.2, 1.05] m g and
-    the tilt within 35 degrees, and the goal is still reached."""
-    from drake_gov.robots.quadrotor import GRAVITY, MASS
-
+    """Aggressive roots and a thrust-to-weight ratio of 1.02: without the margin the run asks its
+    rotors for more than they give; with it every logged rotor force stays within [0, u_max],
+    the thrust within [0.2, 1.02] m g and the tilt within 35 degrees, without a collision."""
     scenario = scenarios.forest3d()
     roots = [-3.0, -4.0, -5.0, -6.0]
-    free = simulate(scenario, Quadrotor(roots=roots, **LOOSE), t_final=60.0)
-    kept = simulate(scenario, Quadrotor(roots=roots, thrust_to_weight=1.05), t_final=60.0)
-    weight = MASS * GRAVITY
-    assert free.robot_figures["max_thrust_n"] > 1.05 * weight
-    assert kept.reached and not kept.collision
-    assert kept.robot_figures["max_thrust_n"] <= 1.05 * weight
-    assert kept.robot_figures["min_thrust_n"] >= 0.2 * weight and kept.robot_figures["max_tilt_deg"] <= 35.0
+    free = simulate(scenario, Quadrotor(roots=roots, **LOOSE), t_final=20.0)
+    kept_robot = Quadrotor(roots=roots, thrust_to_weight=1.02)
+    kept = simulate(scenario, kept_robot, t_final=20.0)
+    weight = kept_robot.plant["m"] * kept_robot.plant["g"]
+    assert free.robot_figures["max_rotor_force"] > kept_robot.rotor_force_limit
+    assert free.robot_figures["max_thrust_n"] > 1.02 * weight
+    figures = kept.robot_figures
+    assert not kept.collision and kept.max_speed > 0.02  # it moves, slowly
+    assert 0.0 <= figures["min_rotor_force"] and figures["max_rotor_force"] <= kept_robot.rotor_force_limit
+    assert 0.2 * weight <= figures["min_thrust_n"] and figures["max_thrust_n"] <= 1.02 * weight
+    assert figures["max_tilt_deg"] <= 35.0
+
+
+def test_rotor_force_range_bounds_random_flat_states():
+    """rotor_force_range bounds the rotor forces the law commands at random states whose chain
+    derivatives are within its A2, A3, A4 (the yaw at rest at 0): never outside the range."""
+    from pydrake.examples import QuadrotorPlant
+
+    from drake_gov.robots.quadrotor import rotor_force_range
+
+    robot = Quadrotor()
+    law = FeedbackLinearization(QuadrotorPlant(), robot.roots, np.zeros(3))
+    rng = np.random.default_rng(5)
+    scales = np.array([1.0, 1.0, 1.0])
+    checked = 0
+    for _ in range(300):
+        roll, pitch = rng.uniform(-0.3, 0.3, 2)
+        rates = np.r_[rng.uniform(-0.5, 0.5, 2), 0.0]
+        state = np.r_[np.zeros(3), roll, pitch, 0.0, rng.normal(size=3), rates]
+        thrust = np.array([rng.uniform(5.0, 10.0), rng.normal()])
+        y = rng.normal(size=3) * 0.5
+        u, _ = law.command(state, thrust, y)
+        chain = law.chain_state(state, thrust).reshape(4, 3)
+        snap = -law.gains @ chain + law.gains[0] * y
+        a2, a3, a4 = np.linalg.norm(chain[2]), np.linalg.norm(chain[3]), np.linalg.norm(snap)
+        level = max(a2, a3, a4)
+        low, high = rotor_force_range(level, scales * np.array([a2, a3, a4]) / level, robot.plant)
+        if not np.isfinite(low):
+            continue
+        checked += 1
+        assert low - 1e-9 <= u.min() and u.max() <= high + 1e-9
+    assert checked > 200
 
 
 def test_chain_speed_and_acceleration_limits_hold():

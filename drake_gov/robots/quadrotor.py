@@ -30,14 +30,16 @@ The robot starts hovering at rest (f = m g, f' = 0): the chain state (p0, 0, 0, 
 
 Limits in the safety level: with a = p'' + g e3 the thrust is f = m |a| and the tilt the
 angle between a and e3, so |p''| <= A guarantees f in [m (g - A), m (g + A)] and a tilt of
-at most asin(A / g). The robot keeps |p''| <= A2 = min(g sin(tilt_max), (1 - r_min) g,
-(T/W - 1) g) along the whole predicted motion (robots.limits: a margin in sigma), so the
-thrust stays within [r_min m g, T/W m g] (and positive: B stays invertible while the roll
-stays below 90 degrees, which the tilt limit keeps) and the tilt within tilt_max. Assumed:
-the exact model (no drag, no motor lag), the full state, rho covering the arms and rotors.
-Not folded in yet: the individual rotor forces 0 <= u_i <= u_max, which also carry the
-torques (bounded by p''' and p''''); the run logs them and reports ``max_rotor_force``,
-``min_rotor_force`` and ``rotor_force_limit`` (T/W m g / 4), so a violation is seen, not hidden.
+at most asin(A / g). The rotor forces carry the torques too, which the bounds on p''' and
+p'''' bound (rotor_force_range). The margin (robots.limits) bounds all three along the whole
+predicted motion by one Lyapunov level, s_k ||X - Y||_P, so every limit is a cap on that
+level; the robot keeps the smallest: |p''| <= A2 = min(g sin(tilt_max), (1 - r_min) g,
+(T/W - 1) g, s_2 times the level at which a rotor force would leave [0, T/W m g / 4]). So the
+thrust stays within [r_min m g, T/W m g] (positive: B stays invertible while the roll stays
+below 90 degrees, which the tilt limit keeps), the tilt within tilt_max and every rotor force
+within [0, u_max], at every instant. Assumed: the exact model (no drag, no motor lag), the
+full state, rho covering the arms and rotors. The run logs the rotor forces and reports
+``max_rotor_force``, ``min_rotor_force`` and ``rotor_force_limit``.
 """
 
 from __future__ import annotations
@@ -56,10 +58,6 @@ from drake_gov.robots.predictions import make_prediction
 
 #: The chain's order: a quadrotor's position is flat with relative degree four.
 ORDER = 4
-#: QuadrotorPlant's default mass [kg] and gravity [m/s^2] (the plant's own values are used
-#: in the control law; these set the limits and the reported thrust).
-MASS = 0.775
-GRAVITY = 9.81
 #: PD gains of the yaw hold (psi'' = -k_p psi - k_d psi', double root at -2).
 YAW_GAINS = (4.0, 4.0)
 #: B is refused as singular when |f cos(roll)| [N] or |cos(pitch)| falls below this.
@@ -216,6 +214,53 @@ class FeedbackLinearization(LeafSystem):
         thrust = context.get_continuous_state_vector().CopyToVector()
         derivatives.get_mutable_vector().SetFromVector([thrust[1], self._command.Eval(context)[4]])
 
+def rotor_force_range(level: float, scales: np.ndarray, plant: dict) -> tuple[float, float]:
+    """(lowest, highest) rotor force kF u_i [N] along any motion whose chain derivatives stay
+    within |p''| <= A2, |p'''| <= A3, |p''''| <= A4, (A2, A3, A4) = scales * level, the yaw held
+    at 0 (it is: its PD loop starts at rest at 0). With a = p'' + g e3, n = |a| >= g - A2:
+    f = m n; |omega_xy| = |b3'| <= A3 / n; omega_z = -tan(roll) omega_y with |roll| <= the tilt
+    <= asin(A2 / g); |b3''| <= 2 A4 / n + 5 A3^2 / n^2 (differentiating b3 = a / n twice);
+    |alpha x e3| <= |b3''| + |omega| |omega_xy|; alpha_z = -roll' omega_y / cos^2 roll - tan(roll)
+    alpha_y; tau = I alpha + omega x I omega; and u_i = f / 4 +- tau_x|y / (2 L) +- tau_z kF / (4 kM)
+    in newtons (the mixer of QuadrotorPlant). Returns (-inf, inf) when A2 >= g."""
+    a2, a3, a4 = (float(v) * level for v in scales)
+    g, m = plant["g"], plant["m"]
+    if a2 >= g:
+        return -math.inf, math.inf
+    low = g - a2
+    tilt = math.asin(a2 / g)
+    w_xy = a3 / low
+    w_z = math.tan(tilt) * w_xy
+    b3_dd = 2.0 * a4 / low + 5.0 * a3 * a3 / (low * low)
+    alpha_xy = b3_dd + math.hypot(w_xy, w_z) * w_xy
+    alpha_z = w_xy * w_xy / math.cos(tilt) ** 2 + math.tan(tilt) * alpha_xy
+    ixx, iyy, izz = plant["inertia"]
+    tau_x = ixx * alpha_xy + abs(izz - iyy) * w_xy * w_z
+    tau_y = iyy * alpha_xy + abs(ixx - izz) * w_xy * w_z
+    tau_z = izz * alpha_z + abs(iyy - ixx) * 0.5 * w_xy * w_xy
+    spread = max(tau_x, tau_y) / (2.0 * plant["length"]) + tau_z * plant["kf"] / (4.0 * plant["km"])
+    return m * low / 4.0 - spread, m * (g + a2) / 4.0 + spread
+
+
+def rotor_level_cap(scales: np.ndarray, plant: dict, high: float) -> float:
+    """The largest Lyapunov level at which every rotor force stays within [0, high] [N] along
+    the motion (rotor_force_range is monotone in the level: bisection to 1e-12 relative)."""
+    upper = 1.0
+    while rotor_force_range(upper, scales, plant)[0] >= 0.0 and rotor_force_range(upper, scales, plant)[1] <= high:
+        upper *= 2.0
+    lower = 0.0
+    for _ in range(200):
+        middle = 0.5 * (lower + upper)
+        low, top = rotor_force_range(middle, scales, plant)
+        if low >= 0.0 and top <= high:
+            lower = middle
+        else:
+            upper = middle
+        if upper - lower <= 1e-12 * upper:
+            break
+    return lower
+
+
 class Quadrotor:
     """Drake's QuadrotorPlant under dynamic feedback linearization (a Robot): its chain
     state (p, p', p'', p''') follows the fourth-order PhD law, so the chain's predictions apply.
@@ -223,13 +268,17 @@ class Quadrotor:
     Args:
         roots: (4,) PhD roots; None for the paper's four over [-2, -1].
         prediction: "vandermonde" (default) or "lyapunov" (order 4, 3-D), or a Prediction.
+        thrust_to_weight: T/W > 1 (each rotor gives at most T/W m g / 4).
+        max_tilt_deg: the tilt limit in (0, 90) [deg].
+        min_thrust_ratio: the least thrust, a fraction of m g in (0, 1).
+        limits: False to leave every actuator limit out of the safety level (the plant has none).
         dim: must be 3.
     """
 
     kind = "quadrotor"
 
     def __init__(self, roots=None, prediction="vandermonde", *, thrust_to_weight: float = 2.0,
-                 max_tilt_deg: float = 35.0, min_thrust_ratio: float = 0.2, dim: int = 3):
+                 max_tilt_deg: float = 35.0, min_thrust_ratio: float = 0.2, limits: bool = True, dim: int = 3):
         if dim != 3:
             raise InputError(f"a quadrotor flies in a 3-D world, got a {dim}-D one")
         if not (isinstance(thrust_to_weight, (int, float)) and 1.0 < thrust_to_weight < math.inf):
@@ -252,26 +301,42 @@ class Quadrotor:
         self.gains = phd_gains(self.roots)
         from drake_gov.robots.limits import DerivativeLimits, LimitedPrediction
 
-        g = GRAVITY
-        #: |p''| kept along the motion [m/s^2]: the tilt, the least and the most thrust.
-        self.max_acceleration = min(g * math.sin(math.radians(self.max_tilt_deg)),
-                                    (1.0 - self.min_thrust_ratio) * g, (self.thrust_to_weight - 1.0) * g)
-        self.prediction = LimitedPrediction(make_prediction(prediction, ORDER, 3, self.roots),
-                                            DerivativeLimits(self.gains, 3, {2: self.max_acceleration}))
+        from pydrake.examples import QuadrotorPlant
+
+        plant = QuadrotorPlant()  # its parameters (the plant the robot adds is this one's twin)
+        self.plant = {"m": plant.m(), "g": plant.g(), "length": plant.length(), "kf": plant.force_constant(),
+                      "km": plant.moment_constant(), "inertia": np.diag(plant.inertia()).copy()}
+        g = self.plant["g"]
+        #: The rotor force limit kF u_max [N]: the thrust-to-weight ratio over four rotors.
+        self.rotor_force_limit = self.thrust_to_weight * self.plant["m"] * g / 4.0
+        # |p''| kept along the motion [m/s^2]: the tilt, the least and the most thrust ...
+        acceleration = min(g * math.sin(math.radians(self.max_tilt_deg)), (1.0 - self.min_thrust_ratio) * g,
+                           (self.thrust_to_weight - 1.0) * g)
+        # ... and every rotor force within [0, kF u_max]: a cap on the Lyapunov level, which as a
+        # bound on |p''| reads s_2 level (the same margin, DerivativeLimits).
+        scales = DerivativeLimits(self.gains, 3, {2: 1.0, 3: 1.0, 4: 1.0}).scales
+        cap = rotor_level_cap(scales[:3], self.plant, self.rotor_force_limit)
+        #: |p''| [m/s^2] the margin keeps along the motion (every limit folded into it).
+        self.max_acceleration = min(acceleration, scales[0] * cap)
+        self.prediction = make_prediction(prediction, ORDER, 3, self.roots)
+        if limits:
+            self.prediction = LimitedPrediction(self.prediction,
+                                                DerivativeLimits(self.gains, 3, {2: self.max_acceleration}))
 
     def figures(self, states: np.ndarray, logged: dict | None = None) -> dict:
         """The run's thrust and tilt from its chain states (N, 12) (f = m |p'' + g e3|), and the
         rotor forces kF u_i [N] from the logged propeller forces."""
-        a = np.asarray(states)[:, 6:9] + np.array([0.0, 0.0, GRAVITY])
+        m, g = self.plant["m"], self.plant["g"]
+        a = np.asarray(states)[:, 6:9] + np.array([0.0, 0.0, g])
         norm = np.linalg.norm(a, axis=1)
         tilt = np.degrees(np.arccos(np.clip(a[:, 2] / norm, -1.0, 1.0)))
-        found = {"max_tilt_deg": float(tilt.max()), "min_thrust_n": float(MASS * norm.min()),
-                 "max_thrust_n": float(MASS * norm.max())}
+        found = {"max_tilt_deg": float(tilt.max()), "min_thrust_n": float(m * norm.min()),
+                 "max_thrust_n": float(m * norm.max())}
         forces = (logged or {}).get("propeller_force")
         if forces is not None and len(forces):
-            # QuadrotorPlant's force constant is 1: kF u_i is u_i newtons.
+            forces = self.plant["kf"] * forces  # kF u_i [N]
             found.update(max_rotor_force=float(forces.max()), min_rotor_force=float(forces.min()),
-                         rotor_force_limit=float(self.thrust_to_weight * MASS * GRAVITY / 4.0))
+                         rotor_force_limit=float(self.rotor_force_limit))
         return found
 
     def __repr__(self) -> str:
