@@ -49,8 +49,6 @@ FOOTPRINT_QUAD_SEGMENTS = 8
 #: ranges on each side, and a ring of this width [m] around it that counts as obstacle.
 FRAME_RANGES = 1.25
 FRAME_RING = 1.0
-#: Triangles thinner than this area [m^2] are segments already on their neighbours' sides.
-SLIVER_AREA = 1e-14
 #: Relative difference of the triangles' area from the polygon's that sends it to GEOS.
 AREA_CHECK = 1e-9
 
@@ -96,7 +94,10 @@ def complement_triangles(region, frame_centre: np.ndarray, half_width: float) ->
         corners = shapely.get_coordinates(triangles.geoms).reshape(-1, 4, 2)[:, :3]
         e1, e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
         area = 0.5 * (e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
-    keep = np.abs(area) > SLIVER_AREA
+    # Only triangles of no area at all are dropped (three points on a line: no point of the
+    # plane is in them but on their sides); a thin one is kept, as dropping it would count
+    # its unseen sliver as known free.
+    keep = area != 0.0
     corners, flip = corners[keep], area[keep] < 0.0
     corners[flip] = corners[flip][:, ::-1]
     return np.ascontiguousarray(corners)
@@ -170,7 +171,7 @@ def update(previous: KnownMap | None, visible: np.ndarray, owners: np.ndarray, p
         if old is not None:
             points = np.vstack([shapely.get_coordinates(old), points])
         hull = shapely.MultiPoint(points).convex_hull
-        if old is None or hull.area > old.area + SLIVER_AREA or hull.length > old.length + GRID:
+        if old is None or hull.area > old.area or hull.length > old.length + GRID:
             seen[index] = hull
             version += 1
     if keep:
