@@ -131,7 +131,12 @@ class ReplanningPlanner(LeafSystem):
         y = self.governor_position_input.Eval(context)
         path = plan.pursuit.path
         here = closest_path_point(path, y)
-        ahead = np.vstack([here, path[1 + int(np.argmin(np.linalg.norm(path[:-1] - here, axis=1))):]])
+        # The segment ``here`` lies on (the nearest to it), and the path after it.
+        starts, vectors = path[:-1], path[1:] - path[:-1]
+        lengths2 = np.maximum(np.einsum("sd,sd->s", vectors, vectors), 1e-300)
+        t = np.clip(np.einsum("sd,sd->s", here - starts, vectors) / lengths2, 0.0, 1.0)
+        segment = int(np.argmin(np.linalg.norm(starts + t[:, None] * vectors - here, axis=1)))
+        ahead = np.vstack([here, path[segment + 1:]])
         hulls = list(known.seen.values())
         line = LineString(ahead) if len(ahead) >= 2 else shapely.Point(ahead[0])
         blocked = any(line.distance(hull) < self.world.robot_radius for hull in hulls)
