@@ -170,3 +170,41 @@ def test_chain_speed_and_acceleration_limits_hold():
     assert np.linalg.norm(kept.states[:, 2:4], axis=1).max() <= 1.0
     assert np.linalg.norm(kept.states[:, 4:6], axis=1).max() <= 1.0
     assert kept.reached and not kept.collision and kept.travel_time >= free.travel_time
+
+
+def test_the_body_is_drawn_with_its_attitude():
+    """attitudes() are rotations whose z axis is the thrust direction p'' + g e3 (the yaw at 0),
+    and the meshcat body is posed with them, where the robot is, every frame."""
+    from pydrake.geometry import Meshcat, MeshcatParams
+
+    poses = {}
+
+    class Recording:
+        def __init__(self, meshcat):
+            self._meshcat = meshcat
+
+        def __getattr__(self, name):
+            return getattr(self._meshcat, name)
+
+        def SetTransform(self, path, pose, time=None):  # noqa: N802 (meshcat's name)
+            if path.endswith("body_of_robot/body") and time is not None:
+                poses[round(time, 6)] = (pose.rotation().matrix(), pose.translation())
+            return self._meshcat.SetTransform(path, pose) if time is None else \
+                self._meshcat.SetTransform(path, pose, time)
+
+    robot = Quadrotor()
+    result = simulate(scenarios.forest3d(), robot, t_final=4.0,
+                      meshcat=Recording(Meshcat(MeshcatParams(host="localhost", port=0))))
+    rotations = robot.attitudes(result.states)
+    identity = np.broadcast_to(np.eye(3), rotations.shape)
+    np.testing.assert_allclose(np.einsum("nij,nkj->nik", rotations, rotations), identity, atol=1e-12)
+    thrust = result.states[:, 6:9] + [0.0, 0.0, robot.plant["g"]]
+    np.testing.assert_allclose(rotations[:, :, 2], thrust / np.linalg.norm(thrust, axis=1)[:, None], atol=1e-12)
+    checked = 0
+    for k, t in enumerate(result.times):
+        if round(t, 6) in poses:
+            rotation, where = poses[round(t, 6)]
+            np.testing.assert_allclose(rotation, rotations[k], atol=1e-9)
+            np.testing.assert_allclose(where, result.positions[k], atol=1e-9)
+            checked += 1
+    assert checked >= 30

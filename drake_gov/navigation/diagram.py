@@ -217,6 +217,16 @@ def add_navigation(builder, scenario, robot, *, planner=None, governor_gain: flo
         from drake_gov.visualization.meshcat import add_meshcat_visualizer  # only with a meshcat
 
         handles.visualizer = add_meshcat_visualizer(builder, meshcat, handles, period=visualizer_period)
+        if callable(getattr(robot, "attitudes", None)) and scenario.dim == 3:  # a body with its attitude
+            from drake_gov.visualization.body import MeshcatBodyVisualizer
+
+            prefix = handles.visualizer.prefix
+            body = builder.AddNamedSystem(
+                system_name(name, "body_visualizer"),
+                MeshcatBodyVisualizer(meshcat, f"{prefix}/body_of_robot", robot.attitudes, robot.state_size,
+                                      scenario.world.robot_radius, hide=f"{prefix}/robot"))
+            builder.Connect(parts.robot_state, body.robot_state_input)
+            builder.Connect(parts.robot_position, body.robot_position_input)
         if sensing is not None:  # what the run knew, growing with the playback
             from drake_gov.visualization.known_space import MeshcatKnownSpaceVisualizer
 

@@ -323,6 +323,20 @@ class Quadrotor:
             self.prediction = LimitedPrediction(self.prediction,
                                                 DerivativeLimits(self.gains, 3, {2: self.max_acceleration}))
 
+    def attitudes(self, states: np.ndarray) -> np.ndarray:
+        """(N, 3, 3) body rotations of chain states (N, 12): b3 along p'' + g e3, the yaw held at 0
+        (so b3 = (sin p cos r, -sin r, cos p cos r) gives the roll and the pitch)."""
+        a = np.asarray(states, float)[:, 6:9] + np.array([0.0, 0.0, self.plant["g"]])
+        b3 = a / np.linalg.norm(a, axis=1)[:, None]
+        roll = np.arcsin(np.clip(-b3[:, 1], -1.0, 1.0))
+        pitch = np.arctan2(b3[:, 0], b3[:, 2])
+        cr, sr, cp, sp = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch)
+        zero = np.zeros_like(cr)
+        # Ry(pitch) Rx(roll): Drake's roll-pitch-yaw with yaw 0.
+        return np.stack([np.stack([cp, sp * sr, sp * cr], axis=1),
+                         np.stack([zero, cr, -sr], axis=1),
+                         np.stack([-sp, cp * sr, cp * cr], axis=1)], axis=1)
+
     def figures(self, states: np.ndarray, logged: dict | None = None) -> dict:
         """The run's thrust and tilt from its chain states (N, 12) (f = m |p'' + g e3|), and the
         rotor forces kF u_i [N] from the logged propeller forces."""
