@@ -208,3 +208,20 @@ def test_the_body_is_drawn_with_its_attitude():
             np.testing.assert_allclose(where, result.positions[k], atol=1e-9)
             checked += 1
     assert checked >= 30
+
+
+def test_campaign_rows_carry_the_quadrotor_figures():
+    """A campaign's rows hold each quadrotor run's tilt, thrust and rotor forces (JSON), and the
+    report counts the runs outside the rotor limit."""
+    import json
+
+    from drake_gov.campaign.report import markdown
+    from drake_gov.campaign.run import run_campaign
+    from drake_gov.campaign.spec import CampaignSpec, RobotEntry
+    from drake_gov.robots.kinds import Quadrotor as QuadrotorConfig
+
+    spec = CampaignSpec(scenarios=["forest3d"], robots=[RobotEntry(robot=QuadrotorConfig())], t_final=3.0)
+    rows = run_campaign(spec, serial=True)
+    figures = json.loads(rows["robot_figures"][0])
+    assert 0.0 < figures["min_rotor_force"] <= figures["max_rotor_force"] <= figures["rotor_force_limit"]
+    assert "Quadrotor runs: 1;" in markdown(rows) and "outside [0, the rotor limit]: 0" in markdown(rows)

@@ -61,6 +61,24 @@ def barn_statistics(frame):
     return pd.DataFrame(rows)
 
 
+def figure_lines(frame) -> list[str]:
+    """Lines on the robots' own figures over the runs that have them (a quadrotor's tilt,
+    thrust and rotor forces against its limit), or none."""
+    import json
+
+    if "robot_figures" not in frame:
+        return []
+    figures = [json.loads(text) for text in frame["robot_figures"] if isinstance(text, str) and text != "{}"]
+    figures = [f for f in figures if "max_rotor_force" in f]
+    if not figures:
+        return []
+    over = sum(f["max_rotor_force"] > f["rotor_force_limit"] or f["min_rotor_force"] < 0.0 for f in figures)
+    return ["", f"Quadrotor runs: {len(figures)}; max tilt {max(f['max_tilt_deg'] for f in figures):.1f} deg; "
+            f"thrust {min(f['min_thrust_n'] for f in figures):.2f}-{max(f['max_thrust_n'] for f in figures):.2f} N; "
+            f"rotor forces {min(f['min_rotor_force'] for f in figures):.2f}-"
+            f"{max(f['max_rotor_force'] for f in figures):.2f} N; runs outside [0, the rotor limit]: {over}"]
+
+
 def _table(stats) -> list[str]:
     lines = ["| " + " | ".join(stats.columns) + " |", "|" + "---|" * len(stats.columns)]
     for row in stats.itertuples(index=False):
@@ -81,6 +99,7 @@ def markdown(frame) -> str:
     if "scenario_kind" in frame and frame["scenario_kind"].isin(("barn", "barn_like")).any():
         lines += ["", "BARN (success: reached without a collision; metric: BARN's, at most 0.5):", ""]
         lines += _table(barn_statistics(frame))
+    lines += figure_lines(frame)
     failed = frame[(frame["error"] != "") | ~frame["reached"].astype(bool)]
     if len(failed):
         lines += ["", "Failures:", ""]

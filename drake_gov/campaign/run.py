@@ -36,10 +36,10 @@ from drake_gov.campaign.spec import (
 INPUTS = ("run_id", "scenario", "scenario_kind", "seed", "dim", "obstacles", "robot_radius", "robot",
           "order", "prediction", "governor_gain", "t_final", "sensor_range", "sensor_fov")
 OUTPUTS = ("travel_time", "reached", "min_clearance", "max_speed", "sim_time", "wall_time_s", "steps",
-           "warnings", "error", "path_length", "barn_metric", "replans")
+           "warnings", "error", "path_length", "barn_metric", "replans", "robot_figures")
 COLUMNS = INPUTS + OUTPUTS
 #: Columns added since the first results files (maps, BARN, sensing): a report fills them in.
-ADDED = ("sensor_range", "sensor_fov", "path_length", "barn_metric", "replans")
+ADDED = ("sensor_range", "sensor_fov", "path_length", "barn_metric", "replans", "robot_figures")
 #: Rows between rewrites of the Parquet file (the journal has every row at once).
 FLUSH_EVERY = 100
 #: Scenarios a worker keeps built (a random world's SceneGraph costs milliseconds to seconds).
@@ -117,7 +117,9 @@ def run_one(run: dict) -> dict:
                    max_speed=float(result.max_speed), sim_time=float(result.sim_time),
                    wall_time_s=float(result.wall_time_s), steps=int(result.steps),
                    warnings="; ".join(result.warnings), error="", barn_metric=math.nan,
-                   replans=math.nan if result.sensing is None else result.sensing["replans"])
+                   replans=math.nan if result.sensing is None else result.sensing["replans"],
+                   # The robot's own figures (a quadrotor's tilt, thrust, rotor forces) as JSON text.
+                   robot_figures=json.dumps(result.robot_figures or {}, sort_keys=True))
         if run["scenario"]["kind"] in BARN_KINDS:
             from drake_gov.scenarios.barn import barn_metric  # (as above)
 
@@ -126,7 +128,8 @@ def run_one(run: dict) -> dict:
     except Exception as error:  # noqa: BLE001 (a failed run is a row, the campaign goes on)
         row.update(travel_time=math.nan, reached=False, min_clearance=math.nan, max_speed=math.nan,
                    sim_time=math.nan, wall_time_s=time.perf_counter() - began, steps=0, warnings="",
-                   error=f"{type(error).__name__}: {error}", barn_metric=math.nan, replans=math.nan)
+                   error=f"{type(error).__name__}: {error}", barn_metric=math.nan, replans=math.nan,
+                   robot_figures="{}")
         row.setdefault("path_length", math.nan)
     return row
 
