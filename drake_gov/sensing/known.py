@@ -184,11 +184,6 @@ def update(previous: KnownMap | None, visible: np.ndarray, owners: np.ndarray, p
                     version)
 
 
-def sensed_clearance(known: KnownMap, prediction, state: np.ndarray, y: np.ndarray) -> float:
-    """set_clearance of M(X, y) against the complement of K: sigma_K before the max [m]."""
-    return float(prediction.set_clearance(known.world, state, y))
-
-
 def is_inside(known: KnownMap, points: np.ndarray) -> np.ndarray:
     """(p,) True for the points (p, 2) that K covers."""
     return shapely.covers(known.region, shapely.points(points))
