@@ -14,25 +14,18 @@ from __future__ import annotations
 import argparse
 import logging
 import os
+import sys
 import time
 
 import numpy as np
 
-from drake_gov import World, scenarios, simulate
-from drake_gov.sensing import SensorParams
-from drake_gov.sensing import known as known_space
-from drake_gov.sensing.sensor import RangeSensorModel
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from bench_safety import random_polygon_world as random_world  # noqa: E402 (the same worlds)
 
-
-def random_world(count: int, rng) -> World:
-    """count random convex polygons (about 1 m across), one per 9 m^2, as bench_safety's."""
-    side = 3.0 * np.sqrt(count)
-    obstacles = []
-    for _ in range(count):
-        centre = rng.uniform(0, side, 2)
-        angles = np.sort(rng.uniform(0, 2 * np.pi, rng.integers(3, 8)))
-        obstacles.append(centre + rng.uniform(0.3, 0.6) * np.column_stack([np.cos(angles), np.sin(angles)]))
-    return World(obstacles, 0.2, workspace=([-1.0, -1.0], [side + 1.0, side + 1.0]))
+from drake_gov import scenarios, simulate  # noqa: E402
+from drake_gov.sensing import SensorParams  # noqa: E402
+from drake_gov.sensing import known as known_space  # noqa: E402
+from drake_gov.sensing.sensor import RangeSensorModel  # noqa: E402
 
 
 def median_ms(times) -> str:

@@ -78,8 +78,8 @@ def projected_path_goal(path: np.ndarray, center: np.ndarray, radius: float) -> 
     return None if j < 0 else starts[j] + t * vectors[j]
 
 
-def closest_path_point(path: np.ndarray, point: np.ndarray) -> np.ndarray:
-    """(d,) the point of the piecewise-linear path nearest to ``point``."""
+def closest_path_segment(path: np.ndarray, point: np.ndarray) -> tuple[int, np.ndarray]:
+    """(j, (d,)): the segment path[j]-path[j+1] nearest to ``point`` and its point nearest to it."""
     starts = path[:-1]
     vectors = path[1:] - starts
     lengths2 = np.einsum("sd,sd->s", vectors, vectors)
@@ -87,7 +87,13 @@ def closest_path_point(path: np.ndarray, point: np.ndarray) -> np.ndarray:
         t = np.where(lengths2 > 0, np.einsum("sd,sd->s", point - starts, vectors) / lengths2, 0.0)
     t = np.clip(t, 0.0, 1.0)
     candidates = starts + t[:, None] * vectors
-    return candidates[np.argmin(np.linalg.norm(candidates - point, axis=1))]
+    j = int(np.argmin(np.linalg.norm(candidates - point, axis=1)))
+    return j, candidates[j]
+
+
+def closest_path_point(path: np.ndarray, point: np.ndarray) -> np.ndarray:
+    """(d,) the point of the piecewise-linear path nearest to ``point``."""
+    return closest_path_segment(path, point)[1]
 
 
 class PathPursuitPlanner(LeafSystem):

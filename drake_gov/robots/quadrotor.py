@@ -245,14 +245,17 @@ def rotor_force_range(level: float, scales: np.ndarray, plant: dict) -> tuple[fl
 def rotor_level_cap(scales: np.ndarray, plant: dict, high: float) -> float:
     """The largest Lyapunov level at which every rotor force stays within [0, high] [N] along
     the motion (rotor_force_range is monotone in the level: bisection to 1e-12 relative)."""
+    def within(level: float) -> bool:
+        low, top = rotor_force_range(level, scales, plant)
+        return low >= 0.0 and top <= high
+
     upper = 1.0
-    while rotor_force_range(upper, scales, plant)[0] >= 0.0 and rotor_force_range(upper, scales, plant)[1] <= high:
+    while within(upper):
         upper *= 2.0
     lower = 0.0
     for _ in range(200):
         middle = 0.5 * (lower + upper)
-        low, top = rotor_force_range(middle, scales, plant)
-        if low >= 0.0 and top <= high:
+        if within(middle):
             lower = middle
         else:
             upper = middle

@@ -74,6 +74,12 @@ def _earcut(region) -> np.ndarray:
     return np.vstack(found) if found else np.zeros((0, 3, 2))
 
 
+def _signed_areas(corners: np.ndarray) -> np.ndarray:
+    """(n,) signed areas of triangles (n, 3, 2) (positive counter-clockwise)."""
+    e1, e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
+    return 0.5 * (e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
+
+
 def complement_triangles(region, frame_centre: np.ndarray, half_width: float) -> np.ndarray:
     """(n, 3, 2) counter-clockwise triangles covering the frame's outer box minus region
     clipped to the inner box (the frame of FRAME_RING around it counts as obstacle).
@@ -87,13 +93,11 @@ def complement_triangles(region, frame_centre: np.ndarray, half_width: float) ->
                 x + half_width + FRAME_RING, y + half_width + FRAME_RING)
     rest = outer.difference(region.intersection(inner))
     corners = _earcut(rest)
-    e1, e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
-    area = 0.5 * (e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
+    area = _signed_areas(corners)
     if abs(np.abs(area).sum() - rest.area) > AREA_CHECK * max(1.0, rest.area):
         triangles = shapely.constrained_delaunay_triangles(rest)
         corners = shapely.get_coordinates(triangles.geoms).reshape(-1, 4, 2)[:, :3]
-        e1, e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
-        area = 0.5 * (e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
+        area = _signed_areas(corners)
     # Only triangles of no area at all are dropped (three points on a line: no point of the
     # plane is in them but on their sides); a thin one is kept, as dropping it would count
     # its unseen sliver as known free.

@@ -22,7 +22,7 @@ from shapely.geometry import LineString
 
 from drake_gov._validation import InputError
 from drake_gov.geometry import World
-from drake_gov.planners.path_pursuit import PathPursuitPlanner, closest_path_point
+from drake_gov.planners.path_pursuit import PathPursuitPlanner, closest_path_segment
 from drake_gov.planners.paths import plan_path
 
 #: The planner's clearance beyond the robot radius [m], plan_path's default; half the
@@ -130,12 +130,7 @@ class ReplanningPlanner(LeafSystem):
             return
         y = self.governor_position_input.Eval(context)
         path = plan.pursuit.path
-        here = closest_path_point(path, y)
-        # The segment ``here`` lies on (the nearest to it), and the path after it.
-        starts, vectors = path[:-1], path[1:] - path[:-1]
-        lengths2 = np.maximum(np.einsum("sd,sd->s", vectors, vectors), 1e-300)
-        t = np.clip(np.einsum("sd,sd->s", here - starts, vectors) / lengths2, 0.0, 1.0)
-        segment = int(np.argmin(np.linalg.norm(starts + t[:, None] * vectors - here, axis=1)))
+        segment, here = closest_path_segment(path, y)  # the path ahead: from here on
         ahead = np.vstack([here, path[segment + 1:]])
         hulls = list(known.seen.values())
         line = LineString(ahead) if len(ahead) >= 2 else shapely.Point(ahead[0])
