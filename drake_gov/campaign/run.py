@@ -34,12 +34,16 @@ from drake_gov.campaign.spec import (
 
 #: Columns of a campaign's table, inputs first.
 INPUTS = ("run_id", "scenario", "scenario_kind", "seed", "dim", "obstacles", "robot_radius", "robot",
-          "order", "prediction", "governor_gain", "t_final", "sensor_range", "sensor_fov")
+          "order", "prediction", "governor_gain", "t_final", "sensor_range", "sensor_fov", "method")
 OUTPUTS = ("travel_time", "reached", "min_clearance", "max_speed", "sim_time", "wall_time_s", "steps",
            "warnings", "error", "path_length", "barn_metric", "replans", "robot_figures")
-COLUMNS = INPUTS + OUTPUTS
+#: A comparison's figures (baselines.compare.CAMPAIGN_COLUMNS), in the rows of runs with a method.
+COMPARISON = ("outcome", "carrot_speed", "max_input", "input_energy", "qp_infeasible", "switches",
+              "step_median_us", "step_p95_us")
+COLUMNS = INPUTS + OUTPUTS + COMPARISON
 #: Columns added since the first results files (maps, BARN, sensing): a report fills them in.
-ADDED = ("sensor_range", "sensor_fov", "path_length", "barn_metric", "replans", "robot_figures")
+ADDED = ("sensor_range", "sensor_fov", "path_length", "barn_metric", "replans", "robot_figures", "method") \
+    + COMPARISON
 #: Rows between rewrites of the Parquet file (the journal has every row at once).
 FLUSH_EVERY = 100
 #: Scenarios a worker keeps built (a random world's SceneGraph costs milliseconds to seconds).
@@ -97,7 +101,7 @@ def _inputs(run: dict) -> dict:
             "robot": r["kind"], "order": labels.get("order"), "prediction": labels["prediction"],
             "governor_gain": run["governor_gain"], "t_final": run["t_final"],
             "sensor_range": run["sensor"]["range"] if "sensor" in run else math.nan,
-            "sensor_fov": run["sensor"]["fov"] if "sensor" in run else math.nan}
+            "sensor_fov": run["sensor"]["fov"] if "sensor" in run else math.nan, "method": run.get("method", "")}
 
 
 def run_one(run: dict) -> dict:
@@ -110,8 +114,15 @@ def run_one(run: dict) -> dict:
         length = path_length(scenario.path)
         row.update(dim=scenario.dim, robot_radius=scenario.world.robot_radius, path_length=length)
         sensor = SensorParams(**run["sensor"]) if "sensor" in run else None
-        result = simulate(scenario, robot_config(run["robot"]), t_final=run["t_final"],
-                          governor_gain=run["governor_gain"], sensor=sensor)
+        if "method" in run:  # a comparison's run (baselines)
+            from drake_gov.baselines import compare  # only a comparison loads the baselines (OSQP)
+
+            method = compare.campaign_run(scenario, robot_config(run["robot"]), run)
+            result = method.result
+            row.update(compare.campaign_figures(method, scenario))
+        else:
+            result = simulate(scenario, robot_config(run["robot"]), t_final=run["t_final"],
+                              governor_gain=run["governor_gain"], sensor=sensor)
         row.update(travel_time=math.nan if result.travel_time is None else float(result.travel_time),
                    reached=bool(result.reached), min_clearance=float(result.min_clearance),
                    max_speed=float(result.max_speed), sim_time=float(result.sim_time),

@@ -11,6 +11,8 @@
       - {robot: !Unicycle {heading: 0.0}, predictions: [icecream, truncated_icecream]}
     governor_gains: [4.0]                           # optional
     sensors: [{range: 4.0}, {range: 2.0, fov: 270}]  # optional: every world unknown, per sensor
+    methods: [governor, cbf_qp, constant_speed]     # optional: a comparison (baselines), per method
+    baselines: {cbf_speed: 1.0}                     # optional: the baselines' parameters
     t_final: 300
 
 Each ``robots`` item is a robot configuration of any registered kind
@@ -42,6 +44,7 @@ from drake_gov._validation import InputError
 from drake_gov.config import load_typed, read_text
 from drake_gov.robots import registry
 from drake_gov.scenarios import SCENARIOS, scenario_dim
+from drake_gov.baselines.params import BaselineParams, check_methods
 from drake_gov.sensing.params import SensorParams
 
 
@@ -104,6 +107,9 @@ class CampaignSpec:
     governor_gains: list[float] = field(default_factory=lambda: [4.0])
     #: Range sensors to run every world unknown with (an axis; empty: the world known).
     sensors: list[SensorParams] = field(default_factory=list)
+    #: Methods to compare (baselines.params.METHODS; an axis; empty: the governor alone).
+    methods: list[str] = field(default_factory=list)
+    baselines: BaselineParams = field(default_factory=BaselineParams)
     t_final: float = 300.0
 
 
@@ -181,6 +187,9 @@ def check_runs(runs: list) -> None:
             else:
                 dims[key] = entry["dim"]
         robot = run["robot"]
+        if "method" in run and (robot["kind"] != "integrator_chain" or dims[key] != 2):
+            raise InputError(f"methods: the comparison runs integrator chains in 2-D worlds; "
+                             f"{robot_label(robot)} on {scenario_label(entry)} ({dims[key]}-D) is neither")
         try:
             registry.make_robot(robot_config(robot), dims[key])
         except ValueError as error:
@@ -355,6 +364,13 @@ def expand(spec: CampaignSpec, base: str = ".") -> list[dict]:
             for s in scenarios for r in robots for g in spec.governor_gains]
     if sensors:  # (a run without a sensor has no key: its id is the one it always had)
         runs = [{**run, "sensor": sensor} for run in runs for sensor in sensors]
+    if spec.methods:  # (as sensors: a campaign without methods keeps its runs' ids)
+        methods = check_methods(spec.methods)
+        if sensors:
+            raise InputError("methods: a comparison runs known worlds; remove sensors")
+        params = dataclasses.asdict(spec.baselines.check())
+        runs = [{**run, "method": m, **({"baseline": params} if m != "governor" else {})}
+                for run in runs for m in methods]
     if not runs:
         raise InputError("the campaign expands to no runs: it needs at least one scenario, one robot "
                          "and one governor gain")

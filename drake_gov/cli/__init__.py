@@ -12,6 +12,8 @@
     drake-gov report F.parquet [--out FOLDER]
     drake-gov benchmark barn --worlds DIR_OR_A:B [--robot unicycle] [--workers N] [--out F.parquet]
                   [--report F.md]
+    drake-gov compare SCENARIO_OR_CAMPAIGN [--methods governor,cbf_qp,constant_speed] [--orders 2 3 4]
+                  [--cbf-speed V] [--json F] [--figure F.png] [--workers N] [--out F.parquet]
     drake-gov figure NAME [--out F.png]
 
 SCENARIO is a built-in name (``drake-gov list``) or a scenario file (.yaml).
@@ -164,6 +166,30 @@ def build_parser() -> argparse.ArgumentParser:
     barn.add_argument("--out", help="write the per-world rows to this .parquet file")
     barn.add_argument("--report", help="write the Markdown report to this .md file")
     barn.set_defaults(func=_command("campaign", "cmd_benchmark_barn"))
+
+    compare = sub.add_parser("compare", help="the governor beside a CBF-QP safety filter and constant-speed "
+                             "tracking, on the same robots, worlds and paths")
+    compare.add_argument("target", metavar="SCENARIO_OR_CAMPAIGN",
+                         help="a built-in scenario, a scenario file, or a campaign file (runs on Dask)")
+    compare.add_argument("--methods", default="governor,cbf_qp,constant_speed",
+                         help="comma-separated, of governor, cbf_qp, constant_speed (default: all three)")
+    compare.add_argument("--orders", nargs="+", type=order_argument, default=[2, 3, 4],
+                         help="integrator-chain orders (a scenario; a campaign file gives its robots)")
+    compare.add_argument("--governor-gain", type=positive_float, help="k_g [1/s] (default: the scenario's)")
+    compare.add_argument("--t-final", type=positive_float, help="simulated seconds at most (default: the scenario's)")
+    compare.add_argument("--cbf-speed", type=positive_float, help="the CBF filter's carrot speed [m/s] (default 1)")
+    compare.add_argument("--cbf-period", type=positive_float, help="the filter's control period [s] (default 0.01)")
+    compare.add_argument("--cutoff", type=positive_float, help="the filter's obstacle cut-off [m] (default 2)")
+    compare.add_argument("--max-input", type=positive_float, help="the filter's bound on each |u_k| (default none)")
+    compare.add_argument("--nominal", choices=("path", "goal"),
+                         help="the filter's nominal: towards a carrot on the path (default) or the goal")
+    compare.add_argument("--constant-speed", type=positive_float, help="constant-speed tracking's speed [m/s] "
+                         "(default: the fastest collision-free one, found by bisection after the fact)")
+    compare.add_argument("--json", help="write the rows as JSON to this file")
+    compare.add_argument("--figure", help="travel time against minimum clearance per method (.png, .pdf, .svg)")
+    compare.add_argument("--workers", type=order_argument, help="run on this many local Dask workers")
+    compare.add_argument("--out", help="with Dask: write the rows to this .parquet file as they arrive")
+    compare.set_defaults(func=_command("compare", "cmd_compare"))
 
     figure = sub.add_parser("figure", help="re-make one of the paper's figures")
     figure.add_argument("name", choices=FIGURE_NAMES)

@@ -28,6 +28,30 @@ SETTLE_TIME = 1.0
 DEFAULT_INTEGRATOR = "runge_kutta2"
 
 
+class ArrivalClock:
+    """When the robot first came within ARRIVAL_TOLERANCE of the goal, from a monitor's samples.
+
+    Args:
+        initial_distance: ||x(0) - x*|| [m].
+    """
+
+    def __init__(self, initial_distance: float):
+        self.time = None
+        self._previous = (0.0, float(initial_distance))
+
+    def update(self, t: float, distance: float) -> None:
+        """Takes the distance [m] to the goal at time t [s] (once arrived, nothing changes)."""
+        if self.time is not None:
+            return
+        if distance <= ARRIVAL_TOLERANCE:
+            t0, d0 = self._previous
+            # Linear interpolation of the crossing inside the last step.
+            fraction = (d0 - ARRIVAL_TOLERANCE) / (d0 - distance) if d0 > distance else 1.0
+            self.time = t0 + fraction * (t - t0)
+        else:
+            self._previous = (t, distance)
+
+
 class SimulationError(RuntimeError):
     """A run that cannot go on: a non-finite robot state, or an integrator step
     that collapsed below MIN_STEP_FRACTION of its maximum. Says when and why."""
@@ -187,7 +211,7 @@ def simulate(scenario, robot=None, prediction=None, *, order: int | None = None,
     position_port = handles.robot_position
     position_context = position_port.get_system().GetMyContextFromRoot(root)
     goal = scenario.goal
-    arrival = {"time": None, "previous": (0.0, float(np.linalg.norm(scenario.start - goal)))}
+    arrival = ArrivalClock(float(np.linalg.norm(scenario.start - goal)))
 
     failure = []
     no_path = getattr(handles.planner, "no_path", None)
@@ -200,15 +224,9 @@ def simulate(scenario, robot=None, prediction=None, *, order: int | None = None,
         if not math.isfinite(distance):  # a NaN anywhere in the state reaches the position
             failure.append(f"the robot state became non-finite at t = {t:.4g} s")
             return EventStatus.Failed(diagram, failure[-1])
-        if arrival["time"] is None:
-            if distance <= ARRIVAL_TOLERANCE:
-                t0, d0 = arrival["previous"]
-                # Linear interpolation of the crossing inside the last step.
-                fraction = (d0 - ARRIVAL_TOLERANCE) / (d0 - distance) if d0 > distance else 1.0
-                arrival["time"] = t0 + fraction * (t - t0)
-            else:
-                arrival["previous"] = (t, distance)
-        elif stop_at_arrival and t >= arrival["time"] + settle_time:
+        if arrival.time is None:
+            arrival.update(t, distance)
+        elif stop_at_arrival and t >= arrival.time + settle_time:
             return EventStatus.ReachedTermination(diagram, "arrived")
         if planner_context is not None and no_path(planner_context):
             return EventStatus.ReachedTermination(diagram, "no path to the goal")
@@ -251,7 +269,7 @@ def simulate(scenario, robot=None, prediction=None, *, order: int | None = None,
     headings = robot.headings(states) if callable(getattr(robot, "headings", None)) else None
     return NavigationResult(
         times=times, states=states, positions=positions, governor=governor, safety_level=sigma,
-        speeds=speeds, dim=scenario.dim, travel_time=arrival["time"],
+        speeds=speeds, dim=scenario.dim, travel_time=arrival.time,
         min_clearance=float(np.min(clearances)),
         collision_time=float(times[hit[0]]) if hit.size else None,
         collision_position=positions[hit[0]].copy() if hit.size else None,

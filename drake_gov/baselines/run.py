@@ -1,0 +1,273 @@
+"""Running each method on the same scenario, robot and controller gains.
+
+- ``governor``: ``drake_gov.simulate`` itself (the rows equal ``drake-gov run``'s).
+- ``cbf_qp``: the PhD controller towards a carrot on the path (or the goal), its input
+  filtered by the ECBF-QP (baselines.cbf_qp) at its control period.
+- ``constant_speed``: the PhD controller tracking a carrot that moves along the path
+  at a constant speed, no safety layer.
+
+All three log the same quantities at navigation's LOG_PERIOD and measure clearance
+the same way, from the logged positions (``simulate``'s rule), independently of
+any method's own safety check.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
+from pydrake.systems.framework import DiagramBuilder, EventStatus
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+
+from drake_gov._validation import InputError
+from drake_gov.baselines.carrot import CarrotReference
+from drake_gov.baselines.params import BaselineParams, check_methods
+from drake_gov.navigation.diagram import LOG_PERIOD
+from drake_gov.navigation.result import NavigationResult
+from drake_gov.navigation.scenario import run_robot
+from drake_gov.navigation.simulate import ARRIVAL_TOLERANCE, SETTLE_TIME, ArrivalClock, simulate
+from drake_gov.robots.integrator_chain import IntegratorChain, chain_plant_diagram, phd_controller_diagram
+
+#: A robot slower than this [m/s] for DEADLOCK_TIME [s], away from the goal, is deadlocked.
+DEADLOCK_SPEED = 0.01
+DEADLOCK_TIME = 10.0
+
+
+@dataclass
+class MethodRun:
+    """One method's run.
+
+    Attributes:
+        method: "governor", "cbf_qp" or "constant_speed".
+        result: the NavigationResult (a baseline's ``governor`` field holds its carrot,
+            its ``safety_level`` NaN: it has none).
+        inputs: (N, d) the plant's input u at the logged samples [m/s^n].
+        step_times: seconds per control step of what the method adds to the PhD law:
+            the governor's safety level sigma(X, y) (timed again at the logged samples),
+            the filter's step (half-spaces and QP, timed as it ran); None for
+            constant-speed tracking (it adds nothing).
+        filter_log: the CBF filter's FilterLog, else None.
+        speed: the carrot's speed [m/s] (baselines), else None.
+    """
+
+    method: str
+    result: NavigationResult
+    inputs: np.ndarray
+    step_times: np.ndarray | None = None
+    filter_log: object = None
+    speed: float | None = None
+
+
+def chain_of(scenario, robot) -> IntegratorChain:
+    """The integrator chain a comparison runs (the baselines are built for x^(n) = u)."""
+    robot = run_robot(scenario, robot)
+    if not isinstance(robot, IntegratorChain):
+        raise InputError(f"the comparison runs integrator chains (the CBF-QP is built for x^(n) = u); "
+                         f"got {type(robot).__name__}")
+    if scenario.dim != 2:
+        raise InputError(f"the comparison runs 2-D scenarios, {scenario.name or 'this one'} is {scenario.dim}-D")
+    return robot
+
+
+def chain_inputs(robot: IntegratorChain, states: np.ndarray, targets: np.ndarray) -> np.ndarray:
+    """(N, d) the PhD law u = kappa_0 y - sum_i kappa_i x^(i) at logged states (N, n*d) and goals (N, d)."""
+    stacked = np.asarray(states).reshape(len(states), robot.order, robot.dim)
+    return robot.gains[0] * np.asarray(targets) - np.einsum("i,nid->nd", robot.gains, stacked)
+
+
+def run_governor(scenario, robot, *, t_final=None, governor_gain=None) -> MethodRun:
+    """The governed run (``simulate``), with its inputs and sigma's cost per evaluation."""
+    robot = chain_of(scenario, robot)
+    result = simulate(scenario, robot, t_final=t_final, governor_gain=governor_gain)
+    times = []
+    world, prediction = scenario.world, robot.prediction
+    for state, y in zip(result.states, result.governor, strict=True):
+        began = time.perf_counter()
+        prediction.set_clearance(world, state, y)
+        times.append(time.perf_counter() - began)
+    return MethodRun("governor", result, chain_inputs(robot, result.states, result.governor), np.array(times))
+
+
+def run_baseline(scenario, robot, method: str, params: BaselineParams | None = None, *,
+                 speed: float | None = None, t_final: float | None = None) -> MethodRun:
+    """A baseline run: ``cbf_qp`` or ``constant_speed`` (at ``speed``, or the params' speed).
+
+    Stops ``SETTLE_TIME`` after arrival, after DEADLOCK_TIME stalled, or at t_final.
+    """
+    params = (params or BaselineParams()).check()
+    if method not in ("cbf_qp", "constant_speed"):
+        raise InputError(f"method must be cbf_qp or constant_speed, got {method!r}")
+    robot = chain_of(scenario, robot)
+    t_final = scenario.t_final if t_final is None else float(t_final)
+    if speed is None:
+        speed = params.cbf_speed if method == "cbf_qp" else params.constant_speed
+    if speed is None:
+        raise InputError("constant_speed needs a speed (or use fastest_safe_speed)")
+    builder = DiagramBuilder()
+    start, dim = scenario.start, scenario.dim
+    plant = builder.AddNamedSystem("plant", chain_plant_diagram(robot.order, dim, start))
+    controller = builder.AddNamedSystem("controller", phd_controller_diagram(robot.gains, dim))
+    if method == "cbf_qp" and params.nominal == "goal":
+        target = builder.AddNamedSystem("carrot", ConstantVectorSource(scenario.goal)).get_output_port()
+    else:
+        # The PhD loop trails a ramp at speed v by kappa_1 v / kappa_0 (order 1: none).
+        lag = speed * robot.gains[1] / robot.gains[0] if robot.order > 1 else 0.0
+        carrot = builder.AddNamedSystem("carrot", CarrotReference(
+            scenario.path, speed, params.max_lead if method == "cbf_qp" else None, lag))
+        builder.Connect(plant.GetOutputPort("robot_position"), carrot.robot_position_input)
+        target = carrot.carrot_position_output
+    builder.Connect(target, controller.GetInputPort("governor_position"))
+    builder.Connect(plant.GetOutputPort("robot_state"), controller.GetInputPort("robot_state"))
+    cbf = None
+    step = robot.max_step_size
+    if method == "cbf_qp":
+        from drake_gov.baselines.cbf_qp import CbfQpFilter  # OSQP's program: only for this method
+
+        cbf = builder.AddNamedSystem("cbf_qp", CbfQpFilter(
+            scenario.world, robot.roots, period=params.cbf_period, cutoff=params.cutoff,
+            max_input=params.max_input))
+        builder.Connect(controller.GetOutputPort("u"), cbf.u_nominal_input)
+        builder.Connect(plant.GetOutputPort("robot_state"), cbf.robot_state_input)
+        builder.Connect(cbf.u_output, plant.GetInputPort("u"))
+        u_port = cbf.u_output
+        step = min(step, params.cbf_period)
+    else:
+        builder.Connect(controller.GetOutputPort("u"), plant.GetInputPort("u"))
+        u_port = controller.GetOutputPort("u")
+    logged = {"robot_state": plant.GetOutputPort("robot_state"),
+              "robot_position": plant.GetOutputPort("robot_position"), "carrot": target, "u": u_port}
+    loggers = {k: LogVectorOutput(port, builder, publish_period=LOG_PERIOD) for k, port in logged.items()}
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    ApplySimulatorConfig(SimulatorConfig(integration_scheme="runge_kutta2", max_step_size=step,
+                                         use_error_control=False), simulator)
+    root = simulator.get_mutable_context()
+    plant_context = plant.GetMyContextFromRoot(root)
+    goal = scenario.goal
+    arrival = ArrivalClock(float(np.linalg.norm(start - goal)))
+    stall = {"since": 0.0}
+    position_port, state_port = plant.GetOutputPort("robot_position"), plant.GetOutputPort("robot_state")
+
+    def monitor(context):
+        t = context.get_time()
+        x = position_port.Eval(plant_context)
+        if not np.all(np.isfinite(x)):
+            return EventStatus.Failed(diagram, f"the robot state became non-finite at t = {t:.4g} s")
+        arrival.update(t, float(np.linalg.norm(x - goal)))
+        if arrival.time is not None:
+            return EventStatus.ReachedTermination(diagram, "arrived") if t >= arrival.time + SETTLE_TIME \
+                else EventStatus.DidNothing()
+        state = state_port.Eval(plant_context)
+        moving = np.linalg.norm(state[dim:2 * dim]) if robot.order > 1 else \
+            np.linalg.norm(u_port.Eval(u_port.get_system().GetMyContextFromRoot(root)))
+        if moving >= DEADLOCK_SPEED:
+            stall["since"] = t
+        elif t - stall["since"] > DEADLOCK_TIME + LOG_PERIOD:  # stalled: the log shows it; stop
+            return EventStatus.ReachedTermination(diagram, "deadlocked")
+        return EventStatus.DidNothing()
+
+    simulator.set_monitor(monitor)
+    began = time.perf_counter()
+    simulator.Initialize()
+    simulator.AdvanceTo(t_final)
+    wall = time.perf_counter() - began
+    context = simulator.get_context()
+    logs = {k: logger.FindLog(context) for k, logger in loggers.items()}
+    times = np.asarray(logs["robot_state"].sample_times()).copy()
+    states, positions, targets, inputs = (np.asarray(logs[k].data()).T.copy() for k in logged)
+    speeds = np.linalg.norm(states[:, dim:2 * dim], axis=1) if robot.order > 1 else np.linalg.norm(inputs, axis=1)
+    result = _result(scenario, robot, times, states, positions, targets, speeds, arrival.time, wall,
+                     simulator, context, method)
+    return MethodRun(method, result, inputs, None if cbf is None else np.array(cbf.log.step_times),
+                     None if cbf is None else cbf.log, float(speed))
+
+
+def _result(scenario, robot, times, states, positions, targets, speeds, travel_time, wall, simulator, context,
+            method) -> NavigationResult:
+    world = scenario.world
+    clearances = np.array([world.point_clearance(p) for p in positions])
+    hit = np.flatnonzero(clearances < 0.0)
+    return NavigationResult(
+        times=times, states=states, positions=positions, governor=targets, safety_level=np.full(times.size, np.nan),
+        speeds=speeds, dim=scenario.dim, travel_time=travel_time, min_clearance=float(np.min(clearances)),
+        collision_time=float(times[hit[0]]) if hit.size else None,
+        collision_position=positions[hit[0]].copy() if hit.size else None,
+        max_speed=float(np.max(speeds)), wall_time_s=wall, steps=int(simulator.get_integrator().get_num_steps_taken()),
+        sim_time=context.get_time(), scenario=scenario.name, prediction=method, robot=robot.kind, order=robot.order)
+
+
+def deadlock_time(times, speeds, positions, goal, *, speed: float = DEADLOCK_SPEED,
+                  duration: float = DEADLOCK_TIME) -> float | None:
+    """The start [s] of the first stretch of at least ``duration`` s below ``speed`` [m/s]
+    while farther than ARRIVAL_TOLERANCE from the goal, from logged samples; else None."""
+    away = np.linalg.norm(np.asarray(positions) - np.asarray(goal), axis=1) > ARRIVAL_TOLERANCE
+    slow = (np.asarray(speeds) < speed) & away
+    began = None
+    for t, s in zip(np.asarray(times).tolist(), slow.tolist(), strict=True):
+        if s:
+            began = t if began is None else began
+            if t - began >= duration - 1e-9:
+                return began
+        else:
+            began = None
+    return None
+
+
+def fastest_safe_speed(scenario, robot, *, high: float = 4.0, tolerance: float = 0.02,
+                       t_final: float | None = None) -> tuple[float, int]:
+    """(v, runs): the fastest constant speed whose tracking run does not collide, by bisection.
+
+    An after-the-fact best case: found by running the world many times, which a robot
+    cannot do before it goes, and assuming a collision-free speed stays collision-free
+    when slower (bisection's premise; the tests check the answer's own run).
+    ``high`` doubles until it collides (at most 64 m/s). Stops when the bracket is
+    within ``tolerance`` (relative).
+    """
+    runs = 0
+
+    def safe(v):
+        nonlocal runs
+        runs += 1
+        result = run_baseline(scenario, robot, "constant_speed", speed=v, t_final=t_final).result
+        return not result.collision and result.reached
+
+    low = 0.0
+    while safe(high):
+        low, high = high, 2.0 * high
+        if high > 64.0:
+            return low, runs
+    while high - low > tolerance * high:
+        middle = 0.5 * (low + high)
+        if safe(middle):
+            low = middle
+        else:
+            high = middle
+    if low == 0.0:
+        raise InputError(f"{scenario.name or 'scenario'}: constant-speed tracking collides at every speed tried "
+                         f"down to {high:.3g} m/s")
+    return low, runs
+
+
+def run_methods(scenario, robot=None, methods=("governor", "cbf_qp", "constant_speed"),
+                params: BaselineParams | None = None, *, t_final: float | None = None,
+                governor_gain: float | None = None) -> list[MethodRun]:
+    """Every method on the same scenario and robot (see the module docstring)."""
+    methods = check_methods(methods)
+    params = (params or BaselineParams()).check()
+    robot = chain_of(scenario, robot)
+    out = []
+    for method in methods:
+        if method == "governor":
+            out.append(run_governor(scenario, robot, t_final=t_final, governor_gain=governor_gain))
+            continue
+        speed = None
+        if method == "constant_speed" and params.constant_speed is None:
+            speed, _ = fastest_safe_speed(scenario, robot, t_final=t_final)
+        out.append(run_baseline(scenario, robot, method, params, speed=speed, t_final=t_final))
+    return out
+
+
+__all__ = ["MethodRun", "run_methods", "run_governor", "run_baseline", "fastest_safe_speed", "deadlock_time",
+           "chain_inputs", "chain_of", "DEADLOCK_SPEED", "DEADLOCK_TIME"]

@@ -1,0 +1,109 @@
+"""The ``drake-gov compare`` command: the governor beside a CBF-QP filter and constant-speed tracking.
+
+A scenario runs here, one method after another (no extra needed); a campaign file,
+or a scenario with ``--workers``, runs on Dask through the campaign engine (the
+campaign extra), its ``methods:`` axis set from ``--methods``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+
+from drake_gov.cli.common import CliError, Progress, check_writable
+
+
+def is_campaign_file(path: str) -> bool:
+    """True for a YAML file with a top-level ``scenarios:`` entry (a campaign, not a scenario)."""
+    if not (os.path.isfile(path) and path.lower().endswith((".yaml", ".yml"))):
+        return False
+    with open(path, encoding="utf-8") as f:
+        return any(line.startswith("scenarios:") for line in f)
+
+
+def _params(args):
+    from drake_gov.baselines.params import BaselineParams
+
+    given = {"cbf_speed": args.cbf_speed, "cbf_period": args.cbf_period, "cutoff": args.cutoff,
+             "max_input": args.max_input, "nominal": args.nominal, "constant_speed": args.constant_speed}
+    return {k: v for k, v in given.items() if v is not None}, BaselineParams
+
+
+def cmd_compare(args) -> int:
+    check_writable(args.json, "--json", (".json",))
+    check_writable(args.out, "--out", (".parquet",))
+    check_writable(args.figure, "--figure", (".png", ".pdf", ".svg"))
+    from drake_gov.baselines.params import check_methods
+
+    methods = check_methods(args.methods)
+    overrides, params_type = _params(args)
+    if is_campaign_file(args.target) or args.workers or args.out:
+        rows = _on_campaign(args, methods, overrides)
+    else:
+        rows = _here(args, methods, params_type(**overrides).check())
+    from drake_gov.baselines.compare import format_table, summary_table
+
+    if is_campaign_file(args.target):
+        print(summary_table(rows))
+    else:
+        print(format_table(rows))
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as f:
+            json.dump([{k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in row.items()}
+                       for row in rows], f, indent=1)
+    if args.figure:
+        from drake_gov.baselines.figure import comparison_figure  # matplotlib: only for a figure
+
+        comparison_figure(rows, args.figure)
+        print(f"wrote {args.figure}")
+    return 0
+
+
+def _here(args, methods, params) -> list[dict]:
+    from drake_gov import scenarios
+    from drake_gov.baselines.compare import comparison_row
+    from drake_gov.baselines.run import run_methods
+    from drake_gov.config import IntegratorChain
+
+    scenario = scenarios.get_scenario(args.target)
+    progress = Progress(len(args.orders) * len(methods))
+    rows = []
+    for order in args.orders:
+        for run in run_methods(scenario, IntegratorChain(order=order), methods, params, t_final=args.t_final,
+                               governor_gain=args.governor_gain):
+            rows.append(comparison_row(run, scenario))
+            progress.step()
+    return rows
+
+
+def _on_campaign(args, methods, overrides) -> list[dict]:
+    import dataclasses
+
+    from drake_gov.cli.campaign import _check_extra
+
+    _check_extra("comparisons on Dask (--workers, --out, campaign files)")
+    from drake_gov.campaign.run import run_campaign
+    from drake_gov.campaign.spec import RobotEntry, expand, load_campaign, spec_from_dict
+
+    if is_campaign_file(args.target):
+        spec = load_campaign(args.target)
+        spec = dataclasses.replace(spec, methods=list(methods),
+                                   baselines=dataclasses.replace(spec.baselines, **overrides))
+    else:
+        if args.governor_gain is not None and args.governor_gain <= 0:
+            raise CliError("--governor-gain must be > 0")
+        from drake_gov.baselines.params import BaselineParams
+
+        spec = spec_from_dict({"name": "compare", "scenarios": [args.target],
+                               "robots": [RobotEntry(orders=list(args.orders))],
+                               "governor_gains": [args.governor_gain or 4.0], "methods": list(methods),
+                               "baselines": BaselineParams(**overrides), "t_final": args.t_final or 300.0})
+    progress = Progress(len(expand(spec)))
+    frame = run_campaign(spec, workers=args.workers, out=args.out, on_result=lambda row: progress.step())
+    rows = frame.to_dict("records")
+    failed = [r for r in rows if r["error"]]
+    if failed:
+        raise CliError(f"{len(failed)} runs failed, e.g. {failed[0]['scenario']} {failed[0]['method']}: "
+                       f"{failed[0]['error']}")
+    return [{**r, "speed": r["carrot_speed"]} for r in rows]
