@@ -216,6 +216,10 @@ def test_methods_are_a_campaign_axis():
     assert rows["governor"]["travel_time"] == pytest.approx(direct[0].result.travel_time, abs=1e-9)
     assert rows["cbf_qp"]["travel_time"] == pytest.approx(direct[1].result.travel_time, abs=1e-9)
     assert rows["constant_speed"]["carrot_speed"] == 0.8
+    from drake_gov.campaign.report import markdown
+
+    report = markdown(frame)
+    assert "Comparison" in report and all(f"| {m} | 2 | 1 |" in report for m in rows)
     unicycle = spec_from_dict({"name": "u", "scenarios": ["cluttered"], "robots": [
         RobotEntry(robot=__import__("drake_gov.config", fromlist=["Unicycle"]).Unicycle())], "methods": ["cbf_qp"]})
     from drake_gov.campaign.spec import check_runs

@@ -27,12 +27,17 @@ from drake_gov.baselines.params import BaselineParams, check_methods
 from drake_gov.navigation.diagram import LOG_PERIOD
 from drake_gov.navigation.result import NavigationResult
 from drake_gov.navigation.scenario import run_robot
+from drake_gov.planners.free_space import path_length
 from drake_gov.navigation.simulate import ARRIVAL_TOLERANCE, SETTLE_TIME, ArrivalClock, simulate
 from drake_gov.robots.integrator_chain import IntegratorChain, chain_plant_diagram, phd_controller_diagram
 
 #: A robot slower than this [m/s] for DEADLOCK_TIME [s], away from the goal, is deadlocked.
 DEADLOCK_SPEED = 0.01
 DEADLOCK_TIME = 10.0
+#: Seconds a constant-speed run may take beyond its carrot's L / v (the PhD loop's settling).
+TRACKING_SLACK = 30.0
+#: The slowest speed the bisection tries [m/s]: below it a run takes hours.
+SLOWEST_SPEED = 0.05
 
 
 @dataclass
@@ -94,7 +99,8 @@ def run_baseline(scenario, robot, method: str, params: BaselineParams | None = N
                  speed: float | None = None, t_final: float | None = None) -> MethodRun:
     """A baseline run: ``cbf_qp`` or ``constant_speed`` (at ``speed``, or the params' speed).
 
-    Stops ``SETTLE_TIME`` after arrival, after DEADLOCK_TIME stalled, or at t_final.
+    Stops ``SETTLE_TIME`` after arrival, after DEADLOCK_TIME stalled, or at t_final
+    (constant-speed tracking: at least TRACKING_SLACK after its carrot reaches the goal).
     """
     params = (params or BaselineParams()).check()
     if method not in ("cbf_qp", "constant_speed"):
@@ -105,6 +111,8 @@ def run_baseline(scenario, robot, method: str, params: BaselineParams | None = N
         speed = params.cbf_speed if method == "cbf_qp" else params.constant_speed
     if speed is None:
         raise InputError("constant_speed needs a speed (or use fastest_safe_speed)")
+    if method == "constant_speed":  # its carrot alone takes L / v: never a timeout by construction
+        t_final = max(t_final, path_length(scenario.path) / speed + TRACKING_SLACK)
     builder = DiagramBuilder()
     start, dim = scenario.start, scenario.dim
     plant = builder.AddNamedSystem("plant", chain_plant_diagram(robot.order, dim, start))
@@ -223,15 +231,15 @@ def fastest_safe_speed(scenario, robot, *, high: float = 4.0, tolerance: float =
     cannot do before it goes, and assuming a collision-free speed stays collision-free
     when slower (bisection's premise; the tests check the answer's own run).
     ``high`` doubles until it collides (at most 64 m/s). Stops when the bracket is
-    within ``tolerance`` (relative).
+    within ``tolerance`` (relative). When even SLOWEST_SPEED collides, returns it (its
+    run is the comparison's row, a collision).
     """
     runs = 0
 
     def safe(v):
         nonlocal runs
         runs += 1
-        result = run_baseline(scenario, robot, "constant_speed", speed=v, t_final=t_final).result
-        return not result.collision and result.reached
+        return not run_baseline(scenario, robot, "constant_speed", speed=v, t_final=t_final).result.collision
 
     low = 0.0
     while safe(high):
@@ -240,13 +248,12 @@ def fastest_safe_speed(scenario, robot, *, high: float = 4.0, tolerance: float =
             return low, runs
     while high - low > tolerance * high:
         middle = 0.5 * (low + high)
+        if middle < SLOWEST_SPEED:
+            return SLOWEST_SPEED, runs
         if safe(middle):
             low = middle
         else:
             high = middle
-    if low == 0.0:
-        raise InputError(f"{scenario.name or 'scenario'}: constant-speed tracking collides at every speed tried "
-                         f"down to {high:.3g} m/s")
     return low, runs
 
 

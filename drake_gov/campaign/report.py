@@ -100,6 +100,12 @@ def markdown(frame) -> str:
         lines += ["", "BARN (success: reached without a collision; metric: BARN's, at most 0.5):", ""]
         lines += _table(barn_statistics(frame))
     lines += figure_lines(frame)
+    if "method" in frame and (frame["method"].fillna("") != "").any():
+        from drake_gov.baselines.compare import summary_table  # only a comparison's report (it loads Drake)
+
+        compared = frame[(frame["method"].fillna("") != "") & (frame["error"] == "")]
+        lines += ["", "Comparison (outcomes from the logged trajectories; step: what a method adds to the "
+                  "PhD law per control step):", "", summary_table(compared.to_dict("records"))]
     failed = frame[(frame["error"] != "") | ~frame["reached"].astype(bool)]
     if len(failed):
         lines += ["", "Failures:", ""]
@@ -165,4 +171,10 @@ def write_report(frame, out_dir: str) -> list[str]:
         ax.yaxis.set_major_locator(MaxNLocator(integer=True))
     written.append(os.path.join(out_dir, "speedup_clearance.png"))
     fig.savefig(written[-1], dpi=100)
+    if "method" in frame and (frame["method"].fillna("") != "").any():
+        from drake_gov.baselines.figure import comparison_figure  # (as above)
+
+        written.append(os.path.join(out_dir, "comparison.png"))
+        comparison_figure(frame[(frame["method"].fillna("") != "") & (frame["error"] == "")].to_dict("records"),
+                          written[-1])
     return written

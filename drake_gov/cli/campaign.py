@@ -90,7 +90,7 @@ def cmd_report(args) -> int:
         raise CliError(f"{args.results}: not a Parquet file ({type(error).__name__})") from None
     for column in ADDED:  # a file written before these columns existed
         if column not in frame.columns:
-            frame[column] = "{}" if column == "robot_figures" else float("nan")
+            frame[column] = {"robot_figures": "{}", "method": "", "outcome": ""}.get(column, float("nan"))
     missing = [c for c in COLUMNS if c not in frame.columns]
     if missing:
         raise CliError(f"{args.results}: not a campaign's results file (no column {missing[0]!r}; "

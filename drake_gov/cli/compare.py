@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import sys
 
 from drake_gov.cli.common import CliError, Progress, check_writable
 
@@ -103,7 +104,7 @@ def _on_campaign(args, methods, overrides) -> list[dict]:
     frame = run_campaign(spec, workers=args.workers, out=args.out, on_result=lambda row: progress.step())
     rows = frame.to_dict("records")
     failed = [r for r in rows if r["error"]]
-    if failed:
-        raise CliError(f"{len(failed)} runs failed, e.g. {failed[0]['scenario']} {failed[0]['method']}: "
-                       f"{failed[0]['error']}")
-    return [{**r, "speed": r["carrot_speed"]} for r in rows]
+    if failed:  # said, and left out of the table (the --out file keeps them)
+        print(f"drake-gov: {len(failed)} runs failed, e.g. {failed[0]['scenario']} {failed[0]['method']}: "
+              f"{failed[0]['error']}", file=sys.stderr)
+    return [{**r, "speed": r["carrot_speed"]} for r in rows if not r["error"]]
