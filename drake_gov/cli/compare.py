@@ -12,7 +12,7 @@ import math
 import os
 import sys
 
-from drake_gov.cli.common import CliError, Progress, check_writable
+from drake_gov.cli.common import Progress, check_writable
 
 
 def is_campaign_file(path: str) -> bool:
@@ -23,26 +23,25 @@ def is_campaign_file(path: str) -> bool:
         return any(line.startswith("scenarios:") for line in f)
 
 
-def _params(args):
-    from drake_gov.baselines.params import BaselineParams
-
+def _overrides(args) -> dict:
+    """The BaselineParams fields the command line gives."""
     given = {"cbf_speed": args.cbf_speed, "cbf_period": args.cbf_period, "cutoff": args.cutoff,
              "max_input": args.max_input, "nominal": args.nominal, "constant_speed": args.constant_speed}
-    return {k: v for k, v in given.items() if v is not None}, BaselineParams
+    return {k: v for k, v in given.items() if v is not None}
 
 
 def cmd_compare(args) -> int:
     check_writable(args.json, "--json", (".json",))
     check_writable(args.out, "--out", (".parquet",))
     check_writable(args.figure, "--figure", (".png", ".pdf", ".svg"))
-    from drake_gov.baselines.params import check_methods
+    from drake_gov.baselines.params import BaselineParams, check_methods
 
     methods = check_methods(args.methods)
-    overrides, params_type = _params(args)
+    overrides = _overrides(args)
     if is_campaign_file(args.target) or args.workers or args.out:
         rows = _on_campaign(args, methods, overrides)
     else:
-        rows = _here(args, methods, params_type(**overrides).check())
+        rows = _here(args, methods, BaselineParams(**overrides).check())
     from drake_gov.baselines.compare import format_table, summary_table
 
     if is_campaign_file(args.target):
@@ -92,8 +91,6 @@ def _on_campaign(args, methods, overrides) -> list[dict]:
         spec = dataclasses.replace(spec, methods=list(methods),
                                    baselines=dataclasses.replace(spec.baselines, **overrides))
     else:
-        if args.governor_gain is not None and args.governor_gain <= 0:
-            raise CliError("--governor-gain must be > 0")
         from drake_gov.baselines.params import BaselineParams
 
         spec = spec_from_dict({"name": "compare", "scenarios": [args.target],
