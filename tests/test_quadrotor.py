@@ -225,3 +225,30 @@ def test_campaign_rows_carry_the_quadrotor_figures():
     figures = json.loads(rows["robot_figures"][0])
     assert 0.0 < figures["min_rotor_force"] <= figures["max_rotor_force"] <= figures["rotor_force_limit"]
     assert "Quadrotor runs: 1;" in markdown(rows) and "outside [0, the rotor limit]: 0" in markdown(rows)
+
+
+def test_tilt_and_rotor_forces_over_time_are_plotted_with_their_limits(tmp_path):
+    """The run's figure gains the tilt and the rotor forces against time, each the logged run's
+    (the tilt from the attitudes' b3, the forces kF times the logged propeller commands), with
+    the limits the safety level keeps dashed; the .npz file keeps the logged forces."""
+    from drake_gov import NavigationResult
+    from drake_gov.visualization.plots import plot_run
+
+    robot = Quadrotor()
+    scenario = scenarios.forest3d()
+    result = simulate(scenario, robot, t_final=3.0)
+    tilt, rotors = result.series
+    b3 = robot.attitudes(result.states)[:, :, 2]
+    np.testing.assert_allclose(tilt.values[:, 0], np.degrees(np.arccos(b3[:, 2])), atol=1e-9)
+    np.testing.assert_allclose(rotors.values, robot.plant["kf"] * result.logs["propeller_force"])
+    assert tilt.limits == (robot.max_tilt_deg,) and rotors.limits == (0.0, robot.rotor_force_limit)
+    assert rotors.values.max() <= robot.rotor_force_limit and rotors.values.min() >= 0.0
+    figure = plot_run(result, scenario, tmp_path / "run.png")
+    labels = [ax.get_ylabel() for ax in figure.axes]
+    assert "tilt [deg]" in labels and "rotor forces [N]" in labels
+    axis = figure.axes[labels.index("rotor forces [N]")]
+    np.testing.assert_allclose(axis.lines[2].get_ydata(), rotors.values[:, 2])
+    result.save(tmp_path / "run.npz")
+    np.testing.assert_array_equal(NavigationResult.load(tmp_path / "run.npz").logs["propeller_force"],
+                                  result.logs["propeller_force"])
+    assert Quadrotor(limits=False).series(result.states)[0].limits == ()

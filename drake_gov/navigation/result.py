@@ -1,4 +1,4 @@
-"""NavigationResult: what one governed run did, and its .npz file."""
+"""NavigationResult: what one governed run did, and its .npz file; Series: a robot's own quantity over time."""
 
 from __future__ import annotations
 
@@ -11,6 +11,23 @@ import numpy as np
 #: Fields stored as JSON metadata in a saved .npz file.
 _META = ("dim", "travel_time", "min_clearance", "max_speed", "wall_time_s", "steps", "sim_time",
          "scenario", "prediction", "robot", "order", "warnings", "collision_time", "sensing")
+
+
+@dataclass
+class Series:
+    """A robot's own quantity over a run, for the run's figure.
+
+    Attributes:
+        label: the axis label, with its unit ("rotor forces [N]").
+        values: (N, k) values at the logged samples (k lines).
+        limits: the bounds the robot keeps it within (drawn dashed).
+        names: (k,) a label per line, or empty for one unlabelled line.
+    """
+
+    label: str
+    values: np.ndarray
+    limits: tuple = ()
+    names: tuple = ()
 
 
 @dataclass
@@ -43,6 +60,10 @@ class NavigationResult:
             figures (not saved to .npz); else None.
         robot_figures: the robot's own figures of the run (a quadrotor's max_tilt_deg,
             min_thrust_n, max_thrust_n), in the summary; else None.
+        logs: the robot's own logged quantities {name: (N, k)} (RobotSystems.logged: a
+            quadrotor's propeller_force), saved to .npz; else None.
+        series: the robot's own quantities over time to plot (``Series``: a quadrotor's tilt and
+            rotor forces with their limits), not saved; else None.
     """
 
     times: np.ndarray
@@ -70,6 +91,8 @@ class NavigationResult:
     known_map: object = None
     planned_path: np.ndarray | None = None
     robot_figures: dict | None = None
+    logs: dict | None = None
+    series: list | None = None
 
     @property
     def collision(self) -> bool:
@@ -111,6 +134,7 @@ class NavigationResult:
         extra = {} if self.headings is None else {"headings": self.headings}
         if self.collision_position is not None:
             extra["collision_position"] = self.collision_position
+        extra.update({f"log_{k}": v for k, v in (self.logs or {}).items()})
         np.savez(path, times=self.times, states=self.states, positions=self.positions,
                  governor=self.governor, safety_level=self.safety_level, speeds=self.speeds,
                  meta=np.array(json.dumps(meta)), **extra)
@@ -127,4 +151,5 @@ class NavigationResult:
                        governor=data["governor"], safety_level=data["safety_level"],
                        speeds=data["speeds"], headings=data["headings"] if "headings" in data else None,
                        collision_position=data["collision_position"] if "collision_position" in data else None,
+                       logs={k[4:]: data[k] for k in data.files if k.startswith("log_")} or None,
                        **{k: v for k, v in meta.items() if k in _META})

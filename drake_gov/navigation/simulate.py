@@ -278,7 +278,9 @@ def simulate(scenario, robot=None, prediction=None, *, order: int | None = None,
         scenario=scenario.name, prediction=str(labels.get("prediction", "")),
         robot=str(labels.get("robot", "")), order=labels.get("order"), warnings=notes + handles.warnings,
         headings=headings, **_sensing_summary(handles, context),
-        robot_figures=robot.figures(states, extra) if callable(getattr(robot, "figures", None)) else None)
+        robot_figures=robot.figures(states, extra) if callable(getattr(robot, "figures", None)) else None,
+        logs=extra or None,
+        series=robot.series(states, extra) if callable(getattr(robot, "series", None)) else None)
 
 
 def _sensing_summary(handles, context) -> dict:

@@ -322,6 +322,7 @@ class Quadrotor:
         #: |p''| [m/s^2] the margin keeps along the motion (every limit folded into it).
         self.max_acceleration = min(acceleration, scales[0] * cap)
         self.prediction = make_prediction(prediction, ORDER, 3, self.roots)
+        self.limited = bool(limits)
         if limits:
             self.prediction = LimitedPrediction(self.prediction,
                                                 DerivativeLimits(self.gains, 3, {2: self.max_acceleration}))
@@ -354,6 +355,22 @@ class Quadrotor:
             forces = self.plant["kf"] * forces  # kF u_i [N]
             found.update(max_rotor_force=float(forces.max()), min_rotor_force=float(forces.min()),
                          rotor_force_limit=float(self.rotor_force_limit))
+        return found
+
+    def series(self, states: np.ndarray, logged: dict | None = None) -> list:
+        """The tilt [deg] and, when logged, the four rotor forces kF u_i [N] over a run, each with
+        the limits the safety level keeps it within (none when built with limits=False)."""
+        from drake_gov.navigation.result import Series  # (navigation imports the robots)
+
+        a = np.asarray(states)[:, 6:9] + np.array([0.0, 0.0, self.plant["g"]])
+        tilt = np.degrees(np.arccos(np.clip(a[:, 2] / np.linalg.norm(a, axis=1), -1.0, 1.0)))
+        limited = self.limited
+        found = [Series("tilt [deg]", tilt[:, None], (self.max_tilt_deg,) if limited else ())]
+        forces = (logged or {}).get("propeller_force")
+        if forces is not None and len(forces):
+            found.append(Series("rotor forces [N]", self.plant["kf"] * np.asarray(forces),
+                                (0.0, float(self.rotor_force_limit)) if limited else (),
+                                tuple(f"rotor {i + 1}" for i in range(4))))
         return found
 
     def __repr__(self) -> str:

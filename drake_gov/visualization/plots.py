@@ -187,11 +187,26 @@ def plot_height(ax, result) -> None:
     ax.legend(fontsize=7, loc="best")
 
 
+def plot_series(ax, result, quantity) -> None:
+    """A robot's own quantity (navigation.result.Series) against time, its limits dashed."""
+    values = np.asarray(quantity.values)
+    for k in range(values.shape[1]):
+        ax.plot(result.times, values[:, k], lw=1.1, label=quantity.names[k] if quantity.names else None)
+    for limit in quantity.limits:
+        ax.axhline(limit, color=RED, ls="--", lw=1)
+    ax.set_ylabel(quantity.label)
+    ax.grid(alpha=0.3)
+    if quantity.names:
+        ax.legend(fontsize=7, loc="best", ncols=len(quantity.names))
+    ax.set_xlabel("time [s]" + ("  (red dashed: the limits kept)" if quantity.limits else ""))
+
+
 def plot_run(result, scenario, out):
     """One run: the scene and trajectories with a legend, plus the time plots (and the
     height for 3-D runs), written to ``out``. Returns the Figure."""
-    rows = 4 if scenario.dim == 3 else 3
-    fig = Figure(figsize=(12, 6.6 if rows == 3 else 8.1), layout="constrained")
+    own = list(getattr(result, "series", None) or [])  # the robot's own quantities (a quadrotor's rotors)
+    rows = (4 if scenario.dim == 3 else 3) + len(own)
+    fig = Figure(figsize=(12, 6.6 + 1.5 * (rows - 3)), layout="constrained")
     grid = fig.add_gridspec(rows, 2, width_ratios=[1.25, 1.0])
     ax = fig.add_subplot(grid[:, 0])
     known = getattr(result, "known_map", None)
@@ -206,10 +221,14 @@ def plot_run(result, scenario, out):
                  headings=getattr(result, "headings", None) is not None, extra=extra)
     ax.set_title(_title(result) + ("  (x-y view; height at the right)" if scenario.dim == 3 else ""))
     series = [fig.add_subplot(grid[i, 1]) for i in range(rows)]
-    if rows == 4:
+    if scenario.dim == 3:
         plot_height(series[0], result)
         series = series[1:]
-    plot_time_series(series, result)
+    plot_time_series(series[:3], result)
+    for ax, quantity in zip(series[3:], own, strict=True):
+        plot_series(ax, result, quantity)
+    if own:
+        series[2].set_xlabel("")
     series[0].legend(handles=[series[0].lines[0]] + ([series[0].lines[-1]] if result.travel_time is not None else []),
                      labels=["robot speed"] + (["arrival"] if result.travel_time is not None else []),
                      fontsize=7, loc="best")
