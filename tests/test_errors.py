@@ -230,13 +230,14 @@ def test_gcs_finds_the_slot_visibility_passes():
 @pytest.mark.timeout(600)
 def test_a_large_path_gain_settles_at_the_goal():
     """k_P = 1000 doubled the travel time (the governor chattered about the goal with 0.05 s
-    steps); the step limit h k_g / tau <= 1/2 with tau = 1/k_P lets it settle."""
+    steps); the step limit h k_g / tau <= 1/2 with tau = 1/k_P lets it settle. k_P = 250 chatters
+    as well without the limit (h k_g k_P = 50 >> 1/2) and takes a quarter of the steps."""
     from drake_gov import scenarios, simulate
 
     room = scenarios.get_scenario("examples/my_room.yaml")
     base = simulate(room, path_gain=1.0, governor_period=0.05)
     for period in (None, 0.05):
-        fast = simulate(room, path_gain=1000.0, governor_period=period)
+        fast = simulate(room, path_gain=250.0, governor_period=period)
         assert fast.reached and not fast.collision
         assert fast.travel_time <= 1.05 * base.travel_time, (period, fast.travel_time, base.travel_time)
 

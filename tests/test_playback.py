@@ -158,12 +158,12 @@ def test_safety_colour_and_readout_follow_the_animation(tmp_path):
 @needs_chromium
 def test_the_known_free_space_grows_in_the_playback(tmp_path):
     """A sensed run's playback shows K (light blue) as it was: at t = 2 s a fraction of what it
-    is at the end, and the legend names it."""
+    is at the end, and the legend names it; obstacles are grey until first seen, then black."""
     from drake_gov.sensing import SensorParams
-    from drake_gov.visualization.known_space import KNOWN
+    from drake_gov.visualization.known_space import KNOWN, UNSEEN
 
     path, result = _record(scenarios.cluttered(), tmp_path, "sensed", t_final=12.0, sensor=SensorParams(range=4.0))
-    counts = {}
+    counts, shades = {}, {}
     for when in (2.0, result.times[-1] - 0.5):
         shot = tmp_path / f"known{when:.1f}.png"
         _, log = _browser(f"{path.as_uri()}#t={when:.2f}", screenshot=shot, size=(1000, 800))
@@ -175,10 +175,17 @@ def test_the_known_free_space_grows_in_the_playback(tmp_path):
         r, b = image[:, :, 0], image[:, :, 2]
         assert KNOWN.b() - KNOWN.r() > 0.2
         counts[when] = int(np.sum((image.min(axis=2) > 0.6) & (b - r > 0.1)))
+        # Seen obstacles black (the robot's dark blue and the readout excluded by being grey:
+        # all channels alike), unseen ones mid-grey (UNSEEN, shifted by the flat lighting).
+        grey = image.max(axis=2) - image.min(axis=2) < 0.04
+        shades[when] = (int(np.sum(grey & (image.max(axis=2) < 0.15))),
+                        int(np.sum(grey & (np.abs(image.mean(axis=2) - UNSEEN.r()) < 0.08))))
     early, late = counts.values()
-    print(f"\nknown-space pixels: {counts}")
+    print(f"\nknown-space pixels: {counts}; (black, unseen grey) pixels: {shades}")
     assert late > 20000 and early < 0.6 * late, counts
-    assert "known free space" in path.read_text()
+    (black_early, grey_early), (black_late, grey_late) = shades.values()
+    assert black_late > 1.5 * black_early and grey_early > 1.5 * grey_late, shades
+    assert "known free space" in path.read_text() and "obstacle not seen yet" in path.read_text()
 
 
 @pytest.mark.skipif(shutil.which("ss") is None, reason="needs ss (iproute2) to list listening sockets")

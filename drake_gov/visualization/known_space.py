@@ -1,9 +1,13 @@
-"""A sensed run's known free space K in meshcat, growing with the playback.
+"""A sensed run's known free space K in meshcat, growing with the playback, and its obstacles
+faint until first seen.
 
 A meshcat recording keeps only transforms and properties over time, not new geometry, so K is
 drawn as snapshots: every SNAPSHOT_PERIOD of simulated time in which K changed, one flat mesh
 (K's triangles, light blue, under the obstacles and their bands), shown from its time on and
-hidden when the next one appears.
+hidden when the next one appears. Colours do not animate in a recording either, so each
+obstacle is drawn twice: a faint copy, always shown, and a dark one shown from the first scan
+that met it (checked every SEEN_PERIOD); the world's own obstacle drawing is hidden for the
+recording (it is shared by every navigation on the meshcat: one sensed run per meshcat).
 """
 
 from __future__ import annotations
@@ -15,6 +19,10 @@ from pydrake.systems.framework import LeafSystem
 
 #: Seconds of simulated time between snapshots of K (a few dozen per run: small files).
 SNAPSHOT_PERIOD = 1.0
+#: Seconds between checks for newly seen obstacles (a visibility keyframe each: cheap).
+SEEN_PERIOD = 0.1
+#: An obstacle not seen yet: lighter than the seen ones (black) and darker than the bands.
+UNSEEN = Rgba(0.5, 0.5, 0.5, 1.0)
 #: K's colour, and its height under the inflated bands (-0.035) and the obstacles [m].
 KNOWN = Rgba(0.62, 0.79, 0.88, 1.0)
 KNOWN_Z = -0.05
@@ -35,14 +43,49 @@ class MeshcatKnownSpaceVisualizer(LeafSystem):
 
     Input ports:
         known_map: the KnownMap (abstract, sensing.known).
+
+    Args:
+        meshcat, path: where to draw.
+        period: seconds between K's snapshots.
+        obstacles: the world's convex obstacles (``World.convex_obstacles``: KnownMap.seen's
+            indices), to draw faint until seen; None to leave the world's drawing alone.
+        world_path: the meshcat path of the world's own obstacle drawing (hidden when
+            ``obstacles`` are given).
     """
 
-    def __init__(self, meshcat, path: str, period: float = SNAPSHOT_PERIOD):
+    def __init__(self, meshcat, path: str, period: float = SNAPSHOT_PERIOD, *, obstacles=None,
+                 world_path: str | None = None):
         super().__init__()
         self.meshcat, self.path, self.period = meshcat, path, float(period)
         self.known_map_input = self.DeclareAbstractInputPort("known_map", Value[object](None))
         self.DeclarePeriodicPublishEvent(self.period, 0.0, self._publish)
         self._shown, self._area, self._count = None, -1.0, 0
+        self._obstacles = None if obstacles is None else [o.vertices for o in obstacles]
+        self._world_path, self._seen = world_path, set()
+        if self._obstacles is not None:
+            self.DeclarePeriodicPublishEvent(SEEN_PERIOD, 0.0, self._publish_seen)
+
+    def _publish_seen(self, context) -> None:
+        """The faint and dark copies at t = 0; each obstacle's dark copy from its first sighting."""
+        from drake_gov.visualization.meshcat import OBSTACLE
+        from drake_gov.visualization.outlines import prism_mesh
+
+        t = context.get_time()
+        m = self.meshcat
+        if t == 0.0 and not self._seen:
+            if self._world_path is not None:
+                m.SetProperty(f"{self._world_path}/obstacles", "visible", False, time_in_recording=0.0)
+            for i, vertices in enumerate(self._obstacles):
+                # The world's own prism spans [-0.02, 0]; these just above it, the dark one on top.
+                m.SetTriangleMesh(f"{self.path}/unseen/{i}", *prism_mesh(vertices, -0.02, 0.001), UNSEEN)
+                m.SetTriangleMesh(f"{self.path}/seen/{i}", *prism_mesh(vertices, -0.02, 0.002), OBSTACLE)
+                m.SetProperty(f"{self.path}/seen/{i}", "visible", False, time_in_recording=0.0)
+        known = self.known_map_input.Eval(context)
+        if known is None:
+            return
+        for i in sorted(set(known.seen) - self._seen):
+            m.SetProperty(f"{self.path}/seen/{i}", "visible", True, time_in_recording=t)
+            self._seen.add(i)
 
     def _publish(self, context) -> None:
         known = self.known_map_input.Eval(context)
