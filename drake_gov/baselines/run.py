@@ -28,7 +28,7 @@ from drake_gov.navigation.diagram import LOG_PERIOD
 from drake_gov.navigation.result import NavigationResult
 from drake_gov.navigation.scenario import run_robot
 from drake_gov.planners.free_space import path_length
-from drake_gov.navigation.simulate import ARRIVAL_TOLERANCE, SETTLE_TIME, ArrivalClock, simulate
+from drake_gov.navigation.simulate import ARRIVAL_TOLERANCE, SETTLE_TIME, ArrivalClock, SimulationError, simulate
 from drake_gov.robots.integrator_chain import IntegratorChain, chain_plant_diagram, phd_controller_diagram
 
 #: A robot slower than this [m/s] for DEADLOCK_TIME [s], away from the goal, is deadlocked.
@@ -155,14 +155,15 @@ def run_baseline(scenario, robot, method: str, params: BaselineParams | None = N
     plant_context = plant.GetMyContextFromRoot(root)
     goal = scenario.goal
     arrival = ArrivalClock(float(np.linalg.norm(start - goal)))
-    stall = {"since": 0.0}
+    stall, failure = {"since": 0.0}, []
     position_port, state_port = plant.GetOutputPort("robot_position"), plant.GetOutputPort("robot_state")
 
     def monitor(context):
         t = context.get_time()
         x = position_port.Eval(plant_context)
         if not np.all(np.isfinite(x)):
-            return EventStatus.Failed(diagram, f"the robot state became non-finite at t = {t:.4g} s")
+            failure.append(f"the robot state became non-finite at t = {t:.4g} s")
+            return EventStatus.Failed(diagram, failure[-1])
         arrival.update(t, float(np.linalg.norm(x - goal)))
         if arrival.time is not None:
             return EventStatus.ReachedTermination(diagram, "arrived") if t >= arrival.time + SETTLE_TIME \
@@ -178,8 +179,13 @@ def run_baseline(scenario, robot, method: str, params: BaselineParams | None = N
 
     simulator.set_monitor(monitor)
     began = time.perf_counter()
-    simulator.Initialize()
-    simulator.AdvanceTo(t_final)
+    try:
+        simulator.Initialize()
+        simulator.AdvanceTo(t_final)
+    except RuntimeError:
+        if failure:  # the monitor's numerical failure, said as simulate says it
+            raise SimulationError(f"{scenario.name or 'scenario'} ({method}): {failure[0]}; the run stops") from None
+        raise
     wall = time.perf_counter() - began
     context = simulator.get_context()
     logs = {k: logger.FindLog(context) for k, logger in loggers.items()}
