@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from drake_gov import Scenario, World, scenarios
-from drake_gov.baselines.cbf_qp import CbfQpFilter, row_violation
+from drake_gov.baselines.cbf_qp import CbfQpFilter, UnicycleCbfFilter, row_violation
 from drake_gov.baselines.compare import comparison_row, outcome
 from drake_gov.baselines.params import BaselineParams, check_methods
 from drake_gov.baselines.run import deadlock_time, fastest_safe_speed, run_baseline, run_methods
-from drake_gov.config import IntegratorChain
+from drake_gov.config import IntegratorChain, Unicycle
 from drake_gov.robots.phd import default_roots, phd_gains
 
 
@@ -70,6 +70,48 @@ def test_filter_satisfies_every_row_and_is_the_projection(order):
         np.testing.assert_allclose(step.u, expected, atol=1e-4)
         solved += step.solved
     assert solved >= 30  # the projection was exercised, not only the nominal shortcut
+
+
+def test_unicycle_filter_is_the_projection_of_its_point_ahead():
+    """For the unicycle the filter projects the velocity of its point ahead of the axle,
+    p' = J (v, omega): J u equals the exact projection of J u_nom onto the rows in p'-space, the
+    rows keep a disk of rho + l about that point, and an infeasible step stops the robot."""
+    world = scenarios.get_scenario("office").world
+    cbf = UnicycleCbfFilter(world, 1.5, lookahead=0.2)
+    rng = np.random.default_rng(5)
+    solved = 0
+    lower, upper = world.workspace
+    for _ in range(200):
+        state = np.r_[rng.uniform(lower, upper), rng.uniform(-np.pi, np.pi)]
+        if world.clearance(cbf.point(state)) < 0.25:
+            continue
+        c, s = np.cos(state[2]), np.sin(state[2])
+        jacobian = np.array([[c, -0.2 * s], [s, 0.2 * c]])
+        u_nominal = rng.normal(scale=[2.0, 3.0])
+        step = cbf.solve(state, u_nominal)
+        normals = step.normals @ np.linalg.inv(jacobian)  # the rows in p'-space: unit normals
+        np.testing.assert_allclose(np.linalg.norm(normals, axis=1), 1.0, atol=1e-9)
+        expected = brute_projection(jacobian @ u_nominal, normals, step.bounds)
+        if expected is None:
+            assert not step.feasible and np.array_equal(step.u, np.zeros(2))
+            continue
+        assert row_violation(step) <= 1e-5
+        np.testing.assert_allclose(jacobian @ step.u, expected, atol=1e-4)
+        solved += step.solved
+    assert solved >= 20
+    # A wall 1 m right of the point ahead: h = 1 - rho - l, the row's bound -c h.
+    wall = World([np.array([[2.0, -5], [3, -5], [3, 5], [2, 5]])], robot_radius=0.3)
+    step = UnicycleCbfFilter(wall, 1.5, lookahead=0.2, cutoff=5.0).solve(np.array([0.8, 0.0, 0.0]), np.zeros(2))
+    np.testing.assert_allclose(step.bounds, [-1.5 * (1.0 - 0.3 - 0.2)], atol=1e-12)
+
+
+def test_unicycle_comparison_runs_and_stays_clear():
+    scenario = scenarios.get_scenario("office")
+    runs = run_methods(scenario, Unicycle(), ["governor", "cbf_qp"])
+    assert [outcome(r, scenario.goal) for r in runs] == ["reached", "reached"]
+    cbf = runs[1].result
+    assert min(scenario.world.clearance(p) for p in cbf.positions) > 0.0
+    np.testing.assert_allclose(cbf.speeds, np.abs(runs[1].inputs[:, 0]))
 
 
 def test_rows_are_the_ecbf_condition_of_the_nearest_half_space():
@@ -220,9 +262,9 @@ def test_methods_are_a_campaign_axis():
 
     report = markdown(frame)
     assert "Comparison" in report and all(f"| {m} | 2 | 1 |" in report for m in rows)
-    unicycle = spec_from_dict({"name": "u", "scenarios": ["cluttered"], "robots": [
-        RobotEntry(robot=__import__("drake_gov.config", fromlist=["Unicycle"]).Unicycle())], "methods": ["cbf_qp"]})
+    flying = spec_from_dict({"name": "u", "scenarios": ["forest3d"], "robots": [RobotEntry(orders=[2])],
+                             "methods": ["cbf_qp"]})
     from drake_gov.campaign.spec import check_runs
 
-    with pytest.raises(ValueError, match="integrator chains in 2-D"):
-        check_runs(expand(unicycle))
+    with pytest.raises(ValueError, match="integrator chains and unicycles in 2-D"):
+        check_runs(expand(flying))

@@ -95,46 +95,37 @@ class FilterLog:
     step_times: list = field(default_factory=list)
 
 
-class CbfQpFilter(LeafSystem):
-    """The ECBF-QP safety filter of x^(n) = u in a 2-D world (see the module docstring).
+class QpSafetyFilter(LeafSystem):
+    """What the CBF-QP filters share: u = argmin (u - u_nom)^T W (u - u_nom) subject to
+    ``rows(state)`` (a_j . u >= b_j) and an optional box, held for a control period.
 
     Input ports:
-        robot_state: (n*d,) [x; x'; ...; x^(n-1)], position first.
-        u_nominal: (d,) the nominal input [m/s^n].
+        robot_state: (state_size,) the robot's state.
+        u_nominal: (2,) the nominal input.
     Output ports:
-        u: (d,) the filtered input, held between control steps (no direct feedthrough).
+        u: (2,) the filtered input, held between control steps (no direct feedthrough).
 
-    Args:
-        world: a 2-D drake_gov.World (its robot radius is rho).
-        roots: (n,) the robot's PhD roots (the ECBF gains are their polynomial's).
-        period: control period T > 0 [s].
-        cutoff: obstacles and walls nearer than this [m] give a row.
-        max_input: |u_k| <= this [m/s^n] on each axis, or None for no bound.
-        margin: extra clearance [m] added to rho, >= 0.
+    Subclasses give ``rows(state) -> (a (k, 2), b (k,), features (k,))`` and
+    ``brake(state) -> (2,)`` (the input of an infeasible step).
     """
 
-    def __init__(self, world, roots, *, period: float = DEFAULT_PERIOD, cutoff: float = DEFAULT_CUTOFF,
-                 max_input: float | None = None, margin: float = 0.0):
+    def __init__(self, world, state_size: int, *, weights, box, period: float, cutoff: float, name: str):
         super().__init__()
-        self.gains = phd_gains(roots)
-        self.order = check_positive_int(self.gains.size, "order")
         self.dim = 2
         self.period = check_positive_float(period, "period")
         self.cutoff = check_positive_float(cutoff, "cutoff")
-        self.max_input = None if max_input is None else check_positive_float(max_input, "max_input")
-        if not (isinstance(margin, (int, float)) and 0.0 <= margin < math.inf):
-            raise InputError(f"margin must be a finite number >= 0 [m], got {margin!r}")
-        self.rho = world.robot_radius + float(margin)
         self.nearby = NearbyObstacles(world, self.cutoff)
+        self.weights = np.asarray(weights, float)
+        self.box = box  # None, or (lower (2,), upper (2,))
         self.log = FilterLog()
-        self.warn = WarnOnce("CbfQpFilter")
+        self.warn = WarnOnce(name)
         self._last_features = None
         self._solver = OsqpSolver()
         self._options = SolverOptions()
-        for name in ("eps_abs", "eps_rel"):
-            self._options.SetOption(OsqpSolver.id(), name, TOLERANCE)
+        for option in ("eps_abs", "eps_rel"):
+            self._options.SetOption(OsqpSolver.id(), option, TOLERANCE)
         self._build(INITIAL_ROWS)
-        self.robot_state_input = self.DeclareVectorInputPort("robot_state", self.order * self.dim)
+        self.robot_state_input = self.DeclareVectorInputPort("robot_state", state_size)
         self.u_nominal_input = self.DeclareVectorInputPort("u_nominal", self.dim)
         index = self.DeclareDiscreteState(self.dim)  # u, zero: the robot starts at rest
         self.DeclarePeriodicDiscreteUpdateEvent(self.period, 0.0, self._update)
@@ -145,33 +136,27 @@ class CbfQpFilter(LeafSystem):
         return list(self.warn.warnings)
 
     def _build(self, rows: int) -> None:
-        """The program: min u.u - 2 u_nom.u over ``rows`` linear rows (unused ones free) and the box."""
+        """The program: min u^T W u - 2 (W u_nom) . u over ``rows`` linear rows (unused ones free) and the box."""
         self._program = MathematicalProgram()
         self._u = self._program.NewContinuousVariables(self.dim, "u")
-        self._cost = self._program.AddQuadraticCost(2.0 * np.eye(self.dim), np.zeros(self.dim), self._u,
+        self._cost = self._program.AddQuadraticCost(2.0 * np.diag(self.weights), np.zeros(self.dim), self._u,
                                                     is_convex=True)
         self._rows = rows
         self._a = np.zeros((rows, self.dim))
         self._constraint = self._program.AddLinearConstraint(self._a, np.full(rows, -np.inf),
                                                              np.full(rows, np.inf), self._u)
-        if self.max_input is not None:
-            self._program.AddBoundingBoxConstraint(-self.max_input, self.max_input, self._u)
+        if self.box is not None:
+            self._program.AddBoundingBoxConstraint(self.box[0], self.box[1], self._u)
 
     def solve(self, state: np.ndarray, u_nominal: np.ndarray, initial_guess=None) -> FilterStep:
-        """The filtered input for a state (n*d,) and a nominal input (d,)."""
-        state = as_finite_vector(state, "robot_state", self.order * self.dim)
+        """The filtered input for a state and a nominal input (2,)."""
+        state = as_finite_vector(state, "robot_state", self.robot_state_input.size())
         u_nominal = as_finite_vector(u_nominal, "u_nominal", self.dim)
-        derivatives = state.reshape(self.order, self.dim)
-        spaces = self.nearby.at(derivatives[0])
-        normals = spaces.normals
-        # -(c_0 h + sum_i c_i n . x^(i)): each row's lower bound on n . u.
-        bounds = -self.gains[0] * (spaces.distances - self.rho)
-        if self.order > 1:
-            bounds -= (normals @ derivatives[1:].T) @ self.gains[1:]
-        u = u_nominal if self.max_input is None else np.clip(u_nominal, -self.max_input, self.max_input)
+        normals, bounds, features = self.rows(state)
+        u = u_nominal if self.box is None else np.clip(u_nominal, self.box[0], self.box[1])
         if normals.shape[0] == 0 or np.all(normals @ u >= bounds):
-            # The nominal (or its box projection) satisfies every row: it is the QP's solution.
-            return FilterStep(u.copy(), normals, bounds, True, False, spaces.features)
+            # The nominal (or its box projection, W diagonal) satisfies every row: the QP's solution.
+            return FilterStep(u.copy(), normals, bounds, True, False, features)
         k = normals.shape[0]
         if k > self._rows:
             self._build(2 ** math.ceil(math.log2(k)))
@@ -180,15 +165,15 @@ class CbfQpFilter(LeafSystem):
         lower = np.full(self._rows, -np.inf)
         lower[:k] = bounds
         self._constraint.evaluator().UpdateCoefficients(self._a, lower, np.full(self._rows, np.inf))
-        self._cost.evaluator().UpdateCoefficients(2.0 * np.eye(self.dim), -2.0 * u_nominal)
+        self._cost.evaluator().UpdateCoefficients(2.0 * np.diag(self.weights), -2.0 * self.weights * u_nominal)
         guess = u if initial_guess is None else initial_guess
         result = self._solver.Solve(self._program, guess, self._options)
         if result.get_solution_result() == SolutionResult.kSolutionFound:
-            return FilterStep(result.GetSolution(self._u), normals, bounds, True, True, spaces.features)
-        brake = -(self.gains[1:] @ derivatives[1:]) if self.order > 1 else np.zeros(self.dim)
-        if self.max_input is not None:
-            brake = np.clip(brake, -self.max_input, self.max_input)
-        return FilterStep(brake, normals, bounds, False, True, spaces.features)
+            return FilterStep(result.GetSolution(self._u), normals, bounds, True, True, features)
+        brake = self.brake(state)
+        if self.box is not None:
+            brake = np.clip(brake, self.box[0], self.box[1])
+        return FilterStep(brake, normals, bounds, False, True, features)
 
     def _update(self, context, discrete_state) -> None:
         began = time.perf_counter()
@@ -207,6 +192,104 @@ class CbfQpFilter(LeafSystem):
             log.switches += 1
         self._last_features = features
         discrete_state.get_mutable_vector().SetFromVector(step.u)
+
+
+class CbfQpFilter(QpSafetyFilter):
+    """The ECBF-QP safety filter of x^(n) = u in a 2-D world (see the module docstring).
+
+    Ports as QpSafetyFilter's: robot_state (n*d,) [x; x'; ...; x^(n-1)], u_nominal and u (d,)
+    [m/s^n].
+
+    Args:
+        world: a 2-D drake_gov.World (its robot radius is rho).
+        roots: (n,) the robot's PhD roots (the ECBF gains are their polynomial's).
+        period: control period T > 0 [s].
+        cutoff: obstacles and walls nearer than this [m] give a row.
+        max_input: |u_k| <= this [m/s^n] on each axis, or None for no bound.
+        margin: extra clearance [m] added to rho, >= 0.
+    """
+
+    def __init__(self, world, roots, *, period: float = DEFAULT_PERIOD, cutoff: float = DEFAULT_CUTOFF,
+                 max_input: float | None = None, margin: float = 0.0):
+        self.gains = phd_gains(roots)
+        self.order = check_positive_int(self.gains.size, "order")
+        self.max_input = None if max_input is None else check_positive_float(max_input, "max_input")
+        self.rho = world.robot_radius + _check_margin(margin)
+        box = None if self.max_input is None else (np.full(2, -self.max_input), np.full(2, self.max_input))
+        super().__init__(world, 2 * self.order, weights=np.ones(2), box=box, period=period, cutoff=cutoff,
+                         name="CbfQpFilter")
+
+    def rows(self, state: np.ndarray) -> tuple:
+        derivatives = state.reshape(self.order, self.dim)
+        spaces = self.nearby.at(derivatives[0])
+        # -(c_0 h + sum_i c_i n . x^(i)): each row's lower bound on n . u.
+        bounds = -self.gains[0] * (spaces.distances - self.rho)
+        if self.order > 1:
+            bounds -= (spaces.normals @ derivatives[1:].T) @ self.gains[1:]
+        return spaces.normals, bounds, spaces.features
+
+    def brake(self, state: np.ndarray) -> np.ndarray:
+        """The PhD law towards the current position: -(kappa_1 x' + ... + kappa_(n-1) x^(n-1))."""
+        derivatives = state.reshape(self.order, self.dim)
+        return -(self.gains[1:] @ derivatives[1:]) if self.order > 1 else np.zeros(self.dim)
+
+
+class UnicycleCbfFilter(QpSafetyFilter):
+    """A CBF-QP filter for the kinematic unicycle, by its point ahead of the axle.
+
+    The point p = x + l t(theta) moves as p' = J(theta) (v, omega) with J = [t(theta), l n(theta)]
+    (invertible for l > 0), so p is a velocity-controlled point: one row per obstacle or wall
+    within the cut-off of p, n_j . p' >= -c h_j with h_j = n_j . (p - q_j) - (rho + l) (the disk of
+    radius rho + l about p holds the robot's disk about x), that is (n_j^T J) (v, omega) >= -c h_j,
+    and the cost ||p' - p'_nom||^2 = (u - u_nom)^T diag(1, l^2) (u - u_nom). Infeasible: stop
+    (v = omega = 0: a kinematic unicycle stops where it is). The CBF gain c defaults to the
+    forward controller's k_v, the rate at which the robot closes on its goal.
+
+    Ports as QpSafetyFilter's: robot_state (3,) (x, y, theta), u_nominal and u (2,) (v [m/s],
+    omega [rad/s]).
+
+    Args:
+        world: a 2-D drake_gov.World (its robot radius is rho).
+        gain: c > 0 [1/s].
+        lookahead: l > 0 [m].
+        period, cutoff, margin: as CbfQpFilter's.
+        max_speed, max_turn_rate: bounds on |v| [m/s] and |omega| [rad/s], or None.
+    """
+
+    def __init__(self, world, gain: float = 1.0, *, lookahead: float = 0.1, period: float = DEFAULT_PERIOD,
+                 cutoff: float = DEFAULT_CUTOFF, margin: float = 0.0, max_speed: float | None = None,
+                 max_turn_rate: float | None = None):
+        self.gain = check_positive_float(gain, "gain")
+        self.lookahead = check_positive_float(lookahead, "lookahead")
+        self.rho = world.robot_radius + _check_margin(margin)
+        box = None
+        if max_speed is not None or max_turn_rate is not None:
+            high = np.array([math.inf if max_speed is None else check_positive_float(max_speed, "max_speed"),
+                             math.inf if max_turn_rate is None else check_positive_float(max_turn_rate,
+                                                                                          "max_turn_rate")])
+            box = (-high, high)
+        super().__init__(world, 3, weights=np.array([1.0, self.lookahead ** 2]), box=box, period=period,
+                         cutoff=cutoff, name="UnicycleCbfFilter")
+
+    def point(self, state: np.ndarray) -> np.ndarray:
+        """(2,) the point ahead of the axle."""
+        return state[:2] + self.lookahead * np.array([math.cos(state[2]), math.sin(state[2])])
+
+    def rows(self, state: np.ndarray) -> tuple:
+        c, s = math.cos(state[2]), math.sin(state[2])
+        spaces = self.nearby.at(self.point(state))
+        jacobian = np.array([[c, -self.lookahead * s], [s, self.lookahead * c]])
+        return (spaces.normals @ jacobian, -self.gain * (spaces.distances - self.rho - self.lookahead),
+                spaces.features)
+
+    def brake(self, state: np.ndarray) -> np.ndarray:
+        return np.zeros(2)
+
+
+def _check_margin(margin) -> float:
+    if not (isinstance(margin, (int, float)) and 0.0 <= margin < math.inf):
+        raise InputError(f"margin must be a finite number >= 0 [m], got {margin!r}")
+    return float(margin)
 
 
 def row_violation(step: FilterStep) -> float:

@@ -13,7 +13,14 @@ import math
 import numpy as np
 
 from drake_gov.baselines.params import BaselineParams
-from drake_gov.baselines.run import MethodRun, chain_of, deadlock_time, fastest_safe_speed, run_baseline, run_governor
+from drake_gov.baselines.run import (
+    MethodRun,
+    comparison_robot,
+    deadlock_time,
+    fastest_safe_speed,
+    run_baseline,
+    run_governor,
+)
 
 #: A row's columns, in table order.
 COLUMNS = ("scenario", "order", "method", "speed", "outcome", "travel_time", "min_clearance", "max_input",
@@ -71,7 +78,9 @@ def format_table(rows: list[dict]) -> str:
         cells = []
         for key in keys:
             value = row.get(key)
-            if isinstance(value, float):
+            if value is None:
+                cells.append("-")
+            elif isinstance(value, float):
                 cells.append("-" if math.isnan(value) else f"{value:.3g}" if key != "min_clearance" else f"{value:.3f}")
             else:
                 cells.append(str(value))
@@ -82,7 +91,7 @@ def format_table(rows: list[dict]) -> str:
 def campaign_run(scenario, robot, run: dict) -> MethodRun:
     """A campaign run's method (``run["method"]``, with ``run["baseline"]``'s parameters)."""
     method = run["method"]
-    robot = chain_of(scenario, robot)
+    robot = comparison_robot(scenario, robot)
     if method == "governor":
         return run_governor(scenario, robot, t_final=run["t_final"], governor_gain=run["governor_gain"])
     params = BaselineParams(**run["baseline"]).check()
@@ -134,7 +143,8 @@ def summary_table(rows: list[dict]) -> str:
     for s in summarize(rows):
         def cell(v, digits=3):
             return "-" if isinstance(v, float) and math.isnan(v) else f"{v:.{digits}g}"
-        lines.append(f"| {s['method']} | {s['order']} | {s['runs']} | {s['reached_pct']:.1f}% | "
+        order = "-" if s["order"] is None or s["order"] != s["order"] else s["order"]
+        lines.append(f"| {s['method']} | {order} | {s['runs']} | {s['reached_pct']:.1f}% | "
                      f"{s['collision_pct']:.1f}% | {s['deadlock_pct']:.1f}% | {s['timeout_pct']:.1f}% | "
                      f"{cell(s['mean_travel_time'])} | {cell(s['median_min_clearance'])} | "
                      f"{cell(s['lowest_clearance'])} | {cell(s['median_step_us'])} | {cell(s['qp_infeasible'])} |")

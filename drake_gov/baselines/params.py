@@ -28,6 +28,7 @@ class BaselineParams:
             classic go-to-goal CBF-QP: it can stall in front of a wall).
         constant_speed: v [m/s] of constant-speed tracking, or None for the fastest
             collision-free speed found by bisection (an after-the-fact best case).
+        lookahead: a unicycle filter's point ahead of the axle [m].
     """
 
     cbf_speed: float = 1.0
@@ -37,10 +38,12 @@ class BaselineParams:
     max_lead: float | None = 1.0
     nominal: str = "path"
     constant_speed: float | None = None
+    lookahead: float = 0.1
 
     def check(self) -> "BaselineParams":
         """Returns self after checking every field (a one-line ValueError naming it)."""
-        for name in ("cbf_speed", "cbf_period", "cutoff", "max_input", "max_lead", "constant_speed"):
+        for name in ("cbf_speed", "cbf_period", "cutoff", "max_input", "max_lead", "constant_speed",
+                     "lookahead"):
             value = getattr(self, name)
             if value is None and name in ("max_input", "max_lead", "constant_speed"):
                 continue

@@ -30,6 +30,7 @@ from drake_gov.navigation.scenario import run_robot
 from drake_gov.planners.free_space import path_length
 from drake_gov.navigation.simulate import ARRIVAL_TOLERANCE, SETTLE_TIME, ArrivalClock, SimulationError, simulate
 from drake_gov.robots.integrator_chain import IntegratorChain, chain_plant_diagram, phd_controller_diagram
+from drake_gov.robots.unicycle import Unicycle, UnicycleController, UnicyclePlant, command, limit_speeds
 
 #: A robot slower than this [m/s] for DEADLOCK_TIME [s], away from the goal, is deadlocked.
 DEADLOCK_SPEED = 0.01
@@ -65,15 +66,24 @@ class MethodRun:
     speed: float | None = None
 
 
-def chain_of(scenario, robot) -> IntegratorChain:
-    """The integrator chain a comparison runs (the baselines are built for x^(n) = u)."""
+def comparison_robot(scenario, robot):
+    """The robot a comparison runs: an integrator chain or a unicycle, in a 2-D scenario."""
     robot = run_robot(scenario, robot)
-    if not isinstance(robot, IntegratorChain):
-        raise InputError(f"the comparison runs integrator chains (the CBF-QP is built for x^(n) = u); "
-                         f"got {type(robot).__name__}")
+    if not isinstance(robot, (IntegratorChain, Unicycle)):
+        raise InputError(f"the comparison runs integrator chains and unicycles (the CBF-QP filters are built "
+                         f"for x^(n) = u and the unicycle's point ahead of its axle); got {type(robot).__name__}")
     if scenario.dim != 2:
         raise InputError(f"the comparison runs 2-D scenarios, {scenario.name or 'this one'} is {scenario.dim}-D")
     return robot
+
+
+def robot_inputs(robot, states: np.ndarray, targets: np.ndarray) -> np.ndarray:
+    """(N, 2) the robot controller's input towards logged goals (N, 2) at logged states: an
+    integrator chain's PhD law (chain_inputs), a unicycle's (v, omega)."""
+    if isinstance(robot, IntegratorChain):
+        return chain_inputs(robot, states, targets)
+    return np.array([limit_speeds(command(robot.controller, x, y, **robot.gains), robot.limits["max_speed"],
+                                  robot.limits["max_turn_rate"]) for x, y in zip(states, targets, strict=True)])
 
 
 def chain_inputs(robot: IntegratorChain, states: np.ndarray, targets: np.ndarray) -> np.ndarray:
@@ -84,7 +94,7 @@ def chain_inputs(robot: IntegratorChain, states: np.ndarray, targets: np.ndarray
 
 def run_governor(scenario, robot, *, t_final=None, governor_gain=None) -> MethodRun:
     """The governed run (``simulate``), with its inputs and sigma's cost per evaluation."""
-    robot = chain_of(scenario, robot)
+    robot = comparison_robot(scenario, robot)
     result = simulate(scenario, robot, t_final=t_final, governor_gain=governor_gain)
     times = []
     world, prediction = scenario.world, robot.prediction
@@ -92,7 +102,7 @@ def run_governor(scenario, robot, *, t_final=None, governor_gain=None) -> Method
         began = time.perf_counter()
         prediction.set_clearance(world, state, y)
         times.append(time.perf_counter() - began)
-    return MethodRun("governor", result, chain_inputs(robot, result.states, result.governor), np.array(times))
+    return MethodRun("governor", result, robot_inputs(robot, result.states, result.governor), np.array(times))
 
 
 def run_baseline(scenario, robot, method: str, params: BaselineParams | None = None, *,
@@ -105,7 +115,7 @@ def run_baseline(scenario, robot, method: str, params: BaselineParams | None = N
     params = (params or BaselineParams()).check()
     if method not in ("cbf_qp", "constant_speed"):
         raise InputError(f"method must be cbf_qp or constant_speed, got {method!r}")
-    robot = chain_of(scenario, robot)
+    robot = comparison_robot(scenario, robot)
     t_final = scenario.t_final if t_final is None else float(t_final)
     if speed is None:
         speed = params.cbf_speed if method == "cbf_qp" else params.constant_speed
@@ -115,37 +125,30 @@ def run_baseline(scenario, robot, method: str, params: BaselineParams | None = N
         t_final = max(t_final, path_length(scenario.path) / speed + TRACKING_SLACK)
     builder = DiagramBuilder()
     start, dim = scenario.start, scenario.dim
-    plant = builder.AddNamedSystem("plant", chain_plant_diagram(robot.order, dim, start))
-    controller = builder.AddNamedSystem("controller", phd_controller_diagram(robot.gains, dim))
+    parts = _robot_blocks(builder, robot, start)
     if method == "cbf_qp" and params.nominal == "goal":
         target = builder.AddNamedSystem("carrot", ConstantVectorSource(scenario.goal)).get_output_port()
     else:
-        # The PhD loop trails a ramp at speed v by kappa_1 v / kappa_0 (order 1: none).
-        lag = speed * robot.gains[1] / robot.gains[0] if robot.order > 1 else 0.0
         carrot = builder.AddNamedSystem("carrot", CarrotReference(
-            scenario.path, speed, params.max_lead if method == "cbf_qp" else None, lag))
-        builder.Connect(plant.GetOutputPort("robot_position"), carrot.robot_position_input)
+            scenario.path, speed, params.max_lead if method == "cbf_qp" else None, speed * parts["lag"]))
+        builder.Connect(parts["robot_position"], carrot.robot_position_input)
         target = carrot.carrot_position_output
-    builder.Connect(target, controller.GetInputPort("governor_position"))
-    builder.Connect(plant.GetOutputPort("robot_state"), controller.GetInputPort("robot_state"))
+    builder.Connect(target, parts["goal_in"])
     cbf = None
     step = robot.max_step_size
     if method == "cbf_qp":
-        from drake_gov.baselines.cbf_qp import CbfQpFilter  # OSQP's program: only for this method
-
-        cbf = builder.AddNamedSystem("cbf_qp", CbfQpFilter(
-            scenario.world, robot.roots, period=params.cbf_period, cutoff=params.cutoff,
-            max_input=params.max_input))
-        builder.Connect(controller.GetOutputPort("u"), cbf.u_nominal_input)
-        builder.Connect(plant.GetOutputPort("robot_state"), cbf.robot_state_input)
-        builder.Connect(cbf.u_output, plant.GetInputPort("u"))
+        cbf = builder.AddNamedSystem("cbf_qp", _filter(scenario.world, robot, params))
+        builder.Connect(parts["u_out"], cbf.u_nominal_input)
+        builder.Connect(parts["robot_state"], cbf.robot_state_input)
+        builder.Connect(cbf.u_output, parts["u_in"])
         u_port = cbf.u_output
         step = min(step, params.cbf_period)
     else:
-        builder.Connect(controller.GetOutputPort("u"), plant.GetInputPort("u"))
-        u_port = controller.GetOutputPort("u")
-    logged = {"robot_state": plant.GetOutputPort("robot_state"),
-              "robot_position": plant.GetOutputPort("robot_position"), "carrot": target, "u": u_port}
+        builder.Connect(parts["u_out"], parts["u_in"])
+        u_port = parts["u_out"]
+    plant = parts["plant"]
+    logged = {"robot_state": parts["robot_state"], "robot_position": parts["robot_position"], "carrot": target,
+              "u": u_port}
     loggers = {k: LogVectorOutput(port, builder, publish_period=LOG_PERIOD) for k, port in logged.items()}
     diagram = builder.Build()
     simulator = Simulator(diagram)
@@ -156,7 +159,8 @@ def run_baseline(scenario, robot, method: str, params: BaselineParams | None = N
     goal = scenario.goal
     arrival = ArrivalClock(float(np.linalg.norm(start - goal)))
     stall, failure = {"since": 0.0}, []
-    position_port, state_port = plant.GetOutputPort("robot_position"), plant.GetOutputPort("robot_state")
+    position_port, state_port = parts["robot_position"], parts["robot_state"]
+    chain = isinstance(robot, IntegratorChain)
 
     def monitor(context):
         t = context.get_time()
@@ -169,8 +173,11 @@ def run_baseline(scenario, robot, method: str, params: BaselineParams | None = N
             return EventStatus.ReachedTermination(diagram, "arrived") if t >= arrival.time + SETTLE_TIME \
                 else EventStatus.DidNothing()
         state = state_port.Eval(plant_context)
-        moving = np.linalg.norm(state[dim:2 * dim]) if robot.order > 1 else \
-            np.linalg.norm(u_port.Eval(u_port.get_system().GetMyContextFromRoot(root)))
+        if chain and robot.order > 1:
+            moving = np.linalg.norm(state[dim:2 * dim])  # |x'|
+        else:  # a velocity-controlled chain's |u|, a unicycle's |v|
+            u = u_port.Eval(u_port.get_system().GetMyContextFromRoot(root))
+            moving = np.linalg.norm(u) if chain else abs(u[0])
         if moving >= DEADLOCK_SPEED:
             stall["since"] = t
         elif t - stall["since"] > DEADLOCK_TIME + LOG_PERIOD:  # stalled: the log shows it; stop
@@ -191,11 +198,50 @@ def run_baseline(scenario, robot, method: str, params: BaselineParams | None = N
     logs = {k: logger.FindLog(context) for k, logger in loggers.items()}
     times = np.asarray(logs["robot_state"].sample_times()).copy()
     states, positions, targets, inputs = (np.asarray(logs[k].data()).T.copy() for k in logged)
-    speeds = np.linalg.norm(states[:, dim:2 * dim], axis=1) if robot.order > 1 else np.linalg.norm(inputs, axis=1)
+    if not chain:
+        speeds = np.abs(inputs[:, 0])  # |v|
+    else:
+        speeds = np.linalg.norm(states[:, dim:2 * dim], axis=1) if robot.order > 1 else np.linalg.norm(inputs, axis=1)
     result = _result(scenario, robot, times, states, positions, targets, speeds, arrival.time, wall,
                      simulator, context, method)
     return MethodRun(method, result, inputs, None if cbf is None else np.array(cbf.log.step_times),
                      None if cbf is None else cbf.log, float(speed))
+
+
+def _robot_blocks(builder, robot, start) -> dict:
+    """The robot's plant and controller, unwired to any goal: their ports by role, and the lag
+    [s] by which the controller trails a goal moving at 1 m/s (the carrot's allowance)."""
+    if isinstance(robot, IntegratorChain):
+        plant = builder.AddNamedSystem("plant", chain_plant_diagram(robot.order, 2, start))
+        controller = builder.AddNamedSystem("controller", phd_controller_diagram(robot.gains, 2))
+        builder.Connect(plant.GetOutputPort("robot_state"), controller.GetInputPort("robot_state"))
+        # The PhD loop trails a ramp at speed v by kappa_1 v / kappa_0 (order 1: none).
+        lag = robot.gains[1] / robot.gains[0] if robot.order > 1 else 0.0
+        return {"plant": plant, "robot_state": plant.GetOutputPort("robot_state"),
+                "robot_position": plant.GetOutputPort("robot_position"), "u_in": plant.GetInputPort("u"),
+                "goal_in": controller.GetInputPort("governor_position"), "u_out": controller.GetOutputPort("u"),
+                "lag": lag}
+    plant = builder.AddNamedSystem("plant", UnicyclePlant(start, robot.heading))
+    controller = builder.AddNamedSystem("controller", UnicycleController(robot.controller, **robot.gains,
+                                                                         **robot.limits))
+    builder.Connect(plant.robot_state_output, controller.robot_state_input)
+    # Forward control closes on its goal at k_v (headway at k_r): a ramp at v is trailed by v / k.
+    rate = robot.gains["k_v"] if robot.controller == "forward" else robot.gains["k_r"]
+    return {"plant": plant, "robot_state": plant.robot_state_output, "robot_position": plant.robot_position_output,
+            "u_in": plant.u_input, "goal_in": controller.governor_position_input, "u_out": controller.u_output,
+            "lag": 1.0 / rate}
+
+
+def _filter(world, robot, params):
+    """The robot's CBF-QP filter (imported here: OSQP's program, only for this method)."""
+    from drake_gov.baselines.cbf_qp import CbfQpFilter, UnicycleCbfFilter
+
+    if isinstance(robot, IntegratorChain):
+        return CbfQpFilter(world, robot.roots, period=params.cbf_period, cutoff=params.cutoff,
+                           max_input=params.max_input)
+    rate = robot.gains["k_v"] if robot.controller == "forward" else robot.gains["k_r"]
+    return UnicycleCbfFilter(world, rate, lookahead=params.lookahead, period=params.cbf_period, cutoff=params.cutoff,
+                             **robot.limits)
 
 
 def _result(scenario, robot, times, states, positions, targets, speeds, travel_time, wall, simulator, context,
@@ -209,7 +255,8 @@ def _result(scenario, robot, times, states, positions, targets, speeds, travel_t
         collision_time=float(times[hit[0]]) if hit.size else None,
         collision_position=positions[hit[0]].copy() if hit.size else None,
         max_speed=float(np.max(speeds)), wall_time_s=wall, steps=int(simulator.get_integrator().get_num_steps_taken()),
-        sim_time=context.get_time(), scenario=scenario.name, prediction=method, robot=robot.kind, order=robot.order)
+        sim_time=context.get_time(), scenario=scenario.name, prediction=method, robot=robot.kind,
+        order=getattr(robot, "order", None), headings=None if isinstance(robot, IntegratorChain) else states[:, 2])
 
 
 def deadlock_time(times, speeds, positions, goal, *, speed: float = DEADLOCK_SPEED,
@@ -269,7 +316,7 @@ def run_methods(scenario, robot=None, methods=("governor", "cbf_qp", "constant_s
     """Every method on the same scenario and robot (see the module docstring)."""
     methods = check_methods(methods)
     params = (params or BaselineParams()).check()
-    robot = chain_of(scenario, robot)
+    robot = comparison_robot(scenario, robot)
     out = []
     for method in methods:
         if method == "governor":
@@ -283,4 +330,4 @@ def run_methods(scenario, robot=None, methods=("governor", "cbf_qp", "constant_s
 
 
 __all__ = ["MethodRun", "run_methods", "run_governor", "run_baseline", "fastest_safe_speed", "deadlock_time",
-           "chain_inputs", "chain_of", "DEADLOCK_SPEED", "DEADLOCK_TIME"]
+           "chain_inputs", "robot_inputs", "comparison_robot", "DEADLOCK_SPEED", "DEADLOCK_TIME"]

@@ -187,8 +187,8 @@ def check_runs(runs: list) -> None:
             else:
                 dims[key] = entry["dim"]
         robot = run["robot"]
-        if "method" in run and (robot["kind"] != "integrator_chain" or dims[key] != 2):
-            raise InputError(f"methods: the comparison runs integrator chains in 2-D worlds; "
+        if "method" in run and (robot["kind"] not in ("integrator_chain", "unicycle") or dims[key] != 2):
+            raise InputError(f"methods: the comparison runs integrator chains and unicycles in 2-D worlds; "
                              f"{robot_label(robot)} on {scenario_label(entry)} ({dims[key]}-D) is neither")
         try:
             registry.make_robot(robot_config(robot), dims[key])

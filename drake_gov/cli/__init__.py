@@ -173,6 +173,9 @@ def build_parser() -> argparse.ArgumentParser:
                          help="a built-in scenario, a scenario file, or a campaign file (runs on Dask)")
     compare.add_argument("--methods", default="governor,cbf_qp,constant_speed",
                          help="comma-separated, of governor, cbf_qp, constant_speed (default: all three)")
+    compare.add_argument("--robot", choices=("integrator_chain", "unicycle"), default="integrator_chain",
+                         help="the robot (a scenario; a campaign file gives its robots): integrator chains of "
+                         "--orders, or a unicycle (its filter steers its point 0.1 m ahead of the axle)")
     compare.add_argument("--orders", nargs="+", type=order_argument, default=[2, 3, 4],
                          help="integrator-chain orders (a scenario; a campaign file gives its robots)")
     compare.add_argument("--governor-gain", type=positive_float, help="k_g [1/s] (default: the scenario's)")

@@ -64,13 +64,14 @@ def _here(args, methods, params) -> list[dict]:
     from drake_gov import scenarios
     from drake_gov.baselines.compare import comparison_row
     from drake_gov.baselines.run import run_methods
-    from drake_gov.config import IntegratorChain
+    from drake_gov.config import IntegratorChain, Unicycle
 
     scenario = scenarios.get_scenario(args.target)
-    progress = Progress(len(args.orders) * len(methods))
+    robots = [Unicycle()] if args.robot == "unicycle" else [IntegratorChain(order=n) for n in args.orders]
+    progress = Progress(len(robots) * len(methods))
     rows = []
-    for order in args.orders:
-        for run in run_methods(scenario, IntegratorChain(order=order), methods, params, t_final=args.t_final,
+    for robot in robots:
+        for run in run_methods(scenario, robot, methods, params, t_final=args.t_final,
                                governor_gain=args.governor_gain):
             rows.append(comparison_row(run, scenario))
             progress.step()
@@ -93,8 +94,10 @@ def _on_campaign(args, methods, overrides) -> list[dict]:
     else:
         from drake_gov.baselines.params import BaselineParams
 
-        spec = spec_from_dict({"name": "compare", "scenarios": [args.target],
-                               "robots": [RobotEntry(orders=list(args.orders))],
+        from drake_gov.config import Unicycle
+
+        robots = [RobotEntry(robot=Unicycle())] if args.robot == "unicycle" else [RobotEntry(orders=list(args.orders))]
+        spec = spec_from_dict({"name": "compare", "scenarios": [args.target], "robots": robots,
                                "governor_gains": [args.governor_gain or 4.0], "methods": list(methods),
                                "baselines": BaselineParams(**overrides), "t_final": args.t_final or 300.0})
     progress = Progress(len(expand(spec)))
