@@ -72,6 +72,25 @@ def test_filter_satisfies_every_row_and_is_the_projection(order):
     assert solved >= 30  # the projection was exercised, not only the nominal shortcut
 
 
+def test_every_step_of_a_run_keeps_its_rows(monkeypatch):
+    """Along a whole closed-loop run (cluttered, order 3, the carrot at 2 m/s so that the filter
+    acts), every feasible step satisfies each of its ECBF rows to OSQP's tolerance."""
+    steps = []
+    solve = CbfQpFilter.solve
+
+    def recording(self, state, u_nominal, initial_guess=None):
+        steps.append(solve(self, state, u_nominal, initial_guess))
+        return steps[-1]
+
+    monkeypatch.setattr(CbfQpFilter, "solve", recording)
+    scenario = scenarios.get_scenario("cluttered")
+    run = run_baseline(scenario, IntegratorChain(order=3), "cbf_qp", BaselineParams(cbf_speed=2.0))
+    assert len(steps) == run.filter_log.steps > 1000
+    feasible = [step for step in steps if step.feasible]
+    assert sum(step.solved for step in feasible) >= 100
+    assert max(row_violation(step) for step in feasible) <= 1e-5
+
+
 def test_unicycle_filter_is_the_projection_of_its_point_ahead():
     """For the unicycle the filter projects the velocity of its point ahead of the axle,
     p' = J (v, omega): J u equals the exact projection of J u_nom onto the rows in p'-space, the
