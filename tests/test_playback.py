@@ -14,6 +14,9 @@ from drake_gov.visualization.playback import playback_html
 
 CHROMIUM = next((shutil.which(n) for n in ("chromium", "chromium-browser", "google-chrome") if shutil.which(n)), None)
 needs_chromium = pytest.mark.skipif(CHROMIUM is None, reason="Chromium is not installed (.ci/run installs it)")
+#: Every browser test on one xdist worker (--dist loadgroup): each runs two Chromiums at once, and
+#: four on two busy cores made one hang for minutes.
+pytestmark = pytest.mark.xdist_group("browser")
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-background-networking",
          "--disable-component-update", "--disable-sync", "--enable-logging=stderr"]
 

@@ -61,6 +61,7 @@ def _chromium():
     return None
 
 
+@pytest.mark.xdist_group("browser")  # with the other browser tests (tests/test_playback.py)
 def test_html_playback_renders_offline_in_headless_chromium(tmp_path):
     browser = _chromium()
     if browser is None:

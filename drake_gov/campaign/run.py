@@ -305,6 +305,10 @@ def _quiet_worker_logs():
             import logging
 
             logging.getLogger("distributed").setLevel(logging.ERROR)
+            # A heartbeat that finds the scheduler gone: the cluster is closing (Ctrl-C), and the
+            # client says so itself; the worker's traceback would bury that one line.
+            logging.getLogger("distributed.worker").addFilter(
+                lambda record: not record.getMessage().startswith("Failed to communicate with scheduler"))
 
     return QuietWorkerLogs()
 
