@@ -1,6 +1,8 @@
-"""An exponential-CBF quadratic-program safety filter for x^(n) = u: the baseline users would pick.
+"""CBF quadratic-program safety filters, the baseline users would pick: an exponential CBF for
+x^(n) = u (``CbfQpFilter``) and a first-order one for the unicycle's point ahead of its axle
+(``UnicycleCbfFilter``, see its docstring), sharing ``QpSafetyFilter``.
 
-At every control step (period T, input held in between, as a CBF-QP runs on a
+For the chain, at every control step (period T, input held in between, as a CBF-QP runs on a
 robot) the filter takes the nominal input u_nom and returns
 
     u = argmin ||u - u_nom||^2  s.t.  n_j . u >= -(c_0 h_j + c_1 n_j . x' + ... + c_(n-1) n_j . x^(n-1))
@@ -46,9 +48,10 @@ from drake_gov.robots.phd import phd_gains
 
 #: Control period [s] of the filter (100 Hz: a common rate for a CBF-QP on a mobile robot).
 DEFAULT_PERIOD = 0.01
-#: Obstacles and walls nearer than this [m] give a row. At the paper's slowest root (-1)
-#: the first cascaded barrier lets the robot approach at c-ish speeds of h /s, so 2 m
-#: admits an obstacle while the robot can still brake from 2 m/s.
+#: Obstacles and walls nearer than this [m] give a row. With the paper's slowest root (-1) the
+#: first cascaded barrier h' + h >= 0 lets the robot close on an obstacle at up to h m/s, so
+#: 2 m admits one while a robot at up to about 2 m/s can still brake (a faster one collides:
+#: docs/design.md, "Baselines").
 DEFAULT_CUTOFF = 2.0
 #: OSQP's absolute and relative tolerances: rows hold to about this [m/s^n].
 TOLERANCE = 1e-7
