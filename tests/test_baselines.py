@@ -281,6 +281,11 @@ def test_methods_are_a_campaign_axis():
 
     report = markdown(frame)
     assert "Comparison" in report and all(f"| {m} | 2 | 1 |" in report for m in rows)
+    from drake_gov.baselines.compare import summarize
+
+    paired = {s["method"]: s["time_vs_governor"] for s in summarize(list(rows.values()))}
+    assert paired["governor"] == 1.0
+    assert paired["cbf_qp"] == pytest.approx(rows["cbf_qp"]["travel_time"] / rows["governor"]["travel_time"])
     flying = spec_from_dict({"name": "u", "scenarios": ["forest3d"], "robots": [RobotEntry(orders=[2])],
                              "methods": ["cbf_qp"]})
     from drake_gov.campaign.spec import check_runs

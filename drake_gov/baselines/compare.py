@@ -115,10 +115,15 @@ def campaign_figures(run: MethodRun, scenario) -> dict:
 
 def summarize(rows: list[dict]) -> list[dict]:
     """Per method (and order, where rows have one): runs, outcome rates [%], mean travel time of
-    the runs that arrived [s], median and lowest minimum clearance [m], median step time [us]."""
+    the runs that arrived [s], the median over worlds of its travel time over the governor's
+    where both arrived (``time_vs_governor``), median and lowest minimum clearance [m], median
+    step time [us]."""
     groups: dict = {}
+    governed = {}  # (scenario, order) -> the governor's travel time, where it arrived
     for row in rows:
         groups.setdefault((row["method"], row.get("order")), []).append(row)
+        if row["method"] == "governor" and row["outcome"] == "reached":
+            governed[(row["scenario"], row.get("order"))] = row["travel_time"]
     out = []
     for (method, order), group in sorted(groups.items(), key=lambda item: (str(item[0][1]), item[0][0])):
         outcomes = [r["outcome"] for r in group]
@@ -126,7 +131,10 @@ def summarize(rows: list[dict]) -> list[dict]:
         clearances = np.array([r["min_clearance"] for r in group], dtype=float)
         steps = np.array([r["step_median_us"] for r in group], dtype=float)
         infeasible = np.array([r["qp_infeasible"] for r in group], dtype=float)
+        ratios = [r["travel_time"] / governed[(r["scenario"], r.get("order"))] for r in group
+                  if r["outcome"] == "reached" and (r["scenario"], r.get("order")) in governed]
         out.append({"method": method, "order": order, "runs": len(group),
+                    "time_vs_governor": float(np.median(ratios)) if ratios else math.nan,
                     **{f"{o}_pct": 100.0 * outcomes.count(o) / len(group)
                        for o in ("reached", "collision", "deadlock", "timeout")},
                     "mean_travel_time": float(np.mean(arrived)) if arrived else math.nan,
@@ -138,14 +146,15 @@ def summarize(rows: list[dict]) -> list[dict]:
 
 def summary_table(rows: list[dict]) -> str:
     """A Markdown table of :func:`summarize`."""
-    lines = ["| method | n | runs | reached | collision | deadlock | timeout | mean time s | median clearance m | "
-             "lowest clearance m | step us | QP infeasible |", "|" + "---|" * 12]
+    lines = ["| method | n | runs | reached | collision | deadlock | timeout | mean time s | time / governor's | "
+             "median clearance m | lowest clearance m | step us | QP infeasible |", "|" + "---|" * 13]
     for s in summarize(rows):
         def cell(v, digits=3):
             return "-" if isinstance(v, float) and math.isnan(v) else f"{v:.{digits}g}"
         order = "-" if s["order"] is None or s["order"] != s["order"] else s["order"]
         lines.append(f"| {s['method']} | {order} | {s['runs']} | {s['reached_pct']:.1f}% | "
                      f"{s['collision_pct']:.1f}% | {s['deadlock_pct']:.1f}% | {s['timeout_pct']:.1f}% | "
-                     f"{cell(s['mean_travel_time'])} | {cell(s['median_min_clearance'])} | "
-                     f"{cell(s['lowest_clearance'])} | {cell(s['median_step_us'])} | {cell(s['qp_infeasible'])} |")
+                     f"{cell(s['mean_travel_time'])} | {cell(s['time_vs_governor'])} | "
+                     f"{cell(s['median_min_clearance'])} | {cell(s['lowest_clearance'])} | "
+                     f"{cell(s['median_step_us'])} | {cell(s['qp_infeasible'])} |")
     return "\n".join(lines)
