@@ -161,12 +161,13 @@ def test_safety_colour_and_readout_follow_the_animation(tmp_path):
 @needs_chromium
 def test_the_known_free_space_grows_in_the_playback(tmp_path):
     """A sensed run's playback shows K (light blue) as it was: at t = 2 s a fraction of what it
-    is at the end, and the legend names it; obstacles are grey until first seen, then black."""
+    is at the end, and the legend names it; obstacles are grey until first seen, then black; the
+    current scan's beams are drawn."""
     from drake_gov.sensing import SensorParams
     from drake_gov.visualization.known_space import KNOWN, UNSEEN
 
     path, result = _record(scenarios.cluttered(), tmp_path, "sensed", t_final=12.0, sensor=SensorParams(range=4.0))
-    counts, shades = {}, {}
+    counts, shades, beams = {}, {}, {}
     for when in (2.0, result.times[-1] - 0.5):
         shot = tmp_path / f"known{when:.1f}.png"
         _, log = _browser(f"{path.as_uri()}#t={when:.2f}", screenshot=shot, size=(1000, 800))
@@ -183,12 +184,17 @@ def test_the_known_free_space_grows_in_the_playback(tmp_path):
         grey = image.max(axis=2) - image.min(axis=2) < 0.04
         shades[when] = (int(np.sum(grey & (image.max(axis=2) < 0.15))),
                         int(np.sum(grey & (np.abs(image.mean(axis=2) - UNSEEN.r()) < 0.08))))
+        # The current scan's beams (BEAM, pink): around the robot at both times.
+        g = image[:, :, 1]
+        beams[when] = int(np.sum((r > 0.8) & (g > 0.3) & (g < 0.6) & (b > 0.6)))
     early, late = counts.values()
-    print(f"\nknown-space pixels: {counts}; (black, unseen grey) pixels: {shades}")
+    print(f"\nknown-space pixels: {counts}; (black, unseen grey) pixels: {shades}; beam pixels: {beams}")
+    assert min(beams.values()) >= 300, beams
     assert late > 20000 and early < 0.6 * late, counts
     (black_early, grey_early), (black_late, grey_late) = shades.values()
     assert black_late > 1.5 * black_early and grey_early > 1.5 * grey_late, shades
-    assert "known free space" in path.read_text() and "obstacle not seen yet" in path.read_text()
+    text = path.read_text()
+    assert all(label in text for label in ("known free space", "obstacle not seen yet", "the current scan's beams"))
 
 
 @pytest.mark.skipif(shutil.which("ss") is None, reason="needs ss (iproute2) to list listening sockets")

@@ -236,6 +236,7 @@ def add_navigation(builder, scenario, robot, *, planner=None, governor_gain: flo
                                             obstacles=scenario.world.convex_obstacles,
                                             world_path=handles.visualizer.world_path))
             builder.Connect(sensing[1].known_map_output, known_view.known_map_input)
+            builder.Connect(sensing[0].scan_output, known_view.scan_input)
     return handles
 
 

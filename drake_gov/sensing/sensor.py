@@ -23,6 +23,7 @@ class Scan:
         visible: (k, 2) the visible region's polygon (inscribed, scan.py).
         owners: (k,) the obstacle index each vertex lies on (-1: range arc or apex, -2: wall).
         ranges: (N,) the beams' free lengths [m].
+        angles: (N,) the beams' absolute angles [rad].
     """
 
     position: np.ndarray
@@ -30,6 +31,7 @@ class Scan:
     visible: np.ndarray
     owners: np.ndarray
     ranges: np.ndarray
+    angles: np.ndarray
 
     def __deepcopy__(self, memo):
         return self  # immutable: Drake's copies of a context share it
@@ -59,8 +61,9 @@ class RangeSensorModel:
         base = heading - 0.5 * self.fov if not self.full else heading
         visible, owners = visible_polygon(px, py, float(self.params.range), base, self.fov if not self.full
                                           else 2.0 * math.pi, self.starts, self.vectors, self.owners, ARC_STEP)
-        ranges = cast_rays(px, py, float(self.params.range), self.beam_angles(heading), self.starts, self.vectors)
-        return Scan(np.array([px, py]), float(heading), visible, owners, ranges)
+        angles = self.beam_angles(heading)
+        ranges = cast_rays(px, py, float(self.params.range), angles, self.starts, self.vectors)
+        return Scan(np.array([px, py]), float(heading), visible, owners, ranges, angles)
 
 
 class RangeSensor(LeafSystem):

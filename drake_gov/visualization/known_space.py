@@ -23,6 +23,13 @@ SNAPSHOT_PERIOD = 1.0
 SEEN_PERIOD = 0.1
 #: An obstacle not seen yet: lighter than the seen ones (black) and darker than the bands.
 UNSEEN = Rgba(0.5, 0.5, 0.5, 1.0)
+#: The current scan: this many of its beams, drawn every BEAM_PERIOD (a transform and a scale
+#: keyframe per beam each time: about 0.25 MB per 10 s of playback).
+BEAMS = 24
+BEAM_PERIOD = 0.2
+BEAM = Rgba(0.95, 0.45, 0.75, 1.0)
+#: A beam's width [m] and height (above K, under the obstacles' tops).
+BEAM_WIDTH, BEAM_Z = 0.015, -0.01
 #: K's colour, and its height under the inflated bands (-0.035) and the obstacles [m].
 KNOWN = Rgba(0.62, 0.79, 0.88, 1.0)
 KNOWN_Z = -0.05
@@ -64,6 +71,37 @@ class MeshcatKnownSpaceVisualizer(LeafSystem):
         self._world_path, self._seen = world_path, set()
         if self._obstacles is not None:
             self.DeclarePeriodicPublishEvent(SEEN_PERIOD, 0.0, self._publish_seen)
+        #: The sensor's Scan (abstract, sensing.sensor): its beams are drawn when connected.
+        self.scan_input = self.DeclareAbstractInputPort("scan", Value[object](None))
+        self.DeclarePeriodicPublishEvent(BEAM_PERIOD, 0.0, self._publish_beams)
+        self._beams_drawn = False
+
+    def _publish_beams(self, context) -> None:
+        """BEAMS of the current scan's beams, each a unit box stretched by its "scale" (a
+        recording animates transforms and properties, not shapes)."""
+        if not self.scan_input.HasValue(context):
+            return
+        scan = self.scan_input.Eval(context)
+        if scan is None:
+            return
+        from pydrake.geometry import Box
+        from pydrake.math import RigidTransform, RotationMatrix
+
+        m, t = self.meshcat, context.get_time()
+        count = min(BEAMS, scan.ranges.size)
+        picked = np.linspace(0, scan.ranges.size, count, endpoint=False).astype(int)
+        if not self._beams_drawn:
+            for k in range(count):
+                m.SetObject(f"{self.path}/beams/{k}", Box(1.0, BEAM_WIDTH, 0.002), BEAM)
+            self._beams_drawn = True
+        for k, index in enumerate(picked):
+            angle = float(scan.angles[index])
+            length = max(float(scan.ranges[index]), 1e-3)  # a zero scale makes the transform singular
+            direction = np.array([np.cos(angle), np.sin(angle)])
+            pose = RigidTransform(RotationMatrix.MakeZRotation(angle),
+                                  np.r_[scan.position + 0.5 * length * direction, BEAM_Z])
+            m.SetTransform(f"{self.path}/beams/{k}", pose, t)
+            m.SetProperty(f"{self.path}/beams/{k}", "scale", [length, 1.0, 1.0], t)
 
     def _publish_seen(self, context) -> None:
         """The faint and dark copies at t = 0; each obstacle's dark copy from its first sighting."""

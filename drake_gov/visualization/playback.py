@@ -40,10 +40,11 @@ def legend_html(has_heading: bool = False, dim: int = 2, sensed: bool = False) -
     if has_heading:
         rows.insert(1, ("#ffffff", "heading (white dot)"))
     if sensed:
-        from drake_gov.visualization.known_space import KNOWN, UNSEEN
+        from drake_gov.visualization.known_space import BEAM, KNOWN, UNSEEN
 
         rows.append((_hex((KNOWN.r(), KNOWN.g(), KNOWN.b())), "known free space (what it has seen)"))
         rows.append((_hex((UNSEEN.r(), UNSEEN.g(), UNSEEN.b())), "obstacle not seen yet"))
+        rows.append((_hex((BEAM.r(), BEAM.g(), BEAM.b())), "the current scan's beams"))
     items = "".join(f'<div><span style="display:inline-block;width:22px;height:10px;margin-right:6px;'
                     f'border:1px solid #666;background:{colour}"></span>{text}</div>' for colour, text in rows)
     return f'<div id="drake-gov-legend" style="{_STYLE};bottom:8px">{items}</div>'
