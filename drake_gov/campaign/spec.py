@@ -41,10 +41,10 @@ import numpy as np
 
 from drake_gov import load_scenario
 from drake_gov._validation import InputError
+from drake_gov.baselines.params import BaselineParams, check_methods
 from drake_gov.config import load_typed, read_text
 from drake_gov.robots import registry
 from drake_gov.scenarios import SCENARIOS, scenario_dim
-from drake_gov.baselines.params import BaselineParams, check_methods
 from drake_gov.sensing.params import SensorParams
 
 
