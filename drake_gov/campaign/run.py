@@ -14,6 +14,7 @@ import json
 import logging
 import math
 import os
+import signal
 import time
 
 from drake_gov import load_scenario, scenarios, simulate
@@ -374,6 +375,7 @@ def _run_on_dask(todo, client, workers, writer, on_result) -> None:
     cluster = None
     if own:
         client, cluster = local_client(workers)
+    previous = _mute_dask_on_interrupt()
     try:
         # One task per scenario (its world is built once), named by its runs so
         # that a resubmitted campaign maps to the same tasks.
@@ -386,13 +388,36 @@ def _run_on_dask(todo, client, workers, writer, on_result) -> None:
                 if on_result is not None:
                     on_result(row)
     except KeyboardInterrupt:
-        # Closing a cluster mid-task makes Dask log a warning per worker: the
-        # user pressed Ctrl-C and is told what was saved instead.
-
-        for name in ("distributed", "tornado", "asyncio"):
-            logging.getLogger(name).setLevel(logging.CRITICAL)
+        _mute_dask_logs()
         raise
     finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
         if own:
             client.close()
             cluster.close()
+
+
+def _mute_dask_logs() -> None:
+    """Closing a cluster mid-task makes Dask log warnings (and, from its event loop, errors of
+    its own cancellation): the user pressed Ctrl-C and is told what was saved instead."""
+    for name in ("distributed", "tornado", "asyncio"):
+        logging.getLogger(name).setLevel(logging.CRITICAL)
+
+
+def _mute_dask_on_interrupt():
+    """Mutes Dask's logs in the SIGINT handler itself, before the KeyboardInterrupt reaches Dask's
+    waiting code, whose cancellation logs from the event loop's thread at once (after the
+    ``except`` would be too late). Returns the previous handler, or None (not the main thread,
+    or a handler of the caller's own)."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread() or \
+            signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+        return None
+
+    def interrupted(signum, frame):
+        _mute_dask_logs()
+        raise KeyboardInterrupt
+
+    return signal.signal(signal.SIGINT, interrupted)
