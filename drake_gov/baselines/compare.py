@@ -13,14 +13,7 @@ import math
 import numpy as np
 
 from drake_gov.baselines.params import BaselineParams
-from drake_gov.baselines.run import (
-    MethodRun,
-    comparison_robot,
-    deadlock_time,
-    fastest_safe_speed,
-    run_baseline,
-    run_governor,
-)
+from drake_gov.baselines.run import MethodRun, comparison_robot, deadlock_time, run_method
 
 #: A row's columns, in table order.
 COLUMNS = ("scenario", "order", "method", "speed", "outcome", "travel_time", "min_clearance", "max_input",
@@ -90,15 +83,9 @@ def format_table(rows: list[dict]) -> str:
 
 def campaign_run(scenario, robot, run: dict) -> MethodRun:
     """A campaign run's method (``run["method"]``, with ``run["baseline"]``'s parameters)."""
-    method = run["method"]
-    robot = comparison_robot(scenario, robot)
-    if method == "governor":
-        return run_governor(scenario, robot, t_final=run["t_final"], governor_gain=run["governor_gain"])
-    params = BaselineParams(**run["baseline"]).check()
-    speed = None
-    if method == "constant_speed" and params.constant_speed is None:
-        speed, _ = fastest_safe_speed(scenario, robot, t_final=run["t_final"])
-    return run_baseline(scenario, robot, method, params, speed=speed, t_final=run["t_final"])
+    params = BaselineParams(**run["baseline"]).check() if "baseline" in run else BaselineParams()
+    return run_method(scenario, comparison_robot(scenario, robot), run["method"], params, t_final=run["t_final"],
+                      governor_gain=run["governor_gain"])
 
 
 #: The comparison's columns a campaign row adds (COLUMNS less those a row has anyway).

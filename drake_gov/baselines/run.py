@@ -27,8 +27,15 @@ from drake_gov.baselines.params import BaselineParams, check_methods
 from drake_gov.navigation.diagram import LOG_PERIOD
 from drake_gov.navigation.result import NavigationResult
 from drake_gov.navigation.scenario import run_robot
+from drake_gov.navigation.simulate import (
+    ARRIVAL_TOLERANCE,
+    SETTLE_TIME,
+    ArrivalClock,
+    SimulationError,
+    clearance_figures,
+    simulate,
+)
 from drake_gov.planners.free_space import path_length
-from drake_gov.navigation.simulate import ARRIVAL_TOLERANCE, SETTLE_TIME, ArrivalClock, SimulationError, simulate
 from drake_gov.robots.integrator_chain import IntegratorChain, chain_plant_diagram, phd_controller_diagram
 from drake_gov.robots.unicycle import Unicycle, UnicycleController, UnicyclePlant, command, limit_speeds
 
@@ -246,14 +253,10 @@ def _filter(world, robot, params):
 
 def _result(scenario, robot, times, states, positions, targets, speeds, travel_time, wall, simulator, context,
             method) -> NavigationResult:
-    world = scenario.world
-    clearances = np.array([world.point_clearance(p) for p in positions])
-    hit = np.flatnonzero(clearances < 0.0)
     return NavigationResult(
         times=times, states=states, positions=positions, governor=targets, safety_level=np.full(times.size, np.nan),
-        speeds=speeds, dim=scenario.dim, travel_time=travel_time, min_clearance=float(np.min(clearances)),
-        collision_time=float(times[hit[0]]) if hit.size else None,
-        collision_position=positions[hit[0]].copy() if hit.size else None,
+        speeds=speeds, dim=scenario.dim, travel_time=travel_time,
+        **clearance_figures(scenario.world, times, positions),  # simulate's rule
         max_speed=float(np.max(speeds)), wall_time_s=wall, steps=int(simulator.get_integrator().get_num_steps_taken()),
         sim_time=context.get_time(), scenario=scenario.name, prediction=method, robot=robot.kind,
         order=getattr(robot, "order", None), headings=None if isinstance(robot, IntegratorChain) else states[:, 2])
@@ -317,17 +320,21 @@ def run_methods(scenario, robot=None, methods=("governor", "cbf_qp", "constant_s
     methods = check_methods(methods)
     params = (params or BaselineParams()).check()
     robot = comparison_robot(scenario, robot)
-    out = []
-    for method in methods:
-        if method == "governor":
-            out.append(run_governor(scenario, robot, t_final=t_final, governor_gain=governor_gain))
-            continue
-        speed = None
-        if method == "constant_speed" and params.constant_speed is None:
-            speed, _ = fastest_safe_speed(scenario, robot, t_final=t_final)
-        out.append(run_baseline(scenario, robot, method, params, speed=speed, t_final=t_final))
-    return out
+    return [run_method(scenario, robot, method, params, t_final=t_final, governor_gain=governor_gain)
+            for method in methods]
 
 
-__all__ = ["MethodRun", "run_methods", "run_governor", "run_baseline", "fastest_safe_speed", "deadlock_time",
-           "chain_inputs", "robot_inputs", "comparison_robot", "DEADLOCK_SPEED", "DEADLOCK_TIME"]
+def run_method(scenario, robot, method: str, params: BaselineParams, *, t_final: float | None = None,
+               governor_gain: float | None = None) -> MethodRun:
+    """One method's run: the governor (at ``governor_gain``), or a baseline with ``params``
+    (constant speed at the bisected fastest safe speed when the params give none)."""
+    if method == "governor":
+        return run_governor(scenario, robot, t_final=t_final, governor_gain=governor_gain)
+    speed = None
+    if method == "constant_speed" and params.constant_speed is None:
+        speed, _ = fastest_safe_speed(scenario, robot, t_final=t_final)
+    return run_baseline(scenario, robot, method, params, speed=speed, t_final=t_final)
+
+
+__all__ = ["MethodRun", "run_methods", "run_method", "run_governor", "run_baseline", "fastest_safe_speed",
+           "deadlock_time", "chain_inputs", "robot_inputs", "comparison_robot", "DEADLOCK_SPEED", "DEADLOCK_TIME"]

@@ -261,19 +261,13 @@ def simulate(scenario, robot=None, prediction=None, *, order: int | None = None,
                                    for k in ("robot_state", "robot_position", "governor_position"))
     sigma = np.asarray(logs["safety_level"].data()).reshape(-1).copy()
     extra = {k: np.asarray(logs[k].data()).T.copy() for k in handles.robot_systems.logged}  # the robot's own logs
-    world = scenario.world
-    clearances = np.array([world.point_clearance(p) for p in positions])
-    hit = np.flatnonzero(clearances < 0.0)
     speeds = np.asarray(robot.speeds(states, governor), dtype=float)
     labels = robot.describe()
     headings = robot.headings(states) if callable(getattr(robot, "headings", None)) else None
     return NavigationResult(
         times=times, states=states, positions=positions, governor=governor, safety_level=sigma,
         speeds=speeds, dim=scenario.dim, travel_time=arrival.time,
-        min_clearance=float(np.min(clearances)),
-        collision_time=float(times[hit[0]]) if hit.size else None,
-        collision_position=positions[hit[0]].copy() if hit.size else None,
-        max_speed=float(np.max(speeds)), wall_time_s=wall,
+        **clearance_figures(scenario.world, times, positions), max_speed=float(np.max(speeds)), wall_time_s=wall,
         steps=int(simulator.get_integrator().get_num_steps_taken()), sim_time=context.get_time(),
         scenario=scenario.name, prediction=str(labels.get("prediction", "")),
         robot=str(labels.get("robot", "")), order=labels.get("order"), warnings=notes + handles.warnings,
@@ -281,6 +275,17 @@ def simulate(scenario, robot=None, prediction=None, *, order: int | None = None,
         robot_figures=robot.figures(states, extra) if callable(getattr(robot, "figures", None)) else None,
         logs=extra or None,
         series=robot.series(states, extra) if callable(getattr(robot, "series", None)) else None)
+
+
+def clearance_figures(world, times: np.ndarray, positions: np.ndarray) -> dict:
+    """A run's NavigationResult fields from its logged positions (N, d) at times (N,):
+    min_clearance [m], and the first sample with clearance < 0 (collision_time [s],
+    collision_position (d,)), None when there is none."""
+    clearances = np.array([world.point_clearance(p) for p in positions])
+    hit = np.flatnonzero(clearances < 0.0)
+    return {"min_clearance": float(np.min(clearances)),
+            "collision_time": float(times[hit[0]]) if hit.size else None,
+            "collision_position": positions[hit[0]].copy() if hit.size else None}
 
 
 def _sensing_summary(handles, context) -> dict:
