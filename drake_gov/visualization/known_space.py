@@ -85,7 +85,8 @@ class MeshcatKnownSpaceVisualizer(LeafSystem):
         if scan is None:
             return
         from pydrake.geometry import Box
-        from pydrake.math import RigidTransform, RotationMatrix
+
+        from drake_gov.visualization.outlines import key_segment
 
         m, t = self.meshcat, context.get_time()
         count = min(BEAMS, scan.ranges.size)
@@ -95,13 +96,11 @@ class MeshcatKnownSpaceVisualizer(LeafSystem):
                 m.SetObject(f"{self.path}/beams/{k}", Box(1.0, BEAM_WIDTH, 0.002), BEAM)
             self._beams_drawn = True
         for k, index in enumerate(picked):
+            # A beam's end at least 1 mm out: it keeps its direction even against an obstacle.
+            length = max(float(scan.ranges[index]), 1e-3)
             angle = float(scan.angles[index])
-            length = max(float(scan.ranges[index]), 1e-3)  # a zero scale makes the transform singular
-            direction = np.array([np.cos(angle), np.sin(angle)])
-            pose = RigidTransform(RotationMatrix.MakeZRotation(angle),
-                                  np.r_[scan.position + 0.5 * length * direction, BEAM_Z])
-            m.SetTransform(f"{self.path}/beams/{k}", pose, t)
-            m.SetProperty(f"{self.path}/beams/{k}", "scale", [length, 1.0, 1.0], t)
+            end = scan.position + length * np.array([np.cos(angle), np.sin(angle)])
+            key_segment(m, f"{self.path}/beams/{k}", scan.position, end, BEAM_Z, t)
 
     def _publish_seen(self, context) -> None:
         """The faint and dark copies at t = 0; each obstacle's dark copy from its first sighting."""

@@ -16,12 +16,12 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.geometry import Box, Cylinder, Rgba, Sphere
-from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.math import RigidTransform
 from pydrake.systems.framework import LeafSystem
 from scipy.spatial import ConvexHull
 
 from drake_gov.robots.base import system_name
-from drake_gov.visualization.outlines import motion_range_loops, motion_range_outline, prism_mesh
+from drake_gov.visualization.outlines import key_segment, motion_range_loops, motion_range_outline, prism_mesh
 
 OBSTACLE = Rgba(0.05, 0.05, 0.05, 1.0)
 INFLATED = Rgba(0.72, 0.72, 0.72, 1.0)  # opaque: the bands are one union, nothing overlaps
@@ -357,13 +357,7 @@ class MeshcatNavigationVisualizer(LeafSystem):
         for k, item in enumerate(outline):
             path = f"{self.prefix}/range/{colour_bin}/{k}"
             if self.dim == 2:
-                a, b = item[:2], item[2:]
-                length = float(np.hypot(*(b - a)))
-                pose = RigidTransform(RotationMatrix.MakeZRotation(float(np.arctan2(*(b - a)[::-1]))),
-                                      np.r_[0.5 * (a + b), 0.02])
-                self.meshcat.SetTransform(path, pose, t)
-                # Recordings animate transforms and properties, not shapes: the length is a scale.
-                self.meshcat.SetProperty(path, "scale", [max(length, MIN_EDGE), 1.0, 1.0], t)
+                key_segment(self.meshcat, path, item[:2], item[2:], 0.02, t, MIN_EDGE)
             else:
                 self.meshcat.SetTransform(path, RigidTransform(self._point3(item, 0.02)), t)
 

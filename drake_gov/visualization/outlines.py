@@ -137,3 +137,14 @@ def inflated_polygon(polygon: np.ndarray, radius: float) -> np.ndarray:
     return points[hull.vertices]
 
 
+def key_segment(meshcat, path: str, a: np.ndarray, b: np.ndarray, z: float, t: float,
+                shortest: float = 1e-6) -> None:
+    """Keyframes a unit box along x at ``path`` to lie on the segment a-b (2-D, at height z) at
+    time t: its pose, and its length as a "scale" (a recording animates transforms and
+    properties, not shapes; a zero scale would make the transform singular: at least ``shortest``)."""
+    from pydrake.math import RigidTransform, RotationMatrix
+
+    delta = b - a
+    pose = RigidTransform(RotationMatrix.MakeZRotation(float(np.arctan2(delta[1], delta[0]))), np.r_[0.5 * (a + b), z])
+    meshcat.SetTransform(path, pose, t)
+    meshcat.SetProperty(path, "scale", [max(float(np.hypot(*delta)), shortest), 1.0, 1.0], t)
