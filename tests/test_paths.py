@@ -49,15 +49,35 @@ def test_square_between_start_and_goal_two_tangent_detour():
     assert exact * (1 - 1e-12) <= length <= exact * (1 + VISIBILITY_TOLERANCE), (length, exact)
 
 
-def test_more_directions_never_make_the_path_longer(monkeypatch):
+def test_more_directions_never_make_the_path_longer():
     world = scenarios.cluttered().world
     start, goal = (0.7, 0.7), (9.2, 9.2)
-    lengths = []
-    for step in (np.deg2rad(20), np.deg2rad(10), np.deg2rad(5), np.deg2rad(2.5)):
-        monkeypatch.setattr(free_space, "ANGLE_STEP_2D", step)
-        lengths.append(path_length(plan_path(world, start, goal)))
+    lengths = [path_length(plan_path(world, start, goal, angle_step_deg=step)) for step in (45, 20, 10, 5, 2.5)]
     assert all(b <= a + 1e-12 for a, b in zip(lengths, lengths[1:], strict=False)), lengths
     assert lengths[0] > lengths[-1]  # coarse polygons cost length
+    with pytest.raises(ValueError, match="angle_step_deg must be a number in"):
+        plan_path(world, start, goal, angle_step_deg=60)
+
+
+@pytest.mark.parametrize("step", [45.0, 22.5, 11.25, 4.5])
+def test_circumscribed_corners_stay_on_their_polygon_whatever_the_step(step):
+    # A facet normal at angle -pi (an edge running along -y) used to sit at the other end of
+    # the sorted directions from the circle's pi: both were kept, and the two parallel lines
+    # met at a bogus corner off the polygon, which cut valid edges from the graph (a sensed
+    # replan then went round the wrong obstacle). Every corner must lie on the polytope.
+    from drake_gov.planners.visibility import circle_directions, outer_polytope
+
+    thin = np.array([[1.999, 3.5], [1.999, 1.0], [2.0, 0.999], [2.001, 1.0], [2.001, 3.5], [2.0, 3.501]])
+    edges = np.roll(thin, -1, axis=0) - thin
+    normals = np.column_stack([edges[:, 1], -edges[:, 0]]) / np.linalg.norm(edges, axis=1)[:, None]
+    assert normals[0, 0] == -1.0 and np.signbit(normals[0, 1])  # (-1, -0): angle -pi
+    A, b, corners = outer_polytope(thin, normals, 0.25, circle_directions(int(np.ceil(360 / step))))
+    assert (corners @ A.T - b).max() <= 1e-9
+    assert len(corners) == len(A) == len(np.unique(np.round(corners, 9), axis=0))
+    start, goal = np.array([1.72943911, 3.40189566]), np.array([9.2, 9.2])
+    world = World([thin], 0.2, workspace=([0, 0], [10, 10]))  # inflated by 0.25, as A, b
+    path = plan_path(world, start, goal, margin=MARGIN, angle_step_deg=step)
+    assert path[1, 1] < 3.8  # round the top of the wall, not off elsewhere
 
 
 def test_straight_corridor():

@@ -150,7 +150,7 @@ def test_the_sensed_safety_level_never_exceeds_the_true_one():
             y = x + rng.uniform(-0.5, 0.5, 2)
             state = (np.r_[x, rng.uniform(-0.5, 0.5, 2 * (order - 1))] if order is not None
                      else np.r_[x, rng.uniform(-np.pi, np.pi)])
-            sensed = max(0.0, prediction.set_clearance(known.world, state, y))
+            sensed = known.safety_level(prediction, state, y, x)
             true = max(0.0, prediction.set_clearance(world, state, y))
             assert sensed <= true + 1e-12
             positive += sensed > 0
@@ -213,10 +213,33 @@ def test_a_unicycle_with_a_180_degree_view_looks_around_first():
     assert np.abs(result.positions[turning] - scenario.start).max() <= 1e-12
     assert np.abs(result.governor[turning] - scenario.start).max() <= 1e-12
     assert result.headings[turning][-1] - result.headings[0] > 2.5
-    with pytest.raises(ValueError, match="turn in place"):
+    with pytest.raises(ValueError, match=r"needs a robot .*\(a unicycle\)"):
         simulate(scenarios.cluttered(), sensor=SensorParams(fov=180.0), t_final=1.0)
     with pytest.raises(ValueError, match="needs memory"):
         simulate(scenario, Unicycle(), sensor=SensorParams(fov=180.0, memory=False), t_final=1.0)
+
+
+def test_a_unicycle_held_for_lack_of_view_looks_around_again(monkeypatch):
+    """With a 90-degree view the office's unicycle is held mid-run where it cannot see; it turns
+    one full circle in place (position and governor fixed to the last bit, heading + 2 pi to
+    rounding) and goes on to the goal; without that look it never arrives."""
+    from drake_gov.robots.kinds import Unicycle
+    from drake_gov.sensing import look_around
+
+    scenario, sensor = scenarios.office(), SensorParams(range=2.0, fov=90.0)
+    result = simulate(scenario, Unicycle(), sensor=sensor)
+    assert result.reached and not result.collision and result.sensing["looks"] == 1
+    still = np.linalg.norm(np.diff(result.positions, axis=0), axis=1) == 0.0
+    turning = np.flatnonzero(still & (np.abs(np.diff(result.headings)) > 1e-9))
+    looks = np.split(turning, np.flatnonzero(np.diff(turning) > 1) + 1)
+    assert len(looks) == 2 and looks[0][0] == 0  # the first turn, then one look mid-run
+    a, b = looks[1][0], looks[1][-1] + 1
+    assert result.headings[b] - result.headings[a] == pytest.approx(2 * math.pi, abs=1e-12)
+    assert np.array_equal(result.positions[a:b + 1], np.repeat(result.positions[a:a + 1], b + 1 - a, axis=0))
+    assert np.array_equal(result.governor[a:b + 1], np.repeat(result.governor[a:a + 1], b + 1 - a, axis=0))
+    assert result.times[a] >= look_around.STALL_TIME
+    monkeypatch.setattr(look_around, "STALL_TIME", math.inf)
+    assert not simulate(scenario, Unicycle(), sensor=sensor, t_final=60.0).reached
 
 
 def test_without_memory_the_chain_still_reaches_the_goal():

@@ -367,3 +367,28 @@ def test_bad_queries_are_refused():
         world.set_clearance(Point(np.zeros(3)))
     with pytest.raises(ValueError, match="convex_set"):
         world.set_clearance(np.zeros(2))
+
+
+def test_a_world_of_polygons_given_as_corners_answers_as_the_checked_world():
+    # World.from_convex_polygons (the sensed world's fast path) against World on the same
+    # polygons, and its segments (k = 2) against the closed-form point-segment distance.
+    rng = np.random.default_rng(21)
+    boxes = rng.uniform(-5, 5, (40, 1, 2)) + np.array([[0, 0], [0.4, 0], [0.4, 0.3], [0, 0.3]])
+    checked = World(list(boxes), RHO, merge=False)
+    fast = World.from_convex_polygons(boxes, RHO)
+    starts, ends = rng.uniform(-5, 5, (60, 2)), rng.uniform(-5, 5, (60, 2))
+    segments = World.from_convex_polygons(np.stack([starts, ends], axis=1), RHO)
+    assert len(fast.obstacles) == 40 and np.array_equal(fast.obstacles[3], boxes[3])
+    prediction = VandermondeSimplex(default_roots(2), 2)
+    for _ in range(200):
+        p = rng.uniform(-6, 6, 2)
+        assert fast.point_clearance(p) == checked.point_clearance(p)
+        state, y = np.r_[p, rng.normal(size=2)], p + rng.normal(size=2) * 0.5
+        assert prediction.set_clearance(fast, state, y) == pytest.approx(
+            prediction.set_clearance(checked, state, y), abs=1e-12)
+        t = np.clip(np.einsum("sd,sd->s", p - starts, ends - starts)
+                    / np.einsum("sd,sd->s", ends - starts, ends - starts), 0.0, 1.0)
+        nearest = np.linalg.norm(starts + t[:, None] * (ends - starts) - p, axis=1).min()
+        assert segments.point_clearance(p) == pytest.approx(nearest - RHO, abs=1e-12)
+    with pytest.raises(ValueError, match="corners must be an"):
+        World.from_convex_polygons(np.zeros((3, 2)), RHO)

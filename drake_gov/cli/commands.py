@@ -182,7 +182,9 @@ def cmd_run(args) -> int:
     print(format_summary(result, _label(result)))
     known_time = None
     if sensor is not None:
+        looks = result.sensing["looks"]
         print(f"sensed: {result.sensing['replans']} replans, {result.sensing['explored_area']:.1f} m^2 explored"
+              + (f", looked around {looks} times on the way" if looks else "")
               + ("; no path to the goal" if result.sensing["no_path"] else ""))
         if args.compare_known:
             known = simulate(scenario, robot, t_final=args.t_final, governor_gain=args.governor_gain, sensor=False)

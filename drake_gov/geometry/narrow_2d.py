@@ -58,6 +58,21 @@ class EdgeTable:
                    offset=np.ascontiguousarray(np.concatenate([o.offsets for o in obstacles]), float),
                    first=np.cumsum(count) - count, count=count)
 
+    @classmethod
+    def from_corners(cls, corners: np.ndarray) -> EdgeTable:
+        """The table of n convex polygons of k corners each, (n, k, 2) counter-clockwise
+        (k = 2: segments), without an Obstacle per polygon (unchecked; no edge of length 0)."""
+        corners = np.ascontiguousarray(corners, dtype=float)
+        n, k = corners.shape[:2]
+        edges = (np.roll(corners, -1, axis=1) - corners).reshape(-1, 2)
+        lengths2 = np.einsum("ed,ed->e", edges, edges)
+        normal = np.column_stack([edges[:, 1], -edges[:, 0]]) / np.sqrt(lengths2)[:, None]
+        start = corners.reshape(-1, 2)
+        count = np.full(n, k, dtype=np.int64)
+        return cls(start=start, vector=np.ascontiguousarray(edges), inverse_length2=1.0 / lengths2,
+                   normal=normal, offset=np.einsum("ed,ed->e", normal, start),
+                   first=np.arange(n, dtype=np.int64) * k, count=count)
+
     def arrays(self) -> tuple:
         """The arrays the kernels take, in their order."""
         return (self.start, self.vector, self.inverse_length2, self.normal, self.offset,

@@ -15,6 +15,9 @@ in ``least_distance`` (scipy.optimize.nnls and the arrays around it cost about
 about 100 us for one Clarabel QP, whose prebuilt programs stay as the fallback.
 The answer is certified as before: w = x / |x| gives the lower bound
 min_V w.v - max_W w.w, returned when it confirms 1 / |x| to CERTIFICATE_TOLERANCE.
+
+``cull`` and ``nearest_first`` order the candidates by a half-space lower bound, so that
+few of these solves are needed per query.
 """
 
 from __future__ import annotations
@@ -49,3 +52,40 @@ def polytope_distance(vertices: np.ndarray, obstacle_vertices: np.ndarray) -> fl
         from drake_gov.geometry.least_distance import least_distance as solve  # numba: the first 3-D query
     return solve(np.ascontiguousarray(vertices, dtype=float), obstacle_vertices, TOUCHING_RESIDUAL,
                  CERTIFICATE_TOLERANCE)
+
+
+def nearest_first(bounds, best: float, distance) -> float:
+    """min(best, distance(i)) over (lower bound, i) pairs, smallest bound first,
+    stopping at the first bound that cannot win."""
+    for bound, index in sorted(bounds):
+        if best <= 0.0 or bound >= best:
+            break
+        best = min(best, distance(index))
+    return best
+
+
+def cull(candidates, best: float, reach: float, support_min, dim: int) -> list[tuple[float, int]]:
+    """(lower bound on dist(M, obstacle), index) of the candidates whose bound is below ``best``.
+
+    A candidate whose nearest point to the anchor a (a point of M) is at
+    distance d in direction w (unit, from the obstacle to a) lies in the
+    half-space w.z <= w.a - d, so dist(M, O) >= d + min over M of w.(x - a):
+    far tighter than d - reach for a long, thin set beside a wall. Without a
+    direction, d - reach.
+
+    Args:
+        candidates: (d, index, Drake result or None), as BroadPhase.candidates.
+        best: an upper bound already known [m].
+        reach: max |x - a| over M [m].
+        support_min: f(W (m, dim)) -> (m,) min over M of w.(x - a) per row.
+        dim: the world's dimension d.
+    """
+    bounds = [item[0] - reach for item in candidates]
+    # Directions only where the coarse bound does not already cull (each read converts).
+    known = [k for k, item in enumerate(candidates)
+             if bounds[k] < best and item[2] is not None and item[0] > 0.0]
+    if known:
+        directions = np.array([candidates[k][2].grad_W[:dim] for k in known])
+        for k, low in zip(known, support_min(directions).tolist(), strict=False):
+            bounds[k] = candidates[k][0] + low
+    return [(bound, item[1]) for bound, item in zip(bounds, candidates, strict=False) if bound < best]

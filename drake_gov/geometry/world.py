@@ -20,9 +20,10 @@ from pydrake.geometry.optimization import HPolyhedron, Hyperellipsoid, Point, VP
 
 from drake_gov._validation import EntryError, InputError, as_finite_vector, check_positive_float
 from drake_gov.geometry import narrow_3d, narrow_qp
+from drake_gov.geometry.narrow_3d import cull, nearest_first
 from drake_gov.geometry.caches import QueryCaches
 from drake_gov.geometry.merge import merge_convex_unions
-from drake_gov.geometry.obstacles import parse_obstacle
+from drake_gov.geometry.obstacles import parse_obstacle, polygon_obstacles
 from drake_gov.geometry.scene import BroadPhase
 
 
@@ -45,43 +46,6 @@ class WorldLike(Protocol):
 
 
 TWO_PI = 2.0 * math.pi
-
-
-def nearest_first(bounds, best: float, distance) -> float:
-    """min(best, distance(i)) over (lower bound, i) pairs, smallest bound first,
-    stopping at the first bound that cannot win."""
-    for bound, index in sorted(bounds):
-        if best <= 0.0 or bound >= best:
-            break
-        best = min(best, distance(index))
-    return best
-
-
-def cull(candidates, best: float, reach: float, support_min, dim: int) -> list[tuple[float, int]]:
-    """(lower bound on dist(M, obstacle), index) of the candidates whose bound is below ``best``.
-
-    A candidate whose nearest point to the anchor a (a point of M) is at
-    distance d in direction w (unit, from the obstacle to a) lies in the
-    half-space w.z <= w.a - d, so dist(M, O) >= d + min over M of w.(x - a):
-    far tighter than d - reach for a long, thin set beside a wall. Without a
-    direction, d - reach.
-
-    Args:
-        candidates: (d, index, Drake result or None), as BroadPhase.candidates.
-        best: an upper bound already known [m].
-        reach: max |x - a| over M [m].
-        support_min: f(W (m, dim)) -> (m,) min over M of w.(x - a) per row.
-        dim: the world's dimension d.
-    """
-    bounds = [item[0] - reach for item in candidates]
-    # Directions only where the coarse bound does not already cull (each read converts).
-    known = [k for k, item in enumerate(candidates)
-             if bounds[k] < best and item[2] is not None and item[0] > 0.0]
-    if known:
-        directions = np.array([candidates[k][2].grad_W[:dim] for k in known])
-        for k, low in zip(known, support_min(directions).tolist(), strict=False):
-            bounds[k] = candidates[k][0] + low
-    return [(bound, item[1]) for bound, item in zip(bounds, candidates, strict=False) if bound < best]
 
 
 class World:
@@ -143,6 +107,7 @@ class World:
             raise InputError("World needs obstacles, a workspace, or dim= to know its dimension")
         self.dim = int(dim)
         self._given = parsed
+        self._corners = None  # from_convex_polygons: the polygons, until Obstacle objects are asked for
         #: What the queries measure: in 2-D, pieces whose union is convex merged
         #: exactly into one (geometry.merge: the same set, fewer candidates).
         self._obstacles = merge_convex_unions(parsed) if merge else list(parsed)
@@ -169,21 +134,54 @@ class World:
             self._broad = BroadPhase(self._obstacles, self._exact_point_distances, self.caches,
                                      reuse_lists=self.dim == 2)
 
+    @classmethod
+    def from_convex_polygons(cls, corners: np.ndarray, robot_radius: float, workspace=None) -> World:
+        """A 2-D World of n convex polygons (n, k, 2), each counter-clockwise with every corner a
+        hull vertex (k = 2: segments), built without an Obstacle per polygon and not merged.
+
+        The fast path for a sensed world's boundary, rebuilt every scan (2,000 segments in about
+        0.2 ms; the checked constructor takes about 5 us per obstacle). Only the shape is checked:
+        the caller guarantees convexity, order and edges of positive length.
+        """
+        corners = np.asarray(corners, dtype=float)
+        if corners.ndim != 3 or corners.shape[1] < 2 or corners.shape[2] != 2:
+            raise InputError(f"corners must be an (n, k, 2) array with k >= 2, got shape {corners.shape}")
+        world = cls([], robot_radius, workspace, dim=2)
+        if len(corners):
+            from drake_gov.geometry import narrow_2d  # numba, as in __init__
+            from drake_gov.geometry.grid_2d import GridBroadPhase
+
+            world._corners = corners
+            world._narrow = narrow_2d
+            world._features = narrow_2d.EdgeTable.from_corners(corners)
+            world._broad = GridBroadPhase(world._features)
+        return world
+
+    def _materialize(self) -> None:
+        """The Obstacle objects of a World made by from_convex_polygons, on first use."""
+        if self._corners is not None:
+            self._given = polygon_obstacles(self._corners)
+            self._obstacles = list(self._given)
+            self._corners = None
+
     # ------------------------------------------------------------ properties
     @property
     def obstacles(self) -> list[np.ndarray]:
         """Hull vertices (k, d) of each obstacle, as given."""
+        self._materialize()
         return [o.vertices.copy() for o in self._given]
 
     @property
     def convex_obstacles(self) -> list:
         """The obstacles the queries measure (``geometry.Obstacle``: vertices, facet normals,
         offsets): the given ones, with 2-D pieces whose union is convex merged; do not modify."""
+        self._materialize()
         return list(self._obstacles)
 
     @property
     def obstacle_sets(self) -> list[HPolyhedron]:
         """Each given obstacle as a Drake ``HPolyhedron``."""
+        self._materialize()
         return [o.hpolyhedron() for o in self._given]
 
     @property
@@ -196,6 +194,7 @@ class World:
     @property
     def merged_count(self) -> int:
         """How many given obstacles were merged away (2-D pieces whose union is convex)."""
+        self._materialize()
         return len(self._given) - len(self._obstacles)
 
     @property
@@ -204,6 +203,7 @@ class World:
         return 0 if self._broad is None else len(self._broad.culled_only)
 
     def __repr__(self) -> str:
+        self._materialize()
         return (f"World(dim={self.dim}, obstacles={len(self._given)}, "
                 f"robot_radius={self.robot_radius}, workspace={self.workspace})")
 

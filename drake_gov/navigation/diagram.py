@@ -7,7 +7,6 @@
 
 from __future__ import annotations
 
-import copy
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -28,8 +27,6 @@ from drake_gov.sensing.safety import SensedSafetyAssessment
 #: Simulated seconds between logged samples: the robots' own fixed steps are
 #: this or a divisor of it, so logging adds no integrator steps.
 LOG_PERIOD = 0.05
-#: How fast a unicycle with a field of view below 360 degrees turns in place at the start [rad/s].
-LOOK_AROUND_RATE = 1.0
 #: Seconds between meshcat frames (visualization.meshcat.FRAME_PERIOD, twice the
 #: log period: frames add no integrator steps).
 VISUALIZER_PERIOD = 2 * LOG_PERIOD
@@ -51,6 +48,8 @@ class NavigationHandles:
         visualizer: the MeshcatNavigationVisualizer, or None.
         sensor, known_space: the RangeSensor and KnownFreeSpace of a run in an unknown
             world (drake_gov.sensing), or None.
+        look_around: the LookAround of a sensed run whose field of view is below 360 degrees
+            (sensing.look_around), or None.
     """
 
     name: str
@@ -69,6 +68,7 @@ class NavigationHandles:
     loggers: dict = field(default_factory=dict)
     sensor: Any = None
     known_space: Any = None
+    look_around: Any = None
 
     @property
     def plant(self):
@@ -164,22 +164,22 @@ def add_navigation(builder, scenario, robot, *, planner=None, governor_gain: flo
         sensor = getattr(scenario, "sensor", None)
     elif sensor is False:  # the world known, whatever the scenario says
         sensor = None
-    hold = 0.0
     if sensor is not None:
         sensor = sensor.check()
-        robot, hold = _look_around(robot, sensor)
     parts = robot.add_to_builder(builder, start, name)
     sensing = None
     if sensor is not None:
         if governor_period is not None:
             raise InputError("a sensed world runs with the continuous-time governor (no governor_period)")
         sensing = _add_sensing(builder, scenario, robot, parts, sensor, name)
-        safety = SensedSafetyAssessment(scenario.world, robot.prediction, robot.state_size, hold_until=hold)
+        safety = SensedSafetyAssessment(scenario.world, robot.prediction, robot.state_size)
     else:
         safety = SafetyAssessment(scenario.world, robot.prediction, robot.state_size)
     builder.AddNamedSystem(system_name(name, "safety"), safety)
     if sensing is not None:
         builder.Connect(sensing[1].known_map_output, safety.known_map_input)
+        builder.Connect(parts.robot_position, safety.robot_position_input)
+    look = None if sensor is None else _add_look_around(builder, parts, safety, sensor, start, name)
     if planner is None and sensing is not None:
         planner = ReplanningPlanner(scenario.world, start, scenario.goal, path_gain, sensor.period)
     if planner is None:
@@ -212,7 +212,8 @@ def add_navigation(builder, scenario, robot, *, planner=None, governor_gain: flo
         governor=governor, planner=planner, robot_state=parts.robot_state,
         robot_position=parts.robot_position, governor_position=governor.governor_position_output,
         safety_level=safety_level, reference=reference,
-        sensor=None if sensing is None else sensing[0], known_space=None if sensing is None else sensing[1])
+        sensor=None if sensing is None else sensing[0], known_space=None if sensing is None else sensing[1],
+        look_around=look)
     if meshcat is not None:
         from drake_gov.visualization.meshcat import add_meshcat_visualizer  # only with a meshcat
 
@@ -240,26 +241,29 @@ def add_navigation(builder, scenario, robot, *, planner=None, governor_gain: flo
     return handles
 
 
-def _look_around(robot, sensor) -> tuple:
-    """(robot, hold): with a field of view below 360 degrees the robot's position is on the edge
-    of what it sees and sigma_K is 0 until it has looked around. A unicycle turns in place
-    first (the unseen part of the circle at LOOK_AROUND_RATE), its position fixed, while the
-    governor holds at it; then M(X, y) is the point it stands on, and the run goes on safely."""
+def _add_look_around(builder, parts, safety, sensor, start, name: str):
+    """The LookAround of a sensed run whose field of view is below 360 degrees, wired to the
+    controller's turn-in-place input and the safety level (sensing.look_around); else None."""
     if sensor.fov >= 360.0:
-        return robot, 0.0
-    if not hasattr(robot, "initial_turn"):
+        return None
+    if parts.turn_rate is None:
         raise InputError(f"sensor fov {sensor.fov:g} < 360 needs a robot that can turn in place (a unicycle)")
     if not sensor.memory:
         raise InputError(f"sensor fov {sensor.fov:g} < 360 needs memory: without it the robot's own position "
                          "is on the edge of what it knows, and it cannot move")
-    robot = copy.copy(robot)  # the caller's robot keeps no turn
+    from drake_gov.sensing.look_around import LOOK_AROUND_RATE, LookAround
+
     rate = LOOK_AROUND_RATE
-    limit = getattr(robot, "limits", {}).get("max_turn_rate")
+    limit = getattr(parts.controller, "max_turn_rate", None)
     if limit is not None:
         rate = min(rate, limit)
-    duration = (2.0 * math.pi - math.radians(sensor.fov)) / rate + sensor.period  # and one scan more
-    robot.initial_turn = (rate, duration)
-    return robot, duration
+    look = builder.AddNamedSystem(system_name(name, "look_around"),
+                                  LookAround(start, 2.0 * math.pi - math.radians(sensor.fov), sensor.period, rate))
+    builder.Connect(look.turn_rate_output, parts.turn_rate)
+    builder.Connect(look.looking_output, safety.looking_input)
+    builder.Connect(safety.safety_level_output, look.safety_level_input)
+    builder.Connect(parts.robot_position, look.robot_position_input)
+    return look
 
 
 def _add_sensing(builder, scenario, robot, parts, params, name: str) -> tuple:

@@ -289,13 +289,15 @@ def clearance_figures(world, times: np.ndarray, positions: np.ndarray) -> dict:
 
 
 def _sensing_summary(handles, context) -> dict:
-    """The result's sensing fields: {"replans", "explored_area", "no_path"}, the last known map
+    """The result's sensing fields: {"replans", "explored_area", "no_path", "looks"}, the last known map
     and planned path of a sensed run (none for a run in a known world)."""
     if handles.known_space is None:
         return {}
     known = handles.known_space.known_map_output.Eval(handles.known_space.GetMyContextFromRoot(context))
     plan = handles.planner.plan(handles.planner.GetMyContextFromRoot(context)) \
         if callable(getattr(handles.planner, "plan", None)) else None
+    look = handles.look_around
     sensing = {"replans": 0 if plan is None else int(plan.replans), "no_path": bool(plan is not None and plan.no_path),
-               "explored_area": 0.0 if known is None else known.explored_area}
+               "explored_area": 0.0 if known is None else known.explored_area,
+               "looks": 0 if look is None else look.looks(look.GetMyContextFromRoot(context))}
     return {"sensing": sensing, "known_map": known, "planned_path": None if plan is None else plan.pursuit.path}

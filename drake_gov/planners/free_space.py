@@ -58,9 +58,11 @@ def _nearest_point(vertices: np.ndarray, point: np.ndarray) -> np.ndarray:
     return vertices.T @ result.GetSolution(weights)
 
 
-def inflated_obstacles(world, inflation: float, level: int | None = None, keep_outside=()):
+def inflated_obstacles(world, inflation: float, level: int | None = None, keep_outside=(),
+                       angle_step: float = ANGLE_STEP_2D):
     """(A, b, corners) of every obstacle's circumscribed polytope inflated by ``inflation``
-    (3-D corners clipped to the free box; see visibility.outer_polytope).
+    (3-D corners clipped to the free box; see visibility.outer_polytope). 2-D: support
+    directions at most ``angle_step`` [rad] apart.
 
     ``keep_outside``: points (start, goal) at least ``inflation`` from every
     obstacle. A circumscribed polytope can still hold such a point; then the
@@ -69,7 +71,7 @@ def inflated_obstacles(world, inflation: float, level: int | None = None, keep_o
     """
 
     if world.dim == 2:
-        count = int(np.ceil(2.0 * np.pi / ANGLE_STEP_2D))
+        count = int(np.ceil(2.0 * np.pi / angle_step))
         directions = circle_directions(count)
     else:
         directions = sphere_directions(SPHERE_LEVEL if level is None else level)
@@ -91,11 +93,12 @@ def inflated_obstacles(world, inflation: float, level: int | None = None, keep_o
     return polytopes
 
 
-def visibility_path(world, start, goal, inflation):
+def visibility_path(world, start, goal, inflation, angle_step: float = ANGLE_STEP_2D):
     """The shortest path from start to goal among the circumscribed inflated obstacles
-    (2-D: exact on them; 3-D: refined along the polytope edges), or None."""
+    (2-D: exact on them, their support directions at most ``angle_step`` [rad] apart;
+    3-D: refined along the polytope edges), or None."""
 
-    polytopes = inflated_obstacles(world, inflation, keep_outside=(start, goal))
+    polytopes = inflated_obstacles(world, inflation, keep_outside=(start, goal), angle_step=angle_step)
     box = free_box(world, inflation)
     ends = np.vstack([start, goal])
     scale = float(np.abs(ends).max()) + (0.0 if box is None else float(np.abs(box[1]).max()))

@@ -9,6 +9,7 @@ checked with the World's exact set clearance before it is returned.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -16,7 +17,7 @@ import numpy as np
 from pydrake.geometry.optimization import VPolytope
 
 from drake_gov._validation import EntryError, InputError, as_finite_vector
-from drake_gov.planners.free_space import path_length, visibility_path  # noqa: F401 (re-exported)
+from drake_gov.planners.free_space import ANGLE_STEP_2D, path_length, visibility_path  # noqa: F401 (re-exported)
 from drake_gov.planners.gcs import gcs_path
 
 #: Stated tolerance of 2-D visibility paths: at most this much (relative)
@@ -24,6 +25,9 @@ from drake_gov.planners.gcs import gcs_path
 #: inflated obstacles). Measured on the analytic cases in tests/test_paths.py.
 VISIBILITY_TOLERANCE = 1e-3
 METHODS = ("visibility", "gcs")
+#: The coarsest support-direction step the visibility planner takes [deg]: corners within
+#: r (1 / cos(22.5 deg) - 1) = 8% of the inflation out.
+MAX_ANGLE_STEP_DEG = 45.0
 
 
 @dataclass
@@ -84,7 +88,10 @@ def plan_path(world, start, goal, *, margin: float = 0.05, method: str = "visibi
         method: "visibility" (exact shortest path, default) or "gcs" (Iris
             regions and GraphOfConvexSets; needs a workspace or uses the scene's box).
         details: return a PathPlan instead of the waypoints.
-        options: for "gcs": ``seed`` (int), ``max_regions`` (int).
+        options: for "visibility": ``angle_step_deg`` (2-D: the largest angle between the
+            circumscribed obstacles' support directions, default 4.5; a coarser one plans
+            faster, its paths up to r (1 / cos(step / 2) - 1) farther out, r = rho + margin);
+            for "gcs": ``seed`` (int), ``max_regions`` (int).
 
     Returns:
         (m, d) waypoints, start and goal exactly as given; or a PathPlan.
@@ -107,9 +114,12 @@ def plan_path(world, start, goal, *, margin: float = 0.05, method: str = "visibi
     inflation = world.robot_radius + margin
     lower_bound = None
     if method == "visibility":
+        step = options.pop("angle_step_deg", math.degrees(ANGLE_STEP_2D))
         if options:
-            raise InputError(f"method 'visibility' takes no options, got {sorted(options)}")
-        waypoints = visibility_path(world, start, goal, inflation)
+            raise InputError(f"method 'visibility' takes only the option angle_step_deg, got {sorted(options)}")
+        if not (isinstance(step, (int, float)) and 0.0 < step <= MAX_ANGLE_STEP_DEG):
+            raise InputError(f"angle_step_deg must be a number in (0, {MAX_ANGLE_STEP_DEG:g}] [deg], got {step!r}")
+        waypoints = visibility_path(world, start, goal, inflation, math.radians(step))
     else:
         waypoints, lower_bound = gcs_path(world, start, goal, inflation, **options)
     if waypoints is None and method == "gcs":

@@ -23,6 +23,8 @@ from scipy.spatial import ConvexHull, HalfspaceIntersection
 #: Segments may graze a polytope by this much (relative to the scene's size)
 #: without counting as entering it: tangent segments touch by construction.
 GRAZE = 1e-9
+#: Support directions closer than this [rad] count as one (outer_polytope).
+SAME_DIRECTION = 1e-9
 #: Pairs tested at once (memory of the vectorised segment tests).
 CHUNK = 200000
 
@@ -84,10 +86,13 @@ def outer_polytope(vertices: np.ndarray, normals: np.ndarray, radius: float, dir
     units = np.vstack([normals, directions])
     if d == 2:
         angles = np.arctan2(units[:, 1], units[:, 0])
-        order = np.argsort(angles)
-        units, angles = units[order], angles[order]
-        keep = np.r_[True, np.diff(angles) > 1e-12]
-        units = units[keep]
+        # Directions within SAME_DIRECTION of an earlier one (the facet normals come first, so
+        # they are kept) are dropped, measured around the circle: two nearly parallel
+        # neighbours would meet at a corner far off or anywhere along their lines (an angle of
+        # pi and one of -pi are the same direction, but far apart in the sorted order).
+        apart = np.abs((angles[:, None] - angles[None, :] + np.pi) % (2.0 * np.pi) - np.pi)
+        kept = ~np.triu(apart < SAME_DIRECTION, 1).any(axis=0)
+        units = units[kept][np.argsort(angles[kept])]
     b = (vertices @ units.T).max(axis=0) + radius
     if d == 2:
         # Neighbouring support lines in angular order meet at the vertices.

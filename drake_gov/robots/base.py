@@ -63,6 +63,8 @@ class RobotSystems:
         robot_position: the (d,) position output port [m].
         logged: more output ports to log, {name: port} (a quadrotor's propeller forces);
             a run's result passes their logs to the robot's ``figures``.
+        turn_rate: the controller's (1,) turn-in-place input [rad/s] (a unicycle's: a sensed
+            run's look around, sensing.look_around), or None for a robot that cannot.
     """
 
     plant: Any
@@ -71,6 +73,7 @@ class RobotSystems:
     robot_state: Any
     robot_position: Any
     logged: dict = field(default_factory=dict)
+    turn_rate: Any = None
 
 
 @runtime_checkable

@@ -68,17 +68,16 @@ class UnicycleController(LeafSystem):
     Input ports:
         robot_state: (3,) (x, y, theta).
         governor_position: (2,) the goal g [m].
+        turn_rate: (1,) omega [rad/s] of a turn in place, which overrides the control law when
+            not 0 (a sensed run's look around, sensing.look_around); may stay unconnected.
     Output ports:
         u: (2,) (v, omega).
     """
 
     def __init__(self, controller: str = "forward", *, k_v: float = 1.0, k_omega: float = 1.5,
                  k_r: float = 1.0, epsilon: float = 0.5, max_speed: float | None = None,
-                 max_turn_rate: float | None = None, initial_turn: tuple[float, float] | None = None):
-        """initial_turn: (omega [rad/s], duration [s]) to turn in place at the start, whatever the
-        goal (a sensed world's look around, sensing.sensor: the position stays where it is)."""
+                 max_turn_rate: float | None = None):
         super().__init__()
-        self.initial_turn = initial_turn
         self.controller = check_controller(controller)
         self.max_speed = None if max_speed is None else check_positive_float(max_speed, "max_speed")
         self.max_turn_rate = None if max_turn_rate is None else check_positive_float(max_turn_rate, "max_turn_rate")
@@ -86,9 +85,11 @@ class UnicycleController(LeafSystem):
         self.k_r, self.epsilon = check_positive_float(k_r, "k_r"), check_epsilon(epsilon)
         self.robot_state_input = self.DeclareVectorInputPort("robot_state", 3)
         self.governor_position_input = self.DeclareVectorInputPort("governor_position", 2)
+        self.turn_rate_input = self.DeclareVectorInputPort("turn_rate", 1)
         self.u_output = self.DeclareVectorOutputPort(
             "u", 2, self._calc_u, prerequisites_of_calc={self.robot_state_input.ticket(),
-                                                          self.governor_position_input.ticket(), self.time_ticket()})
+                                                          self.governor_position_input.ticket(),
+                                                          self.turn_rate_input.ticket()})
 
     def control(self, state: np.ndarray, goal: np.ndarray) -> np.ndarray:
         """(v, omega) for a state (3,) and a goal (2,), within the speed limits (limit_speeds)."""
@@ -96,9 +97,11 @@ class UnicycleController(LeafSystem):
                             self.max_speed, self.max_turn_rate)
 
     def _calc_u(self, context, output: BasicVector) -> None:
-        if self.initial_turn is not None and context.get_time() < self.initial_turn[1]:
-            output.SetFromVector([0.0, self.initial_turn[0]])
-            return
+        if self.turn_rate_input.HasValue(context):
+            rate = self.turn_rate_input.Eval(context)[0]
+            if rate != 0.0:
+                output.SetFromVector([0.0, rate])
+                return
         output.SetFromVector(self.control(self.robot_state_input.Eval(context),
                                           self.governor_position_input.Eval(context)))
 
@@ -140,8 +143,6 @@ class Unicycle:
         if prediction is None:
             prediction = "icecream" if self.controller == "forward" else "headway_circular"
         self.prediction = make_unicycle_prediction(prediction, self.controller, **self.gains)
-        #: (omega [rad/s], duration [s]) of a turn in place at the start, or None (sensing sets it).
-        self.initial_turn = None
 
     def __repr__(self) -> str:
         return f"Unicycle(controller={self.controller!r}, prediction={getattr(self.prediction, 'name', 'custom')!r})"
@@ -150,13 +151,13 @@ class Unicycle:
         """Adds the plant (at rest at ``start``, facing ``heading``) and the controller."""
         plant = builder.AddNamedSystem(system_name(name, "plant"), UnicyclePlant(start, self.heading))
         controller = builder.AddNamedSystem(system_name(name, "controller"),
-                                            UnicycleController(self.controller, **self.gains, **self.limits,
-                                                               initial_turn=self.initial_turn))
+                                            UnicycleController(self.controller, **self.gains, **self.limits))
         builder.Connect(plant.robot_state_output, controller.robot_state_input)
         builder.Connect(controller.u_output, plant.u_input)
         return RobotSystems(plant=plant, controller=controller,
                             governor_position=controller.governor_position_input,
-                            robot_state=plant.robot_state_output, robot_position=plant.robot_position_output)
+                            robot_state=plant.robot_state_output, robot_position=plant.robot_position_output,
+                            turn_rate=controller.turn_rate_input)
 
     def rest_state(self, position) -> np.ndarray:
         """(x, y, heading)."""

@@ -4,24 +4,23 @@ K_t is the union of the visible regions V(x_s) of the scans s up to t (memory on
 last one (memory off), with the robot's footprint (its disk, by an inscribed polygon) at
 every scan position: each V(x_s) lies in the true free workspace (its polygon is inscribed,
 scan.py), and so does the robot's disk wherever it has been, so K_t lies in the free space.
-Unions are shapely's (GEOS).
+Unions are shapely's (GEOS's OverlayNG, in floating point with its own snapping fallbacks).
 
-The sensed safety level is sigma_K(X, y) = max(0, dist(M, complement of K_t) - rho), with M
-the robot's motion range prediction, computed exactly as sigma is: the complement (within
-a frame around the robot) is cut into triangles (ear clipping, vertices exactly K's)
-and measured by a World of those triangles.
+The sensed safety level is sigma_K(X, y) = max(0, dist(M, boundary of K_t) - rho) while the
+robot's position x is inside K_t, else 0, with M the robot's motion range prediction,
+computed exactly as sigma is: K's boundary rings, cut into segments, are the obstacles of a
+World (``World.from_convex_polygons``), whose set_clearance is dist(M, boundary) - rho.
 
-Why sigma_K <= sigma, so the paper's safety argument holds unchanged: sigma_K > 0 means
-M does not meet the closed complement of K, and M is connected and holds the robot's
-position, which is in K; so M lies in the interior of K, at distance d = dist(M, R^2 \\ K)
-from its complement, and M + B(d) lies in K, inside the free space. Every obstacle point is
-therefore at least d from M: dist(M, obstacles) >= d and sigma >= sigma_K. This holds
-whatever K_t is, so with memory off a shrinking K can only stop the governor, never let
-the robot leave a set that was seen free. Near the frame's edge the complement holds the
-frame's outside too, walled off as the World's workspace (more obstacle, a smaller sigma_K:
-the safe side), so a robot position outside K gives sigma_K = 0 wherever it is. K is snapped to a
-grid of GRID (1 um) in its unions and simplified within GRID, which moves its boundary by at
-most 2 GRID: that, and rounding, is covered by ROUNDING_MARGIN (10 um), added to rho.
+Why sigma_K <= sigma, so the paper's safety argument holds unchanged: sigma_K > 0 means x is
+inside K and M does not meet K's boundary; M is connected and holds x, so M lies in the
+interior of K, at distance d = dist(M, boundary of K) = dist(M, R^2 \\ K) from its complement,
+and M + B(d) lies in K, inside the free space. Every obstacle point is therefore at least d
+from M: dist(M, obstacles) >= d and sigma >= sigma_K. This holds whatever K_t is, so with
+memory off a shrinking K can only stop the governor, never let the robot leave a set that
+was seen free. K is simplified within GRID (1 um) after each union (dropping the collinear
+vertices shadows leave on obstacle edges) and its vertices rounded to a grid of GRID, which
+move its boundary by at most 2 GRID: that, and rounding, is covered by ROUNDING_MARGIN
+(10 um), added to rho.
 """
 
 from __future__ import annotations
@@ -32,25 +31,21 @@ import numpy as np
 import shapely
 from pydrake.common.value import Value
 from pydrake.systems.framework import LeafSystem
-from shapely.geometry import Point, Polygon, box
+from numba import njit
+from shapely.geometry import Point, Polygon
 
 from drake_gov.geometry import World
-from drake_gov.geometry.obstacles import polygon_obstacles
 
-#: The grid K is snapped to and simplified within [m] (GEOS snap rounding in the unions,
-#: Douglas-Peucker after them): each moves K's boundary by at most GRID.
+#: K is simplified within this [m] after each union (Douglas-Peucker, topology kept) and its
+#: vertices rounded to a grid this fine: each moves its boundary by at most GRID.
 GRID = 1e-6
-#: Added to the robot radius in sigma_K [m]: above the snapping and simplification (2 GRID)
-#: and rounding (far less).
+#: Added to the robot radius in sigma_K [m]: above the simplification (GRID) and rounding
+#: (far less).
 ROUNDING_MARGIN = 1e-5
+#: No points (an obstacle not seen before).
+NO_POINTS = np.zeros((0, 2))
 #: Segments of the inscribed polygon of the robot's footprint disk per quarter circle.
 FOOTPRINT_QUAD_SEGMENTS = 8
-#: The frame around the robot in which the complement of K is triangulated: this many sensor
-#: ranges on each side, and a ring of this width [m] around it that counts as obstacle.
-FRAME_RANGES = 1.25
-FRAME_RING = 1.0
-#: Relative difference of the triangles' area from the polygon's that sends it to GEOS.
-AREA_CHECK = 1e-9
 
 
 def footprint(position: np.ndarray, radius: float) -> Polygon:
@@ -58,53 +53,12 @@ def footprint(position: np.ndarray, radius: float) -> Polygon:
     return Point(float(position[0]), float(position[1])).buffer(radius, quad_segs=FOOTPRINT_QUAD_SEGMENTS)
 
 
-def _earcut(region) -> np.ndarray:
-    """(n, 3, 2) triangles of a polygon or multipolygon with holes by ear clipping (mapbox_earcut:
-    GEOS's constrained Delaunay took 8 ms for 800 vertices, ear clipping 0.6 ms)."""
-    import mapbox_earcut
-
-    found = []
-    for polygon in getattr(region, "geoms", [region]):
-        if polygon.geom_type != "Polygon" or polygon.is_empty:
-            continue
-        rings = [np.asarray(polygon.exterior.coords)[:-1]] + [np.asarray(r.coords)[:-1] for r in polygon.interiors]
-        vertices = np.vstack(rings)
-        ends = np.cumsum([len(r) for r in rings]).astype(np.uint32)
-        found.append(vertices[mapbox_earcut.triangulate_float64(vertices, ends).reshape(-1, 3)])
-    return np.vstack(found) if found else np.zeros((0, 3, 2))
-
-
-def _signed_areas(corners: np.ndarray) -> np.ndarray:
-    """(n,) signed areas of triangles (n, 3, 2) (positive counter-clockwise)."""
-    e1, e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
-    return 0.5 * (e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
-
-
-def complement_triangles(region, frame_centre: np.ndarray, half_width: float) -> np.ndarray:
-    """(n, 3, 2) counter-clockwise triangles covering the frame's outer box minus region
-    clipped to the inner box (the frame of FRAME_RING around it counts as obstacle).
-
-    Ear clipping, checked: where the triangles' area differs from the polygon's (a ring
-    ear clipping cannot cut), GEOS's constrained Delaunay triangulation is used instead.
-    """
-    x, y = float(frame_centre[0]), float(frame_centre[1])
-    inner = box(x - half_width, y - half_width, x + half_width, y + half_width)
-    outer = box(x - half_width - FRAME_RING, y - half_width - FRAME_RING,
-                x + half_width + FRAME_RING, y + half_width + FRAME_RING)
-    rest = outer.difference(region.intersection(inner))
-    corners = _earcut(rest)
-    area = _signed_areas(corners)
-    if abs(np.abs(area).sum() - rest.area) > AREA_CHECK * max(1.0, rest.area):
-        triangles = shapely.constrained_delaunay_triangles(rest)
-        corners = shapely.get_coordinates(triangles.geoms).reshape(-1, 4, 2)[:, :3]
-        area = _signed_areas(corners)
-    # Only triangles of no area at all are dropped (three points on a line: no point of the
-    # plane is in them but on their sides); a thin one is kept, as dropping it would count
-    # its unseen sliver as known free.
-    keep = area != 0.0
-    corners, flip = corners[keep], area[keep] < 0.0
-    corners[flip] = corners[flip][:, ::-1]
-    return np.ascontiguousarray(corners)
+def boundary_segments(region) -> np.ndarray:
+    """(n, 2, 2) the segments of a shapely (multi)polygon's boundary rings, none of length 0."""
+    coordinates, ring = shapely.get_coordinates(shapely.get_rings(region), return_index=True)
+    same = ring[1:] == ring[:-1]  # consecutive points of one ring (each ring repeats its first)
+    segments = np.stack([coordinates[:-1][same], coordinates[1:][same]], axis=1)
+    return segments[np.any(segments[:, 0] != segments[:, 1], axis=1)]
 
 
 @dataclass
@@ -118,7 +72,8 @@ class KnownMap:
             (for planning: it lies inside the true convex obstacle).
         seen_version: counts the hulls' growth (the planner rechecks its path when it changes).
         robot_radius: rho [m].
-        sensor_range: R [m] (sets the frame of the triangulation).
+        sensor_range: R [m].
+        hull_vertices: {obstacle index: (m, 2) the hull's vertices in order} (``seen``'s).
     """
 
     region: object
@@ -127,6 +82,7 @@ class KnownMap:
     robot_radius: float
     sensor_range: float
     seen_version: int = 0
+    hull_vertices: dict = field(default_factory=dict, repr=False)
     _world: World | None = field(default=None, repr=False)
 
     def __deepcopy__(self, memo):
@@ -134,16 +90,24 @@ class KnownMap:
 
     @property
     def world(self) -> World:
-        """The World whose obstacles are the complement of K (triangles): its set_clearance
-        is dist(M, complement) - rho - ROUNDING_MARGIN, that is sigma_K before the max."""
+        """The World whose obstacles are K's boundary segments: its set_clearance is
+        dist(M, boundary of K) - rho - ROUNDING_MARGIN, that is sigma_K before the max while
+        the robot's position is inside K (``holds``)."""
         if self._world is None:
-            half = FRAME_RANGES * self.sensor_range
-            corners = complement_triangles(self.region, self.position, half)
-            # Beyond the outer box is unknown too: the World's workspace walls it off.
-            reach = half + FRAME_RING
-            self._world = World(polygon_obstacles(corners), self.robot_radius + ROUNDING_MARGIN,
-                                (self.position - reach, self.position + reach), merge=False)
+            self._world = World.from_convex_polygons(boundary_segments(self.region),
+                                                     self.robot_radius + ROUNDING_MARGIN)
         return self._world
+
+    def holds(self, x: float, y: float) -> bool:
+        """True when the point (x, y) is in K's interior (GEOS's point-in-polygon test)."""
+        return bool(shapely.contains_xy(self.region, x, y))
+
+    def safety_level(self, prediction, state: np.ndarray, y: np.ndarray, position: np.ndarray) -> float:
+        """sigma_K [m] of a prediction for the robot state, governor position y (2,) and robot
+        position (2,) (the SensedSafetyAssessment's value, without its failure handling)."""
+        if not self.holds(float(position[0]), float(position[1])):
+            return 0.0
+        return max(0.0, float(prediction.set_clearance(self.world, state, y)))
 
     @property
     def explored_area(self) -> float:
@@ -167,25 +131,94 @@ def update(previous: KnownMap | None, visible: np.ndarray, owners: np.ndarray, p
             polygon = shapely.make_valid(polygon)
         pieces.append(polygon)
     keep = memory and previous is not None
-    seen = dict(previous.seen) if keep else {}
-    version = previous.seen_version if keep else 0
-    for index in np.unique(owners[owners >= 0]).tolist():
-        points = visible[owners == index]
-        old = seen.get(index)
-        if old is not None:
-            points = np.vstack([shapely.get_coordinates(old), points])
-        hull = shapely.MultiPoint(points).convex_hull
-        if old is None or hull.area > old.area or hull.length > old.length + GRID:
-            seen[index] = hull
-            version += 1
+    seen, vertices, grown = _grow_hulls(previous.seen if keep else {}, previous.hull_vertices if keep else {},
+                                        visible, owners)
+    version = (previous.seen_version if keep else 0) + grown
+    position = np.asarray(position, float).copy()
+    if keep and all(previous.region.covers(piece) for piece in pieces):
+        # Nothing new (a robot standing or looking where it has looked): the same K and its World.
+        return KnownMap(previous.region, position, seen, float(robot_radius), float(sensor_range), version,
+                        vertices, previous._world)
     if keep:
         pieces.append(previous.region)
     # Each scan leaves vertices along the obstacle edges it met (where its shadows began);
     # once other scans fill the shadows they are collinear and only slow the union and the
-    # triangulation: simplify within GRID drops them (13,000 vertices after 180 scans: 1,500).
-    region = shapely.simplify(shapely.union_all(pieces, grid_size=GRID), GRID)
-    return KnownMap(region, np.asarray(position, float).copy(), seen, float(robot_radius), float(sensor_range),
-                    version)
+    # segments' World: simplify within GRID drops them (13,000 vertices after 180 scans: 1,500).
+    region = shapely.simplify(shapely.union_all(pieces), GRID)
+    # Vertices rounded to the grid GRID (moving K's boundary by at most GRID / sqrt 2): GEOS's
+    # floating-point union of the next scan then stays on its fast path (off-grid vertices
+    # along edges seen twice send it to its snapping fallback: corridor 1.3 ms a scan, 0.4 rounded).
+    # (shapely.transform rounds the coordinates array at once; set_precision's pointwise mode
+    # costs five times as much.)
+    rounded = shapely.transform(region, lambda xy: np.round(xy / GRID) * GRID)
+    if rounded.is_valid:
+        region = rounded
+    return KnownMap(region, position, seen, float(robot_radius), float(sensor_range), version, vertices)
+
+
+def _grow_hulls(seen: dict, vertices: dict, visible: np.ndarray, owners: np.ndarray) -> tuple[dict, dict, int]:
+    """The seen hulls {obstacle index: hull (shapely)} and their vertices {index: (m, 2) in
+    order} grown by one scan's vertices on obstacles, and how many grew (had a point farther
+    than GRID from the hull: a new hull, or one that reaches farther)."""
+    mine = owners >= 0
+    if not mine.any():
+        return seen, vertices, 0
+    order = np.argsort(owners[mine], kind="stable")
+    points = np.ascontiguousarray(visible[mine][order])
+    ids, first = np.unique(owners[mine][order], return_index=True)
+    ends = np.append(first, len(points)).astype(np.int64)
+    ids = ids.tolist()
+    olds = [vertices.get(index, NO_POINTS) for index in ids]
+    sizes = np.array([len(old) for old in olds], dtype=np.int64)
+    grows = _beyond_hulls(points, ends, np.vstack(olds), np.append(0, np.cumsum(sizes)), GRID)
+    if not grows.any():
+        return seen, vertices, 0
+    seen, vertices = dict(seen), dict(vertices)
+    for j in np.flatnonzero(grows).tolist():
+        hull = shapely.MultiPoint(np.vstack([olds[j], points[ends[j]:ends[j + 1]]])).convex_hull
+        coordinates = shapely.get_coordinates(hull)
+        seen[ids[j]] = hull
+        vertices[ids[j]] = coordinates[:-1] if hull.geom_type == "Polygon" else coordinates
+    return seen, vertices, int(grows.sum())
+
+
+@njit(cache=True)
+def _beyond_hulls(points, ends, hulls, hull_ends, tolerance):
+    """(g,) True for each group of points (rows ends[j]:ends[j + 1]) with a point farther than
+    ``tolerance`` from its convex hull (rows hull_ends[j]:hull_ends[j + 1], in order; none: True)."""
+    groups = len(ends) - 1
+    result = np.zeros(groups, dtype=np.bool_)
+    for j in range(groups):
+        h0, h1 = hull_ends[j], hull_ends[j + 1]
+        m = h1 - h0
+        if m == 0:
+            result[j] = True
+            continue
+        area = perimeter = 0.0  # twice the signed area (the hull's orientation), the perimeter
+        for i in range(m):
+            a, b = hulls[h0 + i], hulls[h0 + (i + 1) % m]
+            area += a[0] * b[1] - a[1] * b[0]
+            perimeter += np.hypot(b[0] - a[0], b[1] - a[1])
+        # A hull thinner than about the tolerance (collinear points, rounded) is measured by its
+        # edges only: the sign test would take every point on its line as inside.
+        solid = m >= 3 and abs(area) > tolerance * perimeter
+        for p in range(ends[j], ends[j + 1]):
+            px, py = points[p, 0], points[p, 1]
+            inside = solid
+            nearest = np.inf
+            for i in range(m):
+                ax, ay = hulls[h0 + i, 0], hulls[h0 + i, 1]
+                bx, by = hulls[h0 + (i + 1) % m, 0], hulls[h0 + (i + 1) % m, 1]
+                ex, ey = bx - ax, by - ay
+                if (ex * (py - ay) - ey * (px - ax)) * area < 0.0:
+                    inside = False
+                length2 = ex * ex + ey * ey
+                t = 0.0 if length2 == 0.0 else min(1.0, max(0.0, ((px - ax) * ex + (py - ay) * ey) / length2))
+                nearest = min(nearest, np.hypot(px - ax - t * ex, py - ay - t * ey))
+            if not inside and nearest > tolerance:
+                result[j] = True
+                break
+    return result
 
 
 def is_inside(known: KnownMap, points: np.ndarray) -> np.ndarray:

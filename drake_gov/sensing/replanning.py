@@ -19,9 +19,11 @@ from pydrake.common.value import Value
 from pydrake.geometry.optimization import VPolytope
 from pydrake.systems.framework import BasicVector, LeafSystem
 from shapely.geometry import LineString
+from shapely.geometry.polygon import orient
 
 from drake_gov._validation import InputError
 from drake_gov.geometry import World
+from drake_gov.geometry.obstacles import polygon_obstacles
 from drake_gov.planners.path_pursuit import PathPursuitPlanner, closest_path_segment
 from drake_gov.planners.paths import plan_path
 
@@ -32,6 +34,10 @@ MARGIN = 0.05
 #: governor's first waypoint steps when it is nearer than the margin to what it has seen [m].
 FINITE_DIFFERENCE = 1e-6
 STEP_SLACK = 1e-3
+#: The visibility planner's support-direction step [deg] (planners.paths): its corners within
+#: r (1 / cos(11.25 deg) - 1) = 2% of r = rho + margin of the inflated hulls (4.5 deg: 0.08%),
+#: a path a few millimetres farther out, planned about five times faster (progress only).
+ANGLE_STEP_DEG = 22.5
 #: Seen hulls are widened by this much [m] to be polygons for the planner even where they are
 #: a segment or a point (an edge seen edge-on, one corner): progress only.
 THICKNESS = 1e-3
@@ -97,8 +103,10 @@ class ReplanningPlanner(LeafSystem):
         path exists; False when the start is too near what was seen to plan from (keep the old)."""
         obstacles = []
         for hull in hulls:
-            shape = hull.buffer(THICKNESS, quad_segs=1)  # a polygon even where the hull is a sliver
-            obstacles.append(np.asarray(shape.exterior.coords)[:-1])
+            # A polygon even where the hull is a sliver; counter-clockwise and convex, so its
+            # facets come from its edges (no hull computed again: polygon_obstacles).
+            shape = orient(hull.buffer(THICKNESS, quad_segs=1))
+            obstacles.extend(polygon_obstacles(np.asarray(shape.exterior.coords)[None, :-1]))
         planning = World(obstacles, self.world.robot_radius, self.world.workspace, dim=2)
         margin = min(MARGIN, 0.5 * planning.point_clearance(self.goal))
         if margin <= 0.0:
@@ -113,7 +121,7 @@ class ReplanningPlanner(LeafSystem):
                 return False
             lead.append(start)
         try:
-            path = plan_path(planning, start, self.goal, margin=margin)
+            path = plan_path(planning, start, self.goal, margin=margin, angle_step_deg=ANGLE_STEP_DEG)
         except InputError as error:
             if str(error).startswith("no path"):
                 return None
@@ -134,7 +142,7 @@ class ReplanningPlanner(LeafSystem):
         ahead = np.vstack([here, path[segment + 1:]])
         hulls = list(known.seen.values())
         line = LineString(ahead) if len(ahead) >= 2 else shapely.Point(ahead[0])
-        blocked = any(line.distance(hull) < self.world.robot_radius for hull in hulls)
+        blocked = bool((shapely.distance(line, np.array(hulls, dtype=object)) < self.world.robot_radius).any())
         new = _Plan(plan.pursuit, count, plan.replans, False)
         if blocked:
             pursuit = self._pursuit(hulls, y)

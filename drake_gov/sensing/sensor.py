@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from pydrake.common.value import Value
@@ -22,16 +23,23 @@ class Scan:
         position: (2,) [m]; heading [rad].
         visible: (k, 2) the visible region's polygon (inscribed, scan.py).
         owners: (k,) the obstacle index each vertex lies on (-1: range arc or apex, -2: wall).
-        ranges: (N,) the beams' free lengths [m].
         angles: (N,) the beams' absolute angles [rad].
+        ranges: (N,) the beams' free lengths [m], cast when first read (the loop itself needs
+            only the visible region; the beams are for the ranges port, plots and playback).
     """
 
     position: np.ndarray
     heading: float
     visible: np.ndarray
     owners: np.ndarray
-    ranges: np.ndarray
     angles: np.ndarray
+    model: RangeSensorModel = field(repr=False)
+
+    @cached_property
+    def ranges(self) -> np.ndarray:
+        model = self.model
+        return cast_rays(float(self.position[0]), float(self.position[1]), float(model.params.range), self.angles,
+                         model.starts, model.vectors)
 
     def __deepcopy__(self, memo):
         return self  # immutable: Drake's copies of a context share it
@@ -61,9 +69,7 @@ class RangeSensorModel:
         base = heading - 0.5 * self.fov if not self.full else heading
         visible, owners = visible_polygon(px, py, float(self.params.range), base, self.fov if not self.full
                                           else 2.0 * math.pi, self.starts, self.vectors, self.owners, ARC_STEP)
-        angles = self.beam_angles(heading)
-        ranges = cast_rays(px, py, float(self.params.range), angles, self.starts, self.vectors)
-        return Scan(np.array([px, py]), float(heading), visible, owners, ranges, angles)
+        return Scan(np.array([px, py]), float(heading), visible, owners, self.beam_angles(heading), self)
 
 
 class RangeSensor(LeafSystem):

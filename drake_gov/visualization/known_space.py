@@ -35,10 +35,24 @@ KNOWN = Rgba(0.62, 0.79, 0.88, 1.0)
 KNOWN_Z = -0.05
 
 
+def _earcut(region) -> np.ndarray:
+    """(n, 3, 2) triangles of a polygon or multipolygon with holes by ear clipping (mapbox_earcut:
+    GEOS's constrained Delaunay took 8 ms for 800 vertices, ear clipping 0.6 ms)."""
+    import mapbox_earcut
+
+    found = []
+    for polygon in getattr(region, "geoms", [region]):
+        if polygon.geom_type != "Polygon" or polygon.is_empty:
+            continue
+        rings = [np.asarray(polygon.exterior.coords)[:-1]] + [np.asarray(r.coords)[:-1] for r in polygon.interiors]
+        vertices = np.vstack(rings)
+        ends = np.cumsum([len(r) for r in rings]).astype(np.uint32)
+        found.append(vertices[mapbox_earcut.triangulate_float64(vertices, ends).reshape(-1, 3)])
+    return np.vstack(found) if found else np.zeros((0, 3, 2))
+
+
 def known_mesh(region, z: float = KNOWN_Z) -> tuple[np.ndarray, np.ndarray]:
     """(3, v) vertices and (3, f) faces of a shapely (multi)polygon's triangles at height z."""
-    from drake_gov.sensing.known import _earcut
-
     triangles = _earcut(region)
     vertices = np.vstack([triangles.reshape(-1, 2).T, np.full(3 * len(triangles), z)])
     faces = np.arange(3 * len(triangles), dtype=np.int32).reshape(-1, 3).T
