@@ -286,3 +286,28 @@ def test_sensor_entries_in_scenario_and_campaign_files(tmp_path):
     campaign = tmp_path / "c.yaml"
     campaign.write_text("scenarios: [cluttered]\nrobots: [{orders: [2]}]\nsensors: [{range: 4.0}, {range: 2.0}]\n")
     assert sorted(run["sensor"]["range"] for run in expand(load_campaign(campaign))) == [2.0, 4.0]
+
+
+
+def test_fifty_random_unknown_worlds():
+    """50 random worlds (10-20 obstacles, robot radius 0.15-0.3 m), each seen by a 2-5 m sensor:
+    even seeds a second-order chain seeing 360 degrees, odd ones a unicycle seeing 180. Every run
+    reaches the goal without touching an obstacle. Not knowing the world costs time: the median
+    sensed / known travel time is above 1. It is not a bound run by run: the known run follows
+    the shortest path among all obstacles, which hugs them (the governor is slow there), and a
+    sensed run's replanned paths can happen to pass wider (7 of these 50 are up to 15% quicker)."""
+    from drake_gov.robots.kinds import Unicycle
+    from drake_gov.scenarios.random import random_world
+
+    ratios = []
+    for seed in range(50):
+        rng = np.random.default_rng(1000 + seed)
+        scenario = random_world(seed, obstacles=int(rng.integers(10, 21)), robot_radius=float(rng.uniform(0.15, 0.3)))
+        robot = None if seed % 2 == 0 else Unicycle()
+        sensor = SensorParams(range=2.0 + seed % 4, fov=360.0 if seed % 2 == 0 else 180.0)
+        known = simulate(scenario, robot, sensor=False)
+        sensed = simulate(scenario, robot, sensor=sensor)
+        assert sensed.reached and known.reached, (seed, sensed.sensing)
+        assert not sensed.collision and sensed.min_clearance > 0.0, seed
+        ratios.append(sensed.travel_time / known.travel_time)
+    assert min(ratios) > 0.8 and np.median(ratios) > 1.05, np.round(ratios, 2)

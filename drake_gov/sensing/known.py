@@ -175,7 +175,10 @@ def _grow_hulls(seen: dict, vertices: dict, visible: np.ndarray, owners: np.ndar
         return seen, vertices, 0
     seen, vertices = dict(seen), dict(vertices)
     for j in np.flatnonzero(grows).tolist():
-        hull = shapely.MultiPoint(np.vstack([olds[j], points[ends[j]:ends[j + 1]]])).convex_hull
+        # Simplified within GRID: points a rounding apart (one corner seen from two places)
+        # would leave an edge of 1e-15 m, whose normal is noise, in the planner's polygons.
+        hull = shapely.simplify(shapely.MultiPoint(np.vstack([olds[j], points[ends[j]:ends[j + 1]]])).convex_hull,
+                                GRID)
         coordinates = shapely.get_coordinates(hull)
         seen[ids[j]] = hull
         vertices[ids[j]] = coordinates[:-1] if hull.geom_type == "Polygon" else coordinates

@@ -30,6 +30,10 @@ from drake_gov.planners.paths import plan_path
 #: The planner's clearance beyond the robot radius [m], plan_path's default; half the
 #: governor's own clearance when it is nearer than that to what it has seen.
 MARGIN = 0.05
+#: A path is blocked where it passes nearer than rho + this [m] to what was seen (and nearer
+#: than when it was planned): half the planning margin, so that a path which only grazes a
+#: newly seen corner, where the governor would stall, is replanned too.
+BLOCKED_MARGIN = 0.5 * MARGIN
 #: The finite-difference step of the clearance's gradient [m], and how far past the margin the
 #: governor's first waypoint steps when it is nearer than the margin to what it has seen [m].
 FINITE_DIFFERENCE = 1e-6
@@ -51,6 +55,9 @@ class _Plan:
     seen_points: int  # the known map's seen_version it was checked against
     replans: int
     no_path: bool
+    #: The path's distance [m] to the hulls it was planned among (inf: none): it counts as
+    #: blocked when what is seen comes nearer than this and than rho + BLOCKED_MARGIN.
+    distance: float = np.inf
 
     def __deepcopy__(self, memo):
         return self
@@ -140,18 +147,20 @@ class ReplanningPlanner(LeafSystem):
         path = plan.pursuit.path
         segment, here = closest_path_segment(path, y)  # the path ahead: from here on
         ahead = np.vstack([here, path[segment + 1:]])
-        hulls = list(known.seen.values())
+        hulls = np.array(list(known.seen.values()), dtype=object)
         line = LineString(ahead) if len(ahead) >= 2 else shapely.Point(ahead[0])
-        blocked = bool((shapely.distance(line, np.array(hulls, dtype=object)) < self.world.robot_radius).any())
-        new = _Plan(plan.pursuit, count, plan.replans, False)
+        nearest = float(shapely.distance(line, hulls).min()) if len(hulls) else np.inf
+        blocked = nearest < min(plan.distance, self.world.robot_radius + BLOCKED_MARGIN)
+        new = _Plan(plan.pursuit, count, plan.replans, False, plan.distance)
         if blocked:
-            pursuit = self._pursuit(hulls, y)
+            pursuit = self._pursuit(list(hulls), y)
             if pursuit is None:
-                new = _Plan(plan.pursuit, count, plan.replans, True)
+                new = _Plan(plan.pursuit, count, plan.replans, True, plan.distance)
             elif pursuit is not False:
-                new = _Plan(pursuit, count, plan.replans + 1, False)
+                distance = float(shapely.distance(LineString(pursuit.path), hulls).min())
+                new = _Plan(pursuit, count, plan.replans + 1, False, distance)
             else:  # try again at the next scan, with what it brings
-                new = _Plan(plan.pursuit, plan.seen_points, plan.replans, False)
+                new = _Plan(plan.pursuit, plan.seen_points, plan.replans, False, plan.distance)
         state.get_mutable_abstract_state(self._index).set_value(new)
 
     def plan(self, context) -> _Plan:
