@@ -48,9 +48,16 @@ NO_POINTS = np.zeros((0, 2))
 FOOTPRINT_QUAD_SEGMENTS = 8
 
 
+#: The unit circle's inscribed polygon (4 FOOTPRINT_QUAD_SEGMENTS corners, counter-clockwise),
+#: scaled and moved for each footprint (a buffered point costs four times as much).
+_ANGLES = np.arange(4 * FOOTPRINT_QUAD_SEGMENTS) * (0.5 * np.pi / FOOTPRINT_QUAD_SEGMENTS)
+_UNIT_FOOTPRINT = np.column_stack([np.cos(_ANGLES), np.sin(_ANGLES)])
+
+
 def footprint(position: np.ndarray, radius: float) -> Polygon:
-    """The polygon inscribed in the disk B(position, radius) (inside it: the safe side)."""
-    return Point(float(position[0]), float(position[1])).buffer(radius, quad_segs=FOOTPRINT_QUAD_SEGMENTS)
+    """The polygon inscribed in the disk B(position, radius) (inside it, up to rounding of a
+    few 1e-16 m, which ROUNDING_MARGIN covers: the safe side)."""
+    return Polygon(np.asarray(position, float)[:2] + radius * _UNIT_FOOTPRINT)
 
 
 def boundary_segments(region) -> np.ndarray:
