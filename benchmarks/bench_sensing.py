@@ -1,7 +1,7 @@
 """Sensing: one scan, the known-free-space update, sigma_K, and the price of not knowing the world.
 
 Table 1: one scan (the exact visible region and 360 beams) in random worlds of 10 to 1,000
-obstacles; the known-free-space update (union, then the triangulated complement's World)
+obstacles; the known-free-space update (union, then the World of K's boundary segments)
 after 300 scans along a path; sigma_K through the safety assessment's port on cluttered and
 office. Table 2: every built-in 2-D world and robot, known and sensed (range 4 m, 360
 degrees; the unicycle also at 180): travel times, their ratio, replans, real-time factor.
@@ -38,11 +38,11 @@ def scan_table(samples: int, rng) -> None:
         world = random_world(count, rng)
         model = RangeSensorModel(world, SensorParams(range=4.0, beams=360))
         points = [p for p in rng.uniform(0, 3.0 * np.sqrt(count), (4 * samples, 2)) if world.clearance(p) > 0][:samples]
-        model.scan(points[0])  # compile
+        _ = model.scan(points[0]).ranges  # compile
         times = []
         for p in points:
             began = time.perf_counter()
-            model.scan(p)
+            _ = model.scan(p).ranges  # the beams are cast when first read
             times.append(time.perf_counter() - began)
         print(f"| one scan (visible region + 360 beams) | {count} random polygons | {median_ms(times)} |", flush=True)
     scenario = scenarios.cluttered()
@@ -61,7 +61,7 @@ def scan_table(samples: int, rng) -> None:
         unions.append(middle - began)
         worlds.append(time.perf_counter() - middle)
     print(f"| K update: union (scans 250-300) | cluttered | {median_ms(unions[250:])} |")
-    print(f"| K update: complement's World (scans 250-300) | cluttered | {median_ms(worlds[250:])} |")
+    print(f"| K update: the boundary's World (scans 250-300) | cluttered | {median_ms(worlds[250:])} |")
     for name in ("cluttered", "office"):
         scenario = scenarios.get_scenario(name)
         from drake_gov.navigation.diagram import build_navigation_diagram
