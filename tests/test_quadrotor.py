@@ -252,3 +252,30 @@ def test_tilt_and_rotor_forces_over_time_are_plotted_with_their_limits(tmp_path)
     np.testing.assert_array_equal(NavigationResult.load(tmp_path / "run.npz").logs["propeller_force"],
                                   result.logs["propeller_force"])
     assert Quadrotor(limits=False).series(result.states)[0].limits == ()
+
+
+@pytest.mark.parametrize("half", [0, 1])
+def test_every_flight_of_a_3d_campaign_keeps_its_limits(half):
+    """forest3d, drone_warehouse and 50 random 3-D worlds (8-16 obstacles, robot radius 0.2-0.3 m;
+    half of them in each of the two tests, to spread them over the workers), each flown with
+    both predictions (examples/campaigns/drones.yaml flies 100 such worlds): every flight
+    arrives without touching an obstacle, every logged rotor force within [0, u_max], the
+    thrust at least its minimum and at most T/W m g, the tilt within its limit."""
+    from drake_gov.scenarios.random import random_world
+
+    robots = [Quadrotor(prediction=prediction) for prediction in ("vandermonde", "lyapunov")]
+    weight = robots[0].plant["m"] * robots[0].plant["g"]
+    worlds = [scenarios.forest3d() if half == 0 else scenarios.get_scenario("drone_warehouse")]
+    for seed in range(half, 50, 2):
+        rng = np.random.default_rng(2000 + seed)
+        worlds.append(random_world(seed, 3, obstacles=int(rng.integers(8, 17)),
+                                   robot_radius=float(rng.uniform(0.2, 0.3))))
+    for scenario in worlds:
+        for robot in robots:
+            result = simulate(scenario, robot)
+            figures = result.robot_figures
+            assert result.reached and not result.collision and result.min_clearance > 0.0, scenario.name
+            assert 0.0 <= figures["min_rotor_force"] and figures["max_rotor_force"] <= robot.rotor_force_limit
+            assert robot.min_thrust_ratio * weight <= figures["min_thrust_n"]
+            assert figures["max_thrust_n"] <= robot.thrust_to_weight * weight
+            assert figures["max_tilt_deg"] <= robot.max_tilt_deg, scenario.name
