@@ -114,7 +114,9 @@ class ReplanningPlanner(LeafSystem):
             # facets come from its edges (no hull computed again: polygon_obstacles).
             shape = orient(hull.buffer(THICKNESS, quad_segs=1))
             obstacles.extend(polygon_obstacles(np.asarray(shape.exterior.coords)[None, :-1]))
-        planning = World(obstacles, self.world.robot_radius, self.world.workspace, dim=2)
+        # merge=False: two seen hulls of different obstacles seldom make one convex piece, and
+        # testing every pair for it was a quarter of a corridor replan.
+        planning = World(obstacles, self.world.robot_radius, self.world.workspace, dim=2, merge=False)
         margin = min(MARGIN, 0.5 * planning.point_clearance(self.goal))
         if margin <= 0.0:
             return False
