@@ -213,3 +213,35 @@ def test_governed_runs_on_planned_paths():
                 if not (result.reached and result.min_clearance > 0):
                     failures.append((scenario.name, order, prediction))
     assert not failures
+
+
+def test_the_compiled_visibility_tests_agree_with_the_vectorised_ones():
+    """visibility_kernel.valid_pairs and free_points against visibility.blocked and the
+    facet test, on random polygons and 3-D polytopes with random segments and points."""
+    from drake_gov.planners.free_space import inflated_obstacles
+    from drake_gov.planners.visibility import GRAZE, blocked
+    from drake_gov.planners.visibility_kernel import free_points, stack, valid_pairs
+    from drake_gov.scenarios.random import random_world
+
+    rng = np.random.default_rng(8)
+    for dim in (2, 3):
+        world = random_world(3, dim, obstacles=12).world
+        polytopes = inflated_obstacles(world, 0.25)
+        stacked = stack(polytopes)
+        low, high = world.workspace
+        nodes = rng.uniform(low, high, (300, dim))
+        first, second = rng.integers(0, 300, 2000), rng.integers(0, 300, 2000)
+        owner = np.full(300, -1)
+        sides = np.zeros((len(polytopes), 300), np.uint8)  # no box cull: every polytope tested
+        got = valid_pairs(nodes, first, second, owner, sides, *stacked, GRAZE)
+        expected = np.ones(2000, bool)
+        for A, b, _ in polytopes:
+            expected &= ~blocked(nodes[first], nodes[second], A, b, GRAZE)
+        assert np.array_equal(got, expected) and 0.1 < got.mean() < 0.9
+        boxes = [(c.min(axis=0) - 1.0, c.max(axis=0) + 1.0) for _, _, c in polytopes]  # hold each polytope
+        free = free_points(nodes, np.ones(300, bool), np.array([b[0] for b in boxes]),
+                           np.array([b[1] for b in boxes]), *stacked, GRAZE)
+        inside = np.zeros(300, bool)
+        for A, b, _ in polytopes:
+            inside |= (nodes @ A.T - (b - GRAZE)).max(axis=1) < 0.0
+        assert np.array_equal(free, ~inside) and inside.any()

@@ -20,6 +20,8 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import ConvexHull, HalfspaceIntersection
 
+from drake_gov.planners.visibility_kernel import free_points, stack, valid_pairs
+
 #: Segments may graze a polytope by this much (relative to the scene's size)
 #: without counting as entering it: tangent segments touch by construction.
 GRAZE = 1e-9
@@ -206,6 +208,7 @@ class VisibilityGraph:
         nodes, owner, corner = np.vstack(nodes), np.concatenate(owner), np.concatenate(corner)
         edge_of = np.vstack(edge_of)
         self.boxes = [self._box_of(A, b) for A, b, _ in polytopes]
+        self._stacked = stack(polytopes) if polytopes else None
         keep = np.ones(len(nodes), bool)
         keep[len(extra_nodes):] = self._free(nodes[len(extra_nodes):], box)
         #: (n, d) graph nodes; the polytope each belongs to (-1: extra) and its corner index.
@@ -215,13 +218,11 @@ class VisibilityGraph:
         # Broad phase: bit k of side[i][node] says the node is beyond polytope i's
         # bounding box on side k (above or below an axis); a segment can meet the
         # box only if its two ends share no such side.
-        self.sides = []
-        for low, high in self.boxes:
-            bits = np.zeros(len(self.nodes), np.uint8)
+        self.sides = np.zeros((len(self.boxes), len(self.nodes)), np.uint8)
+        for i, (low, high) in enumerate(self.boxes):
             for k in range(dim):
-                bits |= (self.nodes[:, k] >= high[k]).astype(np.uint8) << k
-                bits |= (self.nodes[:, k] <= low[k]).astype(np.uint8) << (k + dim)
-            self.sides.append(bits)
+                self.sides[i] |= (self.nodes[:, k] >= high[k]).astype(np.uint8) << k
+                self.sides[i] |= (self.nodes[:, k] <= low[k]).astype(np.uint8) << (k + dim)
 
     @staticmethod
     def _box_of(A, b):
@@ -287,12 +288,11 @@ class VisibilityGraph:
         keep = np.ones(len(points), bool)
         if box is not None:
             keep &= np.all((points >= box[0] - self.graze) & (points <= box[1] + self.graze), axis=1)
-        for (A, b, _), (low, high) in zip(self.polytopes, self.boxes, strict=True):
-            # Only points inside the polytope's bounding box can be inside it.
-            near = np.flatnonzero(keep & np.all((points > low) & (points < high), axis=1))
-            if near.size:
-                keep[near] = (points[near] @ A.T - (b - self.graze)[None, :]).max(axis=1) >= 0.0
-        return keep
+        if self._stacked is None or not len(points):
+            return keep
+        # Only points inside a polytope's bounding box can be inside it (compiled: visibility_kernel).
+        low, high = (np.ascontiguousarray([box[k] for box in self.boxes]) for k in (0, 1))
+        return free_points(np.ascontiguousarray(points, dtype=float), keep, low, high, *self._stacked, self.graze)
 
     def _candidate_pairs(self) -> tuple[np.ndarray, np.ndarray]:
         leaves = self._leaves_own()
@@ -301,22 +301,30 @@ class VisibilityGraph:
             return first, second
         # 2-D: a shortest path leaves and enters a polygon's vertex tangentially, so
         # keep a pair only if each end's neighbours on its polygon lie on one side.
+        # Each node's neighbours on its polygon, for all pairs at once (a numpy pass per
+        # polygon cost more than the tests).
+        owned = self.owner >= 0
+        before, after = np.zeros_like(self.nodes), np.zeros_like(self.nodes)
+        if owned.any():
+            corners = np.vstack([c for _, _, c in self.polytopes])
+            counts = np.array([len(c) for _, _, c in self.polytopes])
+            starts = np.cumsum(counts) - counts
+            polygon, index = self.owner[owned], self.corner[owned]
+            before[owned] = corners[starts[polygon] + (index - 1) % counts[polygon]]
+            after[owned] = corners[starts[polygon] + (index + 1) % counts[polygon]]
         keep = np.ones(first.size, bool)
-        for i, (_, _, corners) in enumerate(self.polytopes):
-            count = len(corners)
-            for ends, others in ((first, second), (second, first)):
-                mine = self.owner[ends] == i
-                if not mine.any():
-                    continue
-                p, q = self.nodes[ends[mine]], self.nodes[others[mine]]
-                index = self.corner[ends[mine]]
-                before, after = corners[(index - 1) % count], corners[(index + 1) % count]
-                line = q - p
-                cross_b = line[:, 0] * (before - p)[:, 1] - line[:, 1] * (before - p)[:, 0]
-                cross_a = line[:, 0] * (after - p)[:, 1] - line[:, 1] * (after - p)[:, 0]
-                tol = self.graze * np.linalg.norm(line, axis=1)
-                tangent = (cross_b * cross_a >= 0.0) | (np.abs(cross_b) <= tol) | (np.abs(cross_a) <= tol)
-                keep[np.flatnonzero(mine)[~tangent]] = False
+        for ends, others in ((first, second), (second, first)):
+            mine = owned[ends]
+            if not mine.any():
+                continue
+            p, q = self.nodes[ends[mine]], self.nodes[others[mine]]
+            line = q - p
+            back, ahead = before[ends[mine]] - p, after[ends[mine]] - p
+            cross_b = line[:, 0] * back[:, 1] - line[:, 1] * back[:, 0]
+            cross_a = line[:, 0] * ahead[:, 1] - line[:, 1] * ahead[:, 0]
+            tol = self.graze * np.linalg.norm(line, axis=1)
+            tangent = (cross_b * cross_a >= 0.0) | (np.abs(cross_b) <= tol) | (np.abs(cross_a) <= tol)
+            keep[np.flatnonzero(mine)[~tangent]] = False
         return first[keep], second[keep]
 
     def shortest_path(self, source: int = 0, target: int = 1) -> np.ndarray | None:
@@ -327,20 +335,12 @@ class VisibilityGraph:
     def shortest_node_path(self, source: int = 0, target: int = 1) -> np.ndarray | None:
         """The node indices of the shortest path between two of the extra nodes, or None."""
         first, second = self._candidate_pairs()
-        valid = np.ones(first.size, bool)
-        for start in range(0, first.size, CHUNK):
-            sl = slice(start, start + CHUNK)
-            a, c = first[sl], second[sl]
-            p, q = self.nodes[a], self.nodes[c]
+        if self._stacked is not None and first.size:
             # (The ends' own polytopes were tested exactly in _candidate_pairs.)
-            ok = np.ones(len(a), bool)
-            for i, ((A, b, _), sides) in enumerate(zip(self.polytopes, self.sides, strict=False)):
-                near = ok & ((sides[a] & sides[c]) == 0)
-                near &= (self.owner[a] != i) & (self.owner[c] != i)
-                if near.any():
-                    ok[near] &= ~blocked(p[near], q[near], A, b, self.graze)
-            valid[sl] = ok
-        first, second = first[valid], second[valid]
+            valid = valid_pairs(np.ascontiguousarray(self.nodes, dtype=float), first.astype(np.int64),
+                                second.astype(np.int64), self.owner.astype(np.int64), self.sides,
+                                *self._stacked, self.graze)
+            first, second = first[valid], second[valid]
         lengths = np.linalg.norm(self.nodes[first] - self.nodes[second], axis=1)
         n = len(self.nodes)
         graph = csr_matrix((np.r_[lengths, lengths], (np.r_[first, second], np.r_[second, first])), shape=(n, n))
