@@ -136,7 +136,7 @@ def update(previous: KnownMap | None, visible: np.ndarray, owners: np.ndarray, p
         polygon = Polygon(visible)
         if not polygon.is_valid:  # a star polygon with touching spikes: its valid form, same points
             polygon = shapely.make_valid(polygon)
-        pieces.append(polygon)
+        pieces.insert(0, polygon)  # first: the one K is least likely to cover already
     keep = memory and previous is not None
     seen, vertices, grown = _grow_hulls(previous.seen if keep else {}, previous.hull_vertices if keep else {},
                                         visible, owners)
