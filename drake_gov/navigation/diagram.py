@@ -21,6 +21,7 @@ from drake_gov.planners.path_pursuit import PathPursuitPlanner
 from drake_gov.robots.base import RobotSystems, system_name
 from drake_gov.robots.registry import make_robot
 from drake_gov.safety import SafetyAssessment
+from drake_gov.sensing.look_around import LOOK_AROUND_RATE, LookAround
 from drake_gov.sensing.replanning import ReplanningPlanner
 from drake_gov.sensing.safety import SensedSafetyAssessment
 
@@ -251,8 +252,6 @@ def _add_look_around(builder, parts, safety, sensor, start, name: str):
     if not sensor.memory:
         raise InputError(f"sensor fov {sensor.fov:g} < 360 needs memory: without it the robot's own position "
                          "is on the edge of what it knows, and it cannot move")
-    from drake_gov.sensing.look_around import LOOK_AROUND_RATE, LookAround
-
     rate = LOOK_AROUND_RATE
     limit = getattr(parts.controller, "max_turn_rate", None)
     if limit is not None:
