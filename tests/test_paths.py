@@ -216,10 +216,10 @@ def test_governed_runs_on_planned_paths():
 
 
 def test_the_compiled_visibility_tests_agree_with_the_vectorised_ones():
-    """visibility_kernel.valid_pairs and free_points against visibility.blocked and the
-    facet test, on random polygons and 3-D polytopes with random segments and points."""
+    """visibility_kernel.valid_pairs, free_points and leaves_own against visibility.blocked,
+    the facet test and the tangency test in numpy, on random polygons and 3-D polytopes."""
     from drake_gov.planners.free_space import inflated_obstacles
-    from drake_gov.planners.visibility import GRAZE, blocked
+    from drake_gov.planners.visibility import GRAZE, VisibilityGraph, blocked, polytope_edges
     from drake_gov.planners.visibility_kernel import free_points, stack, valid_pairs
     from drake_gov.scenarios.random import random_world
 
@@ -245,3 +245,11 @@ def test_the_compiled_visibility_tests_agree_with_the_vectorised_ones():
         for A, b, _ in polytopes:
             inside |= (nodes @ A.T - (b - GRAZE)).max(axis=1) < 0.0
         assert np.array_equal(free, ~inside) and inside.any()
+        graph = VisibilityGraph(polytopes, None, nodes[:2], edges_per_polytope=(
+            [polytope_edges(c) for _, _, c in polytopes] if dim == 3 else None), edge_spacing=0.5 if dim == 3 else None)
+        dots = np.einsum("nkd,md->nkm", graph.active, graph.nodes) - np.einsum(
+            "nkd,nd->nk", graph.active, graph.nodes)[:, :, None]
+        tol = GRAZE * np.linalg.norm(graph.nodes[:, None, :] - graph.nodes[None, :, :], axis=2)
+        expected = (dots.max(axis=1) >= -tol) & (dots.min(axis=1) <= tol)
+        got = graph._leaves_own()
+        assert (got != expected).sum() <= 1e-4 * got.size and 0.01 < got.mean() < 0.99  # ties at exactly the tolerance

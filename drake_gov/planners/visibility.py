@@ -20,15 +20,13 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import ConvexHull, HalfspaceIntersection
 
-from drake_gov.planners.visibility_kernel import free_points, stack, valid_pairs
+from drake_gov.planners.visibility_kernel import free_points, leaves_own, stack, valid_pairs
 
 #: Segments may graze a polytope by this much (relative to the scene's size)
 #: without counting as entering it: tangent segments touch by construction.
 GRAZE = 1e-9
 #: Support directions closer than this [rad] count as one (outer_polytope).
 SAME_DIRECTION = 1e-9
-#: Pairs tested at once (memory of the vectorised segment tests).
-CHUNK = 200000
 
 
 def circle_directions(count: int) -> np.ndarray:
@@ -267,22 +265,12 @@ class VisibilityGraph:
         max_k a_k . (q - p) >= 0 over the facets a_k active at p. A shortest
         path bends around a polytope at p, and in the plane of its two segments
         both lines support the polytope's cross-section, so the line may not
-        enter backwards either: min_k a_k . (q - p) <= 0. One matrix product
-        for all pairs; extra nodes (start, goal) have zero rows and always pass.
+        enter backwards either: min_k a_k . (q - p) <= 0. One compiled pass over
+        all pairs; extra nodes (start, goal) have zero rows and always pass.
         """
-        n, width, dim = self.active.shape
         offsets = np.einsum("nkd,nd->nk", self.active, self.nodes)
-        squares = (self.nodes * self.nodes).sum(axis=1)
-        result = np.empty((n, n), bool)
-        rows = max(1, CHUNK // max(1, n))  # bounds the (rows, width, n) block in memory
-        for start in range(0, n, rows):
-            block = slice(start, start + rows)
-            dots = np.einsum("rkd,md->rkm", self.active[block], self.nodes) - offsets[block][:, :, None]
-            distance = np.sqrt(np.maximum(squares[block, None] + squares[None, :]
-                                          - 2.0 * self.nodes[block] @ self.nodes.T, 0.0))
-            tol = self.graze * distance
-            result[block] = (dots.max(axis=1) >= -tol) & (dots.min(axis=1) <= tol)
-        return result
+        return leaves_own(np.ascontiguousarray(self.active), np.ascontiguousarray(offsets),
+                          np.ascontiguousarray(self.nodes, dtype=float), self.graze)  # compiled: visibility_kernel
 
     def _free(self, points: np.ndarray, box) -> np.ndarray:
         keep = np.ones(len(points), bool)

@@ -91,3 +91,35 @@ def valid_pairs(nodes, first_nodes, second_nodes, owner, sides, A, b, first, cou
                 out[j] = False
                 break
     return out
+
+
+@njit(cache=True)
+def leaves_own(active, offsets, nodes, graze):
+    """(n, n) True where the line from node i through node j is tangent to i's own polytope:
+    max_k a_k . (q - p) >= -tol and min_k a_k . (q - p) <= tol over the facets a_k (n, k, d)
+    active at p, offsets[i, k] = a_k . p, tol = graze |q - p| (VisibilityGraph._leaves_own,
+    whose (rows, k, n) blocks of numpy products were most of a 3-D plan)."""
+    n, width, d = active.shape
+    squares = np.empty(n)
+    for i in range(n):
+        total = 0.0
+        for t in range(d):
+            total += nodes[i, t] * nodes[i, t]
+        squares[i] = total
+    result = np.empty((n, n), dtype=np.bool_)
+    for i in range(n):
+        for j in range(n):
+            product = 0.0
+            for t in range(d):
+                product += nodes[i, t] * nodes[j, t]
+            tol = graze * np.sqrt(max(squares[i] + squares[j] - 2.0 * product, 0.0))
+            high, low = -np.inf, np.inf
+            for k in range(width):
+                value = 0.0
+                for t in range(d):
+                    value += active[i, k, t] * nodes[j, t]
+                value -= offsets[i, k]
+                high = max(high, value)
+                low = min(low, value)
+            result[i, j] = high >= -tol and low <= tol
+    return result
