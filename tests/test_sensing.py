@@ -117,6 +117,26 @@ def test_known_free_space_lies_in_the_free_space_and_grows_with_memory():
         assert distance.min() >= -slack and slack < known_space.ROUNDING_MARGIN
 
 
+def test_known_space_stays_within_a_micrometre_of_the_exact_union_over_a_long_run(monkeypatch):
+    """K is simplified within 1 um and rounded to a 1 um grid at every scan. Each update moves it
+    by at most that, but the moves could in principle add up over a run; over the cluttered
+    room's 313 scans, K's farthest point outside the exact union of every scan's region and
+    footprint stays under 1 um (ROUNDING_MARGIN, 10 um, is what sigma_K keeps; the corridor's
+    943 scans measured 0.52 um, session 8)."""
+    pieces, update = [], known_space.update
+
+    def recording(previous, visible, owners, position, robot_radius, *args):
+        pieces.extend([shapely.make_valid(shapely.Polygon(visible)), known_space.footprint(position, robot_radius)])
+        return update(previous, visible, owners, position, robot_radius, *args)
+
+    monkeypatch.setattr(known_space, "update", recording)
+    result = simulate(scenarios.cluttered(), sensor=SensorParams(range=4.0))
+    exact = shapely.union_all(pieces)
+    corners = shapely.points(shapely.get_coordinates(result.known_map.region))
+    assert len(pieces) > 600 and shapely.distance(exact, corners).max() < 1e-6
+    assert result.known_map.region.difference(exact).area < 1e-4  # slivers of rounding only
+
+
 def _unicycle_predictions():
     from drake_gov.robots.unicycle import Unicycle
 

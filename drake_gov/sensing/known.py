@@ -18,9 +18,14 @@ and M + B(d) lies in K, inside the free space. Every obstacle point is therefore
 from M: dist(M, obstacles) >= d and sigma >= sigma_K. This holds whatever K_t is, so with
 memory off a shrinking K can only stop the governor, never let the robot leave a set that
 was seen free. K is simplified within GRID (1 um) after each union (dropping the collinear
-vertices shadows leave on obstacle edges) and its vertices rounded to a grid of GRID, which
-move its boundary by at most 2 GRID: that, and rounding, is covered by ROUNDING_MARGIN
-(10 um), added to rho.
+vertices shadows leave on obstacle edges) and its vertices rounded to a grid of GRID: each
+update moves K's boundary by at most GRID (1 + 1/sqrt 2) beyond the exact union of that
+update's pieces, and ROUNDING_MARGIN (10 um), added to rho, covers it. Over a run such moves
+could in principle add up (a stretch simplified again, a vertex rounded on an edge already
+moved); measured, K's farthest point outside the exact union of every scan stays under 1 um
+(0.52 um after the corridor's 943 scans; tests/test_sensing.py checks a run). Making the
+whole run's bound provable (an exact fixed-precision union, or the deviation tracked) is
+left open.
 """
 
 from __future__ import annotations
