@@ -105,24 +105,23 @@ def test_known_free_space_lies_in_the_free_space_and_grows_with_memory():
             if world.clearance(p) > 0.0:
                 stops.append(p)
         maps = _known_map(world, np.array(stops))
-        slack = 2 * known_space.GRID  # snapping and simplifying move K's boundary by at most this
+        slack = maps[-1].drift  # what the unions and simplifications may have moved K by, at most
         for before, after in zip(maps[:-1], maps[1:], strict=True):
             assert before.region.difference(after.region.buffer(slack)).area <= 1e-12
         samples = rng.uniform(-0.5, 10.5, (60000, 2))
         inside = samples[known_space.is_inside(maps[-1], samples)][:10000]
         assert len(inside) > 1000
         distance = np.array([world.clearance(p) for p in inside]) + world.robot_radius
-        # No point of K is inside an obstacle or outside the walls, beyond the snapping,
-        # which ROUNDING_MARGIN covers in sigma_K.
-        assert distance.min() >= -slack and slack < known_space.ROUNDING_MARGIN
+        # No point of K is inside an obstacle or outside the walls, beyond that bound, which
+        # sigma_K adds to rho.
+        assert distance.min() >= -slack and 0.0 < slack < 1e-7
 
 
-def test_known_space_stays_within_a_micrometre_of_the_exact_union_over_a_long_run(monkeypatch):
-    """K is simplified within 1 um and rounded to a 1 um grid at every scan. Each update moves it
-    by at most that, but the moves could in principle add up over a run; over the cluttered
-    room's 313 scans, K's farthest point outside the exact union of every scan's region and
-    footprint stays under 1 um (ROUNDING_MARGIN, 10 um, is what sigma_K keeps; the corridor's
-    943 scans measured 0.52 um, session 8)."""
+def test_known_space_stays_within_its_drift_bound_of_the_exact_union_over_a_run(monkeypatch):
+    """Over the cluttered room's 313 scans, K's farthest point outside the exact union of every
+    scan's region and footprint is within KnownMap.drift (the bound sigma_K adds to rho: the
+    unions' rounding and the simplifications, summed over the run), and that is far below a
+    micrometre."""
     pieces, update = [], known_space.update
 
     def recording(previous, visible, owners, position, robot_radius, *args):
@@ -131,10 +130,12 @@ def test_known_space_stays_within_a_micrometre_of_the_exact_union_over_a_long_ru
 
     monkeypatch.setattr(known_space, "update", recording)
     result = simulate(scenarios.cluttered(), sensor=SensorParams(range=4.0))
+    known = result.known_map
     exact = shapely.union_all(pieces)
-    corners = shapely.points(shapely.get_coordinates(result.known_map.region))
-    assert len(pieces) > 600 and shapely.distance(exact, corners).max() < 1e-6
-    assert result.known_map.region.difference(exact).area < 1e-4  # slivers of rounding only
+    corners = shapely.points(shapely.get_coordinates(known.region))
+    assert len(pieces) > 600 and shapely.distance(exact, corners).max() <= known.drift < 1e-6
+    assert known.world.robot_radius == scenarios.cluttered().world.robot_radius + known_space.ROUNDING_MARGIN \
+        + known.drift
 
 
 def _unicycle_predictions():

@@ -389,6 +389,14 @@ def test_a_world_of_polygons_given_as_corners_answers_as_the_checked_world():
         t = np.clip(np.einsum("sd,sd->s", p - starts, ends - starts)
                     / np.einsum("sd,sd->s", ends - starts, ends - starts), 0.0, 1.0)
         nearest = np.linalg.norm(starts + t[:, None] * (ends - starts) - p, axis=1).min()
-        assert segments.point_clearance(p) == pytest.approx(nearest - RHO, abs=1e-12)
+        assert segments.point_clearance(p) == pytest.approx(nearest - RHO, abs=2e-9)  # 1 nm rectangles
+    # A point on a segment's line beyond its end is the end's distance away (a 2-gon would hold
+    # its whole line: the polygon tests need an interior, so segments are thin rectangles).
+    ahead = ends + 0.7 * (ends - starts) / np.linalg.norm(ends - starts, axis=1)[:, None]
+    for k in range(20):
+        single = World.from_convex_polygons(np.stack([starts[k:k + 1], ends[k:k + 1]], axis=1), RHO)
+        assert single.point_clearance(ahead[k]) == pytest.approx(0.7 - RHO, abs=2e-9)
+        assert prediction.set_clearance(single, np.r_[ahead[k], 0.0, 0.0], ahead[k]) == pytest.approx(0.7 - RHO,
+                                                                                                       abs=2e-9)
     with pytest.raises(ValueError, match="corners must be an"):
         World.from_convex_polygons(np.zeros((3, 2)), RHO)

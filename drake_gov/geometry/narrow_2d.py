@@ -60,8 +60,8 @@ class EdgeTable:
 
     @classmethod
     def from_corners(cls, corners: np.ndarray) -> EdgeTable:
-        """The table of n convex polygons of k corners each, (n, k, 2) counter-clockwise
-        (k = 2: segments), without an Obstacle per polygon (unchecked; no edge of length 0)."""
+        """The table of n convex polygons of k >= 3 corners each, (n, k, 2) counter-clockwise,
+        without an Obstacle per polygon (unchecked; no edge of length 0)."""
         corners = np.ascontiguousarray(corners, dtype=float)
         n, k = corners.shape[:2]
         edges = (np.roll(corners, -1, axis=1) - corners).reshape(-1, 2)
@@ -72,6 +72,28 @@ class EdgeTable:
         return cls(start=start, vector=np.ascontiguousarray(edges), inverse_length2=1.0 / lengths2,
                    normal=normal, offset=np.einsum("ed,ed->e", normal, start),
                    first=np.arange(n, dtype=np.int64) * k, count=count)
+
+    @classmethod
+    def from_segments(cls, segments: np.ndarray, half_width: float) -> tuple[EdgeTable, np.ndarray]:
+        """(the table, (n, 4, 2) corners) of n segments (n, 2, 2), each as the rectangle of
+        ``half_width`` about it, counter-clockwise, its normals exact (along and across the
+        segment). A 2-gon has no interior, so the polygon tests would take a point on a
+        segment's line, beyond its ends, as inside it; the rectangle's end caps bound it."""
+        a, b = segments[:, 0], segments[:, 1]
+        length = np.linalg.norm(b - a, axis=1)
+        along = (b - a) / length[:, None]
+        across = np.column_stack([-along[:, 1], along[:, 0]])  # to the left
+        w = half_width * across
+        corners = np.ascontiguousarray(np.stack([a - w, b - w, b + w, a + w], axis=1))
+        start = corners.reshape(-1, 2)
+        vector = (np.roll(corners, -1, axis=1) - corners).reshape(-1, 2)
+        normal = np.stack([-across, along, across, -along], axis=1).reshape(-1, 2)
+        lengths = np.stack([length, np.full_like(length, 2.0 * half_width)] * 2, axis=1).reshape(-1)
+        n = len(segments)
+        table = cls(start=start, vector=np.ascontiguousarray(vector), inverse_length2=1.0 / lengths ** 2,
+                    normal=np.ascontiguousarray(normal), offset=np.einsum("ed,ed->e", normal, start),
+                    first=np.arange(n, dtype=np.int64) * 4, count=np.full(n, 4, dtype=np.int64))
+        return table, corners
 
     def arrays(self) -> tuple:
         """The arrays the kernels take, in their order."""

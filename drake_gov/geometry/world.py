@@ -46,6 +46,8 @@ class WorldLike(Protocol):
 
 
 TWO_PI = 2.0 * math.pi
+#: Half the width [m] of the rectangle a segment obstacle becomes (World.from_convex_polygons).
+SEGMENT_HALF_WIDTH = 1e-9
 
 
 class World:
@@ -137,7 +139,8 @@ class World:
     @classmethod
     def from_convex_polygons(cls, corners: np.ndarray, robot_radius: float, workspace=None) -> World:
         """A 2-D World of n convex polygons (n, k, 2), each counter-clockwise with every corner a
-        hull vertex (k = 2: segments), built without an Obstacle per polygon and not merged.
+        hull vertex, built without an Obstacle per polygon and not merged; k = 2: segments, each
+        as the rectangle SEGMENT_HALF_WIDTH about it (more obstacle: the safe side).
 
         The fast path for a sensed world's boundary, rebuilt every scan (2,000 segments in about
         0.2 ms; the checked constructor takes about 5 us per obstacle). Only the shape is checked:
@@ -151,9 +154,12 @@ class World:
             from drake_gov.geometry import narrow_2d  # numba, as in __init__
             from drake_gov.geometry.grid_2d import GridBroadPhase
 
-            world._corners = corners
             world._narrow = narrow_2d
-            world._features = narrow_2d.EdgeTable.from_corners(corners)
+            if corners.shape[1] == 2:
+                world._features, corners = narrow_2d.EdgeTable.from_segments(corners, SEGMENT_HALF_WIDTH)
+            else:
+                world._features = narrow_2d.EdgeTable.from_corners(corners)
+            world._corners = corners
             world._broad = GridBroadPhase(world._features)
         return world
 

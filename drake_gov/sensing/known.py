@@ -8,8 +8,9 @@ Unions are shapely's (GEOS's OverlayNG, in floating point with its own snapping 
 
 The sensed safety level is sigma_K(X, y) = max(0, dist(M, boundary of K_t) - rho) while the
 robot's position x is inside K_t, else 0, with M the robot's motion range prediction,
-computed exactly as sigma is: K's boundary rings, cut into segments, are the obstacles of a
-World (``World.from_convex_polygons``), whose set_clearance is dist(M, boundary) - rho.
+computed exactly as sigma is: K's boundary rings, cut into segments (each a rectangle 2 nm
+wide about it: more obstacle, the safe side), are the obstacles of a World
+(``World.from_convex_polygons``), whose set_clearance is dist(M, boundary) - rho.
 
 Why sigma_K <= sigma, so the paper's safety argument holds unchanged: sigma_K > 0 means x is
 inside K and M does not meet K's boundary; M is connected and holds x, so M lies in the
@@ -17,15 +18,18 @@ interior of K, at distance d = dist(M, boundary of K) = dist(M, R^2 \\ K) from i
 and M + B(d) lies in K, inside the free space. Every obstacle point is therefore at least d
 from M: dist(M, obstacles) >= d and sigma >= sigma_K. This holds whatever K_t is, so with
 memory off a shrinking K can only stop the governor, never let the robot leave a set that
-was seen free. K is simplified within GRID (1 um) after each union (dropping the collinear
-vertices shadows leave on obstacle edges) and its vertices rounded to a grid of GRID: each
-update moves K's boundary by at most GRID (1 + 1/sqrt 2) beyond the exact union of that
-update's pieces, and ROUNDING_MARGIN (10 um), added to rho, covers it. Over a run such moves
-could in principle add up (a stretch simplified again, a vertex rounded on an edge already
-moved); measured, K's farthest point outside the exact union of every scan stays under 1 um
-(0.52 um after the corridor's 943 scans; tests/test_sensing.py checks a run). Making the
-whole run's bound provable (an exact fixed-precision union, or the deviation tracked) is
-left open.
+was seen free.
+
+K as computed differs from the exact union of what was seen by rounding only, and by a bound
+kept with it (``KnownMap.drift``) that sigma_K adds to rho with ROUNDING_MARGIN: each update
+is GEOS's floating-point union (intersection points rounded; where its noding fails it snaps
+vertices by at most its tolerance, 1e-12 of the coordinates' magnitude) and a simplification
+within SIMPLIFY (1 nm: Douglas-Peucker moves the boundary by at most that, dropping the
+collinear vertices that shadows leave on obstacle edges). So an update moves K by at most
+SIMPLIFY + OVERLAY_ERROR |coordinates| beyond the exact union of its pieces, and drift, the
+sum of these over the run, bounds how far K reaches beyond everything seen: a few um after
+ten thousand scans. (Session 7 rounded K's vertices to a 1 um grid, which kept GEOS's noding
+fast but could, in principle, move a boundary further at every update.)
 """
 
 from __future__ import annotations
@@ -41,12 +45,20 @@ from shapely.geometry import Point, Polygon
 
 from drake_gov.geometry import World
 
-#: K is simplified within this [m] after each union (Douglas-Peucker, topology kept) and its
-#: vertices rounded to a grid this fine: each moves its boundary by at most GRID.
-GRID = 1e-6
-#: Added to the robot radius in sigma_K [m]: above the simplification (GRID) and rounding
-#: (far less).
+#: K is simplified within this [m] after each union (Douglas-Peucker, topology kept): an update
+#: moves K's boundary by at most this.
+SIMPLIFY = 1e-9
+#: What GEOS's floating-point union may move a vertex by, relative to the coordinates'
+#: magnitude: its snapping fallback's tolerance is 1e-12 of it; twice that, for the rounding
+#: of intersection points too.
+OVERLAY_ERROR = 2e-12
+#: Added to the robot radius in sigma_K [m], with ``KnownMap.drift``: the footprint polygon's
+#: rounding and the distance kernels' (far less).
 ROUNDING_MARGIN = 1e-5
+#: The seen hulls (planning only): a point farther than this [m] outside its hull grows it,
+#: and hulls are simplified within it (one corner seen from two places, 1e-15 m apart, would
+#: leave an edge whose normal is noise).
+HULL_TOLERANCE = 1e-6
 #: No points (an obstacle not seen before).
 NO_POINTS = np.zeros((0, 2))
 #: Segments of the inscribed polygon of the robot's footprint disk per quarter circle.
@@ -60,7 +72,7 @@ _UNIT_FOOTPRINT = np.column_stack([np.cos(_ANGLES), np.sin(_ANGLES)])
 
 
 def footprint(position: np.ndarray, radius: float) -> Polygon:
-    """The polygon inscribed in the disk B(position, radius) (inside it, up to rounding of a
+    """The polygon inscribed in the disk B(position, radius) (inside it, up to a rounding of a
     few 1e-16 m, which ROUNDING_MARGIN covers: the safe side)."""
     return Polygon(np.asarray(position, float)[:2] + radius * _UNIT_FOOTPRINT)
 
@@ -86,6 +98,8 @@ class KnownMap:
         robot_radius: rho [m].
         sensor_range: R [m].
         hull_vertices: {obstacle index: (m, 2) the hull's vertices in order} (``seen``'s).
+        drift: how far [m] K may reach beyond the exact union of everything seen (the module
+            docstring), added to rho in sigma_K.
     """
 
     region: object
@@ -95,6 +109,7 @@ class KnownMap:
     sensor_range: float
     seen_version: int = 0
     hull_vertices: dict = field(default_factory=dict, repr=False)
+    drift: float = 0.0
     _world: World | None = field(default=None, repr=False)
 
     def __deepcopy__(self, memo):
@@ -103,11 +118,11 @@ class KnownMap:
     @property
     def world(self) -> World:
         """The World whose obstacles are K's boundary segments: its set_clearance is
-        dist(M, boundary of K) - rho - ROUNDING_MARGIN, that is sigma_K before the max while
-        the robot's position is inside K (``holds``)."""
+        dist(M, boundary of K) - rho - ROUNDING_MARGIN - drift, that is sigma_K before the max
+        while the robot's position is inside K (``holds``)."""
         if self._world is None:
             self._world = World.from_convex_polygons(boundary_segments(self.region),
-                                                     self.robot_radius + ROUNDING_MARGIN)
+                                                     self.robot_radius + ROUNDING_MARGIN + self.drift)
         return self._world
 
     def holds(self, x: float, y: float) -> bool:
@@ -150,28 +165,22 @@ def update(previous: KnownMap | None, visible: np.ndarray, owners: np.ndarray, p
     if keep and all(previous.region.covers(piece) for piece in pieces):
         # Nothing new (a robot standing or looking where it has looked): the same K and its World.
         return KnownMap(previous.region, position, seen, float(robot_radius), float(sensor_range), version,
-                        vertices, previous._world)
+                        vertices, previous.drift, previous._world)
     if keep:
         pieces.append(previous.region)
     # Each scan leaves vertices along the obstacle edges it met (where its shadows began);
     # once other scans fill the shadows they are collinear and only slow the union and the
-    # segments' World: simplify within GRID drops them (13,000 vertices after 180 scans: 1,500).
-    region = shapely.simplify(shapely.union_all(pieces), GRID)
-    # Vertices rounded to the grid GRID (moving K's boundary by at most GRID / sqrt 2): GEOS's
-    # floating-point union of the next scan then stays on its fast path (off-grid vertices
-    # along edges seen twice send it to its snapping fallback: corridor 1.3 ms a scan, 0.4 rounded).
-    # (shapely.transform rounds the coordinates array at once; set_precision's pointwise mode
-    # costs five times as much.)
-    rounded = shapely.transform(region, lambda xy: np.round(xy / GRID) * GRID)
-    if rounded.is_valid:
-        region = rounded
-    return KnownMap(region, position, seen, float(robot_radius), float(sensor_range), version, vertices)
+    # segments' World: simplifying drops them (13,000 vertices after 180 scans: 1,500).
+    region = shapely.simplify(shapely.union_all(pieces), SIMPLIFY)
+    magnitude = float(np.abs(region.bounds).max())
+    drift = (previous.drift if keep else 0.0) + SIMPLIFY + OVERLAY_ERROR * magnitude
+    return KnownMap(region, position, seen, float(robot_radius), float(sensor_range), version, vertices, drift)
 
 
 def _grow_hulls(seen: dict, vertices: dict, visible: np.ndarray, owners: np.ndarray) -> tuple[dict, dict, int]:
     """The seen hulls {obstacle index: hull (shapely)} and their vertices {index: (m, 2) in
     order} grown by one scan's vertices on obstacles, and how many grew (had a point farther
-    than GRID from the hull: a new hull, or one that reaches farther)."""
+    than HULL_TOLERANCE from the hull: a new hull, or one that reaches farther)."""
     mine = owners >= 0
     if not mine.any():
         return seen, vertices, 0
@@ -182,15 +191,13 @@ def _grow_hulls(seen: dict, vertices: dict, visible: np.ndarray, owners: np.ndar
     ids = ids.tolist()
     olds = [vertices.get(index, NO_POINTS) for index in ids]
     sizes = np.array([len(old) for old in olds], dtype=np.int64)
-    grows = _beyond_hulls(points, ends, np.vstack(olds), np.append(0, np.cumsum(sizes)), GRID)
+    grows = _beyond_hulls(points, ends, np.vstack(olds), np.append(0, np.cumsum(sizes)), HULL_TOLERANCE)
     if not grows.any():
         return seen, vertices, 0
     seen, vertices = dict(seen), dict(vertices)
     for j in np.flatnonzero(grows).tolist():
-        # Simplified within GRID: points a rounding apart (one corner seen from two places)
-        # would leave an edge of 1e-15 m, whose normal is noise, in the planner's polygons.
         hull = shapely.simplify(shapely.MultiPoint(np.vstack([olds[j], points[ends[j]:ends[j + 1]]])).convex_hull,
-                                GRID)
+                                HULL_TOLERANCE)
         coordinates = shapely.get_coordinates(hull)
         seen[ids[j]] = hull
         vertices[ids[j]] = coordinates[:-1] if hull.geom_type == "Polygon" else coordinates
