@@ -28,9 +28,9 @@ within SIMPLIFY (1 nm: Douglas-Peucker moves the boundary by at most that, dropp
 collinear vertices that shadows leave on obstacle edges). So an update moves K by at most
 SIMPLIFY + OVERLAY_ERROR |coordinates| beyond the exact union of its pieces, and drift, the
 sum of these over the run, bounds how far K reaches beyond everything seen: about 1 nm a
-scan, 10 um after ten thousand scans (17 minutes at 10 Hz). (Snap-rounding the unions to a 1 um grid, as sessions 6 and 7 did, or
-rounding K's vertices to it kept GEOS's noding fast, but could in principle move a boundary
-further at every update, with no bound over a run.)
+scan, 10 um after ten thousand scans (17 minutes at 10 Hz). (Snap-rounding the unions to a
+1 um grid, as sessions 6 and 7 did, or rounding K's vertices to it kept GEOS's noding fast,
+but could in principle move a boundary further at every update, with no bound over a run.)
 """
 
 from __future__ import annotations
