@@ -90,7 +90,7 @@ def _known_map(world, stops, memory: bool = True):
     maps, previous = [], None
     for p in stops:
         scan = model.scan(p)
-        previous = known_space.update(previous, scan.visible, scan.owners, p, world.robot_radius, 3.0, memory)
+        previous = known_space.update(previous, scan.visible, scan.owners, p, world.robot_radius, memory)
         maps.append(previous)
     return maps
 

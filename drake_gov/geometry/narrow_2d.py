@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from drake_gov.geometry.obstacles import Obstacle
+from drake_gov.geometry.obstacles import Obstacle, polygon_facets
 
 #: Arc membership tolerance [rad]: an angle this close past an arc end counts as
 #: on the arc (either answer is exact there: the arc end is also a corner of K).
@@ -61,17 +61,13 @@ class EdgeTable:
     @classmethod
     def from_corners(cls, corners: np.ndarray) -> EdgeTable:
         """The table of n convex polygons of k >= 3 corners each, (n, k, 2) counter-clockwise,
-        without an Obstacle per polygon (unchecked; no edge of length 0)."""
-        corners = np.ascontiguousarray(corners, dtype=float)
+        without an Obstacle per polygon (obstacles.polygon_facets; unchecked, no edge of length 0)."""
+        corners, edges, lengths2, normals, offsets = polygon_facets(corners)
         n, k = corners.shape[:2]
-        edges = (np.roll(corners, -1, axis=1) - corners).reshape(-1, 2)
-        lengths2 = np.einsum("ed,ed->e", edges, edges)
-        normal = np.column_stack([edges[:, 1], -edges[:, 0]]) / np.sqrt(lengths2)[:, None]
-        start = corners.reshape(-1, 2)
-        count = np.full(n, k, dtype=np.int64)
-        return cls(start=start, vector=np.ascontiguousarray(edges), inverse_length2=1.0 / lengths2,
-                   normal=normal, offset=np.einsum("ed,ed->e", normal, start),
-                   first=np.arange(n, dtype=np.int64) * k, count=count)
+        return cls(start=corners.reshape(-1, 2), vector=edges.reshape(-1, 2),
+                   inverse_length2=1.0 / lengths2.reshape(-1), normal=normals.reshape(-1, 2),
+                   offset=offsets.reshape(-1), first=np.arange(n, dtype=np.int64) * k,
+                   count=np.full(n, k, dtype=np.int64))
 
     @classmethod
     def from_segments(cls, segments: np.ndarray, half_width: float) -> tuple[EdgeTable, np.ndarray]:

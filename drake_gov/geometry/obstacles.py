@@ -92,19 +92,27 @@ def box_vertices(lower, upper) -> np.ndarray:
     return lower + corners * (upper - lower)
 
 
-def polygon_obstacles(corners: np.ndarray) -> list[Obstacle]:
-    """Obstacles of n convex polygons given by their corners (n, k, 2), counter-clockwise.
-
-    The fast path for occupancy-grid maps (tens of thousands of cells' rectangles) and a
-    sensed world's triangles (rebuilt every scan): the facets come from the edges
-    directly, without a convex hull per obstacle, so the caller must pass convex
-    polygons in order (maps.map_obstacles and sensing.known do).
-    """
+def polygon_facets(corners: np.ndarray) -> tuple[np.ndarray, ...]:
+    """(corners, edges, squared edge lengths, outward unit normals, offsets) of n convex
+    polygons given by their corners (n, k, 2), counter-clockwise, each (n, k, ...): the
+    facets from the edges directly, without a convex hull (unchecked)."""
     corners = np.ascontiguousarray(corners, dtype=float)
     edges = np.roll(corners, -1, axis=1) - corners
     lengths2 = np.einsum("nkd,nkd->nk", edges, edges)
     normals = np.stack([edges[..., 1], -edges[..., 0]], axis=-1) / np.sqrt(lengths2)[..., None]
     offsets = np.einsum("nkd,nkd->nk", normals, corners)
+    return corners, edges, lengths2, normals, offsets
+
+
+def polygon_obstacles(corners: np.ndarray) -> list[Obstacle]:
+    """Obstacles of n convex polygons given by their corners (n, k, 2), counter-clockwise.
+
+    The fast path for occupancy-grid maps (tens of thousands of cells' rectangles) and the
+    seen hulls a sensed run plans among: the facets come from the edges directly
+    (polygon_facets), without a convex hull per obstacle, so the caller must pass convex
+    polygons in order (maps.map_obstacles and sensing.replanning do).
+    """
+    corners, edges, lengths2, normals, offsets = polygon_facets(corners)
     return [Obstacle(corners[i], normals[i], offsets[i], edges[i], lengths2[i]) for i in range(len(corners))]
 
 

@@ -1,12 +1,14 @@
-"""The visibility graph's two loops over every polytope, compiled (numba).
+"""The visibility graph's loops over every polytope and every node pair, compiled (numba).
 
 ``free_points``: which candidate nodes lie in no polytope's interior; ``valid_pairs``: which
 node pairs' segments enter no polytope's interior (the ends' own polytopes excepted, as they
-were tested exactly before). Both are the tests of ``visibility.VisibilityGraph`` and
+were tested exactly before); ``leaves_own``: which node pairs' lines are tangent to the first
+node's own polytope. They are the tests of ``visibility.VisibilityGraph`` and
 ``visibility.blocked`` (Cyrus-Beck clipping against each polytope shrunk by the grazing
-tolerance) as loops: one pass over the pairs, each stopping at the first polytope that blocks
-it, instead of a numpy pass per polytope (about 20 us of numpy calls each, which made a replan
-among 120 seen wall pieces cost tens of milliseconds).
+tolerance; ``blocked`` stays for polylines and the tests) as loops: one pass over the pairs,
+each stopping at the first polytope that blocks it, instead of a numpy pass per polytope
+(about 20 us of numpy calls each, which made a replan among 120 seen wall pieces cost tens
+of milliseconds) or (n, k, n) blocks of products (most of a 3-D plan).
 
 The polytopes come stacked: facet rows A (m, d), b (m,), polytope i owning rows
 first[i]:first[i] + count[i]; their bounding boxes low, high (P, d).

@@ -39,9 +39,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
+from numba import njit
 from pydrake.common.value import Value
 from pydrake.systems.framework import LeafSystem
-from numba import njit
 from shapely.geometry import Point, Polygon
 
 from drake_gov.geometry import World
@@ -97,7 +97,6 @@ class KnownMap:
             (for planning: it lies inside the true convex obstacle).
         seen_version: counts the hulls' growth (the planner rechecks its path when it changes).
         robot_radius: rho [m].
-        sensor_range: R [m].
         hull_vertices: {obstacle index: (m, 2) the hull's vertices in order} (``seen``'s).
         drift: how far [m] K may reach beyond the exact union of everything seen (the module
             docstring), added to rho in sigma_K.
@@ -107,7 +106,6 @@ class KnownMap:
     position: np.ndarray
     seen: dict
     robot_radius: float
-    sensor_range: float
     seen_version: int = 0
     hull_vertices: dict = field(default_factory=dict, repr=False)
     drift: float = 0.0
@@ -148,7 +146,7 @@ class KnownMap:
 
 
 def update(previous: KnownMap | None, visible: np.ndarray, owners: np.ndarray, position: np.ndarray,
-           robot_radius: float, sensor_range: float, memory: bool = True) -> KnownMap:
+           robot_radius: float, memory: bool = True) -> KnownMap:
     """The KnownMap after one scan: its visible polygon (k, 2) and vertex owners (k,)
     (scan.visible_polygon), the robot's footprint at ``position``, and with ``memory``
     everything known before."""
@@ -165,8 +163,8 @@ def update(previous: KnownMap | None, visible: np.ndarray, owners: np.ndarray, p
     position = np.asarray(position, float).copy()
     if keep and all(previous.region.covers(piece) for piece in pieces):
         # Nothing new (a robot standing or looking where it has looked): the same K and its World.
-        return KnownMap(previous.region, position, seen, float(robot_radius), float(sensor_range), version,
-                        vertices, previous.drift, previous._world)
+        return KnownMap(previous.region, position, seen, float(robot_radius), version, vertices, previous.drift,
+                        previous._world)
     if keep:
         pieces.append(previous.region)
     # Each scan leaves vertices along the obstacle edges it met (where its shadows began);
@@ -175,7 +173,7 @@ def update(previous: KnownMap | None, visible: np.ndarray, owners: np.ndarray, p
     region = shapely.simplify(shapely.union_all(pieces), SIMPLIFY)
     magnitude = float(np.abs(region.bounds).max())
     drift = (previous.drift if keep else 0.0) + SIMPLIFY + OVERLAY_ERROR * magnitude
-    return KnownMap(region, position, seen, float(robot_radius), float(sensor_range), version, vertices, drift)
+    return KnownMap(region, position, seen, float(robot_radius), version, vertices, drift)
 
 
 def _grow_hulls(seen: dict, vertices: dict, visible: np.ndarray, owners: np.ndarray) -> tuple[dict, dict, int]:
@@ -278,7 +276,7 @@ class KnownFreeSpace(LeafSystem):
         if scan is None:
             return previous
         return update(previous if self.params.memory else None, scan.visible, scan.owners, scan.position,
-                      self.robot_radius, self.params.range, self.params.memory)
+                      self.robot_radius, self.params.memory)
 
     def _update(self, context, state) -> None:
         state.get_mutable_abstract_state(self._index).set_value(self.known_map_output.Eval(context))

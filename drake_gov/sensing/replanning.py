@@ -11,7 +11,7 @@ The planner decides progress only: safety is the sensed safety level's (sensing.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import shapely
@@ -153,16 +153,16 @@ class ReplanningPlanner(LeafSystem):
         line = LineString(ahead) if len(ahead) >= 2 else shapely.Point(ahead[0])
         nearest = float(shapely.distance(line, hulls).min()) if len(hulls) else np.inf
         blocked = nearest < min(plan.distance, self.world.robot_radius + BLOCKED_MARGIN)
-        new = _Plan(plan.pursuit, count, plan.replans, False, plan.distance)
+        new = replace(plan, seen_points=count)
         if blocked:
             pursuit = self._pursuit(list(hulls), y)
             if pursuit is None:
-                new = _Plan(plan.pursuit, count, plan.replans, True, plan.distance)
+                new = replace(plan, seen_points=count, no_path=True)
             elif pursuit is not False:
                 distance = float(shapely.distance(LineString(pursuit.path), hulls).min())
                 new = _Plan(pursuit, count, plan.replans + 1, False, distance)
             else:  # try again at the next scan, with what it brings
-                new = _Plan(plan.pursuit, plan.seen_points, plan.replans, False, plan.distance)
+                new = plan
         state.get_mutable_abstract_state(self._index).set_value(new)
 
     def plan(self, context) -> _Plan:
