@@ -11,6 +11,7 @@ import pytest
 from drake_gov import Scenario, World, scenarios, simulate
 from drake_gov.visualization.meshcat import SAFE_LEVEL
 from drake_gov.visualization.playback import playback_html
+from live_browser import settled_screenshot
 
 CHROMIUM = next((shutil.which(n) for n in ("chromium", "chromium-browser", "google-chrome") if shutil.which(n)), None)
 needs_chromium = pytest.mark.skipif(CHROMIUM is None, reason="Chromium is not installed (.ci/run installs it)")
@@ -65,7 +66,7 @@ def _scene_pixels(image, dim=2):
     overlays masked: the readout (top left), the legend (bottom left), meshcat's controls."""
     height, width = image.shape[:2]
     dark = image.max(axis=2) < (0.45 if dim == 2 else 0.25)
-    dark[:40, :400] = False
+    dark[:50, :400] = False  # and the live page's frame-rate panel
     dark[height - 125:, :270] = False
     dark[:25, width - 250:] = False
     return dark
@@ -88,17 +89,48 @@ def test_playback_is_framed_and_centred_in_any_window(name, tmp_path):
     with ThreadPoolExecutor(max_workers=2) as pool:
         shots = list(pool.map(shoot, WINDOWS))
     for size, shot, log in shots:
-        drawn = _scene_pixels(_image(shot), scenario.dim)
-        height, width = drawn.shape
-        rows, cols = np.flatnonzero(drawn.any(axis=1)), np.flatnonzero(drawn.any(axis=0))
-        span_x, span_y = (cols[-1] - cols[0]) / width, (rows[-1] - rows[0]) / height
-        centre_x, centre_y = (cols[0] + cols[-1]) / 2 / width, (rows[0] + rows[-1]) / 2 / height
-        print(f"\n{name} {size}: span {span_x:.2f} x {span_y:.2f}, centre {centre_x:.3f} {centre_y:.3f}")
-        assert cols[0] > 2 and cols[-1] < width - 3 and rows[0] > 2 and rows[-1] < height - 3, size  # not cut
-        assert max(span_x, span_y) >= 0.6, (size, span_x, span_y)
-        if scenario.dim == 2:
-            assert abs(centre_x - 0.5) <= 0.03 and abs(centre_y - 0.5) <= 0.03, (size, centre_x, centre_y)
+        _assert_framed(shot, scenario.dim, f"{name} {size}")
         assert "PropertyBinding" not in log and "Uncaught" not in log
+
+
+def _assert_framed(shot, dim, label):
+    """Nothing of the scene in the screenshot is cut at the border; it spans at least 60% of
+    the limiting dimension; in 2-D its box is centred within 3% of the window."""
+    drawn = _scene_pixels(_image(shot), dim)
+    height, width = drawn.shape
+    rows, cols = np.flatnonzero(drawn.any(axis=1)), np.flatnonzero(drawn.any(axis=0))
+    span_x, span_y = (cols[-1] - cols[0]) / width, (rows[-1] - rows[0]) / height
+    centre_x, centre_y = (cols[0] + cols[-1]) / 2 / width, (rows[0] + rows[-1]) / 2 / height
+    print(f"\n{label}: span {span_x:.2f} x {span_y:.2f}, centre {centre_x:.3f} {centre_y:.3f}")
+    assert cols[0] > 2 and cols[-1] < width - 3 and rows[0] > 2 and rows[-1] < height - 3, label  # not cut
+    assert max(span_x, span_y) >= 0.6, (label, span_x, span_y)
+    if dim == 2:
+        assert abs(centre_x - 0.5) <= 0.03 and abs(centre_y - 0.5) <= 0.03, (label, centre_x, centre_y)
+
+
+@needs_chromium
+def test_the_live_page_is_framed_in_any_window(tmp_path):
+    """The live meshcat page through FramedMeshcatPage: Drake's page with the framing script,
+    meshcat's script and websocket relayed (the scene only arrives over the websocket), framed
+    in a portrait and a wide window; Drake's own page, left-anchored, cuts the portrait one."""
+    from pydrake.geometry import Meshcat, MeshcatParams
+
+    from drake_gov.visualization.live_page import FramedMeshcatPage
+
+    scenario = scenarios.get_scenario("cluttered")
+    meshcat = Meshcat(MeshcatParams(host="localhost", port=0))
+    simulate(scenario, meshcat=meshcat, t_final=3.0, order=2, prediction="vandermonde")
+    # The scene has arrived: meshcat's camera is the visualizer's orthographic one.
+    ready = "typeof viewer !== 'undefined' && viewer.camera.isOrthographicCamera"
+    with FramedMeshcatPage(meshcat, scenario) as page:
+        assert page.url().startswith("http://localhost:") and page.port() != meshcat.port()
+        for size in [(700, 1000), (1920, 1080)]:
+            shot = tmp_path / f"live-{size[0]}x{size[1]}.png"
+            settled_screenshot(CHROMIUM, page.url(), shot, size, ready)
+            _assert_framed(shot, 2, f"live {size}")
+        drake_shot = tmp_path / "drake.png"
+        settled_screenshot(CHROMIUM, meshcat.web_url(), drake_shot, (700, 1000), ready)
+        assert _scene_pixels(_image(drake_shot))[:, -3:].any()  # cut at the right: what the page is for
 
 
 def test_two_navigations_draw_the_world_once():

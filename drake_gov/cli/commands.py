@@ -163,8 +163,13 @@ def cmd_run(args) -> int:
             print(f"warning: meshcat listens on {args.host}: other machines on that network can connect",
                   file=sys.stderr, flush=True)
         if args.meshcat:
+            from drake_gov.visualization.live_page import FramedMeshcatPage
+
             meshcat = Meshcat(MeshcatParams(host=host))
-            print(f"meshcat: {meshcat.web_url()}", flush=True)
+            # Drake's page keeps the frustum of the window it opened in; the framed one refits it.
+            framed = FramedMeshcatPage(meshcat, scenario, host=host)  # noqa: F841 (serves while drake-gov runs)
+            print(f"meshcat: {framed.url()} (framed for any window; Drake's own page: {meshcat.web_url()})",
+                  flush=True)
         else:  # --html alone: a file was asked for, not a server; Drake logs its URL at INFO
             import logging
 

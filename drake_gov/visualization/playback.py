@@ -105,20 +105,21 @@ def framing_html(dim: int, low, high) -> str:
     Meshcat keeps an orthographic camera's left, top and bottom on a resize and
     stretches only its right edge, so a 2-D scene is left-anchored and cut in a
     narrow window. The script sets the frustum to the window's aspect instead:
-    half height max(h/2, (w/2)/aspect) about the scene's centre (the camera
-    looks straight down at it). In 3-D it moves the perspective camera along its
-    view line until the box's bounding sphere fits both the vertical and the
-    horizontal field of view. It refits when the window's size or the camera
-    object changes, so zooming and panning stay the user's.
+    half height max(h/2, (w/2)/aspect), symmetric about the view line (the
+    visualizer points the camera straight down at the scene's centre). In 3-D it
+    moves the perspective camera along its view line until the box's bounding
+    sphere fits both the vertical and the horizontal field of view. It refits
+    when the window's size, the camera object or the orbit target changes (the
+    camera's pose may arrive after the page has loaded), so zooming stays the
+    user's and a 2-D pan too.
     """
     low, high = np.asarray(low, float), np.asarray(high, float)
     half = 0.5 * (high - low) * (1.0 + FRAME_MARGIN)
-    centre = np.r_[0.5 * (low + high), 0.0][:3]
     radius = float(np.linalg.norm(half))
     return """<script>
 (function () {
-  var half = [%.6g, %.6g], centre = [%.6g, %.6g, %.6g], radius = %.6g, dim = %d;
-  var seen = {w: 0, h: 0, camera: null}, hooked = false;
+  var half = [%.6g, %.6g], radius = %.6g, dim = %d;
+  var seen = {w: 0, h: 0, camera: null, target: ""}, hooked = false;
   function fit(force) {
     if (typeof viewer === "undefined" || !viewer.camera) return;
     if (!hooked && viewer.set_3d_pane_size) {
@@ -129,19 +130,19 @@ def framing_html(dim: int, low, high) -> str:
     }
     var c = viewer.camera, el = viewer.dom_element || document.body;
     var w = el.offsetWidth || window.innerWidth, h = el.offsetHeight || window.innerHeight;
-    if (!(w > 0 && h > 0) || (!force && w === seen.w && h === seen.h && c === seen.camera)) return;
-    seen = {w: w, h: h, camera: c};
+    // The orbit target moves when the visualizer's camera pose arrives (or the user pans).
+    var t = viewer.controls ? viewer.controls.target.toArray().join() : "";
+    if (!(w > 0 && h > 0) || (!force && w === seen.w && h === seen.h && c === seen.camera && t === seen.target)) {
+      return;
+    }
+    seen = {w: w, h: h, camera: c, target: t};
     var aspect = w / h;
     if (c.isOrthographicCamera && dim === 2) {
-      // The scene's centre in the camera's frame: the frustum is centred on it.
-      // The camera's pose as it will be drawn: the orbit controls turn it to their target
-      // at every frame, and it hangs in meshcat's frames.
-      if (viewer.controls) viewer.controls.update();
-      c.updateWorldMatrix(true, false);
-      // three.js is y-up: meshcat's (x, y, z) is its (x, z, -y).
-      var p = c.position.clone().set(centre[0], centre[2], -centre[1]).applyMatrix4(c.matrixWorldInverse);
+      // Symmetric about the view line, which the visualizer aims at the scene's centre:
+      // right whenever the camera's pose arrives (before or after this fit), and a pan
+      // stays the user's.
       var top = Math.max(half[1], half[0] / aspect);
-      c.left = p.x - top * aspect; c.right = p.x + top * aspect; c.top = p.y + top; c.bottom = p.y - top;
+      c.left = -top * aspect; c.right = top * aspect; c.top = top; c.bottom = -top;
     } else if (c.isPerspectiveCamera && viewer.controls) {
       var vertical = c.fov * Math.PI / 180, horizontal = 2 * Math.atan(Math.tan(vertical / 2) * aspect);
       var distance = radius / Math.sin(Math.min(vertical, horizontal) / 2);
@@ -159,7 +160,7 @@ def framing_html(dim: int, low, high) -> str:
   setInterval(fit, %d);
   fit(true);
 })();
-</script>""" % (half[0], half[1], centre[0], centre[1], centre[2], radius, dim,  # noqa: UP031 (JS braces)
+</script>""" % (half[0], half[1], radius, dim,  # noqa: UP031 (JS braces)
                 FIT_INTERVAL_MS)
 
 

@@ -1,0 +1,105 @@
+"""Screenshots of a live page (one with a websocket) in headless Chromium, in real time.
+
+``--virtual-time-budget`` (what the recorded-file tests use) hung on live meshcat pages
+in 1 of 6 runs of Drake's own page and most runs of a proxied one: virtual time waits for
+the open connection. Here Chromium is driven over its DevTools pipe (``--remote-debugging-pipe``:
+JSON messages ending in a NUL byte on file descriptors 3 and 4), so no websocket client
+is needed, and the screenshot is taken once the page stops changing.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import os
+import select
+import shutil
+import subprocess
+import tempfile
+import time
+
+FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-background-networking",
+         "--disable-component-update", "--disable-sync"]
+#: Seconds between screenshots while waiting for the page to settle, and the longest wait.
+SETTLE_STEP = 0.3
+SETTLE_LIMIT = 30.0
+
+
+class _DevTools:
+    """One headless Chromium and its DevTools pipe."""
+
+    def __init__(self, chromium: str, size: tuple[int, int]):
+        self.profile = tempfile.mkdtemp()
+        to_read, self.to_browser = os.pipe()
+        self.from_browser, from_write = os.pipe()
+
+        def child():  # the pipe's ends where Chromium looks for them
+            os.dup2(to_read, 3)
+            os.dup2(from_write, 4)
+
+        self.process = subprocess.Popen(
+            [chromium, *FLAGS, f"--user-data-dir={self.profile}", "--remote-debugging-pipe",
+             f"--window-size={size[0]},{size[1]}"],
+            preexec_fn=child, close_fds=False, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        os.close(to_read)
+        os.close(from_write)
+        self.buffer, self.last_id = b"", 0
+
+    def call(self, method: str, session: str | None = None, timeout: float = 60.0, **params) -> dict:
+        self.last_id += 1
+        message = {"id": self.last_id, "method": method, "params": params}
+        if session:
+            message["sessionId"] = session
+        os.write(self.to_browser, json.dumps(message).encode() + b"\0")
+        deadline = time.monotonic() + timeout
+        while True:
+            while b"\0" in self.buffer:
+                raw, self.buffer = self.buffer.split(b"\0", 1)
+                reply = json.loads(raw)
+                if reply.get("id") == self.last_id:
+                    if "error" in reply:
+                        raise RuntimeError(f"{method}: {reply['error']}")
+                    return reply["result"]
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise TimeoutError(method)
+            if select.select([self.from_browser], [], [], left)[0]:
+                data = os.read(self.from_browser, 1 << 20)
+                if not data:
+                    raise RuntimeError("Chromium closed its DevTools pipe")
+                self.buffer += data
+
+    def close(self) -> None:
+        self.process.kill()
+        self.process.wait()
+        os.close(self.to_browser)
+        os.close(self.from_browser)
+        shutil.rmtree(self.profile, ignore_errors=True)
+
+
+def settled_screenshot(chromium: str, url: str, path, size: tuple[int, int], ready: str = "true") -> None:
+    """Writes a PNG of ``url`` at ``size`` once the JavaScript expression ``ready`` is true
+    and two screenshots SETTLE_STEP apart are the same (or after SETTLE_LIMIT seconds)."""
+    browser = _DevTools(chromium, size)
+    try:
+        target = browser.call("Target.createTarget", url="about:blank")["targetId"]
+        session = browser.call("Target.attachToTarget", targetId=target, flatten=True)["sessionId"]
+        browser.call("Emulation.setDeviceMetricsOverride", session, width=size[0], height=size[1],
+                     deviceScaleFactor=1, mobile=False)
+        browser.call("Page.navigate", session, url=url)
+        previous, deadline = None, time.monotonic() + SETTLE_LIMIT
+        while time.monotonic() < deadline:
+            time.sleep(SETTLE_STEP)
+            if browser.call("Runtime.evaluate", session, expression=f"!!({ready})",
+                            returnByValue=True)["result"].get("value"):
+                break
+        while True:
+            time.sleep(SETTLE_STEP)
+            shot = browser.call("Page.captureScreenshot", session, format="png")["data"]
+            if shot == previous or time.monotonic() > deadline:
+                break
+            previous = shot
+        with open(path, "wb") as f:
+            f.write(base64.b64decode(shot))
+    finally:
+        browser.close()
