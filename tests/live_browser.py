@@ -77,29 +77,57 @@ class _DevTools:
         shutil.rmtree(self.profile, ignore_errors=True)
 
 
-def settled_screenshot(chromium: str, url: str, path, size: tuple[int, int], ready: str = "true") -> None:
-    """Writes a PNG of ``url`` at ``size`` once the JavaScript expression ``ready`` is true
-    and two screenshots SETTLE_STEP apart are the same (or after SETTLE_LIMIT seconds)."""
-    browser = _DevTools(chromium, size)
-    try:
-        target = browser.call("Target.createTarget", url="about:blank")["targetId"]
-        session = browser.call("Target.attachToTarget", targetId=target, flatten=True)["sessionId"]
-        browser.call("Emulation.setDeviceMetricsOverride", session, width=size[0], height=size[1],
-                     deviceScaleFactor=1, mobile=False)
-        browser.call("Page.navigate", session, url=url)
+class LivePage:
+    """``url`` open in a headless Chromium at ``size`` until ``close()`` (or the ``with`` block ends).
+
+    Args:
+        chromium: the browser's executable.
+        url: the page.
+        size: (width, height) of the window [px].
+        ready: a JavaScript expression; screenshots wait until it is true (at most SETTLE_LIMIT s).
+    """
+
+    def __init__(self, chromium: str, url: str, size: tuple[int, int], ready: str = "true"):
+        self._browser = _DevTools(chromium, size)
+        try:
+            target = self._browser.call("Target.createTarget", url="about:blank")["targetId"]
+            self._session = self._browser.call("Target.attachToTarget", targetId=target, flatten=True)["sessionId"]
+            self.resize(size)
+            self._browser.call("Page.navigate", self._session, url=url)
+            deadline = time.monotonic() + SETTLE_LIMIT
+            while time.monotonic() < deadline and not self._evaluate(ready):
+                time.sleep(SETTLE_STEP)
+        except BaseException:
+            self._browser.close()
+            raise
+
+    def _evaluate(self, expression: str):
+        reply = self._browser.call("Runtime.evaluate", self._session, expression=f"!!({expression})",
+                                   returnByValue=True)
+        return reply["result"].get("value")
+
+    def resize(self, size: tuple[int, int]) -> None:
+        """Gives the page a viewport of ``size`` (the page sees a window resize)."""
+        self._browser.call("Emulation.setDeviceMetricsOverride", self._session, width=size[0], height=size[1],
+                           deviceScaleFactor=1, mobile=False)
+
+    def screenshot(self, path) -> None:
+        """Writes a PNG once two screenshots SETTLE_STEP apart are the same (or after SETTLE_LIMIT s)."""
         previous, deadline = None, time.monotonic() + SETTLE_LIMIT
-        while time.monotonic() < deadline:
-            time.sleep(SETTLE_STEP)
-            if browser.call("Runtime.evaluate", session, expression=f"!!({ready})",
-                            returnByValue=True)["result"].get("value"):
-                break
         while True:
             time.sleep(SETTLE_STEP)
-            shot = browser.call("Page.captureScreenshot", session, format="png")["data"]
+            shot = self._browser.call("Page.captureScreenshot", self._session, format="png")["data"]
             if shot == previous or time.monotonic() > deadline:
                 break
             previous = shot
         with open(path, "wb") as f:
             f.write(base64.b64decode(shot))
-    finally:
-        browser.close()
+
+    def close(self) -> None:
+        self._browser.close()
+
+    def __enter__(self) -> LivePage:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

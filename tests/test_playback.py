@@ -11,7 +11,7 @@ import pytest
 from drake_gov import Scenario, World, scenarios, simulate
 from drake_gov.visualization.meshcat import SAFE_LEVEL
 from drake_gov.visualization.playback import playback_html
-from live_browser import settled_screenshot
+from live_browser import LivePage
 
 CHROMIUM = next((shutil.which(n) for n in ("chromium", "chromium-browser", "google-chrome") if shutil.which(n)), None)
 needs_chromium = pytest.mark.skipif(CHROMIUM is None, reason="Chromium is not installed (.ci/run installs it)")
@@ -112,7 +112,8 @@ def _assert_framed(shot, dim, label):
 def test_the_live_page_is_framed_in_any_window(tmp_path):
     """The live meshcat page through FramedMeshcatPage: Drake's page with the framing script,
     meshcat's script and websocket relayed (the scene only arrives over the websocket), framed
-    in a portrait and a wide window; Drake's own page, left-anchored, cuts the portrait one."""
+    in a portrait window and after a resize to a wide one; Drake's own page, left-anchored,
+    cuts the portrait one."""
     from pydrake.geometry import Meshcat, MeshcatParams
 
     from drake_gov.visualization.live_page import FramedMeshcatPage
@@ -124,12 +125,15 @@ def test_the_live_page_is_framed_in_any_window(tmp_path):
     ready = "typeof viewer !== 'undefined' && viewer.camera.isOrthographicCamera"
     with FramedMeshcatPage(meshcat, scenario) as page:
         assert page.url().startswith("http://localhost:") and page.port() != meshcat.port()
-        for size in [(700, 1000), (1920, 1080)]:
-            shot = tmp_path / f"live-{size[0]}x{size[1]}.png"
-            settled_screenshot(CHROMIUM, page.url(), shot, size, ready)
-            _assert_framed(shot, 2, f"live {size}")
+        with LivePage(CHROMIUM, page.url(), (700, 1000), ready) as browser:
+            for size in [(700, 1000), (1920, 1080)]:  # opened portrait, then resized to wide
+                browser.resize(size)
+                shot = tmp_path / f"live-{size[0]}x{size[1]}.png"
+                browser.screenshot(shot)
+                _assert_framed(shot, 2, f"live {size}")
         drake_shot = tmp_path / "drake.png"
-        settled_screenshot(CHROMIUM, meshcat.web_url(), drake_shot, (700, 1000), ready)
+        with LivePage(CHROMIUM, meshcat.web_url(), (700, 1000), ready) as browser:
+            browser.screenshot(drake_shot)
         assert _scene_pixels(_image(drake_shot))[:, -3:].any()  # cut at the right: what the page is for
 
 
