@@ -59,7 +59,7 @@ def _nearest_point(vertices: np.ndarray, point: np.ndarray) -> np.ndarray:
 
 
 def inflated_obstacles(world, inflation: float, level: int | None = None, keep_outside=(),
-                       angle_step: float = ANGLE_STEP_2D):
+                       angle_step: float = ANGLE_STEP_2D, cache: dict | None = None):
     """(A, b, corners) of every obstacle's circumscribed polytope inflated by ``inflation``
     (3-D corners clipped to the free box; see visibility.outer_polytope). 2-D: support
     directions at most ``angle_step`` [rad] apart.
@@ -68,6 +68,10 @@ def inflated_obstacles(world, inflation: float, level: int | None = None, keep_o
     obstacle. A circumscribed polytope can still hold such a point; then the
     direction from the obstacle's nearest point to it is added, which leaves
     the point outside (any direction keeps the polytope circumscribed).
+
+    ``cache`` (2-D): a dict kept between calls among mostly the same Obstacle objects (a
+    replanner's): each obstacle's polytope without extra directions is computed once per
+    obstacle object and inflation, and the same arrays are returned again.
     """
 
     if world.dim == 2:
@@ -76,6 +80,8 @@ def inflated_obstacles(world, inflation: float, level: int | None = None, keep_o
     else:
         directions = sphere_directions(SPHERE_LEVEL if level is None else level)
     box = free_box(world, inflation) if world.dim == 3 else None
+    if world.dim != 2:
+        cache = None
     polytopes = []
     for o in world.convex_obstacles:
         extra = directions
@@ -89,16 +95,24 @@ def inflated_obstacles(world, inflation: float, level: int | None = None, keep_o
                 continue
             gap = point - _nearest_point(o.vertices, point)
             extra = np.vstack([extra, gap / np.linalg.norm(gap)])
-        polytopes.append(outer_polytope(o.vertices, o.normals, inflation, extra, box))
+        if cache is None or extra is not directions:
+            polytopes.append(outer_polytope(o.vertices, o.normals, inflation, extra, box))
+            continue
+        # Keyed by the object's id, with the object kept in the entry (so its id is not reused).
+        entry = cache.get(id(o))
+        if entry is None or entry[0] is not o or entry[1] != (inflation, count):
+            entry = cache[id(o)] = (o, (inflation, count), outer_polytope(o.vertices, o.normals, inflation, extra))
+        polytopes.append(entry[2])
     return polytopes
 
 
-def visibility_path(world, start, goal, inflation, angle_step: float = ANGLE_STEP_2D):
+def visibility_path(world, start, goal, inflation, angle_step: float = ANGLE_STEP_2D, cache: dict | None = None):
     """The shortest path from start to goal among the circumscribed inflated obstacles
     (2-D: exact on them, their support directions at most ``angle_step`` [rad] apart;
-    3-D: refined along the polytope edges), or None."""
+    3-D: refined along the polytope edges), or None. ``cache``: inflated_obstacles'."""
 
-    polytopes = inflated_obstacles(world, inflation, keep_outside=(start, goal), angle_step=angle_step)
+    polytopes = inflated_obstacles(world, inflation, keep_outside=(start, goal), angle_step=angle_step,
+                                   cache=cache)
     box = free_box(world, inflation)
     ends = np.vstack([start, goal])
     scale = float(np.abs(ends).max()) + (0.0 if box is None else float(np.abs(box[1]).max()))

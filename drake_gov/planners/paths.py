@@ -90,7 +90,9 @@ def plan_path(world, start, goal, *, margin: float = 0.05, method: str = "visibi
         details: return a PathPlan instead of the waypoints.
         options: for "visibility": ``angle_step_deg`` (2-D: the largest angle between the
             circumscribed obstacles' support directions, default 4.5; a coarser one plans
-            faster, its paths up to r (1 / cos(step / 2) - 1) farther out, r = rho + margin);
+            faster, its paths up to r (1 / cos(step / 2) - 1) farther out, r = rho + margin)
+            and ``polytope_cache`` (a dict kept between calls among mostly the same Obstacle
+            objects, 2-D: each one's inflated polytope is computed once; the same paths);
             for "gcs": ``seed`` (int), ``max_regions`` (int).
 
     Returns:
@@ -115,11 +117,15 @@ def plan_path(world, start, goal, *, margin: float = 0.05, method: str = "visibi
     lower_bound = None
     if method == "visibility":
         step = options.pop("angle_step_deg", math.degrees(ANGLE_STEP_2D))
+        cache = options.pop("polytope_cache", None)
         if options:
-            raise InputError(f"method 'visibility' takes only the option angle_step_deg, got {sorted(options)}")
+            raise InputError("method 'visibility' takes only the options angle_step_deg and polytope_cache, "
+                             f"got {sorted(options)}")
         if not (isinstance(step, (int, float)) and 0.0 < step <= MAX_ANGLE_STEP_DEG):
             raise InputError(f"angle_step_deg must be a number in (0, {MAX_ANGLE_STEP_DEG:g}] [deg], got {step!r}")
-        waypoints = visibility_path(world, start, goal, inflation, math.radians(step))
+        if cache is not None and not isinstance(cache, dict):
+            raise InputError(f"polytope_cache must be a dict (or None), got {type(cache).__name__}")
+        waypoints = visibility_path(world, start, goal, inflation, math.radians(step), cache)
     else:
         waypoints, lower_bound = gcs_path(world, start, goal, inflation, **options)
     if waypoints is None and method == "gcs":

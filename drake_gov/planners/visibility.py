@@ -205,7 +205,9 @@ class VisibilityGraph:
             edge_of.append(np.vstack(edge_ids))
         nodes, owner, corner = np.vstack(nodes), np.concatenate(owner), np.concatenate(corner)
         edge_of = np.vstack(edge_of)
-        self.boxes = [self._box_of(A, b) for A, b, _ in polytopes]
+        # 2-D: outer_polytope's corners are the vertices _box_of would compute again.
+        self.boxes = [(c.min(axis=0), c.max(axis=0)) if dim == 2 and len(c) else self._box_of(A, b)
+                      for A, b, c in polytopes]
         self._stacked = stack(polytopes) if polytopes else None
         keep = np.ones(len(nodes), bool)
         keep[len(extra_nodes):] = self._free(nodes[len(extra_nodes):], box)

@@ -94,7 +94,12 @@ class ReplanningPlanner(LeafSystem):
         #: 1/k_P [s], as path pursuit's (the governor's step limit uses it).
         self.reference_horizon = 1.0 / self.gain
         self.dim = 2
-        first = self._pursuit([], np.asarray(start, float))
+        # Memos, not state: a seen hull's planner obstacles ({index: (hull, obstacles)}) and
+        # their inflated polytopes (plan_path's polytope_cache), keyed by object identity, so
+        # a replan recomputes only the hulls that grew since the last one (the same paths).
+        self._hull_obstacles: dict = {}
+        self._polytopes: dict = {}
+        first = self._pursuit({}, np.asarray(start, float))
         if not first:
             raise InputError(f"no path from {list(start)} to the goal {list(goal)} even in the empty workspace")
         self._index = self.DeclareAbstractState(Value[object](_Plan(first, 0, 0, False)))
@@ -105,15 +110,23 @@ class ReplanningPlanner(LeafSystem):
             "reference", 2, self._calc_reference,
             prerequisites_of_calc={self.governor_position_input.ticket(), self.abstract_state_ticket(self._index)})
 
-    def _pursuit(self, hulls: list, start: np.ndarray):
-        """Path pursuit along a path planned from ``start`` among the seen hulls; None when no
-        path exists; False when the start is too near what was seen to plan from (keep the old)."""
+    def _pursuit(self, hulls: dict, start: np.ndarray):
+        """Path pursuit along a path planned from ``start`` among the seen hulls {obstacle
+        index: hull}; None when no path exists; False when the start is too near what was
+        seen to plan from (keep the old)."""
         obstacles = []
-        for hull in hulls:
-            # A polygon even where the hull is a sliver; counter-clockwise and convex, so its
-            # facets come from its edges (no hull computed again: polygon_obstacles).
-            shape = orient(hull.buffer(THICKNESS, quad_segs=1))
-            obstacles.extend(polygon_obstacles(np.asarray(shape.exterior.coords)[None, :-1]))
+        for index, hull in hulls.items():
+            entry = self._hull_obstacles.get(index)
+            if entry is None or entry[0] is not hull:
+                # A polygon even where the hull is a sliver; counter-clockwise and convex, so its
+                # facets come from its edges (no hull computed again: polygon_obstacles).
+                shape = orient(hull.buffer(THICKNESS, quad_segs=1))
+                entry = self._hull_obstacles[index] = (
+                    hull, polygon_obstacles(np.asarray(shape.exterior.coords)[None, :-1]))
+            obstacles.extend(entry[1])
+        live = {id(o) for o in obstacles}
+        for key in [key for key in self._polytopes if key not in live]:  # hulls that grew since
+            del self._polytopes[key]
         # merge=False: two seen hulls of different obstacles seldom make one convex piece, and
         # testing every pair for it was a quarter of a corridor replan.
         planning = World(obstacles, self.world.robot_radius, self.world.workspace, dim=2, merge=False)
@@ -130,7 +143,8 @@ class ReplanningPlanner(LeafSystem):
                 return False
             lead.append(start)
         try:
-            path = plan_path(planning, start, self.goal, margin=margin, angle_step_deg=ANGLE_STEP_DEG)
+            path = plan_path(planning, start, self.goal, margin=margin, angle_step_deg=ANGLE_STEP_DEG,
+                             polytope_cache=self._polytopes)
         except InputError as error:
             if str(error).startswith("no path"):
                 return None
@@ -155,7 +169,7 @@ class ReplanningPlanner(LeafSystem):
         blocked = nearest < min(plan.distance, self.world.robot_radius + BLOCKED_MARGIN)
         new = replace(plan, seen_points=count)
         if blocked:
-            pursuit = self._pursuit(list(hulls), y)
+            pursuit = self._pursuit(known.seen, y)
             if pursuit is None:
                 new = replace(plan, seen_points=count, no_path=True)
             elif pursuit is not False:
