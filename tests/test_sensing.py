@@ -12,6 +12,7 @@ from drake_gov.sensing import SensorParams
 from drake_gov.sensing import known as known_space
 from drake_gov.sensing.scan import ARC_STEP, cast_rays, sensor_edges, visible_polygon
 from drake_gov.sensing.sensor import RangeSensorModel
+from helpers import hull_violation
 
 
 def _random_world(seed: int) -> World:
@@ -67,7 +68,7 @@ def test_visible_region_matches_brute_force_ray_casting(seed):
     angles = rng.uniform(0, 2 * np.pi, 3000)
     for _ in range(3):
         p = _free_point(world, rng)
-        polygon, _ = visible_polygon(p[0], p[1], radius, 0.0, 2 * np.pi, starts, vectors, owners, ARC_STEP)
+        polygon = visible_polygon(p[0], p[1], radius, 0.0, 2 * np.pi, starts, vectors, owners, ARC_STEP)[0]
         hits = _brute_hits(p, angles, starts, vectors)
         lengths = _free_lengths(p, angles, polygon)
         near = hits < radius - 1e-9
@@ -76,12 +77,49 @@ def test_visible_region_matches_brute_force_ray_casting(seed):
         # Out of range: the chords, inside the circle by at most R (1 - cos(ARC_STEP / 2)).
         far = lengths[~near]
         assert far.max() <= radius + 1e-9 and far.min() >= radius * math.cos(0.5 * ARC_STEP) - 1e-9
-        np.testing.assert_allclose(cast_rays(p[0], p[1], radius, angles, starts, vectors), np.minimum(hits, radius),
-                                   rtol=0, atol=1e-9)
+        np.testing.assert_allclose(cast_rays(p[0], p[1], radius, angles, starts, vectors, owners),
+                                   np.minimum(hits, radius), rtol=0, atol=1e-9)
         region = shapely.Polygon(polygon)
         assert region.is_valid
         for o in world.obstacles:  # never past an obstacle
             assert region.intersection(shapely.Polygon(o)).area <= 1e-12
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_every_obstacle_point_a_scan_sees_is_in_its_seen_hull(seed):
+    """Each obstacle's scan points (the polygon's vertices on it and the junctions credited to
+    it) span all of it that is seen: every brute-force ray hit on an obstacle, within range,
+    lies in the convex hull of that obstacle's points (touching and overlapping obstacles
+    included, where the boundary passes from one to the next at a shared vertex)."""
+    world = _random_world(seed)
+    starts, vectors, owners = sensor_edges(world)
+    model = RangeSensorModel(world, SensorParams(range=4.0))
+    rng = np.random.default_rng(200 + seed)
+    angles = rng.uniform(0, 2 * np.pi, 4000)
+    c, s = np.cos(angles)[:, None], np.sin(angles)[:, None]
+    checked = 0
+    for _ in range(4):
+        p = _free_point(world, rng)
+        scan = model.scan(p)
+        points = np.vstack([scan.visible, scan.junctions])
+        point_owners = np.concatenate([scan.owners, scan.junction_owners])
+        wx, wy = starts[None, :, 0] - p[0], starts[None, :, 1] - p[1]
+        den = c * vectors[None, :, 1] - s * vectors[None, :, 0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u = (wx * vectors[None, :, 1] - wy * vectors[None, :, 0]) / den
+            t = (wx * s - wy * c) / den
+        u = np.where((den != 0) & (u >= 0) & (t >= 0) & (t <= 1), u, np.inf)
+        nearest, hit = u.argmin(axis=1), u.min(axis=1)
+        for index in np.unique(owners[nearest[hit < 4.0 - 1e-9]]):
+            if index < 0:
+                continue
+            rays = (hit < 4.0 - 1e-9) & (owners[nearest] == index)
+            hits = p + hit[rays, None] * np.column_stack([np.cos(angles[rays]), np.sin(angles[rays])])
+            mine = points[point_owners == index]
+            assert len(mine), index
+            assert hull_violation(hits, mine).max() <= 1e-9, index
+            checked += 1
+    assert checked >= 10
 
 
 def _known_map(world, stops, memory: bool = True):
@@ -90,7 +128,8 @@ def _known_map(world, stops, memory: bool = True):
     maps, previous = [], None
     for p in stops:
         scan = model.scan(p)
-        previous = known_space.update(previous, scan.visible, scan.owners, p, world.robot_radius, memory)
+        previous = known_space.update(previous, scan.visible, scan.owners, p, world.robot_radius, memory,
+                                      (scan.junctions, scan.junction_owners))
         maps.append(previous)
     return maps
 

@@ -49,6 +49,14 @@ from drake_gov.geometry import World
 #: K is simplified within this [m] after each union (Douglas-Peucker, topology kept): an update
 #: moves K's boundary by at most this.
 SIMPLIFY = 1e-9
+#: Each visible polygon is scaled about its scan position by 1 - SHRINK / (its farthest
+#: vertex's distance) [m] before the union: V is star-shaped from there, so the scaled one
+#: lies inside it (K only smaller: the safe side, by at most SHRINK). Unscaled, every scan's
+#: edges on a wall lie on the wall's line up to 1e-16 m of rounding and cross each other at
+#: random, GEOS's noding fails and falls back to snapping (0.8 ms a union on the corridor);
+#: scaled, two scans' edges on a wall are parallel, SHRINK d / R apart for scans whose
+#: distances to it differ by d, and the union stays on its fast path (0.05 ms).
+SHRINK = 1e-7
 #: What GEOS's floating-point union may move a vertex by, relative to the coordinates'
 #: magnitude: its snapping fallback's tolerance is 1e-12 of it; twice that, for the rounding
 #: of intersection points too.
@@ -146,19 +154,27 @@ class KnownMap:
 
 
 def update(previous: KnownMap | None, visible: np.ndarray, owners: np.ndarray, position: np.ndarray,
-           robot_radius: float, memory: bool = True) -> KnownMap:
+           robot_radius: float, memory: bool = True, junctions: tuple | None = None) -> KnownMap:
     """The KnownMap after one scan: its visible polygon (k, 2) and vertex owners (k,)
     (scan.visible_polygon), the robot's footprint at ``position``, and with ``memory``
-    everything known before."""
+    everything known before. ``junctions``: (points (j, 2), owners (j,)), the polygon's
+    vertices shared by two obstacles listed for the second (Scan.junctions), which the seen
+    hulls take in too."""
     pieces = [footprint(position, robot_radius)]
     if len(visible) >= 3:
-        polygon = Polygon(visible)
+        centre = np.asarray(position, float)[:2]
+        reach = float(np.sqrt(((visible - centre) ** 2).sum(axis=1).max()))
+        # Drawn in towards the scan position (V is star-shaped from it, so this is inside V).
+        polygon = Polygon(centre + (1.0 - SHRINK / max(reach, SHRINK)) * (visible - centre))
         if not polygon.is_valid:  # a star polygon with touching spikes: its valid form, same points
             polygon = shapely.make_valid(polygon)
         pieces.insert(0, polygon)  # first: the one K is least likely to cover already
     keep = memory and previous is not None
+    points, point_owners = visible, owners
+    if junctions is not None and len(junctions[0]):
+        points, point_owners = np.vstack([visible, junctions[0]]), np.concatenate([owners, junctions[1]])
     seen, vertices, grown = _grow_hulls(previous.seen if keep else {}, previous.hull_vertices if keep else {},
-                                        visible, owners)
+                                        points, point_owners)
     version = (previous.seen_version if keep else 0) + grown
     position = np.asarray(position, float).copy()
     if keep and all(previous.region.covers(piece) for piece in pieces):
@@ -276,7 +292,7 @@ class KnownFreeSpace(LeafSystem):
         if scan is None:
             return previous
         return update(previous if self.params.memory else None, scan.visible, scan.owners, scan.position,
-                      self.robot_radius, self.params.memory)
+                      self.robot_radius, self.params.memory, (scan.junctions, scan.junction_owners))
 
     def _update(self, context, state) -> None:
         state.get_mutable_abstract_state(self._index).set_value(self.known_map_output.Eval(context))

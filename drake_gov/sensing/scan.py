@@ -59,8 +59,17 @@ def _line_hit(px, py, c, s, sx, sy, vx, vy):
 
 
 @njit(cache=True)
-def _local_edges(px, py, radius, starts, vectors):
-    """Indices and [t0, t1] of the edges' pieces inside the closed disk B(p, R)."""
+def _local_edges(px, py, radius, starts, vectors, owners):
+    """Indices and [t0, t1] of the edges' pieces inside the closed disk B(p, R), but for the
+    obstacle edges that face away from p.
+
+    An obstacle's edges run counter-clockwise (sensor_edges), so p strictly on an edge's
+    inner side means the edge faces away: a ray from p (outside the obstacle) that meets
+    it inside the disk has entered the obstacle before, through an edge facing p, nearer
+    and also inside the disk. Such an edge is never the nearest, and its ends' angles fall
+    where a nearer edge is the boundary. Dropping them halves the edges the quadratic loops
+    see. The workspace walls (owner -2), seen from inside, are all kept.
+    """
     count = starts.shape[0]
     keep = np.empty(count, np.int64)
     t0s = np.empty(count)
@@ -70,6 +79,8 @@ def _local_edges(px, py, radius, starts, vectors):
     for e in range(count):
         wx, wy = starts[e, 0] - px, starts[e, 1] - py
         vx, vy = vectors[e, 0], vectors[e, 1]
+        if owners[e] >= 0 and vy * wx - vx * wy > 0.0:  # v x (p - s) > 0: p on the inner side
+            continue
         a = vx * vx + vy * vy
         b = 2.0 * (wx * vx + wy * vy)
         cc = wx * wx + wy * wy - r2
@@ -96,13 +107,18 @@ def _relative(angle, base):
 
 @njit(cache=True)
 def visible_polygon(px, py, radius, base, fov, starts, vectors, owners, arc_step):
-    """The visible region's polygon (k, 2) and each vertex's owner (k,).
+    """The visible region's polygon (k, 2), each vertex's owner (k,), and the junctions (j, 2)
+    with their second owners (j,).
 
     Angles are measured from ``base`` (the field of view's first edge) over
     [0, fov]; fov = 2 pi for all around. An owner is the obstacle index of the
-    edge the vertex lies on, -1 for the range arc and the apex.
+    edge the vertex lies on, -1 for the range arc and the apex. Where the boundary
+    passes from one obstacle's edge to another's at a point they share (overlapping
+    or touching obstacles), the polygon has one vertex, owned by the first; the
+    junctions list it again for the second, so each obstacle is credited with both
+    ends of what was seen of it (the seen hulls).
     """
-    ids, t0s, t1s = _local_edges(px, py, radius, starts, vectors)
+    ids, t0s, t1s = _local_edges(px, py, radius, starts, vectors, owners)
     m = ids.shape[0]
     # Clipped pieces' ends.
     ax = np.empty(m)
@@ -178,25 +194,36 @@ def visible_polygon(px, py, radius, base, fov, starts, vectors, owners, arc_step
                 owner.append(-1)
     out = np.empty((len(points), 2))
     ids_out = np.empty(len(points), np.int64)
+    junctions = np.empty((len(points), 2))
+    junction_ids = np.empty(len(points), np.int64)
     k = 0
+    g = 0
     for j in range(len(points)):
         x, y = points[j]
         # One vertex where two edges meet at a critical angle: their two roundings of the
         # same point (1e-15 m apart) would otherwise fold the ring back on itself.
         if k > 0 and abs(x - out[k - 1, 0]) <= MERGE_DISTANCE and abs(y - out[k - 1, 1]) <= MERGE_DISTANCE:
+            if owner[j] >= 0 and owner[j] != ids_out[k - 1]:
+                junctions[g, 0], junctions[g, 1] = x, y
+                junction_ids[g] = owner[j]
+                g += 1
             continue
         out[k, 0], out[k, 1] = x, y
         ids_out[k] = owner[j]
         k += 1
     if k > 1 and abs(out[0, 0] - out[k - 1, 0]) <= MERGE_DISTANCE and abs(out[0, 1] - out[k - 1, 1]) <= MERGE_DISTANCE:
         k -= 1
-    return out[:k], ids_out[:k]
+        if ids_out[k] >= 0 and ids_out[k] != ids_out[0]:
+            junctions[g, 0], junctions[g, 1] = out[k, 0], out[k, 1]
+            junction_ids[g] = ids_out[k]
+            g += 1
+    return out[:k], ids_out[:k], junctions[:g], junction_ids[:g]
 
 
 @njit(cache=True)
-def cast_rays(px, py, radius, angles, starts, vectors):
+def cast_rays(px, py, radius, angles, starts, vectors, owners):
     """(N,) free length of each ray p + u (cos a, sin a): min(R, the nearest edge hit)."""
-    ids, t0s, t1s = _local_edges(px, py, radius, starts, vectors)
+    ids, t0s, t1s = _local_edges(px, py, radius, starts, vectors, owners)
     out = np.full(angles.shape[0], radius)
     for k in range(angles.shape[0]):
         c, s = math.cos(angles[k]), math.sin(angles[k])
@@ -214,6 +241,9 @@ def sensor_edges(world) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     starts, vectors, owners = [], [], []
     for i, obstacle in enumerate(world.convex_obstacles):
         v = obstacle.vertices
+        edges = np.roll(v, -1, axis=0) - v
+        if (v[:, 0] * edges[:, 1] - v[:, 1] * edges[:, 0]).sum() < 0.0:  # clockwise: _local_edges needs ccw
+            v = v[::-1]
         starts.append(v)
         vectors.append(np.roll(v, -1, axis=0) - v)
         owners.append(np.full(len(v), i))

@@ -24,6 +24,9 @@ class Scan:
         visible: (k, 2) the visible region's polygon (inscribed, scan.py).
         owners: (k,) the obstacle index each vertex lies on (-1: range arc or apex, -2: wall).
         angles: (N,) the beams' absolute angles [rad].
+        junctions: (j, 2) vertices of ``visible`` where the boundary passes from one
+            obstacle to another, listed again with junction_owners (j,), their second owners
+            (scan.visible_polygon): with visible and owners, every point seen on each obstacle.
         ranges: (N,) the beams' free lengths [m], cast when first read (the loop itself needs
             only the visible region; the beams are for the ranges port, plots and playback).
     """
@@ -34,12 +37,14 @@ class Scan:
     owners: np.ndarray
     angles: np.ndarray
     model: RangeSensorModel = field(repr=False)
+    junctions: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)), repr=False)
+    junction_owners: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64), repr=False)
 
     @cached_property
     def ranges(self) -> np.ndarray:
         model = self.model
         return cast_rays(float(self.position[0]), float(self.position[1]), float(model.params.range), self.angles,
-                         model.starts, model.vectors)
+                         model.starts, model.vectors, model.owners)
 
     def __deepcopy__(self, memo):
         return self  # immutable: Drake's copies of a context share it
@@ -67,9 +72,11 @@ class RangeSensorModel:
         """The scan at ``position`` (2,) facing ``heading`` [rad]."""
         px, py = float(position[0]), float(position[1])
         base = heading - 0.5 * self.fov if not self.full else heading
-        visible, owners = visible_polygon(px, py, float(self.params.range), base, self.fov if not self.full
-                                          else 2.0 * math.pi, self.starts, self.vectors, self.owners, ARC_STEP)
-        return Scan(np.array([px, py]), float(heading), visible, owners, self.beam_angles(heading), self)
+        visible, owners, junctions, junction_owners = visible_polygon(
+            px, py, float(self.params.range), base, self.fov if not self.full else 2.0 * math.pi, self.starts,
+            self.vectors, self.owners, ARC_STEP)
+        return Scan(np.array([px, py]), float(heading), visible, owners, self.beam_angles(heading), self, junctions,
+                    junction_owners)
 
 
 class RangeSensor(LeafSystem):
