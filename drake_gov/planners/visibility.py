@@ -219,10 +219,11 @@ class VisibilityGraph:
         # bounding box on side k (above or below an axis); a segment can meet the
         # box only if its two ends share no such side.
         self.sides = np.zeros((len(self.boxes), len(self.nodes)), np.uint8)
-        for i, (low, high) in enumerate(self.boxes):
-            for k in range(dim):
-                self.sides[i] |= (self.nodes[:, k] >= high[k]).astype(np.uint8) << k
-                self.sides[i] |= (self.nodes[:, k] <= low[k]).astype(np.uint8) << (k + dim)
+        if self.boxes:
+            lows, highs = (np.array([box[t] for box in self.boxes]) for t in (0, 1))
+            for k in range(dim):  # all boxes at once
+                self.sides |= (self.nodes[None, :, k] >= highs[:, None, k]).astype(np.uint8) << k
+                self.sides |= (self.nodes[None, :, k] <= lows[:, None, k]).astype(np.uint8) << (k + dim)
 
     @staticmethod
     def _box_of(A, b):
@@ -246,18 +247,26 @@ class VisibilityGraph:
         ``max_k a_k . (q - p) >= 0`` is an exact test against the node's own polytope.
         """
         n, dim = self.nodes.shape
-        lists = []
-        for p, i in zip(self.nodes, self.owner, strict=False):
-            if i < 0:
-                lists.append(None)
-                continue
-            A, b, _ = self.polytopes[i]
-            lists.append(A[np.abs(A @ p - b) <= 1e3 * self.graze])
-        width = max([1] + [len(a) for a in lists if a is not None])
+        active = np.zeros((n, 1, dim))
+        owned = np.flatnonzero(self.owner >= 0)
+        if not owned.size:
+            return active
+        # Every owned node against its polytope's facets at once, padded to the most facets
+        # (was a numpy call per node: a sixth of a corridor replan).
+        A, b, first, count = self._stacked
+        slots = np.arange(int(count.max()))
+        owner = self.owner[owned]
+        rows = first[owner][:, None] + np.minimum(slots[None, :], count[owner][:, None] - 1)
+        residual = np.abs(np.einsum("nkd,nd->nk", A[rows], self.nodes[owned]) - b[rows])
+        mask = (residual <= 1e3 * self.graze) & (slots[None, :] < count[owner][:, None])
+        found = mask.sum(axis=1)
+        width = max(1, int(found.max()))
+        # Each node's active rows in order, repeated cyclically to the common width.
+        order = np.argsort(~mask, axis=1, kind="stable")
+        picks = order[np.arange(len(owned))[:, None], np.arange(width)[None, :] % np.maximum(found, 1)[:, None]]
         active = np.zeros((n, width, dim))
-        for j, a in enumerate(lists):
-            if a is not None and len(a):
-                active[j] = a[np.arange(width) % len(a)]
+        has = found > 0
+        active[owned[has]] = A[np.take_along_axis(rows, picks, axis=1)[has]]
         return active
 
     def _leaves_own(self) -> np.ndarray:
