@@ -50,21 +50,14 @@ class GridBroadPhase:
 
     def __init__(self, table: EdgeTable):
         self._table = table
-        starts = table.start
-        lows = np.minimum.reduceat(starts, table.first, axis=0)
-        highs = np.maximum.reduceat(starts, table.first, axis=0)
+        # Compiled with the cells' filling: a sensed run rebuilds its boundary's grid every scan.
+        lows, highs, origin, size, nx, ny, self._cell_start, self._items = _grid(
+            table.start, table.first, table.count, CELLS_PER_OBSTACLE)
         count = lows.shape[0]
-        origin, top = lows.min(axis=0), highs.max(axis=0)
-        span = np.maximum(top - origin, 1e-9)
-        size = max(float(np.median((highs - lows).max(axis=1))),
-                   math.sqrt(float(span[0] * span[1]) / (CELLS_PER_OBSTACLE * count)), 1e-9)
-        # One cell more than the span needs: the top edge floors into the last cell, not past it.
-        shape = np.floor(span / size).astype(np.int64) + 1
         self.cell_size = size
-        self.shape = (int(shape[0]), int(shape[1]))
+        self.shape = (int(nx), int(ny))
         self._origin = origin
-        self._lows, self._highs = np.ascontiguousarray(lows), np.ascontiguousarray(highs)
-        self._cell_start, self._items = _build(lows, highs, origin, size, self.shape[0], self.shape[1])
+        self._lows, self._highs = lows, highs
         self._stamp = np.zeros(count, dtype=np.int64)
         self._found_ids = np.empty(count, dtype=np.int64)
         self._found_distances = np.empty(count)
@@ -97,6 +90,33 @@ def _cell_range(low, high, origin, size, cells):
     first = int(math.floor((low - origin) / size))
     last = int(math.floor((high - origin) / size))
     return max(0, min(first, cells - 1)), max(0, min(last, cells - 1))
+
+
+@njit(cache=True)
+def _grid(starts, first, count, cells_per_obstacle):
+    """(lows, highs (c, 2), origin (2,), cell size, nx, ny, cell_start, items) of the polygons'
+    bounding boxes: the cell is at least the median box's larger side, and large enough that
+    the grid holds about cells_per_obstacle cells per polygon at most; one cell more than the
+    span needs on each axis (the top edge floors into the last cell, not past it)."""
+    c = first.shape[0]
+    lows = np.empty((c, 2))
+    highs = np.empty((c, 2))
+    for n in range(c):
+        for t in range(2):
+            low = high = starts[first[n], t]
+            for row in range(first[n] + 1, first[n] + count[n]):
+                low = min(low, starts[row, t])
+                high = max(high, starts[row, t])
+            lows[n, t], highs[n, t] = low, high
+    origin = np.array([lows[:, 0].min(), lows[:, 1].min()])
+    span = np.array([max(highs[:, 0].max() - origin[0], 1e-9), max(highs[:, 1].max() - origin[1], 1e-9)])
+    sides = np.empty(c)
+    for n in range(c):
+        sides[n] = max(highs[n, 0] - lows[n, 0], highs[n, 1] - lows[n, 1])
+    size = max(np.median(sides), math.sqrt(span[0] * span[1] / (cells_per_obstacle * c)), 1e-9)
+    nx, ny = int(math.floor(span[0] / size)) + 1, int(math.floor(span[1] / size)) + 1
+    cell_start, items = _build(lows, highs, origin, size, nx, ny)
+    return lows, highs, origin, size, nx, ny, cell_start, items
 
 
 @njit(cache=True)

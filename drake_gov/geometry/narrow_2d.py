@@ -75,26 +75,54 @@ class EdgeTable:
         ``half_width`` about it, counter-clockwise, its normals exact (along and across the
         segment). A 2-gon has no interior, so the polygon tests would take a point on a
         segment's line, beyond its ends, as inside it; the rectangle's end caps bound it."""
-        a, b = segments[:, 0], segments[:, 1]
-        length = np.linalg.norm(b - a, axis=1)
-        along = (b - a) / length[:, None]
-        across = np.column_stack([-along[:, 1], along[:, 0]])  # to the left
-        w = half_width * across
-        corners = np.ascontiguousarray(np.stack([a - w, b - w, b + w, a + w], axis=1))
-        start = corners.reshape(-1, 2)
-        vector = (np.roll(corners, -1, axis=1) - corners).reshape(-1, 2)
-        normal = np.stack([-across, along, across, -along], axis=1).reshape(-1, 2)
-        lengths = np.stack([length, np.full_like(length, 2.0 * half_width)] * 2, axis=1).reshape(-1)
+        # Compiled: rebuilt at every scan of a sensed run, where numpy's two dozen passes over
+        # a few hundred segments cost about 60 us.
+        corners, vector, inverse_length2, normal, offset = _segment_rectangles(
+            np.ascontiguousarray(segments, dtype=float), float(half_width))
         n = len(segments)
-        table = cls(start=start, vector=np.ascontiguousarray(vector), inverse_length2=1.0 / lengths ** 2,
-                    normal=np.ascontiguousarray(normal), offset=np.einsum("ed,ed->e", normal, start),
-                    first=np.arange(n, dtype=np.int64) * 4, count=np.full(n, 4, dtype=np.int64))
+        table = cls(start=corners.reshape(-1, 2), vector=vector, inverse_length2=inverse_length2, normal=normal,
+                    offset=offset, first=np.arange(n, dtype=np.int64) * 4, count=np.full(n, 4, dtype=np.int64))
         return table, corners
 
     def arrays(self) -> tuple:
         """The arrays the kernels take, in their order."""
         return (self.start, self.vector, self.inverse_length2, self.normal, self.offset,
                 self.first, self.count)
+
+
+@njit(cache=True)
+def _segment_rectangles(segments, half_width):
+    """(corners (n, 4, 2), vector, inverse_length2, normal, offset (4 n rows)) of the rectangles
+    of ``half_width`` about n segments (n, 2, 2): corners a - w, b - w, b + w, a + w with w
+    half_width times the unit normal to the left; normals -across, along, across, -along."""
+    n = segments.shape[0]
+    corners = np.empty((n, 4, 2))
+    vector = np.empty((4 * n, 2))
+    inverse_length2 = np.empty(4 * n)
+    normal = np.empty((4 * n, 2))
+    offset = np.empty(4 * n)
+    cap = 1.0 / (2.0 * half_width) ** 2
+    for i in range(n):
+        ax, ay = segments[i, 0, 0], segments[i, 0, 1]
+        bx, by = segments[i, 1, 0], segments[i, 1, 1]
+        length = math.sqrt((bx - ax) * (bx - ax) + (by - ay) * (by - ay))
+        ux, uy = (bx - ax) / length, (by - ay) / length  # along
+        cx, cy = -uy, ux  # across, to the left
+        wx, wy = half_width * cx, half_width * cy
+        corners[i, 0, 0], corners[i, 0, 1] = ax - wx, ay - wy
+        corners[i, 1, 0], corners[i, 1, 1] = bx - wx, by - wy
+        corners[i, 2, 0], corners[i, 2, 1] = bx + wx, by + wy
+        corners[i, 3, 0], corners[i, 3, 1] = ax + wx, ay + wy
+        normals = ((-cx, -cy), (ux, uy), (cx, cy), (-ux, -uy))
+        for k in range(4):
+            row = 4 * i + k
+            nxt = (k + 1) % 4
+            vector[row, 0] = corners[i, nxt, 0] - corners[i, k, 0]
+            vector[row, 1] = corners[i, nxt, 1] - corners[i, k, 1]
+            inverse_length2[row] = 1.0 / (length * length) if k % 2 == 0 else cap
+            normal[row, 0], normal[row, 1] = normals[k]
+            offset[row] = normals[k][0] * corners[i, k, 0] + normals[k][1] * corners[i, k, 1]
+    return corners, vector, inverse_length2, normal, offset
 
 
 def _ids(ids) -> np.ndarray:
