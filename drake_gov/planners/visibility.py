@@ -181,15 +181,25 @@ class VisibilityGraph:
         self.polytopes = polytopes
         self.graze = GRAZE * max(1.0, scale)
         dim = extra_nodes.shape[1]
-        nodes, owner = [extra_nodes], [np.full(len(extra_nodes), -1)]
-        corner = [np.full(len(extra_nodes), -1)]
-        edge_of = [np.full((len(extra_nodes), 2), -1)]
         self.edges = edges_per_polytope
-        for i, (_, _, corners) in enumerate(polytopes):
-            points = [corners]
-            corner_ids = [np.arange(len(corners))]
-            edge_ids = [np.full((len(corners), 2), -1)]
-            if dim == 3 and edge_spacing is not None:
+        extra = len(extra_nodes)
+        if dim == 2 or edge_spacing is None:
+            # Corners only: every polytope's at once (a numpy pass per polytope was a fifth of a
+            # sensed corridor's replan).
+            counts = np.array([len(c) for _, _, c in polytopes], dtype=np.int64)
+            ends = np.cumsum(counts)
+            nodes = np.vstack([extra_nodes] + [c for _, _, c in polytopes])
+            owner = np.concatenate([np.full(extra, -1), np.repeat(np.arange(len(polytopes)), counts)])
+            corner = np.concatenate([np.full(extra, -1), np.arange(int(counts.sum())) - np.repeat(ends - counts,
+                                                                                                 counts)])
+            edge_of = np.full((len(nodes), 2), -1)
+        else:
+            nodes, owner = [extra_nodes], [np.full(extra, -1)]
+            corner, edge_of = [np.full(extra, -1)], [np.full((extra, 2), -1)]
+            for i, (_, _, corners) in enumerate(polytopes):
+                points = [corners]
+                corner_ids = [np.arange(len(corners))]
+                edge_ids = [np.full((len(corners), 2), -1)]
                 for a, c in edges_per_polytope[i]:
                     count = int(np.ceil(np.linalg.norm(corners[c] - corners[a]) / edge_spacing)) - 1
                     if count <= 0:
@@ -198,16 +208,24 @@ class VisibilityGraph:
                     points.append(corners[a] + t[:, None] * (corners[c] - corners[a]))
                     corner_ids.append(np.full(count, -1))
                     edge_ids.append(np.tile([a, c], (count, 1)))
-            points = np.vstack(points)
-            nodes.append(points)
-            owner.append(np.full(len(points), i))
-            corner.append(np.concatenate(corner_ids))
-            edge_of.append(np.vstack(edge_ids))
-        nodes, owner, corner = np.vstack(nodes), np.concatenate(owner), np.concatenate(corner)
-        edge_of = np.vstack(edge_of)
-        # 2-D: outer_polytope's corners are the vertices _box_of would compute again.
-        self.boxes = [(c.min(axis=0), c.max(axis=0)) if dim == 2 and len(c) else self._box_of(A, b)
-                      for A, b, c in polytopes]
+                points = np.vstack(points)
+                nodes.append(points)
+                owner.append(np.full(len(points), i))
+                corner.append(np.concatenate(corner_ids))
+                edge_of.append(np.vstack(edge_ids))
+            nodes, owner, corner = np.vstack(nodes), np.concatenate(owner), np.concatenate(corner)
+            edge_of = np.vstack(edge_of)
+        if dim == 2 and polytopes and all(len(c) for _, _, c in polytopes):
+            # outer_polytope's corners are the vertices _box_of would compute again.
+            firsts = np.cumsum([0] + [len(c) for _, _, c in polytopes[:-1]])
+            corners = nodes[extra:]
+            self._lows = np.minimum.reduceat(corners, firsts, axis=0)
+            self._highs = np.maximum.reduceat(corners, firsts, axis=0)
+        else:
+            boxes = [self._box_of(A, b) for A, b, _ in polytopes]
+            self._lows = np.array([low for low, _ in boxes]).reshape(-1, dim)
+            self._highs = np.array([high for _, high in boxes]).reshape(-1, dim)
+        self.boxes = list(zip(self._lows, self._highs, strict=True))
         self._stacked = stack(polytopes) if polytopes else None
         keep = np.ones(len(nodes), bool)
         keep[len(extra_nodes):] = self._free(nodes[len(extra_nodes):], box)
@@ -220,7 +238,7 @@ class VisibilityGraph:
         # box only if its two ends share no such side.
         self.sides = np.zeros((len(self.boxes), len(self.nodes)), np.uint8)
         if self.boxes:
-            lows, highs = (np.array([box[t] for box in self.boxes]) for t in (0, 1))
+            lows, highs = self._lows, self._highs
             for k in range(dim):  # all boxes at once
                 self.sides |= (self.nodes[None, :, k] >= highs[:, None, k]).astype(np.uint8) << k
                 self.sides |= (self.nodes[None, :, k] <= lows[:, None, k]).astype(np.uint8) << (k + dim)
@@ -290,7 +308,7 @@ class VisibilityGraph:
         if self._stacked is None or not len(points):
             return keep
         # Only points inside a polytope's bounding box can be inside it (compiled: visibility_kernel).
-        low, high = (np.ascontiguousarray([box[k] for box in self.boxes]) for k in (0, 1))
+        low, high = np.ascontiguousarray(self._lows), np.ascontiguousarray(self._highs)
         return free_points(np.ascontiguousarray(points, dtype=float), keep, low, high, *self._stacked, self.graze)
 
     def _candidate_pairs(self) -> tuple[np.ndarray, np.ndarray]:
