@@ -99,6 +99,11 @@ class ReplanningPlanner(LeafSystem):
         # a replan recomputes only the hulls that grew since the last one (the same paths).
         self._hull_obstacles: dict = {}
         self._polytopes: dict = {}
+        # And each hull's distance to the whole current path ({id: (hull, distance)}, for the
+        # path in _near_path): a hull at least the blocking distance from all of the path is
+        # so from the part ahead too, so only the others are measured against that part.
+        self._near_path: object = None
+        self._path_distance: dict = {}
         first = self._pursuit({}, np.asarray(start, float))
         if not first:
             raise InputError(f"no path from {list(start)} to the goal {list(goal)} even in the empty workspace")
@@ -160,24 +165,43 @@ class ReplanningPlanner(LeafSystem):
         if count == plan.seen_points:
             return
         y = self.governor_position_input.Eval(context)
-        path = plan.pursuit.path
-        segment, here = closest_path_segment(path, y)  # the path ahead: from here on
-        ahead = np.vstack([here, path[segment + 1:]])
-        hulls = np.array(list(known.seen.values()), dtype=object)
-        line = LineString(ahead) if len(ahead) >= 2 else shapely.Point(ahead[0])
-        nearest = float(shapely.distance(line, hulls).min()) if len(hulls) else np.inf
-        blocked = nearest < min(plan.distance, self.world.robot_radius + BLOCKED_MARGIN)
         new = replace(plan, seen_points=count)
-        if blocked:
+        if self._blocked(plan, known.seen, y):
             pursuit = self._pursuit(known.seen, y)
             if pursuit is None:
                 new = replace(plan, seen_points=count, no_path=True)
             elif pursuit is not False:
+                hulls = np.array(list(known.seen.values()), dtype=object)
                 distance = float(shapely.distance(LineString(pursuit.path), hulls).min())
                 new = _Plan(pursuit, count, plan.replans + 1, False, distance)
             else:  # try again at the next scan, with what it brings
                 new = plan
         state.get_mutable_abstract_state(self._index).set_value(new)
+
+    def _blocked(self, plan: _Plan, seen: dict, y: np.ndarray) -> bool:
+        """True when a seen hull comes nearer to the path ahead of y than the plan's distance
+        and than rho + BLOCKED_MARGIN."""
+        limit = min(plan.distance, self.world.robot_radius + BLOCKED_MARGIN)
+        path = plan.pursuit.path
+        if self._near_path is not path:
+            self._near_path, self._path_distance = path, {}
+        memo = self._path_distance
+        fresh = [hull for hull in seen.values() if memo.get(id(hull), (None,))[0] is not hull]
+        if fresh:
+            whole = LineString(path) if len(path) >= 2 else shapely.Point(path[0])
+            for hull, distance in zip(fresh, shapely.distance(whole, np.array(fresh, dtype=object)).tolist(),
+                                      strict=True):
+                memo[id(hull)] = (hull, distance)
+            if len(memo) > 2 * len(seen):  # drop the hulls that have grown since (their old objects)
+                live = {id(hull) for hull in seen.values()}
+                self._path_distance = memo = {key: value for key, value in memo.items() if key in live}
+        near = [hull for hull in seen.values() if memo[id(hull)][1] < limit]
+        if not near:
+            return False
+        segment, here = closest_path_segment(path, y)  # the path ahead: from here on
+        ahead = np.vstack([here, path[segment + 1:]])
+        line = LineString(ahead) if len(ahead) >= 2 else shapely.Point(ahead[0])
+        return float(shapely.distance(line, np.array(near, dtype=object)).min()) < limit
 
     def plan(self, context) -> _Plan:
         """The planner's current plan (its path: ``plan(context).pursuit.path``)."""
