@@ -59,6 +59,34 @@ def test_more_directions_never_make_the_path_longer():
         plan_path(world, start, goal, angle_step_deg=60)
 
 
+def test_a_polytope_cache_gives_the_same_paths(monkeypatch):
+    """plan_path's polytope_cache (a replanner's) returns the path planned without it, bit for
+    bit, from starts just beyond the margin too (some inside a circumscribed polytope, which
+    then gets the start's own direction), keeps one entry per obstacle and reuses them."""
+    extra = []
+    nearest = free_space._nearest_point
+    monkeypatch.setattr(free_space, "_nearest_point", lambda *args: extra.append(1) or nearest(*args))
+    for seed in range(4):
+        scenario = scenarios.random_world(seed, 2)
+        world, goal = scenario.world, scenario.path[-1]
+        rng = np.random.default_rng(seed)
+        cache, starts = {}, [scenario.path[0]]
+        while len(starts) < 10:
+            point = rng.uniform(*world.workspace)
+            if MARGIN < world.point_clearance(point) < MARGIN + 0.006:
+                starts.append(point)
+        for start in starts:
+            plain = plan_path(world, start, goal, angle_step_deg=22.5)
+            kept = {key: entry[2] for key, entry in cache.items()}
+            cached = plan_path(world, start, goal, angle_step_deg=22.5, polytope_cache=cache)
+            np.testing.assert_array_equal(cached, plain)
+            assert len(cache) == len(world.convex_obstacles)
+            assert all(cache[key][2] is polytope for key, polytope in kept.items())
+    assert len(extra) >= 2  # both with and without the cache: the start's direction was needed
+    with pytest.raises(ValueError, match="polytope_cache must be a dict"):
+        plan_path(world, starts[0], goal, polytope_cache=[])
+
+
 @pytest.mark.parametrize("step", [45.0, 22.5, 11.25, 4.5])
 def test_circumscribed_corners_stay_on_their_polygon_whatever_the_step(step):
     # A facet normal at angle -pi (an edge running along -y) used to sit at the other end of

@@ -80,8 +80,8 @@ def inflated_obstacles(world, inflation: float, level: int | None = None, keep_o
     else:
         directions = sphere_directions(SPHERE_LEVEL if level is None else level)
     box = free_box(world, inflation) if world.dim == 3 else None
-    if world.dim != 2:
-        cache = None
+    if world.dim == 2 and cache is not None:
+        return _cached_inflated_obstacles(world, inflation, keep_outside, directions, cache)
     polytopes = []
     for o in world.convex_obstacles:
         extra = directions
@@ -95,14 +95,40 @@ def inflated_obstacles(world, inflation: float, level: int | None = None, keep_o
                 continue
             gap = point - _nearest_point(o.vertices, point)
             extra = np.vstack([extra, gap / np.linalg.norm(gap)])
-        if cache is None or extra is not directions:
-            polytopes.append(outer_polytope(o.vertices, o.normals, inflation, extra, box))
-            continue
+        polytopes.append(outer_polytope(o.vertices, o.normals, inflation, extra, box))
+    return polytopes
+
+
+def _cached_inflated_obstacles(world, inflation: float, keep_outside, directions: np.ndarray, cache: dict):
+    """inflated_obstacles in 2-D with its ``cache``: the same polytopes. Each obstacle's polytope
+    with the plain directions (and its corners' box) is computed once per obstacle object and
+    inflation; a point of keep_outside needs the exact test only inside a polytope's box."""
+    key = (inflation, len(directions))
+    entries = []
+    for o in world.convex_obstacles:
         # Keyed by the object's id, with the object kept in the entry (so its id is not reused).
         entry = cache.get(id(o))
-        if entry is None or entry[0] is not o or entry[1] != (inflation, count):
-            entry = cache[id(o)] = (o, (inflation, count), outer_polytope(o.vertices, o.normals, inflation, extra))
-        polytopes.append(entry[2])
+        if entry is None or entry[0] is not o or entry[1] != key:
+            plain = outer_polytope(o.vertices, o.normals, inflation, directions)
+            entry = cache[id(o)] = (o, key, plain, plain[2].min(axis=0), plain[2].max(axis=0))
+        entries.append(entry)
+    if not entries:
+        return []
+    lows, highs = np.array([e[3] for e in entries]), np.array([e[4] for e in entries])
+    inside = np.array([np.all((lows <= point) & (point <= highs), axis=1) for point in keep_outside]).reshape(
+        len(keep_outside), len(entries))
+    polytopes = []
+    for j, (o, _, plain, _, _) in enumerate(entries):
+        extra = directions
+        for point, near in zip(keep_outside, inside[:, j], strict=True):
+            if not near:  # outside the polytope's box, so outside it
+                continue
+            A, b, _ = plain if extra is directions else outer_polytope(o.vertices, o.normals, inflation, extra)
+            if np.max(A @ point - b) >= 0.0:
+                continue
+            gap = point - _nearest_point(o.vertices, point)
+            extra = np.vstack([extra, gap / np.linalg.norm(gap)])
+        polytopes.append(plain if extra is directions else outer_polytope(o.vertices, o.normals, inflation, extra))
     return polytopes
 
 
