@@ -23,14 +23,17 @@ was seen free.
 K as computed differs from the exact union of what was seen by rounding only, and by a bound
 kept with it (``KnownMap.drift``) that sigma_K adds to rho with ROUNDING_MARGIN: each update
 is GEOS's floating-point union (intersection points rounded; where its noding fails it snaps
-vertices by at most its tolerance, 1e-12 of the coordinates' magnitude) and a simplification
-within SIMPLIFY (1 nm: Douglas-Peucker moves the boundary by at most that, dropping the
-collinear vertices that shadows leave on obstacle edges). So an update moves K by at most
-SIMPLIFY + OVERLAY_ERROR |coordinates| beyond the exact union of its pieces, and drift, the
-sum of these over the run, bounds how far K reaches beyond everything seen: about 1 nm a
-scan, 10 um after ten thousand scans (17 minutes at 10 Hz). (Snap-rounding the unions to a
-1 um grid, as sessions 6 and 7 did, or rounding K's vertices to it kept GEOS's noding fast,
-but could in principle move a boundary further at every update, with no bound over a run.)
+vertices by at most its tolerance, 1e-12 of the coordinates' magnitude) and, once K has grown
+by RESIMPLIFY since the last one, a simplification within SIMPLIFY (1 nm: Douglas-Peucker moves
+the boundary by at most that, dropping the collinear vertices that shadows leave on obstacle
+edges). So an update moves K by at most SIMPLIFY + OVERLAY_ERROR |coordinates| beyond the exact
+union of its pieces, and drift, the sum of these over the run, bounds how far K reaches beyond
+everything seen: at most about 1 nm a scan, 10 um after ten thousand scans (17 minutes at 10
+Hz). The pieces are the scans' polygons drawn in by SHRINK and the footprints (left out where
+the polygon holds the footprint's disk already), so their union lies inside the exact one.
+(Snap-rounding the unions to a 1 um grid, as sessions 6 and 7 did, or rounding K's vertices to
+it kept GEOS's noding fast, but could in principle move a boundary further at every update,
+with no bound over a run; drawing each polygon in by SHRINK keeps it fast with a bound.)
 """
 
 from __future__ import annotations
@@ -46,8 +49,8 @@ from shapely.geometry import Point, Polygon
 
 from drake_gov.geometry import World
 
-#: K is simplified within this [m] after each union (Douglas-Peucker, topology kept): an update
-#: moves K's boundary by at most this.
+#: K is simplified within this [m] (Douglas-Peucker, topology kept; see RESIMPLIFY): a
+#: simplification moves K's boundary by at most this.
 SIMPLIFY = 1e-9
 #: Each visible polygon is scaled about its scan position by 1 - SHRINK / (its farthest
 #: vertex's distance) [m] before the union: V is star-shaped from there, so the scaled one
@@ -57,6 +60,10 @@ SIMPLIFY = 1e-9
 #: scaled, two scans' edges on a wall are parallel, SHRINK d / R apart for scans whose
 #: distances to it differ by d, and the union stays on its fast path (0.05 ms).
 SHRINK = 1e-7
+#: K is simplified again once its vertex count exceeds this many times its count after the last
+#: simplification (the collinear vertices a few scans leave slow the union less than a
+#: simplification per scan costs).
+RESIMPLIFY = 1.2
 #: What GEOS's floating-point union may move a vertex by, relative to the coordinates'
 #: magnitude: its snapping fallback's tolerance is 1e-12 of it; twice that, for the rounding
 #: of intersection points too.
@@ -118,6 +125,8 @@ class KnownMap:
     hull_vertices: dict = field(default_factory=dict, repr=False)
     drift: float = 0.0
     _world: World | None = field(default=None, repr=False)
+    #: K's vertex count after its last simplification (the next comes once it has grown by RESIMPLIFY).
+    simplified_size: int = 0
 
     def __deepcopy__(self, memo):
         return self  # immutable: Drake's copies of a context share it
@@ -160,15 +169,20 @@ def update(previous: KnownMap | None, visible: np.ndarray, owners: np.ndarray, p
     everything known before. ``junctions``: (points (j, 2), owners (j,)), the polygon's
     vertices shared by two obstacles listed for the second (Scan.junctions), which the seen
     hulls take in too."""
-    pieces = [footprint(position, robot_radius)]
+    pieces = []
+    centre = np.asarray(position, float)[:2]
     if len(visible) >= 3:
-        centre = np.asarray(position, float)[:2]
         reach = float(np.sqrt(((visible - centre) ** 2).sum(axis=1).max()))
         # Drawn in towards the scan position (V is star-shaped from it, so this is inside V).
         polygon = Polygon(centre + (1.0 - SHRINK / max(reach, SHRINK)) * (visible - centre))
         if not polygon.is_valid:  # a star polygon with touching spikes: its valid form, same points
             polygon = shapely.make_valid(polygon)
-        pieces.insert(0, polygon)  # first: the one K is least likely to cover already
+        pieces.append(polygon)  # first: the one K is least likely to cover already
+    # The footprint, unless the polygon holds the whole disk about the position already (a
+    # 360-degree scan nearly always: then K is the same set without it, and unions are faster).
+    if not pieces or not (shapely.contains_xy(pieces[0], *centre)
+                          and shapely.distance(shapely.Point(centre), pieces[0].boundary) > robot_radius):
+        pieces.append(footprint(centre, robot_radius))
     keep = memory and previous is not None
     points, point_owners = visible, owners
     if junctions is not None and len(junctions[0]):
@@ -180,16 +194,22 @@ def update(previous: KnownMap | None, visible: np.ndarray, owners: np.ndarray, p
     if keep and all(previous.region.covers(piece) for piece in pieces):
         # Nothing new (a robot standing or looking where it has looked): the same K and its World.
         return KnownMap(previous.region, position, seen, float(robot_radius), version, vertices, previous.drift,
-                        previous._world)
+                        previous._world, previous.simplified_size)
     if keep:
         pieces.append(previous.region)
     # Each scan leaves vertices along the obstacle edges it met (where its shadows began);
     # once other scans fill the shadows they are collinear and only slow the union and the
-    # segments' World: simplifying drops them (13,000 vertices after 180 scans: 1,500).
-    region = shapely.simplify(shapely.union_all(pieces), SIMPLIFY)
-    magnitude = float(np.abs(region.bounds).max())
-    drift = (previous.drift if keep else 0.0) + SIMPLIFY + OVERLAY_ERROR * magnitude
-    return KnownMap(region, position, seen, float(robot_radius), version, vertices, drift)
+    # segments' World: simplifying drops them (13,000 vertices after 180 scans: 1,500), once
+    # they have added up (a simplification costs about what a union does).
+    region = shapely.union_all(pieces)
+    drift = (previous.drift if keep else 0.0) + OVERLAY_ERROR * float(np.abs(region.bounds).max())
+    size = shapely.get_num_coordinates(region)
+    simplified = previous.simplified_size if keep else 0
+    if size > RESIMPLIFY * simplified:
+        region = shapely.simplify(region, SIMPLIFY)
+        drift += SIMPLIFY
+        simplified = shapely.get_num_coordinates(region)
+    return KnownMap(region, position, seen, float(robot_radius), version, vertices, drift, simplified_size=simplified)
 
 
 def _grow_hulls(seen: dict, vertices: dict, visible: np.ndarray, owners: np.ndarray) -> tuple[dict, dict, int]:
