@@ -30,6 +30,11 @@ from numba import njit
 ARC_STEP = math.radians(4.0)
 #: Critical angles closer than this are one [rad].
 ANGLE_TOLERANCE = 1e-13
+#: Slack [rad] of the angular-span tests that choose which pieces are tested exactly: a piece
+#: that misses a ray by more than this is missed along it by more than the ray-hit test's
+#: 1e-12 of its length unless it is a million times longer than its distance (so the spans
+#: only skip tests that would miss).
+SPAN_SLACK = 1e-6
 #: Consecutive boundary vertices closer than this [m] on both axes are one (rounding).
 MERGE_DISTANCE = 1e-12
 _TWO_PI = 2.0 * math.pi
@@ -106,6 +111,35 @@ def _relative(angle, base):
 
 
 @njit(cache=True)
+def _spans(px, py, base, ax, ay, bx, by):
+    """(lows, highs, piece) of the pieces' angular spans seen from p, relative to ``base`` and
+    sorted by their start: a piece not through p subtends less than pi, one interval, or two
+    where it wraps past the angle 0; a piece through p spans everything."""
+    m = ax.shape[0]
+    lows = np.empty(2 * m)
+    highs = np.empty(2 * m)
+    piece = np.empty(2 * m, np.int64)
+    n = 0
+    for k in range(m):
+        if (ax[k] == px and ay[k] == py) or (bx[k] == px and by[k] == py):
+            lo, hi = -1.0, _TWO_PI + 1.0
+        else:
+            alpha = _relative(math.atan2(ay[k] - py, ax[k] - px), base)
+            beta = _relative(math.atan2(by[k] - py, bx[k] - px), base)
+            lo, hi = min(alpha, beta), max(alpha, beta)
+            if abs(hi - lo - math.pi) <= SPAN_SLACK:  # p on the piece
+                lo, hi = -1.0, _TWO_PI + 1.0
+            elif hi - lo > math.pi:  # through the angle 0: [hi, 2 pi) and [0, lo]
+                lows[n], highs[n], piece[n] = hi, _TWO_PI + 1.0, k
+                n += 1
+                lo, hi = -1.0, lo
+        lows[n], highs[n], piece[n] = lo, hi, k
+        n += 1
+    order = np.argsort(lows[:n], kind="mergesort")
+    return lows[:n][order], highs[:n][order], piece[:n][order]
+
+
+@njit(cache=True)
 def visible_polygon(px, py, radius, base, fov, starts, vectors, owners, arc_step):
     """The visible region's polygon (k, 2), each vertex's owner (k,), and the junctions (j, 2)
     with their second owners (j,).
@@ -141,9 +175,16 @@ def visible_polygon(px, py, radius, base, fov, starts, vectors, owners, arc_step
                 a = _relative(math.atan2(qy - py, qx - px), base)
                 if full or a <= fov:
                     angles.append(a)
-    # Where two pieces cross (overlapping obstacles): the nearest edge changes there.
-    for i in range(m):
-        for j in range(i + 1, m):
+    lows, highs, span_of = _spans(px, py, base, ax, ay, bx, by)
+    # Where two pieces cross (overlapping obstacles): the nearest edge changes there. Only
+    # pieces whose angular spans overlap can cross (spans sorted by their start).
+    for first in range(lows.shape[0]):
+        for second in range(first + 1, lows.shape[0]):
+            if lows[second] > highs[first] + SPAN_SLACK:
+                break
+            i, j = min(span_of[first], span_of[second]), max(span_of[first], span_of[second])
+            if i == j:
+                continue
             dx1, dy1 = bx[i] - ax[i], by[i] - ay[i]
             dx2, dy2 = bx[j] - ax[j], by[j] - ay[j]
             den = dx1 * dy2 - dy1 * dx2
@@ -165,17 +206,35 @@ def visible_polygon(px, py, radius, base, fov, starts, vectors, owners, arc_step
         points.append((px, py))
         owner.append(-1)
     n = critical.shape[0]
+    # A sweep over the intervals in angular order: only the pieces whose span holds the
+    # interval's middle ray (within SPAN_SLACK) are tested against it.
+    active = np.empty(lows.shape[0], np.int64)
+    count = 0
+    added = 0
     for k in range(n):
         a = critical[k]
         b = critical[k + 1] if k + 1 < n else stop
         if b - a <= ANGLE_TOLERANCE:
             continue
-        mid = base + 0.5 * (a + b)
+        middle = 0.5 * (a + b)
+        while added < lows.shape[0] and lows[added] - SPAN_SLACK <= middle:
+            active[count] = added
+            count += 1
+            added += 1
+        kept = 0
+        for slot in range(count):
+            if highs[active[slot]] + SPAN_SLACK >= middle:
+                active[kept] = active[slot]
+                kept += 1
+        count = kept
+        mid = base + middle
         c, s = math.cos(mid), math.sin(mid)
         best, nearest = radius, -1
-        for q in range(m):
+        for slot in range(count):
+            q = span_of[active[slot]]
             hit = _ray_hit(px, py, c, s, ax[q], ay[q], bx[q] - ax[q], by[q] - ay[q])
-            if hit < best:
+            # The lowest index on a tie, as a loop over all pieces in order would pick.
+            if hit < best or (hit == best and nearest >= 0 and q < nearest):
                 best, nearest = hit, q
         if nearest >= 0:
             e = ids[nearest]
