@@ -400,3 +400,31 @@ def test_a_world_of_polygons_given_as_corners_answers_as_the_checked_world():
                                                                                                        abs=2e-9)
     with pytest.raises(ValueError, match="corners must be an"):
         World.from_convex_polygons(np.zeros((3, 2)), RHO)
+
+
+def test_the_compiled_polygon_clearance_is_the_two_step_one_bit_for_bit(monkeypatch):
+    """World.polytope_clearance in 2-D runs the grid's candidates and the narrow phase in one
+    compiled call (GridBroadPhase.polygon_distance); without it, the same two steps run from
+    Python. Both give the same float on random sets of 1-6 points, with and without an upper
+    bound, among walls and overlapping boxes; single points match the closed form."""
+    from drake_gov.geometry.grid_2d import GridBroadPhase
+
+    rng = np.random.default_rng(5)
+    boxes = rng.uniform(0, 9, (60, 1, 2)) + np.array([[0, 0], [0.6, 0], [0.6, 0.2], [0, 0.2]])
+    world = World(list(boxes), RHO, workspace=([-1, -1], [10, 10]), merge=False)
+    sets = [rng.uniform(-1, 10, 2) + rng.normal(0, rng.uniform(0.01, 1.0), (rng.integers(1, 7), 2))
+            for _ in range(400)]
+    uppers = [np.inf if k % 2 else rng.uniform(0, 1) for k in range(400)]
+    compiled = [world.polytope_clearance(v, upper) for v, upper in zip(sets, uppers, strict=True)]
+    monkeypatch.delattr(GridBroadPhase, "polygon_distance")
+    stepped = [world.polytope_clearance(v, upper) for v, upper in zip(sets, uppers, strict=True)]
+    assert compiled == stepped
+    singles = 0
+    for v, value, upper in zip(sets, compiled, uppers, strict=True):  # single points: the closed form
+        if len(v) == 1:
+            gaps = [np.linalg.norm(v[0] - np.clip(v[0], box[0], box[2])) for box in boxes]
+            walls = max(0.0, min((v[0] + 1).min(), (10 - v[0]).min()))
+            assert value == pytest.approx(min(min(gaps), walls) - RHO if upper == np.inf
+                                          else min(min(min(gaps), walls) - RHO, upper), abs=1e-9)
+            singles += 1
+    assert singles >= 30

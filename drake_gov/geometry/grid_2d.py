@@ -27,7 +27,7 @@ import math
 import numpy as np
 from numba import njit
 
-from drake_gov.geometry.narrow_2d import EdgeTable, point_distance_kernel
+from drake_gov.geometry.narrow_2d import EdgeTable, _polygon_distance, point_distance_kernel
 
 #: Cells per obstacle, about, at most: the cell is at least the median obstacle's
 #: size, and at least large enough that the grid's area holds no more than this
@@ -76,6 +76,15 @@ class GridBroadPhase:
         """The smallest signed distance from point to an obstacle, if it is <= upper, else inf."""
         k = self._search(point, 0.0, upper)
         return float(self._found_distances[:k].min()) if k else math.inf
+
+    def polygon_distance(self, vertices: np.ndarray, best: float) -> float:
+        """min(best, dist(conv(vertices), the obstacles)) [m], exact, in one compiled call: the
+        candidates about the vertices' mean (``candidates`` with the set's reach) and the narrow
+        phase over them nearest first, as World.polytope_clearance does with the two steps."""
+        return _polygon_clearance(np.ascontiguousarray(vertices, dtype=float), float(best), self._origin,
+                                  self.cell_size, self.shape[0], self.shape[1], self._cell_start, self._items,
+                                  self._lows, self._highs, *self._table.arrays(), self._stamp, self._query,
+                                  self._found_ids, self._found_distances)
 
     def _search(self, point: np.ndarray, reach: float, upper: float) -> int:
         """Runs the compiled search; its k results are in _found_ids[:k], _found_distances[:k]."""
@@ -209,3 +218,44 @@ def _candidates(px, py, reach, upper, origin, size, nx, ny, cell_start, items, l
             found_distances[kept] = found_distances[m]
             kept += 1
     return kept
+
+
+@njit(cache=True)
+def _polygon_clearance(vertices, best, origin, size, nx, ny, cell_start, items, lows, highs, start, vector,
+                       inverse_length2, normal, offset, first, count, stamp, query_counter, found_ids,
+                       found_distances):
+    p = vertices.shape[0]
+    # The vertex mean lies in the set and near its middle: the ball about it that holds the
+    # set is small, so few obstacles are fetched.
+    ax = ay = 0.0
+    for i in range(p):
+        ax += vertices[i, 0]
+        ay += vertices[i, 1]
+    ax *= 1.0 / p
+    ay *= 1.0 / p
+    reach2 = 0.0
+    for i in range(p):
+        reach2 = max(reach2, (vertices[i, 0] - ax) ** 2 + (vertices[i, 1] - ay) ** 2)
+    reach = math.sqrt(reach2)
+    k = _candidates(ax, ay, reach, best, origin, size, nx, ny, cell_start, items, lows, highs, start, vector,
+                    inverse_length2, normal, offset, first, count, stamp, query_counter, found_ids,
+                    found_distances)
+    if k == 0:
+        return best
+    # Nearest first, ties by index (the order of GridBroadPhase.candidates).
+    ids = found_ids[:k].copy()
+    distances = found_distances[:k].copy()
+    by_id = np.argsort(ids, kind="mergesort")
+    ids, distances = ids[by_id], distances[by_id]
+    order = np.argsort(distances, kind="mergesort")
+    ids, distances = ids[order], distances[order]
+    best = min(best, max(0.0, distances[0]))
+    keep = 0
+    for n in range(k):
+        if distances[n] - reach < best:
+            ids[keep] = ids[n]
+            keep += 1
+    if keep == 0 or best <= 0.0:
+        return best
+    return _polygon_distance(vertices, start, vector, inverse_length2, normal, offset, first, count, ids[:keep],
+                             best)

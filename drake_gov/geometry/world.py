@@ -269,11 +269,14 @@ class World:
         other pieces already reach it): min(this set's clearance, upper) is
         returned, with fewer obstacles examined. Exact either way.
         """
+        best = max(0.0, min(self._wall_gap(vertices.min(axis=0), vertices.max(axis=0)),
+                            upper + self.robot_radius))
+        compiled = getattr(self._broad, "polygon_distance", None)  # 2-D's GridBroadPhase
+        if compiled is not None:  # the same two steps as below, in one compiled call
+            return compiled(vertices, best) - self.robot_radius
         # The vertex mean lies in the set and, unlike y, near its middle: the
         # ball about it that holds the set is small, so few obstacles are fetched.
         anchor = vertices.sum(axis=0) * (1.0 / vertices.shape[0])
-        best = max(0.0, min(self._wall_gap(vertices.min(axis=0), vertices.max(axis=0)),
-                            upper + self.robot_radius))
         offsets = vertices - anchor
         reach = math.sqrt(float(np.einsum("pd,pd->p", offsets, offsets).max()))
         candidates = self._candidates(anchor, reach, best)
