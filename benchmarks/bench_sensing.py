@@ -4,7 +4,8 @@ Table 1: one scan (the exact visible region and 360 beams) in random worlds of 1
 obstacles; the known-free-space update (union, then the World of K's boundary segments)
 after 300 scans along a path; sigma_K through the safety assessment's port on cluttered and
 office. Table 2: every built-in 2-D world and robot, known and sensed (range 4 m, 360
-degrees; the unicycle also at 180): travel times, their ratio, replans, real-time factor.
+degrees; the unicycle also at 180): travel times, their ratio, replans, real-time factor
+(the median of RUNS runs).
 
     python benchmarks/bench_sensing.py [--samples 300]
 """
@@ -26,6 +27,9 @@ from drake_gov import scenarios, simulate  # noqa: E402
 from drake_gov.sensing import SensorParams  # noqa: E402
 from drake_gov.sensing import known as known_space  # noqa: E402
 from drake_gov.sensing.sensor import RangeSensorModel  # noqa: E402
+
+#: Sensed runs per row of table 2; its real-time factor is their median.
+RUNS = 3
 
 
 def median_ms(times) -> str:
@@ -95,13 +99,16 @@ def price_table() -> None:
 
             robot = Unicycle()
         known = simulate(scenario, robot, sensor=False)
-        sensed = simulate(scenario, robot, sensor=SensorParams(range=4.0, fov=fov))
+        # The real-time factor: the median of RUNS runs (this machine's runs vary by about 10%).
+        runs_of = [simulate(scenario, robot, sensor=SensorParams(range=4.0, fov=fov)) for _ in range(RUNS)]
+        sensed = runs_of[0]
+        factor = float(np.median([run.realtime_factor for run in runs_of]))
         label = f"{known.robot}{f' n={known.order}' if known.order else ''} {known.prediction}" + \
             (f", fov {fov:g}" if fov < 360 else "")
         ratio = (sensed.travel_time / known.travel_time) if sensed.reached and known.reached else float("nan")
         print(f"| {name} | {label} | {known.travel_time:.2f} | "
               f"{sensed.travel_time if sensed.reached else float('nan'):.2f} | {ratio:.2f} | "
-              f"{sensed.sensing['replans']} | {sensed.sensing['explored_area']:.1f} | {sensed.realtime_factor:.0f}x |",
+              f"{sensed.sensing['replans']} | {sensed.sensing['explored_area']:.1f} | {factor:.0f}x |",
               flush=True)
 
 

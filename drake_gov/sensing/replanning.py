@@ -186,16 +186,23 @@ class ReplanningPlanner(LeafSystem):
         if self._near_path is not path:
             self._near_path, self._path_distance = path, {}
         memo = self._path_distance
-        fresh = [hull for hull in seen.values() if memo.get(id(hull), (None,))[0] is not hull]
+        near, fresh = [], []
+        for hull in seen.values():  # one pass: the hulls known near, and those new or grown
+            entry = memo.get(id(hull))
+            if entry is None or entry[0] is not hull:
+                fresh.append(hull)
+            elif entry[1] < limit:
+                near.append(hull)
         if fresh:
             whole = LineString(path) if len(path) >= 2 else shapely.Point(path[0])
             for hull, distance in zip(fresh, shapely.distance(whole, np.array(fresh, dtype=object)).tolist(),
                                       strict=True):
                 memo[id(hull)] = (hull, distance)
+                if distance < limit:
+                    near.append(hull)
             if len(memo) > 2 * len(seen):  # drop the hulls that have grown since (their old objects)
                 live = {id(hull) for hull in seen.values()}
-                self._path_distance = memo = {key: value for key, value in memo.items() if key in live}
-        near = [hull for hull in seen.values() if memo[id(hull)][1] < limit]
+                self._path_distance = {key: value for key, value in memo.items() if key in live}
         if not near:
             return False
         segment, here = closest_path_segment(path, y)  # the path ahead: from here on
