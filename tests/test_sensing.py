@@ -217,6 +217,26 @@ def test_the_sensed_safety_level_never_exceeds_the_true_one():
     assert positive > 0.15 * 150 * len(predictions)  # the comparison is not vacuous (about 20%)
 
 
+def test_a_known_space_in_pieces_keeps_every_piece_boundary():
+    """K of two scans that do not overlap is a MultiPolygon; sigma_K measures against both
+    pieces' boundaries (shapely's get_rings of a MultiPolygon is empty: without its parts K
+    had no boundary and sigma_K was unbounded). An obstacle-free room, range 2 m: at the
+    first scan's centre a robot at rest has sigma_K = 2 m less rho (the chords' depth)."""
+    world = World([np.array([[14.0, 14.0], [15.0, 14.0], [15.0, 15.0]])], 0.2, workspace=([0, 0], [30, 30]))
+    model = RangeSensorModel(world, SensorParams(range=2.0))
+    previous = None
+    for p in (np.array([5.0, 5.0]), np.array([20.0, 20.0])):
+        scan = model.scan(p)
+        previous = known_space.update(previous, scan.visible, scan.owners, p, world.robot_radius, True,
+                                      (scan.junctions, scan.junction_owners))
+    assert previous.region.geom_type == "MultiPolygon"
+    prediction = VandermondeSimplex(default_roots(2), 2)
+    at_rest = np.array([5.0, 5.0, 0.0, 0.0])
+    sigma = previous.safety_level(prediction, at_rest, at_rest[:2], at_rest[:2])
+    chord_depth = 2.0 * (1 - math.cos(0.5 * ARC_STEP))
+    assert 2.0 - chord_depth - 0.2 - 1e-4 <= sigma <= 2.0 - 0.2
+
+
 @pytest.mark.parametrize("name,range_", [("cluttered", 4.0), ("office", 3.0), ("corridor", 2.0)])
 def test_closed_loop_in_an_unknown_world(name, range_):
     """Reached without a collision, and not much faster than with the world known (the known

@@ -94,11 +94,31 @@ def footprint(position: np.ndarray, radius: float) -> Polygon:
 
 
 def boundary_segments(region) -> np.ndarray:
-    """(n, 2, 2) the segments of a shapely (multi)polygon's boundary rings, none of length 0."""
-    coordinates, ring = shapely.get_coordinates(shapely.get_rings(region), return_index=True)
-    same = ring[1:] == ring[:-1]  # consecutive points of one ring (each ring repeats its first)
-    segments = np.stack([coordinates[:-1][same], coordinates[1:][same]], axis=1)
-    return segments[np.any(segments[:, 0] != segments[:, 1], axis=1)]
+    """(n, 2, 2) the segments of a shapely (multi)polygon's boundary rings, none of length 0.
+
+    Every part's rings: ``get_rings`` of a MultiPolygon (K in pieces: two scans that did not
+    overlap, or a scan made valid in pieces) is empty, which would leave sigma_K no boundary.
+    """
+    coordinates, ring = shapely.get_coordinates(shapely.get_rings(shapely.get_parts(region)), return_index=True)
+    return _ring_segments(coordinates, ring)
+
+
+@njit(cache=True)
+def _ring_segments(coordinates, ring):
+    """The segments between consecutive points of one ring (each ring repeats its first point),
+    but those of length 0 (compiled: a dozen numpy passes cost 25 us a scan)."""
+    n = coordinates.shape[0]
+    segments = np.empty((max(n - 1, 0), 2, 2))
+    k = 0
+    for i in range(n - 1):
+        if ring[i] != ring[i + 1]:
+            continue
+        ax, ay, bx, by = coordinates[i, 0], coordinates[i, 1], coordinates[i + 1, 0], coordinates[i + 1, 1]
+        if ax == bx and ay == by:
+            continue
+        segments[k, 0, 0], segments[k, 0, 1], segments[k, 1, 0], segments[k, 1, 1] = ax, ay, bx, by
+        k += 1
+    return segments[:k]
 
 
 @dataclass
@@ -174,7 +194,7 @@ def update(previous: KnownMap | None, visible: np.ndarray, owners: np.ndarray, p
     if len(visible) >= 3:
         reach = float(np.sqrt(((visible - centre) ** 2).sum(axis=1).max()))
         # Drawn in towards the scan position (V is star-shaped from it, so this is inside V).
-        polygon = Polygon(centre + (1.0 - SHRINK / max(reach, SHRINK)) * (visible - centre))
+        polygon = shapely.polygons(centre + (1.0 - SHRINK / max(reach, SHRINK)) * (visible - centre))
         if not polygon.is_valid:  # a star polygon with touching spikes: its valid form, same points
             polygon = shapely.make_valid(polygon)
         pieces.append(polygon)  # first: the one K is least likely to cover already
