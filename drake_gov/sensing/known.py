@@ -58,7 +58,7 @@ SIMPLIFY = 1e-9
 #: edges on a wall lie on the wall's line up to 1e-16 m of rounding and cross each other at
 #: random, GEOS's noding fails and falls back to snapping (0.8 ms a union on the corridor);
 #: scaled, two scans' edges on a wall are parallel, SHRINK d / R apart for scans whose
-#: distances to it differ by d, and the union stays on its fast path (0.05 ms).
+#: distances to it differ by d, and the union stays on its fast path (0.05-0.15 ms).
 SHRINK = 1e-7
 #: K is simplified again once its vertex count exceeds this many times its count after the last
 #: simplification (the collinear vertices a few scans leave slow the union less than a
@@ -200,7 +200,7 @@ def update(previous: KnownMap | None, visible: np.ndarray, owners: np.ndarray, p
         pieces.append(polygon)  # first: the one K is least likely to cover already
     # The footprint, unless the polygon holds the whole disk about the position already (a
     # 360-degree scan nearly always: then K is the same set without it, and unions are faster).
-    if not pieces or not (shapely.contains_xy(pieces[0], *centre)
+    if not pieces or not (pieces[0].geom_type == "Polygon" and shapely.contains_xy(pieces[0], *centre)
                           and shapely.distance(shapely.Point(centre), pieces[0].boundary) > robot_radius):
         pieces.append(footprint(centre, robot_radius))
     keep = memory and previous is not None
