@@ -335,13 +335,18 @@ class _RecordingMeshcat:
         return self._meshcat.SetProperty(path, name, value, time)
 
 
-def test_trail_dots_stay_where_they_were_dropped():
-    """A run long enough that the trail's ring of dots is reused several times: at every
-    time a dot is visible, the place the player shows (linear between its keyframes) is a
-    place the robot was."""
+@pytest.mark.parametrize("order,prediction,dots,spacing,duration", [
+    (2, "lyapunov", 12, 0.5, 40.0),  # a ring of 12 dots every 0.5 s, reused six times
+    (4, "lyapunov", None, None, 300.0),  # the default ring (240 dots every 0.5 s), a 300 s run
+])
+def test_trail_dots_stay_where_they_were_dropped(order, prediction, dots, spacing, duration):
+    """A run long enough that the trail's ring of dots is reused: at every time a dot is
+    visible, the place the player shows (linear between its keyframes) is a place the robot
+    was (within the keyframe tolerance)."""
     from pydrake.geometry import Meshcat, MeshcatParams
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder
+    from scipy.spatial import cKDTree
 
     from drake_gov import IntegratorChain, add_loggers, add_navigation
     from drake_gov.visualization.meshcat import (KEYFRAME_TOLERANCE, MeshcatNavigationVisualizer,
@@ -349,26 +354,35 @@ def test_trail_dots_stay_where_they_were_dropped():
 
     meshcat = _RecordingMeshcat(Meshcat(MeshcatParams(host="localhost", port=0)))
     builder = DiagramBuilder()
-    scenario = scenarios.corridor()
-    handles = add_navigation(builder, scenario, IntegratorChain(2, 2, prediction="lyapunov"))
-    logs = add_loggers(builder, handles, period=0.01)
-    MeshcatNavigationVisualizer.AddToBuilder(builder, handles, meshcat,
-                                             MeshcatNavigationVisualizerParams(trail_points=12, trail_spacing=0.5))
+    handles = add_navigation(builder, scenarios.corridor(), IntegratorChain(order, 2, prediction=prediction))
+    logs = add_loggers(builder, handles, period=0.05)
+    params = MeshcatNavigationVisualizerParams()
+    if dots is not None:
+        params = MeshcatNavigationVisualizerParams(trail_points=dots, trail_spacing=spacing)
+    MeshcatNavigationVisualizer.AddToBuilder(builder, handles, meshcat, params)
     simulator = Simulator(builder.Build())
-    simulator.AdvanceTo(40.0)  # the ring of 12 dots every 0.5 s is reused six times
-    path = logs["robot_position"].FindLog(simulator.get_context()).data().T
-    checked = 0
-    for dot in (f"/drake_gov/robot_trail/{k}" for k in range(12)):
-        keys = sorted(meshcat.transforms[dot], key=lambda item: item[0])
-        shown = [t for t, v in meshcat.visible[dot] if v]
-        assert len(keys) >= 6
+    simulator.AdvanceTo(duration)
+    log = logs["robot_position"].FindLog(simulator.get_context())
+    # Where the robot was: its logged positions, joined linearly 5 mm apart in time steps of
+    # 0.5 ms (smooth motion: the chord error over 0.05 s is far below the tolerance).
+    fine = np.arange(0.0, log.sample_times()[-1], 5e-4)
+    places = np.column_stack([np.interp(fine, log.sample_times(), log.data()[i]) for i in range(2)])
+    visited = cKDTree(np.unique(places, axis=0))  # (a k-d tree of many equal points, at rest, is slow)
+    reused = checked = 0
+    for dot in (f"/drake_gov/robot_trail/{k}" for k in range(params.trail_points)):
+        keys = sorted(meshcat.transforms.get(dot, []), key=lambda item: item[0])
+        shown = [t for t, v in meshcat.visible.get(dot, []) if v]
+        if not shown:
+            continue
         times = np.array([t for t, _ in keys])
         places = np.array([p[:2] for _, p in keys])
-        for tau in np.arange(min(shown) + 0.0123, 40.0, 0.05):
-            place = np.array([np.interp(tau, times, places[:, i]) for i in range(2)])
-            assert np.min(np.linalg.norm(path - place, axis=1)) <= KEYFRAME_TOLERANCE + 0.01, (dot, tau)
-            checked += 1
-    assert checked > 5000
+        reused += np.ptp(places, axis=0).max() > 0.5  # dropped again elsewhere
+        taus = np.arange(min(shown) + 0.0123, duration, 0.05)
+        shown_places = np.column_stack([np.interp(taus, times, places[:, i]) for i in range(2)])
+        gaps, _ = visited.query(shown_places)
+        assert gaps.max() <= KEYFRAME_TOLERANCE + 0.01, (dot, taus[gaps.argmax()])
+        checked += len(taus)
+    assert reused >= 0.5 * params.trail_points and checked > 5000
 
 
 @needs_chromium
