@@ -137,7 +137,7 @@ def test_the_live_page_is_framed_in_any_window(tmp_path):
         assert _scene_pixels(_image(drake_shot))[:, -3:].any()  # cut at the right: what the page is for
 
 
-def test_two_navigations_draw_the_world_once():
+def test_two_navigations_draw_the_world_once(monkeypatch):
     """Two navigations on one meshcat (one world): its obstacles are drawn once, each
     navigation adds its own robot and governor under its name."""
     from pydrake.geometry import Meshcat, MeshcatParams
@@ -149,17 +149,14 @@ def test_two_navigations_draw_the_world_once():
 
     meshcat = Meshcat(MeshcatParams(host="localhost", port=0))
     calls = []
-    original = visual.MeshcatNavigationVisualizer._draw_world
-    visual.MeshcatNavigationVisualizer._draw_world = lambda self: calls.append(self) or original(self)
-    try:
-        builder = DiagramBuilder()
-        world = scenarios.cluttered()
-        a = add_navigation(builder, world, IntegratorChain(2, 2), name="a", meshcat=meshcat)
-        b = add_navigation(builder, world, IntegratorChain(3, 2), name="b", meshcat=meshcat)
-        assert not calls  # drawn on the initialization event, not in the constructor
-        Simulator(builder.Build()).Initialize()
-    finally:
-        visual.MeshcatNavigationVisualizer._draw_world = original
+    original = visual.draw_world
+    monkeypatch.setattr(visual, "draw_world", lambda *args: calls.append(args) or original(*args))
+    builder = DiagramBuilder()
+    world = scenarios.cluttered()
+    a = add_navigation(builder, world, IntegratorChain(2, 2), name="a", meshcat=meshcat)
+    b = add_navigation(builder, world, IntegratorChain(3, 2), name="b", meshcat=meshcat)
+    assert not calls  # drawn on the initialization event, not in the constructor
+    Simulator(builder.Build()).Initialize()
     assert len(calls) == 1
     assert a.visualizer.world_path == b.visualizer.world_path
     assert meshcat.HasPath(a.visualizer.world_path + "/obstacles/0")

@@ -118,7 +118,7 @@ class MeshcatKnownSpaceVisualizer(LeafSystem):
 
     def _publish_seen(self, context) -> None:
         """The faint and dark copies at t = 0; each obstacle's dark copy from its first sighting."""
-        from drake_gov.visualization.meshcat import OBSTACLE
+        from drake_gov.visualization.scene import OBSTACLE
         from drake_gov.visualization.outlines import prism_mesh
 
         t = context.get_time()

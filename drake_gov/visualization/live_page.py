@@ -21,8 +21,8 @@ import socket
 import threading
 import urllib.request
 
-from drake_gov.visualization.meshcat import scene_box
 from drake_gov.visualization.playback import framing_html
+from drake_gov.visualization.scene import scene_box
 
 #: The requests answered with the framed page (Drake serves its page at "/").
 PAGE_PATHS = ("/", "/index.html", "/meshcat.html")

@@ -18,13 +18,12 @@ import numpy as np
 from pydrake.geometry import Box, Cylinder, Rgba, Sphere
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import LeafSystem
-from scipy.spatial import ConvexHull
 
 from drake_gov.robots.base import system_name
-from drake_gov.visualization.outlines import key_segment, motion_range_loops, motion_range_outline, prism_mesh
+from drake_gov.visualization.keyframes import KEYFRAME_TOLERANCE, Keyframes
+from drake_gov.visualization.outlines import key_segment, motion_range_loops, motion_range_outline
+from drake_gov.visualization.scene import draw_world, scene_box, set_camera
 
-OBSTACLE = Rgba(0.05, 0.05, 0.05, 1.0)
-INFLATED = Rgba(0.72, 0.72, 0.72, 1.0)  # opaque: the bands are one union, nothing overlaps
 PATH = Rgba(0.85, 0.1, 0.1, 1.0)
 ROBOT = Rgba(0.1, 0.3, 0.9, 0.9)
 GOVERNOR = Rgba(0.1, 0.7, 0.2, 1.0)
@@ -38,6 +37,12 @@ COLOUR_BINS = 8
 #: Seconds between meshcat frames: twice navigation's 0.05 s log period, so frames
 #: add no integrator steps (results do not change) and a 100 s run records under 5 MB.
 FRAME_PERIOD = 0.1
+
+
+def _safety_colour(sigma: float, scale: float = SAFE_LEVEL) -> list[float]:
+    """Red at sigma = 0, yellow at scale / 2, green from scale on."""
+    level = float(np.clip(sigma / scale, 0.0, 1.0))
+    return [min(1.0, 2.0 * (1.0 - level)), min(1.0, 2.0 * level), 0.1, 1.0]
 
 
 @dataclass
@@ -62,8 +67,6 @@ class MeshcatNavigationVisualizerParams:
 
 #: Worlds already drawn, by (id(meshcat), id(world)): each is drawn once per meshcat.
 _DRAWN_WORLDS: set = set()
-#: Width of the 2-D workspace walls drawn (fraction of the workspace's size).
-WALL_WIDTH = 0.004
 #: Marker radii as fractions of the scene's size: the motion range's dots overlap
 #: into an outline on a set a metre across, trails and the governor show at any zoom.
 RANGE_DOT_SIZE = 0.005
@@ -72,79 +75,9 @@ RANGE_LINE_WIDTH = 0.004
 MIN_EDGE = 1e-6
 TRAIL_DOT_SIZE = 0.003
 GOVERNOR_SIZE = 0.009
-#: Ambient light intensity of 2-D scenes, the only light there: three.js's Phong
-#: materials then show about their own colour (measured in Chromium: black stays black,
-#: the grey band its grey, the robot one blue).
-FLAT_LIGHT = 3.0
 #: Seconds before a reused trail dot's jump at which its old place is keyframed.
 TRAIL_JUMP = 1e-3
-#: Empty space around the scene in a 2-D view (fraction of its size).
-FRAME_MARGIN = 0.08
-#: A keyframe is recorded only where the player's linear interpolation between
-#: keyframes would miss a published position by more than this [m]: smooth
-#: motion records few frames, and what is shown is never further off.
-KEYFRAME_TOLERANCE = 0.005
 
-
-class _Keyframes:
-    """Streaming simplification of one animated quantity (positions (k, d), linear in time).
-
-    ``add`` returns the keyframes to record now: a sample becomes a keyframe
-    when the segment from the last keyframe to the newest sample would pass
-    farther than the tolerance from a sample in between; ``flush`` records the
-    last sample (at the end of the run, or when the quantity stops showing).
-    """
-
-    def __init__(self, tolerance: float):
-        self.tolerance, self.key = tolerance, None
-        # The samples since the last keyframe, as arrays grown by doubling: every new sample is
-        # checked against all of them at once (a loop over them made a long rest, thousands of
-        # samples on one line, quadratic in Python: 40 s to record a 300 s run).
-        self._times, self._values, self._count = np.empty(0), None, 0
-
-    def _push(self, t: float, value: np.ndarray) -> None:
-        if self._values is None or self._count == len(self._times):
-            size = max(16, 2 * len(self._times))
-            times, values = np.empty(size), np.empty((size,) + np.shape(value))
-            if self._count:
-                times[:self._count], values[:self._count] = self._times[:self._count], self._values[:self._count]
-            self._times, self._values = times, values
-        self._times[self._count], self._values[self._count] = t, value
-        self._count += 1
-
-    def _restart(self, t: float, value: np.ndarray) -> tuple:
-        """The newest held sample becomes the keyframe; (t, value) is then the only one held."""
-        self.key = (float(self._times[self._count - 1]), self._values[self._count - 1].copy())
-        self._count = 0
-        self._push(t, value)
-        return self.key
-
-    def add(self, t: float, value: np.ndarray) -> list:
-        value = np.asarray(value, dtype=float)
-        if self.key is None:
-            self.key = (t, value)
-            return [self.key]
-        t0, v0 = self.key
-        if self._count:
-            ts, vs = self._times[:self._count], self._values[:self._count]
-            fraction = ((ts - t0) / (t - t0)).reshape((-1,) + (1,) * (vs.ndim - 1))
-            if np.max(np.abs(vs - (v0 + fraction * (value - v0)))) > self.tolerance:
-                return [self._restart(t, value)]
-        self._push(t, value)
-        return []
-
-    def flush(self) -> list:
-        if not self._count:
-            return []
-        self.key = (float(self._times[self._count - 1]), self._values[self._count - 1].copy())
-        self._count = 0
-        return [self.key]
-
-
-def _safety_colour(sigma: float, scale: float = SAFE_LEVEL) -> list[float]:
-    """Red at sigma = 0, yellow at scale / 2, green from scale on."""
-    level = float(np.clip(sigma / scale, 0.0, 1.0))
-    return [min(1.0, 2.0 * (1.0 - level)), min(1.0, 2.0 * level), 0.1, 1.0]
 
 
 
@@ -235,8 +168,8 @@ class MeshcatNavigationVisualizer(LeafSystem):
         self._last_trail_time = -np.inf
         self._colour_bin = None
         self._frame = 0
-        self._keys = {name: _Keyframes(KEYFRAME_TOLERANCE) for name in ("robot", "governor", "heading")}
-        self._outline_keys = _Keyframes(KEYFRAME_TOLERANCE)
+        self._keys = {name: Keyframes(KEYFRAME_TOLERANCE) for name in ("robot", "governor", "heading")}
+        self._outline_keys = Keyframes(KEYFRAME_TOLERANCE)
         if context is None:
             return
         t = context.get_time()
@@ -257,42 +190,9 @@ class MeshcatNavigationVisualizer(LeafSystem):
         world = self.world_path
         if key not in _DRAWN_WORLDS or not self.meshcat.HasPath(world):
             _DRAWN_WORLDS.add(key)
-            self._draw_world()
+            draw_world(self.meshcat, self.world, self.world_path, self.dim)
         self._draw_run()
         self._draw_moving()
-
-    def _draw_world(self) -> None:
-        m, world, rho = self.meshcat, self.world_path, self.world.robot_radius
-        m.Delete(world)
-        if self.dim == 2 and self.world.obstacles:
-            v, f = band_mesh(self.world.obstacles, rho, -0.035)
-            m.SetTriangleMesh(f"{world}/inflated", v, f, INFLATED)
-        for i, vertices in enumerate(self.world.obstacles):
-            if self.dim == 2:
-                v, f = prism_mesh(vertices, -0.02, 0.0)
-                m.SetTriangleMesh(f"{world}/obstacles/{i}", v, f, OBSTACLE)
-            else:
-                hull = ConvexHull(vertices)
-                m.SetTriangleMesh(f"{world}/obstacles/{i}", vertices.T.copy(),
-                                  hull.simplices.T.astype(np.int32).copy(), Rgba(0.2, 0.2, 0.2, 0.6))
-        if self.world.workspace is not None:
-            lower, upper = self.world.workspace
-            if self.dim == 2:
-                # Thin black boxes, not a line: WebGL draws lines one pixel wide at any zoom.
-                width = WALL_WIDTH * float(np.max(upper - lower))
-                walls = [((lower[0], lower[1] - width), (upper[0], lower[1])),
-                         ((lower[0], upper[1]), (upper[0], upper[1] + width)),
-                         ((lower[0] - width, lower[1] - width), (lower[0], upper[1] + width)),
-                         ((upper[0], lower[1] - width), (upper[0] + width, upper[1] + width))]
-                for k, (a, b) in enumerate(walls):
-                    a, b = np.asarray(a), np.asarray(b)
-                    m.SetObject(f"{world}/workspace/{k}", Box(*(b - a), 0.02), OBSTACLE)
-                    m.SetTransform(f"{world}/workspace/{k}", RigidTransform(np.r_[0.5 * (a + b), -0.01]))
-            else:
-                c = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)], float)
-                c = lower + c * (upper - lower)
-                order = [0, 1, 3, 2, 0, 4, 5, 7, 6, 4, 5, 1, 3, 7, 6, 2]
-                m.SetLine(f"{world}/workspace", c[order].T.copy(), 2.0, OBSTACLE)
 
     def _draw_run(self) -> None:
         """This navigation's own objects: path, goal, robot, governor, motion range, trails."""
@@ -308,7 +208,7 @@ class MeshcatNavigationVisualizer(LeafSystem):
         else:
             m.SetObject(f"{root}/goal", Sphere(0.5 * rho), Rgba(0.85, 0.1, 0.1, 0.35))
         m.SetTransform(f"{root}/goal", RigidTransform(goal))
-        self._set_camera()
+        set_camera(self.meshcat, self.scenario)
 
     def _draw_moving(self) -> None:
         m, root, rho = self.meshcat, self.prefix, self.world.robot_radius
@@ -338,30 +238,6 @@ class MeshcatNavigationVisualizer(LeafSystem):
         start = self._point3(path[0])
         for name in ("robot", "governor"):
             m.SetTransform(f"{root}/{name}", RigidTransform(start))
-
-    def _set_camera(self) -> None:
-        low, high = scene_box(self.scenario)
-        centre = 0.5 * (low + high)
-        if self.dim == 2:
-            half = 0.5 * (high - low) * (1.0 + FRAME_MARGIN)
-            # Meshcat keeps the orthographic camera's height and fits the width to
-            # the window: with the height at least the width, any landscape window
-            # shows all of it.
-            top = float(max(half[0], half[1]))
-            camera = self.meshcat.OrthographicCamera()
-            camera.left, camera.right, camera.top, camera.bottom = -top * 1.6, top * 1.6, top, -top
-            self.meshcat.SetCamera(camera)
-            # Straight down at the centre (the tiny y offset makes +y the screen's up).
-            self.meshcat.SetCameraPose(np.r_[centre, 10.0] - [0.0, 1e-3, 0.0], np.r_[centre, 0.0])
-            for path in ("/Background", "/Grid", "/Axes"):
-                self.meshcat.SetProperty(path, "visible", False)
-            # Flat colours, the same on every side of a 2-D scene: only the ambient light,
-            # bright enough that each material shows its own colour (no white-washed faces).
-            for light in ("PointLightNegativeX", "PointLightPositiveX", "FillLight", "SpotLight"):
-                self.meshcat.SetProperty(f"/Lights/{light}", "visible", False)
-            self.meshcat.SetProperty("/Lights/AmbientLight/<object>", "intensity", FLAT_LIGHT)
-        else:
-            self.meshcat.SetCameraPose(centre + np.array([-0.55, -0.75, 0.6]) * (high - low).max() * 1.3, centre)
 
     # ------------------------------------------------------------- frames
     def flush(self, context=None) -> None:
@@ -413,7 +289,7 @@ class MeshcatNavigationVisualizer(LeafSystem):
             if self._colour_bin is not None:
                 for tk, ok in self._outline_keys.flush():
                     self._key_outline(self._colour_bin, ok, tk)
-                self._outline_keys = _Keyframes(KEYFRAME_TOLERANCE)
+                self._outline_keys = Keyframes(KEYFRAME_TOLERANCE)
                 for part in ("governor", "range"):
                     m.SetProperty(f"{root}/{part}/{self._colour_bin}", "visible", False, t)
             for part in ("governor", "range"):
@@ -440,38 +316,6 @@ class MeshcatNavigationVisualizer(LeafSystem):
                 m.SetTransform(dot, RigidTransform(place), t)
                 m.SetProperty(dot, "visible", True, t)
                 self._trail_places[dot] = place
-
-
-#: Segments per quarter circle of the drawn bands' rounded corners (drawing only:
-#: the safety levels use the exact inflated obstacles).
-BAND_SEGMENTS = 16
-
-
-def band_mesh(obstacles, radius: float, z: float):
-    """(3, V) vertices and (3, F) faces of the union of the obstacles inflated by ``radius``
-    (shapely's buffer, its arcs as chords of BAND_SEGMENTS per quarter turn), flat at height z:
-    one smooth outline where the bands of neighbouring pieces meet, no overlapping disks."""
-    import shapely  # (GEOS) only to draw a 2-D world
-
-    union = shapely.unary_union([shapely.Polygon(v).buffer(radius, quad_segs=BAND_SEGMENTS)
-                                 for v in obstacles])
-    vertices, faces = [], []
-    for triangle in shapely.get_parts(shapely.constrained_delaunay_triangles(union)):
-        corners = np.asarray(triangle.exterior.coords)[:3]
-        faces.append([len(vertices), len(vertices) + 1, len(vertices) + 2])
-        vertices.extend(corners)
-    vertices = np.column_stack([np.asarray(vertices), np.full(len(vertices), z)])
-    return vertices.T.copy(), np.asarray(faces, dtype=np.int32).T.copy()
-
-
-def scene_box(scenario) -> tuple[np.ndarray, np.ndarray]:
-    """(low, high) of what a view must show: the workspace, else the obstacles and the path."""
-    world = scenario.world
-    if world.workspace is not None:
-        lower, upper = world.workspace
-        return np.asarray(lower, float), np.asarray(upper, float)
-    points = np.vstack(world.obstacles + [scenario.path])
-    return points.min(axis=0) - world.robot_radius, points.max(axis=0) + world.robot_radius
 
 
 def add_meshcat_visualizer(builder, meshcat, handles, *, params: MeshcatNavigationVisualizerParams | None = None,

@@ -13,8 +13,8 @@ import json
 
 import numpy as np
 
-from drake_gov.visualization.meshcat import (FRAME_MARGIN, GOVERNOR, INFLATED, OBSTACLE, PATH, ROBOT, SAFE_LEVEL,
-                                             _safety_colour, scene_box)
+from drake_gov.visualization.meshcat import GOVERNOR, PATH, ROBOT, SAFE_LEVEL, _safety_colour
+from drake_gov.visualization.scene import FRAME_MARGIN, INFLATED, OBSTACLE, scene_box
 
 _STYLE = ("position:absolute;left:8px;background:rgba(255,255,255,0.88);font:11px/1.3 sans-serif;"
           "padding:6px 9px;border:1px solid #999;border-radius:4px;z-index:10;pointer-events:none")
