@@ -45,7 +45,7 @@ import shapely
 from numba import njit
 from pydrake.common.value import Value
 from pydrake.systems.framework import LeafSystem
-from shapely.geometry import Point, Polygon
+from shapely.geometry import Polygon
 
 from drake_gov.geometry import World
 
@@ -176,10 +176,6 @@ class KnownMap:
     def explored_area(self) -> float:
         """The area of K [m^2]."""
         return float(self.region.area)
-
-    def contains(self, point) -> bool:
-        """True when the point is in K."""
-        return bool(self.region.covers(Point(float(point[0]), float(point[1]))))
 
 
 def update(previous: KnownMap | None, visible: np.ndarray, owners: np.ndarray, position: np.ndarray,
