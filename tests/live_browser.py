@@ -10,6 +10,7 @@ is needed, and the screenshot is taken once the page stops changing.
 from __future__ import annotations
 
 import base64
+import fcntl
 import json
 import os
 import select
@@ -33,9 +34,12 @@ class _DevTools:
         to_read, self.to_browser = os.pipe()
         self.from_browser, from_write = os.pipe()
 
-        def child():  # the pipe's ends where Chromium looks for them
-            os.dup2(to_read, 3)
-            os.dup2(from_write, 4)
+        def child():  # the pipe's ends where Chromium looks for them, inheritable
+            # Copied above 9 first: a pipe end may itself be fd 3 or 4 (dup2 onto itself would
+            # leave it close-on-exec, and the second dup2 could overwrite the first's source).
+            high_read, high_write = fcntl.fcntl(to_read, fcntl.F_DUPFD, 10), fcntl.fcntl(from_write, fcntl.F_DUPFD, 10)
+            os.dup2(high_read, 3)
+            os.dup2(high_write, 4)
 
         self.process = subprocess.Popen(
             [chromium, *FLAGS, f"--user-data-dir={self.profile}", "--remote-debugging-pipe",
@@ -44,6 +48,8 @@ class _DevTools:
         os.close(to_read)
         os.close(from_write)
         self.buffer, self.last_id = b"", 0
+        #: The page's uncaught exceptions and console errors (with Runtime enabled), as text.
+        self.errors: list[str] = []
 
     def call(self, method: str, session: str | None = None, timeout: float = 60.0, **params) -> dict:
         self.last_id += 1
@@ -56,6 +62,7 @@ class _DevTools:
             while b"\0" in self.buffer:
                 raw, self.buffer = self.buffer.split(b"\0", 1)
                 reply = json.loads(raw)
+                self._note(reply)
                 if reply.get("id") == self.last_id:
                     if "error" in reply:
                         raise RuntimeError(f"{method}: {reply['error']}")
@@ -68,6 +75,13 @@ class _DevTools:
                 if not data:
                     raise RuntimeError("Chromium closed its DevTools pipe")
                 self.buffer += data
+
+    def _note(self, message: dict) -> None:
+        params = message.get("params", {})
+        if message.get("method") == "Runtime.exceptionThrown":
+            self.errors.append(json.dumps(params.get("exceptionDetails", {}))[:500])
+        elif message.get("method") == "Runtime.consoleAPICalled" and params.get("type") == "error":
+            self.errors.append(json.dumps(params.get("args", []))[:500])
 
     def close(self) -> None:
         self.process.kill()
@@ -93,6 +107,7 @@ class LivePage:
             target = self._browser.call("Target.createTarget", url="about:blank")["targetId"]
             self._session = self._browser.call("Target.attachToTarget", targetId=target, flatten=True)["sessionId"]
             self.resize(size)
+            self._browser.call("Runtime.enable", self._session)
             self._browser.call("Page.navigate", self._session, url=url)
             deadline = time.monotonic() + SETTLE_LIMIT
             while time.monotonic() < deadline and not self._evaluate(ready):
@@ -122,6 +137,11 @@ class LivePage:
             previous = shot
         with open(path, "wb") as f:
             f.write(base64.b64decode(shot))
+
+    @property
+    def errors(self) -> list[str]:
+        """The page's uncaught exceptions and console errors so far."""
+        return self._browser.errors
 
     def close(self) -> None:
         self._browser.close()

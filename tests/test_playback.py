@@ -75,22 +75,20 @@ def _scene_pixels(image, dim=2):
 @needs_chromium
 @pytest.mark.parametrize("name", ["cluttered", "room12x8", "corridor", "office", "forest3d"])
 def test_playback_is_framed_and_centred_in_any_window(name, tmp_path):
-    """At five window shapes, landscape to portrait: nothing of the scene is cut at the border,
-    a 2-D scene's box is centred within 3% and spans at least 60% of the limiting dimension."""
+    """Opened in a portrait window, then resized to four more shapes, landscape to square:
+    nothing of the scene is cut at the border, a 2-D scene's box is centred within 3% and
+    spans at least 60% of the limiting dimension; no errors on the page's console."""
     scenario = ROOM if name == "room12x8" else scenarios.get_scenario(name)
     robot = {} if name == "office" else {"order": 2, "prediction": "vandermonde"}
     path, result = _record(scenario, tmp_path, name, t_final=6.0, **robot)
-    from concurrent.futures import ThreadPoolExecutor
-
-    def shoot(size):  # one Chromium per window shape, two at a time (each its own process)
-        shot = tmp_path / f"shot-{size[0]}x{size[1]}.png"
-        return size, shot, _browser(f"{path.as_uri()}#t=3", screenshot=shot, size=size)[1]
-
-    with ThreadPoolExecutor(max_workers=2) as pool:
-        shots = list(pool.map(shoot, WINDOWS))
-    for size, shot, log in shots:
-        _assert_framed(shot, scenario.dim, f"{name} {size}")
-        assert "PropertyBinding" not in log and "Uncaught" not in log
+    sizes = sorted(WINDOWS, key=lambda size: size[0] / size[1])  # portrait first
+    with LivePage(CHROMIUM, f"{path.as_uri()}#t=3", sizes[0], "typeof viewer !== 'undefined'") as browser:
+        for size in sizes:
+            browser.resize(size)
+            shot = tmp_path / f"shot-{size[0]}x{size[1]}.png"
+            browser.screenshot(shot)
+            _assert_framed(shot, scenario.dim, f"{name} {size}")
+        assert not browser.errors, browser.errors
 
 
 def _assert_framed(shot, dim, label):
@@ -131,6 +129,7 @@ def test_the_live_page_is_framed_in_any_window(tmp_path):
                 shot = tmp_path / f"live-{size[0]}x{size[1]}.png"
                 browser.screenshot(shot)
                 _assert_framed(shot, 2, f"live {size}")
+            assert not browser.errors, browser.errors
         drake_shot = tmp_path / "drake.png"
         with LivePage(CHROMIUM, meshcat.web_url(), (700, 1000), ready) as browser:
             browser.screenshot(drake_shot)
