@@ -1,8 +1,10 @@
 """Seeing the runs: meshcat playback (live or one HTML file) and matplotlib figures.
 
-``drake_gov.visualization.meshcat`` holds the MeshcatNavigationVisualizer system;
-``drake_gov.visualization.plots`` the paper-style figures. Both import lazily
-so that ``import drake_gov`` stays light.
+``drake_gov.visualization.meshcat`` holds the MeshcatNavigationVisualizer system (the world
+it draws and the camera: ``scene``); ``playback.playback_html`` writes the recorded file;
+``live_page.FramedMeshcatPage`` serves the live page framed in any window;
+``drake_gov.visualization.plots`` the paper-style figures. All import lazily so that
+``import drake_gov`` stays light.
 """
 
 
