@@ -1,5 +1,6 @@
 """The recorded HTML playback in headless Chromium: framing, safety colour, readout, console; localhost."""
 
+import re
 import shutil
 import subprocess
 import sys
@@ -134,6 +135,37 @@ def test_the_live_page_is_framed_in_any_window(tmp_path):
         with LivePage(CHROMIUM, meshcat.web_url(), (700, 1000), ready) as browser:
             browser.screenshot(drake_shot)
         assert _scene_pixels(_image(drake_shot))[:, -3:].any()  # cut at the right: what the page is for
+
+
+def test_the_framed_page_adds_its_script_and_relays_the_rest():
+    """Without a browser: the framed page is Drake's page plus the framing script; every other
+    request (meshcat's script) comes back byte for byte as Drake serves it; after close() the
+    port no longer answers."""
+    import urllib.request
+
+    from pydrake.geometry import Meshcat, MeshcatParams
+
+    from drake_gov.visualization.live_page import FramedMeshcatPage
+    from drake_gov.visualization.playback import framing_html
+    from drake_gov.visualization.scene import scene_box
+
+    scenario = scenarios.get_scenario("cluttered")
+    meshcat = Meshcat(MeshcatParams(host="localhost", port=0))
+
+    def get(url):
+        with urllib.request.urlopen(url, timeout=30) as response:
+            return response.read()
+
+    with FramedMeshcatPage(meshcat, scenario) as page:
+        drake, framed = get(meshcat.web_url()).decode(), get(page.url()).decode()
+        script = framing_html(2, *scene_box(scenario))
+        assert script not in drake and framed == drake.replace("</body>", script + "</body>")
+        script_path = re.search(r'src="([^"]+)"', drake).group(1)  # meshcat's script, content-addressed
+        assert len(get(f"{page.url()}/{script_path}")) > 100_000
+        assert get(f"{page.url()}/{script_path}") == get(f"{meshcat.web_url()}/{script_path}")
+        url = page.url()
+    with pytest.raises(OSError):
+        get(url)
 
 
 def test_two_navigations_draw_the_world_once(monkeypatch):

@@ -66,6 +66,10 @@ class FramedMeshcatPage:
     def close(self) -> None:
         """Stops listening; open connections end with their peers."""
         self._closed = True
+        try:  # wakes the accept() blocked in the serving thread (close() alone would not, on Linux)
+            self._server.shutdown(socket.SHUT_RDWR)
+        except OSError:
+            pass
         self._server.close()
 
     def __enter__(self) -> FramedMeshcatPage:
