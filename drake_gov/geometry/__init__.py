@@ -8,11 +8,12 @@
 - ``narrow_ellipsoid``: exact ellipsoid-polytope distances (2-D and 3-D), compiled with numba.
 - ``narrow_qp``: certified QP distances (the 3-D polytope fallback), SolverFailure.
 - ``caches``: the query caches, in one place.
-- ``world``: the World facade and the WorldLike protocol.
+- ``world``: the World facade; ``world_like``: the WorldLike protocol.
 """
 
 from drake_gov.geometry.narrow_qp import SolverFailure
 from drake_gov.geometry.obstacles import Obstacle, box_vertices, parse_obstacle
-from drake_gov.geometry.world import World, WorldLike
+from drake_gov.geometry.world import World
+from drake_gov.geometry.world_like import WorldLike
 
 __all__ = ["World", "WorldLike", "SolverFailure", "Obstacle", "parse_obstacle", "box_vertices"]

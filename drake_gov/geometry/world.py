@@ -13,7 +13,6 @@ fallback. The caches are in ``caches.QueryCaches``.
 from __future__ import annotations
 
 import math
-from typing import Protocol, runtime_checkable
 
 import numpy as np
 from pydrake.geometry.optimization import HPolyhedron, Hyperellipsoid, Point, VPolytope
@@ -25,24 +24,7 @@ from drake_gov.geometry.caches import QueryCaches
 from drake_gov.geometry.merge import merge_convex_unions
 from drake_gov.geometry.obstacles import parse_obstacle, polygon_obstacles
 from drake_gov.geometry.scene import BroadPhase
-
-
-@runtime_checkable
-class WorldLike(Protocol):
-    """What the safety assessment, the planner and the predictions need of a world.
-
-    ``World`` is the library's implementation; any object with these members
-    can stand in for it (for example a signed-distance field).
-    """
-
-    dim: int
-    robot_radius: float
-
-    def point_clearance(self, p: np.ndarray) -> float:
-        """Signed distance of a point (d,) to the boundary of free space (unchecked)."""
-
-    def set_clearance(self, convex_set) -> float:
-        """dist(M, boundary of F) for a Drake convex set M (or a list: their union)."""
+from drake_gov.geometry.world_like import WorldLike  # noqa: F401 (re-exported: its home was here)
 
 
 TWO_PI = 2.0 * math.pi
