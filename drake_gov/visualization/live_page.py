@@ -55,8 +55,10 @@ class FramedMeshcatPage:
         threading.Thread(target=self._serve, name="drake_gov-meshcat-page", daemon=True).start()
 
     def url(self) -> str:
-        """The framed page's address, e.g. ``http://localhost:41234``."""
-        host = f"[{self._host}]" if ":" in self._host else self._host
+        """The framed page's address, e.g. ``http://localhost:41234`` (localhost also when it
+        listens on every interface: the address to open on this machine)."""
+        host = "localhost" if self._host in ("", "0.0.0.0", "::") else self._host
+        host = f"[{host}]" if ":" in host else host
         return f"http://{host}:{self.port()}"
 
     def port(self) -> int:
