@@ -322,6 +322,26 @@ def test_a_unicycle_held_for_lack_of_view_looks_around_again(monkeypatch):
     assert not simulate(scenario, Unicycle(), sensor=sensor, t_final=60.0).reached
 
 
+def test_replans_leave_no_planner_behind():
+    """Each replan's path pursuit is a plain object, freed with its plan: a LeafSystem made
+    outside a diagram is never freed (pybind keeps it alive through its ports), which leaked
+    a planning World per replan. After a run with several replans at most the last plan's
+    pursuit is alive (held by the diagram, which drake 1.51 itself keeps)."""
+    import gc
+
+    from drake_gov.planners.path_pursuit import PathPursuit
+
+    def alive():
+        gc.collect()
+        return sum(isinstance(o, PathPursuit) for o in gc.get_objects())
+
+    before = alive()
+    result = simulate(scenarios.cluttered(), sensor=SensorParams(range=4.0), t_final=12.0)
+    replans = result.sensing["replans"]
+    del result
+    assert replans >= 5 and alive() - before <= 1, (replans, alive() - before)
+
+
 def test_without_memory_the_chain_still_reaches_the_goal():
     result = simulate(scenarios.cluttered(), sensor=SensorParams(range=4.0, memory=False))
     assert result.reached and not result.collision

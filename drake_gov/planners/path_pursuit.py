@@ -96,28 +96,27 @@ def closest_path_point(path: np.ndarray, point: np.ndarray) -> np.ndarray:
     return closest_path_segment(path, point)[1]
 
 
-class PathPursuitPlanner(LeafSystem):
-    """r(y) = -k_P (y - P*(y)) for a piecewise-linear path in free space.
+class PathPursuit:
+    """r(y) = -k_P (y - P*(y)) for a piecewise-linear path in free space, without ports.
 
-    Input ports:
-        governor_position: (d,) y [m].
-    Output ports:
-        reference: (d,) r(y) [m/s] (direct feedthrough from governor_position).
+    The planner's law as a plain object (PathPursuitPlanner is this and a LeafSystem): the
+    replanner makes one per replan, and a LeafSystem made outside a diagram is never freed
+    (its ports hold it alive in pybind), so that would leak a planning World per replan.
+    Outside the planner's domain (y farther from the path than from the boundary of F,
+    which the closed loop never reaches) the reference points at the nearest path point,
+    and a warning is logged once.
 
-    Outside the planner's domain (y farther from the path than from the
-    boundary of F, which the closed loop never reaches) the reference points
-    at the nearest path point, and a warning is logged once.
+    Args:
+        path: (m, d) waypoints, m >= 2; the last is the goal x*. Every waypoint and segment
+            must be clear of the inflated obstacles.
+        world: the World (or any WorldLike).
+        gain: k_P > 0 [1/s].
     """
 
     def __init__(self, path, world, gain: float = 1.0):
-        """
-        Args:
-            path: (m, d) waypoints, m >= 2; the last is the goal x*. Every
-                waypoint and segment must be clear of the inflated obstacles.
-            world: the World (or any WorldLike).
-            gain: k_P > 0 [1/s].
-        """
-        super().__init__()
+        self._setup(path, world, gain)
+
+    def _setup(self, path, world, gain: float) -> None:
         self.path = check_path(path, world)
         self.world = world
         self.gain = check_positive_float(gain, "gain")
@@ -134,10 +133,6 @@ class PathPursuitPlanner(LeafSystem):
 
         self._last_hit = last_hit
         self.warn = WarnOnce("PathPursuitPlanner")
-        self.governor_position_input = self.DeclareVectorInputPort("governor_position", self.dim)
-        self.reference_output = self.DeclareVectorOutputPort(
-            "reference", self.dim, self._calc_reference,
-            prerequisites_of_calc={self.governor_position_input.ticket()})
 
     @property
     def warnings(self) -> list[str]:
@@ -173,6 +168,31 @@ class PathPursuitPlanner(LeafSystem):
         """r(y) (d,) [m/s]."""
         y = np.asarray(y, dtype=float)
         return -self.gain * (y - self.path_goal(y))
+
+
+class PathPursuitPlanner(PathPursuit, LeafSystem):
+    """PathPursuit as a Drake system.
+
+    Input ports:
+        governor_position: (d,) y [m].
+    Output ports:
+        reference: (d,) r(y) [m/s] (direct feedthrough from governor_position).
+    """
+
+    def __init__(self, path, world, gain: float = 1.0):
+        """
+        Args:
+            path: (m, d) waypoints, m >= 2; the last is the goal x*. Every
+                waypoint and segment must be clear of the inflated obstacles.
+            world: the World (or any WorldLike).
+            gain: k_P > 0 [1/s].
+        """
+        LeafSystem.__init__(self)
+        self._setup(path, world, gain)
+        self.governor_position_input = self.DeclareVectorInputPort("governor_position", self.dim)
+        self.reference_output = self.DeclareVectorOutputPort(
+            "reference", self.dim, self._calc_reference,
+            prerequisites_of_calc={self.governor_position_input.ticket()})
 
     def _calc_reference(self, context, output: BasicVector) -> None:
         output.SetFromVector(self.reference(self.governor_position_input.Eval(context)))

@@ -24,7 +24,7 @@ from shapely.geometry.polygon import orient
 from drake_gov._validation import InputError
 from drake_gov.geometry import World
 from drake_gov.geometry.obstacles import polygon_obstacles
-from drake_gov.planners.path_pursuit import PathPursuitPlanner, closest_path_segment
+from drake_gov.planners.path_pursuit import PathPursuit, closest_path_segment
 from drake_gov.planners.paths import plan_path
 
 #: The planner's clearance beyond the robot radius [m], plan_path's default; half the
@@ -51,7 +51,7 @@ THICKNESS = 1e-3
 class _Plan:
     """The planner's state, immutable once made."""
 
-    pursuit: PathPursuitPlanner
+    pursuit: PathPursuit
     seen_points: int  # the known map's seen_version it was checked against
     replans: int
     no_path: bool
@@ -79,7 +79,7 @@ def _step_away(world, point: np.ndarray, margin: float) -> np.ndarray | None:
 
 
 class ReplanningPlanner(LeafSystem):
-    """Path pursuit (planners.path_pursuit) along a path replanned on the known map.
+    """Path pursuit (planners.path_pursuit.PathPursuit) along a path replanned on the known map.
 
     Input ports:
         governor_position: (2,) y [m].
@@ -154,7 +154,7 @@ class ReplanningPlanner(LeafSystem):
             if str(error).startswith("no path"):
                 return None
             raise
-        return PathPursuitPlanner(np.vstack(lead[:-1] + [path]), planning, self.gain)
+        return PathPursuit(np.vstack(lead[:-1] + [path]), planning, self.gain)
 
     def _update(self, context, state) -> None:
         plan = context.get_abstract_state(self._index).get_value()
