@@ -59,8 +59,7 @@ def scan_table(samples: int, rng) -> None:
         p = path[j] + (s - lengths[j]) / (lengths[j + 1] - lengths[j]) * (path[j + 1] - path[j])
         scan = model.scan(p)
         began = time.perf_counter()
-        previous = known_space.update(previous, scan.visible, scan.owners, p, world.robot_radius, True,
-                                      (scan.junctions, scan.junction_owners))
+        previous = known_space.update(previous, scan, world.robot_radius)
         middle = time.perf_counter()
         _ = previous.world
         unions.append(middle - began)

@@ -128,8 +128,7 @@ def _known_map(world, stops, memory: bool = True):
     maps, previous = [], None
     for p in stops:
         scan = model.scan(p)
-        previous = known_space.update(previous, scan.visible, scan.owners, p, world.robot_radius, memory,
-                                      (scan.junctions, scan.junction_owners))
+        previous = known_space.update(previous, scan, world.robot_radius, memory)
         maps.append(previous)
     return maps
 
@@ -163,9 +162,10 @@ def test_known_space_stays_within_its_drift_bound_of_the_exact_union_over_a_run(
     micrometre."""
     pieces, update = [], known_space.update
 
-    def recording(previous, visible, owners, position, robot_radius, *args):
-        pieces.extend([shapely.make_valid(shapely.Polygon(visible)), known_space.footprint(position, robot_radius)])
-        return update(previous, visible, owners, position, robot_radius, *args)
+    def recording(previous, scan, robot_radius, *args):
+        pieces.extend([shapely.make_valid(shapely.Polygon(scan.visible)),
+                       known_space.footprint(scan.position, robot_radius)])
+        return update(previous, scan, robot_radius, *args)
 
     monkeypatch.setattr(known_space, "update", recording)
     result = simulate(scenarios.cluttered(), sensor=SensorParams(range=4.0))
@@ -227,8 +227,7 @@ def test_a_known_space_in_pieces_keeps_every_piece_boundary():
     previous = None
     for p in (np.array([5.0, 5.0]), np.array([20.0, 20.0])):
         scan = model.scan(p)
-        previous = known_space.update(previous, scan.visible, scan.owners, p, world.robot_radius, True,
-                                      (scan.junctions, scan.junction_owners))
+        previous = known_space.update(previous, scan, world.robot_radius)
     assert previous.region.geom_type == "MultiPolygon"
     prediction = VandermondeSimplex(default_roots(2), 2)
     at_rest = np.array([5.0, 5.0, 0.0, 0.0])

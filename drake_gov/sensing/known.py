@@ -178,15 +178,14 @@ class KnownMap:
         return float(self.region.area)
 
 
-def update(previous: KnownMap | None, visible: np.ndarray, owners: np.ndarray, position: np.ndarray,
-           robot_radius: float, memory: bool = True, junctions: tuple | None = None) -> KnownMap:
-    """The KnownMap after one scan: its visible polygon (k, 2) and vertex owners (k,)
-    (scan.visible_polygon), the robot's footprint at ``position``, and with ``memory``
-    everything known before. ``junctions``: (points (j, 2), owners (j,)), the polygon's
-    vertices shared by two obstacles listed for the second (Scan.junctions), which the seen
-    hulls take in too."""
+def update(previous: KnownMap | None, scan, robot_radius: float, memory: bool = True) -> KnownMap:
+    """The KnownMap after one scan (sensing.sensor.Scan): its visible polygon, the robot's
+    footprint at the scan position, and with ``memory`` everything known before; the seen
+    hulls take in every point the scan met on an obstacle (the polygon's vertices and its
+    junctions, so each obstacle gets both ends of what was seen of it)."""
+    visible = scan.visible
     pieces = []
-    centre = np.asarray(position, float)[:2]
+    centre = np.asarray(scan.position, float)[:2]
     if len(visible) >= 3:
         reach = float(np.sqrt(((visible - centre) ** 2).sum(axis=1).max()))
         # Drawn in towards the scan position (V is star-shaped from it, so this is inside V).
@@ -200,13 +199,13 @@ def update(previous: KnownMap | None, visible: np.ndarray, owners: np.ndarray, p
                           and shapely.distance(shapely.Point(centre), pieces[0].boundary) > robot_radius):
         pieces.append(footprint(centre, robot_radius))
     keep = memory and previous is not None
-    points, point_owners = visible, owners
-    if junctions is not None and len(junctions[0]):
-        points, point_owners = np.vstack([visible, junctions[0]]), np.concatenate([owners, junctions[1]])
+    points, point_owners = visible, scan.owners
+    if len(scan.junctions):
+        points, point_owners = np.vstack([visible, scan.junctions]), np.concatenate([scan.owners, scan.junction_owners])
     seen, vertices, grown = _grow_hulls(previous.seen if keep else {}, previous.hull_vertices if keep else {},
                                         points, point_owners)
     version = (previous.seen_version if keep else 0) + grown
-    position = np.asarray(position, float).copy()
+    position = centre.copy()
     if keep and all(previous.region.covers(piece) for piece in pieces):
         # Nothing new (a robot standing or looking where it has looked): the same K and its World.
         return KnownMap(previous.region, position, seen, float(robot_radius), version, vertices, previous.drift,
@@ -327,8 +326,7 @@ class KnownFreeSpace(LeafSystem):
         previous = context.get_abstract_state(self._index).get_value()
         if scan is None:
             return previous
-        return update(previous if self.params.memory else None, scan.visible, scan.owners, scan.position,
-                      self.robot_radius, self.params.memory, (scan.junctions, scan.junction_owners))
+        return update(previous if self.params.memory else None, scan, self.robot_radius, self.params.memory)
 
     def _update(self, context, state) -> None:
         state.get_mutable_abstract_state(self._index).set_value(self.known_map_output.Eval(context))
