@@ -190,7 +190,7 @@ def cmd_run(args) -> int:
         looks = result.sensing["looks"]
         print(f"sensed: {result.sensing['replans']} replans, {result.sensing['explored_area']:.1f} m^2 explored"
               + (f", looked around {looks} times on the way" if looks else "")
-              + ("; no path to the goal" if result.sensing["no_path"] else ""))
+              + (f"; {result.sensing['stop_reason']}" if result.sensing.get("stop_reason") else ""))
         if args.compare_known:
             known = simulate(scenario, robot, t_final=args.t_final, governor_gain=args.governor_gain, sensor=False)
             known_time = known.travel_time

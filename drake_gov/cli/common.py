@@ -92,6 +92,8 @@ EXIT_NOT_REACHED, EXIT_USER_ERROR, EXIT_COLLISION, EXIT_SIMULATION_FAILED = 1, 2
 def exit_code(results) -> int:
     if any(r.collision for r in results):
         return EXIT_COLLISION
+    if any(r.sensing is not None and r.sensing.get("planner_failed") for r in results):
+        return EXIT_SIMULATION_FAILED  # the run could not go on: its planner failed
     return 0 if all(r.reached for r in results) else EXIT_NOT_REACHED
 
 

@@ -55,7 +55,8 @@ class NavigationResult:
             robot's clearance was negative (it touched an inflated obstacle)
             [s], (d,) [m]; None when it never did.
         sensing: for a run that saw its world through a sensor (drake_gov.sensing),
-            {"replans", "explored_area" [m^2], "no_path", "looks" (times a unicycle looked around
+            {"replans", "explored_area" [m^2], "no_path", "planner_failed", "stop_reason" (why
+            the run ended early, in words, or None), "looks" (times a unicycle looked around
             mid-run, sensing.look_around)}; else None.
         known_map, planned_path: a sensed run's last KnownMap and (m, 2) planned path, for
             figures (not saved to .npz); else None.
@@ -126,7 +127,8 @@ class NavigationResult:
             else [float(v) for v in self.collision_position],
             "warnings": list(self.warnings),
             **({} if self.sensing is None else
-               {k: self.sensing[k] for k in ("replans", "explored_area", "no_path", "looks")}),
+               {k: self.sensing.get(k) for k in ("replans", "explored_area", "no_path", "planner_failed",
+                                                 "stop_reason", "looks")}),
             **(self.robot_figures or {}),
         }
 

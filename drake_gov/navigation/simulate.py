@@ -214,8 +214,8 @@ def simulate(scenario, robot=None, prediction=None, *, order: int | None = None,
     arrival = ArrivalClock(float(np.linalg.norm(scenario.start - goal)))
 
     failure = []
-    no_path = getattr(handles.planner, "no_path", None)
-    planner_context = handles.planner.GetMyContextFromRoot(root) if callable(no_path) else None
+    stop_reason = getattr(handles.planner, "stop_reason", None)
+    planner_context = handles.planner.GetMyContextFromRoot(root) if callable(stop_reason) else None
 
     def monitor(context):
         t = context.get_time()
@@ -228,8 +228,10 @@ def simulate(scenario, robot=None, prediction=None, *, order: int | None = None,
             arrival.update(t, distance)
         elif stop_at_arrival and t >= arrival.time + settle_time:
             return EventStatus.ReachedTermination(diagram, "arrived")
-        if planner_context is not None and no_path(planner_context):
-            return EventStatus.ReachedTermination(diagram, "no path to the goal")
+        if planner_context is not None:
+            reason = stop_reason(planner_context)
+            if reason is not None:
+                return EventStatus.ReachedTermination(diagram, reason)
         return EventStatus.DidNothing()
 
     simulator.set_monitor(monitor)
@@ -289,7 +291,8 @@ def clearance_figures(world, times: np.ndarray, positions: np.ndarray) -> dict:
 
 
 def _sensing_summary(handles, context) -> dict:
-    """The result's sensing fields: {"replans", "explored_area", "no_path", "looks"}, the last known map
+    """The result's sensing fields: {"replans", "explored_area", "no_path", "planner_failed",
+    "stop_reason", "looks"}, the last known map
     and planned path of a sensed run (none for a run in a known world)."""
     if handles.known_space is None:
         return {}
@@ -297,7 +300,10 @@ def _sensing_summary(handles, context) -> dict:
     plan = handles.planner.plan(handles.planner.GetMyContextFromRoot(context)) \
         if callable(getattr(handles.planner, "plan", None)) else None
     look = handles.look_around
+    reason = handles.planner.stop_reason(handles.planner.GetMyContextFromRoot(context)) \
+        if callable(getattr(handles.planner, "stop_reason", None)) else None
     sensing = {"replans": 0 if plan is None else int(plan.replans), "no_path": bool(plan is not None and plan.no_path),
+               "planner_failed": bool(plan is not None and plan.failure is not None), "stop_reason": reason,
                "explored_area": 0.0 if known is None else known.explored_area,
                "looks": 0 if look is None else look.looks(look.GetMyContextFromRoot(context))}
     return {"sensing": sensing, "known_map": known, "planned_path": None if plan is None else plan.pursuit.path}

@@ -28,6 +28,17 @@ METHODS = ("visibility", "gcs")
 #: The coarsest support-direction step the visibility planner takes [deg]: corners within
 #: r (1 / cos(22.5 deg) - 1) = 8% of the inflation out.
 MAX_ANGLE_STEP_DEG = 45.0
+#: Paths are searched this much [m] beyond rho + margin, and at least ROUNDING_SLACK_RELATIVE
+#: of the scene's size: the visibility graph lets a segment graze a polytope by 1e-9 of the
+#: scene's size (planners.visibility.GRAZE), which left paths 1e-8 m short of their margin;
+#: searched a few grazes farther out, the returned path keeps the margin it was asked for.
+ROUNDING_SLACK = 1e-6
+ROUNDING_SLACK_RELATIVE = 1e-8
+
+
+class PlanningFailure(RuntimeError):
+    """A planned path that misses its margin by more than the planner's rounding: a planner
+    bug, not a missing path. Mid-run (a sensed replan) it ends the run as a stated outcome."""
 
 
 @dataclass
@@ -59,6 +70,14 @@ def path_clearance(world, waypoints: np.ndarray) -> float:
     for a, b in zip(waypoints[:-1], waypoints[1:], strict=False):
         best = min(best, world.set_clearance(VPolytope(np.column_stack([a, b]))))
     return float(best)
+
+
+def _rounding_slack(world, start: np.ndarray, goal: np.ndarray) -> float:
+    """ROUNDING_SLACK, or ROUNDING_SLACK_RELATIVE of the scene's size where that is more [m]."""
+    points = [np.abs(start).max(), np.abs(goal).max()]
+    if world.workspace is not None:
+        points += [float(np.abs(np.asarray(corner)).max()) for corner in world.workspace]
+    return max(ROUNDING_SLACK, ROUNDING_SLACK_RELATIVE * float(max(points)))
 
 
 def _check_end(world, point, name: str, margin: float) -> np.ndarray:
@@ -113,7 +132,7 @@ def plan_path(world, start, goal, *, margin: float = 0.05, method: str = "visibi
     began = time.perf_counter()
     start = _check_end(world, start, "start", margin)
     goal = _check_end(world, goal, "goal", margin)
-    inflation = world.robot_radius + margin
+    inflation = world.robot_radius + margin + _rounding_slack(world, start, goal)
     lower_bound = None
     if method == "visibility":
         step = options.pop("angle_step_deg", math.degrees(ANGLE_STEP_2D))
@@ -137,11 +156,11 @@ def plan_path(world, start, goal, *, margin: float = 0.05, method: str = "visibi
         raise InputError(
             f"no path from start {start.tolist()} to goal {goal.tolist()}: the goal is walled off, or "
             f"every passage is narrower than the robot's diameter plus 2 margin "
-            f"({2 * inflation:.4g} m)")
+            f"({2 * (world.robot_radius + margin):.4g} m)")
     waypoints[0], waypoints[-1] = start, goal
     clearance = path_clearance(world, waypoints)
-    if clearance < margin - 1e-9:  # a bug, not a numerical failure: say so loudly
-        raise RuntimeError(f"planned path has clearance {clearance:.6g} m < margin {margin} m")
+    if clearance < margin - 1e-9:  # the slack absorbs the planner's rounding: this is a bug
+        raise PlanningFailure(f"planned path has clearance {clearance!r} m < margin {margin!r} m")
     if not details:
         return waypoints
     return PathPlan(waypoints, path_length(waypoints), method, lower_bound, clearance,

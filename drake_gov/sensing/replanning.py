@@ -5,8 +5,13 @@ of its boundary points the scans met, inside the true convex obstacle) as obstac
 scan period the path still ahead of the governor is checked against those hulls inflated by
 the robot radius; when one blocks it, a new path is planned (planners.plan_path, visibility)
 from the governor's position. When none exists even with unseen space free, no path exists
-at all: the planner says so (``no_path``) and ``simulate`` ends the run with that outcome.
-The planner decides progress only: safety is the sensed safety level's (sensing.known).
+at all: the planner says so (``no_path``, naming the seen obstacles that close the way) and
+``simulate`` ends the run with that outcome. A path is first sought with MARGIN to spare, then
+with less (MARGINS): "no path" means none exists even at NO_PATH_MARGIN, that is, every way to
+the goal among what was seen is narrower than the robot's diameter plus 0.2 mm. A planner that
+fails (planners.paths.PlanningFailure) stops the governor's reference and ``simulate`` ends the
+run with that outcome. The planner decides progress only: safety is the sensed safety level's
+(sensing.known).
 """
 
 from __future__ import annotations
@@ -25,11 +30,16 @@ from drake_gov._validation import InputError
 from drake_gov.geometry import World
 from drake_gov.geometry.obstacles import polygon_obstacles
 from drake_gov.planners.path_pursuit import PathPursuit, closest_path_segment
-from drake_gov.planners.paths import plan_path
+from drake_gov.planners.paths import PlanningFailure, plan_path
 
 #: The planner's clearance beyond the robot radius [m], plan_path's default; half the
 #: governor's own clearance when it is nearer than that to what it has seen.
 MARGIN = 0.05
+#: Where no path keeps MARGIN, the margins tried next [m] (a path that hugs what was seen
+#: slows the governor, but BARN's gaps are often only 2-5 cm wider than the robot), down to
+#: NO_PATH_MARGIN: no path even there is "no path".
+NO_PATH_MARGIN = 1e-4
+MARGINS = (MARGIN, 0.02, 0.005, NO_PATH_MARGIN)
 #: A path is blocked where it passes nearer than rho + this [m] to what was seen (and nearer
 #: than when it was planned): half the planning margin, so that a path which only grazes a
 #: newly seen corner, where the governor would stall, is replanned too.
@@ -45,6 +55,23 @@ ANGLE_STEP_DEG = 22.5
 #: Seen hulls are widened by this much [m] to be polygons for the planner even where they are
 #: a segment or a point (an edge seen edge-on, one corner): progress only.
 THICKNESS = 1e-3
+#: An inflated hull this near [m] to the free region's boundary bounds it (GEOS's buffers and
+#: differences round at about 1e-12 of the coordinates).
+BLOCKING_TOLERANCE = 1e-6
+#: At most this many blocking obstacles are named one by one.
+NAMED_BLOCKING = 8
+
+
+def describe_blocking(blocking: tuple) -> str:
+    """What closes every way to the goal, in words, from _Plan.blocking."""
+    obstacles = [i for i in blocking if i >= 0]
+    named = ", ".join(str(i) for i in obstacles[:NAMED_BLOCKING])
+    more = f" and {len(obstacles) - NAMED_BLOCKING} more" if len(obstacles) > NAMED_BLOCKING else ""
+    parts = ([f"the seen parts of obstacles {named}{more}"] if obstacles else []) \
+        + (["the workspace's walls"] if -1 in blocking else [])
+    what = " and ".join(parts) if parts else "what was seen"
+    return (f"{what} (inflated by the robot radius + {NO_PATH_MARGIN:g} m) close every way to it, "
+            "with unseen space counted free")
 
 
 @dataclass
@@ -58,6 +85,10 @@ class _Plan:
     #: The path's distance [m] to the hulls it was planned among (inf: none): it counts as
     #: blocked when what is seen comes nearer than this and than rho + BLOCKED_MARGIN.
     distance: float = np.inf
+    #: With no_path: the indices of the world's obstacles whose seen parts close the way.
+    blocking: tuple = ()
+    #: Why the planner failed (a PlanningFailure's message), or None.
+    failure: str | None = None
 
     def __deepcopy__(self, memo):
         return self
@@ -117,8 +148,37 @@ class ReplanningPlanner(LeafSystem):
 
     def _pursuit(self, hulls: dict, start: np.ndarray):
         """Path pursuit along a path planned from ``start`` among the seen hulls {obstacle
-        index: hull}; None when no path exists; False when the start is too near what was
-        seen to plan from (keep the old)."""
+        index: hull}, with the first of MARGINS that has one; None when none exists even at
+        NO_PATH_MARGIN; False when the start is too near what was seen to plan from (keep the
+        old). Raises PlanningFailure where the planner fails."""
+        planning = self._planning_world(hulls)
+        room = 0.5 * planning.point_clearance(self.goal)
+        found_none = False
+        for margin in sorted({min(m, room) for m in MARGINS}, reverse=True):
+            if margin <= 0.0:
+                return False
+            lead, begin, found_none = [start], start, False
+            if planning.point_clearance(start) < margin:
+                # The governor is nearer than the margin to what it has seen: step away first, so
+                # that the new path keeps the margin instead of hugging the obstacle (where path
+                # pursuit's ball, and so the governor's speed, would shrink to nothing).
+                begin = _step_away(planning, start, margin)
+                if begin is None:
+                    continue
+                lead.append(begin)
+            try:
+                path = plan_path(planning, begin, self.goal, margin=margin, angle_step_deg=ANGLE_STEP_DEG,
+                                 polytope_cache=self._polytopes.setdefault(margin, {}))
+            except InputError as error:
+                if not str(error).startswith("no path"):
+                    raise
+                found_none = True
+                continue
+            return PathPursuit(np.vstack(lead[:-1] + [path]), planning, self.gain)
+        return None if found_none else False
+
+    def _planning_world(self, hulls: dict) -> World:
+        """The World of the seen hulls {obstacle index: hull} as the planner's polygons."""
         obstacles = []
         for index, hull in hulls.items():
             entry = self._hull_obstacles.get(index)
@@ -130,36 +190,48 @@ class ReplanningPlanner(LeafSystem):
                     hull, polygon_obstacles(np.asarray(shape.exterior.coords)[None, :-1]))
             obstacles.extend(entry[1])
         live = {id(o) for o in obstacles}
-        for key in [key for key in self._polytopes if key not in live]:  # hulls that grew since
-            del self._polytopes[key]
+        for cache in self._polytopes.values():  # hulls that grew since
+            for key in [key for key in cache if key not in live]:
+                del cache[key]
         # merge=False: two seen hulls of different obstacles seldom make one convex piece, and
         # testing every pair for it was a quarter of a corridor replan.
-        planning = World(obstacles, self.world.robot_radius, self.world.workspace, dim=2, merge=False)
-        margin = min(MARGIN, 0.5 * planning.point_clearance(self.goal))
-        if margin <= 0.0:
-            return False
-        lead = [start]
-        if planning.point_clearance(start) < margin:
-            # The governor is nearer than the margin to what it has seen: step away first, so
-            # that the new path keeps the margin instead of hugging the obstacle (where path
-            # pursuit's ball, and so the governor's speed, would shrink to nothing).
-            start = _step_away(planning, start, margin)
-            if start is None:
-                return False
-            lead.append(start)
-        try:
-            path = plan_path(planning, start, self.goal, margin=margin, angle_step_deg=ANGLE_STEP_DEG,
-                             polytope_cache=self._polytopes)
-        except InputError as error:
-            if str(error).startswith("no path"):
-                return None
-            raise
-        return PathPursuit(np.vstack(lead[:-1] + [path]), planning, self.gain)
+        return World(obstacles, self.world.robot_radius, self.world.workspace, dim=2, merge=False)
+
+    def _blocking(self, hulls: dict, start: np.ndarray) -> tuple:
+        """The indices of the obstacles whose seen hulls, inflated by rho + NO_PATH_MARGIN, bound
+        both the free region that holds ``start`` and the one that holds the goal: what separates
+        them (-1: the workspace's walls are among it)."""
+        inflation = self.world.robot_radius + NO_PATH_MARGIN
+        indices = list(hulls)
+        grown = shapely.buffer(np.array([hulls[i] for i in indices], dtype=object), inflation) if indices \
+            else np.zeros(0, dtype=object)
+        if self.world.workspace is not None:
+            lower, upper = (np.asarray(c, float) for c in self.world.workspace)
+            box = shapely.box(*lower, *upper).buffer(-inflation, join_style="mitre")
+        else:  # no walls: a box around everything is as good as the plane
+            points = np.vstack([start, self.goal] + [np.asarray(g.exterior.coords) for g in grown])
+            box = shapely.box(*(points.min(axis=0) - 1.0), *(points.max(axis=0) + 1.0))
+        free = box.difference(shapely.union_all(grown)) if len(grown) else box
+        parts = list(getattr(free, "geoms", [free]))
+        if not parts:
+            return ()
+
+        def bounding(point) -> set:
+            region = min(parts, key=lambda part: part.distance(shapely.Point(point)))
+            near = shapely.distance(region.boundary, grown) <= BLOCKING_TOLERANCE if len(grown) else []
+            found = {int(i) for i, hit in zip(indices, near, strict=True) if hit}
+            if self.world.workspace is not None and region.boundary.distance(box.exterior) <= BLOCKING_TOLERANCE:
+                found.add(-1)
+            return found
+
+        around_start, around_goal = bounding(start), bounding(self.goal)
+        between = around_start & around_goal
+        return tuple(sorted(between or around_start, key=lambda i: (i < 0, i)))
 
     def _update(self, context, state) -> None:
         plan = context.get_abstract_state(self._index).get_value()
         known = self.known_map_input.Eval(context)
-        if known is None or plan.no_path:
+        if known is None or plan.no_path or plan.failure is not None:
             return
         count = known.seen_version
         if count == plan.seen_points:
@@ -167,9 +239,15 @@ class ReplanningPlanner(LeafSystem):
         y = self.governor_position_input.Eval(context)
         new = replace(plan, seen_points=count)
         if self._blocked(plan, known.seen, y):
-            pursuit = self._pursuit(known.seen, y)
+            try:
+                pursuit = self._pursuit(known.seen, y)
+            except PlanningFailure as error:
+                state.get_mutable_abstract_state(self._index).set_value(
+                    replace(plan, seen_points=count, failure=f"the planner failed at t = {context.get_time():.4g} s "
+                            f"from y = {np.round(y, 4).tolist()}: {error}"))
+                return
             if pursuit is None:
-                new = replace(plan, seen_points=count, no_path=True)
+                new = replace(plan, seen_points=count, no_path=True, blocking=self._blocking(known.seen, y))
             elif pursuit is not False:
                 hulls = np.array(list(known.seen.values()), dtype=object)
                 distance = float(shapely.distance(LineString(pursuit.path), hulls).min())
@@ -218,9 +296,19 @@ class ReplanningPlanner(LeafSystem):
         """True once no path to the goal exists even with unseen space free."""
         return self.plan(context).no_path
 
+    def stop_reason(self, context) -> str | None:
+        """Why the run must end (no path, naming the obstacles that close the way, or the
+        planner's failure), or None while a plan is followed."""
+        plan = self.plan(context)
+        if plan.failure is not None:
+            return plan.failure
+        if not plan.no_path:
+            return None
+        return "no path to the goal: " + describe_blocking(plan.blocking)
+
     def _calc_reference(self, context, output: BasicVector) -> None:
         plan = self.plan(context)
-        if plan.no_path:
+        if plan.no_path or plan.failure is not None:
             output.SetFromVector(np.zeros(2))
             return
         output.SetFromVector(plan.pursuit.reference(self.governor_position_input.Eval(context)))
