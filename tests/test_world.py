@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 import scipy.optimize
+import scipy.spatial
 from pydrake.geometry.optimization import HPolyhedron, Hyperellipsoid, Point, VPolytope
 from scipy.spatial import ConvexHull
 
@@ -138,11 +139,52 @@ def primal_closest_points(kind, data, obstacle):
     return point_a(z), obstacle.T @ z[split:]
 
 
+def common_point(kind, data, obstacle):
+    """A point of M and the obstacle, checked by evaluating both sets' own inequalities, or None.
+
+    Where M meets an obstacle, SLSQP's squared distance creeps towards zero and stops at 1e-5 or
+    so, differently with each scipy build: a point in both sets pins the distance to 0 exactly.
+    The candidate is the obstacle's point deepest in M (M's facets: an LP; M an ellipsoid: the
+    QP min ||L^-1 (x - c)||^2), a convex combination of the obstacle's vertices, so in it by
+    construction; it counts only if M's own inequalities hold at it.
+    """
+    k, dim = obstacle.shape
+    if kind == "points":
+        try:
+            equations = ConvexHull(data[0]).equations  # rows [n, e]: n . x + e <= 0 inside
+        except scipy.spatial.QhullError:  # M flat (a segment): no interior to certify in
+            return None
+        # Variables (lambda (k), t): max t s.t. n . (O^T lambda) + e + t <= 0, lambda in the simplex.
+        A_ub = np.column_stack([equations[:, :-1] @ obstacle.T, np.ones(len(equations))])
+        result = scipy.optimize.linprog(np.r_[np.zeros(k), -1.0], A_ub=A_ub, b_ub=-equations[:, -1],
+                                        A_eq=np.r_[np.ones(k), 0.0][None], b_eq=[1.0],
+                                        bounds=[(0, None)] * k + [(None, 1.0)])
+        if not result.success:
+            return None
+        weights = result.x[:k] / result.x[:k].sum()
+        x = obstacle.T @ weights
+        return x if float(np.max(equations[:, :-1] @ x + equations[:, -1])) <= 0.0 else None
+    c, L = data
+    inverse = np.linalg.inv(L)
+
+    def fun(weights):
+        u = inverse @ (obstacle.T @ weights - c)
+        return float(u @ u)
+    result = scipy.optimize.minimize(fun, np.full(k, 1.0 / k), method="SLSQP", bounds=[(0, 1)] * k,
+                                     constraints=[{"type": "eq", "fun": lambda w: w.sum() - 1}],
+                                     options={"ftol": 1e-14, "maxiter": 500})
+    weights = np.clip(result.x, 0.0, None)
+    x = obstacle.T @ (weights / weights.sum())
+    u = inverse @ (x - c)
+    return x if float(u @ u) <= 1.0 else None
+
+
 def brute_set_clearance(kind, data, obstacles, dim, rng):
     """(lower, upper) bounds of min over walls and obstacles of dist(M, .) - rho.
 
     Lower: separating directions (dense, plus the primal solution's direction);
-    upper: the primal SLSQP solution's distance.
+    upper: the primal SLSQP solution's distance, or 0 where a point common to M and an
+    obstacle is found (common_point).
     """
     eye = np.eye(dim)
     walls = min(float(np.min(-set_support(kind, data, -eye) - LOWER)),
@@ -156,6 +198,8 @@ def brute_set_clearance(kind, data, obstacles, dim, rng):
         upper = min(upper, distance)
         if distance > 1e-9:
             lowers[i] = max(lowers[i], float(gap(kind, data, obstacles[i], ((a - b) / distance)[None])[0]))
+        if lowers[i] <= 0.0 < upper and common_point(kind, data, obstacles[i]) is not None:
+            upper = 0.0
     lower = max(0.0, min(lowers))
     return min(walls, lower) - RHO, min(walls, upper) - RHO
 
@@ -230,9 +274,9 @@ def test_set_clearance_matches_brute_force(dim):
             data = ("ellipsoid", (np.asarray(region.center()), np.linalg.inv(np.asarray(region.A()))))
         got = world.set_clearance(region)
         lower, upper = brute_set_clearance(*data, obstacles, dim, rng)
-        # The brute force pins the answer to 1e-6 (where M meets an inflated obstacle
-        # SLSQP's squared objective only gets within ~1e-5 of zero distance).
-        assert upper - lower < (1e-6 if lower > -RHO else 1e-5), (trial, kind, lower, upper)
+        # The brute force pins the answer to 1e-6: separated sets by a separating direction and
+        # SLSQP's closest points, touching ones by a common point (distance 0 exactly).
+        assert upper - lower < 1e-6, (trial, kind, lower, upper)
         assert lower - 1e-6 <= got <= upper + 1e-6, (trial, kind, got, lower, upper)
         if trial % 10 == 0:
             assert got <= sampled_upper_bound(*data, obstacles, dim) + 1e-6
