@@ -111,8 +111,8 @@ def markdown(frame) -> str:
         lines += ["", "Failures:", ""]
         for row in failed.itertuples(index=False):
             what = row.error or f"did not reach the goal in {row.t_final:g} s"
-            lines.append(f"- {row.scenario} {row.robot} {row.order if row.order == row.order else ''} "
-                         f"{row.prediction}: {what}")
+            order = "" if row.order is None or row.order != row.order else f" order {int(row.order)}"
+            lines.append(f"- {row.scenario} {row.robot}{order} {row.prediction}: {what}")
     return "\n".join(lines) + "\n"
 
 

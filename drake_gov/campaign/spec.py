@@ -101,7 +101,7 @@ class RobotEntry:
 class CampaignSpec:
     """The schema of a campaign file (see the module docstring)."""
 
-    name: str = "campaign"
+    name: str = ""  # "" for the file's name
     scenarios: list[Union[str, RandomWorlds, BarnWorlds, BarnLike]] = field(default_factory=list)
     robots: list[RobotEntry] = field(default_factory=list)
     governor_gains: list[float] = field(default_factory=lambda: [4.0])
@@ -127,6 +127,8 @@ def load_campaign(path) -> CampaignSpec:
         check_runs(runs)
     except ValueError as error:
         raise CampaignError(f"{source}: {error}") from None
+    if not spec.name:
+        spec.name = os.path.splitext(os.path.basename(source))[0]
     return spec
 
 
@@ -254,7 +256,11 @@ def _radius(value: float, where: str) -> float:
 
 
 def barn_files(paths: list[str], base: str = ".", where: str = "worlds") -> list[str]:
-    """Absolute paths of the BARN .world files named by ``paths`` (files, or folders of *.world)."""
+    """Absolute paths of the BARN .world files named by ``paths`` (files, or folders of *.world),
+    each read once here (about 16 ms a file) so that a file that is not a BARN world is refused
+    before any run, not reported as 100% errors after them."""
+    from drake_gov.scenarios.barn import read_cylinders  # the BARN reader: loaded where used
+
     found = []
     for entry in paths:
         path = entry if os.path.isabs(entry) else os.path.join(base, entry)
@@ -269,7 +275,20 @@ def barn_files(paths: list[str], base: str = ".", where: str = "worlds") -> list
             raise InputError(f"{where}: {entry!r} is neither a .world file nor a folder")
     if not found:
         raise InputError(f"{where}: no paths (give paths: [a file or folder, ...])")
+    for path in found:
+        stamp = (path, os.stat(path).st_mtime_ns)
+        if stamp in _CHECKED_WORLDS:  # read already (the CLI checks --worlds, then expands them)
+            continue
+        try:
+            read_cylinders(path)
+        except InputError as error:
+            raise InputError(f"{where}: {error}") from None
+        _CHECKED_WORLDS.add(stamp)
     return found
+
+
+#: (path, mtime) of the BARN files barn_files has read.
+_CHECKED_WORLDS: set = set()
 
 
 def _barn_scenarios(entry, index: int, base: str) -> list[dict]:

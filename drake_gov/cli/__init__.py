@@ -77,8 +77,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--start", type=float, nargs=2, metavar=("X", "Y"),
                      help="with a ROS map file (YAML + image): where the robot starts [m]")
     run.add_argument("--goal", type=float, nargs=2, metavar=("X", "Y"), help="with a map file: the goal [m]")
-    run.add_argument("--robot-radius", type=positive_float, default=0.25,
-                     help="with a map file: the robot's radius [m] (default 0.25)")
+    run.add_argument("--robot-radius", type=positive_float,
+                     help="with a map file: the robot's radius [m] (default 0.25; a scenario gives its own)")
     run.add_argument("--governor-gain", type=positive_float,
                      help="governor gain k_g [1/s] (default: the scenario's, 4 unless it says otherwise)")
     run.add_argument("--governor-period", type=positive_float,
@@ -222,6 +222,11 @@ def main(argv=None) -> int:
     except SimulationError as error:
         print(f"drake-gov: the run failed: {error}", file=sys.stderr)
         return EXIT_SIMULATION_FAILED
+    except OSError as error:  # an output checked before the run that still cannot be written
+        if error.filename is None:
+            raise
+        print(f"drake-gov: error: cannot write {error.filename}: {error.strerror}", file=sys.stderr)
+        return EXIT_USER_ERROR
     except KeyboardInterrupt:
         print("drake-gov: interrupted", file=sys.stderr)
         return 130

@@ -9,7 +9,14 @@ from __future__ import annotations
 import os
 import sys
 
-from drake_gov.cli.common import EXIT_COLLISION, EXIT_NOT_REACHED, CliError, Progress, check_writable
+from drake_gov.cli.common import (
+    EXIT_COLLISION,
+    EXIT_NOT_REACHED,
+    CliError,
+    Progress,
+    check_writable,
+    check_writable_folder,
+)
 
 
 def _check_extra(what: str) -> None:
@@ -21,8 +28,12 @@ def _check_extra(what: str) -> None:
         raise CliError(f"{what} need the campaign extra: pip install \"drake-gov[campaign]\" ({error})") from None
 
 
+def _journal(out: str | None) -> tuple:
+    return () if out is None else (f"{out}.journal.jsonl",)  # campaign.run's journal beside it
+
+
 def cmd_campaign(args) -> int:
-    check_writable(args.out, "--out", (".parquet",))
+    check_writable(args.out, "--out", (".parquet",), also=_journal(args.out))
     _check_extra("campaigns")
     from drake_gov.campaign import expand, load_campaign
     from drake_gov.campaign.report import markdown
@@ -40,7 +51,7 @@ def cmd_campaign(args) -> int:
         progress.failed = failed[0]
         progress.step()
 
-    print(f"campaign {spec.name}: {total} runs" + (f" ({done_before} already done)" if done_before else "")
+    print(f"campaign {spec.name}: {total} {_runs(total)}" + (f" ({done_before} already done)" if done_before else "")
           + (f" on {args.scheduler}" if args.scheduler else f" on {args.workers or os.cpu_count()} local workers"),
           flush=True)
     try:
@@ -59,15 +70,7 @@ def cmd_campaign(args) -> int:
     print(markdown(frame))
     if args.out:
         print(f"wrote {args.out}")
-    errors = int((frame["error"] != "").sum())
-    collisions = int(((frame["error"] == "") & (frame["min_clearance"] < 0.0)).sum())
-    if collisions:
-        print(f"drake-gov: {collisions} runs collided", file=sys.stderr)
-        return EXIT_COLLISION
-    if errors:
-        print(f"drake-gov: {errors} of {len(frame)} runs failed (see the error column)", file=sys.stderr)
-        return EXIT_NOT_REACHED
-    return 0
+    return _exit_status(frame)
 
 
 def cmd_report(args) -> int:
@@ -80,10 +83,7 @@ def cmd_report(args) -> int:
 
     if not os.path.exists(args.results):
         raise CliError(f"{args.results}: no such results file")
-    if args.out and os.path.exists(args.out) and not os.path.isdir(args.out):
-        raise CliError(f"--out {args.out}: is a file; expected a folder for report.md and the figures")
-    if args.out and not os.path.isdir(os.path.dirname(os.path.abspath(args.out))):
-        raise CliError(f"--out {args.out}: folder {os.path.dirname(os.path.abspath(args.out))} does not exist")
+    check_writable_folder(args.out, "--out")
     try:
         frame = pd.read_parquet(args.results)
     except Exception as error:  # noqa: BLE001 (pyarrow raises several kinds for a file that is not Parquet)
@@ -104,7 +104,8 @@ def cmd_report(args) -> int:
 
 def _barn_worlds(args):
     """The campaign's scenario entry of ``--worlds``: BARN files and folders, or A:B seeds."""
-    from drake_gov.campaign.spec import BarnLike, BarnWorlds
+    from drake_gov._validation import InputError
+    from drake_gov.campaign.spec import BarnLike, BarnWorlds, barn_files
 
     if len(args.worlds) == 1 and ":" in args.worlds[0] and not os.path.exists(args.worlds[0]):
         first, _, stop = args.worlds[0].partition(":")
@@ -117,15 +118,19 @@ def _barn_worlds(args):
             raise CliError(f"--worlds {args.worlds[0]}: expected 0 <= A < B")
         return BarnLike(first_seed=first, count=stop - first, fill=args.fill, smoothing=args.smoothing,
                         robot_radius=args.robot_radius)
+    try:
+        barn_files(list(args.worlds), where="--worlds")  # every file read before any run
+    except InputError as error:
+        raise CliError(str(error)) from None
     return BarnWorlds(paths=list(args.worlds), robot_radius=args.robot_radius)
 
 
 def cmd_benchmark_barn(args) -> int:
     """BARN worlds through the campaign engine: rows, BARN's table, a Markdown report."""
-    check_writable(args.out, "--out", (".parquet",))
+    check_writable(args.out, "--out", (".parquet",), also=_journal(args.out))
     check_writable(args.report, "--report", (".md",))
     _check_extra("benchmarks")
-    from drake_gov.campaign.report import barn_statistics, markdown
+    from drake_gov.campaign.report import markdown
     from drake_gov.campaign.run import run_campaign
     from drake_gov.campaign.spec import CampaignSpec, RobotEntry, expand
     from drake_gov.robots import registry
@@ -151,7 +156,6 @@ def cmd_benchmark_barn(args) -> int:
     print(f"BARN: {total} worlds on {args.workers or os.cpu_count()} local workers "
           f"({args.robot}, governor gain {gain:g} /s, time limit {barn.TIME_LIMIT:g} s, {seen})", flush=True)
     frame = run_campaign(spec, workers=args.workers, out=args.out, on_result=on_result)
-    stats = barn_statistics(frame)
     print(markdown(frame))
     if args.out:
         print(f"wrote {args.out}")
@@ -160,10 +164,26 @@ def cmd_benchmark_barn(args) -> int:
             f.write(f"# BARN benchmark: {total} worlds\n\n" + markdown(frame) + "\n## Per world\n\n"
                     + _world_rows(frame))
         print(f"wrote {args.report}")
-    if float(stats["collision %"].max()) > 0.0:
-        print("drake-gov: runs collided", file=sys.stderr)
+    return _exit_status(frame)
+
+
+def _exit_status(frame) -> int:
+    """A campaign's exit code, said in one line on stderr: EXIT_COLLISION when a run collided,
+    EXIT_NOT_REACHED when a run failed (its error column), else 0."""
+    errors = int((frame["error"] != "").sum())
+    collisions = int(((frame["error"] == "") & (frame["min_clearance"] < 0.0)).sum())
+    if collisions:
+        print(f"drake-gov: {collisions} {_runs(collisions)} collided", file=sys.stderr)
         return EXIT_COLLISION
+    if errors:
+        print(f"drake-gov: {errors} of {len(frame)} {_runs(len(frame))} failed (see the error column)",
+              file=sys.stderr)
+        return EXIT_NOT_REACHED
     return 0
+
+
+def _runs(count: int) -> str:
+    return "run" if count == 1 else "runs"
 
 
 def _world_rows(frame) -> str:

@@ -23,6 +23,9 @@ from drake_gov.cli.common import (
     format_summary,
 )
 
+#: A bare map file's robot radius [m] when --robot-radius is not given.
+MAP_ROBOT_RADIUS = 0.25
+
 
 def cmd_list(args) -> int:
     for name in SCENARIO_NAMES:
@@ -84,7 +87,7 @@ def _map_scenario(args):
 
     if args.start is None or args.goal is None:
         raise CliError(f"{args.scenario}: a map file needs --start X Y and --goal X Y")
-    world = map_world(load_map(args.scenario), args.robot_radius)
+    world = map_world(load_map(args.scenario), MAP_ROBOT_RADIUS if args.robot_radius is None else args.robot_radius)
     plan = plan_path(world, args.start, args.goal, details=True)
     scenario = Scenario(world, plan.waypoints, os.path.splitext(os.path.basename(args.scenario))[0])
     scenario.plan = plan
@@ -149,6 +152,9 @@ def cmd_run(args) -> int:
     elif args.start is not None or args.goal is not None:
         raise CliError("--start and --goal go with a map file (drake-gov run floor.yaml --start X Y --goal X Y); "
                        "a scenario gives its own")
+    elif args.robot_radius is not None:
+        raise CliError("--robot-radius goes with a map file (drake-gov run floor.yaml --robot-radius R ...); "
+                       "a scenario gives its own robot_radius (drake-gov scenario show NAME > mine.yaml, then edit it)")
     else:
         scenario = scenarios.get_scenario(args.scenario)
     if scenario.plan is not None:

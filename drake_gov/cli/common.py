@@ -69,8 +69,10 @@ def scenario_argument(text: str) -> str:
         f"expected a built-in scenario ({', '.join(SCENARIO_NAMES)}) or a .yaml scenario file, got {text!r}")
 
 
-def check_writable(path: str | None, option: str, suffixes: tuple[str, ...] | None = None) -> None:
-    """Fails before any simulation when an output file cannot be written."""
+def check_writable(path: str | None, option: str, suffixes: tuple[str, ...] | None = None,
+                   also: tuple[str, ...] = ()) -> None:
+    """Fails before any simulation when an output file (or one of ``also`` beside it, a
+    journal) cannot be written: by trying to."""
     if path is None:
         return
     if suffixes is not None and not path.lower().endswith(suffixes):
@@ -82,6 +84,42 @@ def check_writable(path: str | None, option: str, suffixes: tuple[str, ...] | No
         raise CliError(f"{option} {path}: is a folder, expected a file")
     if (os.path.exists(path) and not os.access(path, os.W_OK)) or not os.access(folder, os.W_OK):
         raise CliError(f"{option} {path}: not writable")
+    for probe in (path, *also):
+        _probe_write(probe, option, path)
+
+
+def _probe_write(probe: str, option: str, path: str) -> None:
+    """Opens ``probe`` for writing (appending, so an existing file is unchanged; a new one is
+    created and removed): os.access says yes to root for /proc and /sys, where writes fail."""
+    existed = os.path.exists(probe)
+    try:
+        with open(probe, "ab"):
+            pass
+        if not existed:
+            os.remove(probe)
+    except OSError as error:
+        raise CliError(f"{option} {path}: not writable ({error.strerror})") from None
+
+
+def check_writable_folder(path: str | None, option: str) -> None:
+    """Fails before any work when a folder of outputs cannot be made or written into."""
+    if path is None:
+        return
+    if os.path.exists(path) and not os.path.isdir(path):
+        raise CliError(f"{option} {path}: is a file; expected a folder")
+    parent = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(parent):
+        raise CliError(f"{option} {path}: folder {parent} does not exist")
+    made = not os.path.exists(path)
+    try:
+        if made:
+            os.mkdir(path)
+        _probe_write(os.path.join(path, ".drake-gov-write-check"), option, path)
+    except OSError as error:
+        raise CliError(f"{option} {path}: not writable ({error.strerror})") from None
+    finally:
+        if made and os.path.isdir(path):
+            os.rmdir(path)
 
 
 #: Exit codes of ``drake-gov run`` and ``table``: reached, not reached, user

@@ -32,7 +32,7 @@ def _overrides(args) -> dict:
 
 def cmd_compare(args) -> int:
     check_writable(args.json, "--json", (".json",))
-    check_writable(args.out, "--out", (".parquet",))
+    check_writable(args.out, "--out", (".parquet",), also=(f"{args.out}.journal.jsonl",) if args.out else ())
     check_writable(args.figure, "--figure", (".png", ".pdf", ".svg"))
     from drake_gov.baselines.params import BaselineParams, check_methods
 
