@@ -30,15 +30,14 @@ entry, not ``pydrake.geometry.Box``).
 
 import math
 import os
-import re
 from dataclasses import dataclass, field
 from typing import Optional, Union
 
 import numpy as np
-import yaml
-from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
+from pydrake.common.yaml import yaml_dump_typed
 from pydrake.systems.analysis import SimulatorConfig
 
+from drake_gov import yaml_files
 from drake_gov._validation import EntryError, InputError
 from drake_gov.geometry.maps import load_map, map_bounds
 from drake_gov.sensing.params import SensorParams
@@ -177,126 +176,17 @@ def _corners(lower, upper, kind: str):
     return lower, upper
 
 
-def _line_of(node) -> str:
-    return f" (line {node.start_mark.line + 1})"
-
-
-def locate_entry(text: str, schema) -> str:
-    """The entry of ``text`` that fails to load alone, as "key[i] (line L): ", or ""."""
-
-    try:
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
-    except yaml.YAMLError:
-        return ""
-    if not isinstance(root, yaml.MappingNode):
-        return ""
-
-    def fails(key_node, value_node) -> bool:
-        one = yaml.MappingNode("tag:yaml.org,2002:map", [(key_node, value_node)])
-        try:
-            yaml_load_typed(schema=schema, data=yaml.serialize(one))
-        except Exception:  # noqa: BLE001 (any failure locates the entry)
-            return True
-        return False
-
-    for key_node, value_node in root.value:
-        if not fails(key_node, value_node):
-            continue
-        if isinstance(value_node, yaml.SequenceNode):
-            for i, item in enumerate(value_node.value):
-                if fails(key_node, yaml.SequenceNode("tag:yaml.org,2002:seq", [item])):
-                    return f"{key_node.value}[{i}]{_line_of(item)}: "
-        return f"{key_node.value}{_line_of(key_node)}: "
-    return ""
-
-
-def _entry_lines(text: str) -> dict:
-    """{"obstacles[3]": " (line 12)", ...} for the list entries of a file."""
-
-    lines = {}
-    try:
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
-    except yaml.YAMLError:
-        return lines
-    if isinstance(root, yaml.MappingNode):
-        for key_node, value_node in root.value:
-            lines[key_node.value] = _line_of(key_node)
-            if isinstance(value_node, yaml.SequenceNode):
-                for i, item in enumerate(value_node.value):
-                    lines[f"{key_node.value}[{i}]"] = _line_of(item)
-    return lines
-
-
 def load_typed(schema, text: str, source: str, error=None):
-    """``yaml_load_typed`` of ``text`` against a dataclass schema, with errors that name the entry.
-
-    Raises:
-        error (default ScenarioFileError): "SOURCE: ENTRY (line L): reason".
-    """
-
-    error = ScenarioFileError if error is None else error
-    root = _parse(text, source, error)
-    if isinstance(root, dict):
-        for key in _LIST_ENTRIES:
-            if key in root and root[key] is not None and not isinstance(root[key], list):
-                line = _entry_lines(text).get(key, "")
-                raise error(f"{source}: {key}{line}: expected a list (one '- ' item per entry), "
-                            f"got a single {type(root[key]).__name__}")
-    try:
-        return yaml_load_typed(schema=schema, data=text)
-    except Exception as failure:  # noqa: BLE001 (the yaml loader raises several kinds)
-        reason = str(failure).strip().splitlines()[0] if str(failure).strip() else type(failure).__name__
-        entry = locate_entry(text, schema)
-        tag = re.search(r"type tag value '(\w+)' did not match", reason)
-        if tag:
-            key = entry.split("[")[0].split(" ")[0].rstrip(":")
-            tags = {"obstacles": _OBSTACLE_TAGS,
-                    "robot": tuple(k.schema.__name__ for k in registry.robot_kinds())}.get(key, ())
-            choices = ", ".join(f"!{t}" for t in tags)
-            reason = f"unknown tag !{tag.group(1)}" + (f": expected one of {choices}" if choices else "")
-        raise error(f"{source}: {entry}{reason}") from None
-
-
-def _parse(text: str, source: str, error):
-    """The plain YAML data of ``text``, or ``error`` naming the line and column of a
-    syntax error (and the tab that caused it), an empty file or a top level that is
-    not a mapping."""
-
-    class _AnyTags(yaml.SafeLoader):
-        """Reads any !Tag as its plain value (the schema checks the tags next)."""
-
-    _AnyTags.add_multi_constructor("!", lambda loader, suffix, node: (
-        loader.construct_mapping(node) if isinstance(node, yaml.MappingNode) else
-        loader.construct_sequence(node) if isinstance(node, yaml.SequenceNode) else
-        loader.construct_scalar(node)))
-    try:
-        data = yaml.load(text, Loader=_AnyTags)  # noqa: S506 (a SafeLoader subclass)
-    except yaml.MarkedYAMLError as failure:
-        mark = failure.problem_mark or failure.context_mark
-        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark is not None else ""
-        problem = failure.problem or failure.context or "not valid YAML"
-        line = text.splitlines()[mark.line] if mark is not None and mark.line < len(text.splitlines()) else ""
-        hint = "; YAML indents with spaces, not tabs" if "\t" in line or "\\t" in problem else ""
-        raise error(f"{source}{where}: YAML syntax error: {problem}{hint}") from None
-    except yaml.YAMLError as failure:
-        raise error(f"{source}: YAML syntax error: {failure}") from None
-    if data is None:
-        raise error(f"{source}: the file is empty: expected a scenario (robot_radius, path or start "
-                    "and goal, ...; drake-gov scenario show cluttered prints an example)")
-    if not isinstance(data, dict):
-        raise error(f"{source}: expected entries (key: value) at the top level, got a "
-                    f"{type(data).__name__}")
-    return data
+    """yaml_files.load_typed with the scenario file's list entries and tags (error: default
+    ScenarioFileError)."""
+    tags = {"obstacles": _OBSTACLE_TAGS, "robot": tuple(k.schema.__name__ for k in registry.robot_kinds())}
+    return yaml_files.load_typed(schema, text, source, ScenarioFileError if error is None else error,
+                                 list_entries=_LIST_ENTRIES, tags=tags)
 
 
 def read_text(path, what: str, error=None) -> str:
     """The text of a file, or ``error`` (default ScenarioFileError) "PATH: cannot read the WHAT file"."""
-    error = ScenarioFileError if error is None else error
-    try:
-        with open(path, encoding="utf-8") as f:
-            return f.read()
-    except OSError as failure:
-        raise error(f"{path}: cannot read the {what} file ({failure.strerror})") from None
+    return yaml_files.read_text(path, what, ScenarioFileError if error is None else error)
 
 
 def load_config(text: str, source: str = "<scenario>") -> ScenarioConfig:
@@ -317,7 +207,7 @@ def scenario_from_config(cfg: ScenarioConfig, source: str = "<scenario>", text: 
 
     def fail(entry: str, reason: str):
         # Line numbers only for an error: composing the file again costs as much as loading it.
-        lines = _entry_lines(text) if text is not None else {}
+        lines = yaml_files.entry_lines(text) if text is not None else {}
         raise ScenarioFileError(f"{source}: {entry}{lines.get(entry, '')}: {reason}") from None
 
     if cfg.robot_radius is None:
@@ -360,16 +250,10 @@ def scenario_from_config(cfg: ScenarioConfig, source: str = "<scenario>", text: 
         obstacles += cells  # the World below parses them once, with the file's obstacles
         if workspace is None:
             workspace = border
-    dims = {len(p) for p in cfg.path} | {len(p) for p in (cfg.start, cfg.goal) if p is not None}
-    dims |= {getattr(p, "vertices", p).shape[1] for p in obstacles}  # map cells are Obstacles
-    dims |= {len(workspace[0])} if workspace is not None else set()
-    if len(dims) > 1:
-        for j, point in enumerate(cfg.path):
-            if len(point) != len(cfg.path[0]):
-                fail("path", f"path[{j}] has {len(point)} coordinates but path[0] has "
-                     f"{len(cfg.path[0])}: every point of a scenario is 2-D or every point is 3-D")
-        fail("path" if cfg.path else "start", f"points of different dimensions {sorted(dims)}: "
-             "every point of a scenario (workspace, obstacles, path) is 2-D or every one is 3-D")
+    _check_dimensions(cfg, obstacles, workspace, fail)
+    if workspace is not None and np.any(np.subtract(workspace[1], workspace[0]) <= 2.0 * cfg.robot_radius):
+        fail("robot_radius", f"{cfg.robot_radius:g} m: the robot's diameter must be less than the workspace's "
+             f"every side ({np.round(np.subtract(workspace[1], workspace[0]), 6).tolist()} m)")
     try:
         world = World(obstacles, cfg.robot_radius, workspace)
     except InputError as error:
@@ -414,6 +298,26 @@ def scenario_from_config(cfg: ScenarioConfig, source: str = "<scenario>", text: 
         return scenario
     except InputError as error:
         fail(*_entry_of(error, "path"))
+
+
+def _check_dimensions(cfg, obstacles: list, workspace, fail) -> None:
+    """Calls ``fail(entry, reason)`` for the first entry whose dimension is not the path's (or
+    the start's; the first obstacle's without either)."""
+    entries = [(f"path[{j}]", len(p)) for j, p in enumerate(cfg.path)]
+    entries += [(key, len(getattr(cfg, key))) for key in ("start", "goal") if getattr(cfg, key) is not None]
+    entries += [(f"obstacles[{i}]", getattr(p, "vertices", p).shape[1])  # map cells are Obstacles
+                for i, p in enumerate(obstacles[:len(cfg.obstacles)])]
+    entries += [("map", getattr(p, "vertices", p).shape[1]) for p in obstacles[len(cfg.obstacles):]]
+    entries += [("workspace", len(workspace[0]))] if workspace is not None else []
+    if not entries:
+        return
+    reference, dim = entries[0]
+    for entry, size in entries[1:]:
+        if size != dim:
+            fail(entry.split("[")[0] if entry.startswith("path") else entry,
+                 f"{'path[' + entry.split('[')[1] + ' is' if entry.startswith('path') else 'is'} {size}-D but "
+                 f"{reference} is {dim}-D: every point of a scenario (workspace, obstacles, path) is 2-D or "
+                 "every one is 3-D")
 
 
 def _entry_of(error, default: str) -> tuple[str, str]:

@@ -19,7 +19,7 @@ FILE_CASES = [
     ("only a comment", "# nothing here\n", ["the file is empty"]),
     ("a list at the top", "- 1\n- 2\n", ["expected entries (key: value)"]),
     ("mixed dimensions", "robot_radius: 0.2\nworkspace: {lower: [0, 0], upper: [10, 10]}\n"
-     "path: [[1, 1], [5, 5, 1]]\n", ["path (line 3)", "path[1] has 3 coordinates"]),
+     "path: [[1, 1], [5, 5, 1]]\n", ["path (line 3)", "path[1] is 3-D but path[0] is 2-D"]),
     ("an obstacle not in a list", "robot_radius: 0.2\nobstacles: !Box {lower: [1, 1], upper: [2, 2]}\n"
      "path: [[0, 0], [5, 5]]\n", ["obstacles (line 2)", "expected a list"]),
     ("an unknown tag", "robot_radius: 0.2\nobstacles:\n  - !Circle {center: [1, 1], radius: 2}\n"
@@ -74,7 +74,7 @@ def _cli(*args, timeout=120):
 
 CLI_CASES = [
     ("a continuous gain that needs too many steps", ["run", "cluttered", "--governor-gain", "1e9"],
-     2, ["governor_gain 1e+09", "sampled-data governor"]),
+     2, ["--governor-gain 1e+09", "sampled-data governor"]),
     ("a chain prediction with --robot unicycle", ["run", "office", "--robot", "unicycle", "--prediction",
                                                    "lyapunov"], 2,
      ["--robot: prediction 'lyapunov' is not one of the unicycle robot's"]),

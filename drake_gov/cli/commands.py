@@ -146,6 +146,7 @@ def cmd_run(args) -> int:
     check_writable(args.html, "--html", (".html", ".htm"))
     check_writable(args.plot, "--plot", (".png", ".pdf", ".svg"))
     from drake_gov import scenarios, simulate
+    from drake_gov._validation import InputError
 
     if _is_map_file(args.scenario):
         scenario = _map_scenario(args)
@@ -188,8 +189,11 @@ def cmd_run(args) -> int:
                 drake_log.setLevel(level)
     robot = _robot_config(scenario, args.robot, args.order, args.prediction)
     sensor = _sensor(scenario, args)
-    result = simulate(scenario, robot, t_final=args.t_final, meshcat=meshcat, governor_gain=args.governor_gain,
-                      governor_period=args.governor_period, sensor=sensor)
+    try:
+        result = simulate(scenario, robot, t_final=args.t_final, meshcat=meshcat, governor_gain=args.governor_gain,
+                          governor_period=args.governor_period, sensor=sensor)
+    except InputError as error:
+        raise _blame_gain(args, error) from None
     print(format_summary(result, _label(result)))
     known_time = None
     if sensor is not None:
@@ -232,6 +236,23 @@ def cmd_run(args) -> int:
         except KeyboardInterrupt:
             pass
     return exit_code([result])
+
+
+def _blame_gain(args, error: Exception) -> Exception:
+    """A run's gain error naming where the gain came from: --governor-gain, or the file's line."""
+    text = str(error)
+    if not text.startswith("governor_gain "):
+        return error
+    reason = text.split(": ", 1)[1]
+    if args.governor_gain is not None:
+        return CliError(f"--governor-gain {args.governor_gain:g}: {reason}")
+    if args.scenario.lower().endswith((".yaml", ".yml")) and os.path.exists(args.scenario):
+        from drake_gov import yaml_files
+
+        with open(args.scenario, encoding="utf-8") as f:
+            line = yaml_files.entry_lines(f.read()).get("governor_gain", "")
+        return CliError(f"{args.scenario}: governor_gain{line}: {text.split(' ', 1)[1]}")
+    return error
 
 
 def _sensor(scenario, args):
