@@ -282,11 +282,28 @@ def local_client(workers: int | None = None):
     # No dashboard, and its HTTP server on a free port: no collision with another cluster.
     # QUIET_WORKERS: fewer wake-ups of each worker's event loop, which competes
     # with the run for the GIL (the workers inherit this configuration).
-    with dask.config.set(QUIET_WORKERS):
-        cluster = LocalCluster(n_workers=count, threads_per_worker=1, processes=True, dashboard_address=":0",
-                               scheduler_kwargs={"dashboard": False},
-                               lifetime=WORKER_LIFETIME, lifetime_stagger="2 minutes", lifetime_restart=True,
-                               host="127.0.0.1")
+    # Ctrl-C reaches the whole process group: a worker still importing would print its
+    # traceback. The workers are forked by multiprocessing's fork server, started here with
+    # SIGINT ignored (a few tens of ms): it restores that disposition in every worker it forks
+    # (now and when one restarts), so Ctrl-C stops only this process, which closes them.
+    # A Ctrl-C while the cluster starts is held until it has (a cluster interrupted half-built
+    # cannot be closed, and Dask's exit hook then prints its traceback), then closes it.
+    _start_fork_server()
+    pressed = []
+    previous = signal.signal(signal.SIGINT, lambda *_: pressed.append(True)) if _main_thread() else None
+    try:
+        with dask.config.set({**QUIET_WORKERS, "distributed.worker.multiprocessing-method": "forkserver"}):
+            cluster = LocalCluster(n_workers=count, threads_per_worker=1, processes=True, dashboard_address=":0",
+                                   scheduler_kwargs={"dashboard": False},
+                                   lifetime=WORKER_LIFETIME, lifetime_stagger="2 minutes", lifetime_restart=True,
+                                   host="127.0.0.1")
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
+    if pressed:
+        _mute_dask_logs()
+        cluster.close()
+        raise KeyboardInterrupt
     client = Client(cluster)
     client.register_plugin(_quiet_worker_logs())
     return client, cluster
@@ -403,6 +420,26 @@ def _mute_dask_logs() -> None:
     its own cancellation): the user pressed Ctrl-C and is told what was saved instead."""
     for name in ("distributed", "tornado", "asyncio"):
         logging.getLogger(name).setLevel(logging.CRITICAL)
+
+
+def _start_fork_server() -> None:
+    """Starts multiprocessing's fork server with SIGINT ignored (see local_client)."""
+    from multiprocessing import forkserver
+
+    if not _main_thread():
+        forkserver.ensure_running()
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        forkserver.ensure_running()
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _main_thread() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
 
 
 def _mute_dask_on_interrupt():

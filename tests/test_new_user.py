@@ -1,0 +1,95 @@
+"""What a new user met (issue 31), each through the command line in a subprocess with a time
+limit: no traceback, the documented exit code, one line naming the file, entry or path."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+
+def _cli(*args, timeout=240, cwd=None):
+    return subprocess.run([sys.executable, "-m", "drake_gov.cli", *args], capture_output=True, text=True,
+                          timeout=timeout, cwd=cwd)
+
+
+def _one_line(result, code: int, *parts: str) -> str:
+    assert "Traceback" not in result.stderr, result.stderr
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert result.returncode == code and len(lines) == 1, (result.returncode, result.stderr)
+    for part in parts:
+        assert part in lines[0], (part, lines[0])
+    return lines[0]
+
+
+@pytest.mark.timeout(300)
+def test_barn_worlds_that_are_not_barn_worlds_are_refused_before_any_run(tmp_path):
+    scenario = tmp_path / "good.yaml"
+    scenario.write_text("robot_radius: 0.2\npath: [[0, 0], [1, 1]]\n")
+    empty = tmp_path / "empty.world"
+    empty.write_text('<sdf><world name="x"></world></sdf>\n')
+    _one_line(_cli("benchmark", "barn", "--worlds", str(scenario)), 2, "--worlds", str(scenario), "not an SDF")
+    _one_line(_cli("benchmark", "barn", "--worlds", str(empty)), 2, str(empty), "no cylinder models")
+
+
+@pytest.mark.timeout(300)
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="needs /proc")
+def test_outputs_that_cannot_be_written_fail_before_the_run(tmp_path):
+    """os.access says yes to root for /proc and /sys: each output is opened before any run."""
+    started = time.perf_counter()
+    _one_line(_cli("run", "cluttered", "--json", "/proc/run.json"), 2, "--json /proc/run.json", "not writable")
+    _one_line(_cli("run", "cluttered", "--order", "2", "--html", "/proc/run.html"), 2, "--html /proc/run.html")
+    _one_line(_cli("benchmark", "barn", "--worlds", "0:2", "--out", "/proc/b.parquet"), 2, "--out /proc/b.parquet")
+    results = tmp_path / "r.parquet"
+    pd = pytest.importorskip("pandas")
+    from drake_gov.campaign.run import COLUMNS, write_parquet
+
+    write_parquet(pd.DataFrame(columns=list(COLUMNS)), results, "x")
+    _one_line(_cli("report", str(results), "--out", "/proc/rep"), 2, "--out /proc/rep", "not writable")
+    assert time.perf_counter() - started < 60  # refused at once: nothing was simulated
+
+
+@pytest.mark.timeout(120)
+def test_robot_radius_on_a_scenario_is_refused():
+    _one_line(_cli("run", "cluttered", "--robot-radius", "0.5"), 2, "--robot-radius goes with a map file")
+
+
+@pytest.mark.timeout(200)
+def test_ctrl_c_while_the_workers_start_is_one_line(tmp_path):
+    """Ctrl-C reaches the whole process group (a terminal's): pressed while the Dask workers are
+    still starting, it prints the one resume line, not the workers' tracebacks."""
+    pytest.importorskip("distributed")
+    spec = tmp_path / "c.yaml"
+    spec.write_text("scenarios: [!RandomWorlds {count: 20, obstacles: [5, 8]}]\nrobots: [{orders: [1, 2]}]\n")
+    out = tmp_path / "x.parquet"
+    process = subprocess.Popen([sys.executable, "-m", "drake_gov.cli", "campaign", str(spec), "--workers", "2",
+                                "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               start_new_session=True)
+    first = process.stdout.readline()  # "campaign c: 40 runs on 2 local workers": the cluster starts next
+    assert first.startswith("campaign c: 40 runs"), first
+    time.sleep(1.0)
+    os.killpg(process.pid, signal.SIGINT)
+    _, stderr = process.communicate(timeout=120)
+    assert process.returncode == 130, stderr
+    lines = [line for line in stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and "interrupted" in lines[0] and "Traceback" not in stderr, stderr
+
+
+@pytest.mark.timeout(300)
+def test_a_garden_sensed_run_reaches_its_goal_from_the_command_line(tmp_path):
+    garden = tmp_path / "garden.yaml"
+    garden.write_text(
+        "name: garden\nrobot_radius: 0.3\nworkspace: {lower: [-2, -1], upper: [14, 9]}\nobstacles:\n"
+        "  - !Polygon {vertices: [[1, 2], [3, 1.5], [3.5, 3], [1.5, 3.5]]}\n"
+        "  - !Box {lower: [5, -1], upper: [5.6, 5]}\n  - !Box {lower: [8, 3], upper: [8.6, 9]}\n"
+        "  - !Polygon {vertices: [[10.5, 1], [12.5, 1], [11.5, 2.8]]}\n"
+        "  - !Polygon {vertices: [[-1, 5], [1, 5], [1.5, 6], [0, 7.5], [-1.5, 6]]}\n"
+        "path: [[-1, 0], [4, 0.3], [4.2, 6], [7, 6.5], [7, 1.5], [9.5, 0.5], [13, 0.3], [13.2, 4], [12, 8]]\n"
+        "robot: {order: 2, prediction: vandermonde}\ngovernor_gain: 3.0\nt_final: 150\n")
+    summary = tmp_path / "run.json"
+    result = _cli("run", str(garden), "--sensor-range", "3", "--json", str(summary))
+    assert result.returncode == 0 and "Traceback" not in result.stderr, result.stderr
+    assert json.loads(summary.read_text())["reached"] is True
