@@ -64,7 +64,7 @@ def test_gain_80_on_the_users_room_was_a_collision_and_is_not():
     room = scenarios.get_scenario("examples/my_room.yaml")
     limited = simulate(room, governor_gain=80.0)
     assert limited.reached and not limited.collision
-    assert any("steps limited" in w for w in limited.warnings)
+    assert any("steps limited" in w for w in limited.notes) and not limited.warnings
     module = importlib.import_module("drake_gov.navigation.simulate")
     unlimited = module._limit_step
     try:

@@ -93,3 +93,30 @@ def test_a_garden_sensed_run_reaches_its_goal_from_the_command_line(tmp_path):
     result = _cli("run", str(garden), "--sensor-range", "3", "--json", str(summary))
     assert result.returncode == 0 and "Traceback" not in result.stderr, result.stderr
     assert json.loads(summary.read_text())["reached"] is True
+
+
+@pytest.mark.timeout(300)
+def test_campaign_rows_and_tables_say_collision(tmp_path, monkeypatch):
+    """A row has collision and collision_time as run --json has them; the report counts it."""
+    pytest.importorskip("pandas")
+    import importlib
+
+    from drake_gov.campaign import expand, load_campaign
+    from drake_gov.campaign.report import markdown, statistics
+    from drake_gov.campaign.run import run_one, table
+
+    room = tmp_path / "gain80.yaml"
+    room.write_text(open("examples/my_room.yaml").read().replace("governor_gain: 4.0", "governor_gain: 80"))
+    spec = tmp_path / "c.yaml"
+    spec.write_text(f"scenarios: [{room}]\nrobots: [{{orders: [3]}}]\ngovernor_gains: [80]\n")
+    (run,) = expand(load_campaign(spec))
+    safe = run_one(run)
+    assert safe["collision"] is False and safe["collision_time"] != safe["collision_time"]  # NaN
+    module = importlib.import_module("drake_gov.navigation.simulate")
+    monkeypatch.setattr(module, "_limit_step", lambda config, *args: config)  # unsafe steps: it collides
+    hit = run_one(run)
+    assert hit["collision"] is True and 0.0 < hit["collision_time"] and hit["min_clearance"] < 0.0
+    frame = table([safe, hit])
+    stats = statistics(frame)
+    assert int(stats["collisions"].sum()) == 1 and stats["first collision (s)"].iloc[0] == hit["collision_time"]
+    assert markdown(frame).startswith("2 runs: ") and ", 1 collision, 0 errors" in markdown(frame)

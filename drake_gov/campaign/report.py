@@ -7,11 +7,24 @@ import os
 import numpy as np
 
 
+def _count(count: int, noun: str) -> str:
+    return f"{count} {noun}" if count == 1 else f"{count} {noun}s"
+
+
+def collided(frame):
+    """(rows,) True where a run that ran touched an obstacle (its ``collision``; files written
+    before that column: min clearance < 0)."""
+    ran = frame["error"] == ""
+    if "collision" in frame and frame["collision"].notna().all():
+        return ran & frame["collision"].astype(bool)
+    return ran & (frame["min_clearance"] < 0.0)
+
+
 def summary(frame) -> dict:
-    """Counts over all runs: runs, reached, collisions (min clearance < 0), errors."""
+    """Counts over all runs: runs, reached, collisions, errors."""
     ran = frame[frame["error"] == ""]
     return {"runs": int(len(frame)), "reached": int(ran["reached"].sum()),
-            "collisions": int((ran["min_clearance"] < 0.0).sum()), "errors": int((frame["error"] != "").sum())}
+            "collisions": int(collided(frame).sum()), "errors": int((frame["error"] != "").sum())}
 
 
 def statistics(frame):
@@ -20,6 +33,9 @@ def statistics(frame):
 
     frame = frame.copy()
     frame["order"] = frame["order"].astype("Int64")
+    frame["_collided"] = collided(frame)
+    if "collision_time" not in frame:
+        frame["collision_time"] = float("nan")
     groups = frame.groupby(["robot", "order", "prediction"], dropna=False)
     rows = []
     for (robot, order, prediction), group in groups:
@@ -27,12 +43,14 @@ def statistics(frame):
         t = ok["travel_time"].to_numpy(dtype=float)
         rows.append({"robot": robot, "order": "" if pd.isna(order) else int(order), "prediction": prediction,
                      "runs": len(group), "reached": int(group["reached"].sum()),
-                     "collisions": int(((group["error"] == "") & (group["min_clearance"] < 0)).sum()),
+                     "collisions": int(group["_collided"].sum()),
                      "errors": int((group["error"] != "").sum()),
                      "travel time mean (s)": float(np.mean(t)) if t.size else float("nan"),
                      "median (s)": float(np.median(t)) if t.size else float("nan"),
                      "p90 (s)": float(np.percentile(t, 90)) if t.size else float("nan"),
-                     "min clearance (m)": float(group["min_clearance"].min())})
+                     "min clearance (m)": float(group["min_clearance"].min()),
+                     "first collision (s)": float(group.loc[group["_collided"], "collision_time"].min())
+                     if group["_collided"].any() else float("nan")})
     return pd.DataFrame(rows)
 
 
@@ -47,13 +65,13 @@ def barn_statistics(frame):
     rows = []
     for (robot, order, prediction), group in barn.groupby(["robot", "order", "prediction"], dropna=False):
         ran = group["error"] == ""
-        collided = ran & (group["min_clearance"] < 0.0)
-        success = ran & group["reached"].astype(bool) & ~collided
-        timeout = ran & ~group["reached"].astype(bool) & ~collided
+        hit = collided(group)
+        success = ran & group["reached"].astype(bool) & ~hit
+        timeout = ran & ~group["reached"].astype(bool) & ~hit
         count = len(group)
         rows.append({"robot": robot, "order": "" if pd.isna(order) else int(order), "prediction": prediction,
                      "worlds": count, "success %": 100.0 * success.sum() / count,
-                     "collision %": 100.0 * collided.sum() / count, "timeout %": 100.0 * timeout.sum() / count,
+                     "collision %": 100.0 * hit.sum() / count, "timeout %": 100.0 * timeout.sum() / count,
                      "error %": 100.0 * (~ran).sum() / count,
                      "mean metric": float(group["barn_metric"].fillna(0.0).mean()),
                      "travel time (s)": float(group.loc[success, "travel_time"].mean()) if success.any()
@@ -82,7 +100,8 @@ def figure_lines(frame) -> list[str]:
 def _table(stats) -> list[str]:
     lines = ["| " + " | ".join(stats.columns) + " |", "|" + "---|" * len(stats.columns)]
     for row in stats.itertuples(index=False):
-        cells = [f"{v:.3f}" if isinstance(v, float) and ("clearance" in c or "metric" in c) else
+        cells = ["-" if isinstance(v, float) and v != v else
+                 f"{v:.3f}" if isinstance(v, float) and ("clearance" in c or "metric" in c) else
                  f"{v:.1f}" if isinstance(v, float) and "%" in c else
                  f"{v:.2f}" if isinstance(v, float) else str(v) for c, v in zip(stats.columns, row, strict=False)]
         lines.append("| " + " | ".join(cells) + " |")
@@ -94,8 +113,8 @@ def markdown(frame) -> str:
     the campaign ran BARN worlds)."""
     counts = summary(frame)
     stats = statistics(frame)
-    lines = [f"{counts['runs']} runs: {counts['reached']} reached, {counts['collisions']} collisions, "
-             f"{counts['errors']} errors", ""] + _table(stats)
+    lines = [f"{_count(counts['runs'], 'run')}: {counts['reached']} reached, "
+             f"{_count(counts['collisions'], 'collision')}, {_count(counts['errors'], 'error')}", ""] + _table(stats)
     if "scenario_kind" in frame and frame["scenario_kind"].isin(("barn", "barn_like")).any():
         lines += ["", "BARN (success: reached without a collision; metric: BARN's, at most 0.5):", ""]
         lines += _table(barn_statistics(frame))

@@ -36,15 +36,15 @@ from drake_gov.campaign.spec import (
 #: Columns of a campaign's table, inputs first.
 INPUTS = ("run_id", "scenario", "scenario_kind", "seed", "dim", "obstacles", "robot_radius", "robot",
           "order", "prediction", "governor_gain", "t_final", "sensor_range", "sensor_fov", "method")
-OUTPUTS = ("travel_time", "reached", "min_clearance", "max_speed", "sim_time", "wall_time_s", "steps",
-           "warnings", "error", "path_length", "barn_metric", "replans", "robot_figures")
+OUTPUTS = ("travel_time", "reached", "collision", "collision_time", "min_clearance", "max_speed", "sim_time",
+           "wall_time_s", "steps", "warnings", "error", "path_length", "barn_metric", "replans", "robot_figures")
 #: A comparison's figures (baselines.compare.CAMPAIGN_COLUMNS), in the rows of runs with a method.
 COMPARISON = ("outcome", "carrot_speed", "max_input", "input_energy", "qp_infeasible", "switches",
               "step_median_us", "step_p95_us")
 COLUMNS = INPUTS + OUTPUTS + COMPARISON
 #: Columns added since the first results files (maps, BARN, sensing): a report fills them in.
-ADDED = ("sensor_range", "sensor_fov", "path_length", "barn_metric", "replans", "robot_figures", "method") \
-    + COMPARISON
+ADDED = ("sensor_range", "sensor_fov", "path_length", "barn_metric", "replans", "robot_figures", "method",
+         "collision", "collision_time") + COMPARISON
 #: Rows between rewrites of the Parquet file (the journal has every row at once).
 FLUSH_EVERY = 100
 #: Scenarios a worker keeps built (a random world's SceneGraph costs milliseconds to seconds).
@@ -125,7 +125,9 @@ def run_one(run: dict) -> dict:
             result = simulate(scenario, robot_config(run["robot"]), t_final=run["t_final"],
                               governor_gain=run["governor_gain"], sensor=sensor)
         row.update(travel_time=math.nan if result.travel_time is None else float(result.travel_time),
-                   reached=bool(result.reached), min_clearance=float(result.min_clearance),
+                   reached=bool(result.reached), collision=bool(result.collision),
+                   collision_time=math.nan if result.collision_time is None else float(result.collision_time),
+                   min_clearance=float(result.min_clearance),
                    max_speed=float(result.max_speed), sim_time=float(result.sim_time),
                    wall_time_s=float(result.wall_time_s), steps=int(result.steps),
                    warnings="; ".join(result.warnings), error="", barn_metric=math.nan,
@@ -138,7 +140,8 @@ def run_one(run: dict) -> dict:
             # BARN counts a run that touched an obstacle as a failure.
             row["barn_metric"] = barn_metric(result.reached and not result.collision, result.travel_time, length)
     except Exception as error:  # noqa: BLE001 (a failed run is a row, the campaign goes on)
-        row.update(travel_time=math.nan, reached=False, min_clearance=math.nan, max_speed=math.nan,
+        row.update(travel_time=math.nan, reached=False, collision=False, collision_time=math.nan,
+                   min_clearance=math.nan, max_speed=math.nan,
                    sim_time=math.nan, wall_time_s=time.perf_counter() - began, steps=0, warnings="",
                    error=f"{type(error).__name__}: {error}", barn_metric=math.nan, replans=math.nan,
                    robot_figures="{}")
@@ -321,6 +324,10 @@ def _quiet_worker_logs():
 
         def setup(self, worker):
             import logging
+
+            # A run's warnings are in its row: the command prints each distinct one once, after
+            # its progress bar (a worker printing them would break the bar, once per run).
+            logging.getLogger("drake_gov").setLevel(logging.ERROR)
 
             logging.getLogger("distributed").setLevel(logging.ERROR)
             # A heartbeat that finds the scheduler gone: the cluster is closing (Ctrl-C), and the

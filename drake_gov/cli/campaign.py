@@ -16,6 +16,7 @@ from drake_gov.cli.common import (
     Progress,
     check_writable,
     check_writable_folder,
+    print_warnings,
 )
 
 
@@ -67,6 +68,7 @@ def cmd_campaign(args) -> int:
     finally:
         if client is not None:
             client.close()
+    print_warnings(frame)
     print(markdown(frame))
     if args.out:
         print(f"wrote {args.out}")
@@ -156,6 +158,7 @@ def cmd_benchmark_barn(args) -> int:
     print(f"BARN: {total} worlds on {args.workers or os.cpu_count()} local workers "
           f"({args.robot}, governor gain {gain:g} /s, time limit {barn.TIME_LIMIT:g} s, {seen})", flush=True)
     frame = run_campaign(spec, workers=args.workers, out=args.out, on_result=on_result)
+    print_warnings(frame)
     print(markdown(frame))
     if args.out:
         print(f"wrote {args.out}")
@@ -170,8 +173,10 @@ def cmd_benchmark_barn(args) -> int:
 def _exit_status(frame) -> int:
     """A campaign's exit code, said in one line on stderr: EXIT_COLLISION when a run collided,
     EXIT_NOT_REACHED when a run failed (its error column), else 0."""
+    from drake_gov.campaign.report import collided
+
     errors = int((frame["error"] != "").sum())
-    collisions = int(((frame["error"] == "") & (frame["min_clearance"] < 0.0)).sum())
+    collisions = int(collided(frame).sum())
     if collisions:
         print(f"drake-gov: {collisions} {_runs(collisions)} collided", file=sys.stderr)
         return EXIT_COLLISION

@@ -148,6 +148,17 @@ def format_summary(result, label: str) -> str:
             f"real-time factor {s['realtime_factor']:.0f}x")
 
 
+def print_warnings(frame, stream=None) -> None:
+    """Each distinct warning of a campaign's rows once, with how many runs gave it (stderr)."""
+    counts: dict = {}
+    for text in frame["warnings"]:
+        for warning in filter(None, str(text).split("; ")):
+            counts[warning] = counts.get(warning, 0) + 1
+    for warning, count in counts.items():
+        runs = "1 run" if count == 1 else f"{count} runs"
+        print(f"warning ({runs}): {warning}", file=stream if stream is not None else sys.stderr)
+
+
 class Progress:
     """A one-line progress bar on a terminal (stderr); silent otherwise."""
 

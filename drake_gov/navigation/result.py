@@ -10,7 +10,7 @@ import numpy as np
 
 #: Fields stored as JSON metadata in a saved .npz file.
 _META = ("dim", "travel_time", "min_clearance", "max_speed", "wall_time_s", "steps", "sim_time",
-         "scenario", "prediction", "robot", "order", "warnings", "collision_time", "sensing")
+         "scenario", "prediction", "robot", "order", "warnings", "notes", "collision_time", "sensing")
 
 
 @dataclass
@@ -50,6 +50,8 @@ class NavigationResult:
         scenario, prediction, robot: labels; order: the integrator-chain
             order (None for other robots).
         warnings: every distinct warning a block logged.
+        notes: what the run chose for itself (the continuous governor's step limit), not
+            warnings: a default configuration has none of those.
         headings: (N,) robot headings [rad] for robots that have one, else None.
         collision_time, collision_position: the first logged sample at which the
             robot's clearance was negative (it touched an inflated obstacle)
@@ -86,6 +88,7 @@ class NavigationResult:
     robot: str = ""
     order: int | None = None
     warnings: list = field(default_factory=list)
+    notes: list = field(default_factory=list)
     headings: np.ndarray | None = None  # (N,) [rad], for robots with a heading
     collision_time: float | None = None
     collision_position: np.ndarray | None = None
@@ -126,6 +129,7 @@ class NavigationResult:
             "collision_position": None if self.collision_position is None
             else [float(v) for v in self.collision_position],
             "warnings": list(self.warnings),
+            "notes": list(self.notes),
             **({} if self.sensing is None else
                {k: self.sensing.get(k) for k in ("replans", "explored_area", "no_path", "planner_failed",
                                                  "stop_reason", "looks")}),

@@ -199,8 +199,8 @@ def simulate(scenario, robot=None, prediction=None, *, order: int | None = None,
         governor_period=governor_period, meshcat=meshcat, sensor=sensor, return_handles=True)
     notes = []
     config = _limit_step(config, handles.governor, robot, handles.planner, t_final, notes)
-    for note in notes:
-        logger.warning(note)
+    for note in notes:  # what the run chose for itself, not a problem: the result keeps it
+        logger.info(note)
     simulator = Simulator(diagram)
     ApplySimulatorConfig(config, simulator)
     if config.use_error_control:
@@ -272,7 +272,7 @@ def simulate(scenario, robot=None, prediction=None, *, order: int | None = None,
         **clearance_figures(scenario.world, times, positions), max_speed=float(np.max(speeds)), wall_time_s=wall,
         steps=int(simulator.get_integrator().get_num_steps_taken()), sim_time=context.get_time(),
         scenario=scenario.name, prediction=str(labels.get("prediction", "")),
-        robot=str(labels.get("robot", "")), order=labels.get("order"), warnings=notes + handles.warnings,
+        robot=str(labels.get("robot", "")), order=labels.get("order"), warnings=list(handles.warnings), notes=notes,
         headings=headings, **_sensing_summary(handles, context),
         robot_figures=robot.figures(states, extra) if callable(getattr(robot, "figures", None)) else None,
         logs=extra or None,
