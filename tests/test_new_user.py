@@ -8,6 +8,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 
@@ -120,3 +121,29 @@ def test_campaign_rows_and_tables_say_collision(tmp_path, monkeypatch):
     stats = statistics(frame)
     assert int(stats["collisions"].sum()) == 1 and stats["first collision (s)"].iloc[0] == hit["collision_time"]
     assert markdown(frame).startswith("2 runs: ") and ", 1 collision, 0 errors" in markdown(frame)
+
+
+def test_kernel_compiles_are_timed_and_announced_once():
+    """A first run on a machine compiles numba's kernels: the clock sums those compiles (a cache
+    miss), announces the first one once, and simulate leaves them out of its wall time."""
+    from numba import njit
+
+    from drake_gov import compile_clock
+
+    calls = []
+    compile_clock.announce(lambda: calls.append(1))
+    before = compile_clock.compile_seconds()
+
+    @njit(cache=False)
+    def fresh(x):  # defined here, so never in a cache
+        return np.sin(x) * 2.0 + np.cos(x)
+
+    @njit(cache=False)
+    def other(x):
+        return fresh(x) + 1.0
+
+    assert other(0.5) == pytest.approx(np.sin(0.5) * 2.0 + np.cos(0.5) + 1.0)
+    spent = compile_clock.compile_seconds() - before
+    assert spent > 0.01 and calls == [1]
+    other(1.5)  # compiled already: no time, no second announcement
+    assert compile_clock.compile_seconds() - before == spent and calls == [1]

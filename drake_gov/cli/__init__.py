@@ -211,9 +211,12 @@ def main(argv=None) -> int:
     if getattr(args, "resume", False) and not getattr(args, "out", None):
         parser.error("--resume needs --out")
     # Imported once the arguments are parsed: --help and argument errors answer before Drake loads.
+    from drake_gov import compile_clock
     from drake_gov._validation import InputError
     from drake_gov.navigation.simulate import SimulationError  # Drake, once the arguments are parsed
 
+    compile_clock.announce(lambda: print("compiling kernels (first run only: they are cached afterwards)",
+                                         file=sys.stderr, flush=True))
     try:
         return args.func(args)
     except (CliError, InputError) as error:  # a user's mistake: one line; anything else is a bug

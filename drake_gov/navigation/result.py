@@ -46,7 +46,9 @@ class NavigationResult:
             of the goal [s], or None.
         min_clearance: min over samples of world.clearance(position) [m].
         max_speed: max of ``speeds`` [m/s].
-        wall_time_s, steps, sim_time: cost of the run.
+        wall_time_s, steps, sim_time: cost of the run (the wall time of the simulation alone).
+        compile_time_s: seconds numba spent compiling kernels during the run (a first run on
+            a machine; 0 once they are cached), left out of wall_time_s.
         scenario, prediction, robot: labels; order: the integrator-chain
             order (None for other robots).
         warnings: every distinct warning a block logged.
@@ -83,6 +85,7 @@ class NavigationResult:
     wall_time_s: float
     steps: int
     sim_time: float
+    compile_time_s: float = 0.0
     scenario: str = ""
     prediction: str = ""
     robot: str = ""
@@ -120,6 +123,7 @@ class NavigationResult:
             "min_clearance": float(self.min_clearance),
             "max_speed": float(self.max_speed),
             "wall_time_s": float(self.wall_time_s),
+            "compile_time_s": float(self.compile_time_s),
             "steps": int(self.steps),
             "sim_time": float(self.sim_time),
             "realtime_factor": float(self.realtime_factor),

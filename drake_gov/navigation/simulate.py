@@ -11,6 +11,7 @@ from pydrake.systems.framework import EventStatus
 
 from drake_gov._log import logger
 from drake_gov._validation import InputError, check_positive_float
+from drake_gov.compile_clock import compile_seconds
 from drake_gov.governor import ReferenceGovernor, governor_step_limit
 from drake_gov.navigation.diagram import build_navigation_diagram
 from drake_gov.navigation.result import NavigationResult
@@ -237,6 +238,7 @@ def simulate(scenario, robot=None, prediction=None, *, order: int | None = None,
     simulator.set_monitor(monitor)
     if meshcat is not None:
         meshcat.StartRecording(set_visualizations_while_recording=False)
+    compiled_before = compile_seconds()
     start = time.perf_counter()
     try:
         simulator.Initialize()
@@ -250,7 +252,9 @@ def simulate(scenario, robot=None, prediction=None, *, order: int | None = None,
                 f"{MIN_STEP_FRACTION * config.max_step_size:.2g} s at t = {simulator.get_context().get_time():.4g} s "
                 f"(accuracy {config.accuracy:g} cannot be met); the run stops") from None
         raise
-    wall = time.perf_counter() - start
+    # The simulation's own wall time: a first run on a machine compiles the kernels on the way.
+    compiling = compile_seconds() - compiled_before
+    wall = max(time.perf_counter() - start - compiling, 1e-9)
     if meshcat is not None:
         if handles.visualizer is not None:
             handles.visualizer.flush()  # the last keyframes it held back
@@ -270,6 +274,7 @@ def simulate(scenario, robot=None, prediction=None, *, order: int | None = None,
         times=times, states=states, positions=positions, governor=governor, safety_level=sigma,
         speeds=speeds, dim=scenario.dim, travel_time=arrival.time,
         **clearance_figures(scenario.world, times, positions), max_speed=float(np.max(speeds)), wall_time_s=wall,
+        compile_time_s=compiling,
         steps=int(simulator.get_integrator().get_num_steps_taken()), sim_time=context.get_time(),
         scenario=scenario.name, prediction=str(labels.get("prediction", "")),
         robot=str(labels.get("robot", "")), order=labels.get("order"), warnings=list(handles.warnings), notes=notes,
