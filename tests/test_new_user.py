@@ -147,3 +147,32 @@ def test_kernel_compiles_are_timed_and_announced_once():
     assert spent > 0.01 and calls == [1]
     other(1.5)  # compiled already: no time, no second announcement
     assert compile_clock.compile_seconds() - before == spent and calls == [1]
+
+
+@pytest.mark.timeout(120)
+def test_cli_conventions(tmp_path):
+    """--version; bare drake-gov prints the help; an argument error is one line naming the
+    command and its --help; subcommands describe themselves."""
+    version = _cli("--version")
+    assert version.returncode == 0 and version.stdout.startswith("drake-gov "), version
+    bare = _cli()
+    assert bare.returncode == 0 and "COMMAND" in bare.stdout and "run" in bare.stdout and not bare.stderr
+    _one_line(_cli("run", "cluttered", "--wait"), 2, "drake-gov run: error: --wait needs --meshcat",
+              "see drake-gov run --help")
+    _one_line(_cli("run"), 2, "drake-gov run: error:", "scenario")
+    _one_line(_cli("run", "cluttered", "--order", "x"), 2, "drake-gov run: error: argument --order")
+    for command in ("table", "scenario", "benchmark"):
+        text = _cli(command, "--help").stdout
+        description = text.split("\n\n")[1]
+        assert not description.startswith(("positional", "options")), (command, text)
+
+
+@pytest.mark.timeout(200)
+def test_run_says_what_it_wrote_and_names_units(tmp_path):
+    out, npz = tmp_path / "r.json", tmp_path / "r.npz"
+    result = _cli("run", "cluttered", "--order", "2", "--json", str(out), "--save", str(npz))
+    assert result.returncode == 0, result.stderr
+    assert f"wrote {out}" in result.stdout and f"wrote {npz}" in result.stdout
+    summary = json.loads(out.read_text())
+    assert summary["travel_time_s"] == summary["travel_time"] > 0.0  # the 0.3 keys kept one release
+    assert summary["min_clearance_m"] == summary["min_clearance"] and "wall_time_s" in summary

@@ -66,7 +66,7 @@ def format_table(rows: list[dict]) -> str:
             "infeas", "switch", "step us", "p95 us")
     keys = ("scenario", "order", "method", "speed", "outcome", "travel_time", "min_clearance", "max_input",
             "input_energy", "qp_infeasible", "switches", "step_median_us", "step_p95_us")
-    lines = [" ".join(f"{h:>9s}" for h in head)]
+    table = [list(head)]
     for row in rows:
         cells = []
         for key in keys:
@@ -77,8 +77,12 @@ def format_table(rows: list[dict]) -> str:
                 cells.append("-" if math.isnan(value) else f"{value:.3g}" if key != "min_clearance" else f"{value:.3f}")
             else:
                 cells.append(str(value))
-        lines.append(" ".join(f"{c:>9s}" for c in cells))
-    return "\n".join(lines)
+        table.append(cells)
+    widths = [max(len(line[k]) for line in table) for k in range(len(head))]
+    # Text left-aligned (scenario, method, outcome), numbers right-aligned, each column as wide as its widest.
+    left = {0, 2, 4}
+    return "\n".join("  ".join(c.ljust(w) if k in left else c.rjust(w) for k, (c, w) in
+                               enumerate(zip(line, widths, strict=True))).rstrip() for line in table)
 
 
 def campaign_run(scenario, robot, run: dict) -> MethodRun:

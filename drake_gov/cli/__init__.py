@@ -56,10 +56,42 @@ def _command(module: str, name: str):
     return run
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors: "drake-gov run: error: ... (see drake-gov run --help)"
+    instead of its usage block (every subcommand's parser is one of these too)."""
+
+    def error(self, message: str):
+        self.exit(EXIT_USER_ERROR, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+class _Commands:
+    """``add_parser`` of argparse's subparsers with the help text as the command's description too
+    (``drake-gov table --help`` then says what it does)."""
+
+    def __init__(self, sub):
+        self._sub, self.parsers = sub, {}
+
+    def add_parser(self, name: str, help: str, **options):  # noqa: A002 (argparse's own name)
+        self.parsers[name] = self._sub.add_parser(name, help=help, description=options.pop("description", help),
+                                                  **options)
+        return self.parsers[name]
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version  # light: no Drake
+
+    try:
+        return version("drake-gov")
+    except PackageNotFoundError:  # run from a source tree that was never installed
+        return "unknown (not installed)"
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="drake-gov", description="Safe navigation of high-order robots with a reference governor.")
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser.add_argument("--version", action="version", version=f"drake-gov {_version()}")
+    sub = _Commands(parser.add_subparsers(dest="command", metavar="COMMAND"))
+    parser.commands = sub.parsers
 
     sub.add_parser("list", help="list the built-in scenarios").set_defaults(func=_command("commands", "cmd_list"))
 
@@ -100,8 +132,8 @@ def build_parser() -> argparse.ArgumentParser:
                      "0.0.0.0 opens it to the network, with a warning)")
     run.set_defaults(func=_command("commands", "cmd_run"))
 
-    scenario = sub.add_parser("scenario", help="show a built-in scenario as a YAML file")
-    scenario_sub = scenario.add_subparsers(dest="scenario_command", required=True)
+    scenario = sub.add_parser("scenario", help="show a built-in scenario as a YAML file, or write a world as a map")
+    scenario_sub = _Commands(scenario.add_subparsers(dest="scenario_command", required=True, metavar="SUBCOMMAND"))
     show = scenario_sub.add_parser("show", help="print a built-in scenario's YAML file")
     show.add_argument("name", choices=SCENARIO_NAMES)
     show.set_defaults(func=_command("commands", "cmd_scenario_show"))
@@ -144,7 +176,7 @@ def build_parser() -> argparse.ArgumentParser:
     report.set_defaults(func=_command("campaign", "cmd_report"))
 
     benchmark = sub.add_parser("benchmark", help="run a navigation benchmark (needs the campaign extra)")
-    benchmark_sub = benchmark.add_subparsers(dest="benchmark", required=True)
+    benchmark_sub = _Commands(benchmark.add_subparsers(dest="benchmark", required=True, metavar="BENCHMARK"))
     barn = benchmark_sub.add_parser("barn", help="BARN worlds: success, collision and timeout rates, BARN's metric")
     barn.add_argument("--worlds", nargs="+", required=True, metavar="DIR_OR_A:B",
                       help="BARN .world files or folders of them, or A:B for the generated BARN-like "
@@ -204,12 +236,16 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    if args.command is None:  # bare drake-gov: what it can do
+        parser.print_help()
+        return 0
+    command = parser.commands[args.command]
     if getattr(args, "wait", False) and not getattr(args, "meshcat", False):
-        parser.error("--wait needs --meshcat")
+        command.error("--wait needs --meshcat")
     if getattr(args, "host", None) and not getattr(args, "meshcat", False):
-        parser.error("--host needs --meshcat")
+        command.error("--host needs --meshcat")
     if getattr(args, "resume", False) and not getattr(args, "out", None):
-        parser.error("--resume needs --out")
+        command.error("--resume needs --out")
     # Imported once the arguments are parsed: --help and argument errors answer before Drake loads.
     from drake_gov import compile_clock
     from drake_gov._validation import InputError

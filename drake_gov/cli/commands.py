@@ -28,8 +28,9 @@ MAP_ROBOT_RADIUS = 0.25
 
 
 def cmd_list(args) -> int:
+    width = max(len(name) for name in SCENARIO_NAMES)
     for name in SCENARIO_NAMES:
-        print(f"{name:10s} {SCENARIO_DESCRIPTIONS[name]}")
+        print(f"{name:{width}s}  {SCENARIO_DESCRIPTIONS[name]}")
     print("\nAny scenario file runs too: drake-gov run FILE.yaml "
           "(start from drake-gov scenario show NAME > FILE.yaml)")
     return 0
@@ -213,8 +214,10 @@ def cmd_run(args) -> int:
             summary["known_map_travel_time"] = known_time
         with open(args.json, "w") as f:
             json.dump(summary, f, indent=2)
+        print(f"wrote {args.json}")
     if args.save:
         result.save(args.save)
+        print(f"wrote {args.save}")
     if args.html:
         from drake_gov.visualization.playback import playback_html
 
@@ -307,10 +310,11 @@ def cmd_table(args) -> int:
         print(f"| {r['scenario']} | {r['order'] if r['order'] is not None else r['robot']} | {r['prediction']} | "
               f"{travel} | {r['max_speed']:.3f} | {r['min_clearance']:.3f} | {r['wall_time_s']:.2f} | "
               f"{r['realtime_factor']:.0f}x |")
-    print(f"\n{len(rows)} runs in {total:.1f} s wall time ({os.cpu_count()} cores)")
+    print(f"\n{len(rows)} {'run' if len(rows) == 1 else 'runs'} in {total:.1f} s wall time ({os.cpu_count()} cores)")
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"runs": rows, "total_wall_time_s": total}, f, indent=2)
+        print(f"wrote {args.json}")
     if any(r["collision"] for r in rows):
         return EXIT_COLLISION
     return 0 if all(r["reached"] for r in rows) else EXIT_NOT_REACHED

@@ -52,6 +52,7 @@ def cmd_compare(args) -> int:
         with open(args.json, "w", encoding="utf-8") as f:
             json.dump([{k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in row.items()}
                        for row in rows], f, indent=1)
+        print(f"wrote {args.json}")
     if args.figure:
         from drake_gov.baselines.figure import comparison_figure  # matplotlib: only for a figure
 
@@ -105,6 +106,7 @@ def _on_campaign(args, methods, overrides) -> list[dict]:
     rows = frame.to_dict("records")
     failed = [r for r in rows if r["error"]]
     if failed:  # said, and left out of the table (the --out file keeps them)
-        print(f"drake-gov: {len(failed)} runs failed, e.g. {failed[0]['scenario']} {failed[0]['method']}: "
+        runs = "run" if len(failed) == 1 else "runs"
+        print(f"drake-gov: {len(failed)} {runs} failed, e.g. {failed[0]['scenario']} {failed[0]['method']}: "
               f"{failed[0]['error']}", file=sys.stderr)
     return [{**r, "speed": r["carrot_speed"]} for r in rows if not r["error"]]

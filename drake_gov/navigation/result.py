@@ -13,6 +13,12 @@ _META = ("dim", "travel_time", "min_clearance", "max_speed", "wall_time_s", "ste
          "scenario", "prediction", "robot", "order", "warnings", "notes", "collision_time", "sensing")
 
 
+#: {0.3's unit-less summary key: the key with its unit}; summary() gives both for one release.
+UNITLESS_KEYS = {"travel_time": "travel_time_s", "min_clearance": "min_clearance_m", "max_speed": "max_speed_m_s",
+                 "sim_time": "sim_time_s", "collision_time": "collision_time_s",
+                 "collision_position": "collision_position_m", "explored_area": "explored_area_m2"}
+
+
 @dataclass
 class Series:
     """A robot's own quantity over a run, for the run's figure.
@@ -116,7 +122,14 @@ class NavigationResult:
         return self.sim_time / self.wall_time_s if self.wall_time_s > 0 else math.inf
 
     def summary(self) -> dict:
-        """A JSON-serialisable dict of the run's figures (the same keys for every robot)."""
+        """A JSON-serialisable dict of the run's figures (the same keys for every robot). Keys
+        name their units (``travel_time_s``, ``min_clearance_m``, ...); the unit-less names of
+        0.3 (``travel_time``, ...) are kept beside them for one release (UNITLESS_KEYS)."""
+        figures = self._figures()
+        figures.update({new: figures[old] for old, new in UNITLESS_KEYS.items() if old in figures})
+        return figures
+
+    def _figures(self) -> dict:
         return {
             "travel_time": None if self.travel_time is None else float(self.travel_time),
             "reached": bool(self.reached),
