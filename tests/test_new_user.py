@@ -176,3 +176,33 @@ def test_run_says_what_it_wrote_and_names_units(tmp_path):
     summary = json.loads(out.read_text())
     assert summary["travel_time_s"] == summary["travel_time"] > 0.0  # the 0.3 keys kept one release
     assert summary["min_clearance_m"] == summary["min_clearance"] and "wall_time_s" in summary
+
+
+@pytest.mark.timeout(200)
+def test_the_known_space_drawing_keeps_up_with_the_scans(monkeypatch):
+    """The playback's K is drawn at every scan that grows it (not once a second): the pieces
+    drawn up to any time make up K as it was then, and their union at the end is the final K."""
+    from pydrake.geometry import Meshcat, MeshcatParams
+    from shapely.ops import unary_union
+
+    from drake_gov import scenarios, simulate
+    from drake_gov.sensing import SensorParams
+    from drake_gov.visualization import known_space
+
+    made = []
+    original = known_space.MeshcatKnownSpaceVisualizer.__init__
+
+    def capture(self, *args, **kwargs):
+        original(self, *args, **kwargs)
+        made.append(self)
+
+    monkeypatch.setattr(known_space.MeshcatKnownSpaceVisualizer, "__init__", capture)
+    sensor = SensorParams(range=4.0)
+    result = simulate(scenarios.cluttered(), 2, "vandermonde", t_final=8.0, sensor=sensor,
+                      meshcat=Meshcat(MeshcatParams(port=0)))
+    (view,) = made
+    times = np.array([t for t, _ in view.pieces])
+    assert len(times) > 2 * result.sim_time  # more than the old one snapshot a second
+    assert np.allclose(times / sensor.period, np.round(times / sensor.period))  # at the scans' times
+    drawn = unary_union([piece for _, piece in view.pieces])
+    assert drawn.symmetric_difference(result.known_map.region).area < known_space.MIN_GROWTH * len(times)

@@ -234,8 +234,8 @@ def add_navigation(builder, scenario, robot, *, planner=None, governor_gain: flo
 
             known_view = builder.AddNamedSystem(
                 system_name(name, "known_space_visualizer"),
-                MeshcatKnownSpaceVisualizer(meshcat, f"/drake_gov_known/{name or 'navigation'}",
-                                            obstacles=scenario.world.convex_obstacles,
+                MeshcatKnownSpaceVisualizer(meshcat, f"/drake_gov_known/{name or 'navigation'}", sensor.period,
+                                            memory=sensor.memory, obstacles=scenario.world.convex_obstacles,
                                             world_path=handles.visualizer.world_path))
             builder.Connect(sensing[1].known_map_output, known_view.known_map_input)
             builder.Connect(sensing[0].scan_output, known_view.scan_input)

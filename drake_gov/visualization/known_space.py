@@ -2,9 +2,11 @@
 faint until first seen.
 
 A meshcat recording keeps only transforms and properties over time, not new geometry, so K is
-drawn as snapshots: every SNAPSHOT_PERIOD of simulated time in which K changed, one flat mesh
-(K's triangles, light blue, under the obstacles and their bands), shown from its time on and
-hidden when the next one appears. Colours do not animate in a recording either, so each
+drawn in pieces, checked at every scan (``period``, the sensor's): with memory, K only grows, and
+each scan that grows it by more than MIN_GROWTH adds one flat mesh of what is new (K minus what
+is drawn: light blue, under the obstacles and their bands), shown from that scan's time on, so
+the drawing never lags the beams by more than a scan; without memory K also shrinks, and each
+change is a snapshot of all of K that hides the one before. Colours do not animate in a recording either, so each
 obstacle is drawn twice: a faint copy, always shown, and a dark one shown from the first scan
 that met it (checked every SEEN_PERIOD); the world's own obstacle drawing is hidden for the
 recording (it is shared by every navigation on the meshcat: one sensed run per meshcat).
@@ -17,8 +19,11 @@ from pydrake.common.value import Value
 from pydrake.geometry import Rgba
 from pydrake.systems.framework import LeafSystem
 
-#: Seconds of simulated time between snapshots of K (a few dozen per run: small files).
-SNAPSHOT_PERIOD = 1.0
+#: Seconds between checks of K when no sensor period is given (the sensor's default, 10 Hz).
+SNAPSHOT_PERIOD = 0.1
+#: K's growth [m^2] below which a scan adds no piece (it is drawn with the next one's): slivers
+#: along walls that a scan's rounding adds would make a piece each.
+MIN_GROWTH = 1e-3
 #: Seconds between checks for newly seen obstacles (a visibility keyframe each: cheap).
 SEEN_PERIOD = 0.1
 #: An obstacle not seen yet: lighter than the seen ones (black) and darker than the bands.
@@ -67,17 +72,22 @@ class MeshcatKnownSpaceVisualizer(LeafSystem):
 
     Args:
         meshcat, path: where to draw.
-        period: seconds between K's snapshots.
+        period: seconds between checks of K (the sensor's period).
+        memory: the sensor keeps what it saw (K only grows: drawn in new pieces), or not
+            (K also shrinks: drawn in whole snapshots).
         obstacles: the world's convex obstacles (``World.convex_obstacles``: KnownMap.seen's
             indices), to draw faint until seen; None to leave the world's drawing alone.
         world_path: the meshcat path of the world's own obstacle drawing (hidden when
             ``obstacles`` are given).
     """
 
-    def __init__(self, meshcat, path: str, period: float = SNAPSHOT_PERIOD, *, obstacles=None,
-                 world_path: str | None = None):
+    def __init__(self, meshcat, path: str, period: float = SNAPSHOT_PERIOD, *, memory: bool = True,
+                 obstacles=None, world_path: str | None = None):
         super().__init__()
-        self.meshcat, self.path, self.period = meshcat, path, float(period)
+        self.meshcat, self.path, self.period, self.memory = meshcat, path, float(period), bool(memory)
+        #: (time [s], shapely region) of every piece drawn, in order (a snapshot without memory).
+        self.pieces: list = []
+        self._drawn = None
         self.known_map_input = self.DeclareAbstractInputPort("known_map", Value[object](None))
         self.DeclarePeriodicPublishEvent(self.period, 0.0, self._publish)
         self._shown, self._area, self._count = None, -1.0, 0
@@ -145,12 +155,20 @@ class MeshcatKnownSpaceVisualizer(LeafSystem):
         t = context.get_time()
         if self._count == 0:
             self.meshcat.Delete(self.path)
+        if self.memory and self._drawn is not None:
+            piece = known.region.difference(self._drawn)
+            if piece.area <= MIN_GROWTH:
+                return
+        else:
+            piece = known.region
         name = f"{self.path}/k{self._count}"
-        vertices, faces = known_mesh(known.region)
+        vertices, faces = known_mesh(piece)
         self.meshcat.SetTriangleMesh(name, vertices, faces, KNOWN)
         if t > 0.0:  # hidden until its time in the recording
             self.meshcat.SetProperty(name, "visible", False, time_in_recording=0.0)
         self.meshcat.SetProperty(name, "visible", True, time_in_recording=t)
-        if self._shown is not None:
+        if self._shown is not None and not self.memory:  # a snapshot replaces the one before
             self.meshcat.SetProperty(self._shown, "visible", False, time_in_recording=t)
+        self.pieces.append((t, piece))
+        self._drawn = known.region
         self._shown, self._area, self._count = name, known.explored_area, self._count + 1
