@@ -117,8 +117,11 @@ class LivePage:
             raise
 
     def _evaluate(self, expression: str):
-        reply = self._browser.call("Runtime.evaluate", self._session, expression=f"!!({expression})",
-                                   returnByValue=True)
+        return self.evaluate(f"!!({expression})")
+
+    def evaluate(self, expression: str):
+        """The value of a JavaScript expression on the page (JSON-like values)."""
+        reply = self._browser.call("Runtime.evaluate", self._session, expression=expression, returnByValue=True)
         return reply["result"].get("value")
 
     def resize(self, size: tuple[int, int]) -> None:

@@ -74,33 +74,65 @@ def _scene_pixels(image, dim=2):
 
 
 @needs_chromium
-@pytest.mark.parametrize("name", ["cluttered", "room12x8", "corridor", "office", "forest3d"])
+@pytest.mark.parametrize("name", ["cluttered", "room12x8", "corridor", "office", "office_sensed", "forest3d"])
 def test_playback_is_framed_and_centred_in_any_window(name, tmp_path):
     """Opened in a portrait window, then resized to four more shapes, landscape to square:
-    nothing of the scene is cut at the border, a 2-D scene's box is centred within 3% and
-    spans at least 60% of the limiting dimension; no errors on the page's console."""
-    scenario = ROOM if name == "room12x8" else scenarios.get_scenario(name)
-    robot = {} if name == "office" else {"order": 2, "prediction": "vandermonde"}
+    nothing of the scene is cut at the border or lies under an overlay (the legend, 10 entries
+    in a sensed run, the readout, meshcat's controls), a 2-D scene's box is centred within 3% of
+    the free area and spans at least 60% of its limiting dimension; no errors on the console."""
+    from drake_gov.sensing import SensorParams
+
+    scenario = ROOM if name == "room12x8" else scenarios.get_scenario(name.removesuffix("_sensed"))
+    robot = {} if name.startswith("office") else {"order": 2, "prediction": "vandermonde"}
+    if name.endswith("_sensed"):
+        robot["sensor"] = SensorParams(range=3.0)
     path, result = _record(scenario, tmp_path, name, t_final=6.0, **robot)
     sizes = sorted(WINDOWS, key=lambda size: size[0] / size[1])  # portrait first
     with LivePage(CHROMIUM, f"{path.as_uri()}#t=3", sizes[0], "typeof viewer !== 'undefined'") as browser:
         for size in sizes:
             browser.resize(size)
-            shot = tmp_path / f"shot-{size[0]}x{size[1]}.png"
-            browser.screenshot(shot)
-            _assert_framed(shot, scenario.dim, f"{name} {size}")
+            _check_framed(browser, tmp_path / f"shot-{size[0]}x{size[1]}.png", scenario.dim, f"{name} {size}")
         assert not browser.errors, browser.errors
 
 
-def _assert_framed(shot, dim, label):
-    """Nothing of the scene in the screenshot is cut at the border; it spans at least 60% of
-    the limiting dimension; in 2-D its box is centred within 3% of the window."""
-    drawn = _scene_pixels(_image(shot), dim)
-    height, width = drawn.shape
+#: The overlays' rectangles [left, top, right, bottom] (px): the legend, the readout, meshcat's controls.
+OVERLAYS = ("Array.from(document.querySelectorAll('#drake-gov-legend, #drake-gov-readout, #stats-plot, .dg.main > *'))"
+            ".map(e => e.getBoundingClientRect()).filter(r => r.width > 0 && r.height > 0)"
+            ".map(r => [r.left, r.top, r.right, r.bottom])")
+HIDE_OVERLAYS = ("document.querySelectorAll('#drake-gov-legend, #drake-gov-readout, #stats-plot, .dg.main')"
+                 ".forEach(e => e.style.visibility = 'hidden')")
+SHOW_OVERLAYS = HIDE_OVERLAYS.replace("'hidden'", "''")
+
+
+def _check_framed(browser, shot, dim: int, label: str) -> None:
+    """Screenshots the settled page with its overlays hidden (still laid out, so the framing
+    keeps its fit) and checks the framing against them (_assert_framed)."""
+    browser.screenshot(shot)  # settled: the framing has refitted
+    covered = browser.evaluate(OVERLAYS)
+    browser.evaluate(HIDE_OVERLAYS)  # hidden: whatever is under them shows
+    browser.screenshot(shot)
+    area = browser.evaluate("window.drakeGovFreeArea")
+    browser.evaluate(SHOW_OVERLAYS)
+    _assert_framed(shot, dim, label, covered, area)
+
+
+def _assert_framed(shot, dim, label, covered, area):
+    """Nothing of the scene is cut at the border or lies under an overlay (``covered``: their
+    rectangles); it spans at least 60% of the free area's limiting dimension (``area``, where
+    the page fitted it); in 2-D its box is centred in that area within 3% of its size."""
+    image = _image(shot)
+    height, width = image.shape[:2]
+    drawn = image.max(axis=2) < (0.45 if dim == 2 else 0.25)
+    for left, top, right, bottom in covered:
+        under = drawn[max(0, int(top)):int(np.ceil(bottom)), max(0, int(left)):int(np.ceil(right))]
+        assert not under.any(), (label, "under an overlay", [left, top, right, bottom], int(under.sum()))
     rows, cols = np.flatnonzero(drawn.any(axis=1)), np.flatnonzero(drawn.any(axis=0))
-    span_x, span_y = (cols[-1] - cols[0]) / width, (rows[-1] - rows[0]) / height
-    centre_x, centre_y = (cols[0] + cols[-1]) / 2 / width, (rows[0] + rows[-1]) / 2 / height
-    print(f"\n{label}: span {span_x:.2f} x {span_y:.2f}, centre {centre_x:.3f} {centre_y:.3f}")
+    free_w, free_h = area["x1"] - area["x0"], area["y1"] - area["y0"]
+    span_x, span_y = (cols[-1] - cols[0]) / free_w, (rows[-1] - rows[0]) / free_h
+    centre_x = ((cols[0] + cols[-1]) / 2 - area["x0"]) / free_w
+    centre_y = ((rows[0] + rows[-1]) / 2 - area["y0"]) / free_h
+    print(f"\n{label}: free {free_w:.0f} x {free_h:.0f} px, span {span_x:.2f} x {span_y:.2f}, "
+          f"centre {centre_x:.3f} {centre_y:.3f}")
     assert cols[0] > 2 and cols[-1] < width - 3 and rows[0] > 2 and rows[-1] < height - 3, label  # not cut
     assert max(span_x, span_y) >= 0.6, (label, span_x, span_y)
     if dim == 2:
@@ -127,9 +159,7 @@ def test_the_live_page_is_framed_in_any_window(tmp_path):
         with LivePage(CHROMIUM, page.url(), (700, 1000), ready) as browser:
             for size in [(700, 1000), (1920, 1080)]:  # opened portrait, then resized to wide
                 browser.resize(size)
-                shot = tmp_path / f"live-{size[0]}x{size[1]}.png"
-                browser.screenshot(shot)
-                _assert_framed(shot, 2, f"live {size}")
+                _check_framed(browser, tmp_path / f"live-{size[0]}x{size[1]}.png", 2, f"live {size}")
             assert not browser.errors, browser.errors
         drake_shot = tmp_path / "drake.png"
         with LivePage(CHROMIUM, meshcat.web_url(), (700, 1000), ready) as browser:
@@ -431,3 +461,33 @@ def test_the_motion_range_is_visible_and_the_file_small(tmp_path):
     assert robot.sum() > 300 and (safety & near).sum() >= 300, (robot.sum(), (safety & near).sum())
     long_path, result = _record(scenarios.corridor(), tmp_path, "corridor", order=4, prediction="lyapunov")
     assert result.travel_time > 100.0 and long_path.stat().st_size <= 5_000_000
+
+
+@needs_chromium
+def test_a_drone_playback_follows_the_drone(tmp_path):
+    """drone_warehouse at 1000 x 800: with the following camera the orbit target is the drone's
+    logged position at the animation's time (two times), and the drone's blue covers several
+    times the pixels it covers with the whole warehouse framed."""
+    from pydrake.geometry import Meshcat, MeshcatParams
+
+    scenario = scenarios.get_scenario("drone_warehouse")
+    meshcat = Meshcat(MeshcatParams(host="localhost", port=0))
+    result = simulate(scenario, meshcat=meshcat, t_final=8.0)
+    blue = {}
+    for follow in (False, True):
+        path = tmp_path / f"drone-{follow}.html"
+        path.write_text(playback_html(meshcat, result, scenario=scenario, follow=follow))
+        for when in (2.0, 7.0) if follow else (7.0,):
+            with LivePage(CHROMIUM, f"{path.as_uri()}#t={when}", (1000, 800), "typeof viewer !== 'undefined'") as page:
+                shot = tmp_path / f"drone-{follow}-{when}.png"
+                page.screenshot(shot)
+                target = np.array(page.evaluate("viewer.controls.target.toArray()"))
+                assert not page.errors, page.errors
+            image = _image(shot)
+            blue[follow, when] = int(np.sum((image[:, :, 2] > 0.6) & (image[:, :, 0] < 0.25) & (image[:, :, 1] < 0.45)))
+            if follow:
+                k = np.searchsorted(result.times, when + 1e-9) - 1
+                x, y, z = result.positions[k]
+                np.testing.assert_allclose(target, [x, z, -y], atol=2e-3)  # three.js is y-up
+    print(f"\ndrone's blue pixels (follow, t): {blue}")
+    assert min(blue[True, 2.0], blue[True, 7.0]) >= 4 * max(blue[False, 7.0], 1), blue

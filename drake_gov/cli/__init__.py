@@ -126,6 +126,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--save", help="write the whole run to this .npz file")
     run.add_argument("--plot", help="write a paper-style figure (.png, .pdf or .svg)")
     run.add_argument("--html", help="record the run in meshcat and write a self-contained playback file")
+    run.add_argument("--follow", action=argparse.BooleanOptionalAction,
+                     help="with --html, 3-D: the playback's camera follows the robot (default: on for drones)")
     run.add_argument("--meshcat", action="store_true", help="serve the run live in meshcat")
     run.add_argument("--wait", action="store_true", help="with --meshcat: keep serving until Ctrl-C")
     run.add_argument("--host", help="with --meshcat: listen on this address (default localhost only; "

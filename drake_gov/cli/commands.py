@@ -222,7 +222,10 @@ def cmd_run(args) -> int:
         from drake_gov.visualization.playback import playback_html
 
         with open(args.html, "w") as f:
-            f.write(playback_html(meshcat, result, has_heading=result.headings is not None, scenario=scenario))
+            # A drone is small in its world: its playback's camera follows it unless --no-follow.
+            follow = args.follow if args.follow is not None else result.robot == "quadrotor"
+            f.write(playback_html(meshcat, result, has_heading=result.headings is not None, scenario=scenario,
+                                  follow=follow))
         print(f"wrote {args.html} (open it in a browser to play the run back)")
     if args.plot:
         from drake_gov.visualization.plots import plot_run
