@@ -321,6 +321,13 @@ def test_a_unicycle_held_for_lack_of_view_looks_around_again(monkeypatch):
     assert not simulate(scenario, Unicycle(), sensor=sensor, t_final=60.0).reached
 
 
+def _is(thing, kind) -> bool:
+    try:
+        return isinstance(thing, kind)
+    except ReferenceError:  # a weakref proxy whose object is gone (another test's, in this process)
+        return False
+
+
 def test_replans_leave_no_planner_behind():
     """Each replan's path pursuit is a plain object, freed with its plan: a LeafSystem made
     outside a diagram is never freed (pybind keeps it alive through its ports), which leaked
@@ -332,7 +339,7 @@ def test_replans_leave_no_planner_behind():
 
     def alive():
         gc.collect()
-        return sum(isinstance(o, PathPursuit) for o in gc.get_objects())
+        return sum(_is(o, PathPursuit) for o in gc.get_objects())
 
     before = alive()
     result = simulate(scenarios.cluttered(), sensor=SensorParams(range=4.0), t_final=12.0)

@@ -198,7 +198,8 @@ def brute_set_clearance(kind, data, obstacles, dim, rng):
         upper = min(upper, distance)
         if distance > 1e-9:
             lowers[i] = max(lowers[i], float(gap(kind, data, obstacles[i], ((a - b) / distance)[None])[0]))
-        if lowers[i] <= 0.0 < upper and common_point(kind, data, obstacles[i]) is not None:
+        # Only where SLSQP left a spread that matters (it mostly reaches 1e-8 or better).
+        if lowers[i] <= 0.0 and upper > 1e-7 and common_point(kind, data, obstacles[i]) is not None:
             upper = 0.0
     lower = max(0.0, min(lowers))
     return min(walls, lower) - RHO, min(walls, upper) - RHO
