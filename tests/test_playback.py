@@ -101,19 +101,14 @@ OVERLAYS = ("Array.from(document.querySelectorAll('#drake-gov-legend, #drake-gov
             ".map(r => [r.left, r.top, r.right, r.bottom])")
 HIDE_OVERLAYS = ("document.querySelectorAll('#drake-gov-legend, #drake-gov-readout, #stats-plot, .dg.main')"
                  ".forEach(e => e.style.visibility = 'hidden')")
-SHOW_OVERLAYS = HIDE_OVERLAYS.replace("'hidden'", "''")
 
 
 def _check_framed(browser, shot, dim: int, label: str) -> None:
     """Screenshots the settled page with its overlays hidden (still laid out, so the framing
-    keeps its fit) and checks the framing against them (_assert_framed)."""
-    browser.screenshot(shot)  # settled: the framing has refitted
-    covered = browser.evaluate(OVERLAYS)
+    fits around them as when they show) and checks the framing against them (_assert_framed)."""
     browser.evaluate(HIDE_OVERLAYS)  # hidden: whatever is under them shows
-    browser.screenshot(shot)
-    area = browser.evaluate("window.drakeGovFreeArea")
-    browser.evaluate(SHOW_OVERLAYS)
-    _assert_framed(shot, dim, label, covered, area)
+    browser.screenshot(shot)  # settled: the framing has refitted
+    _assert_framed(shot, dim, label, browser.evaluate(OVERLAYS), browser.evaluate("window.drakeGovFreeArea"))
 
 
 def _assert_framed(shot, dim, label, covered, area):

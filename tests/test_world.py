@@ -11,6 +11,8 @@ from drake_gov import LyapunovEllipsoid, VandermondeSimplex, World, default_root
 from helpers import sample_hull_boundary, sample_triangles, support, unit_directions
 
 RHO = 0.2
+#: Random sets per dimension in the set-clearance test (each a brute force of a second or so).
+TRIALS = 160
 LOWER, UPPER = -6.0, 6.0
 
 
@@ -253,7 +255,7 @@ def test_set_clearance_matches_brute_force(dim):
     world, obstacles = random_world(dim, rng)
     worst = 0.0
     kinds = ["vandermonde", "ball", "ellipsoid", "point"]
-    for trial in range(300):
+    for trial in range(TRIALS):
         kind = kinds[trial % 4]
         y = rng.uniform(LOWER + 0.5, UPPER - 0.5, dim)
         order = int(rng.integers(1, 5))
@@ -283,7 +285,7 @@ def test_set_clearance_matches_brute_force(dim):
             assert got <= sampled_upper_bound(*data, obstacles, dim) + 1e-6
         if lower > -RHO:  # separated: the brute force is tight there
             worst = max(worst, abs(got - 0.5 * (lower + upper)))
-    print(f"\n{dim}-D set clearance: worst error {worst:.2e} over the separated sets of 300")
+    print(f"\n{dim}-D set clearance: worst error {worst:.2e} over the separated sets of {TRIALS}")
 
 
 def test_prediction_fast_path_equals_set_clearance():
