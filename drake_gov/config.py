@@ -44,7 +44,7 @@ from drake_gov.sensing.params import SensorParams
 from drake_gov.geometry import World
 from drake_gov.geometry.obstacles import box_vertices
 from drake_gov.navigation.scenario import Scenario
-from drake_gov.navigation.simulate import check_simulator_config
+from drake_gov.navigation.run_config import DEFAULT_GOVERNOR_GAIN, DEFAULT_PATH_GAIN, DEFAULT_T_FINAL, NavigationConfig
 from drake_gov.planners.paths import plan_path
 from drake_gov.robots import registry
 
@@ -131,11 +131,11 @@ class ScenarioConfig:
     planner: Optional[PathPlanner] = None
     # The built-in kinds, registered when the registry loads (scenario_schema adds later ones).
     robot: registry.schema_union() = field(default_factory=registry.robot_kinds()[0].schema)
-    governor_gain: float = 4.0
+    governor_gain: float = DEFAULT_GOVERNOR_GAIN
     governor: Optional[Governor] = None
     sensor: Optional[SensorParams] = None
-    path_gain: float = 1.0
-    t_final: float = 300.0
+    path_gain: float = DEFAULT_PATH_GAIN
+    t_final: float = DEFAULT_T_FINAL
     simulator: Optional[SimulatorConfig] = None
 
 
@@ -215,20 +215,7 @@ def scenario_from_config(cfg: ScenarioConfig, source: str = "<scenario>", text: 
     if not (isinstance(cfg.robot_radius, (int, float)) and cfg.robot_radius > 0
             and math.isfinite(cfg.robot_radius)):
         fail("robot_radius", f"expected a finite number > 0 [m], got {cfg.robot_radius}")
-    if cfg.simulator is not None:
-        try:
-            check_simulator_config(cfg.simulator, "")
-        except ValueError as error:
-            fail("simulator", str(error))
-    if cfg.governor is not None and cfg.governor.period is not None and not (
-            isinstance(cfg.governor.period, (int, float)) and 0 < cfg.governor.period < math.inf):
-        fail("governor", f"period: expected a finite number > 0 [s] (or no period for the continuous "
-             f"governor), got {cfg.governor.period}")
-    if cfg.sensor is not None:
-        try:
-            cfg.sensor.check()
-        except InputError as error:
-            fail("sensor", str(error))
+    navigation = _navigation_config(cfg, fail)  # every run setting checked here, once
     obstacles = []
     for i, entry in enumerate(cfg.obstacles):
         try:
@@ -285,19 +272,32 @@ def scenario_from_config(cfg: ScenarioConfig, source: str = "<scenario>", text: 
         registry.make_robot(cfg.robot, world.dim)  # every robot error here, with the file's line
     except InputError as error:
         fail("robot", str(error))
+    if cfg.sensor is not None and world.dim != 2:
+        fail("sensor", "a range sensor needs a 2-D scenario")
     try:
-        scenario = Scenario(world, path, cfg.name, robot=cfg.robot,
-                            governor_gain=cfg.governor_gain, path_gain=cfg.path_gain,
-                            simulator_config=cfg.simulator, t_final=cfg.t_final,
-                            governor_period=None if cfg.governor is None else cfg.governor.period)
-        scenario.plan = plan
-        if cfg.sensor is not None:
-            if world.dim != 2:
-                fail("sensor", "a range sensor needs a 2-D scenario")
-            scenario.sensor = cfg.sensor
-        return scenario
+        return Scenario(world, path, cfg.name, plan=plan, config=navigation)
     except InputError as error:
         fail(*_entry_of(error, "path"))
+
+
+#: The file entry of each NavigationConfig field whose value it refused.
+_CONFIG_ENTRIES = {"governor_gain": "governor_gain", "path_gain": "path_gain", "t_final": "t_final",
+                   "governor_period": "governor", "simulator": "simulator", "sensor": "sensor"}
+
+
+def _navigation_config(cfg: ScenarioConfig, fail) -> NavigationConfig:
+    """The file's run settings as a NavigationConfig; ``fail(entry, reason)`` for a bad one."""
+    try:
+        return NavigationConfig(robot=cfg.robot, governor_gain=cfg.governor_gain,
+                                governor_period=None if cfg.governor is None else cfg.governor.period,
+                                path_gain=cfg.path_gain, sensor=cfg.sensor, simulator=cfg.simulator,
+                                t_final=cfg.t_final)
+    except InputError as error:
+        text = str(error)
+        field = next((f for f in _CONFIG_ENTRIES if text.startswith(f)), "sensor" if text.startswith("sensor")
+                     else "governor_gain")
+        reason = text.removeprefix("simulator.") if field == "simulator" else text
+        fail(_CONFIG_ENTRIES[field], reason)
 
 
 def _check_dimensions(cfg, obstacles: list, workspace, fail) -> None:

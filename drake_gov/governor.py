@@ -45,6 +45,9 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from drake_gov._log import WarnOnce
 from drake_gov._validation import InputError, as_finite_vector, check_positive_float, check_positive_int
 
+#: The paper's governor gain k_g [1/s], every governor's and run's default.
+DEFAULT_GOVERNOR_GAIN = 4.0
+
 #: q = h k_g L for Drake's two-stage runge_kutta2 (sigma_new >= 3/8 sigma_0; see the module docstring).
 STEP_FRACTION_RK2 = 0.5
 #: q for every other scheme (three stages or fewer keep sigma_new > 0.6 sigma_0;
@@ -122,7 +125,7 @@ class ReferenceGovernor(LeafSystem):
     sigma = +inf (nothing to hit) moves at the reference's own speed.
     """
 
-    def __init__(self, dim: int, gain: float = 4.0, initial_position=None):
+    def __init__(self, dim: int, gain: float = DEFAULT_GOVERNOR_GAIN, initial_position=None):
         """
         Args:
             dim: d >= 1.
@@ -200,7 +203,7 @@ class SampledDataGovernor(LeafSystem):
             (no direct feedthrough).
     """
 
-    def __init__(self, dim: int, safety, gain: float = 4.0, period: float = 0.05,
+    def __init__(self, dim: int, safety, gain: float = DEFAULT_GOVERNOR_GAIN, period: float = 0.05,
                  initial_position=None, reference_horizon: float | None = None):
         """
         Args:

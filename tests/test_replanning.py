@@ -116,10 +116,8 @@ def test_no_path_names_what_closes_the_way():
     walls = [np.array([[a, b], [c, b], [c, d], [a, d]], float) for a, b, c, d in
              ((5.5, 5.5, 8.5, 5.7), (5.5, 8.3, 8.5, 8.5), (5.5, 5.7, 5.7, 8.3), (8.3, 5.7, 8.5, 8.3))]
     world = World(walls, 0.2, ([0.0, 0.0], [10.0, 10.0]))
-    scenario = Scenario(World([], 0.2, ([0.0, 0.0], [10.0, 10.0])), [[1.0, 1.0], [7.0, 7.0]], "enclosed",
-                        t_final=120.0)
-    scenario.world = world
-    result = simulate(scenario, sensor=SensorParams(range=4.0))
+    scenario = Scenario(world, [[1.0, 1.0], [7.0, 7.0]], "enclosed", t_final=120.0, sensor=SensorParams(range=4.0))
+    result = simulate(scenario)
     reason = result.sensing["stop_reason"]
     assert result.sensing["no_path"] and reason.startswith("no path to the goal: the seen parts of obstacles")
     named = {int(i) for i in reason.split("obstacles ")[1].split(" (")[0].replace(" and", ",").split(", ")}

@@ -254,12 +254,12 @@ def test_closed_loop_in_an_unknown_world(name, range_):
 
 def test_an_enclosed_goal_ends_with_no_path():
     """The goal inside a closed box of walls (unknown to the robot): the run ends, says no path."""
-    open_world = World([], 0.2, ([0.0, 0.0], [10.0, 10.0]))
-    scenario = Scenario(open_world, [[1.0, 1.0], [7.0, 7.0]], "enclosed", t_final=120.0)
     walls = [np.array([[a, b], [c, b], [c, d], [a, d]], float) for a, b, c, d in
              ((5.5, 5.5, 8.5, 5.7), (5.5, 8.3, 8.5, 8.5), (5.5, 5.7, 5.7, 8.3), (8.3, 5.7, 8.5, 8.3))]
-    scenario.world = World(walls, 0.2, ([0.0, 0.0], [10.0, 10.0]))
-    result = simulate(scenario, sensor=SensorParams(range=4.0))
+    # With a sensor the path is a prior through a world the robot does not know: only its ends are checked.
+    scenario = Scenario(World(walls, 0.2, ([0.0, 0.0], [10.0, 10.0])), [[1.0, 1.0], [7.0, 7.0]], "enclosed",
+                        t_final=120.0, sensor=SensorParams(range=4.0))
+    result = simulate(scenario)
     assert result.sensing["no_path"] and not result.reached and not result.collision
     assert result.sim_time < 120.0
 

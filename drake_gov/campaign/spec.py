@@ -42,6 +42,8 @@ import numpy as np
 from drake_gov import load_scenario
 from drake_gov._validation import InputError
 from drake_gov.baselines.params import BaselineParams, check_methods
+from drake_gov.governor import DEFAULT_GOVERNOR_GAIN
+from drake_gov.navigation.run_config import DEFAULT_T_FINAL
 from drake_gov.config import load_typed, read_text
 from drake_gov.robots import registry
 from drake_gov.scenarios import SCENARIOS, scenario_dim
@@ -104,13 +106,13 @@ class CampaignSpec:
     name: str = ""  # "" for the file's name
     scenarios: list[Union[str, RandomWorlds, BarnWorlds, BarnLike]] = field(default_factory=list)
     robots: list[RobotEntry] = field(default_factory=list)
-    governor_gains: list[float] = field(default_factory=lambda: [4.0])
+    governor_gains: list[float] = field(default_factory=lambda: [DEFAULT_GOVERNOR_GAIN])
     #: Range sensors to run every world unknown with (an axis; empty: the world known).
     sensors: list[SensorParams] = field(default_factory=list)
     #: Methods to compare (baselines.params.METHODS; an axis; empty: the governor alone).
     methods: list[str] = field(default_factory=list)
     baselines: BaselineParams = field(default_factory=BaselineParams)
-    t_final: float = 300.0
+    t_final: float = DEFAULT_T_FINAL
 
 
 class CampaignError(InputError):

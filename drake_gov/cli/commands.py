@@ -90,9 +90,7 @@ def _map_scenario(args):
         raise CliError(f"{args.scenario}: a map file needs --start X Y and --goal X Y")
     world = map_world(load_map(args.scenario), MAP_ROBOT_RADIUS if args.robot_radius is None else args.robot_radius)
     plan = plan_path(world, args.start, args.goal, details=True)
-    scenario = Scenario(world, plan.waypoints, os.path.splitext(os.path.basename(args.scenario))[0])
-    scenario.plan = plan
-    return scenario
+    return Scenario(world, plan.waypoints, os.path.splitext(os.path.basename(args.scenario))[0], plan=plan)
 
 
 def _plan_line(plan) -> str:

@@ -98,9 +98,13 @@ def _on_campaign(args, methods, overrides) -> list[dict]:
         from drake_gov.config import Unicycle
 
         robots = [RobotEntry(robot=Unicycle())] if args.robot == "unicycle" else [RobotEntry(orders=list(args.orders))]
+        from drake_gov.governor import DEFAULT_GOVERNOR_GAIN
+        from drake_gov.navigation.run_config import DEFAULT_T_FINAL
+
         spec = spec_from_dict({"name": "compare", "scenarios": [args.target], "robots": robots,
-                               "governor_gains": [args.governor_gain or 4.0], "methods": list(methods),
-                               "baselines": BaselineParams(**overrides), "t_final": args.t_final or 300.0})
+                               "governor_gains": [args.governor_gain or DEFAULT_GOVERNOR_GAIN],
+                               "methods": list(methods), "baselines": BaselineParams(**overrides),
+                               "t_final": args.t_final or DEFAULT_T_FINAL})
     progress = Progress(len(expand(spec)))
     frame = run_campaign(spec, workers=args.workers, out=args.out, on_result=lambda row: progress.step())
     rows = frame.to_dict("records")

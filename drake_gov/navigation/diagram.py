@@ -16,6 +16,7 @@ from pydrake.systems.primitives import LogVectorOutput
 
 from drake_gov._validation import InputError, check_positive_float
 from drake_gov.governor import ReferenceGovernor, SampledDataGovernor
+from drake_gov.navigation.run_config import NavigationConfig, with_overrides
 from drake_gov.navigation.scenario import Scenario, run_robot
 from drake_gov.planners.path_pursuit import PathPursuitPlanner
 from drake_gov.robots.base import RobotSystems, system_name
@@ -108,10 +109,10 @@ def _check_port(system, kind: str, name: str, size: int):
     return port
 
 
-def add_navigation(builder, scenario, robot, *, planner=None, governor_gain: float | None = None,
+def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, name: str = "", meshcat=None,
+                   visualizer_period: float = VISUALIZER_PERIOD, governor_gain: float | None = None,
                    path_gain: float | None = None, governor_period: float | None = None,
-                   name: str = "", meshcat=None, sensor=None,
-                   visualizer_period: float = VISUALIZER_PERIOD) -> NavigationHandles:
+                   sensor=None) -> NavigationHandles:
     """Adds a governed robot (robot, safety, governor, planner) to ``builder``.
 
     Systems are named ``plant``, ``controller``, ``safety``, ``governor`` and
@@ -123,24 +124,18 @@ def add_navigation(builder, scenario, robot, *, planner=None, governor_gain: flo
         builder: a ``pydrake.systems.framework.DiagramBuilder``.
         scenario: the Scenario (world and path).
         robot: a Robot (e.g. ``drake_gov.robots.IntegratorChain``) or a robot
-            configuration from ``drake_gov.config``.
+            configuration from ``drake_gov.config``; None for the config's.
+        config: the NavigationConfig (governor gain and period, path gain, sensor, ...);
+            None for the scenario's (``scenario.config``).
         planner: a system with a ``governor_position`` input and a
             ``reference`` output (both (d,)); None for the PathPursuitPlanner
-            along the scenario's path.
-        governor_gain: k_g > 0; None for the scenario's (4 by default).
-        path_gain: k_P > 0 of the default planner; None for the scenario's (1).
-        governor_period: None for the paper's continuous-time ReferenceGovernor
-            (or the scenario's ``governor_period``); T > 0 [s] for a
-            SampledDataGovernor with that period.
+            along the scenario's path (with a sensor: a ReplanningPlanner to its goal).
         name: prefix of the systems' names ("" for none).
         meshcat: a ``pydrake.geometry.Meshcat`` to draw the run in, or None.
-        sensor: a ``sensing.SensorParams`` to navigate the world unknown, seeing it
-            through that sensor (2-D; the sensed safety level and a replanning
-            planner from the start to the path's goal); None for the scenario's
-            (``scenario.sensor``), which is None unless its file says ``sensor:``;
-            False for the world known even when the scenario has a sensor.
         visualizer_period: seconds between meshcat frames (VISUALIZER_PERIOD, a
             multiple of the log period, so that frames add no integrator steps).
+        governor_gain, path_gain, governor_period, sensor: shorthand for the config's
+            fields (run_config.with_overrides; ``sensor=False``: the world known).
 
     Returns:
         NavigationHandles.
@@ -152,21 +147,13 @@ def add_navigation(builder, scenario, robot, *, planner=None, governor_gain: flo
     if builder.HasSubsystemNamed(system_name(name, "governor")):
         raise InputError(f"this builder already has a navigation named {name!r}; "
                          "pass a different name= to add another")
-
+    config = with_overrides(scenario.config if config is None else config, governor_gain=governor_gain,
+                            path_gain=path_gain, governor_period=governor_period, sensor=sensor)
     dim = scenario.dim
-    robot = make_robot(robot=robot, dim=dim)  # a Robot is only checked
-    governor_gain = scenario.governor_gain if governor_gain is None else \
-        check_positive_float(governor_gain, "governor_gain")
-    path_gain = scenario.path_gain if path_gain is None else check_positive_float(path_gain, "path_gain")
-    if governor_period is None:
-        governor_period = scenario.governor_period
+    robot = make_robot(robot=config.robot if robot is None else robot, dim=dim)  # a Robot is only checked
+    governor_gain, path_gain, governor_period = config.governor_gain, config.path_gain, config.governor_period
+    sensor = config.sensor
     start = scenario.start
-    if sensor is None:
-        sensor = getattr(scenario, "sensor", None)
-    elif sensor is False:  # the world known, whatever the scenario says
-        sensor = None
-    if sensor is not None:
-        sensor = sensor.check()
     parts = robot.add_to_builder(builder, start, name)
     sensing = None
     if sensor is not None:
@@ -300,32 +287,35 @@ def add_loggers(builder, handles: NavigationHandles, period: float = LOG_PERIOD)
     return handles.loggers
 
 
-def build_navigation_diagram(scenario, robot=None, prediction=None, *, order: int | None = None,
-                             roots=None, planner=None, governor_gain: float | None = None,
-                             path_gain: float | None = None, governor_period: float | None = None,
-                             meshcat=None, sensor=None,
-                             log_period: float | None = LOG_PERIOD,
-                             visualizer_period: float = VISUALIZER_PERIOD, return_handles: bool = False):
+def build_navigation_diagram(scenario, robot=None, prediction=None, *, config=None, order: int | None = None,
+                             roots=None, planner=None, meshcat=None, log_period: float | None = LOG_PERIOD,
+                             visualizer_period: float = VISUALIZER_PERIOD, return_handles: bool = False,
+                             **shorthand):
     """A Diagram of one governed run (add_navigation in a new builder, plus loggers).
 
     Args:
         scenario: the Scenario.
-        robot, prediction, order, roots: as ``simulate`` (a Robot or robot
-            configuration, None for the scenario's, an int for the short form's order).
-        planner, governor_gain, path_gain, governor_period, meshcat, sensor, visualizer_period:
-            as add_navigation.
+        robot, prediction, order, roots: as ``simulate`` (a NavigationConfig, a Robot or
+            robot configuration, None for the config's, an int for the short form's order).
+        config: the NavigationConfig, or None for the scenario's.
+        planner, meshcat, visualizer_period: as add_navigation.
         log_period: seconds between logged samples, or None for no loggers.
         return_handles: also return the NavigationHandles.
+        shorthand: governor_gain, path_gain, governor_period, sensor (as add_navigation).
 
     Returns:
         The built ``Diagram`` (and the handles when asked).
     """
 
-    robot = run_robot(scenario, robot, order=order, prediction=prediction, roots=roots)
+    if not isinstance(scenario, Scenario):
+        raise InputError(f"scenario must be a drake_gov.Scenario, got {type(scenario).__name__}")
+    if isinstance(robot, NavigationConfig):
+        robot, config = None, robot
+    config = with_overrides(scenario.config if config is None else config, **shorthand)
+    robot = run_robot(scenario, robot, order=order, prediction=prediction, roots=roots, config=config)
     builder = DiagramBuilder()
-    handles = add_navigation(builder, scenario, robot, planner=planner, governor_gain=governor_gain,
-                             path_gain=path_gain, governor_period=governor_period, meshcat=meshcat,
-                             sensor=sensor, visualizer_period=visualizer_period)
+    handles = add_navigation(builder, scenario, robot, config, planner=planner, meshcat=meshcat,
+                             visualizer_period=visualizer_period)
     if log_period is not None:
         add_loggers(builder, handles, log_period)
     diagram = builder.Build()

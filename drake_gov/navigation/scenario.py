@@ -2,57 +2,86 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
-from drake_gov._validation import InputError, check_positive_float
+from drake_gov._validation import InputError
 from drake_gov.planners.path_pursuit import check_path
 from drake_gov.robots.registry import make_robot
 
-#: The paper's governor gain k_g [1/s] and path gain k_P [1/s].
-DEFAULT_GOVERNOR_GAIN = 4.0
-DEFAULT_PATH_GAIN = 1.0
-#: Simulated seconds at most, unless the scenario or the caller says otherwise.
-DEFAULT_T_FINAL = 300.0
+# Re-exported: the defaults live with the configuration they are the defaults of.
+from drake_gov.navigation.run_config import (  # noqa: E402, F401
+    DEFAULT_GOVERNOR_GAIN,
+    DEFAULT_PATH_GAIN,
+    DEFAULT_T_FINAL,
+    NavigationConfig,
+)
+
+#: The run settings a Scenario takes as keywords, shorthand for its config's fields
+#: ({keyword: NavigationConfig field}).
+_SHORTHAND = {"robot": "robot", "governor_gain": "governor_gain", "path_gain": "path_gain",
+              "simulator_config": "simulator", "t_final": "t_final", "governor_period": "governor_period",
+              "sensor": "sensor"}
 
 
 class Scenario:
-    """A world and a reference path through it (the last waypoint is the goal).
+    """A world and a reference path through it (the last waypoint is the goal), and how to run
+    it (``config``). Immutable: ``scenario.replace(...)`` makes a changed copy.
 
     Args:
         world: the World (or any WorldLike).
-        path: (m, d) waypoints, checked to be clear of inflated obstacles.
+        path: (m, d) waypoints, checked to be clear of inflated obstacles (with a sensor, the
+            world is unknown to the robot: only checked to be finite and of its dimension).
         name: a label for tables and files.
-        robot: the robot to run when none is given to ``simulate``: a robot
-            configuration from ``drake_gov.config`` (e.g. ``config.IntegratorChain``),
-            or None for the default (a second-order integrator chain, Vandermonde).
-        governor_gain: k_g > 0 [1/s].
-        path_gain: k_P > 0 [1/s].
-        simulator_config: a Drake ``SimulatorConfig``, or None for the library's
-            default (fixed-step RK2 at the robot's step).
-        t_final: simulated seconds at most.
-        governor_period: None for the continuous-time governor, or the period
-            T > 0 [s] of a sampled-data governor.
-        sensor: None (the world is known), or a ``sensing.SensorParams``: the robot
-            navigates the world unknown, seeing it through that sensor.
+        plan: the PathPlan the path came from, when it was planned from a start and a goal.
+        config: a NavigationConfig (robot, governor gain and period, path gain, sensor,
+            simulator settings, t_final), or None for the defaults.
+        robot, governor_gain, path_gain, simulator_config, t_final, governor_period, sensor:
+            shorthand for the config's fields (``simulator_config`` is its ``simulator``),
+            applied to ``config`` once here.
     """
 
-    def __init__(self, world, path, name: str = "", *, robot=None,
-                 governor_gain: float = DEFAULT_GOVERNOR_GAIN, path_gain: float = DEFAULT_PATH_GAIN,
-                 simulator_config=None, t_final: float = DEFAULT_T_FINAL,
-                 governor_period: float | None = None, sensor=None):
-        self.world = world
-        self.path = check_path(path, world)
-        self.name = str(name)
-        self.robot = robot
-        self.governor_gain = check_positive_float(governor_gain, "governor_gain")
-        self.path_gain = check_positive_float(path_gain, "path_gain")
-        self.simulator_config = simulator_config
-        self.t_final = check_positive_float(t_final, "t_final")
-        self.governor_period = None if governor_period is None else \
-            check_positive_float(governor_period, "governor_period")
-        self.sensor = None if sensor is None else sensor.check()
-        #: The PathPlan the path came from, when it was planned from a start and a goal.
-        self.plan = None
+    __slots__ = ("world", "path", "name", "plan", "config")
+
+    def __init__(self, world, path, name: str = "", *, plan=None, config: NavigationConfig | None = None,
+                 **shorthand):
+        unknown = sorted(set(shorthand) - set(_SHORTHAND))
+        if unknown:
+            raise InputError(f"Scenario takes no keyword {unknown[0]!r} (a NavigationConfig field is one of "
+                             f"{', '.join(_SHORTHAND)})")
+        config = NavigationConfig() if config is None else config
+        if not isinstance(config, NavigationConfig):
+            raise InputError(f"config must be a drake_gov.NavigationConfig, got {type(config).__name__}")
+        changes = {_SHORTHAND[k]: v for k, v in shorthand.items() if v is not None}
+        config = dataclasses.replace(config, **changes) if changes else config
+        set_ = object.__setattr__
+        set_(self, "world", world)
+        set_(self, "path", check_path(path, world, clear=config.sensor is None))
+        set_(self, "name", str(name))
+        set_(self, "plan", plan)
+        set_(self, "config", config)
+
+    def __setattr__(self, name, value):
+        raise AttributeError(f"a Scenario is immutable: scenario.replace({name}=...) makes a changed copy")
+
+    def replace(self, **changes) -> Scenario:
+        """A copy with ``changes`` to world, path, name, plan, config or the config's shorthand
+        fields (checked again, as a new Scenario is)."""
+        fields = {key: getattr(self, key) for key in ("world", "path", "name", "plan", "config")}
+        fields.update({k: v for k, v in changes.items() if k in fields})
+        shorthand = {k: v for k, v in changes.items() if k not in fields}
+        return Scenario(fields["world"], fields["path"], fields["name"], plan=fields["plan"],
+                        config=fields["config"], **shorthand)
+
+    # The config's fields, read-only, under the names a Scenario has always had.
+    robot = property(lambda self: self.config.robot)
+    governor_gain = property(lambda self: self.config.governor_gain)
+    path_gain = property(lambda self: self.config.path_gain)
+    simulator_config = property(lambda self: self.config.simulator)
+    t_final = property(lambda self: self.config.t_final)
+    governor_period = property(lambda self: self.config.governor_period)
+    sensor = property(lambda self: self.config.sensor)
 
     @property
     def dim(self) -> int:
@@ -70,7 +99,7 @@ class Scenario:
         return f"Scenario(name={self.name!r}, world={self.world!r}, waypoints={len(self.path)})"
 
 
-def run_robot(scenario, robot=None, *, order=None, prediction=None, roots=None, kind=None):
+def run_robot(scenario, robot=None, *, order=None, prediction=None, roots=None, kind=None, config=None):
     """The Robot of a run on ``scenario``, resolved once (drake_gov.robots.registry.make_robot).
 
     Args:
@@ -79,6 +108,7 @@ def run_robot(scenario, robot=None, *, order=None, prediction=None, roots=None, 
             an int is the short form's order.
         order, prediction, roots, kind: overrides; a prediction name or an
             order picks the robot kind that takes it (see make_robot).
+        config: the NavigationConfig whose robot is the default; None for the scenario's.
     """
 
     if not isinstance(scenario, Scenario):
@@ -92,4 +122,5 @@ def run_robot(scenario, robot=None, *, order=None, prediction=None, roots=None, 
         if order is not None or prediction is not None or roots is not None or kind is not None:
             raise InputError("give either robot= or order/prediction/roots, not both")
         return make_robot(robot=robot, dim=scenario.dim)
-    return make_robot(scenario.robot, scenario.dim, kind=kind, order=order, prediction=prediction, roots=roots)
+    default = (scenario.config if config is None else config).robot
+    return make_robot(default, scenario.dim, kind=kind, order=order, prediction=prediction, roots=roots)

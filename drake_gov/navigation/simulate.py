@@ -15,7 +15,9 @@ from drake_gov.compile_clock import compile_seconds
 from drake_gov.governor import ReferenceGovernor, governor_step_limit
 from drake_gov.navigation.diagram import build_navigation_diagram
 from drake_gov.navigation.result import NavigationResult
-from drake_gov.navigation.scenario import run_robot
+from drake_gov.navigation.run_config import NavigationConfig, with_overrides
+from drake_gov.navigation.scenario import Scenario, run_robot
+from drake_gov.navigation.simulator_config import check_simulator_config  # noqa: F401 (re-exported)
 
 #: The robot has arrived when ||x - x*|| <= this [m].
 ARRIVAL_TOLERANCE = 0.01
@@ -67,35 +69,14 @@ MAX_STEPS = 2_000_000
 MIN_STEP_FRACTION = 1e-7
 
 
-def check_simulator_config(config, entry: str = "simulator"):
-    """Returns a Drake ``SimulatorConfig`` after checking the fields a run uses.
-
-    Raises:
-        ValueError: "ENTRY.FIELD: expected ..., got ..." ("FIELD: ..." for an
-            empty ``entry``) for an unknown
-            integration scheme, accuracy <= 0 or max_step_size <= 0 (or not finite).
-    """
-
-    prefix = f"{entry}." if entry else ""
-    schemes = GetIntegrationSchemes()
-    if config.integration_scheme not in schemes:
-        raise InputError(f"{prefix}integration_scheme: expected one of {', '.join(schemes)}, "
-                         f"got {config.integration_scheme!r}")
-    for name in ("accuracy", "max_step_size"):
-        value = getattr(config, name)
-        if not (isinstance(value, (int, float)) and 0.0 < value < math.inf):
-            raise InputError(f"{prefix}{name}: expected a finite number > 0, got {value!r}")
-    return config
-
-
-def _simulator_config(robot, scenario, integrator, accuracy, max_step_size, simulator_config):
-    if simulator_config is None:
-        simulator_config = scenario.simulator_config
+def _simulator_config(robot, simulator_config, integrator, accuracy, max_step_size):
+    """The run's SimulatorConfig: the navigation config's (checked when it was made), or one
+    made of integrator, accuracy and max_step_size."""
     if simulator_config is not None:
         if accuracy is not None or max_step_size is not None or integrator != DEFAULT_INTEGRATOR:
             raise InputError("give either simulator_config or integrator/accuracy/max_step_size, "
                              "not both (the scenario's simulator: entry counts as a simulator_config)")
-        return check_simulator_config(simulator_config, "simulator_config")
+        return simulator_config
     if accuracy is not None:
         accuracy = check_positive_float(accuracy, "accuracy")
     max_step_size = robot.max_step_size if max_step_size is None else \
@@ -139,7 +120,7 @@ def _limit_step(config, governor, robot, planner, t_final: float, notes: list):
         publish_every_time_step=config.publish_every_time_step)
 
 
-def simulate(scenario, robot=None, prediction=None, *, order: int | None = None, planner=None,
+def simulate(scenario, robot=None, prediction=None, *, config=None, order: int | None = None, planner=None,
              t_final: float | None = None, roots=None, governor_gain: float | None = None,
              path_gain: float | None = None, governor_period: float | None = None, meshcat=None,
              sensor=None, integrator: str = DEFAULT_INTEGRATOR,
@@ -148,17 +129,20 @@ def simulate(scenario, robot=None, prediction=None, *, order: int | None = None,
              stop_at_arrival: bool = True) -> NavigationResult:
     """Runs the governed robot along the scenario's path.
 
+    ``simulate(scenario)`` runs the scenario as its config says (its file's settings);
+    ``simulate(scenario, config)`` with a NavigationConfig of your own (or ``config=``);
     ``simulate(scenario, robot)`` runs any Robot or robot configuration;
-    ``simulate(scenario)`` runs the scenario's own robot (its file's ``robot:``);
     the short form ``simulate(scenario, 3, "vandermonde")`` runs an integrator
-    chain of that order with that prediction.
+    chain of that order with that prediction. The keyword options are shorthand for the
+    config's fields, applied to it once here (``run_config.with_overrides``).
     Stops ``settle_time`` after the robot first comes within
     ARRIVAL_TOLERANCE of the goal, or at ``t_final``.
 
     Args:
         scenario: the Scenario.
-        robot: a Robot or robot configuration (drake_gov.config), or None for
-            the scenario's; an int is the short form's order.
+        robot: a NavigationConfig, a Robot or robot configuration (drake_gov.config), or
+            None for the config's; an int is the short form's order.
+        config: the NavigationConfig; None for the scenario's (``scenario.config``).
         prediction, order, roots: overrides of the scenario's robot
             configuration (a prediction name or an order picks the kind that
             takes it; see drake_gov.robots.registry.make_robot).
@@ -190,14 +174,23 @@ def simulate(scenario, robot=None, prediction=None, *, order: int | None = None,
         SimulationError: the run could not go on (non-finite state, collapsed step).
     """
 
-    t_final = scenario.t_final if t_final is None else check_positive_float(t_final, "t_final")
+    if isinstance(robot, NavigationConfig):
+        if config is not None:
+            raise InputError("give the NavigationConfig once (simulate(scenario, config) or config=)")
+        robot, config = None, robot
+    if not isinstance(scenario, Scenario):
+        raise InputError(f"scenario must be a drake_gov.Scenario, got {type(scenario).__name__} "
+                         "(drake_gov.scenarios.get_scenario loads one by name or file)")
     if not (isinstance(settle_time, (int, float)) and 0.0 <= settle_time < math.inf):
         raise InputError(f"settle_time must be a finite number >= 0, got {settle_time!r}")
-    robot = run_robot(scenario, robot, order=order, prediction=prediction, roots=roots)
-    config = _simulator_config(robot, scenario, integrator, accuracy, max_step_size, simulator_config)
-    diagram, handles = build_navigation_diagram(
-        scenario, robot=robot, planner=planner, governor_gain=governor_gain, path_gain=path_gain,
-        governor_period=governor_period, meshcat=meshcat, sensor=sensor, return_handles=True)
+    navigation = with_overrides(scenario.config if config is None else config, t_final=t_final,
+                                governor_gain=governor_gain, path_gain=path_gain, governor_period=governor_period,
+                                sensor=sensor, simulator=simulator_config)
+    t_final = navigation.t_final
+    robot = run_robot(scenario, robot, order=order, prediction=prediction, roots=roots, config=navigation)
+    config = _simulator_config(robot, navigation.simulator, integrator, accuracy, max_step_size)
+    diagram, handles = build_navigation_diagram(scenario, robot, config=navigation, planner=planner, meshcat=meshcat,
+                                                return_handles=True)
     notes = []
     config = _limit_step(config, handles.governor, robot, handles.planner, t_final, notes)
     for note in notes:  # what the run chose for itself, not a problem: the result keeps it

@@ -22,8 +22,10 @@ def _check_world(world) -> None:
                              f"{type(world).__name__} has no {member}")
 
 
-def check_path(path, world) -> np.ndarray:
-    """Returns the (m, d) waypoints after checking they form a safe path in ``world``.
+def check_path(path, world, clear: bool = True) -> np.ndarray:
+    """Returns the (m, d) waypoints after checking they form a safe path in ``world``
+    (``clear=False``: only that its start and goal are free: a sensed run's path is a prior
+    through a world the robot does not know, replanned from its start to its goal).
 
     Raises:
         ValueError: fewer than 2 waypoints, a dimension mismatch, a waypoint
@@ -38,13 +40,15 @@ def check_path(path, world) -> np.ndarray:
     if path.shape[1] != world.dim:
         raise InputError(
             f"path has dimension {path.shape[1]} but the world has dimension {world.dim}")
-    for j, waypoint in enumerate(path):
+    checked = range(path.shape[0]) if clear else (0, path.shape[0] - 1)
+    for j in checked:
+        waypoint = path[j]
         clearance = world.point_clearance(waypoint)
         if clearance <= 0.0:
             raise EntryError(
                 f"path[{j}]", f"{waypoint.tolist()} is outside free space: its clearance from the "
                 f"obstacles and walls, inflated by the robot radius, is {clearance:.4g} m")
-    for j in range(path.shape[0] - 1):
+    for j in range(path.shape[0] - 1 if clear else 0):
         clearance = world.set_clearance(VPolytope(path[j:j + 2].T))
         if clearance <= 0.0:
             raise EntryError(

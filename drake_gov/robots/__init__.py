@@ -22,6 +22,7 @@ _EXPORTS = {
     "PhDController": "phd", "companion_matrix": "phd", "default_roots": "phd", "is_non_overshooting": "phd",
     "phd_gains": "phd",
     "Unicycle": "unicycle", "UnicycleController": "unicycle", "UnicyclePlant": "unicycle",
+    "Quadrotor": "quadrotor",
     "UNICYCLE_PREDICTIONS": "names", "PREDICTIONS": "predictions",
     "LyapunovEllipsoid": "predictions", "VandermondeSimplex": "predictions", "make_prediction": "predictions",
     "RobotKind": "registry", "register_robot": "registry", "make_robot": "registry",

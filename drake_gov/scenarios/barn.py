@@ -110,10 +110,8 @@ def barn_scenario(cylinders: np.ndarray, name: str = "barn", *, robot=None, robo
 
     world = barn_world(cylinders, robot_radius)
     plan = plan_path(world, START, GOAL, margin=margin, details=True)
-    scenario = Scenario(world, plan.waypoints, name, t_final=TIME_LIMIT, governor_gain=GOVERNOR_GAIN,
-                        robot=robot if robot is not None else jackal())
-    scenario.plan = plan
-    return scenario
+    return Scenario(world, plan.waypoints, name, plan=plan, t_final=TIME_LIMIT, governor_gain=GOVERNOR_GAIN,
+                    robot=robot if robot is not None else jackal())
 
 
 def load_barn(path, **options):

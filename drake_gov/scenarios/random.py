@@ -116,9 +116,7 @@ def random_world(seed: int, dim: int = 2, *, obstacles: int = 15, size=None, rob
         raise InputError("cannot find a free start and goal far apart: lower obstacles or obstacle_size")
     options = {"seed": int(seed)} if method == "gcs" else {}
     plan = plan_path(world, start, goal, margin=margin, method=method, details=True, **options)
-    scenario = Scenario(world, plan.waypoints, name=f"random{dim}d-{seed}")
-    scenario.plan = plan
-    return scenario
+    return Scenario(world, plan.waypoints, name=f"random{dim}d-{seed}", plan=plan)
 
 
 def random_polygons(count: int, rng, side: float | None = None) -> list[np.ndarray]:

@@ -1,0 +1,90 @@
+"""NavigationConfig: how a scenario is run, everything but its geometry, in one place.
+
+A run is a Scenario (world, path, name, plan) and a NavigationConfig (robot, governor gain and
+period, path gain, sensor, simulator settings, t_final), the non-geometric part of a scenario
+file. Each default is written here once and each value is checked once, when the config is
+made; overrides are applied at the edge (a CLI flag, a campaign's expansion, a keyword of
+``simulate``) with ``dataclasses.replace``, which checks the new values the same way.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from drake_gov._validation import InputError
+from drake_gov.governor import DEFAULT_GOVERNOR_GAIN
+
+#: The paper's path gain k_P [1/s] (its governor gain: governor.DEFAULT_GOVERNOR_GAIN).
+DEFAULT_PATH_GAIN = 1.0
+#: Simulated seconds at most, unless the scenario or the caller says otherwise.
+DEFAULT_T_FINAL = 300.0
+
+
+def _positive(value, name: str, unit: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (0.0 < value < math.inf):
+        raise InputError(f"{name} must be a finite number > 0 [{unit}], got {value!r}")
+    return float(value)
+
+
+@dataclass(frozen=True)
+class NavigationConfig:
+    """How a scenario is run (immutable; ``dataclasses.replace`` makes a changed copy).
+
+    Attributes:
+        robot: a robot configuration (``drake_gov.config.IntegratorChain``, ``Unicycle``,
+            ``Quadrotor`` or a registered kind's), a Robot, or None for the default (a
+            second-order integrator chain, Vandermonde).
+        governor_gain: k_g > 0 [1/s].
+        governor_period: None for the paper's continuous-time governor, or the period T > 0
+            [s] of a sampled-data governor.
+        path_gain: k_P > 0 [1/s] of the path-pursuit planner.
+        sensor: None (the world is known) or a ``sensing.SensorParams``: the world is
+            navigated unknown, seen through that sensor (2-D).
+        simulator: a Drake ``SimulatorConfig`` used as it is, or None for the library's
+            default (fixed-step RK2 at the robot's step).
+        t_final: simulated seconds at most.
+    """
+
+    robot: Any = None
+    governor_gain: float = DEFAULT_GOVERNOR_GAIN
+    governor_period: float | None = None
+    path_gain: float = DEFAULT_PATH_GAIN
+    sensor: Any = None
+    simulator: Any = None
+    t_final: float = DEFAULT_T_FINAL
+
+    def __post_init__(self):
+        set_ = object.__setattr__  # frozen: the checked values replace the given ones once
+        set_(self, "governor_gain", _positive(self.governor_gain, "governor_gain", "1/s"))
+        set_(self, "path_gain", _positive(self.path_gain, "path_gain", "1/s"))
+        set_(self, "t_final", _positive(self.t_final, "t_final", "s"))
+        if self.governor_period is not None:
+            set_(self, "governor_period", _positive(self.governor_period, "governor_period", "s"))
+        if self.sensor is not None:
+            if not callable(getattr(self.sensor, "check", None)):
+                raise InputError(f"sensor must be a drake_gov.sensing.SensorParams or None, "
+                                 f"got {type(self.sensor).__name__}")
+            set_(self, "sensor", self.sensor.check())
+        if self.simulator is not None:
+            from drake_gov.navigation.simulator_config import check_simulator_config  # Drake's schema
+
+            set_(self, "simulator", check_simulator_config(self.simulator, "simulator"))
+
+    def replace(self, **changes) -> NavigationConfig:
+        """A copy with ``changes`` (checked as a new config is); None values are left out, so
+        that an option not given keeps the config's value."""
+        return dataclasses.replace(self, **{k: v for k, v in changes.items() if v is not None})
+
+
+def with_overrides(config: NavigationConfig, *, robot=None, governor_gain=None, governor_period=None,
+                   path_gain=None, sensor=None, simulator=None, t_final=None) -> NavigationConfig:
+    """``config`` with the options that were given (None: not given), the one place where
+    keyword overrides of ``simulate`` and ``add_navigation`` meet the config. ``sensor=False``:
+    the world known, whatever the config says."""
+    changed = config.replace(robot=robot, governor_gain=governor_gain, governor_period=governor_period,
+                             path_gain=path_gain, simulator=simulator, t_final=t_final,
+                             sensor=None if sensor is False else sensor)
+    return dataclasses.replace(changed, sensor=None) if sensor is False else changed
