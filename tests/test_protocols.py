@@ -228,3 +228,45 @@ def test_empty_unbounded_world_drives_to_the_goal():
         assert result.reached, (order, prediction)
         assert not result.warnings
         assert np.all(result.safety_level == np.inf)
+
+
+class SignedDistanceWorld:
+    """A WorldLike stand-in, not a World: a signed-distance field of the obstacles and their
+    convex pieces (for a sensor and the drawing), measuring sets by World's own set_clearance."""
+
+    def __init__(self, world):
+        self.dim, self.robot_radius, self.workspace = world.dim, world.robot_radius, world.workspace
+        self.convex_obstacles = world.convex_obstacles
+        self._world = world
+
+    def point_clearance(self, p):
+        return self._world.point_clearance(p)
+
+    def set_clearance(self, convex_set):
+        return self._world.set_clearance(convex_set)
+
+
+def test_a_worldlike_stand_in_runs_with_every_built_in_prediction_a_sensor_and_meshcat():
+    """Each built-in chain and unicycle prediction, a sensed run and a meshcat recording on a
+    world that has only WorldLike's four members (and, for the sensor, its convex obstacles):
+    the same arrival as on the World itself, the defaults (through set_clearance) only slower
+    or more cautious (arc hulls are measured by their circumscribed polygons)."""
+    from pydrake.geometry import Meshcat, MeshcatParams
+
+    from drake_gov import Scenario, config, scenarios, simulate
+    from drake_gov.robots.names import FORWARD_PREDICTIONS, HEADWAY_PREDICTIONS
+    from drake_gov.sensing import SensorParams
+
+    base = scenarios.cluttered()
+    stand_in = Scenario(SignedDistanceWorld(base.world), base.path, "stand-in")
+    robots = [config.IntegratorChain(order=n, prediction=p) for n in (1, 2, 3) for p in ("lyapunov", "vandermonde")]
+    robots += [config.Unicycle(prediction=p) for p in FORWARD_PREDICTIONS]
+    robots += [config.Unicycle(controller="headway", prediction=p) for p in HEADWAY_PREDICTIONS]
+    for robot in robots:
+        on_world, on_stand_in = simulate(base, robot, t_final=40.0), simulate(stand_in, robot, t_final=40.0)
+        assert not on_stand_in.collision and on_stand_in.reached == on_world.reached, robot
+        if on_world.reached:  # the defaults are as exact (arc hulls: more cautious), never faster
+            assert on_stand_in.travel_time >= on_world.travel_time - 1e-6, robot
+    sensed = simulate(stand_in, sensor=SensorParams(range=4.0), t_final=60.0,
+                      meshcat=Meshcat(MeshcatParams(port=0)))
+    assert sensed.reached and not sensed.collision and sensed.sensing["explored_area"] > 10.0

@@ -14,6 +14,7 @@
 from drake_gov.geometry.narrow_qp import SolverFailure
 from drake_gov.geometry.obstacles import Obstacle, box_vertices, parse_obstacle
 from drake_gov.geometry.world import World
-from drake_gov.geometry.world_like import WorldLike
+from drake_gov.geometry.world_like import WorldDefaults, WorldLike, as_world
 
-__all__ = ["World", "WorldLike", "SolverFailure", "Obstacle", "parse_obstacle", "box_vertices"]
+__all__ = ["World", "WorldLike", "WorldDefaults", "as_world",
+           "SolverFailure", "Obstacle", "parse_obstacle", "box_vertices"]

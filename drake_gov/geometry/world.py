@@ -24,7 +24,7 @@ from drake_gov.geometry.caches import QueryCaches
 from drake_gov.geometry.merge import merge_convex_unions
 from drake_gov.geometry.obstacles import parse_obstacle, polygon_obstacles
 from drake_gov.geometry.scene import BroadPhase
-from drake_gov.geometry.world_like import WorldLike  # noqa: F401 (re-exported: its home was here)
+from drake_gov.geometry.world_like import WorldDefaults, WorldLike  # noqa: F401 (WorldLike re-exported)
 
 
 TWO_PI = 2.0 * math.pi
@@ -32,7 +32,7 @@ TWO_PI = 2.0 * math.pi
 SEGMENT_HALF_WIDTH = 1e-9
 
 
-class World:
+class World(WorldDefaults):
     """Workspace, convex obstacles and robot radius, with exact clearances.
 
     Args:

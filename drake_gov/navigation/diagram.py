@@ -18,6 +18,7 @@ from drake_gov._validation import InputError, check_positive_float
 from drake_gov.governor import ReferenceGovernor, SampledDataGovernor
 from drake_gov.navigation.run_config import NavigationConfig, with_overrides
 from drake_gov.navigation.scenario import Scenario, run_robot
+from drake_gov.planners.hooks import planner_hooks
 from drake_gov.planners.path_pursuit import PathPursuitPlanner
 from drake_gov.robots.base import RobotSystems, system_name
 from drake_gov.robots.registry import make_robot
@@ -43,6 +44,7 @@ class NavigationHandles:
         scenario, robot: as given (the robot built if a configuration was given).
         robot_systems: the robot's RobotSystems (plant, controller, ports).
         safety, governor, planner: the blocks.
+        planner_hooks: the planner's optional members, with defaults (planners.hooks).
         robot_state, robot_position, governor_position, safety_level, reference:
             the output ports carrying those quantities (safety_level: the safety
             assessment's sigma(X, y), or a sampled-data governor's level of its
@@ -71,6 +73,7 @@ class NavigationHandles:
     sensor: Any = None
     known_space: Any = None
     look_around: Any = None
+    planner_hooks: Any = None
 
     @property
     def plant(self):
@@ -172,11 +175,12 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
         planner = ReplanningPlanner(scenario.world, start, scenario.goal, path_gain, sensor.period)
     if planner is None:
         planner = PathPursuitPlanner(scenario.path, scenario.world, path_gain)
+    hooks = planner_hooks(planner)
     if governor_period is None:
         governor = ReferenceGovernor(dim, governor_gain, initial_position=start)
     else:
         governor = SampledDataGovernor(dim, safety, governor_gain, governor_period, initial_position=start,
-                                       reference_horizon=getattr(planner, "reference_horizon", None))
+                                       reference_horizon=hooks.reference_horizon)
     builder.AddNamedSystem(system_name(name, "governor"), governor)
     governor_in = _check_port(planner, "input", "governor_position", dim)
     reference = _check_port(planner, "output", "reference", dim)
@@ -201,12 +205,12 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
         robot_position=parts.robot_position, governor_position=governor.governor_position_output,
         safety_level=safety_level, reference=reference,
         sensor=None if sensing is None else sensing[0], known_space=None if sensing is None else sensing[1],
-        look_around=look)
+        look_around=look, planner_hooks=hooks)
     if meshcat is not None:
         from drake_gov.visualization.meshcat import add_meshcat_visualizer  # only with a meshcat
 
         handles.visualizer = add_meshcat_visualizer(builder, meshcat, handles, period=visualizer_period)
-        if callable(getattr(robot, "attitudes", None)) and scenario.dim == 3:  # a body with its attitude
+        if robot.attitudes is not None and scenario.dim == 3:  # a body with its attitude
             from drake_gov.visualization.body import MeshcatBodyVisualizer
 
             prefix = handles.visualizer.prefix
@@ -240,7 +244,7 @@ def _add_look_around(builder, parts, safety, sensor, start, name: str):
         raise InputError(f"sensor fov {sensor.fov:g} < 360 needs memory: without it the robot's own position "
                          "is on the edge of what it knows, and it cannot move")
     rate = LOOK_AROUND_RATE
-    limit = getattr(parts.controller, "max_turn_rate", None)
+    limit = parts.max_turn_rate
     if limit is not None:
         rate = min(rate, limit)
     look = builder.AddNamedSystem(system_name(name, "look_around"),

@@ -7,6 +7,7 @@ import dataclasses
 import numpy as np
 
 from drake_gov._validation import InputError
+from drake_gov.geometry.world_like import as_world
 from drake_gov.planners.path_pursuit import check_path
 from drake_gov.robots.registry import make_robot
 
@@ -30,7 +31,7 @@ class Scenario:
     it (``config``). Immutable: ``scenario.replace(...)`` makes a changed copy.
 
     Args:
-        world: the World (or any WorldLike).
+        world: the World, or any WorldLike (given WorldDefaults for what it lacks: as_world).
         path: (m, d) waypoints, checked to be clear of inflated obstacles (with a sensor, the
             world is unknown to the robot: only checked to be finite and of its dimension).
         name: a label for tables and files.
@@ -56,6 +57,7 @@ class Scenario:
         changes = {_SHORTHAND[k]: v for k, v in shorthand.items() if v is not None}
         config = dataclasses.replace(config, **changes) if changes else config
         set_ = object.__setattr__
+        world = as_world(world)  # a stand-in gets the defaults of what it lacks, here once
         set_(self, "world", world)
         set_(self, "path", check_path(path, world, clear=config.sensor is None))
         set_(self, "name", str(name))

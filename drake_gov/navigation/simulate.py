@@ -98,7 +98,7 @@ def _limit_step(config, governor, robot, planner, t_final: float, notes: list):
     if not isinstance(governor, ReferenceGovernor):
         return config  # a sampled-data governor checks its own updates
     limit = governor_step_limit(governor.gain, robot.prediction, config.integration_scheme,
-                                getattr(planner, "reference_horizon", None))
+                                planner.reference_horizon)
     if config.max_step_size <= limit:
         return config
     steps = t_final / limit
@@ -110,7 +110,7 @@ def _limit_step(config, governor, robot, planner, t_final: float, notes: list):
             f"--governor-period) or a gain of at most {governor.gain * MAX_STEPS / steps:.3g}")
     notes.append(f"simulate: integrator steps limited to {limit:.3g} s (from {config.max_step_size:.3g} s) "
                  f"so that the continuous governor (gain {governor.gain:g} /s, prediction "
-                 f"{getattr(robot.prediction, 'name', '?')}) cannot jump past its safety level or its "
+                 f"{robot.prediction.name}) cannot jump past its safety level or its "
                  "reference's goal; "
                  "a sampled-data governor (governor_period) runs faster at high gains")
 
@@ -192,7 +192,7 @@ def simulate(scenario, robot=None, prediction=None, *, config=None, order: int |
     diagram, handles = build_navigation_diagram(scenario, robot, config=navigation, planner=planner, meshcat=meshcat,
                                                 return_handles=True)
     notes = []
-    config = _limit_step(config, handles.governor, robot, handles.planner, t_final, notes)
+    config = _limit_step(config, handles.governor, robot, handles.planner_hooks, t_final, notes)
     for note in notes:  # what the run chose for itself, not a problem: the result keeps it
         logger.info(note)
     simulator = Simulator(diagram)
@@ -208,8 +208,8 @@ def simulate(scenario, robot=None, prediction=None, *, config=None, order: int |
     arrival = ArrivalClock(float(np.linalg.norm(scenario.start - goal)))
 
     failure = []
-    stop_reason = getattr(handles.planner, "stop_reason", None)
-    planner_context = handles.planner.GetMyContextFromRoot(root) if callable(stop_reason) else None
+    stop_reason = handles.planner_hooks.stop_reason
+    planner_context = handles.planner.GetMyContextFromRoot(root)
 
     def monitor(context):
         t = context.get_time()
@@ -222,10 +222,9 @@ def simulate(scenario, robot=None, prediction=None, *, config=None, order: int |
             arrival.update(t, distance)
         elif stop_at_arrival and t >= arrival.time + settle_time:
             return EventStatus.ReachedTermination(diagram, "arrived")
-        if planner_context is not None:
-            reason = stop_reason(planner_context)
-            if reason is not None:
-                return EventStatus.ReachedTermination(diagram, reason)
+        reason = stop_reason(planner_context)
+        if reason is not None:
+            return EventStatus.ReachedTermination(diagram, reason)
         return EventStatus.DidNothing()
 
     simulator.set_monitor(monitor)
@@ -262,7 +261,7 @@ def simulate(scenario, robot=None, prediction=None, *, config=None, order: int |
     extra = {k: np.asarray(logs[k].data()).T.copy() for k in handles.robot_systems.logged}  # the robot's own logs
     speeds = np.asarray(robot.speeds(states, governor), dtype=float)
     labels = robot.describe()
-    headings = robot.headings(states) if callable(getattr(robot, "headings", None)) else None
+    headings = None if robot.headings is None else robot.headings(states)
     return NavigationResult(
         times=times, states=states, positions=positions, governor=governor, safety_level=sigma,
         speeds=speeds, dim=scenario.dim, travel_time=arrival.time,
@@ -272,9 +271,9 @@ def simulate(scenario, robot=None, prediction=None, *, config=None, order: int |
         scenario=scenario.name, prediction=str(labels.get("prediction", "")),
         robot=str(labels.get("robot", "")), order=labels.get("order"), warnings=list(handles.warnings), notes=notes,
         headings=headings, **_sensing_summary(handles, context),
-        robot_figures=robot.figures(states, extra) if callable(getattr(robot, "figures", None)) else None,
+        robot_figures=robot.figures(states, extra),
         logs=extra or None,
-        series=robot.series(states, extra) if callable(getattr(robot, "series", None)) else None)
+        series=robot.series(states, extra))
 
 
 def clearance_figures(world, times: np.ndarray, positions: np.ndarray) -> dict:
@@ -295,11 +294,9 @@ def _sensing_summary(handles, context) -> dict:
     if handles.known_space is None:
         return {}
     known = handles.known_space.known_map_output.Eval(handles.known_space.GetMyContextFromRoot(context))
-    plan = handles.planner.plan(handles.planner.GetMyContextFromRoot(context)) \
-        if callable(getattr(handles.planner, "plan", None)) else None
+    planner_context = handles.planner.GetMyContextFromRoot(context)
+    plan, reason = handles.planner_hooks.plan(planner_context), handles.planner_hooks.stop_reason(planner_context)
     look = handles.look_around
-    reason = handles.planner.stop_reason(handles.planner.GetMyContextFromRoot(context)) \
-        if callable(getattr(handles.planner, "stop_reason", None)) else None
     sensing = {"replans": 0 if plan is None else int(plan.replans), "no_path": bool(plan is not None and plan.no_path),
                "planner_failed": bool(plan is not None and plan.failure is not None), "stop_reason": reason,
                "explored_area": 0.0 if known is None else known.explored_area,

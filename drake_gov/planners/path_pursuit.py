@@ -13,6 +13,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from drake_gov._log import WarnOnce
 from drake_gov._validation import EntryError, InputError, as_finite_matrix, check_positive_float
 from drake_gov.geometry import SolverFailure
+from drake_gov.planners.hooks import PlannerDefaults
 
 
 def _check_world(world) -> None:
@@ -174,7 +175,7 @@ class PathPursuit:
         return -self.gain * (y - self.path_goal(y))
 
 
-class PathPursuitPlanner(PathPursuit, LeafSystem):
+class PathPursuitPlanner(PathPursuit, PlannerDefaults, LeafSystem):
     """PathPursuit as a Drake system.
 
     Input ports:

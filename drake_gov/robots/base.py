@@ -65,6 +65,7 @@ class RobotSystems:
             a run's result passes their logs to the robot's ``figures``.
         turn_rate: the controller's (1,) turn-in-place input [rad/s] (a unicycle's: a sensed
             run's look around, sensing.look_around), or None for a robot that cannot.
+        max_turn_rate: the fastest turn the controller allows [rad/s], or None (no limit).
     """
 
     plant: Any
@@ -74,6 +75,7 @@ class RobotSystems:
     robot_position: Any
     logged: dict = field(default_factory=dict)
     turn_rate: Any = None
+    max_turn_rate: float | None = None
 
 
 @runtime_checkable
@@ -110,8 +112,53 @@ class Robot(Protocol):
     def describe(self) -> dict: ...
 
 
+class RobotDefaults:
+    """The optional hooks a run calls on every robot, with their defaults: a robot class may
+    derive from this (the built-in ones do) or leave them out (check_robot then gives it these).
+
+    Members:
+        headings: a callable giving (N,) headings [rad] of logged states (N, state_size) (drawn
+            as a nose; a sensor's scan turns with it), or None for a robot without one.
+        attitudes: a callable giving (N, 3, 3) body rotations of logged states (the playback
+            poses a body by it, in 3-D), or None.
+        figures(states, logs): the robot's own figures of a run (a dict, in its summary), or None.
+        series(states, logs): the robot's own quantities over time to plot (``Series``), or None.
+    """
+
+    headings = None
+    attitudes = None
+
+    def figures(self, states: np.ndarray, logged: dict | None = None) -> dict | None:
+        return None
+
+    def series(self, states: np.ndarray, logged: dict | None = None) -> list | None:
+        return None
+
+
+class _RobotStandIn(RobotDefaults):
+    """A Robot given RobotDefaults' hooks it lacks: its own members first."""
+
+    def __init__(self, robot):
+        object.__setattr__(self, "_robot", robot)
+
+    def __getattribute__(self, name):
+        if name.startswith("__"):
+            return object.__getattribute__(self, name)
+        try:  # the robot's own member wins over the default
+            return getattr(object.__getattribute__(self, "_robot"), name)
+        except AttributeError:
+            return object.__getattribute__(self, name)
+
+    def __repr__(self) -> str:
+        return repr(object.__getattribute__(self, "_robot"))
+
+    # isinstance(stand_in, TheRobotsClass) holds, as for the robot itself (type() is this class).
+    __class__ = property(lambda self: type(object.__getattribute__(self, "_robot")))
+
+
 def check_robot(robot, dim: int | None = None):
-    """Returns ``robot`` after checking it has every Robot member (and dimension ``dim``)."""
+    """Returns ``robot`` after checking it has every Robot member (and dimension ``dim``);
+    a robot that does not derive from RobotDefaults is given its hooks' defaults."""
     for member in ("dim", "state_size", "prediction", "max_step_size", "add_to_builder",
                    "rest_state", "speeds", "describe"):
         if not hasattr(robot, member):
@@ -119,7 +166,7 @@ def check_robot(robot, dim: int | None = None):
     check_prediction(robot.prediction)
     if dim is not None and robot.dim != dim:
         raise InputError(f"robot has dimension {robot.dim} but the world has dimension {dim}")
-    return robot
+    return robot if isinstance(robot, RobotDefaults) else _RobotStandIn(robot)
 
 
 def check_prediction(prediction):

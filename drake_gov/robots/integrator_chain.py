@@ -15,7 +15,7 @@ from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import Integrator, MatrixGain, Multiplexer
 
 from drake_gov._validation import InputError, as_finite_vector, check_positive_int
-from drake_gov.robots.base import RobotSystems, system_name
+from drake_gov.robots.base import RobotDefaults, RobotSystems, system_name
 from drake_gov.robots.phd import default_roots, phd_gains
 from drake_gov.robots.predictions import make_prediction
 
@@ -133,7 +133,7 @@ def phd_controller_diagram(gains, dim: int):
     return builder.Build()
 
 
-class IntegratorChain:
+class IntegratorChain(RobotDefaults):
     """An n-th order, fully actuated robot x^(n) = u under PhD control (a Robot).
 
     Args:

@@ -52,7 +52,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from drake_gov._validation import InputError, as_finite_vector
-from drake_gov.robots.base import RobotSystems, system_name
+from drake_gov.robots.base import RobotDefaults, RobotSystems, system_name
 from drake_gov.robots.phd import default_roots, phd_gains
 from drake_gov.robots.predictions import make_prediction
 
@@ -264,7 +264,7 @@ def rotor_level_cap(scales: np.ndarray, plant: dict, high: float) -> float:
     return lower
 
 
-class Quadrotor:
+class Quadrotor(RobotDefaults):
     """Drake's QuadrotorPlant under dynamic feedback linearization (a Robot): its chain
     state (p, p', p'', p''') follows the fourth-order PhD law, so the chain's predictions apply.
 

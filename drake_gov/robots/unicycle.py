@@ -21,7 +21,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_gov._validation import InputError, as_finite_vector, check_positive_float
-from drake_gov.robots.base import RobotSystems, system_name
+from drake_gov.robots.base import RobotDefaults, RobotSystems, system_name
 from drake_gov.robots.unicycle_kinematics import (  # noqa: F401 (re-exported)
     CONTROLLERS, check_controller, check_epsilon, command, goal_geometry, limit_speeds)
 from drake_gov.robots.unicycle_predictions import make_unicycle_prediction
@@ -106,7 +106,7 @@ class UnicycleController(LeafSystem):
                                           self.governor_position_input.Eval(context)))
 
 
-class Unicycle:
+class Unicycle(RobotDefaults):
     """A differential-drive robot under forward or adaptive headway control (a Robot).
 
     Args:
@@ -157,7 +157,7 @@ class Unicycle:
         return RobotSystems(plant=plant, controller=controller,
                             governor_position=controller.governor_position_input,
                             robot_state=plant.robot_state_output, robot_position=plant.robot_position_output,
-                            turn_rate=controller.turn_rate_input)
+                            turn_rate=controller.turn_rate_input, max_turn_rate=controller.max_turn_rate)
 
     def rest_state(self, position) -> np.ndarray:
         """(x, y, heading)."""

@@ -29,6 +29,7 @@ from shapely.geometry.polygon import orient
 from drake_gov._validation import InputError
 from drake_gov.geometry import World
 from drake_gov.geometry.obstacles import polygon_obstacles
+from drake_gov.planners.hooks import PlannerDefaults
 from drake_gov.planners.path_pursuit import PathPursuit, closest_path_segment
 from drake_gov.planners.paths import PlanningFailure, plan_path
 
@@ -109,7 +110,7 @@ def _step_away(world, point: np.ndarray, margin: float) -> np.ndarray | None:
     return target
 
 
-class ReplanningPlanner(LeafSystem):
+class ReplanningPlanner(PlannerDefaults, LeafSystem):
     """Path pursuit (planners.path_pursuit.PathPursuit) along a path replanned on the known map.
 
     Input ports:

@@ -93,7 +93,7 @@ class RangeSensor(LeafSystem):
     def __init__(self, world, params: SensorParams, robot):
         super().__init__()
         self.model = RangeSensorModel(world, params)
-        self._headings = getattr(robot, "headings", None)
+        self._headings = robot.headings
         if not self.model.full and not callable(self._headings):
             raise InputError(f"sensor fov {params.fov:g} < 360 needs a robot with a heading (a unicycle)")
         self.robot_position_input = self.DeclareVectorInputPort("robot_position", 2)

@@ -344,7 +344,7 @@ def add_meshcat_visualizer(builder, meshcat, handles, *, params: MeshcatNavigati
     visualizer = builder.AddNamedSystem(
         system_name(handles.name, "meshcat_visualizer"),
         MeshcatNavigationVisualizer(meshcat, handles.scenario, handles.robot.prediction,
-                                    handles.robot.state_size, headings=getattr(handles.robot, "headings", None),
+                                    handles.robot.state_size, headings=handles.robot.headings,
                                     period=params.publish_period, prefix=prefix,
                                     outline_points=params.outline_points, trail_points=params.trail_points,
                                     trail_spacing=params.trail_spacing))
