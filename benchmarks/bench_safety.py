@@ -19,8 +19,7 @@ import time
 
 import numpy as np
 
-from drake_gov import LyapunovEllipsoid, SafetyAssessment, VandermondeSimplex, World, default_roots
-from drake_gov import scenarios
+from drake_gov import LyapunovEllipsoid, SafetyAssessment, VandermondeSimplex, World, default_roots, scenarios
 
 
 def random_polygon_world(count: int, rng) -> World:

@@ -68,8 +68,9 @@ def scan_table(samples: int, rng) -> None:
     print(f"| K update: the boundary's World (scans 250-300) | cluttered | {median_ms(worlds[250:])} |")
     for name in ("cluttered", "office"):
         scenario = scenarios.get_scenario(name)
-        from drake_gov.navigation.diagram import build_navigation_diagram
         from pydrake.systems.analysis import Simulator
+
+        from drake_gov.navigation.diagram import build_navigation_diagram
 
         diagram, handles = build_navigation_diagram(scenario, sensor=SensorParams(range=4.0), return_handles=True)
         simulator = Simulator(diagram)

@@ -39,17 +39,17 @@ from pydrake.systems.analysis import SimulatorConfig
 
 from drake_gov import yaml_files
 from drake_gov._validation import EntryError, InputError
-from drake_gov.geometry.maps import load_map, map_bounds
-from drake_gov.sensing.params import SensorParams
 from drake_gov.geometry import World
+from drake_gov.geometry.maps import load_map, map_bounds
 from drake_gov.geometry.obstacles import box_vertices
-from drake_gov.navigation.scenario import Scenario
 from drake_gov.navigation.run_config import DEFAULT_GOVERNOR_GAIN, DEFAULT_PATH_GAIN, DEFAULT_T_FINAL, NavigationConfig
+from drake_gov.navigation.scenario import Scenario
 from drake_gov.planners.paths import plan_path
 from drake_gov.robots import registry
 
 # Re-exported for scripts that write configurations (config.IntegratorChain(order=3)).
 from drake_gov.robots.kinds import IntegratorChain, Unicycle  # noqa: F401
+from drake_gov.sensing.params import SensorParams
 
 #: The tags of the obstacle entries, for messages that name them (robots: the registry's).
 _OBSTACLE_TAGS = ("Polygon", "Polytope", "Box")

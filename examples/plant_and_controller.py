@@ -12,8 +12,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
-from drake_gov import (IntegratorChainPlant, LyapunovEllipsoid, PhDController, VandermondeSimplex,
-                       default_roots)
+from drake_gov import IntegratorChainPlant, LyapunovEllipsoid, PhDController, VandermondeSimplex, default_roots
 
 order, dim = 3, 2
 roots = default_roots(order)  # -1, -1.5, -2

@@ -8,8 +8,16 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from drake_gov import (IntegratorChainPlant, PathPursuitPlanner, PhDController, ReferenceGovernor,
-                       SafetyAssessment, VandermondeSimplex, default_roots, scenarios)
+from drake_gov import (
+                       IntegratorChainPlant,
+                       PathPursuitPlanner,
+                       PhDController,
+                       ReferenceGovernor,
+                       SafetyAssessment,
+                       VandermondeSimplex,
+                       default_roots,
+                       scenarios,
+)
 
 scenario = scenarios.cluttered()
 world, path = scenario.world, scenario.path

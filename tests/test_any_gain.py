@@ -13,8 +13,14 @@ import pytest
 from drake_gov import SafetyAssessment, SampledDataGovernor, config, scenarios, simulate
 from drake_gov.governor import STEP_FRACTION_RK2, governor_step_limit, prediction_lipschitz
 from drake_gov.robots import IntegratorChain
-from drake_gov.robots.unicycle_predictions import (Ball, BoundedCone, HeadwayCircular, HeadwayTriangular,
-                                                   IceCream, TruncatedIceCream)
+from drake_gov.robots.unicycle_predictions import (
+    Ball,
+    BoundedCone,
+    HeadwayCircular,
+    HeadwayTriangular,
+    IceCream,
+    TruncatedIceCream,
+)
 
 ROBOTS = {
     "chain n=2 vandermonde": config.IntegratorChain(order=2, prediction="vandermonde"),

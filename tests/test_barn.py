@@ -7,8 +7,18 @@ import numpy as np
 import pytest
 
 from drake_gov import simulate
-from drake_gov.scenarios.barn import (CIRCLE_SIDES, GOAL, START, BarnWorldError, barn_like, barn_like_cylinders,
-                                      barn_metric, cylinder_polygon, load_barn, read_cylinders)
+from drake_gov.scenarios.barn import (
+    CIRCLE_SIDES,
+    GOAL,
+    START,
+    BarnWorldError,
+    barn_like,
+    barn_like_cylinders,
+    barn_metric,
+    cylinder_polygon,
+    load_barn,
+    read_cylinders,
+)
 
 WORLD_0 = os.path.join(os.path.dirname(__file__), "data", "barn", "world_0.world")
 

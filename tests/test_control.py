@@ -4,8 +4,14 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from drake_gov import (IntegratorChainPlant, PhDController, companion_matrix, default_roots,
-                       is_non_overshooting, phd_gains)
+from drake_gov import (
+    IntegratorChainPlant,
+    PhDController,
+    companion_matrix,
+    default_roots,
+    is_non_overshooting,
+    phd_gains,
+)
 
 
 def test_gains_match_polynomial():

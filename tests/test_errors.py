@@ -99,11 +99,9 @@ def test_cli_errors_are_one_line(args, code, parts):
 @pytest.mark.timeout(120)
 def test_report_out_an_existing_file(tmp_path):
     pytest.importorskip("pandas")
-    from drake_gov.campaign.run import write_parquet
-
     import pandas as pd
 
-    from drake_gov.campaign.run import COLUMNS
+    from drake_gov.campaign.run import COLUMNS, write_parquet
 
     results = tmp_path / "r.parquet"
     write_parquet(pd.DataFrame(columns=list(COLUMNS)), results, "x")
@@ -121,9 +119,8 @@ def test_report_out_an_existing_file(tmp_path):
 def test_collision_is_reported_as_one(tmp_path, monkeypatch):
     """A run that collides (forced here by removing the step limit, in process) says
     COLLISION with the time and place, JSON collision: true, and exits 3."""
-    import json
-
     import importlib
+    import json
 
     from drake_gov import cli
 
@@ -158,8 +155,9 @@ def test_non_finite_state_ends_the_run_with_a_clear_error():
 
 @pytest.mark.timeout(120)
 def test_collapsing_step_ends_the_run():
-    from drake_gov import SimulationError, scenarios, simulate
     from pydrake.systems.analysis import SimulatorConfig
+
+    from drake_gov import SimulationError, scenarios, simulate
 
     config = SimulatorConfig(integration_scheme="runge_kutta3", accuracy=1e-300, max_step_size=0.05,
                              use_error_control=True)

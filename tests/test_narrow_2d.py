@@ -10,8 +10,13 @@ from scipy.optimize import minimize_scalar
 from scipy.spatial import ConvexHull
 
 from drake_gov.geometry import narrow_qp
-from drake_gov.geometry.narrow_2d import (EdgeTable, arc_hull_distance, point_distances, polygon_distance,
-                                          polygon_distances)
+from drake_gov.geometry.narrow_2d import (
+    EdgeTable,
+    arc_hull_distance,
+    point_distances,
+    polygon_distance,
+    polygon_distances,
+)
 from drake_gov.geometry.obstacles import parse_obstacle
 
 

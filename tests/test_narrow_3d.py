@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 from scipy.spatial import ConvexHull
+from test_world import dense_lower_bound, primal_closest_points
 
 from drake_gov.geometry import narrow_qp
 from drake_gov.geometry.narrow_3d import polytope_distance
 from drake_gov.geometry.obstacles import parse_obstacle
-from test_world import dense_lower_bound, primal_closest_points
 
 CORNERS = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)], float)
 

@@ -5,14 +5,13 @@ import math
 
 import numpy as np
 import pytest
+from helpers import unit_directions
 from scipy.spatial import ConvexHull
+from socp_reference import ellipsoid_distance as socp_distance
 
 from drake_gov.geometry import narrow_qp
-from drake_gov.geometry.narrow_ellipsoid import (_nearest_offset, ellipsoid_distance, principal_axes,
-                                                 stack_polytopes)
+from drake_gov.geometry.narrow_ellipsoid import _nearest_offset, ellipsoid_distance, principal_axes, stack_polytopes
 from drake_gov.geometry.obstacles import box_vertices, parse_obstacle
-from helpers import unit_directions
-from socp_reference import ellipsoid_distance as socp_distance
 
 
 def random_polytope(rng, dim, index, spread=2.0):

@@ -4,14 +4,22 @@ import json
 
 import numpy as np
 import pytest
+from helpers import hull_violation
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
-from drake_gov import (IntegratorChainPlant, NavigationResult, PhDController, Scenario,
-                       build_navigation_diagram, default_roots, make_prediction, scenarios,
-                       simulate)
-from helpers import hull_violation
+from drake_gov import (
+    IntegratorChainPlant,
+    NavigationResult,
+    PhDController,
+    Scenario,
+    build_navigation_diagram,
+    default_roots,
+    make_prediction,
+    scenarios,
+    simulate,
+)
 
 ORDERS = (2, 3, 4)
 PREDICTIONS = ("lyapunov", "vandermonde")

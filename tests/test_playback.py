@@ -8,11 +8,11 @@ import tempfile
 
 import numpy as np
 import pytest
+from live_browser import LivePage
 
 from drake_gov import Scenario, World, scenarios, simulate
 from drake_gov.visualization.meshcat import SAFE_LEVEL
 from drake_gov.visualization.playback import playback_html
-from live_browser import LivePage
 
 CHROMIUM = next((shutil.which(n) for n in ("chromium", "chromium-browser", "google-chrome") if shutil.which(n)), None)
 needs_chromium = pytest.mark.skipif(CHROMIUM is None, reason="Chromium is not installed (.ci/run installs it)")
@@ -402,8 +402,11 @@ def test_trail_dots_stay_where_they_were_dropped(order, prediction, dots, spacin
     from scipy.spatial import cKDTree
 
     from drake_gov import IntegratorChain, add_loggers, add_navigation
-    from drake_gov.visualization.meshcat import (KEYFRAME_TOLERANCE, MeshcatNavigationVisualizer,
-                                                 MeshcatNavigationVisualizerParams)
+    from drake_gov.visualization.meshcat import (
+        KEYFRAME_TOLERANCE,
+        MeshcatNavigationVisualizer,
+        MeshcatNavigationVisualizerParams,
+    )
 
     meshcat = _RecordingMeshcat(Meshcat(MeshcatParams(host="localhost", port=0)))
     builder = DiagramBuilder()

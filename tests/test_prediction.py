@@ -3,15 +3,22 @@
 import numpy as np
 import pytest
 import scipy.linalg
+from helpers import hull_violation
 from pydrake.geometry.optimization import Hyperellipsoid, Point, VPolytope
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 from scipy.spatial import ConvexHull
 
-from drake_gov import (IntegratorChainPlant, LyapunovEllipsoid, PhDController, VandermondeSimplex,
-                       companion_matrix, default_roots, phd_gains)
-from helpers import hull_violation
+from drake_gov import (
+    IntegratorChainPlant,
+    LyapunovEllipsoid,
+    PhDController,
+    VandermondeSimplex,
+    companion_matrix,
+    default_roots,
+    phd_gains,
+)
 
 ROBOTS = 200
 HORIZON = 20.0

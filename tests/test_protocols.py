@@ -4,6 +4,7 @@ through simulate, add_navigation and the meshcat visualizer."""
 import numpy as np
 import pytest
 import scipy.linalg
+from helpers import meshcat_commands
 from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.geometry.optimization import Hyperellipsoid, VPolytope
 from pydrake.systems.framework import BasicVector, LeafSystem
@@ -11,7 +12,6 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from drake_gov import RobotSystems, Scenario, SolverFailure, World, scenarios, simulate
 from drake_gov.robots import IntegratorChain, Prediction, Robot
 from drake_gov.visualization.outlines import motion_range_outline
-from helpers import meshcat_commands
 
 
 class LyapunovBallHere:

@@ -11,8 +11,14 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_gov import scenarios, simulate
 from drake_gov.robots import RobotSystems
-from drake_gov.robots.registry import (RobotKind, make_robot, prediction_names, register_robot, robot_kinds,
-                                       unregister_robot)
+from drake_gov.robots.registry import (
+    RobotKind,
+    make_robot,
+    prediction_names,
+    register_robot,
+    robot_kinds,
+    unregister_robot,
+)
 
 
 @dataclass

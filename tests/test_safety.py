@@ -3,8 +3,7 @@ import logging
 import numpy as np
 import pytest
 
-from drake_gov import (LyapunovEllipsoid, SafetyAssessment, VandermondeSimplex, World,
-                       default_roots)
+from drake_gov import LyapunovEllipsoid, SafetyAssessment, VandermondeSimplex, World, default_roots
 
 SQUARE = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float)
 

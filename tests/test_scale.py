@@ -11,6 +11,7 @@ from drake_gov import VandermondeSimplex, World
 from drake_gov.geometry import scene
 from drake_gov.scenarios.random import random_boxes, random_polygons
 
+
 def test_tile_partition_covers_every_obstacle_once_in_compact_groups():
     rng = np.random.default_rng(0)
     centres = rng.uniform(0, 100, (1000, 2))

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from drake_gov import scenarios
+from drake_gov import Scenario, scenarios
 
 
 def test_corridor_geometry():
@@ -32,9 +32,14 @@ def test_cluttered_geometry():
 
 
 def test_forest3d_geometry():
+    """Ten obstacles in 3-D; a path through one of them is refused (Scenario checks every
+    segment: a waypoint moved into a pillar's centre fails with the entry named)."""
     scenario = scenarios.forest3d()
     assert scenario.dim == 3 and len(scenario.world.obstacles) == 10
-    assert all(scenario.world.clearance(p) > 0 for p in scenario.path)
+    pillar = scenario.world.obstacles[0].mean(axis=0)
+    blocked = np.vstack([scenario.path[:1], pillar[None], scenario.path[-1:]])
+    with pytest.raises(ValueError, match=r"path\[1\].*outside free space"):
+        Scenario(scenario.world, blocked)
 
 
 def test_unknown_scenario_lists_choices():

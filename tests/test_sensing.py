@@ -6,13 +6,13 @@ import math
 import numpy as np
 import pytest
 import shapely
+from helpers import hull_violation
 
 from drake_gov import LyapunovEllipsoid, Scenario, VandermondeSimplex, World, default_roots, scenarios, simulate
 from drake_gov.sensing import SensorParams
 from drake_gov.sensing import known as known_space
 from drake_gov.sensing.scan import ARC_STEP, cast_rays, sensor_edges, visible_polygon
 from drake_gov.sensing.sensor import RangeSensorModel
-from helpers import hull_violation
 
 
 def _random_world(seed: int) -> World:

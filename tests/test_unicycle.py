@@ -5,8 +5,7 @@ import pytest
 
 from drake_gov import scenarios, simulate
 from drake_gov.robots import Unicycle
-from drake_gov.robots.unicycle_predictions import (Ball, BoundedCone, HeadwayTriangular, IceCream,
-                                                   TruncatedIceCream)
+from drake_gov.robots.unicycle_predictions import Ball, BoundedCone, HeadwayTriangular, IceCream, TruncatedIceCream
 
 TOL = 1e-6
 N = 300

@@ -7,10 +7,10 @@ import tempfile
 
 import numpy as np
 import pytest
+from helpers import meshcat_commands
 from pydrake.geometry import Meshcat, MeshcatParams
 
 from drake_gov import scenarios, simulate
-from helpers import meshcat_commands
 
 
 @pytest.fixture(scope="module")

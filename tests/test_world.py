@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 import scipy.optimize
 import scipy.spatial
+from helpers import sample_hull_boundary, sample_triangles, support, unit_directions
 from pydrake.geometry.optimization import HPolyhedron, Hyperellipsoid, Point, VPolytope
 from scipy.spatial import ConvexHull
 
 from drake_gov import LyapunovEllipsoid, VandermondeSimplex, World, default_roots
-from helpers import sample_hull_boundary, sample_triangles, support, unit_directions
 
 RHO = 0.2
 #: Random sets per dimension in the set-clearance test (each a brute force of a second or so).
@@ -316,8 +316,8 @@ def test_touching_an_inflated_obstacle_gives_non_positive_clearance():
 def test_sliver_polygons_are_exact_without_drake_mesh_distance():
     """Drake's mesh distance refuses very sharp edges; such polygons are culled by a
     bounding box in SceneGraph and measured in closed form."""
-    from drake_gov.geometry.scene import MIN_MESH_ANGLE
     from drake_gov.geometry.obstacles import min_interior_angle
+    from drake_gov.geometry.scene import MIN_MESH_ANGLE
 
     sliver = np.array([[0.0, 0.0], [4.0, 0.0], [4.0, 0.05]])
     assert min_interior_angle(sliver) < MIN_MESH_ANGLE

@@ -18,8 +18,6 @@ import signal
 import time
 
 from drake_gov import load_scenario, scenarios, simulate
-from drake_gov.planners.free_space import path_length
-from drake_gov.sensing.params import SensorParams
 from drake_gov._validation import InputError
 from drake_gov.campaign.spec import (
     BARN_KINDS,
@@ -32,6 +30,8 @@ from drake_gov.campaign.spec import (
     run_id,
     scenario_label,
 )
+from drake_gov.planners.free_space import path_length
+from drake_gov.sensing.params import SensorParams
 
 #: Columns of a campaign's table, inputs first.
 INPUTS = ("run_id", "scenario", "scenario_kind", "seed", "dim", "obstacles", "robot_radius", "robot",

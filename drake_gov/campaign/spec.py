@@ -42,9 +42,9 @@ import numpy as np
 from drake_gov import load_scenario
 from drake_gov._validation import InputError
 from drake_gov.baselines.params import BaselineParams, check_methods
+from drake_gov.config import load_typed, read_text
 from drake_gov.governor import DEFAULT_GOVERNOR_GAIN
 from drake_gov.navigation.run_config import DEFAULT_T_FINAL
-from drake_gov.config import load_typed, read_text
 from drake_gov.robots import registry
 from drake_gov.scenarios import SCENARIOS, scenario_dim
 from drake_gov.sensing.params import SensorParams

@@ -94,7 +94,6 @@ def _on_campaign(args, methods, overrides) -> list[dict]:
                                    baselines=dataclasses.replace(spec.baselines, **overrides))
     else:
         from drake_gov.baselines.params import BaselineParams
-
         from drake_gov.config import Unicycle
 
         robots = [RobotEntry(robot=Unicycle())] if args.robot == "unicycle" else [RobotEntry(orders=list(args.orders))]

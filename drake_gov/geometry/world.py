@@ -19,13 +19,12 @@ from pydrake.geometry.optimization import HPolyhedron, Hyperellipsoid, Point, VP
 
 from drake_gov._validation import EntryError, InputError, as_finite_vector, check_positive_float
 from drake_gov.geometry import narrow_3d, narrow_qp
-from drake_gov.geometry.narrow_3d import cull, nearest_first
 from drake_gov.geometry.caches import QueryCaches
 from drake_gov.geometry.merge import merge_convex_unions
+from drake_gov.geometry.narrow_3d import cull, nearest_first
 from drake_gov.geometry.obstacles import parse_obstacle, polygon_obstacles
 from drake_gov.geometry.scene import BroadPhase
 from drake_gov.geometry.world_like import WorldDefaults, WorldLike  # noqa: F401 (WorldLike re-exported)
-
 
 TWO_PI = 2.0 * math.pi
 #: Half the width [m] of the rectangle a segment obstacle becomes (World.from_convex_polygons).

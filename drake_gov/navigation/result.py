@@ -1,4 +1,4 @@
-"""NavigationResult: what one governed run did, and its .npz file; Series: a robot's own quantity over time."""
+"""NavigationResult: what one governed run did, and its .npz file."""
 
 from __future__ import annotations
 
@@ -7,6 +7,8 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from drake_gov.robots.base import Series  # noqa: F401 (re-exported: its home was here)
 
 #: Fields stored as JSON metadata in a saved .npz file.
 _META = ("dim", "travel_time", "min_clearance", "max_speed", "wall_time_s", "steps", "sim_time",
@@ -17,23 +19,6 @@ _META = ("dim", "travel_time", "min_clearance", "max_speed", "wall_time_s", "ste
 UNITLESS_KEYS = {"travel_time": "travel_time_s", "min_clearance": "min_clearance_m", "max_speed": "max_speed_m_s",
                  "sim_time": "sim_time_s", "collision_time": "collision_time_s",
                  "collision_position": "collision_position_m", "explored_area": "explored_area_m2"}
-
-
-@dataclass
-class Series:
-    """A robot's own quantity over a run, for the run's figure.
-
-    Attributes:
-        label: the axis label, with its unit ("rotor forces [N]").
-        values: (N, k) values at the logged samples (k lines).
-        limits: the bounds the robot keeps it within (drawn dashed).
-        names: (k,) a label per line, or empty for one unlabelled line.
-    """
-
-    label: str
-    values: np.ndarray
-    limits: tuple = ()
-    names: tuple = ()
 
 
 @dataclass

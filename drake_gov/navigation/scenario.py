@@ -8,8 +8,6 @@ import numpy as np
 
 from drake_gov._validation import InputError
 from drake_gov.geometry.world_like import as_world
-from drake_gov.planners.path_pursuit import check_path
-from drake_gov.robots.registry import make_robot
 
 # Re-exported: the defaults live with the configuration they are the defaults of.
 from drake_gov.navigation.run_config import (  # noqa: E402, F401
@@ -18,6 +16,8 @@ from drake_gov.navigation.run_config import (  # noqa: E402, F401
     DEFAULT_T_FINAL,
     NavigationConfig,
 )
+from drake_gov.planners.path_pursuit import check_path
+from drake_gov.robots.registry import make_robot
 
 #: The run settings a Scenario takes as keywords, shorthand for its config's fields
 #: ({keyword: NavigationConfig field}).

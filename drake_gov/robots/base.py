@@ -78,6 +78,23 @@ class RobotSystems:
     max_turn_rate: float | None = None
 
 
+@dataclass
+class Series:
+    """A robot's own quantity over a run, for the run's figure.
+
+    Attributes:
+        label: the axis label, with its unit ("rotor forces [N]").
+        values: (N, k) values at the logged samples (k lines).
+        limits: the bounds the robot keeps it within (drawn dashed).
+        names: (k,) a label per line, or empty for one unlabelled line.
+    """
+
+    label: str
+    values: np.ndarray
+    limits: tuple = ()
+    names: tuple = ()
+
+
 @runtime_checkable
 class Robot(Protocol):
     """A robot the reference governor can steer.

@@ -47,12 +47,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from pydrake.math import RollPitchYaw
 from pydrake.common.value import AbstractValue
+from pydrake.math import RollPitchYaw
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from drake_gov._validation import InputError, as_finite_vector
-from drake_gov.robots.base import RobotDefaults, RobotSystems, system_name
+from drake_gov.robots.base import RobotDefaults, RobotSystems, Series, system_name
 from drake_gov.robots.phd import default_roots, phd_gains
 from drake_gov.robots.predictions import make_prediction
 
@@ -302,9 +302,9 @@ class Quadrotor(RobotDefaults):
 
         self.max_step_size = default_step(self.roots)
         self.gains = phd_gains(self.roots)
-        from drake_gov.robots.limits import DerivativeLimits, LimitedPrediction
-
         from pydrake.examples import QuadrotorPlant
+
+        from drake_gov.robots.limits import DerivativeLimits, LimitedPrediction
 
         plant = QuadrotorPlant()  # its parameters (the plant the robot adds is this one's twin)
         self.plant = {"m": plant.m(), "g": plant.g(), "length": plant.length(), "kf": plant.force_constant(),
@@ -360,7 +360,6 @@ class Quadrotor(RobotDefaults):
     def series(self, states: np.ndarray, logged: dict | None = None) -> list:
         """The tilt [deg] and, when logged, the four rotor forces kF u_i [N] over a run, each with
         the limits the safety level keeps it within (none when built with limits=False)."""
-        from drake_gov.navigation.result import Series  # (navigation imports the robots)
 
         a = np.asarray(states)[:, 6:9] + np.array([0.0, 0.0, self.plant["g"]])
         tilt = np.degrees(np.arccos(np.clip(a[:, 2] / np.linalg.norm(a, axis=1), -1.0, 1.0)))

@@ -23,7 +23,13 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from drake_gov._validation import InputError, as_finite_vector, check_positive_float
 from drake_gov.robots.base import RobotDefaults, RobotSystems, system_name
 from drake_gov.robots.unicycle_kinematics import (  # noqa: F401 (re-exported)
-    CONTROLLERS, check_controller, check_epsilon, command, goal_geometry, limit_speeds)
+    CONTROLLERS,
+    check_controller,
+    check_epsilon,
+    command,
+    goal_geometry,
+    limit_speeds,
+)
 from drake_gov.robots.unicycle_predictions import make_unicycle_prediction
 
 #: Fixed integrator step [s]: the log period. With k_omega <= 4 the heading

@@ -128,8 +128,8 @@ class MeshcatKnownSpaceVisualizer(LeafSystem):
 
     def _publish_seen(self, context) -> None:
         """The faint and dark copies at t = 0; each obstacle's dark copy from its first sighting."""
-        from drake_gov.visualization.scene import OBSTACLE
         from drake_gov.visualization.outlines import prism_mesh
+        from drake_gov.visualization.scene import OBSTACLE
 
         t = context.get_time()
         m = self.meshcat
