@@ -17,7 +17,7 @@ import os
 import signal
 import time
 
-from drake_gov import load_scenario, scenarios, simulate
+from drake_gov import simulate
 from drake_gov._validation import InputError
 from drake_gov.campaign.spec import (
     BARN_KINDS,
@@ -31,6 +31,7 @@ from drake_gov.campaign.spec import (
     scenario_label,
 )
 from drake_gov.planners.free_space import path_length
+from drake_gov.scenarios.sources import build_scenario
 from drake_gov.sensing.params import SensorParams
 
 #: Columns of a campaign's table, inputs first.
@@ -72,22 +73,7 @@ def _scenario(entry: dict):
     key = json.dumps(entry, sort_keys=True)
     found = _SCENARIOS.get(key)
     if found is None:
-        if entry["kind"] == "builtin":
-            found = scenarios.get_scenario(entry["name"])
-        elif entry["kind"] == "file":
-            found = load_scenario(entry["path"])
-        elif entry["kind"] == "barn":
-            from drake_gov.scenarios import barn  # BARN worlds: loaded where used
-
-            found = barn.load_barn(entry["path"], robot_radius=entry["robot_radius"])
-        elif entry["kind"] == "barn_like":
-            from drake_gov.scenarios import barn  # (as above)
-
-            found = barn.barn_like(entry["seed"], entry["fill"], entry["smoothing"], robot_radius=entry["robot_radius"])
-        else:
-            found = scenarios.random_world(entry["seed"], entry["dim"], obstacles=entry["obstacles"],
-                                           robot_radius=entry["robot_radius"], margin=entry["margin"],
-                                           method=entry["method"])
+        found = build_scenario(entry)  # the entry's world source (scenarios.sources)
         if len(_SCENARIOS) >= CACHE_SIZE:
             _SCENARIOS.clear()
         _SCENARIOS[key] = found

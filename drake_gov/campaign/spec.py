@@ -39,14 +39,14 @@ from typing import Union
 
 import numpy as np
 
-from drake_gov import load_scenario
 from drake_gov._validation import InputError
 from drake_gov.baselines.params import BaselineParams, check_methods
 from drake_gov.config import load_typed, read_text
 from drake_gov.governor import DEFAULT_GOVERNOR_GAIN
 from drake_gov.navigation.run_config import DEFAULT_T_FINAL
 from drake_gov.robots import registry
-from drake_gov.scenarios import SCENARIOS, scenario_dim
+from drake_gov.scenarios import SCENARIOS
+from drake_gov.scenarios.sources import parse_source, world_source
 from drake_gov.sensing.params import SensorParams
 
 
@@ -158,13 +158,7 @@ def robot_config(robot: dict):
 def scenario_label(entry: dict) -> str:
     """A run's scenario as a short label (a built-in's name, a file's path, random2d-SEED,
     a BARN file's name, barn_like-SEED)."""
-    kind = entry["kind"]
-    if kind == "barn":
-        return os.path.splitext(os.path.basename(entry["path"]))[0]
-    if kind == "barn_like":
-        return f"barn_like-{entry['seed']}"
-    return {"builtin": entry.get("name"), "file": entry.get("path")}.get(
-        kind, f"random{entry.get('dim')}d-{entry.get('seed')}")
+    return world_source(entry["kind"]).label(entry)
 
 
 def check_runs(runs: list) -> None:
@@ -182,14 +176,7 @@ def check_runs(runs: list) -> None:
         entry = run["scenario"]
         key = json.dumps(entry, sort_keys=True)
         if key not in dims:
-            if entry["kind"] == "file":
-                dims[key] = load_scenario(entry["path"]).dim
-            elif entry["kind"] == "builtin":
-                dims[key] = scenario_dim(entry["name"])
-            elif entry["kind"] in BARN_KINDS:
-                dims[key] = 2
-            else:
-                dims[key] = entry["dim"]
+            dims[key] = world_source(entry["kind"]).dim(entry)
         robot = run["robot"]
         if "method" in run and (robot["kind"] not in ("integrator_chain", "unicycle") or dims[key] != 2):
             raise InputError(f"methods: the comparison runs integrator chains and unicycles in 2-D worlds; "
@@ -357,8 +344,11 @@ def expand(spec: CampaignSpec, base: str = ".") -> list[dict]:
     scenarios = []
     for index, entry in enumerate(spec.scenarios):
         if isinstance(entry, str):
+            sourced = parse_source(entry)  # NAME:ARG of a registered world source
             if entry in SCENARIOS:
                 scenarios.append({"kind": "builtin", "name": entry})
+            elif sourced is not None:
+                scenarios.append(sourced)
             else:
                 path = entry if os.path.isabs(entry) else os.path.join(base, entry)
                 if not os.path.exists(path):

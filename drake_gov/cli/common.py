@@ -62,11 +62,19 @@ def order_argument(text: str) -> int:
 
 
 def scenario_argument(text: str) -> str:
-    """A built-in name or a path to a scenario file (checked when loaded)."""
+    """A built-in name, a path to a scenario file or a world source's NAME:ARG (checked when loaded)."""
+    from drake_gov.scenarios.sources import parse_source  # no Drake: the registry of world sources
+
     if text in SCENARIO_NAMES or text.lower().endswith((".yaml", ".yml")) or os.path.exists(text):
         return text
+    try:
+        if parse_source(text) is not None:
+            return text
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
     raise argparse.ArgumentTypeError(
-        f"expected a built-in scenario ({', '.join(SCENARIO_NAMES)}) or a .yaml scenario file, got {text!r}")
+        f"expected a built-in scenario ({', '.join(SCENARIO_NAMES)}), a .yaml scenario file or NAME:ARG of a "
+        f"world source (random:7, barn_like:3), got {text!r}")
 
 
 def check_writable(path: str | None, option: str, suffixes: tuple[str, ...] | None = None,

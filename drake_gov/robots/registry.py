@@ -27,6 +27,7 @@ import dataclasses
 from typing import Union
 
 from drake_gov._validation import InputError
+from drake_gov.plugins import load_plugins
 from drake_gov.robots.base import check_robot
 from drake_gov.robots.kind import OVERRIDES, RobotKind
 from drake_gov.robots.kinds import BUILTIN_KINDS
@@ -90,12 +91,15 @@ def registry_version() -> int:
 
 
 def robot_kinds() -> list[RobotKind]:
-    """Every registered kind, in registration order (the built-ins first)."""
+    """Every registered kind, in registration order (the built-ins first; other installed
+    packages' kinds, drake_gov.plugins, loaded on first use)."""
+    load_plugins("drake_gov.robots")
     return list(_KINDS.values())
 
 
 def robot_kind(name: str) -> RobotKind:
     """The kind registered under ``name``."""
+    load_plugins("drake_gov.robots")
     if name not in _KINDS:
         raise InputError(f"robot must be one of {', '.join(_KINDS)}, got {name!r}")
     return _KINDS[name]

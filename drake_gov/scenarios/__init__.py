@@ -47,7 +47,8 @@ def is_scenario_file(name: str) -> bool:
 
 
 def get_scenario(name: str):
-    """The built-in scenario ``name`` (one of SCENARIOS) or the scenario file at path ``name``.
+    """The built-in scenario ``name`` (one of SCENARIOS), the scenario file at path ``name``, or
+    a registered world source's ``NAME:ARG`` (drake_gov.scenarios.sources: ``random:7``).
 
     Raises:
         ValueError: an unknown name (lists the built-ins), or an invalid file
@@ -59,10 +60,16 @@ def get_scenario(name: str):
         text = scenario_text(name)
         return config.scenario_from_config(config.load_config(text, f"built-in {name}"),
                                            f"built-in {name}", text)
+    from drake_gov.scenarios.sources import build_scenario, parse_source, world_sources
+
+    sourced = parse_source(name)  # NAME:ARG of a registered world source (random:7, barn_like:3)
+    if sourced is not None:
+        return build_scenario(sourced)
     if is_scenario_file(name):
         return config.load_scenario(name)
-    raise InputError(f"scenario must be one of {sorted(SCENARIOS)} or a scenario file (.yaml), "
-                     f"got {name!r}")
+    forms = ", ".join(f"{s.name}:ARG" for s in world_sources() if s.parse is not None)
+    raise InputError(f"scenario must be one of {sorted(SCENARIOS)}, a scenario file (.yaml) or a world "
+                     f"source's NAME:ARG ({forms}), got {name!r}")
 
 
 def random_world(seed: int, dim: int = 2, **options):
