@@ -14,6 +14,7 @@ from drake_gov.baselines.compare import comparison_row, outcome
 from drake_gov.baselines.params import BaselineParams, check_methods
 from drake_gov.baselines.run import deadlock_time, fastest_safe_speed, run_baseline, run_methods
 from drake_gov.config import IntegratorChain, Unicycle
+from drake_gov.robots.kinds import Quadrotor
 from drake_gov.robots.phd import default_roots, phd_gains
 
 
@@ -290,5 +291,9 @@ def test_methods_are_a_campaign_axis():
                              "methods": ["cbf_qp"]})
     from drake_gov.campaign.spec import check_runs
 
-    with pytest.raises(ValueError, match="integrator chains and unicycles in 2-D"):
+    with pytest.raises(ValueError, match="runs in 2-D worlds; forest3d is 3-D"):
         check_runs(expand(flying))
+    drone = spec_from_dict({"name": "u", "scenarios": ["cluttered"], "robots": [RobotEntry(robot=Quadrotor())],
+                            "methods": ["cbf_qp"]})
+    with pytest.raises(ValueError, match="quadrotor robot declares no cbf_qp baseline"):
+        check_runs(expand(drone))

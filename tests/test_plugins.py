@@ -99,3 +99,32 @@ def test_a_plugin_robot_and_world_run_in_a_two_worker_campaign(plugin_path, tmp_
     assert len(rows) == 6 and rows["reached"].all() and not rows["collision"].any()
     assert set(rows["scenario"]) == {"wall-4", "wall-7", "cluttered"} and set(rows["robot"]) == {"hopper",
                                                                                              "integrator_chain"}
+
+
+def test_cli_name_tables_are_the_library_ones():
+    """The command line's choices come from the registries and drake_gov.names, which the
+    library checks against: robot kinds, predictions, figures, planner and comparison methods."""
+    from drake_gov.baselines.params import METHODS as BASELINE_METHODS
+    from drake_gov.cli import build_parser
+    from drake_gov.planners.paths import METHODS as PLANNER_METHODS
+    from drake_gov.robots import registry
+    from drake_gov.visualization.plots import FIGURES
+
+    parser = build_parser()
+
+    def choices(command, option):
+        (action,) = [a for a in parser.commands[command]._actions if option in a.option_strings or a.dest == option]
+        return tuple(action.choices)
+
+    assert choices("figure", "name") == FIGURES
+    assert choices("plan", "--method") == PLANNER_METHODS
+    assert choices("run", "--robot") == tuple(k.name for k in registry.robot_kinds()) == choices("compare", "--robot")
+    assert set(choices("run", "--prediction")) == {p for k in registry.robot_kinds() for p in k.predictions}
+    assert parser.commands["compare"].get_default("methods").split(",") == list(BASELINE_METHODS)
+
+
+def test_compare_refuses_a_robot_without_baselines_in_one_line():
+    result = subprocess.run([sys.executable, "-m", "drake_gov.cli", "compare", "cluttered", "--robot", "quadrotor"],
+                            capture_output=True, text=True, timeout=120)
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert result.returncode == 2 and len(lines) == 1 and "declares no baseline" in lines[0], result.stderr

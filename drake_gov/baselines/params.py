@@ -7,11 +7,8 @@ import math
 from dataclasses import dataclass
 
 from drake_gov._validation import InputError
-
-#: The methods a comparison runs, by name.
-METHODS = ("governor", "cbf_qp", "constant_speed")
-#: What the CBF filter's nominal input steers to: a carrot moving along the path, or the goal.
-NOMINALS = ("path", "goal")
+from drake_gov.names import COMPARISON_METHODS as METHODS
+from drake_gov.names import NOMINALS  # noqa: F401 (checked here)
 
 
 @dataclass

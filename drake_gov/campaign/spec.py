@@ -178,9 +178,13 @@ def check_runs(runs: list) -> None:
         if key not in dims:
             dims[key] = world_source(entry["kind"]).dim(entry)
         robot = run["robot"]
-        if "method" in run and (robot["kind"] not in ("integrator_chain", "unicycle") or dims[key] != 2):
-            raise InputError(f"methods: the comparison runs integrator chains and unicycles in 2-D worlds; "
-                             f"{robot_label(robot)} on {scenario_label(entry)} ({dims[key]}-D) is neither")
+        kind = registry.robot_kind(robot["kind"])
+        if run.get("method", "governor") != "governor" and run["method"] not in kind.baselines:
+            raise InputError(f"methods: the {kind.name} robot declares no {run['method']} baseline "
+                             f"(it supports {', '.join(kind.baselines) or 'none'})")
+        if "method" in run and dims[key] != 2:
+            raise InputError(f"methods: the comparison runs in 2-D worlds; {scenario_label(entry)} is "
+                             f"{dims[key]}-D")
         try:
             registry.make_robot(robot_config(robot), dims[key])
         except ValueError as error:

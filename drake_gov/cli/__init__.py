@@ -42,6 +42,7 @@ from drake_gov.cli.common import (
     robot_names,
     scenario_argument,
 )
+from drake_gov.names import COMPARISON_METHODS, NOMINALS, PLANNER_METHODS
 
 __all__ = ["main", "build_parser", "CliError", "Progress", "EXIT_NOT_REACHED", "EXIT_USER_ERROR",
            "EXIT_COLLISION", "EXIT_SIMULATION_FAILED"]
@@ -147,7 +148,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     plan = sub.add_parser("plan", help="plan the path of a scenario file that gives a start and a goal")
     plan.add_argument("file", help="a scenario file (.yaml) with start and goal")
-    plan.add_argument("--method", choices=("visibility", "gcs"), help="default: the file's planner, else visibility")
+    plan.add_argument("--method", choices=PLANNER_METHODS, help="default: the file's planner, else visibility")
     plan.add_argument("--margin", type=non_negative_float, help="clearance beyond the robot radius [m] "
                       "(default: the file's, else 0.05)")
     plan.add_argument("--out", help="write the scenario with the planned path to this .yaml file")
@@ -186,7 +187,7 @@ def build_parser() -> argparse.ArgumentParser:
     barn.add_argument("--fill", type=non_negative_float, default=0.25,
                       help="generated worlds: the cellular automaton's initial fill (default 0.25)")
     barn.add_argument("--smoothing", type=int, default=1, help="generated worlds: smoothing passes (default 1)")
-    barn.add_argument("--robot", choices=robot_names(), default="unicycle",
+    barn.add_argument("--robot", choices=robot_names(),
                       help="the robot kind (default: a Jackal-like unicycle, at most 2 m/s and 3.14 rad/s)")
     barn.add_argument("--order", type=order_argument, help="integrator-chain order (with --robot integrator_chain)")
     barn.add_argument("--prediction", choices=prediction_names(), help="motion range prediction")
@@ -205,9 +206,9 @@ def build_parser() -> argparse.ArgumentParser:
                              "tracking, on the same robots, worlds and paths")
     compare.add_argument("target", metavar="SCENARIO_OR_CAMPAIGN",
                          help="a built-in scenario, a scenario file, or a campaign file (runs on Dask)")
-    compare.add_argument("--methods", default="governor,cbf_qp,constant_speed",
-                         help="comma-separated, of governor, cbf_qp, constant_speed (default: all three)")
-    compare.add_argument("--robot", choices=("integrator_chain", "unicycle"), default="integrator_chain",
+    compare.add_argument("--methods", default=",".join(COMPARISON_METHODS),
+                         help=f"comma-separated, of {', '.join(COMPARISON_METHODS)} (default: all)")
+    compare.add_argument("--robot", choices=robot_names(), default=robot_names()[0],
                          help="the robot (a scenario; a campaign file gives its robots): integrator chains of "
                          "--orders, or a unicycle (its filter steers its point 0.1 m ahead of the axle)")
     compare.add_argument("--orders", nargs="+", type=order_argument, default=[2, 3, 4],
@@ -218,7 +219,7 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--cbf-period", type=positive_float, help="the filter's control period [s] (default 0.01)")
     compare.add_argument("--cutoff", type=positive_float, help="the filter's obstacle cut-off [m] (default 2)")
     compare.add_argument("--max-input", type=positive_float, help="the filter's bound on each |u_k| (default none)")
-    compare.add_argument("--nominal", choices=("path", "goal"),
+    compare.add_argument("--nominal", choices=NOMINALS,
                          help="the filter's nominal: towards a carrot on the path (default) or the goal")
     compare.add_argument("--constant-speed", type=positive_float, help="constant-speed tracking's speed [m/s] "
                          "(default: the fastest collision-free one, found by bisection after the fact)")

@@ -139,8 +139,9 @@ def cmd_benchmark_barn(args) -> int:
     from drake_gov.scenarios import barn
     from drake_gov.sensing.params import SensorParams
 
-    kind = registry.robot_kind(args.robot)
-    robot = barn.jackal() if args.robot == "unicycle" else kind.schema()
+    jackal = barn.jackal()  # BARN's robot: the default, and --robot of its kind; another kind's defaults
+    kind = registry.kind_of(jackal) if args.robot is None else registry.robot_kind(args.robot)
+    robot = jackal if kind.schema is type(jackal) else kind.schema()
     entry = RobotEntry(robot=robot, orders=[args.order] if args.order else [],
                        predictions=[args.prediction] if args.prediction else [])
     gain = args.governor_gain or barn.GOVERNOR_GAIN
@@ -156,7 +157,7 @@ def cmd_benchmark_barn(args) -> int:
 
     seen = "the whole map known" if not sensors else f"seen by a {args.sensor_range:g} m, {args.fov:g} deg sensor"
     print(f"BARN: {total} worlds on {args.workers or os.cpu_count()} local workers "
-          f"({args.robot}, governor gain {gain:g} /s, time limit {barn.TIME_LIMIT:g} s, {seen})", flush=True)
+          f"({kind.name}, governor gain {gain:g} /s, time limit {barn.TIME_LIMIT:g} s, {seen})", flush=True)
     frame = run_campaign(spec, workers=args.workers, out=args.out, on_result=on_result)
     print_warnings(frame)
     print(markdown(frame))

@@ -9,12 +9,13 @@ import os
 import sys
 import time
 
-# Both modules import no Drake: --help and argument errors answer before it loads.
+# These modules import no Drake: --help and argument errors answer before it loads.
+from drake_gov.names import FIGURES
 from drake_gov.robots import registry
 from drake_gov.scenarios import SCENARIOS as SCENARIO_DESCRIPTIONS
 
 SCENARIO_NAMES = tuple(SCENARIO_DESCRIPTIONS)
-FIGURE_NAMES = ("prediction-demo", "corridor", "cluttered", "office")
+FIGURE_NAMES = FIGURES
 
 
 def robot_names() -> tuple:

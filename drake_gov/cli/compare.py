@@ -12,7 +12,7 @@ import math
 import os
 import sys
 
-from drake_gov.cli.common import Progress, check_writable
+from drake_gov.cli.common import CliError, Progress, check_writable
 
 
 def is_campaign_file(path: str) -> bool:
@@ -61,14 +61,27 @@ def cmd_compare(args) -> int:
     return 0
 
 
+def _compared_robots(args) -> list:
+    """--robot's configurations: one per --orders for a kind that takes an order, else its
+    default; a kind that declares no baseline (RobotKind.baselines) is refused in one line."""
+    from drake_gov.robots import registry
+
+    kind = registry.robot_kind(args.robot)
+    if not kind.baselines:
+        raise CliError(f"--robot {kind.name}: it declares no baseline to compare with (RobotKind.baselines); "
+                       f"robots that do: {', '.join(k.name for k in registry.robot_kinds() if k.baselines)}")
+    if "order" in kind.takes:
+        return [kind.configure(kind.schema(), {"order": n}) for n in args.orders]
+    return [kind.schema()]
+
+
 def _here(args, methods, params) -> list[dict]:
     from drake_gov import scenarios
     from drake_gov.baselines.compare import comparison_row
     from drake_gov.baselines.run import run_methods
-    from drake_gov.config import IntegratorChain, Unicycle
 
     scenario = scenarios.get_scenario(args.target)
-    robots = [Unicycle()] if args.robot == "unicycle" else [IntegratorChain(order=n) for n in args.orders]
+    robots = _compared_robots(args)
     progress = Progress(len(robots) * len(methods))
     rows = []
     for robot in robots:
@@ -94,9 +107,8 @@ def _on_campaign(args, methods, overrides) -> list[dict]:
                                    baselines=dataclasses.replace(spec.baselines, **overrides))
     else:
         from drake_gov.baselines.params import BaselineParams
-        from drake_gov.config import Unicycle
 
-        robots = [RobotEntry(robot=Unicycle())] if args.robot == "unicycle" else [RobotEntry(orders=list(args.orders))]
+        robots = [RobotEntry(robot=robot) for robot in _compared_robots(args)]
         from drake_gov.governor import DEFAULT_GOVERNOR_GAIN
         from drake_gov.navigation.run_config import DEFAULT_T_FINAL
 

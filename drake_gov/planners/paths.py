@@ -17,6 +17,7 @@ import numpy as np
 from pydrake.geometry.optimization import VPolytope
 
 from drake_gov._validation import EntryError, InputError, as_finite_vector
+from drake_gov.names import PLANNER_METHODS
 from drake_gov.planners.free_space import ANGLE_STEP_2D, path_length, visibility_path  # noqa: F401 (re-exported)
 from drake_gov.planners.gcs import gcs_path
 
@@ -24,7 +25,7 @@ from drake_gov.planners.gcs import gcs_path
 #: longer than the exact shortest path (never shorter: the polygons hold the
 #: inflated obstacles). Measured on the analytic cases in tests/test_paths.py.
 VISIBILITY_TOLERANCE = 1e-3
-METHODS = ("visibility", "gcs")
+METHODS = PLANNER_METHODS
 #: The coarsest support-direction step the visibility planner takes [deg]: corners within
 #: r (1 / cos(22.5 deg) - 1) = 8% of the inflation out.
 MAX_ANGLE_STEP_DEG = 45.0

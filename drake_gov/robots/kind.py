@@ -32,6 +32,8 @@ class RobotKind:
             None for the configuration's own ``order`` and ``prediction`` fields.
         table_scenarios: the built-in scenarios ``drake-gov table --robot NAME``
             runs by default.
+        baselines: the comparison methods (drake_gov.baselines: "cbf_qp", "constant_speed")
+            that can drive this kind; a kind with none is refused by ``compare``.
     """
 
     name: str
@@ -43,6 +45,7 @@ class RobotKind:
     apply: Callable[[Any, dict], Any] | None = None
     label: Callable[[Any], dict] | None = None
     table_scenarios: tuple = ("corridor", "cluttered")
+    baselines: tuple = ()
 
     def configure(self, config, overrides: dict):
         """``config`` with ``overrides`` applied (checked against ``takes``)."""

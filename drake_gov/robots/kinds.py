@@ -118,15 +118,18 @@ def _label_unicycle(config: Unicycle) -> dict:
     return {"order": None, "prediction": prediction}
 
 
+#: The comparison methods the chain and the unicycle support (drake_gov.baselines: a CBF-QP
+#: filter and constant-speed tracking on the same PhD law or unicycle controller).
+BASELINES = ("cbf_qp", "constant_speed")
 #: Registered by drake_gov.robots.registry when it loads, the integrator chain first
 #: (the kind a scenario without ``robot:`` runs, and the untagged member of the schema).
 BUILTIN_KINDS = (
     RobotKind(name="integrator_chain", schema=IntegratorChain, predictions=CHAIN_PREDICTIONS,
               default_prediction="vandermonde", build=_build_chain, takes=("order", "prediction", "roots"),
-              apply=_apply_chain),
+              apply=_apply_chain, baselines=BASELINES),
     RobotKind(name="unicycle", schema=Unicycle, predictions=UNICYCLE_PREDICTIONS, default_prediction="icecream",
               build=_build_unicycle, takes=("prediction",), apply=_apply_unicycle, label=_label_unicycle,
-              table_scenarios=("office", "cluttered")),
+              table_scenarios=("office", "cluttered"), baselines=BASELINES),
     RobotKind(name="quadrotor", schema=Quadrotor, predictions=CHAIN_PREDICTIONS, default_prediction="vandermonde",
               build=_build_quadrotor, takes=("prediction", "roots"), label=_label_quadrotor,
               table_scenarios=("forest3d", "drone_warehouse")),

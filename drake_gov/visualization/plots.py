@@ -20,10 +20,10 @@ from scipy.spatial import ConvexHull
 
 from drake_gov import LyapunovEllipsoid, VandermondeSimplex, default_roots, scenarios, simulate
 from drake_gov._validation import InputError
+from drake_gov.names import FIGURES
 from drake_gov.planners.path_pursuit import PathPursuitPlanner, closest_path_point
 from drake_gov.robots.phd import companion_matrix, phd_gains
 
-FIGURES = ("prediction-demo", "corridor", "cluttered", "office")
 BLUE, GREEN, RED = "#1f4fd6", "#1a9e3a", "#d62020"
 YELLOW, ORANGE = "#f2c200", "#ff7f0e"
 

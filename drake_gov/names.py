@@ -1,0 +1,11 @@
+"""Name tables that the library checks and the command line offers, in one import-light module
+(no Drake: ``drake-gov --help`` answers at once), so that the two cannot drift apart."""
+
+#: Path planners (drake_gov.planners.plan_path's ``method``).
+PLANNER_METHODS = ("visibility", "gcs")
+#: The methods a comparison runs (drake_gov.baselines).
+COMPARISON_METHODS = ("governor", "cbf_qp", "constant_speed")
+#: What the CBF filter's nominal input steers to: a carrot moving along the path, or the goal.
+NOMINALS = ("path", "goal")
+#: The paper's figures ``drake-gov figure`` re-makes (drake_gov.visualization.plots.make_figure).
+FIGURES = ("prediction-demo", "corridor", "cluttered", "office")
