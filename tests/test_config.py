@@ -131,7 +131,7 @@ def test_bad_files_give_one_line_naming_the_file_and_entry(text, message, tmp_pa
 def test_missing_file_and_unknown_name():
     with pytest.raises(ScenarioFileError, match="nowhere.yaml: cannot read"):
         scenarios.get_scenario("nowhere.yaml")
-    with pytest.raises(ValueError, match="one of .*cluttered.*or a scenario file"):
+    with pytest.raises(ValueError, match="one of .*cluttered.*, a scenario file .*random:ARG"):
         scenarios.get_scenario("maze")
 
 

@@ -1,7 +1,8 @@
 """Built-in scenarios, shipped as YAML scenario files in this package.
 
-``get_scenario(name_or_path)`` loads a built-in by name (``corridor``,
-``cluttered``, ``forest3d``) or any scenario file by path; ``scenario_text(name)``
+``get_scenario(name_or_path)`` loads a built-in by name (``corridor``, ``cluttered``,
+``forest3d``, ``office``, ``drone_warehouse``), any scenario file by path, or a world source's
+``NAME:ARG`` (``sources``: ``random:7``); ``scenario_text(name)``
 is a built-in's file, for a user to start from (``drake-gov scenario show NAME``);
 ``random_world(seed, dim)`` is a reproducible random world with a planned path.
 """
@@ -9,36 +10,9 @@ is a built-in's file, for a user to start from (``drake-gov scenario show NAME``
 from __future__ import annotations
 
 import os
-from importlib import resources
 
 from drake_gov._validation import InputError
-
-#: Built-in scenario name -> one-line description.
-SCENARIOS = {
-    "corridor": "2-D circular corridor (radii 4 to 6, three quarters of a turn), the paper's first scenario",
-    "cluttered": "2-D room [0,10]^2 with seven convex polygons, the paper's second scenario",
-    "forest3d": "3-D room 10 x 10 x 5 with pillars and floating boxes, corner to corner",
-    "office": "2-D office [0,10]^2 with eleven walls for a differential-drive robot (radius 0.35)",
-    "drone_warehouse": "3-D warehouse 20 x 12 x 6 with shelving rows and a mezzanine, flown by a quadrotor",
-}
-#: The paper's robot radius [m] in every built-in scenario.
-ROBOT_RADIUS = 0.2
-
-
-def scenario_text(name: str) -> str:
-    """The YAML text of the built-in scenario ``name``."""
-    if name not in SCENARIOS:
-        raise InputError(f"scenario must be one of {sorted(SCENARIOS)}, got {name!r}")
-    return resources.files(__package__).joinpath(f"{name}.yaml").read_text(encoding="utf-8")
-
-
-def scenario_dim(name: str) -> int:
-    """The dimension of the built-in scenario ``name``, read from its file (no world built)."""
-    from drake_gov import config  # Drake: this module stays light for the CLI
-
-    cfg = config.load_config(scenario_text(name), f"built-in {name}")
-    points = cfg.path or [cfg.start]
-    return len(points[0])
+from drake_gov.scenarios.builtin import SCENARIOS, load_builtin, scenario_dim, scenario_text  # noqa: F401
 
 
 def is_scenario_file(name: str) -> bool:
@@ -57,9 +31,7 @@ def get_scenario(name: str):
     from drake_gov import config  # Drake: this module stays light for the CLI
 
     if name in SCENARIOS:
-        text = scenario_text(name)
-        return config.scenario_from_config(config.load_config(text, f"built-in {name}"),
-                                           f"built-in {name}", text)
+        return load_builtin(name)
     from drake_gov.scenarios.sources import build_scenario, parse_source, world_sources
 
     sourced = parse_source(name)  # NAME:ARG of a registered world source (random:7, barn_like:3)
@@ -67,7 +39,8 @@ def get_scenario(name: str):
         return build_scenario(sourced)
     if is_scenario_file(name):
         return config.load_scenario(name)
-    forms = ", ".join(f"{s.name}:ARG" for s in world_sources() if s.parse is not None)
+    forms = ", ".join(f"{s.name}:ARG" for s in world_sources() if s.parse is not None
+                      and s.name not in ("builtin", "file"))  # (those two are the names and files above)
     raise InputError(f"scenario must be one of {sorted(SCENARIOS)}, a scenario file (.yaml) or a world "
                      f"source's NAME:ARG ({forms}), got {name!r}")
 

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 from drake_gov._validation import InputError
 from drake_gov.plugins import load_plugins
+from drake_gov.scenarios.builtin import load_builtin, scenario_dim
 
 
 @dataclass(frozen=True)
@@ -98,14 +99,10 @@ def build_scenario(entry: dict):
 
 # ------------------------------------------------------------------ built-in sources
 def _builtin(entry):
-    from drake_gov.scenarios import get_scenario
-
-    return get_scenario(entry["name"])
+    return load_builtin(entry["name"])
 
 
 def _builtin_dim(entry):
-    from drake_gov.scenarios import scenario_dim
-
     return scenario_dim(entry["name"])
 
 
@@ -129,7 +126,7 @@ def _barn_like(entry):
 
 
 def _random(entry):
-    from drake_gov.scenarios import random_world
+    from drake_gov.scenarios.random import random_world  # Drake: loaded where used
 
     options = {k: entry[k] for k in ("obstacles", "robot_radius", "margin", "method") if k in entry}
     return random_world(entry["seed"], entry.get("dim", 2), **options)
