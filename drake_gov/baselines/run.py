@@ -17,8 +17,8 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
-from pydrake.systems.framework import DiagramBuilder, EventStatus
+from pydrake.systems.analysis import SimulatorConfig
+from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from drake_gov._validation import InputError
@@ -26,12 +26,10 @@ from drake_gov.baselines.carrot import CarrotReference
 from drake_gov.baselines.params import BaselineParams, check_methods
 from drake_gov.navigation.diagram import LOG_PERIOD
 from drake_gov.navigation.result import NavigationResult
+from drake_gov.navigation.run_loop import run_loop
 from drake_gov.navigation.scenario import run_robot
 from drake_gov.navigation.simulate import (
     ARRIVAL_TOLERANCE,
-    SETTLE_TIME,
-    ArrivalClock,
-    SimulationError,
     clearance_figures,
     simulate,
 )
@@ -153,54 +151,34 @@ def run_baseline(scenario, robot, method: str, params: BaselineParams | None = N
     else:
         builder.Connect(parts["u_out"], parts["u_in"])
         u_port = parts["u_out"]
-    plant = parts["plant"]
     logged = {"robot_state": parts["robot_state"], "robot_position": parts["robot_position"], "carrot": target,
               "u": u_port}
     loggers = {k: LogVectorOutput(port, builder, publish_period=LOG_PERIOD) for k, port in logged.items()}
     diagram = builder.Build()
-    simulator = Simulator(diagram)
-    ApplySimulatorConfig(SimulatorConfig(integration_scheme="runge_kutta2", max_step_size=step,
-                                         use_error_control=False), simulator)
-    root = simulator.get_mutable_context()
-    plant_context = plant.GetMyContextFromRoot(root)
-    goal = scenario.goal
-    arrival = ArrivalClock(float(np.linalg.norm(start - goal)))
-    stall, failure = {"since": 0.0}, []
+    config = SimulatorConfig(integration_scheme="runge_kutta2", max_step_size=step, use_error_control=False)
     position_port, state_port = parts["robot_position"], parts["robot_state"]
     chain = isinstance(robot, IntegratorChain)
+    stall = {"since": 0.0}
 
-    def monitor(context):
+    def deadlock(context, arrived):  # stalled: the log shows it; stop (not once arrived: it settles)
+        if arrived:
+            return None
         t = context.get_time()
-        x = position_port.Eval(plant_context)
-        if not np.all(np.isfinite(x)):
-            failure.append(f"the robot state became non-finite at t = {t:.4g} s")
-            return EventStatus.Failed(diagram, failure[-1])
-        arrival.update(t, float(np.linalg.norm(x - goal)))
-        if arrival.time is not None:
-            return EventStatus.ReachedTermination(diagram, "arrived") if t >= arrival.time + SETTLE_TIME \
-                else EventStatus.DidNothing()
-        state = state_port.Eval(plant_context)
+        state = state_port.Eval(state_port.get_system().GetMyContextFromRoot(context))
         if chain and robot.order > 1:
             moving = np.linalg.norm(state[dim:2 * dim])  # |x'|
         else:  # a velocity-controlled chain's |u|, a unicycle's |v|
-            u = u_port.Eval(u_port.get_system().GetMyContextFromRoot(root))
+            u = u_port.Eval(u_port.get_system().GetMyContextFromRoot(context))
             moving = np.linalg.norm(u) if chain else abs(u[0])
         if moving >= DEADLOCK_SPEED:
             stall["since"] = t
-        elif t - stall["since"] > DEADLOCK_TIME + LOG_PERIOD:  # stalled: the log shows it; stop
-            return EventStatus.ReachedTermination(diagram, "deadlocked")
-        return EventStatus.DidNothing()
+        elif t - stall["since"] > DEADLOCK_TIME + LOG_PERIOD:
+            return "deadlocked"
+        return None
 
-    simulator.set_monitor(monitor)
-    began = time.perf_counter()
-    try:
-        simulator.Initialize()
-        simulator.AdvanceTo(t_final)
-    except RuntimeError:
-        if failure:  # the monitor's numerical failure, said as simulate says it
-            raise SimulationError(f"{scenario.name or 'scenario'} ({method}): {failure[0]}; the run stops") from None
-        raise
-    wall = time.perf_counter() - began
+    loop = run_loop(diagram, config, position_port, start, scenario.goal, t_final,
+                    label=f"{scenario.name or 'scenario'} ({method})", stop=deadlock)
+    simulator, wall = loop.simulator, loop.wall_time_s
     context = simulator.get_context()
     logs = {k: logger.FindLog(context) for k, logger in loggers.items()}
     times = np.asarray(logs["robot_state"].sample_times()).copy()
@@ -209,7 +187,7 @@ def run_baseline(scenario, robot, method: str, params: BaselineParams | None = N
         speeds = np.abs(inputs[:, 0])  # |v|
     else:
         speeds = np.linalg.norm(states[:, dim:2 * dim], axis=1) if robot.order > 1 else np.linalg.norm(inputs, axis=1)
-    result = _result(scenario, robot, times, states, positions, targets, speeds, arrival.time, wall,
+    result = _result(scenario, robot, times, states, positions, targets, speeds, loop.travel_time, wall,
                      simulator, context, method)
     return MethodRun(method, result, inputs, None if cbf is None else np.array(cbf.log.step_times),
                      None if cbf is None else cbf.log, float(speed))

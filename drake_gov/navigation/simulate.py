@@ -3,70 +3,37 @@
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
-from pydrake.systems.analysis import ApplySimulatorConfig, GetIntegrationSchemes, Simulator, SimulatorConfig
-from pydrake.systems.framework import EventStatus
+from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 
 from drake_gov._log import logger
 from drake_gov._validation import InputError, check_positive_float
-from drake_gov.compile_clock import compile_seconds
 from drake_gov.governor import ReferenceGovernor, governor_step_limit
 from drake_gov.navigation.diagram import build_navigation_diagram
 from drake_gov.navigation.result import NavigationResult
 from drake_gov.navigation.run_config import NavigationConfig, with_overrides
+from drake_gov.navigation.run_loop import (  # noqa: F401 (re-exported: their home was here)
+    ARRIVAL_TOLERANCE,
+    MIN_STEP_FRACTION,
+    SETTLE_TIME,
+    ArrivalClock,
+    SimulationError,
+    run_loop,
+)
 from drake_gov.navigation.scenario import Scenario, run_robot
 from drake_gov.navigation.simulator_config import check_simulator_config  # noqa: F401 (re-exported)
 
-#: The robot has arrived when ||x - x*|| <= this [m].
-ARRIVAL_TOLERANCE = 0.01
-#: Simulated seconds to keep running after arrival.
-SETTLE_TIME = 1.0
 #: Integrator chosen with benchmarks/bench_integrator.py (and checked by
 #: tests/test_navigation.py::test_travel_time_converged): fixed-step RK2 at the
 #: log period keeps travel times within 0.1% of runge_kutta5 at accuracy 1e-8 and
 #: costs 0.6x the error-controlled RK3, because logging forces a step every
 #: log period anyway. Fastest setting measured that stays within 0.5%.
 DEFAULT_INTEGRATOR = "runge_kutta2"
-
-
-class ArrivalClock:
-    """When the robot first came within ARRIVAL_TOLERANCE of the goal, from a monitor's samples.
-
-    Args:
-        initial_distance: ||x(0) - x*|| [m].
-    """
-
-    def __init__(self, initial_distance: float):
-        self.time = None
-        self._previous = (0.0, float(initial_distance))
-
-    def update(self, t: float, distance: float) -> None:
-        """Takes the distance [m] to the goal at time t [s] (once arrived, nothing changes)."""
-        if self.time is not None:
-            return
-        if distance <= ARRIVAL_TOLERANCE:
-            t0, d0 = self._previous
-            # Linear interpolation of the crossing inside the last step.
-            fraction = (d0 - ARRIVAL_TOLERANCE) / (d0 - distance) if d0 > distance else 1.0
-            self.time = t0 + fraction * (t - t0)
-        else:
-            self._previous = (t, distance)
-
-
-class SimulationError(RuntimeError):
-    """A run that cannot go on: a non-finite robot state, or an integrator step
-    that collapsed below MIN_STEP_FRACTION of its maximum. Says when and why."""
-
-
 #: Integrator steps a run may take at most. A continuous governor at a high gain
 #: needs steps of q / (k_g L) (drake_gov.governor); beyond this many the run would
 #: take hours, so it is refused up front and the sampled-data governor offered.
 MAX_STEPS = 2_000_000
-#: An error-controlled step shorter than this fraction of the maximum step ends
-#: the run (SimulationError) instead of creeping on for hours.
-MIN_STEP_FRACTION = 1e-7
 
 
 def _simulator_config(robot, simulator_config, integrator, accuracy, max_step_size):
@@ -195,58 +162,18 @@ def simulate(scenario, robot=None, prediction=None, *, config=None, order: int |
     config = _limit_step(config, handles.governor, robot, handles.planner_hooks, t_final, notes)
     for note in notes:  # what the run chose for itself, not a problem: the result keeps it
         logger.info(note)
-    simulator = Simulator(diagram)
-    ApplySimulatorConfig(config, simulator)
-    if config.use_error_control:
-        integrator_ = simulator.get_mutable_integrator()
-        integrator_.set_requested_minimum_step_size(MIN_STEP_FRACTION * config.max_step_size)
-        integrator_.set_throw_on_minimum_step_size_violation(True)
-    root = simulator.get_mutable_context()
-    position_port = handles.robot_position
-    position_context = position_port.get_system().GetMyContextFromRoot(root)
-    goal = scenario.goal
-    arrival = ArrivalClock(float(np.linalg.norm(scenario.start - goal)))
-
-    failure = []
     stop_reason = handles.planner_hooks.stop_reason
-    planner_context = handles.planner.GetMyContextFromRoot(root)
+    planner = handles.planner
 
-    def monitor(context):
-        t = context.get_time()
-        x = position_port.Eval(position_context)
-        distance = float(np.linalg.norm(x - goal))
-        if not math.isfinite(distance):  # a NaN anywhere in the state reaches the position
-            failure.append(f"the robot state became non-finite at t = {t:.4g} s")
-            return EventStatus.Failed(diagram, failure[-1])
-        if arrival.time is None:
-            arrival.update(t, distance)
-        elif stop_at_arrival and t >= arrival.time + settle_time:
-            return EventStatus.ReachedTermination(diagram, "arrived")
-        reason = stop_reason(planner_context)
-        if reason is not None:
-            return EventStatus.ReachedTermination(diagram, reason)
-        return EventStatus.DidNothing()
+    def stop(context, arrived):  # the planner's reason to end the run (a sensed run's "no path")
+        return stop_reason(planner.GetMyContextFromRoot(context))
 
-    simulator.set_monitor(monitor)
-    if meshcat is not None:
-        meshcat.StartRecording(set_visualizations_while_recording=False)
-    compiled_before = compile_seconds()
-    start = time.perf_counter()
-    try:
-        simulator.Initialize()
-        simulator.AdvanceTo(t_final)
-    except RuntimeError as error:
-        if failure:
-            raise SimulationError(f"{scenario.name or 'scenario'}: {failure[0]}; the run stops") from None
-        if "minimum" in str(error) and "step" in str(error):
-            raise SimulationError(
-                f"{scenario.name or 'scenario'}: the integrator's step fell below "
-                f"{MIN_STEP_FRACTION * config.max_step_size:.2g} s at t = {simulator.get_context().get_time():.4g} s "
-                f"(accuracy {config.accuracy:g} cannot be met); the run stops") from None
-        raise
-    # The simulation's own wall time: a first run on a machine compiles the kernels on the way.
-    compiling = compile_seconds() - compiled_before
-    wall = max(time.perf_counter() - start - compiling, 1e-9)
+    loop = run_loop(diagram, config, handles.robot_position, scenario.start, scenario.goal, t_final,
+                    label=scenario.name or "scenario", stop=stop, settle_time=settle_time,
+                    stop_at_arrival=stop_at_arrival,
+                    before=None if meshcat is None else
+                    lambda: meshcat.StartRecording(set_visualizations_while_recording=False))
+    simulator, wall, compiling = loop.simulator, loop.wall_time_s, loop.compile_time_s
     if meshcat is not None:
         if handles.visualizer is not None:
             handles.visualizer.flush()  # the last keyframes it held back
@@ -264,7 +191,7 @@ def simulate(scenario, robot=None, prediction=None, *, config=None, order: int |
     headings = None if robot.headings is None else robot.headings(states)
     return NavigationResult(
         times=times, states=states, positions=positions, governor=governor, safety_level=sigma,
-        speeds=speeds, dim=scenario.dim, travel_time=arrival.time,
+        speeds=speeds, dim=scenario.dim, travel_time=loop.travel_time,
         **clearance_figures(scenario.world, times, positions), max_speed=float(np.max(speeds)), wall_time_s=wall,
         compile_time_s=compiling,
         steps=int(simulator.get_integrator().get_num_steps_taken()), sim_time=context.get_time(),
