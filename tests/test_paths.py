@@ -281,3 +281,33 @@ def test_the_compiled_visibility_tests_agree_with_the_vectorised_ones():
         expected = (dots.max(axis=1) >= -tol) & (dots.min(axis=1) <= tol)
         got = graph._leaves_own()
         assert (got != expected).sum() <= 1e-4 * got.size and 0.01 < got.mean() < 0.99  # ties at exactly the tolerance
+
+
+@pytest.mark.timeout(300)
+def test_gcs_finds_the_slot_visibility_passes():
+    """A 0.7 m slot for a robot of diameter 0.6 m with margin 0.03: sampled Iris seeds miss it;
+    seeded along the visibility path, gcs finds a path through it too."""
+    import numpy as np
+
+    from drake_gov import World, plan_path
+    from drake_gov.planners import gcs
+
+    walls = [np.array([[4.8, 0], [5.2, 0], [5.2, 4.65], [4.8, 4.65]]),
+             np.array([[4.8, 5.35], [5.2, 5.35], [5.2, 10], [4.8, 10]])]
+    world = World(walls, 0.3, (np.zeros(2), np.full(2, 10.0)))
+    visibility = plan_path(world, [1, 2], [9, 8], margin=0.03, details=True)
+    found = plan_path(world, [1, 2], [9, 8], margin=0.03, method="gcs", details=True)
+    assert found.clearance >= 0.03 - 1e-9 and found.length <= 1.05 * visibility.length
+    points = found.waypoints
+    crossings = [a[1] + (5.0 - a[0]) / (b[0] - a[0]) * (b[1] - a[1])
+                 for a, b in zip(points[:-1], points[1:], strict=True)
+                 if (a[0] - 5.0) * (b[0] - 5.0) <= 0 and a[0] != b[0]]
+    # Through the slot, with the robot radius plus margin to spare on both sides.
+    assert crossings and all(4.65 + 0.33 - 1e-9 <= y <= 5.35 - 0.33 + 1e-9 for y in crossings)
+    original = gcs.PATH_SEED_FRACTIONS
+    try:
+        gcs.PATH_SEED_FRACTIONS = ()  # without path seeds: the message says gcs found none
+        with pytest.raises(ValueError, match="gcs found no path.*visibility"):
+            plan_path(world, [1, 2], [9, 8], margin=0.03, method="gcs")
+    finally:
+        gcs.PATH_SEED_FRACTIONS = original
