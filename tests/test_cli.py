@@ -18,6 +18,11 @@ def test_list():
     assert out.returncode == 0
     for name in ("corridor", "cluttered", "forest3d"):
         assert name in out.stdout
+    from drake_gov.scenarios.sources import world_sources  # every NAME:ARG source is listed
+
+    for source in world_sources():
+        if source.name not in ("builtin", "file"):
+            assert f"{source.name} " in out.stdout and source.describe in out.stdout, source.name
 
 
 def test_run_writes_json_and_npz(tmp_path):

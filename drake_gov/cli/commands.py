@@ -33,6 +33,14 @@ def cmd_list(args) -> int:
         print(f"{name:{width}s}  {SCENARIO_DESCRIPTIONS[name]}")
     print("\nAny scenario file runs too: drake-gov run FILE.yaml "
           "(start from drake-gov scenario show NAME > FILE.yaml)")
+    from drake_gov.scenarios.sources import world_sources  # no Drake: the registry of world sources
+
+    sources = [s for s in world_sources() if s.parse is not None and s.name not in ("builtin", "file")]
+    if sources:
+        print("\nWorld sources (drake-gov run NAME:ARG, and in campaign files):")
+        width = max(len(s.name) for s in sources)
+        for source in sources:
+            print(f"{source.name:{width}s}  {source.describe}")
     return 0
 
 
