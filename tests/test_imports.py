@@ -1,5 +1,7 @@
-"""The import graph of drake_gov has no cycle, counting function-local imports too,
-and function-local imports are few and only defer heavy libraries."""
+"""The import graph of drake_gov has no cycle, counting function-local imports too, and a
+function-local import of another library only defers a heavy one (Drake's modules, numba,
+Dask, pandas, pyarrow, matplotlib, shapely, scipy, Pillow, earcut) that its module does not
+import at the top anyway."""
 
 import ast
 import os
@@ -72,3 +74,63 @@ def test_cycle_finder_sees_a_cycle(tmp_path):
     modules = {"pkg.a": str(a), "pkg.b": str(b)}
     assert _imports(str(a), "pkg.a", modules) == {"pkg.b"}
     assert _imports(str(b), "pkg.b", modules) == {"pkg.a"}
+
+
+#: Libraries heavy enough to load only where used (seconds, or a big share of `import drake_gov`).
+HEAVY = ("pydrake", "numba", "dask", "distributed", "pandas", "pyarrow", "matplotlib", "shapely", "scipy",
+         "PIL", "mapbox_earcut", "nbformat", "nbclient")
+
+
+def _local_imports(path: str) -> list:
+    """(line, module) of every import inside a function of ``path`` that is not drake_gov's
+    (one pickled by value to a Dask worker says so on its line)."""
+    source = open(path, encoding="utf-8").read()
+    lines, tree = source.splitlines(), ast.parse(source)
+    found = []
+    for function in ast.walk(tree):
+        if not isinstance(function, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            continue
+        for node in ast.walk(function):
+            if isinstance(node, ast.Import):
+                names = [alias.name for alias in node.names]
+            elif isinstance(node, ast.ImportFrom) and not node.level:
+                names = [node.module]
+            else:
+                continue
+            if "worker" in lines[node.lineno - 1]:
+                continue
+            found += [(node.lineno, name) for name in names if not name.startswith("drake_gov")]
+    return found
+
+
+def _top_imports(path: str) -> set:
+    tree = ast.parse(open(path, encoding="utf-8").read())
+    found = set()
+    for node in tree.body:
+        if isinstance(node, ast.Import):
+            found |= {alias.name for alias in node.names}
+        elif isinstance(node, ast.ImportFrom) and not node.level:
+            found.add(node.module)
+    return found
+
+
+def test_function_local_imports_of_other_libraries_only_defer_heavy_ones():
+    wrong = []
+    for module, path in _modules().items():
+        top = _top_imports(path)
+        for line, name in _local_imports(path):
+            heavy = name.split(".")[0] in HEAVY
+            # pydrake by submodule (pydrake.examples is more than pydrake.systems); the rest by library.
+            loaded = name in top if name.startswith("pydrake") else any(t.split(".")[0] == name.split(".")[0]
+                                                                        for t in top)
+            if not heavy or loaded:
+                wrong.append(f"{module}:{line} imports {name} inside a function")
+    assert not wrong, wrong
+
+
+def test_the_local_import_check_sees_a_needless_one(tmp_path):
+    """The checker itself: a light library, or a heavy one already at the top, inside a function."""
+    path = tmp_path / "m.py"
+    path.write_text("import numba\n\ndef f():\n    import json\n    import numba\n    import scipy\n")
+    assert _local_imports(str(path)) == [(4, "json"), (5, "numba"), (6, "scipy")]
+    assert _top_imports(str(path)) == {"numba"}

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 
 import numpy as np
@@ -82,8 +83,6 @@ def barn_statistics(frame):
 def figure_lines(frame) -> list[str]:
     """Lines on the robots' own figures over the runs that have them (a quadrotor's tilt,
     thrust and rotor forces against its limit), or none."""
-    import json
-
     if "robot_figures" not in frame:
         return []
     figures = [json.loads(text) for text in frame["robot_figures"] if isinstance(text, str) and text != "{}"]

@@ -15,7 +15,9 @@ import logging
 import math
 import os
 import signal
+import threading
 import time
+from multiprocessing import forkserver
 
 from drake_gov import simulate
 from drake_gov._validation import InputError
@@ -309,7 +311,7 @@ def _quiet_worker_logs():
         name = "drake-gov-quiet-logs"
 
         def setup(self, worker):
-            import logging
+            import logging  # (this class is pickled by value and runs in the worker)
 
             # A run's warnings are in its row: the command prints each distinct one once, after
             # its progress bar (a worker printing them would break the bar, once per run).
@@ -417,8 +419,6 @@ def _mute_dask_logs() -> None:
 
 def _start_fork_server() -> None:
     """Starts multiprocessing's fork server with SIGINT ignored (see local_client)."""
-    from multiprocessing import forkserver
-
     if not _main_thread():
         forkserver.ensure_running()
         return
@@ -430,8 +430,6 @@ def _start_fork_server() -> None:
 
 
 def _main_thread() -> bool:
-    import threading
-
     return threading.current_thread() is threading.main_thread()
 
 
@@ -440,8 +438,6 @@ def _mute_dask_on_interrupt():
     waiting code, whose cancellation logs from the event loop's thread at once (after the
     ``except`` would be too late). Returns the previous handler, or None (not the main thread,
     or a handler of the caller's own)."""
-    import threading
-
     if threading.current_thread() is not threading.main_thread() or \
             signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
         return None

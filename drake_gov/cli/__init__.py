@@ -25,6 +25,8 @@ from __future__ import annotations
 
 import argparse
 import sys
+from importlib import import_module
+from importlib.metadata import PackageNotFoundError, version
 
 from drake_gov.cli.common import (
     EXIT_COLLISION,
@@ -51,8 +53,6 @@ __all__ = ["main", "build_parser", "CliError", "Progress", "EXIT_NOT_REACHED", "
 def _command(module: str, name: str):
     """A subcommand's function, imported when it runs (Drake, Dask: seconds to load)."""
     def run(args):
-        from importlib import import_module  # the command's module, when it runs
-
         return getattr(import_module(f"drake_gov.cli.{module}"), name)(args)
     return run
 
@@ -79,8 +79,6 @@ class _Commands:
 
 
 def _version() -> str:
-    from importlib.metadata import PackageNotFoundError, version  # light: no Drake
-
     try:
         return version("drake-gov")
     except PackageNotFoundError:  # run from a source tree that was never installed

@@ -6,10 +6,14 @@ without loading Drake, and a bad output path is refused before anything heavy lo
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import logging
 import os
 import sys
 import time
+
+import yaml
 
 from drake_gov.cli.common import (
     EXIT_COLLISION,
@@ -77,8 +81,6 @@ def _robot_config(scenario, kind, order, prediction):
 
 def _is_map_file(path: str) -> bool:
     """A ROS map_server YAML (its image entry), rather than a scenario file."""
-    import yaml
-
     if not os.path.isfile(path):
         return False
     try:
@@ -110,8 +112,6 @@ def _plan_line(plan) -> str:
 def cmd_plan(args) -> int:
     check_writable(args.out, "--out", (".yaml", ".yml"))
     check_writable(args.plot, "--plot", (".png", ".pdf", ".svg"))
-    import dataclasses
-
     from drake_gov import config
 
     text = config.read_text(args.file, "scenario")
@@ -185,8 +185,6 @@ def cmd_run(args) -> int:
             print(f"meshcat: {framed.url()} (framed for any window; Drake's own page: {meshcat.web_url()})",
                   flush=True)
         else:  # --html alone: a file was asked for, not a server; Drake logs its URL at INFO
-            import logging
-
             drake_log = logging.getLogger("drake")
             level = drake_log.level
             drake_log.setLevel(logging.WARNING)

@@ -7,6 +7,7 @@ campaign extra), its ``methods:`` axis set from ``--methods``.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -93,8 +94,6 @@ def _here(args, methods, params) -> list[dict]:
 
 
 def _on_campaign(args, methods, overrides) -> list[dict]:
-    import dataclasses
-
     from drake_gov.cli.campaign import _check_extra
 
     _check_extra("comparisons on Dask (--workers, --out, campaign files)")

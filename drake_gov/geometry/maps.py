@@ -30,6 +30,7 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
+import yaml
 
 from drake_gov._validation import InputError
 
@@ -98,8 +99,7 @@ def load_map(path, unknown: str = "occupied") -> OccupancyMap:
     Raises:
         MapFileError: one line naming the file and the entry.
     """
-    import yaml
-    from PIL import Image, UnidentifiedImageError
+    from PIL import Image, UnidentifiedImageError  # Pillow: loaded by the first map
 
     source = str(path)
     if unknown not in ("occupied", "free"):
@@ -221,8 +221,7 @@ def rasterize(world, resolution: float, out_yaml, image_name: str | None = None)
     Raises:
         InputError: a 3-D world, a world without a workspace, resolution <= 0.
     """
-    import yaml
-    from PIL import Image
+    from PIL import Image  # Pillow: loaded by the first map
 
     if world.dim != 2 or world.workspace is None:
         raise InputError("rasterize needs a 2-D world with a workspace")

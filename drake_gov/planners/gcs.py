@@ -16,6 +16,8 @@ path through those regions.
 
 from __future__ import annotations
 
+import logging
+
 import numpy as np
 from pydrake.geometry.optimization import (
     CartesianProduct,
@@ -54,8 +56,6 @@ class _QuietDrake:
     """Lowers Drake's INFO chatter from SolveShortestPath for the duration (and restores it)."""
 
     def __enter__(self):
-        import logging  # only for the quiet context
-
         self.logger = logging.getLogger("drake")
         self.level = self.logger.level
         self.logger.setLevel(max(self.level, logging.WARNING))

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.common.value import Value
-from pydrake.geometry import Rgba
+from pydrake.geometry import Box, Rgba
 from pydrake.systems.framework import LeafSystem
 
 #: Seconds between checks of K when no sensor period is given (the sensor's default, 10 Hz).
@@ -108,8 +108,6 @@ class MeshcatKnownSpaceVisualizer(LeafSystem):
         scan = self.scan_input.Eval(context)
         if scan is None:
             return
-        from pydrake.geometry import Box
-
         from drake_gov.visualization.outlines import key_segment
 
         m, t = self.meshcat, context.get_time()

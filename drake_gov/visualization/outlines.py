@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.geometry.optimization import HPolyhedron, Hyperellipsoid, Point, VPolytope
+from pydrake.math import RigidTransform, RotationMatrix
 from scipy.spatial import ConvexHull, QhullError
 
 from drake_gov._validation import InputError
@@ -142,8 +143,6 @@ def key_segment(meshcat, path: str, a: np.ndarray, b: np.ndarray, z: float, t: f
     """Keyframes a unit box along x at ``path`` to lie on the segment a-b (2-D, at height z) at
     time t: its pose, and its length as a "scale" (a recording animates transforms and
     properties, not shapes; a zero scale would make the transform singular: at least ``shortest``)."""
-    from pydrake.math import RigidTransform, RotationMatrix
-
     delta = b - a
     pose = RigidTransform(RotationMatrix.MakeZRotation(float(np.arctan2(delta[1], delta[0]))), np.r_[0.5 * (a + b), z])
     meshcat.SetTransform(path, pose, t)
