@@ -157,7 +157,9 @@ def test_bad_campaign_files(text, message, tmp_path):
 
 
 def test_unreachable_scheduler_fails_before_any_run(tmp_path, monkeypatch):
-    monkeypatch.setattr(campaign_run, "CONNECT_TIMEOUT", 2)
+    from drake_gov.campaign import cluster
+
+    monkeypatch.setattr(cluster, "CONNECT_TIMEOUT", 2)
     with pytest.raises(ValueError, match="cannot reach the Dask scheduler"):
         campaign_run.connect("tcp://127.0.0.1:9")
     out = tmp_path / "out.parquet"
