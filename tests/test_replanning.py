@@ -122,3 +122,31 @@ def test_no_path_names_what_closes_the_way():
     assert result.sensing["no_path"] and reason.startswith("no path to the goal: the seen parts of obstacles")
     named = {int(i) for i in reason.split("obstacles ")[1].split(" (")[0].replace(" and", ",").split(", ")}
     assert named == {0, 1, 2, 3}, reason
+
+
+def test_a_planner_failure_mid_run_is_a_stated_outcome(monkeypatch, tmp_path):
+    """A replan whose planner fails (a PlanningFailure) ends the run: the governor's reference
+    stops, the result says why (planner_failed, stop_reason), and drake-gov run exits 4 with
+    that line, no traceback."""
+    import json
+
+    from drake_gov import cli, scenarios
+    from drake_gov.sensing import replanning
+
+    calls, plan = [], replanning.plan_path
+
+    def failing(*args, **options):  # the first plan (in the empty workspace, before the run) works
+        calls.append(1)
+        if len(calls) == 1:
+            return plan(*args, **options)
+        raise PlanningFailure("planned path has clearance 0.01 m < margin 0.05 m")
+
+    monkeypatch.setattr(replanning, "plan_path", failing)
+    result = simulate(scenarios.cluttered(), sensor=SensorParams(range=4.0), t_final=30.0)
+    assert calls and result.sensing["planner_failed"] and not result.reached and result.sim_time < 30.0
+    assert result.sensing["stop_reason"].startswith("the planner failed at t = ")
+    out = tmp_path / "run.json"
+    calls.clear()
+    code = cli.main(["run", "cluttered", "--sensor-range", "4", "--t-final", "30", "--json", str(out)])
+    assert code == cli.EXIT_SIMULATION_FAILED == 4
+    assert json.loads(out.read_text())["planner_failed"] is True
