@@ -29,10 +29,6 @@ HINTS = {
 }
 
 
-class _UniqueKeys(yaml.SafeLoader):
-    """A SafeLoader whose composed mappings are checked for duplicate keys by ``_walk``."""
-
-
 def _line(node) -> str:
     return f" (line {node.start_mark.line + 1})"
 
@@ -122,7 +118,7 @@ def check_entries(text: str, schema, source: str, error) -> None:
     """Raises ``error`` "SOURCE: ENTRY (line L): reason" for the first unknown or duplicate key,
     misplaced tag or non-integer where an integer is expected (see the module docstring)."""
     try:
-        root = yaml.compose(text, Loader=_UniqueKeys)
+        root = yaml.compose(text, Loader=yaml.SafeLoader)  # nodes keep duplicate keys: _walk finds them
     except yaml.YAMLError:
         return  # _parse reports syntax errors
     if root is None:
