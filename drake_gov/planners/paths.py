@@ -29,10 +29,11 @@ METHODS = PLANNER_METHODS
 #: The coarsest support-direction step the visibility planner takes [deg]: corners within
 #: r (1 / cos(22.5 deg) - 1) = 8% of the inflation out.
 MAX_ANGLE_STEP_DEG = 45.0
-#: Paths are searched this much [m] beyond rho + margin, and at least ROUNDING_SLACK_RELATIVE
-#: of the scene's size: the visibility graph lets a segment graze a polytope by 1e-9 of the
-#: scene's size (planners.visibility.GRAZE), which left paths 1e-8 m short of their margin;
-#: searched a few grazes farther out, the returned path keeps the margin it was asked for.
+#: A path short of its margin by at most this [m] (or ROUNDING_SLACK_RELATIVE of the scene's
+#: size, where that is more) is searched again this much beyond rho + margin: the visibility
+#: graph lets a segment graze a polytope by 1e-9 of the scene's size (planners.visibility.GRAZE),
+#: which left a replanned path 1.3e-8 m short of its margin; searched a few grazes farther out,
+#: the returned path keeps the margin it was asked for. A path that kept it is returned as found.
 ROUNDING_SLACK = 1e-6
 ROUNDING_SLACK_RELATIVE = 1e-8
 
@@ -133,7 +134,27 @@ def plan_path(world, start, goal, *, margin: float = 0.05, method: str = "visibi
     began = time.perf_counter()
     start = _check_end(world, start, "start", margin)
     goal = _check_end(world, goal, "goal", margin)
-    inflation = world.robot_radius + margin + _rounding_slack(world, start, goal)
+    slack = _rounding_slack(world, start, goal)
+    waypoints, lower_bound = _search(world, start, goal, world.robot_radius + margin, method, options)
+    clearance = path_clearance(world, waypoints)
+    if margin - slack <= clearance < margin - 1e-9:
+        # Short of the margin by the planner's own rounding (a segment that grazes its polytope):
+        # searched again that much farther out, the path keeps the margin. (Only then: a path
+        # that kept it is returned as found.)
+        waypoints, lower_bound = _search(world, start, goal, world.robot_radius + margin + slack, method, options)
+        clearance = path_clearance(world, waypoints)
+    if clearance < margin - 1e-9:  # beyond the rounding: a bug, said as such
+        raise PlanningFailure(f"planned path has clearance {clearance!r} m < margin {margin!r} m")
+    if not details:
+        return waypoints
+    return PathPlan(waypoints, path_length(waypoints), method, lower_bound, clearance,
+                    time.perf_counter() - began)
+
+
+def _search(world, start: np.ndarray, goal: np.ndarray, inflation: float, method: str, options: dict):
+    """(waypoints (m, d), lower bound or None) of the method's path among the obstacles inflated
+    by ``inflation`` [m]; InputError when there is none. ``options`` is not changed."""
+    options = dict(options)
     lower_bound = None
     if method == "visibility":
         step = options.pop("angle_step_deg", math.degrees(ANGLE_STEP_2D))
@@ -157,12 +178,6 @@ def plan_path(world, start, goal, *, margin: float = 0.05, method: str = "visibi
         raise InputError(
             f"no path from start {start.tolist()} to goal {goal.tolist()}: the goal is walled off, or "
             f"every passage is narrower than the robot's diameter plus 2 margin "
-            f"({2 * (world.robot_radius + margin):.4g} m)")
+            f"({2 * inflation:.4g} m)")
     waypoints[0], waypoints[-1] = start, goal
-    clearance = path_clearance(world, waypoints)
-    if clearance < margin - 1e-9:  # the slack absorbs the planner's rounding: this is a bug
-        raise PlanningFailure(f"planned path has clearance {clearance!r} m < margin {margin!r} m")
-    if not details:
-        return waypoints
-    return PathPlan(waypoints, path_length(waypoints), method, lower_bound, clearance,
-                    time.perf_counter() - began)
+    return waypoints, lower_bound

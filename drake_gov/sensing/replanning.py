@@ -164,8 +164,8 @@ class ReplanningPlanner(PlannerDefaults, LeafSystem):
                 # that the new path keeps the margin instead of hugging the obstacle (where path
                 # pursuit's ball, and so the governor's speed, would shrink to nothing).
                 begin = _step_away(planning, start, margin)
-                if begin is None:
-                    continue
+                if begin is None:  # no clean way out here: keep the old plan, try at the next scan
+                    return False
                 lead.append(begin)
             try:
                 path = plan_path(planning, begin, self.goal, margin=margin, angle_step_deg=ANGLE_STEP_DEG,
