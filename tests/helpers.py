@@ -81,3 +81,17 @@ def meshcat_commands(html: str) -> bytes:
 
     chunks = re.findall(r"base64,([A-Za-z0-9+/=]+)\"", html)
     return b"".join(base64.b64decode(c) for c in chunks)
+
+
+def file_error_message(tmp_path, text: str, load, error) -> str:
+    """The message ``load(path)`` raises as ``error`` for a file holding ``text``, checked to be
+    one line that starts with the file's path."""
+    import pytest
+
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    with pytest.raises(error) as caught:
+        load(path)
+    message = str(caught.value)
+    assert "\n" not in message and message.startswith(str(path)), message
+    return message

@@ -2,6 +2,7 @@
 line (table-driven: a file's text and the parts the message must contain; no input may hang)."""
 
 import pytest
+from helpers import file_error_message
 
 from drake_gov.config import ScenarioFileError, load_scenario
 
@@ -48,13 +49,7 @@ FILE_CASES = [
 @pytest.mark.timeout(60)
 @pytest.mark.parametrize("text, parts", [c[1:] for c in FILE_CASES], ids=[c[0] for c in FILE_CASES])
 def test_scenario_file_errors_are_one_line(tmp_path, text, parts):
-    path = tmp_path / "bad.yaml"
-    path.write_text(text)
-    with pytest.raises(ScenarioFileError) as caught:
-        load_scenario(path)
-    message = str(caught.value)
-    assert "\n" not in message
-    assert message.startswith(f"{path}"), message
+    message = file_error_message(tmp_path, text, load_scenario, ScenarioFileError)
     for part in parts:
         assert part in message, (part, message)
     assert "drake_gov.config" not in message and "<class" not in message

@@ -3,6 +3,7 @@ campaign files: one line naming the file, the entry, its line, what is accepted 
 close match, what was meant."""
 
 import pytest
+from helpers import file_error_message
 
 from drake_gov.campaign.spec import CampaignError, load_campaign
 from drake_gov.config import ScenarioFileError, load_scenario
@@ -44,15 +45,10 @@ SCENARIO_CASES = [
 
 @pytest.mark.parametrize("text, parts", [c[1:] for c in SCENARIO_CASES], ids=[c[0] for c in SCENARIO_CASES])
 def test_scenario_file_keys(tmp_path, text, parts):
-    path = tmp_path / "bad.yaml"
-    path.write_text(text)
-    with pytest.raises(ScenarioFileError) as caught:
-        load_scenario(path)
-    message = str(caught.value)
-    assert "\n" not in message and message.startswith(str(path)), message
+    message = file_error_message(tmp_path, text, load_scenario, ScenarioFileError)
     for part in parts:
         assert part in message, (part, message)
-    reason = message[len(str(path)):]
+    reason = message[len(str(tmp_path / "bad.yaml")):]
     assert "_tag" not in reason and "schema" not in reason and "<class" not in reason, message
 
 
@@ -77,13 +73,8 @@ CAMPAIGN_CASES = [
 
 @pytest.mark.parametrize("text, parts", [c[1:] for c in CAMPAIGN_CASES], ids=[c[0] for c in CAMPAIGN_CASES])
 def test_campaign_file_keys(tmp_path, text, parts):
-    path = tmp_path / "bad.yaml"
-    path.write_text(text)
-    with pytest.raises(CampaignError) as caught:
-        load_campaign(path)
-    message = str(caught.value)
-    assert "\n" not in message and message.startswith(str(path)), message
+    message = file_error_message(tmp_path, text, load_campaign, CampaignError)
     for part in parts:
         assert part in message, (part, message)
-    reason = message[len(str(path)):]
+    reason = message[len(str(tmp_path / "bad.yaml")):]
     assert "_tag" not in reason and "schema" not in reason, message

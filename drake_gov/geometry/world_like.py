@@ -15,6 +15,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from drake_gov._stand_in import StandIn
 from drake_gov._validation import InputError
 
 #: Chords of an arc's circumscribed polygon in arc_hull_clearance's default (its corners lie
@@ -103,25 +104,11 @@ class WorldDefaults:
         return self.polytope_clearance(np.vstack([np.asarray(apex, float)[None], *corners]))
 
 
-class _StandIn(WorldDefaults):
+class _StandIn(StandIn, WorldDefaults):
     """A WorldLike given the defaults: its own members first, WorldDefaults' for the rest."""
 
-    def __init__(self, world):
-        object.__setattr__(self, "_world", world)
-
-    def __getattribute__(self, name):
-        if name.startswith("__"):
-            return object.__getattribute__(self, name)
-        try:  # the world's own member wins over the default
-            return getattr(object.__getattribute__(self, "_world"), name)
-        except AttributeError:
-            return object.__getattribute__(self, name)
-
     def __repr__(self) -> str:
-        return f"WorldLike({object.__getattribute__(self, '_world')!r})"
-
-    # isinstance(stand_in, TheWorldsClass) holds, as for the world itself (type() is this class).
-    __class__ = property(lambda self: type(object.__getattribute__(self, "_world")))
+        return f"WorldLike({object.__getattribute__(self, '_wrapped')!r})"
 
 
 def as_world(world):

@@ -8,6 +8,8 @@ defaults, once, where it is added, so the loop never probes a planner for what i
 
 from __future__ import annotations
 
+from drake_gov._stand_in import StandIn
+
 
 class PlannerDefaults:
     """The optional members of a reference planner, with their defaults.
@@ -29,20 +31,8 @@ class PlannerDefaults:
         return None
 
 
-class _Hooks(PlannerDefaults):
+class _Hooks(StandIn, PlannerDefaults):
     """A planner's own members where it has them, PlannerDefaults' otherwise."""
-
-    def __init__(self, planner):
-        self._planner = planner
-        self.reference_horizon = getattr(planner, "reference_horizon", None)  # declared here, once
-
-    def stop_reason(self, context) -> str | None:
-        own = getattr(self._planner, "stop_reason", None)
-        return own(context) if callable(own) else None
-
-    def plan(self, context):
-        own = getattr(self._planner, "plan", None)
-        return own(context) if callable(own) else None
 
 
 def planner_hooks(planner) -> PlannerDefaults:

@@ -22,6 +22,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
+from drake_gov._stand_in import StandIn
 from drake_gov._validation import InputError
 
 
@@ -152,25 +153,8 @@ class RobotDefaults:
         return None
 
 
-class _RobotStandIn(RobotDefaults):
+class _RobotStandIn(StandIn, RobotDefaults):
     """A Robot given RobotDefaults' hooks it lacks: its own members first."""
-
-    def __init__(self, robot):
-        object.__setattr__(self, "_robot", robot)
-
-    def __getattribute__(self, name):
-        if name.startswith("__"):
-            return object.__getattribute__(self, name)
-        try:  # the robot's own member wins over the default
-            return getattr(object.__getattribute__(self, "_robot"), name)
-        except AttributeError:
-            return object.__getattribute__(self, name)
-
-    def __repr__(self) -> str:
-        return repr(object.__getattribute__(self, "_robot"))
-
-    # isinstance(stand_in, TheRobotsClass) holds, as for the robot itself (type() is this class).
-    __class__ = property(lambda self: type(object.__getattribute__(self, "_robot")))
 
 
 def check_robot(robot, dim: int | None = None):
