@@ -160,21 +160,26 @@ def run_baseline(scenario, robot, method: str, params: BaselineParams | None = N
     chain = isinstance(robot, IntegratorChain)
     stall = {"since": 0.0}
 
-    def deadlock(context, arrived):  # stalled: the log shows it; stop (not once arrived: it settles)
-        if arrived:
+    def deadlock(root):  # stalled: the log shows it; stop (not once arrived: it settles)
+        state_context = state_port.get_system().GetMyContextFromRoot(root)
+        u_context = u_port.get_system().GetMyContextFromRoot(root)
+
+        def check(arrived):
+            if arrived:
+                return None
+            t = root.get_time()
+            state = state_port.Eval(state_context)
+            if chain and robot.order > 1:
+                moving = np.linalg.norm(state[dim:2 * dim])  # |x'|
+            else:  # a velocity-controlled chain's |u|, a unicycle's |v|
+                u = u_port.Eval(u_context)
+                moving = np.linalg.norm(u) if chain else abs(u[0])
+            if moving >= DEADLOCK_SPEED:
+                stall["since"] = t
+            elif t - stall["since"] > DEADLOCK_TIME + LOG_PERIOD:
+                return "deadlocked"
             return None
-        t = context.get_time()
-        state = state_port.Eval(state_port.get_system().GetMyContextFromRoot(context))
-        if chain and robot.order > 1:
-            moving = np.linalg.norm(state[dim:2 * dim])  # |x'|
-        else:  # a velocity-controlled chain's |u|, a unicycle's |v|
-            u = u_port.Eval(u_port.get_system().GetMyContextFromRoot(context))
-            moving = np.linalg.norm(u) if chain else abs(u[0])
-        if moving >= DEADLOCK_SPEED:
-            stall["since"] = t
-        elif t - stall["since"] > DEADLOCK_TIME + LOG_PERIOD:
-            return "deadlocked"
-        return None
+        return check
 
     loop = run_loop(diagram, config, position_port, start, scenario.goal, t_final,
                     label=f"{scenario.name or 'scenario'} ({method})", stop=deadlock)

@@ -77,9 +77,11 @@ def run_loop(diagram, config, position_port, start, goal, t_final: float, *, lab
         position_port: the (d,) robot position output port the monitor reads.
         start, goal: (d,) [m]: the arrival clock's first distance and its target.
         label: the run's name in a SimulationError ("cluttered", "cluttered (cbf_qp)").
-        stop: ``stop(context, arrived) -> str | None``: a reason to end the run now (a sensed
-            planner's "no path", a baseline's deadlock), checked at every step after the
-            arrival and settle checks; None for none.
+        stop: ``stop(root_context)`` is called once, when the run starts, and returns the
+            step's check ``check(arrived) -> str | None``: a reason to end the run now (a sensed
+            planner's "no path", a baseline's deadlock), asked at every step after the arrival
+            and settle checks (the subsystem contexts it reads are found once, not per step);
+            None for none.
         settle_time, stop_at_arrival: the run ends settle_time after arrival unless
             stop_at_arrival is False.
         before: called just before the simulation starts (a meshcat recording), or None.
@@ -98,6 +100,7 @@ def run_loop(diagram, config, position_port, start, goal, t_final: float, *, lab
     goal = np.asarray(goal, float)
     arrival = ArrivalClock(float(np.linalg.norm(np.asarray(start, float) - goal)))
     failure = []
+    check = None if stop is None else stop(root)
 
     def monitor(context):
         t = context.get_time()
@@ -109,7 +112,7 @@ def run_loop(diagram, config, position_port, start, goal, t_final: float, *, lab
             arrival.update(t, distance)
         elif stop_at_arrival and t >= arrival.time + settle_time:
             return EventStatus.ReachedTermination(diagram, "arrived")
-        reason = None if stop is None else stop(context, arrival.time is not None)
+        reason = None if check is None else check(arrival.time is not None)
         if reason is not None:
             return EventStatus.ReachedTermination(diagram, reason)
         return EventStatus.DidNothing()

@@ -23,6 +23,7 @@ from drake_gov.navigation.run_loop import (  # noqa: F401 (re-exported: their ho
 )
 from drake_gov.navigation.scenario import Scenario, run_robot
 from drake_gov.navigation.simulator_config import check_simulator_config  # noqa: F401 (re-exported)
+from drake_gov.planners.hooks import has_stop_reason
 
 #: Integrator chosen with benchmarks/bench_integrator.py (and checked by
 #: tests/test_navigation.py::test_travel_time_converged): fixed-step RK2 at the
@@ -162,11 +163,11 @@ def simulate(scenario, robot=None, prediction=None, *, config=None, order: int |
     config = _limit_step(config, handles.governor, robot, handles.planner_hooks, t_final, notes)
     for note in notes:  # what the run chose for itself, not a problem: the result keeps it
         logger.info(note)
-    stop_reason = handles.planner_hooks.stop_reason
-    planner = handles.planner
-
-    def stop(context, arrived):  # the planner's reason to end the run (a sensed run's "no path")
-        return stop_reason(planner.GetMyContextFromRoot(context))
+    stop = None
+    if has_stop_reason(handles.planner_hooks):  # a planner that may end the run (a sensed run's "no path")
+        def stop(root):
+            planner_context = handles.planner.GetMyContextFromRoot(root)  # found once, asked every step
+            return lambda arrived: handles.planner_hooks.stop_reason(planner_context)
 
     loop = run_loop(diagram, config, handles.robot_position, scenario.start, scenario.goal, t_final,
                     label=scenario.name or "scenario", stop=stop, settle_time=settle_time,

@@ -38,3 +38,9 @@ class _Hooks(StandIn, PlannerDefaults):
 def planner_hooks(planner) -> PlannerDefaults:
     """``planner`` itself when it derives from PlannerDefaults, else its hooks with defaults."""
     return planner if isinstance(planner, PlannerDefaults) else _Hooks(planner)
+
+
+def has_stop_reason(hooks: PlannerDefaults) -> bool:
+    """True when the planner has a stop_reason of its own (not PlannerDefaults' None): only then
+    does a run ask it at every step."""
+    return getattr(hooks.stop_reason, "__func__", None) is not PlannerDefaults.stop_reason
