@@ -23,3 +23,8 @@ class WarnOnce:
         text = f"{self._owner}: {message}"
         self.warnings.append(text)
         logger.warning(text)
+
+
+def counted(count: int, noun: str) -> str:
+    """"1 run", "3 runs": a count and its noun, for messages and tables."""
+    return f"{count} {noun}" if count == 1 else f"{count} {noun}s"

@@ -7,9 +7,7 @@ import os
 
 import numpy as np
 
-
-def _count(count: int, noun: str) -> str:
-    return f"{count} {noun}" if count == 1 else f"{count} {noun}s"
+from drake_gov._log import counted
 
 
 def collided(frame):
@@ -112,8 +110,8 @@ def markdown(frame) -> str:
     the campaign ran BARN worlds)."""
     counts = summary(frame)
     stats = statistics(frame)
-    lines = [f"{_count(counts['runs'], 'run')}: {counts['reached']} reached, "
-             f"{_count(counts['collisions'], 'collision')}, {_count(counts['errors'], 'error')}", ""] + _table(stats)
+    lines = [f"{counted(counts['runs'], 'run')}: {counts['reached']} reached, "
+             f"{counted(counts['collisions'], 'collision')}, {counted(counts['errors'], 'error')}", ""] + _table(stats)
     if "scenario_kind" in frame and frame["scenario_kind"].isin(("barn", "barn_like")).any():
         lines += ["", "BARN (success: reached without a collision; metric: BARN's, at most 0.5):", ""]
         lines += _table(barn_statistics(frame))

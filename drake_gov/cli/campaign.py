@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 import sys
 
+from drake_gov._log import counted
 from drake_gov.cli.common import (
     EXIT_COLLISION,
     EXIT_NOT_REACHED,
@@ -52,7 +53,7 @@ def cmd_campaign(args) -> int:
         progress.failed = failed[0]
         progress.step()
 
-    print(f"campaign {spec.name}: {total} {_runs(total)}" + (f" ({done_before} already done)" if done_before else "")
+    print(f"campaign {spec.name}: {counted(total, 'run')}" + (f" ({done_before} already done)" if done_before else "")
           + (f" on {args.scheduler}" if args.scheduler else f" on {args.workers or os.cpu_count()} local workers"),
           flush=True)
     try:
@@ -179,17 +180,14 @@ def _exit_status(frame) -> int:
     errors = int((frame["error"] != "").sum())
     collisions = int(collided(frame).sum())
     if collisions:
-        print(f"drake-gov: {collisions} {_runs(collisions)} collided", file=sys.stderr)
+        print(f"drake-gov: {counted(collisions, 'run')} collided", file=sys.stderr)
         return EXIT_COLLISION
     if errors:
-        print(f"drake-gov: {errors} of {len(frame)} {_runs(len(frame))} failed (see the error column)",
+        print(f"drake-gov: {errors} of {counted(len(frame), 'run')} failed (see the error column)",
               file=sys.stderr)
         return EXIT_NOT_REACHED
     return 0
 
-
-def _runs(count: int) -> str:
-    return "run" if count == 1 else "runs"
 
 
 def _world_rows(frame) -> str:

@@ -15,6 +15,7 @@ import time
 
 import yaml
 
+from drake_gov._log import counted
 from drake_gov.cli.common import (
     EXIT_COLLISION,
     EXIT_NOT_REACHED,
@@ -317,7 +318,7 @@ def cmd_table(args) -> int:
         print(f"| {r['scenario']} | {r['order'] if r['order'] is not None else r['robot']} | {r['prediction']} | "
               f"{travel} | {r['max_speed']:.3f} | {r['min_clearance']:.3f} | {r['wall_time_s']:.2f} | "
               f"{r['realtime_factor']:.0f}x |")
-    print(f"\n{len(rows)} {'run' if len(rows) == 1 else 'runs'} in {total:.1f} s wall time ({os.cpu_count()} cores)")
+    print(f"\n{counted(len(rows), 'run')} in {total:.1f} s wall time ({os.cpu_count()} cores)")
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"runs": rows, "total_wall_time_s": total}, f, indent=2)

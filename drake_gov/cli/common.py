@@ -9,6 +9,8 @@ import os
 import sys
 import time
 
+from drake_gov._log import counted
+
 # These modules import no Drake: --help and argument errors answer before it loads.
 from drake_gov.names import FIGURES
 from drake_gov.robots import registry
@@ -164,8 +166,7 @@ def print_warnings(frame, stream=None) -> None:
         for warning in filter(None, str(text).split("; ")):
             counts[warning] = counts.get(warning, 0) + 1
     for warning, count in counts.items():
-        runs = "1 run" if count == 1 else f"{count} runs"
-        print(f"warning ({runs}): {warning}", file=stream if stream is not None else sys.stderr)
+        print(f"warning ({counted(count, 'run')}): {warning}", file=stream if stream is not None else sys.stderr)
 
 
 class Progress:

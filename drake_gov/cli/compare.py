@@ -13,6 +13,7 @@ import math
 import os
 import sys
 
+from drake_gov._log import counted
 from drake_gov.cli.common import CliError, Progress, check_writable
 
 
@@ -120,7 +121,6 @@ def _on_campaign(args, methods, overrides) -> list[dict]:
     rows = frame.to_dict("records")
     failed = [r for r in rows if r["error"]]
     if failed:  # said, and left out of the table (the --out file keeps them)
-        runs = "run" if len(failed) == 1 else "runs"
-        print(f"drake-gov: {len(failed)} {runs} failed, e.g. {failed[0]['scenario']} {failed[0]['method']}: "
+        print(f"drake-gov: {counted(len(failed), 'run')} failed, e.g. {failed[0]['scenario']} {failed[0]['method']}: "
               f"{failed[0]['error']}", file=sys.stderr)
     return [{**r, "speed": r["carrot_speed"]} for r in rows if not r["error"]]
