@@ -93,8 +93,6 @@ def check_writable(path: str | None, option: str, suffixes: tuple[str, ...] | No
         raise CliError(f"{option} {path}: folder {folder} does not exist")
     if os.path.isdir(path):
         raise CliError(f"{option} {path}: is a folder, expected a file")
-    if (os.path.exists(path) and not os.access(path, os.W_OK)) or not os.access(folder, os.W_OK):
-        raise CliError(f"{option} {path}: not writable")
     for probe in (path, *also):
         _probe_write(probe, option, path)
 
