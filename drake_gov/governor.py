@@ -235,7 +235,10 @@ class SampledDataGovernor(LeafSystem):
         position = self.DeclareDiscreteState(BasicVector(initial_position))
         # NaN: not yet checked; the first update measures sigma(X_0, y_0).
         level = self.DeclareDiscreteState(BasicVector([np.nan]))
-        self.DeclarePeriodicDiscreteUpdateEvent(self.period, 0.0, self._update)
+        # An unrestricted update: Drake handles it before a time's discrete updates, so a
+        # discrete robot stepped at the same times (robots.exact_chain) moves with the y
+        # decided here from its state before that step.
+        self.DeclarePeriodicUnrestrictedUpdateEvent(self.period, 0.0, self._update)
         self.governor_position_output = self.DeclareStateOutputPort("governor_position", position)
         self.safety_level_output = self.DeclareStateOutputPort("safety_level", level)
 
@@ -269,12 +272,13 @@ class SampledDataGovernor(LeafSystem):
         held = self.safety.clearance(state, y)
         return y, 0.0 if held is None else max(0.0, held)
 
-    def _update(self, context, discrete_state) -> None:
-        y = np.asarray(context.get_discrete_state(0).get_value())
-        state = self.robot_state_input.Eval(context)
+    def _update(self, context, state) -> None:
+        y = context.get_discrete_state(0).get_value()
+        robot = self.robot_state_input.Eval(context)
         level = float(context.get_discrete_state(1).get_value()[0])
-        if np.isnan(level):  # the first update: nothing checked yet
-            level = self.safety.sigma(state, y)
-        new, checked = self.next_position(state, y, self.reference_input.Eval(context), level)
-        discrete_state.get_mutable_vector(0).SetFromVector(new)
-        discrete_state.get_mutable_vector(1).SetAtIndex(0, checked)
+        if math.isnan(level):  # the first update: nothing checked yet
+            level = self.safety.sigma(robot, y)
+        new, checked = self.next_position(robot, y, self.reference_input.Eval(context), level)
+        discrete = state.get_mutable_discrete_state()
+        discrete.get_mutable_vector(0).SetFromVector(new)
+        discrete.get_mutable_vector(1).SetAtIndex(0, checked)

@@ -54,6 +54,8 @@ class NavigationHandles:
             world (drake_gov.sensing), or None.
         look_around: the LookAround of a sensed run whose field of view is below 360 degrees
             (sensing.look_around), or None.
+        exact_loop: the robot's closed loop stepped exactly at the sampled-data governor's
+            period (robots.exact_chain.ExactChainLoop), or None for an integrated plant.
     """
 
     name: str
@@ -74,6 +76,7 @@ class NavigationHandles:
     known_space: Any = None
     look_around: Any = None
     planner_hooks: Any = None
+    exact_loop: Any = None
 
     @property
     def plant(self):
@@ -86,7 +89,8 @@ class NavigationHandles:
     @property
     def systems(self) -> list:
         """Every system added, plant first."""
-        found = [self.plant, self.controller, self.safety, self.governor, self.planner]
+        found = [s for s in (self.plant, self.controller) if s is not None]  # an exact loop has no controller
+        found += [self.safety, self.governor, self.planner]
         found += [s for s in (self.sensor, self.known_space) if s is not None]
         if self.visualizer is not None:
             found.append(self.visualizer)
@@ -157,11 +161,13 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
     governor_gain, path_gain, governor_period = config.governor_gain, config.path_gain, config.governor_period
     sensor = config.sensor
     start = scenario.start
-    parts = robot.add_to_builder(builder, start, name)
+    if sensor is not None and governor_period is not None:
+        raise InputError("a sensed world runs with the continuous-time governor (no governor_period)")
+    exact = None if governor_period is None or not config.exact_steps else robot.exact_loop(governor_period)
+    parts = robot.add_to_builder(builder, start, name) if exact is None else \
+        exact.add_to_builder(builder, start, name)
     sensing = None
     if sensor is not None:
-        if governor_period is not None:
-            raise InputError("a sensed world runs with the continuous-time governor (no governor_period)")
         sensing = _add_sensing(builder, scenario, robot, parts, sensor, name)
         safety = SensedSafetyAssessment(scenario.world, robot.prediction, robot.state_size)
     else:
@@ -205,7 +211,7 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
         robot_position=parts.robot_position, governor_position=governor.governor_position_output,
         safety_level=safety_level, reference=reference,
         sensor=None if sensing is None else sensing[0], known_space=None if sensing is None else sensing[1],
-        look_around=look, planner_hooks=hooks)
+        look_around=look, planner_hooks=hooks, exact_loop=exact)
     if meshcat is not None:
         from drake_gov.visualization.meshcat import add_meshcat_visualizer  # only with a meshcat
 
@@ -275,11 +281,17 @@ def _add_sensing(builder, scenario, robot, parts, params, name: str) -> tuple:
 def add_loggers(builder, handles: NavigationHandles, period: float = LOG_PERIOD) -> dict:
     """Logs robot_state, robot_position, governor_position and safety_level every ``period`` s.
 
+    A robot stepped exactly (``handles.exact_loop``) changes only at the governor's updates
+    and is logged at them, whatever ``period`` says; ``simulate`` fills in the samples
+    between them from the exact solution (navigation.exact_samples.dense_logs).
+
     Returns:
         {quantity: VectorLogSink}, also stored in ``handles.loggers``.
     """
 
     period = check_positive_float(period, "log_period")
+    if handles.exact_loop is not None:
+        period = handles.exact_loop.period
     for quantity in ("robot_state", "robot_position", "governor_position", "safety_level"):
         logger = LogVectorOutput(getattr(handles, quantity), builder, publish_period=period)
         logger.set_name(system_name(handles.name, f"{quantity}_logger"))

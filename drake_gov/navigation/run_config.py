@@ -46,6 +46,10 @@ class NavigationConfig:
         simulator: a Drake ``SimulatorConfig`` used as it is, or None for the library's
             default (fixed-step RK2 at the robot's step).
         t_final: simulated seconds at most.
+        exact_steps: with a sampled-data governor, step a robot whose held closed loop is
+            linear (an integrator chain) exactly at the period, one discrete LinearSystem with
+            no integrator (robots.exact_chain); False integrates its plant with the simulator
+            as in continuous-time runs (to compare the two).
     """
 
     robot: Any = None
@@ -55,12 +59,15 @@ class NavigationConfig:
     sensor: Any = None
     simulator: Any = None
     t_final: float = DEFAULT_T_FINAL
+    exact_steps: bool = True
 
     def __post_init__(self):
         set_ = object.__setattr__  # frozen: the checked values replace the given ones once
         set_(self, "governor_gain", _positive(self.governor_gain, "governor_gain", "1/s"))
         set_(self, "path_gain", _positive(self.path_gain, "path_gain", "1/s"))
         set_(self, "t_final", _positive(self.t_final, "t_final", "s"))
+        if not isinstance(self.exact_steps, bool):
+            raise InputError(f"exact_steps must be true or false, got {self.exact_steps!r}")
         if self.governor_period is not None:
             set_(self, "governor_period", _positive(self.governor_period, "governor_period", "s"))
         if self.sensor is not None:
@@ -80,11 +87,12 @@ class NavigationConfig:
 
 
 def with_overrides(config: NavigationConfig, *, robot=None, governor_gain=None, governor_period=None,
-                   path_gain=None, sensor=None, simulator=None, t_final=None) -> NavigationConfig:
+                   path_gain=None, sensor=None, simulator=None, t_final=None,
+                   exact_steps=None) -> NavigationConfig:
     """``config`` with the options that were given (None: not given), the one place where
     keyword overrides of ``simulate`` and ``add_navigation`` meet the config. ``sensor=False``:
     the world known, whatever the config says."""
     changed = config.replace(robot=robot, governor_gain=governor_gain, governor_period=governor_period,
-                             path_gain=path_gain, simulator=simulator, t_final=t_final,
+                             path_gain=path_gain, simulator=simulator, t_final=t_final, exact_steps=exact_steps,
                              sensor=None if sensor is False else sensor)
     return dataclasses.replace(changed, sensor=None) if sensor is False else changed

@@ -10,7 +10,8 @@ from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 from drake_gov._log import logger
 from drake_gov._validation import InputError, check_positive_float
 from drake_gov.governor import ReferenceGovernor, governor_step_limit
-from drake_gov.navigation.diagram import build_navigation_diagram
+from drake_gov.navigation.diagram import LOG_PERIOD, build_navigation_diagram
+from drake_gov.navigation.exact_samples import dense_logs, exact_arrival, exact_clearance
 from drake_gov.navigation.result import NavigationResult
 from drake_gov.navigation.run_config import NavigationConfig, with_overrides
 from drake_gov.navigation.run_loop import (  # noqa: F401 (re-exported: their home was here)
@@ -161,6 +162,10 @@ def simulate(scenario, robot=None, prediction=None, *, config=None, order: int |
                                                 return_handles=True)
     notes = []
     config = _limit_step(config, handles.governor, robot, handles.planner_hooks, t_final, notes)
+    if handles.exact_loop is not None and (navigation.simulator is not None or accuracy is not None
+                                           or max_step_size is not None or integrator != DEFAULT_INTEGRATOR):
+        notes.append("simulate: the robot is stepped exactly at the governor period (no integrator); "
+                     "the integrator settings given are not used (exact_steps=False integrates it)")
     for note in notes:  # what the run chose for itself, not a problem: the result keeps it
         logger.info(note)
     stop = None
@@ -187,13 +192,22 @@ def simulate(scenario, robot=None, prediction=None, *, config=None, order: int |
                                    for k in ("robot_state", "robot_position", "governor_position"))
     sigma = np.asarray(logs["safety_level"].data()).reshape(-1).copy()
     extra = {k: np.asarray(logs[k].data()).T.copy() for k in handles.robot_systems.logged}  # the robot's own logs
+    travel_time = loop.travel_time
+    exact = handles.exact_loop
+    if exact is None:
+        clearance = clearance_figures(scenario.world, times, positions)
+    else:  # logged at the updates: the figures and the samples between them from the exact solution
+        travel_time = exact_arrival(exact, times, states, governor, scenario.goal, ARRIVAL_TOLERANCE, travel_time)
+        clearance = exact_clearance(exact, scenario.world, times, states, governor)
+        times, states, governor, sigma = dense_logs(exact, times, states, governor, sigma, LOG_PERIOD)
+        positions = states[:, :exact.dim]  # an exact loop's state is position first
     speeds = np.asarray(robot.speeds(states, governor), dtype=float)
     labels = robot.describe()
     headings = None if robot.headings is None else robot.headings(states)
     return NavigationResult(
         times=times, states=states, positions=positions, governor=governor, safety_level=sigma,
-        speeds=speeds, dim=scenario.dim, travel_time=loop.travel_time,
-        **clearance_figures(scenario.world, times, positions), max_speed=float(np.max(speeds)), wall_time_s=wall,
+        speeds=speeds, dim=scenario.dim, travel_time=travel_time,
+        **clearance, max_speed=float(np.max(speeds)), wall_time_s=wall,
         compile_time_s=compiling,
         steps=int(simulator.get_integrator().get_num_steps_taken()), sim_time=context.get_time(),
         scenario=scenario.name, prediction=str(labels.get("prediction", "")),

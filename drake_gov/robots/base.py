@@ -67,6 +67,9 @@ class RobotSystems:
         turn_rate: the controller's (1,) turn-in-place input [rad/s] (a unicycle's: a sensed
             run's look around, sensing.look_around), or None for a robot that cannot.
         max_turn_rate: the fastest turn the controller allows [rad/s], or None (no limit).
+        update_period: T [s] of a robot whose state changes only at a sampled-data
+            governor's updates (robots.exact_chain: the closed loop stepped exactly), or None
+            for a continuous plant; its controller is then None (the plant is the closed loop).
     """
 
     plant: Any
@@ -77,6 +80,7 @@ class RobotSystems:
     logged: dict = field(default_factory=dict)
     turn_rate: Any = None
     max_turn_rate: float | None = None
+    update_period: float | None = None
 
 
 @dataclass
@@ -141,6 +145,10 @@ class RobotDefaults:
             poses a body by it, in 3-D), or None.
         figures(states, logs): the robot's own figures of a run (a dict, in its summary), or None.
         series(states, logs): the robot's own quantities over time to plot (``Series``), or None.
+        exact_loop(period): for a robot whose closed loop with y held is linear, an object that
+            adds it stepped exactly at a sampled-data governor's period and gives the states
+            between updates (robots.exact_chain.ExactChainLoop); None (the default) for a robot
+            whose plant is integrated.
     """
 
     headings = None
@@ -150,6 +158,9 @@ class RobotDefaults:
         return None
 
     def series(self, states: np.ndarray, logged: dict | None = None) -> list | None:
+        return None
+
+    def exact_loop(self, period: float):
         return None
 
 

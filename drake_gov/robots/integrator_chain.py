@@ -195,6 +195,13 @@ class IntegratorChain(RobotDefaults):
                             robot_state=plant.GetOutputPort("robot_state"),
                             robot_position=plant.GetOutputPort("robot_position"))
 
+    def exact_loop(self, period: float):
+        """The closed loop stepped exactly at a sampled-data governor's period T
+        (robots.exact_chain.ExactChainLoop: X_(k+1) = Ad X_k + Bd y_(k+1))."""
+        from drake_gov.robots.exact_chain import ExactChainLoop  # scipy.linalg: only for sampled-data runs
+
+        return ExactChainLoop(self.gains, self.dim, period)
+
     def rest_state(self, position) -> np.ndarray:
         """[position; 0; ...; 0], (n*d,)."""
         state = np.zeros(self.state_size)
