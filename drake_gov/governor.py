@@ -273,9 +273,10 @@ class SampledDataGovernor(LeafSystem):
         return y, 0.0 if held is None else max(0.0, held)
 
     def _update(self, context, state) -> None:
-        y = context.get_discrete_state(0).get_value()
+        held = context.get_discrete_state()  # once: each pydrake call costs about 0.5 us
+        y = held.value(0)
         robot = self.robot_state_input.Eval(context)
-        level = float(context.get_discrete_state(1).get_value()[0])
+        level = float(held.value(1)[0])
         if math.isnan(level):  # the first update: nothing checked yet
             level = self.safety.sigma(robot, y)
         new, checked = self.next_position(robot, y, self.reference_input.Eval(context), level)

@@ -98,7 +98,9 @@ class SafetyAssessment(LeafSystem):
         result, logged once): callers treat None as unsafe. +inf in an empty,
         unbounded world. Unchecked float arrays state (state_size,) and y (d,);
         ``world``: measure in this WorldLike instead (a sensed world's known map)."""
-        if not (np.isfinite(state).all() and np.isfinite(y).all()):
+        # One dot product each, not isfinite's two calls: NaN or inf anywhere makes it non-finite
+        # (so does a state beyond 1e154, which no robot has: the safe side, and said so).
+        if not math.isfinite(float(state @ state) + float(y @ y)):
             self.warn("nonfinite", "non-finite state or governor position; safety level set to 0 "
                       "(the governor stops)")
             return None

@@ -129,3 +129,16 @@ def test_projected_goal_against_dense_samples():
                 along.append(before[j] + t * lengths[j])
         assert along, trial
         assert not (inside & (arc > max(along) + 1e-6)).any(), trial
+
+
+def test_compiled_reference_equals_the_path_goal_formula():
+    """reference(y)'s one compiled call gives exactly -k_P (y - P*(y)) with P*(y) from path_goal,
+    in the planner's domain and outside it (where it falls back and warns)."""
+    from drake_gov import scenarios
+
+    scenario = scenarios.get_scenario("cluttered")
+    planner = PathPursuitPlanner(scenario.path, scenario.world, 1.7)
+    rng = np.random.default_rng(3)
+    along = scenario.path[:-1] + rng.uniform(size=(200, 1, 1)) * np.diff(scenario.path, axis=0)
+    for y in along.reshape(-1, 2)[::7] + rng.normal(scale=0.2, size=(len(along.reshape(-1, 2)[::7]), 2)):
+        assert np.array_equal(planner.reference(y), -1.7 * (y - planner.path_goal(y)))

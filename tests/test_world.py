@@ -475,3 +475,25 @@ def test_the_compiled_polygon_clearance_is_the_two_step_one_bit_for_bit(monkeypa
                                           else min(min(min(gaps), walls) - RHO, upper), abs=1e-9)
             singles += 1
     assert singles >= 30
+
+
+def test_compiled_2d_queries_equal_the_python_path_bit_for_bit():
+    """World's one-call 2-D kernels (walls and grid together) give exactly what the Python
+    path gives (the wall gap in Python, then the grid's own queries), with and without walls."""
+    import copy
+
+    from drake_gov.scenarios.random import random_polygons
+
+    rng = np.random.default_rng(7)
+    for workspace in (None, (np.zeros(2), np.full(2, 12.0))):
+        world = World(random_polygons(40, rng, side=12.0), 0.2, workspace)
+        python = copy.copy(world)
+        python._grid = None  # the same World answering through its Python path
+        for _ in range(300):
+            point = rng.uniform(-1.0, 13.0, 2)
+            radius = float(rng.uniform(0.0, 2.0))
+            polygon = point + rng.normal(scale=0.5, size=(int(rng.integers(1, 6)), 2))
+            upper = float(rng.choice([np.inf, rng.uniform(0.0, 1.0)]))
+            assert world.point_clearance(point) == python.point_clearance(point)
+            assert world.ball_clearance(point, radius) == python.ball_clearance(point, radius)
+            assert world.polytope_clearance(polygon, upper) == python.polytope_clearance(polygon, upper)

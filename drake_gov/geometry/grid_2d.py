@@ -62,6 +62,10 @@ class GridBroadPhase:
         self._found_ids = np.empty(count, dtype=np.int64)
         self._found_distances = np.empty(count)
         self._query = np.zeros(1, dtype=np.int64)  # the stamp of the last query
+        # Every kernel's arguments after the query's own, once (a query pays only for its own).
+        self._arrays = (self._origin, self.cell_size, self.shape[0], self.shape[1], self._cell_start, self._items,
+                        self._lows, self._highs, *self._table.arrays(), self._stamp, self._query,
+                        self._found_ids, self._found_distances)
 
     def candidates(self, point: np.ndarray, reach: float, upper: float) -> list[tuple]:
         """(distance from point, index, None), sorted, for every obstacle with distance - reach
@@ -85,6 +89,24 @@ class GridBroadPhase:
                                   self.cell_size, self.shape[0], self.shape[1], self._cell_start, self._items,
                                   self._lows, self._highs, *self._table.arrays(), self._stamp, self._query,
                                   self._found_ids, self._found_distances)
+
+    def world_point_clearance(self, point: np.ndarray, robot_radius: float, walls: np.ndarray) -> float:
+        """World.point_clearance in one compiled call: min(the gap to the walls [lo_x, lo_y, hi_x,
+        hi_y] (inf for none), the nearest obstacle within it) - robot_radius."""
+        return _world_point_clearance(float(point[0]), float(point[1]), robot_radius, walls, *self._arrays)
+
+    def world_ball_clearance(self, center: np.ndarray, radius: float, robot_radius: float,
+                             walls: np.ndarray) -> float:
+        """World.ball_clearance in one compiled call (the walls' gap to the ball's box, the
+        nearest obstacle within it plus the radius), minus robot_radius."""
+        return _world_ball_clearance(float(center[0]), float(center[1]), radius, robot_radius, walls,
+                                     *self._arrays)
+
+    def world_polygon_clearance(self, vertices: np.ndarray, upper: float, robot_radius: float,
+                                walls: np.ndarray) -> float:
+        """World.polytope_clearance in one compiled call: the walls' gap to the vertices' box,
+        then polygon_distance below min(it, upper + robot_radius), minus robot_radius."""
+        return _world_polygon_clearance(vertices, upper, robot_radius, walls, *self._arrays)
 
     def _search(self, point: np.ndarray, reach: float, upper: float) -> int:
         """Runs the compiled search; its k results are in _found_ids[:k], _found_distances[:k]."""
@@ -259,3 +281,50 @@ def _polygon_clearance(vertices, best, origin, size, nx, ny, cell_start, items, 
         return best
     return _polygon_distance(vertices, start, vector, inverse_length2, normal, offset, first, count, ids[:keep],
                              best)
+
+
+@njit(cache=True)
+def _world_point_clearance(px, py, robot_radius, walls, origin, size, nx, ny, cell_start, items, lows, highs,
+                           start, vector, inverse_length2, normal, offset, first, count, stamp, query_counter,
+                           found_ids, found_distances):
+    # The same arithmetic as World.point_clearance's Python path (bit for bit).
+    gap = min(px - walls[0], py - walls[1], walls[2] - px, walls[3] - py)
+    k = _candidates(px, py, 0.0, max(gap, 0.0), origin, size, nx, ny, cell_start, items, lows, highs, start,
+                    vector, inverse_length2, normal, offset, first, count, stamp, query_counter, found_ids,
+                    found_distances)
+    nearest = np.inf
+    for m in range(k):
+        nearest = min(nearest, found_distances[m])
+    return min(gap, nearest) - robot_radius
+
+
+@njit(cache=True)
+def _world_polygon_clearance(vertices, upper, robot_radius, walls, origin, size, nx, ny, cell_start, items, lows,
+                             highs, start, vector, inverse_length2, normal, offset, first, count, stamp,
+                             query_counter, found_ids, found_distances):
+    lx, ly = vertices[0, 0], vertices[0, 1]
+    hx, hy = lx, ly
+    for i in range(1, vertices.shape[0]):
+        lx, hx = min(lx, vertices[i, 0]), max(hx, vertices[i, 0])
+        ly, hy = min(ly, vertices[i, 1]), max(hy, vertices[i, 1])
+    gap = min(lx - walls[0], ly - walls[1], walls[2] - hx, walls[3] - hy)
+    best = max(0.0, min(gap, upper + robot_radius))
+    return _polygon_clearance(vertices, best, origin, size, nx, ny, cell_start, items, lows, highs, start, vector,
+                              inverse_length2, normal, offset, first, count, stamp, query_counter, found_ids,
+                              found_distances) - robot_radius
+
+
+@njit(cache=True)
+def _world_ball_clearance(cx, cy, radius, robot_radius, walls, origin, size, nx, ny, cell_start, items, lows,
+                          highs, start, vector, inverse_length2, normal, offset, first, count, stamp,
+                          query_counter, found_ids, found_distances):
+    # The same arithmetic as World.ball_clearance's Python path (bit for bit).
+    gap = max(0.0, min((cx - radius) - walls[0], (cy - radius) - walls[1], walls[2] - (cx + radius),
+                       walls[3] - (cy + radius)))
+    k = _candidates(cx, cy, 0.0, gap + radius, origin, size, nx, ny, cell_start, items, lows, highs, start,
+                    vector, inverse_length2, normal, offset, first, count, stamp, query_counter, found_ids,
+                    found_distances)
+    nearest = np.inf
+    for m in range(k):
+        nearest = min(nearest, found_distances[m])
+    return min(gap, max(0.0, nearest - radius)) - robot_radius

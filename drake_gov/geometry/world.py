@@ -116,6 +116,16 @@ class World(WorldDefaults):
         else:
             self._broad = BroadPhase(self._obstacles, self._exact_point_distances, self.caches,
                                      reuse_lists=self.dim == 2)
+        self._set_grid()
+
+    def _set_grid(self) -> None:
+        """The 2-D grid whose compiled kernels answer point and polygon queries whole (walls
+        included, as [lo_x, lo_y, hi_x, hi_y], inf for none), or None."""
+        self._grid = self._broad if hasattr(self._broad, "world_point_clearance") else None
+        if self.workspace is None:
+            self._walls = np.array([-math.inf, -math.inf, math.inf, math.inf])
+        else:
+            self._walls = np.concatenate(self.workspace) if self.dim == 2 else None
 
     @classmethod
     def from_convex_polygons(cls, corners: np.ndarray, robot_radius: float, workspace=None) -> World:
@@ -142,6 +152,7 @@ class World(WorldDefaults):
                 world._features = narrow_2d.EdgeTable.from_corners(corners)
             world._corners = corners
             world._broad = GridBroadPhase(world._features)
+            world._set_grid()
         return world
 
     def _materialize(self) -> None:
@@ -226,6 +237,8 @@ class World(WorldDefaults):
 
     def point_clearance(self, p: np.ndarray) -> float:
         """:meth:`clearance` without argument checks (p a finite (d,) float array)."""
+        if self._grid is not None:  # 2-D: the same steps as below in one compiled call
+            return self._grid.world_point_clearance(p, self.robot_radius, self._walls)
         walls = self._wall_gap(p, p)
         nearest = math.inf if self._broad is None else self._broad.nearest(p, max(walls, 0.0))
         return min(walls, nearest) - self.robot_radius
@@ -236,6 +249,8 @@ class World(WorldDefaults):
 
     def ball_clearance(self, center: np.ndarray, radius: float) -> float:
         """set_clearance of the ball B(center, radius), in closed form (unchecked)."""
+        if self._grid is not None:  # 2-D: the same steps as below in one compiled call
+            return self._grid.world_ball_clearance(center, radius, self.robot_radius, self._walls)
         walls = max(0.0, self._wall_gap(center - radius, center + radius))
         # dist(B(c, R), O) = max(0, dist(c, O) - R) grows with dist(c, O): only the
         # nearest obstacle matters, so search as for a point, out to walls + R.
@@ -250,11 +265,10 @@ class World(WorldDefaults):
         other pieces already reach it): min(this set's clearance, upper) is
         returned, with fewer obstacles examined. Exact either way.
         """
+        if self._grid is not None:  # 2-D: the walls and the two steps below in one compiled call
+            return self._grid.world_polygon_clearance(vertices, upper, self.robot_radius, self._walls)
         best = max(0.0, min(self._wall_gap(vertices.min(axis=0), vertices.max(axis=0)),
                             upper + self.robot_radius))
-        compiled = getattr(self._broad, "polygon_distance", None)  # 2-D's GridBroadPhase
-        if compiled is not None:  # the same two steps as below, in one compiled call
-            return compiled(vertices, best) - self.robot_radius
         # The vertex mean lies in the set and, unlike y, near its middle: the
         # ball about it that holds the set is small, so few obstacles are fetched.
         anchor = vertices.sum(axis=0) * (1.0 / vertices.shape[0])

@@ -99,12 +99,13 @@ def run_loop(diagram, config, position_port, start, goal, t_final: float, *, lab
     position_context = position_port.get_system().GetMyContextFromRoot(root)
     goal = np.asarray(goal, float)
     arrival = ArrivalClock(float(np.linalg.norm(np.asarray(start, float) - goal)))
+    goal_list = goal.tolist()  # math.dist on lists: the monitor runs every step, numpy's call cost dominated
     failure = []
     check = None if stop is None else stop(root)
 
     def monitor(context):
         t = context.get_time()
-        distance = float(np.linalg.norm(position_port.Eval(position_context) - goal))
+        distance = math.dist(position_port.Eval(position_context).tolist(), goal_list)
         if not math.isfinite(distance):  # a NaN anywhere in the state reaches the position
             failure.append(f"the robot state became non-finite at t = {t:.4g} s")
             return EventStatus.Failed(diagram, failure[-1])

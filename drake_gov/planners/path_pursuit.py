@@ -6,6 +6,8 @@ piecewise-linear path P that lies inside the ball B(y, dist(y, boundary F)).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydrake.geometry.optimization import VPolytope
 from pydrake.systems.framework import BasicVector, LeafSystem
@@ -134,9 +136,10 @@ class PathPursuit:
         self._starts = np.ascontiguousarray(self.path[:-1])
         self._vectors = self.path[1:] - self._starts
         self._lengths2 = np.einsum("sd,sd->s", self._vectors, self._vectors)
-        from drake_gov.planners.pursuit_kernel import last_hit  # numba: loaded with the first planner
+        from drake_gov.planners.pursuit_kernel import last_hit, pursuit_reference  # numba: with the first planner
 
         self._last_hit = last_hit
+        self._pursuit_reference = pursuit_reference
         self.warn = WarnOnce("PathPursuitPlanner")
 
     @property
@@ -172,6 +175,14 @@ class PathPursuit:
     def reference(self, y) -> np.ndarray:
         """r(y) (d,) [m/s]."""
         y = np.asarray(y, dtype=float)
+        try:
+            radius = self.world.point_clearance(y)
+        except SolverFailure:
+            radius = 0.0  # path_goal below says so, once, and stops the governor
+        if 0.0 < radius < math.inf:  # the usual case in one compiled call (path_goal's arithmetic)
+            found = self._pursuit_reference(self._starts, self._vectors, self._lengths2, y, radius, self.gain)
+            if found.size:
+                return found
         return -self.gain * (y - self.path_goal(y))
 
 

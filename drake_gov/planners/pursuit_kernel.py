@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 
@@ -49,3 +50,19 @@ def last_hit(starts, vectors, lengths2, center, radius):
         if top >= max(low, 0.0) and top >= 0.0:
             return j, top
     return -1, 0.0
+
+
+@njit(cache=True)
+def pursuit_reference(starts, vectors, lengths2, y, radius, gain):
+    """r(y) = -k_P (y - P*(y)) (d,) with P*(y) = last_hit's point, or an empty array when the
+    ball B(y, radius) misses the path (the planner then falls back in Python). The same
+    arithmetic as PathPursuit.path_goal and .reference, in one compiled call."""
+    j, t = last_hit(starts, vectors, lengths2, y, radius)
+    d = y.shape[0]
+    if j < 0:
+        return np.empty(0)
+    out = np.empty(d)
+    scale = -gain
+    for k in range(d):
+        out[k] = scale * (y[k] - (starts[j, k] + t * vectors[j, k]))
+    return out
