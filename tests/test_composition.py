@@ -25,8 +25,8 @@ def test_two_navigations_in_one_builder_match_each_alone():
     logs_a, logs_b = add_loggers(builder, a), add_loggers(builder, b)
     diagram = builder.Build()
     names = {s.get_name() for s in diagram.GetSystems()}
-    assert {"a/plant", "a/controller", "a/safety", "a/governor", "a/planner",
-            "b/plant", "b/controller", "b/safety", "b/governor", "b/planner"} <= names
+    assert {"a/plant", "a/safety", "a/governor", "a/planner", "b/plant", "b/safety", "b/governor",
+            "b/planner"} <= names
     simulator = Simulator(diagram)
     ApplySimulatorConfig(_config(0.05), simulator)
     simulator.AdvanceTo(T_FINAL)
@@ -49,7 +49,7 @@ def test_handles_give_ports_and_systems():
     assert handles.robot_state.size() == 4 and handles.robot_position.size() == 2
     assert handles.governor_position.get_name() == "governor_position"
     assert handles.safety_level.size() == 1 and handles.reference.get_name() == "reference"
-    assert len(handles.systems) == 5
+    assert len(handles.systems) == 4 and handles.controller is None  # the closed loop, safety, governor, planner
 
 
 def test_same_name_twice_is_refused():
@@ -59,15 +59,17 @@ def test_same_name_twice_is_refused():
         add_navigation(builder, scenarios.cluttered(), IntegratorChain(2, 2))
 
 
-@pytest.mark.parametrize("order, dim", [(1, 2), (2, 2), (3, 3), (4, 2)])
-def test_compiled_chain_equals_the_python_blocks(order, dim):
-    """IntegratorChain.add_to_builder's C++ plant and controller follow the same
-    trajectory as IntegratorChainPlant + PhDController (the documented equations)."""
+@pytest.mark.parametrize("order, dim", [(1, 2), (2, 2), (3, 3), (4, 2), (6, 3)])
+@pytest.mark.parametrize("separate", [False, True])
+def test_compiled_chain_equals_the_python_blocks(order, dim, separate):
+    """IntegratorChain.add_to_builder's C++ closed loop (one LinearSystem) and its C++ plant and
+    controller (separate_controller) follow the same trajectory as IntegratorChainPlant +
+    PhDController (the documented equations), to 1e-12."""
     from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
     from drake_gov.robots import IntegratorChainPlant, PhDController
 
-    robot = IntegratorChain(order, dim)
+    robot = IntegratorChain(order, dim, separate_controller=separate)
     rng = np.random.default_rng(order)
     start, goal = rng.normal(size=dim), rng.normal(size=dim)
     runs = []
@@ -75,6 +77,7 @@ def test_compiled_chain_equals_the_python_blocks(order, dim):
         builder = DiagramBuilder()
         if compiled:
             parts = robot.add_to_builder(builder, start)
+            assert (parts.controller is None) != separate
             state, goal_in = parts.robot_state, parts.governor_position
         else:
             plant = builder.AddSystem(IntegratorChainPlant(order, dim, initial_position=start))

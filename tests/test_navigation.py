@@ -10,6 +10,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from drake_gov import (
+    IntegratorChain,
     IntegratorChainPlant,
     NavigationResult,
     PhDController,
@@ -36,17 +37,27 @@ def paper_runs():
     return runs
 
 
+def _wiring(diagram) -> dict:
+    return {(dst.get_name(), dst.get_input_port(i).get_name()): (src.get_name(), src.get_output_port(o).get_name())
+            for (dst, i), (src, o) in diagram.connection_map().items()}
+
+
+def test_separate_controller_wiring():
+    """IntegratorChain(separate_controller=True): plant and controller as two systems, wired."""
+    diagram = build_navigation_diagram(scenarios.cluttered(), IntegratorChain(3, 2, separate_controller=True))
+    wiring = _wiring(diagram)
+    assert wiring[("plant", "u")] == ("controller", "u")
+    assert wiring[("controller", "robot_state")] == ("plant", "robot_state")
+    assert wiring[("controller", "governor_position")] == ("governor", "governor_position")
+
+
 def test_diagram_wiring_and_names():
     scenario = scenarios.cluttered()
     diagram = build_navigation_diagram(scenario, 3, "vandermonde")
     names = {s.get_name() for s in diagram.GetSystems()}
-    assert {"plant", "controller", "safety", "governor", "planner"} <= names
-    wiring = {(dst.get_name(), dst.get_input_port(i).get_name()):
-              (src.get_name(), src.get_output_port(o).get_name())
-              for (dst, i), (src, o) in diagram.connection_map().items()}
-    assert wiring[("plant", "u")] == ("controller", "u")
-    assert wiring[("controller", "robot_state")] == ("plant", "robot_state")
-    assert wiring[("controller", "governor_position")] == ("governor", "governor_position")
+    assert {"plant", "safety", "governor", "planner"} <= names and "controller" not in names  # one closed loop
+    wiring = _wiring(diagram)
+    assert wiring[("plant", "governor_position")] == ("governor", "governor_position")
     assert wiring[("safety", "robot_state")] == ("plant", "robot_state")
     assert wiring[("safety", "governor_position")] == ("governor", "governor_position")
     assert wiring[("governor", "reference")] == ("planner", "reference")

@@ -58,7 +58,8 @@ class RobotSystems:
 
     Attributes:
         plant: the robot's plant system.
-        controller: the controller system (steers the robot to the governor).
+        controller: the controller system (steers the robot to the governor), or None when the
+            plant is the closed loop (robots.integrator_chain.closed_loop_diagram).
         governor_position: the controller's (d,) goal input port [m].
         robot_state: the (state_size,) state output port.
         robot_position: the (d,) position output port [m].
@@ -110,7 +111,8 @@ class Robot(Protocol):
         prediction: its motion range prediction (a Prediction).
         max_step_size: the fixed integrator step [s] its dynamics need.
         add_to_builder(builder, start, name): adds the plant and controller,
-            named ``name + "plant"`` and ``name + "controller"``, with the
+            named ``name + "plant"`` and ``name + "controller"`` (or the closed loop as one
+            ``name + "plant"``), with the
             robot at rest at ``start`` (d,) in the default context, and
             returns RobotSystems.
         rest_state(position): the (state_size,) state at rest at ``position``.

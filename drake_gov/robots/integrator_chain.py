@@ -133,6 +133,37 @@ def phd_controller_diagram(gains, dim: int):
     return builder.Build()
 
 
+def closed_loop_diagram(gains, dim: int, start):
+    """The chain under PhD control as one continuous Drake ``LinearSystem`` (C++), at rest at ``start``.
+
+    dX/dt = A (X - E y) = A X - A E y, A = K kron I_d (robots.phd), so the closed loop is
+    LinearSystem(A, -A E, I, 0): the same equations as chain_plant_diagram fed by
+    phd_controller_diagram, in one system (one derivative call per integrator stage, not n + 2).
+
+    Input ports: governor_position (d,). Output ports: robot_state (n*d,), robot_position (d,).
+    """
+    from pydrake.systems.primitives import LinearSystem
+
+    from drake_gov.robots.phd import companion_matrix
+
+    gains = np.asarray(gains, float)
+    size = gains.size * dim
+    closed = np.kron(companion_matrix(gains), np.eye(dim))
+    embedding = np.eye(size, dim)  # E: y in the position slots
+    builder = DiagramBuilder()
+    loop = builder.AddNamedSystem("closed_loop", LinearSystem(closed, -closed @ embedding, np.eye(size),
+                                                              np.zeros((size, dim))))
+    rest = np.zeros(size)
+    rest[:dim] = start
+    loop.configure_default_state(rest)
+    pick = builder.AddNamedSystem("position", MatrixGain(np.eye(dim, size)))
+    builder.Connect(loop.get_output_port(), pick.get_input_port())
+    builder.ExportInput(loop.get_input_port(), "governor_position")
+    builder.ExportOutput(loop.get_output_port(), "robot_state")
+    builder.ExportOutput(pick.get_output_port(), "robot_position")
+    return builder.Build()
+
+
 class IntegratorChain(RobotDefaults):
     """An n-th order, fully actuated robot x^(n) = u under PhD control (a Robot).
 
@@ -146,12 +177,17 @@ class IntegratorChain(RobotDefaults):
         decay: the Lyapunov prediction's D (see LyapunovEllipsoid); None for I.
         max_speed, max_acceleration: limits on |x'| [m/s] and |x''| [m/s^2] kept along
             the predicted motion by a margin in the safety level (robots.limits); None for none.
+        separate_controller: False (the default) adds plant and PhD controller as one closed-loop
+            LinearSystem named ``plant`` (``closed_loop_diagram``: the fastest to integrate);
+            True as two systems, ``plant`` (x^(n) = u) and ``controller`` (u), to replace or
+            probe the controller.
     """
 
     kind = "integrator_chain"
 
     def __init__(self, order: int, dim: int, roots=None, prediction="vandermonde", decay=None,
-                 max_speed: float | None = None, max_acceleration: float | None = None):
+                 max_speed: float | None = None, max_acceleration: float | None = None,
+                 separate_controller: bool = False):
         self.order = check_positive_int(order, "order")
         if self.order > MAX_ORDER:
             raise InputError(f"order must be at most {MAX_ORDER}, got {self.order}: the PhD gains of "
@@ -170,6 +206,9 @@ class IntegratorChain(RobotDefaults):
             self.prediction = LimitedPrediction(self.prediction, DerivativeLimits(self.gains, self.dim, limits))
         self.state_size = self.order * self.dim
         self.max_step_size = default_step(roots)
+        if not isinstance(separate_controller, bool):
+            raise InputError(f"separate_controller must be True or False, got {separate_controller!r}")
+        self.separate_controller = separate_controller
 
     def __repr__(self) -> str:
         return (f"IntegratorChain(order={self.order}, dim={self.dim}, "
@@ -178,12 +217,19 @@ class IntegratorChain(RobotDefaults):
     def add_to_builder(self, builder, start, name: str = "") -> RobotSystems:
         """Adds the plant (at rest at ``start``) and the PhD controller, wired together.
 
-        Both are built from Drake's C++ primitives (``chain_plant_diagram``,
-        ``phd_controller_diagram``): the same equations as IntegratorChainPlant
-        and PhDController (tests/test_composition.py compares the trajectories),
-        without a Python call at every integrator stage.
+        Built from Drake's C++ primitives: one closed-loop LinearSystem (``closed_loop_diagram``;
+        RobotSystems.controller None), or with ``separate_controller`` the chain of Integrators
+        and the gain (``chain_plant_diagram``, ``phd_controller_diagram``). Either follows the
+        equations of IntegratorChainPlant and PhDController (tests/test_composition.py compares
+        the trajectories), without a Python call at any integrator stage.
         """
         start = as_finite_vector(start, "start", self.dim)
+        if not self.separate_controller:
+            plant = builder.AddNamedSystem(system_name(name, "plant"), closed_loop_diagram(self.gains, self.dim, start))
+            return RobotSystems(plant=plant, controller=None,
+                                governor_position=plant.GetInputPort("governor_position"),
+                                robot_state=plant.GetOutputPort("robot_state"),
+                                robot_position=plant.GetOutputPort("robot_position"))
         plant = builder.AddNamedSystem(system_name(name, "plant"),
                                        chain_plant_diagram(self.order, self.dim, start))
         controller = builder.AddNamedSystem(system_name(name, "controller"),
