@@ -143,6 +143,9 @@ def test_ci_campaign_on_two_workers(cluster2):
      r"robots\[0\]: prediction 'cone' is not one of the unicycle"),
     ("name: x\nscenarios: [cluttered]\nrobots: [{robot: !Unicycle {}, orders: [2]}]\n",
      r"robots\[0\]: the unicycle robot takes no orders"),
+    ("name: x\nscenarios: [cluttered]\nrobots: [{}]\ngovernor_periods: [0.0]\n", "governor_periods must be"),
+    ("name: x\nscenarios: [cluttered]\nrobots: [{}]\ngovernor_periods: [0.1]\nsensors: [{range: 3.0}]\n",
+     "governor_periods: a sensed world runs with the continuous-time governor"),
 ])
 def test_bad_campaign_files(text, message, tmp_path):
     path = tmp_path / "bad.yaml"
@@ -184,3 +187,21 @@ def test_report(tmp_path):
     assert "| integrator_chain | 2 | lyapunov | 1 | 1 | 0 | 0 |" in text
     for name in ("travel_times.png", "speedup_clearance.png"):
         assert (tmp_path / "r" / name).stat().st_size > 10_000
+
+
+def test_governor_periods_are_an_axis_and_a_column():
+    """governor_periods multiplies the runs (ids of the continuous runs unchanged) and its rows
+    equal simulate with that period."""
+    from drake_gov import scenarios, simulate
+
+    plain = expand(_small(seeds=(0,), orders=(2,)))
+    spec = _small(seeds=(0,), orders=(2,))
+    spec.governor_periods = [0.05, 0.1]
+    runs = expand(spec)
+    assert len(runs) == 2 * len(plain) and {r["governor_period"] for r in runs} == {0.05, 0.1}
+    assert not {r["run_id"] for r in plain} & {r["run_id"] for r in runs}
+    rows = campaign_run.run_campaign(spec, serial=True)
+    cluttered = rows[(rows["scenario"] == "cluttered") & (rows["governor_period"] == 0.1)].iloc[0]
+    direct = simulate(scenarios.get_scenario("cluttered"), 2, "vandermonde", governor_period=0.1)
+    assert cluttered["travel_time"] == direct.travel_time and cluttered["steps"] == 0
+    assert rows["governor_period"].notna().all()

@@ -44,7 +44,8 @@ from drake_gov.sensing.params import SensorParams
 
 #: Columns of a campaign's table, inputs first.
 INPUTS = ("run_id", "scenario", "scenario_kind", "seed", "dim", "obstacles", "robot_radius", "robot",
-          "order", "prediction", "governor_gain", "t_final", "sensor_range", "sensor_fov", "method")
+          "order", "prediction", "governor_gain", "governor_period", "t_final", "sensor_range", "sensor_fov",
+          "method")
 OUTPUTS = ("travel_time", "reached", "collision", "collision_time", "min_clearance", "max_speed", "sim_time",
            "wall_time_s", "steps", "warnings", "error", "path_length", "barn_metric", "replans", "robot_figures")
 #: A comparison's figures (baselines.compare.CAMPAIGN_COLUMNS), in the rows of runs with a method.
@@ -53,7 +54,7 @@ COMPARISON = ("outcome", "carrot_speed", "max_input", "input_energy", "qp_infeas
 COLUMNS = INPUTS + OUTPUTS + COMPARISON
 #: Columns added since the first results files (maps, BARN, sensing): a report fills them in.
 ADDED = ("sensor_range", "sensor_fov", "path_length", "barn_metric", "replans", "robot_figures", "method",
-         "collision", "collision_time") + COMPARISON
+         "collision", "collision_time", "governor_period") + COMPARISON
 #: Rows between rewrites of the Parquet file (the journal has every row at once).
 FLUSH_EVERY = 100
 #: Scenarios a worker keeps built (a random world's SceneGraph costs milliseconds to seconds).
@@ -78,7 +79,8 @@ def _inputs(run: dict) -> dict:
     return {"run_id": run["run_id"], "scenario": scenario_label(s), "scenario_kind": s["kind"], "seed": s.get("seed"),
             "dim": s.get("dim"), "obstacles": s.get("obstacles"), "robot_radius": s.get("robot_radius"),
             "robot": r["kind"], "order": labels.get("order"), "prediction": labels["prediction"],
-            "governor_gain": run["governor_gain"], "t_final": run["t_final"],
+            "governor_gain": run["governor_gain"], "governor_period": run.get("governor_period", math.nan),
+            "t_final": run["t_final"],
             "sensor_range": run["sensor"]["range"] if "sensor" in run else math.nan,
             "sensor_fov": run["sensor"]["fov"] if "sensor" in run else math.nan, "method": run.get("method", "")}
 
@@ -101,7 +103,8 @@ def run_one(run: dict) -> dict:
             row.update(compare.campaign_figures(method, scenario))
         else:
             result = simulate(scenario, robot_config(run["robot"]), t_final=run["t_final"],
-                              governor_gain=run["governor_gain"], sensor=sensor)
+                              governor_gain=run["governor_gain"], governor_period=run.get("governor_period"),
+                              sensor=sensor)
         row.update(travel_time=math.nan if result.travel_time is None else float(result.travel_time),
                    reached=bool(result.reached), collision=bool(result.collision),
                    collision_time=math.nan if result.collision_time is None else float(result.collision_time),

@@ -10,6 +10,7 @@
       - {orders: [1, 2, 3], predictions: [lyapunov, vandermonde]}   # the integrator chain
       - {robot: !Unicycle {heading: 0.0}, predictions: [icecream, truncated_icecream]}
     governor_gains: [4.0]                           # optional
+    governor_periods: [0.05]                        # optional: sampled-data governors, per period
     sensors: [{range: 4.0}, {range: 2.0, fov: 270}]  # optional: every world unknown, per sensor
     methods: [governor, cbf_qp, constant_speed]     # optional: a comparison (baselines), per method
     baselines: {cbf_speed: 1.0}                     # optional: the baselines' parameters
@@ -107,6 +108,8 @@ class CampaignSpec:
     scenarios: list[Union[str, RandomWorlds, BarnWorlds, BarnLike]] = field(default_factory=list)
     robots: list[RobotEntry] = field(default_factory=list)
     governor_gains: list[float] = field(default_factory=lambda: [DEFAULT_GOVERNOR_GAIN])
+    #: Sampled-data governor periods T [s] (an axis; empty: the continuous governor).
+    governor_periods: list[float] = field(default_factory=list)
     #: Range sensors to run every world unknown with (an axis; empty: the world known).
     sensors: list[SensorParams] = field(default_factory=list)
     #: Methods to compare (baselines.params.METHODS; an axis; empty: the governor alone).
@@ -339,7 +342,7 @@ def run_id(run: dict) -> str:
 
 
 def expand(spec: CampaignSpec, base: str = ".") -> list[dict]:
-    """Every run of the campaign (scenarios x robots x gains), as plain dicts.
+    """Every run of the campaign (scenarios x robots x gains x periods), as plain dicts.
 
     Raises:
         ValueError: an empty expansion, an unknown scenario, a parameter out of range.
@@ -377,6 +380,17 @@ def expand(spec: CampaignSpec, base: str = ".") -> list[dict]:
             raise InputError(f"sensors[{index}]: {error}") from None
     runs = [{"scenario": s, "robot": r, "governor_gain": float(g), "t_final": float(spec.t_final)}
             for s in scenarios for r in robots for g in spec.governor_gains]
+    for period in spec.governor_periods:
+        if not (math.isfinite(period) and period > 0):
+            raise InputError(f"governor_periods must be numbers > 0 [s], got {period}")
+    if spec.governor_periods:  # (as sensors below: a run with the continuous governor keeps its id)
+        if spec.sensors:
+            raise InputError("governor_periods: a sensed world runs with the continuous-time governor; "
+                             "remove sensors or governor_periods")
+        if spec.methods:
+            raise InputError("governor_periods: a comparison runs the continuous-time governor; "
+                             "remove methods or governor_periods")
+        runs = [{**run, "governor_period": float(t)} for run in runs for t in spec.governor_periods]
     if sensors:  # (a run without a sensor has no key: its id is the one it always had)
         runs = [{**run, "sensor": sensor} for run in runs for sensor in sensors]
     if spec.methods:  # (as sensors: a campaign without methods keeps its runs' ids)
