@@ -95,6 +95,10 @@ class GridBroadPhase:
         hi_y] (inf for none), the nearest obstacle within it) - robot_radius."""
         return _world_point_clearance(float(point[0]), float(point[1]), robot_radius, walls, *self._arrays)
 
+    def world_point_clearances(self, points: np.ndarray, robot_radius: float, walls: np.ndarray) -> np.ndarray:
+        """world_point_clearance of each of the points (N, 2), in one compiled call."""
+        return _world_point_clearances(points, robot_radius, walls, *self._arrays)
+
     def world_ball_clearance(self, center: np.ndarray, radius: float, robot_radius: float,
                              walls: np.ndarray) -> float:
         """World.ball_clearance in one compiled call (the walls' gap to the ball's box, the
@@ -328,3 +332,15 @@ def _world_ball_clearance(cx, cy, radius, robot_radius, walls, origin, size, nx,
     for m in range(k):
         nearest = min(nearest, found_distances[m])
     return min(gap, max(0.0, nearest - radius)) - robot_radius
+
+
+@njit(cache=True)
+def _world_point_clearances(points, robot_radius, walls, origin, size, nx, ny, cell_start, items, lows, highs,
+                            start, vector, inverse_length2, normal, offset, first, count, stamp, query_counter,
+                            found_ids, found_distances):
+    out = np.empty(points.shape[0])
+    for i in range(points.shape[0]):
+        out[i] = _world_point_clearance(points[i, 0], points[i, 1], robot_radius, walls, origin, size, nx, ny,
+                                        cell_start, items, lows, highs, start, vector, inverse_length2, normal,
+                                        offset, first, count, stamp, query_counter, found_ids, found_distances)
+    return out

@@ -243,6 +243,14 @@ class World(WorldDefaults):
         nearest = math.inf if self._broad is None else self._broad.nearest(p, max(walls, 0.0))
         return min(walls, nearest) - self.robot_radius
 
+    def point_clearances(self, points: np.ndarray) -> np.ndarray:
+        """(N,) point_clearance of each of the points (N, d) (unchecked): in 2-D one compiled call
+        for all of them (a run's clearance at thousands of exact positions)."""
+        points = np.ascontiguousarray(points, dtype=float).reshape(-1, self.dim)
+        if self._grid is not None:
+            return self._grid.world_point_clearances(points, self.robot_radius, self._walls)
+        return np.array([self.point_clearance(p) for p in points], dtype=float)
+
     def contains(self, p) -> bool:
         """True when p is in the free space F."""
         return self.clearance(p) >= 0.0

@@ -58,6 +58,10 @@ class WorldDefaults:
         """Hull vertices (k, d) of each obstacle (from convex_obstacles)."""
         return [o.vertices.copy() for o in self.convex_obstacles]
 
+    def point_clearances(self, points: np.ndarray) -> np.ndarray:
+        """(N,) point_clearance of each of the points (N, d) (unchecked)."""
+        return np.array([self.point_clearance(p) for p in np.asarray(points, float)], dtype=float)
+
     def clearance(self, p) -> float:
         """point_clearance of a point (d,), checked."""
         return float(self.point_clearance(np.asarray(p, dtype=float)))

@@ -71,32 +71,31 @@ def exact_clearance(loop, world, times, states, governor, samples: int = SAMPLES
 
     Exact over those samples and cheap: the clearance is 1-Lipschitz in position and a
     position inside period k is within rho_k = beta ||X_k - E y|| of x_k
-    (ExactChainLoop.displacement_bound), so a period whose c(x_k) - rho_k is no lower than
-    the least clearance found so far cannot hold a lower sample and is not sampled.
+    (ExactChainLoop.displacement_bound), so a period with c(x_k) - rho_k >= max(c_min, 0), c_min
+    the least clearance at the updates, can hold neither a lower sample nor a collision, and is
+    not sampled; the others are measured in one batch (World.point_clearances).
     """
     times, states = np.asarray(times, float), np.asarray(states, float)
     positions = states[:, :loop.dim]
-    ends = np.array([world.point_clearance(p) for p in positions])
+    ends = world.point_clearances(positions)
     best = float(np.min(ends))
-    first_hit = (float(times[np.argmax(ends < 0.0)]), positions[np.argmax(ends < 0.0)].copy()) \
-        if np.any(ends < 0.0) else None
-    if len(times) < 2:
-        return _clearance_fields(best, first_hit)
-    held = held_references(governor)
-    reach = loop.displacement_bound() * np.linalg.norm(states[:-1] - held @ loop.embedding.T, axis=1)
-    lower = ends[:-1] - reach
-    offsets = np.arange(1, samples) * (loop.period / samples)  # s = 0 is the update's own sample
-    for k in np.argsort(lower, kind="stable"):  # the periods that may hold the lowest sample first
-        if lower[k] >= best and lower[k] >= 0.0:
-            break  # no later period can hold a lower sample or a collision
-        if lower[k] >= best and first_hit is not None and times[k] >= first_hit[0]:
-            continue  # neither lower nor an earlier collision
-        inner = loop.states_between(states[k:k + 1], held[k:k + 1], offsets)[0, :, :loop.dim]
-        values = np.array([world.point_clearance(p) for p in inner])
-        best = min(best, float(np.min(values)))
-        negative = np.flatnonzero(values < 0.0)
-        if negative.size and (first_hit is None or times[k] + offsets[negative[0]] < first_hit[0]):
-            first_hit = (float(times[k] + offsets[negative[0]]), inner[negative[0]].copy())
+    hits = [(float(times[i]), positions[i]) for i in np.flatnonzero(ends < 0.0)[:1]]
+    if len(times) >= 2:
+        held = held_references(governor)
+        reach = loop.displacement_bound() * np.linalg.norm(states[:-1] - held @ loop.embedding.T, axis=1)
+        periods = np.flatnonzero(ends[:-1] - reach < max(best, 0.0))
+        if periods.size:
+            offsets = np.arange(1, samples) * (loop.period / samples)  # s = 0 is the update's own sample
+            inner = loop.states_between(states[periods], held[periods], offsets)[:, :, :loop.dim]
+            values = world.point_clearances(inner.reshape(-1, loop.dim)).reshape(periods.size, -1)
+            best = min(best, float(np.min(values)))
+            negative = np.argwhere(values < 0.0)  # row-major: the first is the earliest
+            if negative.size:
+                k, j = negative[0]
+                hits.append((float(times[periods[k]] + offsets[j]), inner[k, j]))
+    first_hit = min(hits, key=lambda hit: hit[0]) if hits else None
+    if first_hit is not None:
+        first_hit = (first_hit[0], np.array(first_hit[1], dtype=float))
     return _clearance_fields(best, first_hit)
 
 
@@ -131,7 +130,7 @@ def exact_arrival(loop, times, states, governor, goal, tolerance: float, approxi
             return float(times[k])
 
         def gap(s: float, k=k) -> float:
-            x = loop.states_between(states[k:k + 1], held[k:k + 1], [s])[0, 0, :loop.dim]
+            x = loop.state_at(states[k], held[k], s)[:loop.dim]
             return float(np.linalg.norm(x - goal)) - tolerance
 
         crossing = brentq(gap, offsets[j - 1], offsets[j], xtol=1e-13, rtol=4 * np.finfo(float).eps)

@@ -222,7 +222,7 @@ def clearance_figures(world, times: np.ndarray, positions: np.ndarray) -> dict:
     """A run's NavigationResult fields from its logged positions (N, d) at times (N,):
     min_clearance [m], and the first sample with clearance < 0 (collision_time [s],
     collision_position (d,)), None when there is none."""
-    clearances = np.array([world.point_clearance(p) for p in positions])
+    clearances = np.asarray(world.point_clearances(positions), dtype=float)  # one compiled call in 2-D
     hit = np.flatnonzero(clearances < 0.0)
     return {"min_clearance": float(np.min(clearances)),
             "collision_time": float(times[hit[0]]) if hit.size else None,

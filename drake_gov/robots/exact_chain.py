@@ -32,6 +32,8 @@ applied one period late, from a state it was not checked at.)
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LinearSystem, MatrixGain
@@ -41,9 +43,18 @@ from drake_gov._validation import as_finite_vector, check_positive_float, check_
 from drake_gov.robots.base import RobotSystems, system_name
 from drake_gov.robots.phd import check_hurwitz_gains, companion_matrix
 
+#: ExactChainLoops kept per process (exact_chain_loop): a campaign's few robots and periods.
+LOOPS_KEPT = 64
 #: Offsets per period on which ``displacement_bound`` maximises ||C (e^{A s} - I)|| before its
 #: Lipschitz correction: enough that the correction is a few percent of the bound.
 BOUND_GRID = 64
+
+
+@functools.lru_cache(maxsize=LOOPS_KEPT)
+def exact_chain_loop(gains: tuple, dim: int, period: float) -> ExactChainLoop:
+    """The ExactChainLoop of these gains, dimension and period, made once per process (a campaign
+    runs thousands of runs of a few robots: their exponentials and bound are computed once)."""
+    return ExactChainLoop(np.asarray(gains, float), dim, period)
 
 
 class ExactChainLoop:
@@ -69,6 +80,7 @@ class ExactChainLoop:
         self.step_matrix = expm(self.closed_loop * self.period)  # Ad
         self.input_matrix = (np.eye(self.state_size) - self.step_matrix) @ self.embedding  # Bd
         self._propagators = {}
+        self._bound = None
 
     def discrete_system(self, start) -> LinearSystem:
         """X_(k+1) = Ad X_k + Bd y as a Drake ``LinearSystem`` at the period, at rest at ``start``.
@@ -124,6 +136,12 @@ class ExactChainLoop:
         error = np.asarray(states, float) - rest
         return rest[:, None, :] + np.einsum("mij,kj->kmi", self.propagators(offsets), error)
 
+    def state_at(self, state, held, offset: float) -> np.ndarray:
+        """(n*d,) X(t_k + s) = E y + e^{A s}(X_k - E y) at one offset s [s] (not kept, unlike
+        ``propagators``: a root search asks for many offsets once each)."""
+        rest = self.embedding @ np.asarray(held, float)
+        return rest + expm(self.closed_loop * float(offset)) @ (np.asarray(state, float) - rest)
+
     def displacement_bound(self) -> float:
         """beta with ||x(t_k + s) - x_k|| <= beta ||X_k - E y|| for every s in [0, T].
 
@@ -132,10 +150,14 @@ class ExactChainLoop:
         largest change between them: d/ds ||C (e^{A s} - I)|| <= ||C A e^{A s}|| <=
         ||C A|| e^{||A|| T}, times half the grid spacing (a rigorous upper bound).
         """
+        if self._bound is not None:
+            return self._bound
         offsets = np.linspace(0.0, self.period, BOUND_GRID + 1)
         position = self.embedding.T
         grid = max(np.linalg.norm(position @ (e - np.eye(self.state_size)), 2)
                    for e in self.propagators(offsets))
         norm = np.linalg.norm(self.closed_loop, 2)
         slope = np.linalg.norm(position @ self.closed_loop, 2) * np.exp(norm * self.period)
-        return float(grid + slope * 0.5 * self.period / BOUND_GRID)
+        if self._bound is None:
+            self._bound = float(grid + slope * 0.5 * self.period / BOUND_GRID)
+        return self._bound

@@ -244,9 +244,9 @@ class IntegratorChain(RobotDefaults):
     def exact_loop(self, period: float):
         """The closed loop stepped exactly at a sampled-data governor's period T
         (robots.exact_chain.ExactChainLoop: X_(k+1) = Ad X_k + Bd y_(k+1))."""
-        from drake_gov.robots.exact_chain import ExactChainLoop  # scipy.linalg: only for sampled-data runs
+        from drake_gov.robots.exact_chain import exact_chain_loop  # scipy.linalg: only for sampled-data runs
 
-        return ExactChainLoop(self.gains, self.dim, period)
+        return exact_chain_loop(tuple(self.gains.tolist()), self.dim, float(period))
 
     def rest_state(self, position) -> np.ndarray:
         """[position; 0; ...; 0], (n*d,)."""
