@@ -32,7 +32,7 @@ def test_ctrl_c_says_what_is_saved_and_how_to_resume(tmp_path):
 
     pytest.importorskip("distributed")
     spec = tmp_path / "long.yaml"
-    spec.write_text("name: long\nscenarios: [!RandomWorlds {count: 40, obstacles: [5, 8]}]\n"
+    spec.write_text("name: long\nscenarios: [!RandomWorlds {count: 400, obstacles: [5, 8]}]\n"
                     "robots: [{orders: [1, 2]}]\nt_final: 60\n")
     out = tmp_path / "rows.parquet"
     process = subprocess.Popen([sys.executable, "-m", "drake_gov.cli", "campaign", str(spec), "--workers", "1",

@@ -12,11 +12,11 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import Integrator, MatrixGain, Multiplexer
+from pydrake.systems.primitives import Integrator, LinearSystem, MatrixGain, Multiplexer
 
 from drake_gov._validation import InputError, as_finite_vector, check_positive_int
 from drake_gov.robots.base import RobotDefaults, RobotSystems, system_name
-from drake_gov.robots.phd import default_roots, phd_gains
+from drake_gov.robots.phd import companion_matrix, default_roots, phd_gains
 from drake_gov.robots.predictions import make_prediction
 
 #: The longest fixed integrator step [s]: RK2 at this step keeps travel times
@@ -142,10 +142,6 @@ def closed_loop_diagram(gains, dim: int, start):
 
     Input ports: governor_position (d,). Output ports: robot_state (n*d,), robot_position (d,).
     """
-    from pydrake.systems.primitives import LinearSystem
-
-    from drake_gov.robots.phd import companion_matrix
-
     gains = np.asarray(gains, float)
     size = gains.size * dim
     closed = np.kron(companion_matrix(gains), np.eye(dim))
