@@ -32,10 +32,32 @@ def connect(scheduler: str):
     """A dask.distributed Client of a running scheduler, or a clear error."""
     from distributed import Client  # the campaign extra: loaded where used
 
+    _probe(scheduler)
     try:
         return Client(scheduler, timeout=CONNECT_TIMEOUT)
     except (OSError, TimeoutError, ValueError) as error:
         raise InputError(f"cannot reach the Dask scheduler at {scheduler!r}: {error}") from None
+
+
+def _probe(scheduler: str) -> None:
+    """Fails at once for a tcp:// address that refuses connections: Dask's Client would retry
+    it for CONNECT_TIMEOUT seconds. Any other address (or one that accepts) is left to Dask."""
+    import socket
+    from urllib.parse import urlsplit
+
+    try:
+        parts = urlsplit(scheduler)
+        host, port = parts.hostname, parts.port
+    except ValueError:
+        return
+    if parts.scheme != "tcp" or host is None or port is None:
+        return
+    try:
+        socket.create_connection((host, port), timeout=CONNECT_TIMEOUT).close()
+    except ConnectionRefusedError as error:
+        raise InputError(f"cannot reach the Dask scheduler at {scheduler!r}: {error}") from None
+    except OSError:
+        return  # unreachable or slow: Dask's own timeout and message
 
 
 def local_client(workers: int | None = None):
