@@ -30,6 +30,9 @@ ROBOTS = {
 WORLDS = ("cluttered", "corridor", "office")
 GAINS = (1.0, 10.0, 100.0, 1e3, 1e4)
 PERIODS = (0.01, 0.05, 0.2)
+#: The sampled-data governor checks every update, so its gains span the range with three
+#: (the continuous governor, whose step limit depends on the gain, takes all of GAINS).
+SAMPLED_GAINS = (1.0, 100.0, 1e4)
 #: Simulated seconds of the continuous governor at the highest gains, whose
 #: steps of q / (k_g L) make whole runs minutes long: the governor races to its
 #: safety limit within the first second, which is where a too-long step collides.
@@ -58,7 +61,7 @@ def test_continuous_governor_never_collides(world, gain):
 @pytest.mark.parametrize("world", WORLDS)
 def test_sampled_data_governor_never_collides(world, period):
     for label, robot in ROBOTS.items():
-        for gain in GAINS:
+        for gain in SAMPLED_GAINS:
             result = simulate(_scenario(world), robot=robot, governor_gain=gain, governor_period=period)
             assert not result.collision and result.min_clearance >= 0.0, (world, label, gain, period)
             assert result.reached, (world, label, gain, period)

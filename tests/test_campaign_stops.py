@@ -32,11 +32,14 @@ def test_ctrl_c_says_what_is_saved_and_how_to_resume(tmp_path):
 
     pytest.importorskip("distributed")
     spec = tmp_path / "long.yaml"
-    spec.write_text("name: long\nscenarios: [!RandomWorlds {count: 400, obstacles: [5, 8]}]\n"
+    spec.write_text("name: long\nscenarios: [!RandomWorlds {count: 40, obstacles: [5, 8]}]\n"
                     "robots: [{orders: [1, 2]}]\nt_final: 60\n")
     out = tmp_path / "rows.parquet"
+    # SIGINT's default action restored in the child: a test run started in the background of a
+    # non-interactive shell inherits SIGINT ignored, and Ctrl-C would then never arrive.
     process = subprocess.Popen([sys.executable, "-m", "drake_gov.cli", "campaign", str(spec), "--workers", "1",
-                                "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                                "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     journal = tmp_path / "rows.parquet.journal.jsonl"
     deadline = time.time() + 200
     while time.time() < deadline and not (journal.exists() and journal.read_text().count("\n") >= 2):

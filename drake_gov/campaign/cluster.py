@@ -6,8 +6,10 @@ from __future__ import annotations
 import logging
 import os
 import signal
+import socket
 import threading
 from multiprocessing import forkserver
+from urllib.parse import urlsplit
 
 from drake_gov._validation import InputError
 
@@ -42,9 +44,6 @@ def connect(scheduler: str):
 def _probe(scheduler: str) -> None:
     """Fails at once for a tcp:// address that refuses connections: Dask's Client would retry
     it for CONNECT_TIMEOUT seconds. Any other address (or one that accepts) is left to Dask."""
-    import socket
-    from urllib.parse import urlsplit
-
     try:
         parts = urlsplit(scheduler)
         host, port = parts.hostname, parts.port
