@@ -1,0 +1,183 @@
+"""Obstacles that move, and where each can be over a time interval, as exact convex covers.
+
+An obstacle is a convex shape O^0 (the true shape, not inflated: (k, d) vertices, d = 2 or 3)
+translated by p(t). A **cover** of it over [t_a, t_b] is a set that holds O(t) for every t in
+the interval, given as (points (m, d), radius r): the set conv(points) + B(r).
+
+Models (issue 34's (a) and (b)):
+
+- ``KnownPath``: p(t) piecewise linear through keyframes (t_i, p_i), t_0 < t_1 < ... (at p_0
+  before t_0, at the last point after the last time), or looping with period P = t_last - t_0:
+  p(t) = p(t_0 + ((t - t_0) mod P)), which jumps back to p_0 at each period's end.
+  *Cover.* On a piece of [t_a, t_b] without a jump, p(t) lies on the polyline through p(t_a),
+  the keyframe points with times inside, and p(t_b); each point of it is a convex combination
+  of two consecutive ones of these points S, so O(t) = O^0 + p(t) lies in O^0 + conv S =
+  conv(O^0 + S) (the Minkowski sum of two hulls is the hull of the pairwise sums). A jump splits
+  the interval into pieces, one cover each (a union of convex covers). Exact: computed from the
+  keyframes, not sampled.
+- ``SpeedBound``: only the shape measured at t_m and a bound vbar on the speed: every point of
+  the obstacle moves at most vbar |t - t_m|, so O(t) lies in O(t_m) + B(vbar |t - t_m|), and over
+  [t_a, t_b] in O(t_m) + B(vbar max(|t_a - t_m|, |t_b - t_m|)) (one convex set plus a ball).
+
+``range_distance`` measures the distance between a motion range given the same way and a cover
+exactly: dist(conv P + B(a), conv Q + B(b)) = max(0, dist(conv P, conv Q) - a - b), the first
+distance by the certified least-distance solve of the 3-D narrow phase (2-D points padded with a
+zero coordinate: the same distance), a certified lower bound within 1e-9 m.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from drake_gov._validation import InputError, as_finite_matrix, as_finite_vector, check_positive_float
+
+
+def _shape(vertices, name: str) -> np.ndarray:
+    vertices = as_finite_matrix(vertices, name)
+    if vertices.shape[1] not in (2, 3) or vertices.shape[0] < 1:
+        raise InputError(f"{name} must be (k, 2) or (k, 3) vertices, got shape {vertices.shape}")
+    return vertices
+
+
+@dataclass(frozen=True)
+class Cover:
+    """conv(points) + B(radius): where an obstacle can be over an interval.
+
+    Attributes:
+        points: (m, d) [m].
+        radius: r >= 0 [m].
+    """
+
+    points: np.ndarray
+    radius: float = 0.0
+
+
+class KnownPath:
+    """A convex obstacle translated along a known piecewise-linear path (model (a)).
+
+    Args:
+        vertices: (k, d) O^0, the obstacle's vertices with p = 0 (the shape about its reference point).
+        times: (n,) keyframe times [s], strictly increasing, n >= 1.
+        points: (n, d) keyframe positions p_i [m].
+        loop: True to repeat the path with period times[-1] - times[0] (a jump back to p_0).
+    """
+
+    def __init__(self, vertices, times, points, loop: bool = False):
+        self.vertices = _shape(vertices, "vertices")
+        self.dim = self.vertices.shape[1]
+        self.times = as_finite_vector(times, "keyframe times")
+        self.points = as_finite_matrix(points, "keyframe points")
+        if self.points.shape != (self.times.size, self.dim):
+            raise InputError(f"keyframe points must be ({self.times.size}, {self.dim}) for {self.times.size} "
+                             f"keyframe times in {self.dim}-D, got shape {self.points.shape}")
+        if np.any(np.diff(self.times) <= 0.0):
+            raise InputError(f"keyframe times must be strictly increasing, got {self.times.tolist()}")
+        if not isinstance(loop, bool):
+            raise InputError(f"loop must be true or false, got {loop!r}")
+        if loop and self.times.size < 2:
+            raise InputError("a looping path needs at least 2 keyframes")
+        self.loop = loop
+        self.period = float(self.times[-1] - self.times[0]) if loop else math.inf
+
+    def max_speed(self) -> float:
+        """The fastest keyframe segment's speed [m/s] (0 for one keyframe; a loop's jump is not motion)."""
+        if self.times.size < 2:
+            return 0.0
+        return float(np.max(np.linalg.norm(np.diff(self.points, axis=0), axis=1) / np.diff(self.times)))
+
+    def _local(self, t: float) -> float:
+        """The time within the first period (loops), or t itself."""
+        if not self.loop or t <= self.times[0]:
+            return t
+        return float(self.times[0] + math.fmod(t - self.times[0], self.period))
+
+    def position(self, t: float) -> np.ndarray:
+        """p(t) (d,) [m]."""
+        t = self._local(float(t))
+        return np.array([np.interp(t, self.times, self.points[:, k]) for k in range(self.dim)])
+
+    def shape_at(self, t: float) -> np.ndarray:
+        """(k, d) the obstacle's vertices at time t."""
+        return self.vertices + self.position(t)
+
+    def covers(self, t_a: float, t_b: float) -> list[Cover]:
+        """Covers whose union holds O(t) for every t in [t_a, t_b] (one per piece between jumps)."""
+        if not t_b >= t_a:
+            raise InputError(f"a cover's interval must have t_b >= t_a, got [{t_a}, {t_b}]")
+        first = float(self.times[0])
+        if not self.loop or t_b <= first:
+            return [self._cover(t_a, t_b)]
+        # Period m is [first + m P, first + (m + 1) P); its local time is t - m P. The pieces
+        # are mapped by their period's index (not by fmod of each end, which rounds a time on a
+        # jump into either period).
+        m = math.floor((max(t_a, first) - first) / self.period)
+        pieces, start = [], t_a
+        while True:
+            end = first + (m + 1) * self.period
+            shift = m * self.period
+            if t_b <= end:
+                pieces.append(self._cover(start - shift, t_b - shift))
+                return pieces
+            pieces.append(self._cover(start - shift, float(self.times[-1])))  # up to the jump
+            start, m = end, m + 1
+
+    def _cover(self, a: float, b: float) -> Cover:
+        """The hull of O^0 + {p(a), the keyframe points with times in (a, b), p(b)}, for local
+        times a <= b of one period (or any times of a path that does not loop)."""
+        inside = self.points[(self.times > a) & (self.times < b)]
+        ends = np.array([[np.interp(t, self.times, self.points[:, k]) for k in range(self.dim)] for t in (a, b)])
+        path = np.vstack([ends[:1], inside, ends[1:]])
+        return Cover((self.vertices[None, :, :] + path[:, None, :]).reshape(-1, self.dim))
+
+
+class SpeedBound:
+    """A convex obstacle seen at t_m whose every point moves at most ``max_speed`` (model (b)).
+
+    Args:
+        vertices: (k, d) the obstacle's vertices as measured at ``measured_at``.
+        measured_at: t_m [s].
+        max_speed: vbar > 0 [m/s].
+    """
+
+    def __init__(self, vertices, measured_at: float, max_speed: float):
+        self.vertices = _shape(vertices, "vertices")
+        self.dim = self.vertices.shape[1]
+        self.measured_at = float(as_finite_vector([measured_at], "measured_at")[0])
+        self.max_speed = check_positive_float(max_speed, "max_speed")
+
+    def covers(self, t_a: float, t_b: float) -> list[Cover]:
+        """[O(t_m) + B(vbar max(|t_a - t_m|, |t_b - t_m|))]."""
+        if not t_b >= t_a:
+            raise InputError(f"a cover's interval must have t_b >= t_a, got [{t_a}, {t_b}]")
+        reach = max(abs(t_a - self.measured_at), abs(t_b - self.measured_at))
+        return [Cover(self.vertices, self.max_speed * reach)]
+
+
+#: The least-distance solve (geometry.least_distance), loaded on first use (numba).
+_solve = None
+
+
+def hull_distance(points: np.ndarray, others: np.ndarray) -> float:
+    """dist(conv(points), conv(others)) [m], (p, d) and (q, d) with d = 2 or 3: certified to
+    1e-9 m, 0 where they meet; NaN where the solve could not certify it (callers fail safe)."""
+    global _solve
+    if _solve is None:
+        from drake_gov.geometry.least_distance import least_distance as _solve  # numba: on first use
+    from drake_gov.geometry.narrow_3d import CERTIFICATE_TOLERANCE, TOUCHING_RESIDUAL
+
+    points, others = np.asarray(points, float), np.asarray(others, float)
+    if points.shape[1] == 2:  # the same distance in the plane z = 0
+        points = np.column_stack([points, np.zeros(len(points))])
+        others = np.column_stack([others, np.zeros(len(others))])
+    return float(_solve(np.ascontiguousarray(points), np.ascontiguousarray(others), TOUCHING_RESIDUAL,
+                        CERTIFICATE_TOLERANCE))
+
+
+def range_distance(points: np.ndarray, radius: float, cover: Cover) -> float:
+    """dist(conv(points) + B(radius), cover) [m] = max(0, hull distance - radius - cover radius);
+    NaN where the hull distance is uncertified."""
+    gap = hull_distance(points, cover.points) - radius - cover.radius
+    return gap if math.isnan(gap) else max(0.0, gap)

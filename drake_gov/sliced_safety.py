@@ -1,0 +1,97 @@
+"""The sliced safety level: a held reference checked against obstacles that move (issue 34).
+
+For an integrator chain under PhD control with the governor position y held from t_0, the state
+is known in closed form, X(t_0 + s) = E y + e^{A s}(X - E y) (robots.exact_chain). Split the
+horizon T into K slices [s_k, s_(k+1)], s_k = k T / K. Then
+
+    sigma_T(X, y, t_0) = min( clearance_static(M(X, y)),
+                              min_k min_j dist(M(X(t_0 + s_k), y), C_jk) - rho ),
+
+C_jk a cover of moving obstacle j over [t_0 + s_k, t_0 + s_(k+1)] (geometry.moving).
+
+**Claim.** If sigma_T >= 0, the robot (a disk or ball of radius rho about x) touches neither
+a static obstacle at any time after t_0 nor a moving one on [t_0, t_0 + T], while y is held.
+*Proof.* Static: the motion from X towards the fixed y lies in M(X, y) (the defining property of
+a motion range prediction), whose clearance is >= 0. Moving, slice k: from t_0 + s_k on, the
+robot moves from X(t_0 + s_k) towards the same y, so on the slice its position lies in
+M(X(t_0 + s_k), y); the obstacle lies in C_jk; the two sets are at least rho apart, so the
+robot's disk does not meet the obstacle. The slices cover [t_0, t_0 + T]. (Beyond t_0 + T
+nothing is claimed: a moving obstacle may drive into a robot that has stopped.)
+
+The motion range is taken as (points, radius), conv(points) + B(radius) (``range_points``):
+the Vandermonde simplex exactly (its n + 1 vertices), the Lyapunov ball exactly, a general
+Lyapunov ellipsoid by its enclosing ball about y (a superset: the safe side, larger by at most
+the ratio of its longest to its shortest axis). Every distance is exact or a certified lower
+bound (geometry.moving.range_distance); an uncertified one makes sigma_T None (unsafe: the
+caller holds), never a guess.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from drake_gov._validation import InputError, check_positive_float, check_positive_int
+from drake_gov.geometry.moving import range_distance
+
+
+def range_points(prediction, state: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, float]:
+    """(points (m, d), radius [m]) with M(X, y) inside conv(points) + B(radius), for the chain
+    predictions (see the module docstring)."""
+    name = getattr(prediction, "name", None)
+    if name == "vandermonde" and hasattr(prediction, "_vertices"):
+        return prediction._vertices(state, y), 0.0
+    if name == "lyapunov" and hasattr(prediction, "_level"):
+        level = prediction._level(state, y)
+        if prediction.is_ball:
+            return y[None, :].copy(), level * math.sqrt(float(prediction.shape[0, 0]))
+        return y[None, :].copy(), level * prediction._max_axis  # the enclosing ball: the safe side
+    raise InputError(f"moving obstacles need a vandermonde or lyapunov chain prediction, got {name!r}")
+
+
+class SlicedSafety:
+    """sigma_T of an integrator chain among static and moving obstacles (the module docstring).
+
+    Args:
+        robot: a drake_gov.robots.IntegratorChain (its gains, dimension and prediction).
+        world: the static World (or WorldLike).
+        obstacles: moving obstacles, each with ``covers(t_a, t_b) -> [Cover]`` (geometry.moving).
+        horizon: T > 0 [s].
+        slices: K >= 1.
+    """
+
+    def __init__(self, robot, world, obstacles, horizon: float, slices: int = 10):
+        self.robot = robot
+        self.world = world
+        self.obstacles = list(obstacles)
+        for index, obstacle in enumerate(self.obstacles):
+            if not callable(getattr(obstacle, "covers", None)):
+                raise InputError(f"moving obstacle {index} has no covers(t_a, t_b) (geometry.moving)")
+            if getattr(obstacle, "dim", world.dim) != world.dim:
+                raise InputError(f"moving obstacle {index} is {obstacle.dim}-D in a {world.dim}-D world")
+        self.horizon = check_positive_float(horizon, "horizon")
+        self.slices = check_positive_int(slices, "slices")
+        self.loop = robot.exact_loop(self.horizon)  # e^{A s} at the slices' starts, once
+        self.starts = np.arange(self.slices) * (self.horizon / self.slices)
+
+    def clearance(self, state: np.ndarray, y: np.ndarray, t0: float) -> float | None:
+        """sigma_T before the max with 0 [m] (negative: unsafe), or None when a distance could not
+        be certified (unsafe). state (n*d,), y (d,), t0 [s]."""
+        prediction = self.robot.prediction
+        best = float(prediction.set_clearance(self.world, state, y))
+        if not self.obstacles or math.isnan(best):
+            return None if math.isnan(best) else best
+        rho = self.world.robot_radius
+        futures = self.loop.states_between(state[None, :], y[None, :], self.starts)[0]
+        for k, future in enumerate(futures):
+            points, radius = range_points(prediction, future, y)
+            t_a = t0 + self.starts[k]
+            t_b = t0 + self.horizon * (k + 1) / self.slices
+            for obstacle in self.obstacles:
+                for cover in obstacle.covers(t_a, t_b):
+                    gap = range_distance(points, radius, cover)
+                    if math.isnan(gap):
+                        return None
+                    best = min(best, gap - rho)
+        return best

@@ -1,0 +1,127 @@
+"""Moving obstacles' covers (geometry.moving) and the sliced safety level (sliced_safety)
+against brute force: shapely's and scipy's distances at fine times, independent of the code."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import shapely
+from scipy.optimize import nnls
+
+from drake_gov import World
+from drake_gov.geometry.moving import Cover, KnownPath, SpeedBound, hull_distance
+from drake_gov.robots import IntegratorChain
+from drake_gov.sliced_safety import SlicedSafety
+
+SQUARE = np.array([[-0.3, -0.3], [0.3, -0.3], [0.3, 0.3], [-0.3, 0.3]])
+CUBE = np.array([[x, y, z] for x in (-0.3, 0.3) for y in (-0.3, 0.3) for z in (-0.3, 0.3)])
+
+
+def _point_to_hull(point: np.ndarray, vertices: np.ndarray) -> float:
+    """dist(point, conv(vertices)): shapely in 2-D; in 3-D scipy's NNLS with the convex
+    combination's sum as a heavily weighted row (within about 1e-7 m)."""
+    if len(point) == 2:
+        return float(shapely.MultiPoint(vertices).convex_hull.distance(shapely.Point(point)))
+    weight = 1e5
+    matrix = np.vstack([vertices.T, weight * np.ones(len(vertices))])
+    lam, _ = nnls(matrix, np.r_[point, weight])
+    return float(np.linalg.norm(vertices.T @ lam - point))
+
+
+def _in_cover(point: np.ndarray, covers: list[Cover]) -> float:
+    """How far ``point`` lies outside the union of the covers (0 inside)."""
+    return min(max(0.0, _point_to_hull(point, c.points) - c.radius) for c in covers)
+
+
+def _random_path(rng, dim: int, loop: bool, speed: float = 1.5) -> KnownPath:
+    count = int(rng.integers(1, 6))
+    times = np.cumsum(rng.uniform(0.3, 2.0, count)) - 1.0
+    steps = rng.normal(size=(count, dim))
+    steps *= (rng.uniform(0.2, 1.0, count) * speed * np.r_[1.0, np.diff(times)])[:, None] / np.linalg.norm(
+        steps, axis=1)[:, None]
+    points = np.cumsum(steps, axis=0) + rng.uniform(-3.0, 3.0, dim)
+    return KnownPath(SQUARE if dim == 2 else CUBE, times, points, loop=loop and count >= 2)
+
+
+def test_known_path_position_and_loop():
+    path = KnownPath(SQUARE, [0.0, 2.0, 3.0], [[0.0, 0.0], [2.0, 0.0], [2.0, 1.0]], loop=True)
+    assert np.allclose(path.position(1.0), [1.0, 0.0])
+    assert np.allclose(path.position(2.5), [2.0, 0.5])
+    assert np.allclose(path.position(3.0 + 1.0), [1.0, 0.0])  # the second period
+    assert np.allclose(path.position(-1.0), [0.0, 0.0])  # before the first keyframe
+    assert path.max_speed() == pytest.approx(1.0)
+    still = KnownPath(SQUARE, [0.0, 1.0], [[0.0, 0.0], [1.0, 0.0]])
+    assert np.allclose(still.position(5.0), [1.0, 0.0])  # after the last, at rest
+    assert len(path.covers(1.0, 7.5)) == 3  # jumps at t = 3 and t = 6
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_covers_hold_the_obstacle_at_every_time(dim):
+    """Every vertex of O(t), at 60 times in [t_a, t_b], lies in the union of the interval's covers
+    (known paths, looping or not, intervals across jumps; speed bounds with real motions)."""
+    rng = np.random.default_rng(dim)
+    for trial in range(60):
+        path = _random_path(rng, dim, loop=trial % 2 == 0)
+        t_a = float(rng.uniform(-2.0, 8.0))
+        t_b = t_a + float(rng.uniform(0.0, 4.0))
+        covers = path.covers(t_a, t_b)
+        for t in np.linspace(t_a, t_b, 60):
+            worst = max(_in_cover(v, covers) for v in path.shape_at(t))
+            assert worst < 1e-6, (trial, t, worst)
+        # a speed bound measured at t_a, with the path's own speed as the bound
+        bound = SpeedBound(path.shape_at(t_a), t_a, max(path.max_speed(), 1e-6))
+        covers = bound.covers(t_a, t_b)
+        for t in np.linspace(t_a, t_b, 20):
+            assert max(_in_cover(v, covers) for v in path.shape_at(t)) < 1e-6, (trial, t)
+
+
+def test_hull_distance_against_shapely():
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        a, b = rng.normal(size=(int(rng.integers(1, 7)), 2)), rng.normal(size=(int(rng.integers(1, 7)), 2)) + 2.0
+        expected = shapely.MultiPoint(a).convex_hull.distance(shapely.MultiPoint(b).convex_hull)
+        assert hull_distance(a, b) == pytest.approx(expected, abs=1e-8)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_sliced_safety_is_a_certificate(dim):
+    """On random (state, y, moving obstacles) triples for chains of orders 1-4 and both
+    predictions: sigma_T is no more than the true least clearance on [t_0, t_0 + T] (the robot's
+    exact position and the obstacles' true shapes at 300 times), so sigma_T >= 0 means no contact;
+    and it is not vacuous (most of the clear cases are certified)."""
+    rng = np.random.default_rng(20 + dim)
+    world = World([], 0.2, workspace=(np.full(dim, -60.0), np.full(dim, 60.0)))
+    certified = clear = 0
+    for trial in range(80 if dim == 2 else 40):
+        order = 1 + trial % 4
+        robot = IntegratorChain(order, dim, prediction="vandermonde" if trial % 3 else "lyapunov")
+        y = rng.uniform(-1.0, 1.0, dim)
+        state = np.r_[y + rng.normal(scale=0.7, size=dim), rng.normal(scale=0.5, size=(order - 1) * dim)]
+        t0 = float(rng.uniform(0.0, 5.0))
+        paths = [_random_path(rng, dim, loop=bool(rng.integers(2))) for _ in range(int(rng.integers(1, 4)))]
+        models = [p if k % 2 == 0 else SpeedBound(p.shape_at(t0), t0, max(p.max_speed(), 1e-6))
+                  for k, p in enumerate(paths)]
+        safety = SlicedSafety(robot, world, models, horizon=3.0, slices=10)
+        sigma = safety.clearance(state, y, t0)
+        assert sigma is not None
+        times = np.linspace(0.0, 3.0, 300)
+        positions = safety.loop.states_between(state[None], y[None], times)[0, :, :dim]
+        truth = min(_point_to_hull(x, p.shape_at(t0 + s)) for x, s in zip(positions, times, strict=True)
+                    for p in paths) - world.robot_radius
+        assert sigma <= truth + 1e-6, (trial, sigma, truth)
+        clear += truth > 0.5
+        certified += truth > 0.5 and sigma >= 0.0
+    assert clear >= 10 and certified >= 0.3 * clear, (certified, clear)
+
+
+def test_bad_input_is_one_clear_error():
+    with pytest.raises(ValueError, match="strictly increasing"):
+        KnownPath(SQUARE, [0.0, 0.0], [[0, 0], [1, 1]])
+    with pytest.raises(ValueError, match=r"keyframe points must be \(2, 2\)"):
+        KnownPath(SQUARE, [0.0, 1.0], [[0, 0, 0], [1, 1, 1]])
+    with pytest.raises(ValueError, match="max_speed"):
+        SpeedBound(SQUARE, 0.0, -1.0)
+    with pytest.raises(ValueError, match="horizon"):
+        SlicedSafety(IntegratorChain(2, 2), World([], 0.2, dim=2), [], horizon=0.0)
+    with pytest.raises(ValueError, match="3-D in a 2-D world"):
+        SlicedSafety(IntegratorChain(2, 2), World([], 0.2, dim=2), [KnownPath(CUBE, [0.0], [[0, 0, 0]])], 1.0)
