@@ -208,7 +208,8 @@ class SampledDataGovernor(LeafSystem):
         """
         Args:
             dim: d >= 1.
-            safety: the SafetyAssessment whose ``clearance(state, y)`` checks an update.
+            safety: the SafetyAssessment whose ``clearance_at(state, y, t)`` (or ``clearance(state,
+                y)``) checks an update.
             gain: k_g > 0 [1/s].
             period: T > 0 [s], the planning loop's period.
             initial_position: (d,) y(0) [m]; zeros if None.
@@ -224,12 +225,17 @@ class SampledDataGovernor(LeafSystem):
         if not callable(getattr(safety, "clearance", None)):
             raise InputError("safety must be a drake_gov.SafetyAssessment (it has no clearance method)")
         self.safety = safety
+        # A check at a time (moving obstacles); a safety object with clearance alone is static.
+        timed = getattr(safety, "clearance_at", None)
+        self._clearance_at = timed if callable(timed) else (lambda state, y, t: safety.clearance(state, y))
         if initial_position is None:
             initial_position = np.zeros(self.dim)
         initial_position = as_finite_vector(initial_position, "initial_position", self.dim)
         self.warn = WarnOnce("SampledDataGovernor")
         #: Updates taken whole, taken after halving, and held (for tables and tests).
-        self.counts = {"whole": 0, "halved": 0, "held": 0}
+        #: "uncertified": held updates whose held y could not be certified at that time either
+        #: (with moving obstacles: the last certificate's horizon is then what covers the robot).
+        self.counts = {"whole": 0, "halved": 0, "held": 0, "uncertified": 0}
         self.reference_input = self.DeclareVectorInputPort("reference", self.dim)
         self.robot_state_input = self.DeclareVectorInputPort("robot_state", safety.state_size)
         position = self.DeclareDiscreteState(BasicVector(initial_position))
@@ -248,9 +254,10 @@ class SampledDataGovernor(LeafSystem):
         return list(self.warn.warnings)
 
     def next_position(self, state: np.ndarray, y: np.ndarray, reference: np.ndarray,
-                      sigma: float) -> tuple[np.ndarray, float]:
+                      sigma: float, t: float = 0.0) -> tuple[np.ndarray, float]:
         """(y_(k+1), its checked clearance) from X_k (state_size,), y_k (d,), r(y_k) (d,)
-        and the safety level s_k the step length uses."""
+        and the safety level s_k the step length uses, checked at time t [s] (which only a
+        moving world's assessment reads: SafetyAssessment.clearance_at)."""
         # Plain floats for the step's few scalars: numpy's per-call cost would dominate.
         norm = math.sqrt(float(reference @ reference))
         if not math.isfinite(norm):
@@ -263,13 +270,15 @@ class SampledDataGovernor(LeafSystem):
             step = (length / norm) * reference
             for halvings in range(MAX_BISECTIONS + 1):
                 candidate = y + step
-                clearance = self.safety.clearance(state, candidate)
+                clearance = self._clearance_at(state, candidate, t)
                 if clearance is not None and clearance >= 0.0:
                     self.counts["whole" if halvings == 0 else "halved"] += 1
                     return candidate, clearance
                 step = 0.5 * step
             self.counts["held"] += 1
-        held = self.safety.clearance(state, y)
+        held = self._clearance_at(state, y, t)
+        if held is None or held < 0.0:
+            self.counts["uncertified"] += 1  # held without a certificate from now (moving obstacles)
         return y, 0.0 if held is None else max(0.0, held)
 
     def _update(self, context, state) -> None:
@@ -277,9 +286,11 @@ class SampledDataGovernor(LeafSystem):
         y = held.value(0)
         robot = self.robot_state_input.Eval(context)
         level = float(held.value(1)[0])
+        t = context.get_time()
         if math.isnan(level):  # the first update: nothing checked yet
-            level = self.safety.sigma(robot, y)
-        new, checked = self.next_position(robot, y, self.reference_input.Eval(context), level)
+            first = self._clearance_at(robot, y, t)
+            level = 0.0 if first is None else max(0.0, first)
+        new, checked = self.next_position(robot, y, self.reference_input.Eval(context), level, t)
         discrete = state.get_mutable_discrete_state()
         discrete.get_mutable_vector(0).SetFromVector(new)
         discrete.get_mutable_vector(1).SetAtIndex(0, checked)

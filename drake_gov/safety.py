@@ -115,6 +115,11 @@ class SafetyAssessment(LeafSystem):
             return None
         return clearance
 
+    def clearance_at(self, state: np.ndarray, y: np.ndarray, t: float) -> float | None:
+        """``clearance`` of a check made at time t [s]: the same in a static world (a moving
+        world's assessment, sliced_safety.MovingSafetyAssessment, measures over its horizon)."""
+        return self.clearance(state, y)
+
     def _calc_output(self, context, output: BasicVector) -> None:
         output.SetAtIndex(
             0, self.sigma(self.robot_state_input.Eval(context), self.governor_position_input.Eval(context)))

@@ -18,6 +18,19 @@ M(X(t_0 + s_k), y); the obstacle lies in C_jk; the two sets are at least rho apa
 robot's disk does not meet the obstacle. The slices cover [t_0, t_0 + T]. (Beyond t_0 + T
 nothing is claimed: a moving obstacle may drive into a robot that has stopped.)
 
+**Passive safety beyond the horizon.** Nothing can promise more against obstacles that may
+drive into a robot that has stopped; what can be promised is that it has stopped. With y held,
+x'(t) = C A e^{A t}(X - E y) (C the position rows). P solving A^T P + P A = -I makes
+||e^{A t} v||_P non-increasing, so for every t >= T
+
+    ||x'(t)|| <= gamma ||e^{A T}(X - E y)||_P,   gamma = ||C A L^{-T}||_2 (P = L L^T).
+
+A reference is certified only when this bound is at most the rest speed epsilon as well
+(``rest_speed``; otherwise ``clearance`` is negative: not certified). **Theorem.** While the
+governor holds a reference certified at t_c: (i) no contact on [t_c, t_c + T]; (ii) after
+t_c + T the robot moves no faster than epsilon, so any contact then is an obstacle striking a
+robot that has all but stopped. y changes only to a newly certified reference.
+
 The motion range is taken as (points, radius), conv(points) + B(radius) (``range_points``):
 the Vandermonde simplex exactly (its n + 1 vertices), the Lyapunov ball exactly, a general
 Lyapunov ellipsoid by its enclosing ball about y (a superset: the safe side, larger by at most
@@ -31,9 +44,16 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import scipy.linalg
 
 from drake_gov._validation import InputError, check_positive_float, check_positive_int
+from drake_gov.geometry import SolverFailure
 from drake_gov.geometry.moving import range_distance
+from drake_gov.safety import SafetyAssessment
+
+#: epsilon [m/s]: the speed a certified robot is below from its certificate's horizon on (the
+#: same as navigation.moving_figures.REST_SPEED, which reports contacts slower than it apart).
+DEFAULT_REST_SPEED = 0.05
 
 
 def range_points(prediction, state: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, float]:
@@ -56,12 +76,16 @@ class SlicedSafety:
     Args:
         robot: a drake_gov.robots.IntegratorChain (its gains, dimension and prediction).
         world: the static World (or WorldLike).
-        obstacles: moving obstacles, each with ``covers(t_a, t_b) -> [Cover]`` (geometry.moving).
+        obstacles: moving obstacles, each with ``covers(t_a, t_b, now) -> [Cover]`` (geometry.moving:
+            a MovingObstacle, a KnownPath, a SpeedBound).
         horizon: T > 0 [s].
         slices: K >= 1.
+        rest_speed: epsilon > 0 [m/s], the speed the robot must be below from the horizon on
+            (None: no such condition, (ii) of the theorem not claimed).
     """
 
-    def __init__(self, robot, world, obstacles, horizon: float, slices: int = 10):
+    def __init__(self, robot, world, obstacles, horizon: float, slices: int = 10,
+                 rest_speed: float | None = DEFAULT_REST_SPEED):
         self.robot = robot
         self.world = world
         self.obstacles = list(obstacles)
@@ -74,11 +98,26 @@ class SlicedSafety:
         self.slices = check_positive_int(slices, "slices")
         self.loop = robot.exact_loop(self.horizon)  # e^{A s} at the slices' starts, once
         self.starts = np.arange(self.slices) * (self.horizon / self.slices)
+        self.rest_speed = None if rest_speed is None else check_positive_float(rest_speed, "rest_speed")
+        closed = self.loop.closed_loop
+        lyapunov = scipy.linalg.solve_continuous_lyapunov(closed.T, -np.eye(closed.shape[0]))
+        factor = np.linalg.cholesky(0.5 * (lyapunov + lyapunov.T))  # P = L L^T
+        #: gamma: ||x'(t)|| <= gamma ||L^T e^{A T}(X - E y)|| for every t >= T (the docstring).
+        self.speed_gain = float(np.linalg.norm(self.loop.embedding.T @ closed @ np.linalg.inv(factor.T), 2))
+        self._end = factor.T @ self.loop.step_matrix  # L^T e^{A T}
+
+    def speed_bound(self, state: np.ndarray, y: np.ndarray) -> float:
+        """A bound [m/s] of the robot's speed from the horizon on, y held (the docstring)."""
+        return self.speed_gain * float(np.linalg.norm(self._end @ (state - self.loop.embedding @ y)))
 
     def clearance(self, state: np.ndarray, y: np.ndarray, t0: float) -> float | None:
         """sigma_T before the max with 0 [m] (negative: unsafe), or None when a distance could not
         be certified (unsafe). state (n*d,), y (d,), t0 [s]."""
         prediction = self.robot.prediction
+        if self.rest_speed is not None:
+            excess = self.speed_bound(state, y) - self.rest_speed
+            if excess > 0.0:
+                return -excess  # not at rest by the horizon's end: not certified
         best = float(prediction.set_clearance(self.world, state, y))
         if not self.obstacles or math.isnan(best):
             return None if math.isnan(best) else best
@@ -89,9 +128,41 @@ class SlicedSafety:
             t_a = t0 + self.starts[k]
             t_b = t0 + self.horizon * (k + 1) / self.slices
             for obstacle in self.obstacles:
-                for cover in obstacle.covers(t_a, t_b):
+                for cover in obstacle.covers(t_a, t_b, t0):
                     gap = range_distance(points, radius, cover)
                     if math.isnan(gap):
                         return None
                     best = min(best, gap - rho)
         return best
+
+
+class MovingSafetyAssessment(SafetyAssessment):
+    """The safety assessment of a run among moving obstacles: ``clearance_at(state, y, t)`` is
+    sigma_T (SlicedSafety) for the sampled-data governor's checks; a failed distance gives None
+    (unsafe: the governor holds) and a warning once. Ports as SafetyAssessment's (its
+    ``safety_level`` output is the static sigma, for drawing).
+
+    Args:
+        robot: an IntegratorChain.
+        world: the static World.
+        obstacles: MovingObstacles.
+        horizon, slices: T [s] and K.
+    """
+
+    def __init__(self, robot, world, obstacles, horizon: float, slices: int,
+                 rest_speed: float | None = DEFAULT_REST_SPEED):
+        super().__init__(world, robot.prediction, robot.state_size)
+        self.sliced = SlicedSafety(robot, world, obstacles, horizon, slices, rest_speed)
+
+    def clearance_at(self, state: np.ndarray, y: np.ndarray, t: float) -> float | None:
+        if not math.isfinite(float(state @ state) + float(y @ y)):
+            self.warn("nonfinite", "non-finite state or governor position; the governor holds")
+            return None
+        try:
+            value = self.sliced.clearance(state, y, t)
+        except (SolverFailure, np.linalg.LinAlgError) as error:
+            self.warn("solver", f"distance computation failed ({error}); the governor holds")
+            return None
+        if value is None:
+            self.warn("uncertified", "a distance to a moving obstacle could not be certified; the governor holds")
+        return value

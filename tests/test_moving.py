@@ -101,7 +101,7 @@ def test_sliced_safety_is_a_certificate(dim):
         paths = [_random_path(rng, dim, loop=bool(rng.integers(2))) for _ in range(int(rng.integers(1, 4)))]
         models = [p if k % 2 == 0 else SpeedBound(p.shape_at(t0), t0, max(p.max_speed(), 1e-6))
                   for k, p in enumerate(paths)]
-        safety = SlicedSafety(robot, world, models, horizon=3.0, slices=10)
+        safety = SlicedSafety(robot, world, models, horizon=3.0, slices=10, rest_speed=None)
         sigma = safety.clearance(state, y, t0)
         assert sigma is not None
         times = np.linspace(0.0, 3.0, 300)
@@ -112,6 +112,30 @@ def test_sliced_safety_is_a_certificate(dim):
         clear += truth > 0.5
         certified += truth > 0.5 and sigma >= 0.0
     assert clear >= 10 and certified >= 0.3 * clear, (certified, clear)
+
+
+@pytest.mark.parametrize("order", [1, 2, 3, 4])
+def test_speed_bound_from_the_horizon_on(order):
+    """speed_bound(X, y) bounds the frozen loop's speed at every t >= T (sampled to 10 T, from
+    random states), and a reference certified with a rest speed is that slow from T on."""
+    rng = np.random.default_rng(order)
+    world = World([], 0.2, workspace=(np.full(2, -60.0), np.full(2, 60.0)))
+    robot = IntegratorChain(order, 2)
+    safety = SlicedSafety(robot, world, [], horizon=2.0, rest_speed=0.05)
+    later = np.linspace(2.0, 20.0, 400)
+    certified = 0
+    for _ in range(100):
+        y = rng.uniform(-1.0, 1.0, 2)
+        scale = float(rng.choice([0.01, 0.05, 0.3]))  # near rest, moving slowly, moving
+        state = np.r_[y + rng.normal(scale=scale, size=2), rng.normal(scale=scale, size=(order - 1) * 2)]
+        futures = safety.loop.states_between(state[None], y[None], later)[0]
+        speeds = np.linalg.norm((futures - safety.loop.embedding @ y) @ (safety.loop.embedding.T @
+                                                                         safety.loop.closed_loop).T, axis=1)
+        assert np.max(speeds) <= safety.speed_bound(state, y) + 1e-12
+        if safety.clearance(state, y, 0.0) >= 0.0:
+            certified += 1
+            assert np.max(speeds) <= 0.05
+    assert certified >= 10
 
 
 def test_bad_input_is_one_clear_error():
@@ -125,3 +149,90 @@ def test_bad_input_is_one_clear_error():
         SlicedSafety(IntegratorChain(2, 2), World([], 0.2, dim=2), [], horizon=0.0)
     with pytest.raises(ValueError, match="3-D in a 2-D world"):
         SlicedSafety(IntegratorChain(2, 2), World([], 0.2, dim=2), [KnownPath(CUBE, [0.0], [[0, 0, 0]])], 1.0)
+
+
+def _contact_speeds(scenario, result) -> list[float]:
+    """The robot's speed at every logged sample where it overlaps a person's true shape
+    (shapely's polygon distance, independent of moving_figures)."""
+    speeds = []
+    for t, x, v in zip(result.times, result.positions, result.speeds, strict=True):
+        for obstacle in scenario.moving:
+            hull = shapely.MultiPoint(obstacle.shape_at(t)).convex_hull
+            if hull.distance(shapely.Point(x)) < scenario.world.robot_radius - 1e-9:
+                speeds.append(float(v))
+    return speeds
+
+
+@pytest.mark.parametrize("order, gain, horizon", [(1, 20.0, 2.0), (2, 4.0, 3.0), (3, 8.0, 4.0)])
+def test_crossing_people_never_meet_a_moving_robot(order, gain, horizon):
+    """The hallway crossed by three people (known paths): the robot arrives, and wherever it
+    overlaps a person it is slower than the rest speed (the theorem's (ii): a person walked
+    into a robot that had stopped); moving_figures says the same."""
+    from drake_gov import simulate
+    from drake_gov.navigation.moving_figures import REST_SPEED
+    from drake_gov.scenarios.moving import crossing
+
+    scenario = crossing()
+    result = simulate(scenario, order, "vandermonde", config=scenario.config.replace(governor_gain=gain,
+                                                                                   horizon=horizon))
+    assert result.reached and not result.collision
+    speeds = _contact_speeds(scenario, result)
+    assert all(v <= REST_SPEED + 1e-9 for v in speeds), speeds
+    assert result.moving["collisions"] == 0 and result.moving["struck_at_rest"] <= len(speeds)
+
+
+def test_random_moving_worlds_never_meet_a_moving_robot():
+    """Random 2-D worlds with 2-4 obstacles walking across the planned path and back with pauses
+    (known paths, looping), chains of orders 1-3: no overlap while the robot moves faster than
+    the rest speed."""
+    from drake_gov import simulate
+    from drake_gov.geometry.moving import MovingObstacle
+    from drake_gov.navigation.moving_figures import REST_SPEED
+    from drake_gov.navigation.run_config import NavigationConfig
+    from drake_gov.scenarios.moving import person
+    from drake_gov.scenarios.random import random_world
+
+    reached = 0
+    for seed in range(8):
+        rng = np.random.default_rng(300 + seed)
+        base = random_world(seed, obstacles=8)
+        movers = []
+        for _ in range(int(rng.integers(2, 5))):
+            where = base.path[0] + rng.uniform(0.3, 0.7) * (base.path[-1] - base.path[0])
+            across = rng.normal(size=2)
+            across *= float(rng.uniform(1.5, 3.0)) / np.linalg.norm(across)
+            speed = float(rng.uniform(0.5, 1.5))
+            walk, pause = 2.0 * np.linalg.norm(across) / speed, float(rng.uniform(2.0, 6.0))
+            times = np.cumsum([0.0, walk, pause, walk, pause]) - rng.uniform(0.0, 2.0 * (walk + pause))
+            path = KnownPath(person(0.25), times, [where - across, where + across, where + across,
+                                                   where - across, where - across], loop=True)
+            movers.append(MovingObstacle(path))
+        scenario = base.replace(moving=movers, config=NavigationConfig(governor_period=0.1, t_final=90.0))
+        result = simulate(scenario, 1 + seed % 3, "vandermonde", governor_gain=8.0)
+        speeds = _contact_speeds(scenario, result)
+        assert all(v <= REST_SPEED + 1e-9 for v in speeds), (seed, speeds)
+        assert result.moving["collisions"] == 0 and result.min_clearance >= 0.0, seed
+        reached += result.reached
+    assert reached >= 4, reached  # not vacuous: most get through
+
+
+def test_moving_obstacles_need_the_sampled_data_governor():
+    from drake_gov import simulate
+    from drake_gov.scenarios.moving import crossing
+
+    scenario = crossing()
+    with pytest.raises(ValueError, match="moving obstacles need the sampled-data governor"):
+        simulate(scenario.replace(config=_continuous(scenario.config)), 2)
+    with pytest.raises(ValueError, match="horizon 0.05 s is shorter than the governor period"):
+        simulate(scenario, 2, config=scenario.config.replace(horizon=0.05))
+    with pytest.raises(ValueError, match="below the obstacle's own fastest segment"):
+        from drake_gov.geometry.moving import MovingObstacle
+
+        MovingObstacle(KnownPath(SQUARE, [0.0, 1.0], [[0, 0], [2, 0]]), known=False, max_speed=1.0)
+
+
+def _continuous(config):
+    """The config with the continuous governor (replace() keeps a field given as None)."""
+    import dataclasses
+
+    return dataclasses.replace(config, governor_period=None)

@@ -103,8 +103,9 @@ class KnownPath:
         """(k, d) the obstacle's vertices at time t."""
         return self.vertices + self.position(t)
 
-    def covers(self, t_a: float, t_b: float) -> list[Cover]:
-        """Covers whose union holds O(t) for every t in [t_a, t_b] (one per piece between jumps)."""
+    def covers(self, t_a: float, t_b: float, now: float | None = None) -> list[Cover]:
+        """Covers whose union holds O(t) for every t in [t_a, t_b] (one per piece between jumps);
+        ``now`` is unused (the path is known at every time)."""
         if not t_b >= t_a:
             raise InputError(f"a cover's interval must have t_b >= t_a, got [{t_a}, {t_b}]")
         first = float(self.times[0])
@@ -148,12 +149,48 @@ class SpeedBound:
         self.measured_at = float(as_finite_vector([measured_at], "measured_at")[0])
         self.max_speed = check_positive_float(max_speed, "max_speed")
 
-    def covers(self, t_a: float, t_b: float) -> list[Cover]:
-        """[O(t_m) + B(vbar max(|t_a - t_m|, |t_b - t_m|))]."""
+    def covers(self, t_a: float, t_b: float, now: float | None = None) -> list[Cover]:
+        """[O(t_m) + B(vbar max(|t_a - t_m|, |t_b - t_m|))] (``now`` unused: measured at t_m)."""
         if not t_b >= t_a:
             raise InputError(f"a cover's interval must have t_b >= t_a, got [{t_a}, {t_b}]")
         reach = max(abs(t_a - self.measured_at), abs(t_b - self.measured_at))
         return [Cover(self.vertices, self.max_speed * reach)]
+
+
+class MovingObstacle:
+    """A moving obstacle of a scenario: how it truly moves, and what the robot is told.
+
+    Args:
+        path: the KnownPath it truly follows (its shape and motion).
+        known: True when the robot knows the path (model (a)); False when it only sees the
+            obstacle's shape at each governor update and knows a bound on its speed (model (b)).
+        max_speed: the bound vbar [m/s] of an unknown obstacle; None for the path's fastest
+            segment. A bound below that is refused: the guarantee would rest on a false bound.
+        name: a label for results.
+    """
+
+    def __init__(self, path: KnownPath, known: bool = True, max_speed: float | None = None, name: str = ""):
+        if not isinstance(path, KnownPath):
+            raise InputError(f"path must be a drake_gov.geometry.moving.KnownPath, got {type(path).__name__}")
+        if not isinstance(known, bool):
+            raise InputError(f"known must be true or false, got {known!r}")
+        self.path, self.known, self.name, self.dim = path, known, str(name), path.dim
+        fastest = path.max_speed()
+        self.max_speed = fastest if max_speed is None else check_positive_float(max_speed, "max_speed")
+        if self.max_speed < fastest * (1.0 - 1e-12):
+            raise InputError(f"max_speed {self.max_speed:g} m/s is below the obstacle's own fastest segment "
+                             f"({fastest:g} m/s): the speed bound would be false")
+
+    def shape_at(self, t: float) -> np.ndarray:
+        """(k, d) its true vertices at time t."""
+        return self.path.shape_at(t)
+
+    def covers(self, t_a: float, t_b: float, now: float) -> list[Cover]:
+        """Covers over [t_a, t_b] from what the robot knows at ``now``: the path's, or the speed
+        bound's about the shape seen at ``now``."""
+        if self.known:
+            return self.path.covers(t_a, t_b)
+        return SpeedBound(self.path.shape_at(now), now, max(self.max_speed, 1e-12)).covers(t_a, t_b)
 
 
 #: The least-distance solve (geometry.least_distance), loaded on first use (numba).

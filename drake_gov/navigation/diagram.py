@@ -163,6 +163,15 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
     start = scenario.start
     if sensor is not None and governor_period is not None:
         raise InputError("a sensed world runs with the continuous-time governor (no governor_period)")
+    if scenario.moving:
+        if governor_period is None:
+            raise InputError("moving obstacles need the sampled-data governor: set governor: {period: ...} "
+                             "(governor_period=, --governor-period)")
+        if sensor is not None:
+            raise InputError("moving obstacles run in a known world for now (no sensor)")
+        if config.horizon < governor_period:
+            raise InputError(f"horizon {config.horizon:g} s is shorter than the governor period "
+                             f"{governor_period:g} s: a certificate must last until the next update")
     exact = None if governor_period is None or not config.exact_steps else robot.exact_loop(governor_period)
     parts = robot.add_to_builder(builder, start, name) if exact is None else \
         exact.add_to_builder(builder, start, name)
@@ -170,6 +179,13 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
     if sensor is not None:
         sensing = _add_sensing(builder, scenario, robot, parts, sensor, name)
         safety = SensedSafetyAssessment(scenario.world, robot.prediction, robot.state_size)
+    elif scenario.moving:
+        if exact is None:
+            raise InputError("moving obstacles need a robot whose future with y held is known in closed form "
+                             "(an integrator chain, exact_steps on)")
+        from drake_gov.sliced_safety import MovingSafetyAssessment  # only among moving obstacles
+
+        safety = MovingSafetyAssessment(robot, scenario.world, scenario.moving, config.horizon, config.slices)
     else:
         safety = SafetyAssessment(scenario.world, robot.prediction, robot.state_size)
     builder.AddNamedSystem(system_name(name, "safety"), safety)

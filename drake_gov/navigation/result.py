@@ -61,6 +61,9 @@ class NavigationResult:
             quadrotor's propeller_force), saved to .npz; else None.
         series: the robot's own quantities over time to plot (``Series``: a quadrotor's tilt and
             rotor forces with their limits), not saved; else None.
+        moving: for a run among moving obstacles (navigation.moving_figures), {"min_clearance_moving",
+            "collisions" (contacts of a moving robot), "struck_at_rest", "contacts", "holds",
+            "uncertified"}; else None.
     """
 
     times: np.ndarray
@@ -92,11 +95,14 @@ class NavigationResult:
     robot_figures: dict | None = None
     logs: dict | None = None
     series: list | None = None
+    moving: dict | None = None
 
     @property
     def collision(self) -> bool:
-        """True when the robot touched an inflated obstacle at a logged sample."""
-        return self.collision_time is not None or self.min_clearance < 0.0
+        """True when the robot touched an inflated obstacle at a logged sample, or a moving one
+        while it moved (faster than navigation.moving_figures.REST_SPEED)."""
+        moved_into = self.moving is not None and self.moving["collisions"] > 0
+        return self.collision_time is not None or self.min_clearance < 0.0 or moved_into
 
     @property
     def reached(self) -> bool:
@@ -136,6 +142,8 @@ class NavigationResult:
                {k: self.sensing.get(k) for k in ("replans", "explored_area", "no_path", "planner_failed",
                                                  "stop_reason", "looks")}),
             **(self.robot_figures or {}),
+            **({} if self.moving is None else {k: self.moving[k] for k in (
+                "min_clearance_moving", "collisions", "struck_at_rest", "contacts", "holds", "uncertified")}),
         }
 
     def save(self, path) -> None:

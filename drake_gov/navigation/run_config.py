@@ -21,6 +21,11 @@ from drake_gov.governor import DEFAULT_GOVERNOR_GAIN
 DEFAULT_PATH_GAIN = 1.0
 #: Simulated seconds at most, unless the scenario or the caller says otherwise.
 DEFAULT_T_FINAL = 300.0
+#: Seconds a reference is certified ahead against moving obstacles (sliced_safety): the paper's
+#: robots (PhD roots in [-2, -1]) come within a few percent of rest in about 3 s.
+DEFAULT_HORIZON = 3.0
+#: Slices of that horizon: 0.3 s each, a person at 1.5 m/s covers 0.45 m in one.
+DEFAULT_SLICES = 10
 
 
 def _positive(value, name: str, unit: str) -> float:
@@ -50,6 +55,9 @@ class NavigationConfig:
             linear (an integrator chain) exactly at the period, one discrete LinearSystem with
             no integrator (robots.exact_chain); False integrates its plant with the simulator
             as in continuous-time runs (to compare the two).
+        horizon: T [s] over which a reference is certified against moving obstacles
+            (sliced_safety; a run without them ignores it).
+        slices: K, the horizon's slices.
     """
 
     robot: Any = None
@@ -60,12 +68,17 @@ class NavigationConfig:
     simulator: Any = None
     t_final: float = DEFAULT_T_FINAL
     exact_steps: bool = True
+    horizon: float = DEFAULT_HORIZON
+    slices: int = DEFAULT_SLICES
 
     def __post_init__(self):
         set_ = object.__setattr__  # frozen: the checked values replace the given ones once
         set_(self, "governor_gain", _positive(self.governor_gain, "governor_gain", "1/s"))
         set_(self, "path_gain", _positive(self.path_gain, "path_gain", "1/s"))
         set_(self, "t_final", _positive(self.t_final, "t_final", "s"))
+        set_(self, "horizon", _positive(self.horizon, "horizon", "s"))
+        if isinstance(self.slices, bool) or not isinstance(self.slices, int) or self.slices < 1:
+            raise InputError(f"slices must be an integer >= 1, got {self.slices!r}")
         if not isinstance(self.exact_steps, bool):
             raise InputError(f"exact_steps must be true or false, got {self.exact_steps!r}")
         if self.governor_period is not None:

@@ -38,15 +38,17 @@ class Scenario:
         plan: the PathPlan the path came from, when it was planned from a start and a goal.
         config: a NavigationConfig (robot, governor gain and period, path gain, sensor,
             simulator settings, t_final), or None for the defaults.
+        moving: the moving obstacles (geometry.moving.MovingObstacle), () for none; a run among
+            them needs a sampled-data governor (sliced_safety).
         robot, governor_gain, path_gain, simulator_config, t_final, governor_period, sensor:
             shorthand for the config's fields (``simulator_config`` is its ``simulator``),
             applied to ``config`` once here.
     """
 
-    __slots__ = ("world", "path", "name", "plan", "config")
+    __slots__ = ("world", "path", "name", "plan", "config", "moving")
 
     def __init__(self, world, path, name: str = "", *, plan=None, config: NavigationConfig | None = None,
-                 **shorthand):
+                 moving=(), **shorthand):
         unknown = sorted(set(shorthand) - set(_SHORTHAND))
         if unknown:
             raise InputError(f"Scenario takes no keyword {unknown[0]!r} (a NavigationConfig field is one of "
@@ -63,18 +65,26 @@ class Scenario:
         set_(self, "name", str(name))
         set_(self, "plan", plan)
         set_(self, "config", config)
+        moving = tuple(moving)
+        for index, obstacle in enumerate(moving):
+            if not callable(getattr(obstacle, "covers", None)) or not callable(getattr(obstacle, "shape_at", None)):
+                raise InputError(f"moving[{index}] must be a drake_gov.geometry.moving.MovingObstacle, "
+                                 f"got {type(obstacle).__name__}")
+            if obstacle.dim != world.dim:
+                raise InputError(f"moving[{index}] is {obstacle.dim}-D in a {world.dim}-D world")
+        set_(self, "moving", moving)
 
     def __setattr__(self, name, value):
         raise AttributeError(f"a Scenario is immutable: scenario.replace({name}=...) makes a changed copy")
 
     def replace(self, **changes) -> Scenario:
-        """A copy with ``changes`` to world, path, name, plan, config or the config's shorthand
+        """A copy with ``changes`` to world, path, name, plan, config, moving or the config's shorthand
         fields (checked again, as a new Scenario is)."""
-        fields = {key: getattr(self, key) for key in ("world", "path", "name", "plan", "config")}
+        fields = {key: getattr(self, key) for key in ("world", "path", "name", "plan", "config", "moving")}
         fields.update({k: v for k, v in changes.items() if k in fields})
         shorthand = {k: v for k, v in changes.items() if k not in fields}
         return Scenario(fields["world"], fields["path"], fields["name"], plan=fields["plan"],
-                        config=fields["config"], **shorthand)
+                        config=fields["config"], moving=fields["moving"], **shorthand)
 
     # The config's fields, read-only, under the names a Scenario has always had.
     robot = property(lambda self: self.config.robot)

@@ -12,6 +12,7 @@ from drake_gov._validation import InputError, check_positive_float
 from drake_gov.governor import ReferenceGovernor, governor_step_limit
 from drake_gov.navigation.diagram import LOG_PERIOD, build_navigation_diagram
 from drake_gov.navigation.exact_samples import dense_logs, exact_arrival, exact_clearance
+from drake_gov.navigation.moving_figures import moving_figures
 from drake_gov.navigation.result import NavigationResult
 from drake_gov.navigation.run_config import NavigationConfig, with_overrides
 from drake_gov.navigation.run_loop import (  # noqa: F401 (re-exported: their home was here)
@@ -215,7 +216,10 @@ def simulate(scenario, robot=None, prediction=None, *, config=None, order: int |
         headings=headings, **_sensing_summary(handles, context),
         robot_figures=robot.figures(states, extra),
         logs=extra or None,
-        series=robot.series(states, extra))
+        series=robot.series(states, extra),
+        moving=None if not scenario.moving else {
+            **moving_figures(scenario, times, positions, speeds),
+            "holds": int(handles.governor.counts["held"]), "uncertified": int(handles.governor.counts["uncertified"])})
 
 
 def clearance_figures(world, times: np.ndarray, positions: np.ndarray) -> dict:

@@ -1,0 +1,41 @@
+"""Scenarios with moving obstacles (sliced_safety), built in Python (their file schema is to come)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from drake_gov.geometry import World
+from drake_gov.geometry.moving import KnownPath, MovingObstacle
+from drake_gov.navigation.run_config import NavigationConfig
+from drake_gov.navigation.scenario import Scenario
+
+#: Sides of a person's circumscribed polygon (a disk's inscribed polygon would be on the unsafe side).
+PERSON_SIDES = 8
+
+
+def person(radius: float) -> np.ndarray:
+    """(PERSON_SIDES, 2) a polygon holding the disk of ``radius`` about 0 (its corners at
+    radius / cos(pi / sides))."""
+    angles = 2.0 * math.pi * (np.arange(PERSON_SIDES) + 0.5) / PERSON_SIDES
+    return (radius / math.cos(math.pi / PERSON_SIDES)) * np.column_stack([np.cos(angles), np.sin(angles)])
+
+
+def crossing(speeds=(1.0, 1.25, 1.5), known: bool = True, period: float = 0.1, wait: float = 4.0) -> Scenario:
+    """A 16 x 4 m hallway crossed by people at x = 4, 8, 12 at ``speeds`` [m/s]: each walks from
+    1 m below the hallway to 1 m above it, waits ``wait`` s there and starts again from below
+    (a loop; its jump happens outside the hallway), their phases spread. The robot (radius
+    0.3 m) goes from (1, 2) to (15, 2). ``known``: the robot knows their paths (else only their
+    speed bounds); ``period``: the sampled-data governor's."""
+    world = World([], 0.3, workspace=(np.zeros(2), np.array([16.0, 4.0])))
+    people = []
+    for k, (x, speed) in enumerate(zip((4.0, 8.0, 12.0), speeds, strict=False)):
+        walk = 6.0 / speed
+        shift = (k / 3.0) * (walk + wait)  # phases spread over the loop
+        times = np.array([0.0, walk, walk + wait]) - shift
+        points = np.array([[x, -1.0], [x, 5.0], [x, 5.0]])
+        people.append(MovingObstacle(KnownPath(person(0.3), times, points, loop=True), known=known,
+                                     name=f"person {k + 1}"))
+    return Scenario(world, np.array([[1.0, 2.0], [15.0, 2.0]]), "crossing", moving=people,
+                    config=NavigationConfig(governor_period=period, t_final=120.0))
