@@ -110,9 +110,11 @@ class SlicedSafety:
         """A bound [m/s] of the robot's speed from the horizon on, y held (the docstring)."""
         return self.speed_gain * float(np.linalg.norm(self._end @ (state - self.loop.embedding @ y)))
 
-    def clearance(self, state: np.ndarray, y: np.ndarray, t0: float) -> float | None:
+    def clearance(self, state: np.ndarray, y: np.ndarray, t0: float, stop_below: float | None = None) -> float | None:
         """sigma_T before the max with 0 [m] (negative: unsafe), or None when a distance could not
-        be certified (unsafe). state (n*d,), y (d,), t0 [s]."""
+        be certified (unsafe). state (n*d,), y (d,), t0 [s]. ``stop_below``: return the first
+        value found below it (a check that needs only to know it fails: the governor, with 0)
+        instead of the least."""
         prediction = self.robot.prediction
         if self.rest_speed is not None:
             excess = self.speed_bound(state, y) - self.rest_speed
@@ -123,17 +125,41 @@ class SlicedSafety:
             return None if math.isnan(best) else best
         rho = self.world.robot_radius
         futures = self.loop.states_between(state[None, :], y[None, :], self.starts)[0]
-        for k, future in enumerate(futures):
-            points, radius = range_points(prediction, future, y)
-            t_a = t0 + self.starts[k]
-            t_b = t0 + self.horizon * (k + 1) / self.slices
-            for obstacle in self.obstacles:
+        ranges = [range_points(prediction, future, y) for future in futures]
+        # Boxes first (a cull, exact: a pair whose boxes are farther apart than the least value
+        # found so far, plus rho, cannot lower it): the ranges' boxes, and each obstacle's box over
+        # the whole horizon; an obstacle whose horizon box is that far from every range is skipped.
+        boxes = np.array([[p.min(axis=0) - r, p.max(axis=0) + r] for p, r in ranges])  # (K, 2, d)
+        reach = np.array([boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)])
+        for obstacle in self.obstacles:
+            if _box_gap(reach, _cover_box(obstacle.covers(t0, t0 + self.horizon, t0))) - rho >= best:
+                continue
+            for k, (points, radius) in enumerate(ranges):
+                t_a = t0 + self.starts[k]
+                t_b = t0 + self.horizon * (k + 1) / self.slices
                 for cover in obstacle.covers(t_a, t_b, t0):
+                    if _box_gap(boxes[k], _cover_box([cover])) - rho >= best:
+                        continue
                     gap = range_distance(points, radius, cover)
                     if math.isnan(gap):
                         return None
                     best = min(best, gap - rho)
+                    if stop_below is not None and best < stop_below:
+                        return best
         return best
+
+
+def _cover_box(covers) -> np.ndarray:
+    """(2, d) [lower, upper] of a union of covers."""
+    return np.array([np.min([c.points.min(axis=0) - c.radius for c in covers], axis=0),
+                     np.max([c.points.max(axis=0) + c.radius for c in covers], axis=0)])
+
+
+def _box_gap(a: np.ndarray, b: np.ndarray) -> float:
+    """The distance between boxes a and b ((2, d) each), 0 where they meet: a lower bound of the
+    distance between any sets inside them."""
+    gaps = np.maximum(0.0, np.maximum(a[0] - b[1], b[0] - a[1]))
+    return float(np.sqrt(gaps @ gaps))
 
 
 class MovingSafetyAssessment(SafetyAssessment):
@@ -155,11 +181,13 @@ class MovingSafetyAssessment(SafetyAssessment):
         self.sliced = SlicedSafety(robot, world, obstacles, horizon, slices, rest_speed)
 
     def clearance_at(self, state: np.ndarray, y: np.ndarray, t: float) -> float | None:
+        """sigma_T at time t [s] (negative: not certified, not necessarily the least value), or
+        None (unsafe, said once)."""
         if not math.isfinite(float(state @ state) + float(y @ y)):
             self.warn("nonfinite", "non-finite state or governor position; the governor holds")
             return None
         try:
-            value = self.sliced.clearance(state, y, t)
+            value = self.sliced.clearance(state, y, t, stop_below=0.0)  # a failed check needs no least value
         except (SolverFailure, np.linalg.LinAlgError) as error:
             self.warn("solver", f"distance computation failed ({error}); the governor holds")
             return None
