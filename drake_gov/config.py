@@ -39,6 +39,7 @@ from pydrake.systems.analysis import SimulatorConfig
 
 from drake_gov import yaml_files
 from drake_gov._validation import EntryError, InputError
+from drake_gov.config_moving import MOVING_TAGS, MovingDisc, MovingPolygon, moving_obstacle
 from drake_gov.geometry import World
 from drake_gov.geometry.maps import load_map, map_bounds
 from drake_gov.geometry.obstacles import box_vertices
@@ -54,7 +55,7 @@ from drake_gov.sensing.params import SensorParams
 #: The tags of the obstacle entries, for messages that name them (robots: the registry's).
 _OBSTACLE_TAGS = ("Polygon", "Polytope", "Box")
 #: Entries that are lists in the schema (a single mapping there is a mistake).
-_LIST_ENTRIES = ("obstacles", "path", "start", "goal")
+_LIST_ENTRIES = ("obstacles", "path", "start", "goal", "moving_obstacles")
 
 
 @dataclass
@@ -111,9 +112,12 @@ class PathPlanner:
 @dataclass
 class Governor:
     """How the governor runs: period None for the paper's continuous-time
-    governor, or T > 0 [s] for a sampled-data governor (drake_gov.SampledDataGovernor)."""
+    governor, or T > 0 [s] for a sampled-data governor (drake_gov.SampledDataGovernor);
+    among moving obstacles the horizon T [s] and its slices K (sliced_safety; None: defaults)."""
 
     period: Optional[float] = None
+    horizon: Optional[float] = None
+    slices: Optional[int] = None
 
 
 @dataclass
@@ -125,6 +129,7 @@ class ScenarioConfig:
     workspace: Optional[Workspace] = None
     map: Optional[Map] = None
     obstacles: list[Union[Polygon, Polytope, Box]] = field(default_factory=list)
+    moving_obstacles: list[Union[MovingDisc, MovingPolygon]] = field(default_factory=list)
     path: list[list[float]] = field(default_factory=list)
     start: Optional[list[float]] = None
     goal: Optional[list[float]] = None
@@ -179,7 +184,8 @@ def _corners(lower, upper, kind: str):
 def load_typed(schema, text: str, source: str, error=None):
     """yaml_files.load_typed with the scenario file's list entries and tags (error: default
     ScenarioFileError)."""
-    tags = {"obstacles": _OBSTACLE_TAGS, "robot": tuple(k.schema.__name__ for k in registry.robot_kinds())}
+    tags = {"obstacles": _OBSTACLE_TAGS, "moving_obstacles": MOVING_TAGS,
+            "robot": tuple(k.schema.__name__ for k in registry.robot_kinds())}
     return yaml_files.load_typed(schema, text, source, ScenarioFileError if error is None else error,
                                  list_entries=_LIST_ENTRIES, tags=tags)
 
@@ -274,24 +280,33 @@ def scenario_from_config(cfg: ScenarioConfig, source: str = "<scenario>", text: 
         fail("robot", str(error))
     if cfg.sensor is not None and world.dim != 2:
         fail("sensor", "a range sensor needs a 2-D scenario")
+    moving = []
+    for i, entry in enumerate(cfg.moving_obstacles):
+        try:
+            moving.append(moving_obstacle(entry, i))
+        except InputError as error:
+            fail(f"moving_obstacles[{i}]", str(error))
     try:
-        return Scenario(world, path, cfg.name, plan=plan, config=navigation)
+        return Scenario(world, path, cfg.name, plan=plan, config=navigation, moving=moving)
     except InputError as error:
         fail(*_entry_of(error, "path"))
 
 
 #: The file entry of each NavigationConfig field whose value it refused.
 _CONFIG_ENTRIES = {"governor_gain": "governor_gain", "path_gain": "path_gain", "t_final": "t_final",
-                   "governor_period": "governor", "simulator": "simulator", "sensor": "sensor"}
+                   "governor_period": "governor", "simulator": "simulator", "sensor": "sensor",
+                   "horizon": "governor", "slices": "governor"}
 
 
 def _navigation_config(cfg: ScenarioConfig, fail) -> NavigationConfig:
     """The file's run settings as a NavigationConfig; ``fail(entry, reason)`` for a bad one."""
     try:
+        sliced = {} if cfg.governor is None else {k: v for k, v in (("horizon", cfg.governor.horizon),
+                                                                    ("slices", cfg.governor.slices)) if v is not None}
         return NavigationConfig(robot=cfg.robot, governor_gain=cfg.governor_gain,
                                 governor_period=None if cfg.governor is None else cfg.governor.period,
                                 path_gain=cfg.path_gain, sensor=cfg.sensor, simulator=cfg.simulator,
-                                t_final=cfg.t_final)
+                                t_final=cfg.t_final, **sliced)
     except InputError as error:
         text = str(error)
         field = next((f for f in _CONFIG_ENTRIES if text.startswith(f)), "sensor" if text.startswith("sensor")

@@ -236,3 +236,49 @@ def _continuous(config):
     import dataclasses
 
     return dataclasses.replace(config, governor_period=None)
+
+
+def _cli(*args, cwd=None):
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "drake_gov.cli", *args], capture_output=True, text=True,
+                          timeout=120, cwd=cwd)
+
+
+def test_crossing_from_the_command_line():
+    """The built-in file runs as the Python scenario does (its rounded keyframes aside) and says
+    what the moving obstacles did; a run whose robot was struck at rest exits 5."""
+    done = _cli("run", "crossing")
+    assert done.returncode == 0, done.stderr
+    assert "moving obstacles: 0 collisions, 0 struck at rest" in done.stdout
+    slow = _cli("run", "crossing", "--order", "2", "--governor-gain", "4")
+    assert slow.returncode == 5 and "struck at rest" in slow.stdout and "COLLISION" not in slow.stdout
+
+
+@pytest.mark.parametrize("entry, message", [
+    ("!MovingDisc {radius: 0.3, keyframes: [[1.0, 4.0, 1.0], [1.0, 4.0, 3.0]]}",
+     r"moving_obstacles\[0\] \(line \d+\): keyframe times must be strictly increasing"),
+    ("!MovingDisc {radius: 0.3, keyframes: [[0.0, 4.0, 1.0, 2.0]]}",
+     r"moving_obstacles\[0\] \(line \d+\): a MovingDisc moves in 2-D"),
+    ("!MovingPolygon {vertices: [[0, 0], [1, 0], [0, 1]], keyframes: [[0, 4, 1], [1, 6, 1]], known: false, "
+     "max_speed: 1.0}", r"moving_obstacles\[0\] \(line \d+\): max_speed 1 m/s is below"),
+])
+def test_bad_moving_obstacle_entries_are_one_line(entry, message, tmp_path):
+    path = tmp_path / "m.yaml"
+    path.write_text("name: m\nrobot_radius: 0.3\nworkspace: {lower: [0, 0], upper: [10, 4]}\n"
+                    f"path: [[1, 2], [9, 2]]\nmoving_obstacles:\n  - {entry}\ngovernor: {{period: 0.1}}\n")
+    done = _cli("run", str(path))
+    assert done.returncode == 2 and len(done.stderr.strip().splitlines()) == 1, done.stderr
+    import re
+
+    assert re.search(message, done.stderr), done.stderr
+
+
+def test_moving_obstacles_without_a_governor_period_say_what_to_set(tmp_path):
+    path = tmp_path / "m.yaml"
+    path.write_text("name: m\nrobot_radius: 0.3\nworkspace: {lower: [0, 0], upper: [10, 4]}\npath: [[1, 2], [9, 2]]\n"
+                    "moving_obstacles:\n  - !MovingDisc {radius: 0.3, keyframes: [[0, 5, 0], [4, 5, 4]]}\n")
+    done = _cli("run", str(path))
+    assert done.returncode == 2 and len(done.stderr.strip().splitlines()) == 1, done.stderr
+    assert "set governor: {period: ...}" in done.stderr

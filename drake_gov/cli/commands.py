@@ -201,6 +201,10 @@ def cmd_run(args) -> int:
     except InputError as error:
         raise _blame_gain(args, error) from None
     print(format_summary(result, _label(result)))
+    if result.moving is not None:
+        m = result.moving
+        print(f"moving obstacles: {m['collisions']} collisions, {m['struck_at_rest']} struck at rest (the robot "
+              f"stopped), {m['holds']} holds, min clearance to them {m['min_clearance_moving']:.3f} m")
     known_time = None
     if sensor is not None:
         looks = result.sensing["looks"]

@@ -132,13 +132,17 @@ def check_writable_folder(path: str | None, option: str) -> None:
 
 
 #: Exit codes of ``drake-gov run`` and ``table``: reached, not reached, user
-#: error (argparse's too), collision (a safety failure, never hidden behind "not reached").
-EXIT_NOT_REACHED, EXIT_USER_ERROR, EXIT_COLLISION, EXIT_SIMULATION_FAILED = 1, 2, 3, 4
+#: error (argparse's too), collision (a safety failure, never hidden behind "not reached"),
+#: the simulation could not go on, and struck at rest (a moving obstacle drove into the robot
+#: after it had stopped: what the sliced safety level allows, reported apart from a collision).
+EXIT_NOT_REACHED, EXIT_USER_ERROR, EXIT_COLLISION, EXIT_SIMULATION_FAILED, EXIT_STRUCK_AT_REST = 1, 2, 3, 4, 5
 
 
 def exit_code(results) -> int:
     if any(r.collision for r in results):
         return EXIT_COLLISION
+    if any(r.moving is not None and r.moving["struck_at_rest"] for r in results):
+        return EXIT_STRUCK_AT_REST
     if any(r.sensing is not None and r.sensing.get("planner_failed") for r in results):
         return EXIT_SIMULATION_FAILED  # the run could not go on: its planner failed
     return 0 if all(r.reached for r in results) else EXIT_NOT_REACHED
@@ -148,7 +152,11 @@ def format_summary(result, label: str) -> str:
     s = result.summary()
     travel = f"travel time {s['travel_time']:.2f} s" if s["reached"] else \
         f"did NOT reach the goal within {s['sim_time']:.1f} s"
-    if result.collision:
+    if result.collision and s["collision_time"] is None and result.moving is not None:
+        first = next(c for c in result.moving["contacts"] if not c["at_rest"])
+        travel = (f"COLLISION with {first['obstacle']} at t = {first['time_s']:.2f} s, the robot at "
+                  f"{first['speed_m_s']:.2f} m/s; " + travel)
+    elif result.collision:
         where = ", ".join(f"{v:.3f}" for v in s["collision_position"]) if s["collision_position"] else "?"
         when = f"{s['collision_time']:.2f}" if s["collision_time"] is not None else "?"
         travel = f"COLLISION at t = {when} s at [{where}]; " + travel

@@ -15,7 +15,7 @@ REST_SPEED = DEFAULT_REST_SPEED
 
 def moving_figures(scenario, times: np.ndarray, positions: np.ndarray, speeds: np.ndarray) -> dict:
     """{"min_clearance_moving" [m], "collisions", "struck_at_rest", "contacts": [{"time_s",
-    "speed_m_s", "obstacle"}]} from the logged samples: the robot's distance to each obstacle's
+    "speed_m_s", "obstacle", "at_rest"}]} from the logged samples: the robot's distance to each obstacle's
     true shape at the sample's time, minus its radius (shapely in 2-D, the certified
     least-distance solve in 3-D); a contact is a run of samples below 0 against one obstacle,
     dated at its first."""
@@ -36,9 +36,9 @@ def moving_figures(scenario, times: np.ndarray, positions: np.ndarray, speeds: n
     for j, obstacle in enumerate(scenario.moving):
         touching = clearances[j] < 0.0
         firsts = np.flatnonzero(touching & ~np.r_[False, touching[:-1]])
-        contacts += [{"time_s": float(times[i]), "speed_m_s": float(speeds[i]), "obstacle": obstacle.name or str(j)}
-                     for i in firsts]
+        contacts += [{"time_s": float(times[i]), "speed_m_s": float(speeds[i]), "obstacle": obstacle.name or str(j),
+                      "at_rest": bool(speeds[i] <= REST_SPEED)} for i in firsts]
     contacts.sort(key=lambda c: c["time_s"])
-    at_rest = sum(c["speed_m_s"] <= REST_SPEED for c in contacts)
+    at_rest = sum(c["at_rest"] for c in contacts)
     return {"min_clearance_moving": float(np.min(clearances)) if clearances.size else float("inf"),
             "collisions": len(contacts) - at_rest, "struck_at_rest": at_rest, "contacts": contacts}

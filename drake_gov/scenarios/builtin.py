@@ -13,6 +13,7 @@ SCENARIOS = {
     "forest3d": "3-D room 10 x 10 x 5 with pillars and floating boxes, corner to corner",
     "office": "2-D office [0,10]^2 with eleven walls for a differential-drive robot (radius 0.35)",
     "drone_warehouse": "3-D warehouse 20 x 12 x 6 with shelving rows and a mezzanine, flown by a quadrotor",
+    "crossing": "2-D hallway 16 x 4 crossed by three people (moving obstacles, paths known), sampled-data governor",
 }
 
 
