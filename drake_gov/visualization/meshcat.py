@@ -18,16 +18,19 @@ import numpy as np
 from pydrake.geometry import Box, Cylinder, Rgba, Sphere
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import LeafSystem
+from scipy.spatial import ConvexHull
 
 from drake_gov.robots.base import system_name
 from drake_gov.visualization.keyframes import KEYFRAME_TOLERANCE, Keyframes
-from drake_gov.visualization.outlines import key_segment, motion_range_loops, motion_range_outline
+from drake_gov.visualization.outlines import key_segment, motion_range_loops, motion_range_outline, prism_mesh
 from drake_gov.visualization.scene import draw_world, scene_box, set_camera
 
 PATH = Rgba(0.85, 0.1, 0.1, 1.0)
 ROBOT = Rgba(0.1, 0.3, 0.9, 0.9)
 GOVERNOR = Rgba(0.1, 0.7, 0.2, 1.0)
 RANGE = Rgba(1.0, 0.55, 0.0, 1.0)
+#: Moving obstacles (people, carts): the static obstacles' black would hide that they move.
+MOVING = Rgba(0.55, 0.2, 0.65, 0.9)
 
 
 #: Safety level [m] drawn fully green; 0 is red.
@@ -169,6 +172,7 @@ class MeshcatNavigationVisualizer(LeafSystem):
         self._colour_bin = None
         self._frame = 0
         self._keys = {name: Keyframes(KEYFRAME_TOLERANCE) for name in ("robot", "governor", "heading")}
+        self._keys.update({f"moving/{j}": Keyframes(KEYFRAME_TOLERANCE) for j in range(len(self.scenario.moving))})
         self._outline_keys = Keyframes(KEYFRAME_TOLERANCE)
         if context is None:
             return
@@ -238,6 +242,14 @@ class MeshcatNavigationVisualizer(LeafSystem):
         start = self._point3(path[0])
         for name in ("robot", "governor"):
             m.SetTransform(f"{root}/{name}", RigidTransform(start))
+        for j, obstacle in enumerate(self.scenario.moving):  # each shape once, moved by its transform
+            shape = obstacle.path.vertices
+            if self.dim == 2:
+                v, f = prism_mesh(shape, 0.0, 0.03)
+            else:
+                v, f = shape.T.copy(), ConvexHull(shape).simplices.T.astype(np.int32).copy()
+            m.SetTriangleMesh(f"{root}/moving/{j}", v, f, MOVING)
+            m.SetTransform(f"{root}/moving/{j}", RigidTransform(self._point3(obstacle.path.position(0.0))))
 
     # ------------------------------------------------------------- frames
     def flush(self, context=None) -> None:
@@ -276,6 +288,7 @@ class MeshcatNavigationVisualizer(LeafSystem):
         y = self.governor_position_input.Eval(context)
         sigma = float(self.safety_level_input.Eval(context)[0])
         moves = [("robot", self._point3(x)), ("governor", self._point3(y, 0.03))]
+        moves += [(f"moving/{j}", self._point3(o.path.position(t))) for j, o in enumerate(self.scenario.moving)]
         if self.headings is not None:
             heading = float(self.headings(state[None, :])[0])
             nose = x + 0.6 * self.world.robot_radius * np.array([np.cos(heading), np.sin(heading)])

@@ -13,7 +13,7 @@ import json
 
 import numpy as np
 
-from drake_gov.visualization.meshcat import GOVERNOR, PATH, ROBOT, SAFE_LEVEL, _safety_colour
+from drake_gov.visualization.meshcat import GOVERNOR, MOVING, PATH, ROBOT, SAFE_LEVEL, _safety_colour
 from drake_gov.visualization.scene import FRAME_MARGIN, INFLATED, OBSTACLE, scene_box
 
 _STYLE = ("position:absolute;left:8px;background:rgba(255,255,255,0.88);font:11px/1.3 sans-serif;"
@@ -24,9 +24,9 @@ def _hex(rgba) -> str:
     return "#" + "".join(f"{int(round(255 * c)):02x}" for c in rgba[:3])
 
 
-def legend_html(has_heading: bool = False, dim: int = 2, sensed: bool = False) -> str:
+def legend_html(has_heading: bool = False, dim: int = 2, sensed: bool = False, moving: bool = False) -> str:
     """The legend overlay: what each colour in the scene is (only what a scene of ``dim`` draws;
-    ``sensed``: the known free space of a run in an unknown world)."""
+    ``sensed``: the known free space of a run in an unknown world; ``moving``: moving obstacles)."""
     safe, middle, unsafe = (_hex(_safety_colour(s)) for s in (SAFE_LEVEL, 0.5 * SAFE_LEVEL, 0.0))
     rows = [(_hex((ROBOT.r(), ROBOT.g(), ROBOT.b())), "robot, its trail"),
             (_hex((GOVERNOR.r(), GOVERNOR.g(), GOVERNOR.b())), "governor trail"),
@@ -39,6 +39,8 @@ def legend_html(has_heading: bool = False, dim: int = 2, sensed: bool = False) -
         rows[-2:] = [("#666666", "obstacles (translucent), workspace edges")]
     if has_heading:
         rows.insert(1, ("#ffffff", "heading (white dot)"))
+    if moving:
+        rows.append((_hex((MOVING.r(), MOVING.g(), MOVING.b())), "moving obstacles (their true shapes)"))
     if sensed:
         from drake_gov.visualization.known_space import BEAM, KNOWN, UNSEEN
 
@@ -271,7 +273,8 @@ def playback_html(meshcat, result=None, *, has_heading: bool = False, scenario=N
     """
     html = meshcat.StaticHtml()
     dim = scenario.dim if scenario is not None else (result.dim if result is not None else 2)
-    extra = legend_html(has_heading, dim, sensed=getattr(result, "sensing", None) is not None)
+    extra = legend_html(has_heading, dim, sensed=getattr(result, "sensing", None) is not None,
+                        moving=getattr(result, "moving", None) is not None)
     if result is not None:
         extra += readout_html(result.times, result.safety_level, result.speeds)
     track = (result.times, result.positions) if follow and result is not None and dim == 3 else None
