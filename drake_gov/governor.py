@@ -228,14 +228,17 @@ class SampledDataGovernor(LeafSystem):
         # A check at a time (moving obstacles); a safety object with clearance alone is static.
         timed = getattr(safety, "clearance_at", None)
         self._clearance_at = timed if callable(timed) else (lambda state, y, t: safety.clearance(state, y))
+        #: evasions(state, y, direction, scale, t) -> candidate references, or None (a static world).
+        self._evasions = getattr(safety, "evasions", None)
         if initial_position is None:
             initial_position = np.zeros(self.dim)
         initial_position = as_finite_vector(initial_position, "initial_position", self.dim)
         self.warn = WarnOnce("SampledDataGovernor")
         #: Updates taken whole, taken after halving, and held (for tables and tests).
         #: "uncertified": held updates whose held y could not be certified at that time either
-        #: (with moving obstacles: the last certificate's horizon is then what covers the robot).
-        self.counts = {"whole": 0, "halved": 0, "held": 0, "uncertified": 0}
+        #: (with moving obstacles: the last certificate's horizon is then what covers the robot);
+        #: "evaded": updates that took one of the world's evasion candidates instead.
+        self.counts = {"whole": 0, "halved": 0, "held": 0, "uncertified": 0, "evaded": 0}
         self.reference_input = self.DeclareVectorInputPort("reference", self.dim)
         self.robot_state_input = self.DeclareVectorInputPort("robot_state", safety.state_size)
         position = self.DeclareDiscreteState(BasicVector(initial_position))
@@ -277,6 +280,22 @@ class SampledDataGovernor(LeafSystem):
                 step = 0.5 * step
             self.counts["held"] += 1
         held = self._clearance_at(state, y, t)
+        if (held is None or held < 0.0) and self._evasions is not None:
+            # Among moving obstacles: the held y has no certificate from now. Other references the
+            # world proposes (back along the reference, away from the nearest obstacle, the robot's
+            # own position) are checked like any update; the certified one with the largest level
+            # is taken (safe as any update is), else y is held on its earlier certificate.
+            scale = self.period * self.gain * norm
+            if self.reference_horizon is not None:
+                scale = min(scale, self.reference_horizon * norm)
+            best = None
+            for candidate in self._evasions(state, y, reference / norm if norm > 0.0 else None, scale, t):
+                value = self._clearance_at(state, candidate, t)
+                if value is not None and value >= 0.0 and (best is None or value > best[1]):
+                    best = (candidate, value)
+            if best is not None:
+                self.counts["evaded"] += 1
+                return best
         if held is None or held < 0.0:
             self.counts["uncertified"] += 1  # held without a certificate from now (moving obstacles)
         return y, 0.0 if held is None else max(0.0, held)

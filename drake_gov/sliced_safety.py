@@ -51,6 +51,9 @@ from drake_gov.geometry import SolverFailure
 from drake_gov.geometry.moving import range_distance
 from drake_gov.safety import SafetyAssessment
 
+#: The shortest evasion step, in robot radii (MovingSafetyAssessment.evasions): a step at the
+#: goal, where the reference is 0, still moves a robot out of a person's way.
+EVASION_STEP = 0.5
 #: epsilon [m/s]: the speed a certified robot is below from its certificate's horizon on (the
 #: same as navigation.moving_figures.REST_SPEED, which reports contacts slower than it apart).
 DEFAULT_REST_SPEED = 0.05
@@ -176,9 +179,31 @@ class MovingSafetyAssessment(SafetyAssessment):
     """
 
     def __init__(self, robot, world, obstacles, horizon: float, slices: int,
-                 rest_speed: float | None = DEFAULT_REST_SPEED):
+                 rest_speed: float | None = DEFAULT_REST_SPEED, evasion: bool = True):
         super().__init__(world, robot.prediction, robot.state_size)
         self.sliced = SlicedSafety(robot, world, obstacles, horizon, slices, rest_speed)
+        self.robot = robot
+        if not evasion:
+            self.evasions = None  # the governor then only holds
+
+    def evasions(self, state: np.ndarray, y: np.ndarray, direction: np.ndarray | None, scale: float,
+                 t: float) -> list:
+        """References to try when the held y has no certificate at time t (the governor checks
+        each): the robot's own position (it stops soonest), one and two steps back against the
+        reference ``direction`` (a unit vector, or None), and a step away from the nearest
+        obstacle as seen now; steps of ``scale`` [m], at least EVASION_STEP robot radii."""
+        step = max(scale, EVASION_STEP * self.world.robot_radius)
+        x = np.asarray(state[:self.dim], float)  # a chain's state is position first
+        candidates = [x.copy()]
+        if direction is not None:
+            candidates += [y - step * direction, y - 2.0 * step * direction]
+        if self.sliced.obstacles:
+            centres = [o.shape_at(t).mean(axis=0) for o in self.sliced.obstacles]
+            nearest = min(centres, key=lambda c: float(np.linalg.norm(c - y)))
+            away = y - nearest
+            if float(away @ away) > 0.0:
+                candidates.append(y + step * away / float(np.linalg.norm(away)))
+        return candidates
 
     def clearance_at(self, state: np.ndarray, y: np.ndarray, t: float) -> float | None:
         """sigma_T at time t [s] (negative: not certified, not necessarily the least value), or

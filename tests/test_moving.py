@@ -297,3 +297,20 @@ def test_moving_obstacles_are_drawn_and_move_in_meshcat():
     simulate(crossing(), 1, "vandermonde", governor_gain=20.0, t_final=2.0, meshcat=meshcat)
     assert all(meshcat.HasPath(f"/drake_gov/moving/{j}") for j in range(3))
     assert "moving obstacles" in legend_html(moving=True) and "moving obstacles" not in legend_html()
+
+
+def test_evasion_is_certified_like_any_update():
+    """Third-order chain in the crossing: with evasion the governor takes certified evasion
+    references where it would have held without a certificate; neither run meets a person
+    while moving."""
+    from drake_gov import simulate
+    from drake_gov.scenarios.moving import crossing
+
+    scenario = crossing()
+    runs = {ev: simulate(scenario, 3, "vandermonde", config=scenario.config.replace(
+        governor_gain=8.0, horizon=4.0, evasion=ev)) for ev in (False, True)}
+    assert runs[False].moving["evasions"] == 0 and runs[True].moving["evasions"] >= 1
+    assert runs[True].moving["uncertified"] < runs[False].moving["uncertified"]
+    for result in runs.values():
+        assert result.reached and result.moving["collisions"] == 0
+        assert all(v <= 0.05 + 1e-9 for v in _contact_speeds(scenario, result))

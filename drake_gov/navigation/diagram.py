@@ -185,7 +185,8 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
                              "(an integrator chain, exact_steps on)")
         from drake_gov.sliced_safety import MovingSafetyAssessment  # only among moving obstacles
 
-        safety = MovingSafetyAssessment(robot, scenario.world, scenario.moving, config.horizon, config.slices)
+        safety = MovingSafetyAssessment(robot, scenario.world, scenario.moving, config.horizon, config.slices,
+                                        evasion=config.evasion)
     else:
         safety = SafetyAssessment(scenario.world, robot.prediction, robot.state_size)
     builder.AddNamedSystem(system_name(name, "safety"), safety)

@@ -63,7 +63,7 @@ class NavigationResult:
             rotor forces with their limits), not saved; else None.
         moving: for a run among moving obstacles (navigation.moving_figures), {"min_clearance_moving",
             "collisions" (contacts of a moving robot), "struck_at_rest", "contacts", "holds",
-            "uncertified"}; else None.
+            "uncertified", "evasions"}; else None.
     """
 
     times: np.ndarray
@@ -143,7 +143,8 @@ class NavigationResult:
                                                  "stop_reason", "looks")}),
             **(self.robot_figures or {}),
             **({} if self.moving is None else {k: self.moving[k] for k in (
-                "min_clearance_moving", "collisions", "struck_at_rest", "contacts", "holds", "uncertified")}),
+                "min_clearance_moving", "collisions", "struck_at_rest", "contacts", "holds", "uncertified",
+                "evasions")}),
         }
 
     def save(self, path) -> None:

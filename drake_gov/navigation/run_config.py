@@ -58,6 +58,8 @@ class NavigationConfig:
         horizon: T [s] over which a reference is certified against moving obstacles
             (sliced_safety; a run without them ignores it).
         slices: K, the horizon's slices.
+        evasion: among moving obstacles, try evasion references when the held one has no
+            certificate (sliced_safety.MovingSafetyAssessment.evasions); False only holds.
     """
 
     robot: Any = None
@@ -70,6 +72,7 @@ class NavigationConfig:
     exact_steps: bool = True
     horizon: float = DEFAULT_HORIZON
     slices: int = DEFAULT_SLICES
+    evasion: bool = True
 
     def __post_init__(self):
         set_ = object.__setattr__  # frozen: the checked values replace the given ones once
@@ -79,6 +82,8 @@ class NavigationConfig:
         set_(self, "horizon", _positive(self.horizon, "horizon", "s"))
         if isinstance(self.slices, bool) or not isinstance(self.slices, int) or self.slices < 1:
             raise InputError(f"slices must be an integer >= 1, got {self.slices!r}")
+        if not isinstance(self.evasion, bool):
+            raise InputError(f"evasion must be true or false, got {self.evasion!r}")
         if not isinstance(self.exact_steps, bool):
             raise InputError(f"exact_steps must be true or false, got {self.exact_steps!r}")
         if self.governor_period is not None:

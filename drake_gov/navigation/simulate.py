@@ -219,7 +219,8 @@ def simulate(scenario, robot=None, prediction=None, *, config=None, order: int |
         series=robot.series(states, extra),
         moving=None if not scenario.moving else {
             **moving_figures(scenario, times, positions, speeds),
-            "holds": int(handles.governor.counts["held"]), "uncertified": int(handles.governor.counts["uncertified"])})
+            "holds": int(handles.governor.counts["held"]), "uncertified": int(handles.governor.counts["uncertified"]),
+            "evasions": int(handles.governor.counts["evaded"])})
 
 
 def clearance_figures(world, times: np.ndarray, positions: np.ndarray) -> dict:
