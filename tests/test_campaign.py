@@ -205,3 +205,22 @@ def test_governor_periods_are_an_axis_and_a_column():
     direct = simulate(scenarios.get_scenario("cluttered"), 2, "vandermonde", governor_period=0.1)
     assert cluttered["travel_time"] == direct.travel_time and cluttered["steps"] == 0
     assert rows["governor_period"].notna().all()
+
+
+def test_moving_worlds_entries_and_rows():
+    """!MovingWorlds expands to random_moving scenarios (each seed its own counts), its rows carry
+    the moving figures, and a moving robot never touched a person (the property the campaign
+    examples/campaigns/moving.yaml measures at scale)."""
+    from drake_gov.campaign.moving_entries import MovingWorlds
+
+    spec = CampaignSpec(name="m", scenarios=[MovingWorlds(seeds=[1, 2], movers=[2, 3])],
+                        robots=[RobotEntry(orders=[1])], governor_gains=[8.0], governor_periods=[0.1], t_final=60.0)
+    runs = expand(spec)
+    assert [r["scenario"]["kind"] for r in runs] == ["random_moving"] * 2
+    assert all(2 <= r["scenario"]["movers"] <= 3 for r in runs)
+    rows = campaign_run.run_campaign(spec, serial=True)
+    assert (rows["error"] == "").all() and not rows["collision"].any()
+    assert rows["struck_at_rest"].notna().all() and rows["min_clearance_moving"].notna().all()
+    with pytest.raises(ValueError, match=r"scenarios\[0\]: speed must be \[min, max\]"):
+        expand(CampaignSpec(name="m", scenarios=[MovingWorlds(count=1, speed=[2.0, 1.0])],
+                            robots=[RobotEntry(orders=[1])], governor_periods=[0.1]))

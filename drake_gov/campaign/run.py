@@ -47,14 +47,16 @@ INPUTS = ("run_id", "scenario", "scenario_kind", "seed", "dim", "obstacles", "ro
           "order", "prediction", "governor_gain", "governor_period", "t_final", "sensor_range", "sensor_fov",
           "method")
 OUTPUTS = ("travel_time", "reached", "collision", "collision_time", "min_clearance", "max_speed", "sim_time",
-           "wall_time_s", "steps", "warnings", "error", "path_length", "barn_metric", "replans", "robot_figures")
+           "wall_time_s", "steps", "warnings", "error", "path_length", "barn_metric", "replans", "robot_figures",
+           "struck_at_rest", "evasions", "min_clearance_moving")
 #: A comparison's figures (baselines.compare.CAMPAIGN_COLUMNS), in the rows of runs with a method.
 COMPARISON = ("outcome", "carrot_speed", "max_input", "input_energy", "qp_infeasible", "switches",
               "step_median_us", "step_p95_us")
 COLUMNS = INPUTS + OUTPUTS + COMPARISON
 #: Columns added since the first results files (maps, BARN, sensing): a report fills them in.
 ADDED = ("sensor_range", "sensor_fov", "path_length", "barn_metric", "replans", "robot_figures", "method",
-         "collision", "collision_time", "governor_period") + COMPARISON
+         "collision", "collision_time", "governor_period", "struck_at_rest", "evasions",
+         "min_clearance_moving") + COMPARISON
 #: Rows between rewrites of the Parquet file (the journal has every row at once).
 FLUSH_EVERY = 100
 #: Scenarios a worker keeps built (a random world's SceneGraph costs milliseconds to seconds).
@@ -114,7 +116,10 @@ def run_one(run: dict) -> dict:
                    warnings="; ".join(result.warnings), error="", barn_metric=math.nan,
                    replans=math.nan if result.sensing is None else result.sensing["replans"],
                    # The robot's own figures (a quadrotor's tilt, thrust, rotor forces) as JSON text.
-                   robot_figures=json.dumps(result.robot_figures or {}, sort_keys=True))
+                   robot_figures=json.dumps(result.robot_figures or {}, sort_keys=True),
+                   # Among moving obstacles (navigation.moving_figures): NaN for a static world.
+                   **{k: math.nan if result.moving is None else float(result.moving[k])
+                      for k in ("struck_at_rest", "evasions", "min_clearance_moving")})
         if run["scenario"]["kind"] in BARN_KINDS:
             from drake_gov.scenarios.barn import barn_metric  # (as above)
 
@@ -125,7 +130,7 @@ def run_one(run: dict) -> dict:
                    min_clearance=math.nan, max_speed=math.nan,
                    sim_time=math.nan, wall_time_s=time.perf_counter() - began, steps=0, warnings="",
                    error=f"{type(error).__name__}: {error}", barn_metric=math.nan, replans=math.nan,
-                   robot_figures="{}")
+                   robot_figures="{}", struck_at_rest=math.nan, evasions=math.nan, min_clearance_moving=math.nan)
         row.setdefault("path_length", math.nan)
     return row
 

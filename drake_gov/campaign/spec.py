@@ -6,6 +6,7 @@
       - !RandomWorlds {seeds: [0, 1, 2], dim: 2, obstacles: [10, 25], robot_radius: [0.1, 0.4]}
       - !BarnWorlds {paths: [barn/worlds]}          # BARN .world files, or folders of them
       - !BarnLike {count: 50, fill: 0.25, smoothing: 1}   # generated BARN-like worlds
+      - !MovingWorlds {count: 50, movers: [2, 4], speed: [0.5, 1.5]}   # people crossing the path
     robots:                                         # a robot (as in scenario files) and its sweep
       - {orders: [1, 2, 3], predictions: [lyapunov, vandermonde]}   # the integrator chain
       - {robot: !Unicycle {heading: 0.0}, predictions: [icecream, truncated_icecream]}
@@ -42,6 +43,7 @@ import numpy as np
 
 from drake_gov._validation import InputError
 from drake_gov.baselines.params import BaselineParams, check_methods
+from drake_gov.campaign.moving_entries import MovingWorlds, moving_scenarios
 from drake_gov.config import load_typed, read_text
 from drake_gov.governor import DEFAULT_GOVERNOR_GAIN
 from drake_gov.navigation.run_config import DEFAULT_T_FINAL
@@ -105,7 +107,7 @@ class CampaignSpec:
     """The schema of a campaign file (see the module docstring)."""
 
     name: str = ""  # "" for the file's name
-    scenarios: list[Union[str, RandomWorlds, BarnWorlds, BarnLike]] = field(default_factory=list)
+    scenarios: list[Union[str, RandomWorlds, BarnWorlds, BarnLike, MovingWorlds]] = field(default_factory=list)
     robots: list[RobotEntry] = field(default_factory=list)
     governor_gains: list[float] = field(default_factory=lambda: [DEFAULT_GOVERNOR_GAIN])
     #: Sampled-data governor periods T [s] (an axis; empty: the continuous governor).
@@ -364,6 +366,8 @@ def expand(spec: CampaignSpec, base: str = ".") -> list[dict]:
                 scenarios.append({"kind": "file", "path": os.path.abspath(path)})
         elif isinstance(entry, RandomWorlds):
             scenarios.extend(_random_scenarios(entry, index))
+        elif isinstance(entry, MovingWorlds):
+            scenarios.extend(moving_scenarios(entry, index, _seeds(entry, f"scenarios[{index}]")))
         else:
             scenarios.extend(_barn_scenarios(entry, index, base))
     robots = [r for index, entry in enumerate(spec.robots) for r in _robots(entry, index)]

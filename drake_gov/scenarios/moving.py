@@ -39,3 +39,27 @@ def crossing(speeds=(1.0, 1.25, 1.5), known: bool = True, period: float = 0.1, w
                                      name=f"person {k + 1}"))
     return Scenario(world, np.array([[1.0, 2.0], [15.0, 2.0]]), "crossing", moving=people,
                     config=NavigationConfig(governor_period=period, t_final=120.0))
+
+
+def random_moving_world(seed: int, obstacles: int = 8, movers: int = 3, speed=(0.5, 1.5), known: bool = True,
+                        period: float = 0.1) -> Scenario:
+    """A random 2-D world (scenarios.random.random_world) with ``movers`` people walking across
+    its planned path and back, pausing 2-6 s at each end (looping, phases random), at speeds
+    drawn in ``speed`` [m/s]; reproducible from ``seed``. ``known``: the robot knows their
+    paths (else only their speed bounds)."""
+    from drake_gov.scenarios.random import random_world
+
+    base = random_world(seed, obstacles=obstacles)
+    rng = np.random.default_rng([seed, 104729])
+    people = []
+    for k in range(movers):
+        where = base.path[0] + rng.uniform(0.3, 0.7) * (base.path[-1] - base.path[0])
+        across = rng.normal(size=2)
+        across *= float(rng.uniform(1.5, 3.0)) / np.linalg.norm(across)
+        walk, pause = 2.0 * float(np.linalg.norm(across)) / float(rng.uniform(*speed)), float(rng.uniform(2.0, 6.0))
+        times = np.cumsum([0.0, walk, pause, walk, pause]) - rng.uniform(0.0, 2.0 * (walk + pause))
+        points = [where - across, where + across, where + across, where - across, where - across]
+        people.append(MovingObstacle(KnownPath(person(0.25), times, points, loop=True), known=known,
+                                     name=f"person {k + 1}"))
+    return base.replace(name=f"random_moving-{seed}", moving=people,
+                        config=NavigationConfig(governor_period=period, t_final=90.0))

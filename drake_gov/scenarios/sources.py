@@ -132,6 +132,15 @@ def _random(entry):
     return random_world(entry["seed"], entry.get("dim", 2), **options)
 
 
+def _random_moving(entry):
+    from drake_gov.scenarios.moving import random_moving_world  # Drake: loaded where used
+
+    options = {k: entry[k] for k in ("obstacles", "movers", "known") if k in entry}
+    if "speed" in entry:
+        options["speed"] = tuple(entry["speed"])
+    return random_moving_world(entry["seed"], **options)
+
+
 def _integer(text: str, what: str) -> int:
     try:
         return int(text)
@@ -159,5 +168,8 @@ for _source in (
                     lambda text: {"kind": "barn_like", "seed": _integer(text, "barn_like:SEED")},
                     "a generated BARN-like world (barn_like:SEED)"),
         WorldSource("random", _random, lambda e: f"random{e.get('dim', 2)}d-{e['seed']}", lambda e: e.get("dim", 2),
-                    _random_parse, "a reproducible random world (random:SEED or random:SEED,3)")):
+                    _random_parse, "a reproducible random world (random:SEED or random:SEED,3)"),
+        WorldSource("random_moving", _random_moving, lambda e: f"random_moving-{e['seed']}", lambda e: 2,
+                    lambda text: {"kind": "random_moving", "seed": _integer(text, "random_moving:SEED")},
+                    "a random 2-D world with people walking across its path (random_moving:SEED)")):
     register_world_source(_source)
