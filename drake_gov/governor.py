@@ -278,7 +278,6 @@ class SampledDataGovernor(LeafSystem):
                     self.counts["whole" if halvings == 0 else "halved"] += 1
                     return candidate, clearance
                 step = 0.5 * step
-            self.counts["held"] += 1
         held = self._clearance_at(state, y, t)
         if (held is None or held < 0.0) and self._evasions is not None:
             # Among moving obstacles: the held y has no certificate from now. Other references the
@@ -296,6 +295,8 @@ class SampledDataGovernor(LeafSystem):
             if best is not None:
                 self.counts["evaded"] += 1
                 return best
+        if length > 0.0:
+            self.counts["held"] += 1  # no fraction of the step was clear (nor an evasion)
         if held is None or held < 0.0:
             self.counts["uncertified"] += 1  # held without a certificate from now (moving obstacles)
         return y, 0.0 if held is None else max(0.0, held)

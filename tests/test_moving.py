@@ -314,3 +314,14 @@ def test_evasion_is_certified_like_any_update():
     for result in runs.values():
         assert result.reached and result.moving["collisions"] == 0
         assert all(v <= 0.05 + 1e-9 for v in _contact_speeds(scenario, result))
+
+
+def test_a_speed_bound_cannot_loop_with_a_jump():
+    from drake_gov.geometry.moving import MovingObstacle
+
+    jumping = KnownPath(SQUARE, [0.0, 2.0], [[0.0, 0.0], [2.0, 0.0]], loop=True)
+    with pytest.raises(ValueError, match="cannot loop with a jump"):
+        MovingObstacle(jumping, known=False)
+    assert MovingObstacle(jumping, known=True).known  # a known path may jump: its covers split there
+    back = KnownPath(SQUARE, [0.0, 2.0, 4.0], [[0.0, 0.0], [2.0, 0.0], [0.0, 0.0]], loop=True)
+    assert MovingObstacle(back, known=False).max_speed == pytest.approx(1.0)

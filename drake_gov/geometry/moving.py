@@ -180,6 +180,10 @@ class MovingObstacle:
         if self.max_speed < fastest * (1.0 - 1e-12):
             raise InputError(f"max_speed {self.max_speed:g} m/s is below the obstacle's own fastest segment "
                              f"({fastest:g} m/s): the speed bound would be false")
+        if not known and path.loop and np.any(path.points[-1] != path.points[0]):
+            raise InputError("an obstacle known only by its speed bound cannot loop with a jump (its last keyframe "
+                             f"{path.points[-1].tolist()} is not its first {path.points[0].tolist()}): the jump "
+                             "would break the bound; end the loop where it starts")
 
     def shape_at(self, t: float) -> np.ndarray:
         """(k, d) its true vertices at time t."""

@@ -25,16 +25,20 @@ def person(radius: float) -> np.ndarray:
 def crossing(speeds=(1.0, 1.25, 1.5), known: bool = True, period: float = 0.1, wait: float = 4.0) -> Scenario:
     """A 16 x 4 m hallway crossed by people at x = 4, 8, 12 at ``speeds`` [m/s]: each walks from
     1 m below the hallway to 1 m above it, waits ``wait`` s there and starts again from below
-    (a loop; its jump happens outside the hallway), their phases spread. The robot (radius
+    (a loop; its jump happens outside the hallway; with ``known`` False they walk back instead,
+    as a speed bound cannot hold across a jump), their phases spread. The robot (radius
     0.3 m) goes from (1, 2) to (15, 2). ``known``: the robot knows their paths (else only their
     speed bounds); ``period``: the sampled-data governor's."""
     world = World([], 0.3, workspace=(np.zeros(2), np.array([16.0, 4.0])))
     people = []
     for k, (x, speed) in enumerate(zip((4.0, 8.0, 12.0), speeds, strict=False)):
         walk = 6.0 / speed
-        shift = (k / 3.0) * (walk + wait)  # phases spread over the loop
-        times = np.array([0.0, walk, walk + wait]) - shift
-        points = np.array([[x, -1.0], [x, 5.0], [x, 5.0]])
+        if known:  # up, wait, and a jump back below (outside the hallway)
+            times, points = np.array([0.0, walk, walk + wait]), np.array([[x, -1.0], [x, 5.0], [x, 5.0]])
+        else:  # a speed bound cannot hold across a jump: up, wait, back down, wait
+            times = np.array([0.0, walk, walk + wait, 2.0 * walk + wait, 2.0 * (walk + wait)])
+            points = np.array([[x, -1.0], [x, 5.0], [x, 5.0], [x, -1.0], [x, -1.0]])
+        times = times - (k / 3.0) * times[-1]  # phases spread over the loop
         people.append(MovingObstacle(KnownPath(person(0.3), times, points, loop=True), known=known,
                                      name=f"person {k + 1}"))
     return Scenario(world, np.array([[1.0, 2.0], [15.0, 2.0]]), "crossing", moving=people,
