@@ -211,7 +211,7 @@ def test_moving_worlds_entries_and_rows():
     """!MovingWorlds expands to random_moving scenarios (each seed its own counts), its rows carry
     the moving figures, and a moving robot never touched a person (the property the campaign
     examples/campaigns/moving.yaml measures at scale)."""
-    from drake_gov.campaign.moving_entries import MovingWorlds
+    from drake_gov.campaign.entries import MovingWorlds
 
     spec = CampaignSpec(name="m", scenarios=[MovingWorlds(seeds=[1, 2], movers=[2, 3])],
                         robots=[RobotEntry(orders=[1])], governor_gains=[8.0], governor_periods=[0.1], t_final=60.0)

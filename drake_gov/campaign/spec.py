@@ -39,11 +39,18 @@ import os
 from dataclasses import dataclass, field
 from typing import Union
 
-import numpy as np
-
 from drake_gov._validation import InputError
 from drake_gov.baselines.params import BaselineParams, check_methods
-from drake_gov.campaign.moving_entries import MovingWorlds, moving_scenarios
+from drake_gov.campaign.entries import (  # noqa: F401 (BarnLike, BarnWorlds, barn_files: re-exported)
+    BarnLike,
+    BarnWorlds,
+    MovingWorlds,
+    RandomWorlds,
+    barn_files,
+    barn_scenarios,
+    moving_scenarios,
+    random_scenarios,
+)
 from drake_gov.config import load_typed, read_text
 from drake_gov.governor import DEFAULT_GOVERNOR_GAIN
 from drake_gov.navigation.run_config import DEFAULT_T_FINAL
@@ -51,41 +58,6 @@ from drake_gov.robots import registry
 from drake_gov.scenarios import SCENARIOS
 from drake_gov.scenarios.sources import parse_source, world_source
 from drake_gov.sensing.params import SensorParams
-
-
-@dataclass
-class RandomWorlds:
-    """random_world scenarios; each seed draws its obstacle count and robot radius in the ranges."""
-
-    seeds: list[int] = field(default_factory=list)
-    count: int = 0
-    first_seed: int = 0
-    dim: int = 2
-    obstacles: list[int] = field(default_factory=lambda: [15, 15])
-    robot_radius: list[float] = field(default_factory=lambda: [0.2, 0.2])
-    margin: float = 0.05
-    method: str = "visibility"
-
-
-@dataclass
-class BarnWorlds:
-    """BARN .world files: ``paths`` are files or folders (every ``*.world`` in them, sorted)."""
-
-    paths: list[str] = field(default_factory=list)
-    robot_radius: float = 0.25
-
-
-@dataclass
-class BarnLike:
-    """Generated BARN-like worlds (scenarios.barn.barn_like), by ``seeds`` or ``count`` from ``first_seed``."""
-
-    seeds: list[int] = field(default_factory=list)
-    count: int = 0
-    first_seed: int = 0
-    fill: float = 0.25
-    smoothing: int = 1
-    robot_radius: float = 0.25
-
 
 #: Scenario kinds of BARN worlds (their rows carry BARN's metric).
 BARN_KINDS = ("barn", "barn_like")
@@ -201,108 +173,6 @@ def campaign_id(runs: list) -> str:
     return run_id({"ids": sorted({r["run_id"] for r in runs})})
 
 
-def _range(values, name: str, kind, low, high):
-    if len(values) != 2 or any(not isinstance(v, (int, float)) for v in values):
-        raise InputError(f"{name} must be [min, max], got {values}")
-    a, b = (kind(v) for v in values)
-    if not (low <= a <= b <= high):
-        raise InputError(f"{name} must be [min, max] with {low} <= min <= max <= {high}, got {values}")
-    return a, b
-
-
-def _random_scenarios(entry: RandomWorlds, index: int) -> list[dict]:
-    where = f"scenarios[{index}]"
-    if entry.dim not in (2, 3):
-        raise InputError(f"{where}: dim must be 2 or 3, got {entry.dim}")
-    seeds = _seeds(entry, where)
-    try:
-        count = _range(entry.obstacles, "obstacles", int, 0, 10_000)
-        radius = _range(entry.robot_radius, "robot_radius", float, 1e-6, 10.0)
-    except ValueError as error:
-        raise InputError(f"{where}: {error}") from None
-    if not (math.isfinite(entry.margin) and entry.margin >= 0):
-        raise InputError(f"{where}: margin must be >= 0, got {entry.margin}")
-    if entry.method not in ("visibility", "gcs"):
-        raise InputError(f"{where}: method must be visibility or gcs, got {entry.method!r}")
-    out = []
-    for seed in seeds:
-        # Each world's count and radius come from its own seed: reproducible, and
-        # independent of which other seeds the campaign lists.
-        rng = np.random.default_rng([seed, 7919])
-        out.append({"kind": "random", "seed": int(seed), "dim": entry.dim,
-                    "obstacles": int(rng.integers(count[0], count[1] + 1)),
-                    "robot_radius": float(rng.uniform(*radius)) if radius[1] > radius[0] else radius[0],
-                    "margin": entry.margin, "method": entry.method})
-    return out
-
-
-def _seeds(entry, where: str) -> list[int]:
-    if entry.seeds and entry.count:
-        raise InputError(f"{where}: give seeds or count, not both")
-    seeds = list(entry.seeds) or list(range(entry.first_seed, entry.first_seed + entry.count))
-    if not seeds:
-        raise InputError(f"{where}: no seeds (give seeds: [...] or count: N)")
-    if any(s < 0 for s in seeds):
-        raise InputError(f"{where}: seeds must be >= 0")
-    return seeds
-
-
-def _radius(value: float, where: str) -> float:
-    if not (math.isfinite(value) and value > 0):
-        raise InputError(f"{where}: robot_radius must be a number > 0 [m], got {value}")
-    return float(value)
-
-
-def barn_files(paths: list[str], base: str = ".", where: str = "worlds") -> list[str]:
-    """Absolute paths of the BARN .world files named by ``paths`` (files, or folders of *.world),
-    each read once here (about 16 ms a file) so that a file that is not a BARN world is refused
-    before any run, not reported as 100% errors after them."""
-    from drake_gov.scenarios.barn import read_cylinders  # the BARN reader: loaded where used
-
-    found = []
-    for entry in paths:
-        path = entry if os.path.isabs(entry) else os.path.join(base, entry)
-        if os.path.isdir(path):
-            inside = sorted(f for f in os.listdir(path) if f.endswith(".world"))
-            if not inside:
-                raise InputError(f"{where}: folder {entry!r} holds no .world files")
-            found += [os.path.abspath(os.path.join(path, f)) for f in inside]
-        elif os.path.isfile(path):
-            found.append(os.path.abspath(path))
-        else:
-            raise InputError(f"{where}: {entry!r} is neither a .world file nor a folder")
-    if not found:
-        raise InputError(f"{where}: no paths (give paths: [a file or folder, ...])")
-    for path in found:
-        stamp = (path, os.stat(path).st_mtime_ns)
-        if stamp in _CHECKED_WORLDS:  # read already (the CLI checks --worlds, then expands them)
-            continue
-        try:
-            read_cylinders(path)
-        except InputError as error:
-            raise InputError(f"{where}: {error}") from None
-        _CHECKED_WORLDS.add(stamp)
-    return found
-
-
-#: (path, mtime) of the BARN files barn_files has read.
-_CHECKED_WORLDS: set = set()
-
-
-def _barn_scenarios(entry, index: int, base: str) -> list[dict]:
-    where = f"scenarios[{index}]"
-    radius = _radius(entry.robot_radius, where)
-    if isinstance(entry, BarnWorlds):
-        return [{"kind": "barn", "path": path, "robot_radius": radius}
-                for path in barn_files(entry.paths, base, where)]
-    if not 0.0 <= entry.fill <= 1.0:
-        raise InputError(f"{where}: fill must be in [0, 1], got {entry.fill}")
-    if entry.smoothing < 0:
-        raise InputError(f"{where}: smoothing must be an integer >= 0, got {entry.smoothing}")
-    return [{"kind": "barn_like", "seed": int(seed), "fill": float(entry.fill), "smoothing": int(entry.smoothing),
-             "robot_radius": radius} for seed in _seeds(entry, where)]
-
-
 def robot_labels(robot: dict) -> dict:
     """{"order", "prediction"} of a run's plain robot dict, for its row."""
     kind = registry.robot_kind(robot["kind"])
@@ -365,11 +235,11 @@ def expand(spec: CampaignSpec, base: str = ".") -> list[dict]:
                                      f"({', '.join(sorted(SCENARIOS))}) nor an existing scenario file")
                 scenarios.append({"kind": "file", "path": os.path.abspath(path)})
         elif isinstance(entry, RandomWorlds):
-            scenarios.extend(_random_scenarios(entry, index))
+            scenarios.extend(random_scenarios(entry, index))
         elif isinstance(entry, MovingWorlds):
-            scenarios.extend(moving_scenarios(entry, index, _seeds(entry, f"scenarios[{index}]")))
+            scenarios.extend(moving_scenarios(entry, index))
         else:
-            scenarios.extend(_barn_scenarios(entry, index, base))
+            scenarios.extend(barn_scenarios(entry, index, base))
     robots = [r for index, entry in enumerate(spec.robots) for r in _robots(entry, index)]
     for gain in spec.governor_gains:
         if not (math.isfinite(gain) and gain > 0):
