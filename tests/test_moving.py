@@ -325,3 +325,18 @@ def test_a_speed_bound_cannot_loop_with_a_jump():
     assert MovingObstacle(jumping, known=True).known  # a known path may jump: its covers split there
     back = KnownPath(SQUARE, [0.0, 2.0, 4.0], [[0.0, 0.0], [2.0, 0.0], [0.0, 0.0]], loop=True)
     assert MovingObstacle(back, known=False).max_speed == pytest.approx(1.0)
+
+
+def test_a_world_without_static_obstacles_plots_with_its_moving_ones(tmp_path):
+    """plot_run on the crossing (no static obstacle: it used to fail on an empty list) draws the
+    people's paths and shapes."""
+    from drake_gov import simulate
+    from drake_gov.scenarios.moving import crossing
+    from drake_gov.visualization.plots import plot_run
+
+    scenario = crossing()
+    result = simulate(scenario, 1, "vandermonde", governor_gain=20.0, t_final=3.0)
+    figure = plot_run(result, scenario, tmp_path / "crossing.png")
+    assert (tmp_path / "crossing.png").stat().st_size > 10_000
+    scene = figure.axes[0]
+    assert sum(line.get_linestyle() == ":" for line in scene.lines) == len(scenario.moving)

@@ -25,6 +25,8 @@ from drake_gov.planners.path_pursuit import PathPursuitPlanner, closest_path_poi
 from drake_gov.robots.phd import companion_matrix, phd_gains
 
 BLUE, GREEN, RED = "#1f4fd6", "#1a9e3a", "#d62020"
+#: Moving obstacles, as the playback draws them (visualization.meshcat.MOVING).
+PURPLE = "#8c33a6"
 YELLOW, ORANGE = "#f2c200", "#ff7f0e"
 
 
@@ -60,7 +62,13 @@ def plot_scene(ax, scenario, *, field: bool = True) -> None:
     ax.plot(path[:, 0], path[:, 1], color=RED, lw=1.8, zorder=4)
     ax.plot(*path[-1, :2], marker="*", color=RED, ms=12, zorder=5)
     ax.set_aspect("equal")
-    points = np.vstack([np.vstack([v[:, :2] for v in world.obstacles]), path[:, :2]])
+    points = np.vstack([v[:, :2] for v in world.obstacles] + [path[:, :2]])  # (a world may have no obstacles)
+    for obstacle in getattr(scenario, "moving", ()):  # moving obstacles: their paths dotted, their shapes at 0
+        keys = obstacle.path.points[:, :2]
+        ax.plot(keys[:, 0], keys[:, 1], color=PURPLE, lw=1.0, ls=":", zorder=3)
+        shape = obstacle.shape_at(0.0)[:, :2]
+        ax.add_patch(Polygon(shape[ConvexHull(shape).vertices], closed=True, color=PURPLE, alpha=0.5, lw=0, zorder=3))
+        points = np.vstack([points, keys])
     if world.workspace is not None:
         points = np.vstack([points, world.workspace[0][:2], world.workspace[1][:2]])
     low, high = points.min(axis=0) - 0.3, points.max(axis=0) + 0.3
@@ -71,7 +79,7 @@ def plot_scene(ax, scenario, *, field: bool = True) -> None:
 def _plot_reference_field(ax, scenario, count: int = 22) -> None:
     planner = PathPursuitPlanner(scenario.path, scenario.world)
     world = scenario.world
-    points = np.vstack(world.obstacles + [scenario.path])
+    points = np.vstack(list(world.obstacles) + [scenario.path])
     low, high = points.min(axis=0), points.max(axis=0)
     xs, ys = np.meshgrid(np.linspace(low[0], high[0], count), np.linspace(low[1], high[1], count))
     arrows = []
