@@ -340,3 +340,10 @@ def test_a_world_without_static_obstacles_plots_with_its_moving_ones(tmp_path):
     assert (tmp_path / "crossing.png").stat().st_size > 10_000
     scene = figure.axes[0]
     assert sum(line.get_linestyle() == ":" for line in scene.lines) == len(scenario.moving)
+
+
+def test_a_bare_path_is_not_a_moving_obstacle():
+    from drake_gov.scenarios.moving import crossing
+
+    with pytest.raises(ValueError, match=r"moving\[0\] must be a drake_gov.geometry.moving.MovingObstacle.*wrap it"):
+        crossing().replace(moving=[KnownPath(SQUARE, [0.0, 1.0], [[4, 1], [4, 3]])])

@@ -7,6 +7,7 @@ import dataclasses
 import numpy as np
 
 from drake_gov._validation import InputError
+from drake_gov.geometry.moving import KnownPath, MovingObstacle
 from drake_gov.geometry.world_like import as_world
 
 # Re-exported: the defaults live with the configuration they are the defaults of.
@@ -67,9 +68,10 @@ class Scenario:
         set_(self, "config", config)
         moving = tuple(moving)
         for index, obstacle in enumerate(moving):
-            if not callable(getattr(obstacle, "covers", None)) or not callable(getattr(obstacle, "shape_at", None)):
+            if not isinstance(obstacle, MovingObstacle):  # its truth, its model and its name are all read
+                hint = " (wrap it: MovingObstacle(path, known=...))" if isinstance(obstacle, KnownPath) else ""
                 raise InputError(f"moving[{index}] must be a drake_gov.geometry.moving.MovingObstacle, "
-                                 f"got {type(obstacle).__name__}")
+                                 f"got {type(obstacle).__name__}{hint}")
             if obstacle.dim != world.dim:
                 raise InputError(f"moving[{index}] is {obstacle.dim}-D in a {world.dim}-D world")
         set_(self, "moving", moving)
