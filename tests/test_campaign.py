@@ -221,6 +221,10 @@ def test_moving_worlds_entries_and_rows():
     rows = campaign_run.run_campaign(spec, serial=True)
     assert (rows["error"] == "").all() and not rows["collision"].any()
     assert rows["struck_at_rest"].notna().all() and rows["min_clearance_moving"].notna().all()
+    from drake_gov.campaign.report import markdown
+
+    assert "runs struck at rest" in markdown(rows) and "runs struck at rest" not in markdown(
+        campaign_run.run_campaign(_small(seeds=(0,), orders=(1,)), serial=True))
     with pytest.raises(ValueError, match=r"scenarios\[0\]: speed must be \[min, max\]"):
         expand(CampaignSpec(name="m", scenarios=[MovingWorlds(count=1, speed=[2.0, 1.0])],
                             robots=[RobotEntry(orders=[1])], governor_periods=[0.1]))

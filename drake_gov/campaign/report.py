@@ -49,7 +49,12 @@ def statistics(frame):
                      "p90 (s)": float(np.percentile(t, 90)) if t.size else float("nan"),
                      "min clearance (m)": float(group["min_clearance"].min()),
                      "first collision (s)": float(group.loc[group["_collided"], "collision_time"].min())
-                     if group["_collided"].any() else float("nan")})
+                     if group["_collided"].any() else float("nan"),
+                     # Among moving obstacles (NaN rows: static worlds): runs where a person walked into
+                     # the stopped robot, and the evasions the governors took.
+                     **({"runs struck at rest": int((group["struck_at_rest"] > 0).sum()),
+                         "evasions": int(group["evasions"].sum())}
+                        if "struck_at_rest" in group and group["struck_at_rest"].notna().any() else {})})
     return pd.DataFrame(rows)
 
 
