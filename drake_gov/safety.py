@@ -98,22 +98,29 @@ class SafetyAssessment(LeafSystem):
         result, logged once): callers treat None as unsafe. +inf in an empty,
         unbounded world. Unchecked float arrays state (state_size,) and y (d,);
         ``world``: measure in this WorldLike instead (a sensed world's known map)."""
+        return self._guarded(state, y, self._set_clearance, world, "safety level set to 0 (the governor stops)")
+
+    def _set_clearance(self, state: np.ndarray, y: np.ndarray, world) -> float:
+        return float(self.prediction.set_clearance(self.world if world is None else world, state, y))
+
+    def _guarded(self, state: np.ndarray, y: np.ndarray, measure, argument, then: str) -> float | None:
+        """``measure(state, y, argument)``, or None (with a warning, once, ending in ``then``) for
+        a non-finite input, a numerical failure (SolverFailure, LinAlgError) or a NaN result: the
+        one place every safety check's failures become "unsafe"; anything else propagates."""
         # One dot product each, not isfinite's two calls: NaN or inf anywhere makes it non-finite
         # (so does a state beyond 1e154, which no robot has: the safe side, and said so).
         if not math.isfinite(float(state @ state) + float(y @ y)):
-            self.warn("nonfinite", "non-finite state or governor position; safety level set to 0 "
-                      "(the governor stops)")
+            self.warn("nonfinite", f"non-finite state or governor position; {then}")
             return None
         try:
-            clearance = float(self.prediction.set_clearance(self.world if world is None else world, state, y))
+            value = measure(state, y, argument)
         except (SolverFailure, np.linalg.LinAlgError) as error:
-            self.warn("solver", f"distance computation failed ({error}); safety level set to 0 "
-                      "(the governor stops)")
+            self.warn("solver", f"distance computation failed ({error}); {then}")
             return None
-        if math.isnan(clearance):
-            self.warn("nan", "safety level came out NaN; set to 0 (the governor stops)")
+        if value is not None and math.isnan(value):
+            self.warn("nan", f"safety level came out NaN; {then}")
             return None
-        return clearance
+        return value
 
     def clearance_at(self, state: np.ndarray, y: np.ndarray, t: float) -> float | None:
         """``clearance`` of a check made at time t [s]: the same in a static world (a moving

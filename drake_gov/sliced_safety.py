@@ -47,7 +47,6 @@ import numpy as np
 import scipy.linalg
 
 from drake_gov._validation import InputError, check_positive_float, check_positive_int
-from drake_gov.geometry import SolverFailure
 from drake_gov.geometry.moving import range_distance
 from drake_gov.safety import SafetyAssessment
 
@@ -208,14 +207,10 @@ class MovingSafetyAssessment(SafetyAssessment):
     def clearance_at(self, state: np.ndarray, y: np.ndarray, t: float) -> float | None:
         """sigma_T at time t [s] (negative: not certified, not necessarily the least value), or
         None (unsafe, said once)."""
-        if not math.isfinite(float(state @ state) + float(y @ y)):
-            self.warn("nonfinite", "non-finite state or governor position; the governor holds")
-            return None
-        try:
-            value = self.sliced.clearance(state, y, t, stop_below=0.0)  # a failed check needs no least value
-        except (SolverFailure, np.linalg.LinAlgError) as error:
-            self.warn("solver", f"distance computation failed ({error}); the governor holds")
-            return None
+        return self._guarded(state, y, self._sliced, t, "the governor holds")
+
+    def _sliced(self, state: np.ndarray, y: np.ndarray, t: float) -> float | None:
+        value = self.sliced.clearance(state, y, t, stop_below=0.0)  # a failed check needs no least value
         if value is None:
             self.warn("uncertified", "a distance to a moving obstacle could not be certified; the governor holds")
         return value

@@ -182,32 +182,16 @@ def test_crossing_people_never_meet_a_moving_robot(order, gain, horizon):
 
 
 def test_random_moving_worlds_never_meet_a_moving_robot():
-    """Random 2-D worlds with 2-4 obstacles walking across the planned path and back with pauses
-    (known paths, looping), chains of orders 1-3: no overlap while the robot moves faster than
-    the rest speed."""
+    """Random 2-D worlds (scenarios.moving.random_moving_world) with 2-4 people walking across the
+    planned path and back with pauses (known paths, looping), chains of orders 1-3: no overlap
+    while the robot moves faster than the rest speed."""
     from drake_gov import simulate
-    from drake_gov.geometry.moving import MovingObstacle
     from drake_gov.navigation.moving_figures import REST_SPEED
-    from drake_gov.navigation.run_config import NavigationConfig
-    from drake_gov.scenarios.moving import person
-    from drake_gov.scenarios.random import random_world
+    from drake_gov.scenarios.moving import random_moving_world
 
     reached = 0
     for seed in range(8):
-        rng = np.random.default_rng(300 + seed)
-        base = random_world(seed, obstacles=8)
-        movers = []
-        for _ in range(int(rng.integers(2, 5))):
-            where = base.path[0] + rng.uniform(0.3, 0.7) * (base.path[-1] - base.path[0])
-            across = rng.normal(size=2)
-            across *= float(rng.uniform(1.5, 3.0)) / np.linalg.norm(across)
-            speed = float(rng.uniform(0.5, 1.5))
-            walk, pause = 2.0 * np.linalg.norm(across) / speed, float(rng.uniform(2.0, 6.0))
-            times = np.cumsum([0.0, walk, pause, walk, pause]) - rng.uniform(0.0, 2.0 * (walk + pause))
-            path = KnownPath(person(0.25), times, [where - across, where + across, where + across,
-                                                   where - across, where - across], loop=True)
-            movers.append(MovingObstacle(path))
-        scenario = base.replace(moving=movers, config=NavigationConfig(governor_period=0.1, t_final=90.0))
+        scenario = random_moving_world(seed, obstacles=8, movers=2 + seed % 3)
         result = simulate(scenario, 1 + seed % 3, "vandermonde", governor_gain=8.0)
         speeds = _contact_speeds(scenario, result)
         assert all(v <= REST_SPEED + 1e-9 for v in speeds), (seed, speeds)

@@ -63,18 +63,19 @@ def moving_scenarios(entry: MovingWorlds, index: int) -> list[dict]:
     """The plain entries of a MovingWorlds item (each seed draws its counts from its own stream)."""
     where = f"scenarios[{index}]"
     seeds = seeds_of(entry, where)
-    for name, pair, low in (("obstacles", entry.obstacles, 0), ("movers", entry.movers, 1)):
-        if len(pair) != 2 or not (low <= pair[0] <= pair[1] <= 1000):
-            raise InputError(f"{where}: {name} must be [min, max] with {low} <= min <= max, got {pair}")
-    if len(entry.speed) != 2 or not (0.0 < entry.speed[0] <= entry.speed[1] < 100.0):
-        raise InputError(f"{where}: speed must be [min, max] m/s with 0 < min <= max, got {entry.speed}")
+    try:
+        obstacles = _range(entry.obstacles, "obstacles", int, 0, 1000)
+        movers = _range(entry.movers, "movers", int, 1, 1000)
+        speed = _range(entry.speed, "speed", float, 1e-6, 100.0)
+    except ValueError as error:
+        raise InputError(f"{where}: {error}") from None
     out = []
     for seed in seeds:
         rng = np.random.default_rng([seed, 6007])
         out.append({"kind": "random_moving", "seed": int(seed),
-                    "obstacles": int(rng.integers(entry.obstacles[0], entry.obstacles[1] + 1)),
-                    "movers": int(rng.integers(entry.movers[0], entry.movers[1] + 1)),
-                    "speed": [float(v) for v in entry.speed], "known": bool(entry.known)})
+                    "obstacles": int(rng.integers(obstacles[0], obstacles[1] + 1)),
+                    "movers": int(rng.integers(movers[0], movers[1] + 1)),
+                    "speed": list(speed), "known": bool(entry.known)})
     return out
 
 

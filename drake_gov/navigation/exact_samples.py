@@ -15,8 +15,6 @@ exponentials after the run, in numpy:
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from scipy.optimize import brentq
 
@@ -135,4 +133,4 @@ def exact_arrival(loop, times, states, governor, goal, tolerance: float, approxi
 
         crossing = brentq(gap, offsets[j - 1], offsets[j], xtol=1e-13, rtol=4 * np.finfo(float).eps)
         return float(times[k] + crossing)
-    return approximate if math.isfinite(approximate) else None
+    return approximate  # (not reached: the period ending at the first update inside is sampled to its end)
