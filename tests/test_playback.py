@@ -5,6 +5,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 
 import numpy as np
 import pytest
@@ -160,7 +161,13 @@ def test_the_live_page_is_framed_in_any_window(tmp_path):
             assert not browser.errors, browser.errors
         drake_shot = tmp_path / "drake.png"
         with LivePage(CHROMIUM, meshcat.web_url(), (700, 1000), ready) as browser:
-            browser.screenshot(drake_shot)
+            # Its scene arrives over the websocket after the camera: on a busy machine the first
+            # shot can precede the drawing, so shoot again (five seconds at most).
+            for _ in range(10):
+                browser.screenshot(drake_shot)
+                if _scene_pixels(_image(drake_shot)).any():
+                    break
+                time.sleep(0.5)
         assert _scene_pixels(_image(drake_shot))[:, -3:].any()  # cut at the right: what the page is for
 
 
