@@ -53,6 +53,8 @@ from drake_gov.safety import SafetyAssessment
 #: The shortest evasion step, in robot radii (MovingSafetyAssessment.evasions): a step at the
 #: goal, where the reference is 0, still moves a robot out of a person's way.
 EVASION_STEP = 0.5
+#: The evasions' ring of directions in the plane (MovingSafetyAssessment.evasions).
+_RING = np.column_stack([np.cos(np.arange(8) * np.pi / 4), np.sin(np.arange(8) * np.pi / 4)])
 #: epsilon [m/s]: the speed a certified robot is below from its certificate's horizon on (the
 #: same as navigation.moving_figures.REST_SPEED, which reports contacts slower than it apart).
 DEFAULT_REST_SPEED = 0.05
@@ -182,6 +184,9 @@ class MovingSafetyAssessment(SafetyAssessment):
         super().__init__(world, robot.prediction, robot.state_size)
         self.sliced = SlicedSafety(robot, world, obstacles, horizon, slices, rest_speed)
         self.robot = robot
+        #: The robot's radius plus the widest moving obstacle's [m]: how far a step aside clears one.
+        self._clearing = world.robot_radius + max(
+            (0.5 * float(np.ptp(o.shape_at(0.0), axis=0).max()) for o in obstacles), default=0.0)
         if not evasion:
             self.evasions = None  # the governor then only holds
 
@@ -202,6 +207,9 @@ class MovingSafetyAssessment(SafetyAssessment):
             away = y - nearest
             if float(away @ away) > 0.0:
                 candidates.append(y + step * away / float(np.linalg.norm(away)))
+        if self.dim == 2:  # a ring about x, a half, one and two clearing widths out: a way out from the side
+            for radius in (0.5 * self._clearing, self._clearing, 2.0 * self._clearing):
+                candidates += [x + radius * d for d in _RING]
         return candidates
 
     def clearance_at(self, state: np.ndarray, y: np.ndarray, t: float) -> float | None:

@@ -11,6 +11,8 @@
     drake-gov campaign FILE.yaml [--workers N] [--out F.parquet [--resume]]
     drake-gov report F.parquet [--out FOLDER]
     drake-gov benchmark barn --worlds DIR_OR_A:B [--robot unicycle] [--workers N] [--out F.parquet]
+    drake-gov benchmark dynabarn [--worlds FILE] [--model known speed] [--workers N] [--out F.parquet]
+    drake-gov benchmark crowdnav [--cases 500] [--humans 5] [--layout circle] [--model speed known]
                   [--report F.md]
     drake-gov compare SCENARIO_OR_CAMPAIGN [--methods governor,cbf_qp,constant_speed] [--orders 2 3 4]
                   [--cbf-speed V] [--json F] [--figure F.png] [--workers N] [--out F.parquet]
@@ -199,6 +201,28 @@ def build_parser() -> argparse.ArgumentParser:
     barn.add_argument("--out", help="write the per-world rows to this .parquet file")
     barn.add_argument("--report", help="write the Markdown report to this .md file")
     barn.set_defaults(func=_command("campaign", "cmd_benchmark_barn"))
+    dyna = benchmark_sub.add_parser("dynabarn", help="DynaBARN's moving-obstacle worlds: success, collisions, "
+                                    "contacts at rest, the corrected metric and BARN's official score")
+    dyna.add_argument("--worlds", metavar="FILE", help="a DynaBARN keyframe file (default: the 12 worlds shipped)")
+    dyna.add_argument("--world", type=int, nargs="+", metavar="N", help="only these world indices")
+    dyna.add_argument("--model", nargs="+", choices=("known", "speed"), default=["known", "speed"],
+                      help="what the robot knows of the obstacles: their paths, or their positions and a speed "
+                      "bound (default: both)")
+    crowd = benchmark_sub.add_parser("crowdnav", help="CrowdNav's circle (or square) crossing among ORCA humans "
+                                     "(needs the crowd extra)")
+    crowd.add_argument("--cases", type=order_argument, default=500, help="test cases (default 500)")
+    crowd.add_argument("--first-case", type=int, default=0, help="the first case's seed (default 0)")
+    crowd.add_argument("--humans", type=order_argument, default=5, help="humans (default 5)")
+    crowd.add_argument("--layout", choices=("circle", "square"), default="circle", help="crossing layout")
+    crowd.add_argument("--model", nargs="+", choices=("speed", "known"), default=["speed"],
+                       help="what the robot knows of the humans: their positions and a speed bound, or their "
+                       "ORCA paths in advance (default: speed)")
+    for moving, name in ((dyna, "dynabarn"), (crowd, "crowdnav")):
+        moving.add_argument("--workers", type=order_argument, help="local worker processes (default: one per "
+                            "core; 1 runs in this process)")
+        moving.add_argument("--out", help="write the per-case rows to this .parquet file")
+        moving.add_argument("--report", help="write the Markdown report to this .md file")
+        moving.set_defaults(func=_command("moving_bench", f"cmd_benchmark_{name}"))
 
     compare = sub.add_parser("compare", help="the governor beside a CBF-QP safety filter and constant-speed "
                              "tracking, on the same robots, worlds and paths")

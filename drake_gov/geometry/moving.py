@@ -167,23 +167,32 @@ class MovingObstacle:
         max_speed: the bound vbar [m/s] of an unknown obstacle; None for the path's fastest
             segment. A bound below that is refused: the guarantee would rest on a false bound.
         name: a label for results.
+        jumps_announced: for an unknown obstacle whose loop jumps back to its first keyframe:
+            True when the robot is told each jump (its time and the restart point: DynaBARN's
+            obstacles leave the arena on one side and re-enter on another); the speed bound then
+            holds between jumps, about the shape seen and after each jump about the restart shape.
     """
 
-    def __init__(self, path: KnownPath, known: bool = True, max_speed: float | None = None, name: str = ""):
+    def __init__(self, path: KnownPath, known: bool = True, max_speed: float | None = None, name: str = "",
+                 jumps_announced: bool = False):
         if not isinstance(path, KnownPath):
             raise InputError(f"path must be a drake_gov.geometry.moving.KnownPath, got {type(path).__name__}")
-        if not isinstance(known, bool):
-            raise InputError(f"known must be true or false, got {known!r}")
+        for flag, value in (("known", known), ("jumps_announced", jumps_announced)):
+            if not isinstance(value, bool):
+                raise InputError(f"{flag} must be true or false, got {value!r}")
         self.path, self.known, self.name, self.dim = path, known, str(name), path.dim
         fastest = path.max_speed()
         self.max_speed = fastest if max_speed is None else check_positive_float(max_speed, "max_speed")
         if self.max_speed < fastest * (1.0 - 1e-12):
             raise InputError(f"max_speed {self.max_speed:g} m/s is below the obstacle's own fastest segment "
                              f"({fastest:g} m/s): the speed bound would be false")
-        if not known and path.loop and np.any(path.points[-1] != path.points[0]):
+        self.jumps = path.loop and bool(np.any(path.points[-1] != path.points[0]))
+        if not known and self.jumps and not jumps_announced:
             raise InputError("an obstacle known only by its speed bound cannot loop with a jump (its last keyframe "
                              f"{path.points[-1].tolist()} is not its first {path.points[0].tolist()}): the jump "
-                             "would break the bound; end the loop where it starts")
+                             "would break the bound; end the loop where it starts, or announce its jumps "
+                             "(jumps_announced)")
+        self.jumps_announced = jumps_announced
 
     def shape_at(self, t: float) -> np.ndarray:
         """(k, d) its true vertices at time t."""
@@ -194,7 +203,22 @@ class MovingObstacle:
         bound's about the shape seen at ``now``."""
         if self.known:
             return self.path.covers(t_a, t_b)
-        return SpeedBound(self.path.shape_at(now), now, max(self.max_speed, 1e-12)).covers(t_a, t_b)
+        speed = max(self.max_speed, 1e-12)
+        if not self.jumps:
+            return SpeedBound(self.path.shape_at(now), now, speed).covers(t_a, t_b)
+        # Announced jumps: between two jumps the speed bound holds about the last shape known,
+        # the one seen now, then after each jump the restart shape O^0 + p_0 at the jump's time.
+        path, covers = self.path, []
+        first, period = float(path.times[0]), path.period
+        m = max(0, math.floor((now - first) / period))  # jumps are at first + j P, j >= 1
+        start, shape, seen = now, path.shape_at(now), now
+        while start <= t_b:
+            jump = first + (m + 1) * period
+            a, b = max(t_a, start), min(t_b, jump)
+            if a <= b:
+                covers += SpeedBound(shape, seen, speed).covers(a, b)
+            start, shape, seen, m = jump, path.vertices + path.points[0], jump, m + 1
+        return covers
 
 
 #: The least-distance solve (geometry.least_distance), loaded on first use (numba).

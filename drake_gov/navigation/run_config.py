@@ -21,6 +21,8 @@ from drake_gov.governor import DEFAULT_GOVERNOR_GAIN
 DEFAULT_PATH_GAIN = 1.0
 #: Simulated seconds at most, unless the scenario or the caller says otherwise.
 DEFAULT_T_FINAL = 300.0
+#: The robot has arrived when ||x - x*|| <= this [m] (navigation.run_loop.ARRIVAL_TOLERANCE).
+DEFAULT_GOAL_TOLERANCE = 0.01
 #: Seconds a reference is certified ahead against moving obstacles (sliced_safety): the paper's
 #: robots (PhD roots in [-2, -1]) come within a few percent of rest in about 3 s.
 DEFAULT_HORIZON = 3.0
@@ -60,6 +62,8 @@ class NavigationConfig:
         slices: K, the horizon's slices.
         evasion: among moving obstacles, try evasion references when the held one has no
             certificate (sliced_safety.MovingSafetyAssessment.evasions); False only holds.
+        goal_tolerance: the run has arrived when the robot is this close to the goal [m]
+            (a benchmark's own: DynaBARN's 1 m); the travel time is the first such time.
     """
 
     robot: Any = None
@@ -73,6 +77,7 @@ class NavigationConfig:
     horizon: float = DEFAULT_HORIZON
     slices: int = DEFAULT_SLICES
     evasion: bool = True
+    goal_tolerance: float = DEFAULT_GOAL_TOLERANCE
 
     def __post_init__(self):
         set_ = object.__setattr__  # frozen: the checked values replace the given ones once
@@ -80,6 +85,7 @@ class NavigationConfig:
         set_(self, "path_gain", _positive(self.path_gain, "path_gain", "1/s"))
         set_(self, "t_final", _positive(self.t_final, "t_final", "s"))
         set_(self, "horizon", _positive(self.horizon, "horizon", "s"))
+        set_(self, "goal_tolerance", _positive(self.goal_tolerance, "goal_tolerance", "m"))
         if isinstance(self.slices, bool) or not isinstance(self.slices, int) or self.slices < 1:
             raise InputError(f"slices must be an integer >= 1, got {self.slices!r}")
         if not isinstance(self.evasion, bool):

@@ -13,30 +13,34 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import EventStatus
 
 from drake_gov.compile_clock import compile_seconds
+from drake_gov.navigation.run_config import DEFAULT_GOAL_TOLERANCE
 
-#: The robot has arrived when ||x - x*|| <= this [m].
-ARRIVAL_TOLERANCE = 0.01
+#: The robot has arrived when ||x - x*|| <= this [m] (unless the run's config says otherwise:
+#: NavigationConfig.goal_tolerance).
+ARRIVAL_TOLERANCE = DEFAULT_GOAL_TOLERANCE
 #: Simulated seconds to keep running after arrival.
 SETTLE_TIME = 1.0
 class ArrivalClock:
-    """When the robot first came within ARRIVAL_TOLERANCE of the goal, from a monitor's samples.
+    """When the robot first came within ``tolerance`` of the goal, from a monitor's samples.
 
     Args:
         initial_distance: ||x(0) - x*|| [m].
+        tolerance: the arrival distance [m] (ARRIVAL_TOLERANCE by default).
     """
 
-    def __init__(self, initial_distance: float):
+    def __init__(self, initial_distance: float, tolerance: float = ARRIVAL_TOLERANCE):
         self.time = None
+        self.tolerance = float(tolerance)
         self._previous = (0.0, float(initial_distance))
 
     def update(self, t: float, distance: float) -> None:
         """Takes the distance [m] to the goal at time t [s] (once arrived, nothing changes)."""
         if self.time is not None:
             return
-        if distance <= ARRIVAL_TOLERANCE:
+        if distance <= self.tolerance:
             t0, d0 = self._previous
             # Linear interpolation of the crossing inside the last step.
-            fraction = (d0 - ARRIVAL_TOLERANCE) / (d0 - distance) if d0 > distance else 1.0
+            fraction = (d0 - self.tolerance) / (d0 - distance) if d0 > distance else 1.0
             self.time = t0 + fraction * (t - t0)
         else:
             self._previous = (t, distance)
@@ -70,7 +74,8 @@ class LoopResult:
 
 
 def run_loop(diagram, config, position_port, start, goal, t_final: float, *, label: str, stop=None,
-             settle_time: float = SETTLE_TIME, stop_at_arrival: bool = True, before=None) -> LoopResult:
+             settle_time: float = SETTLE_TIME, stop_at_arrival: bool = True, before=None,
+             goal_tolerance: float = ARRIVAL_TOLERANCE) -> LoopResult:
     """Runs ``diagram`` to ``t_final`` under ``config`` (a Drake SimulatorConfig).
 
     Args:
@@ -85,6 +90,7 @@ def run_loop(diagram, config, position_port, start, goal, t_final: float, *, lab
         settle_time, stop_at_arrival: the run ends settle_time after arrival unless
             stop_at_arrival is False.
         before: called just before the simulation starts (a meshcat recording), or None.
+        goal_tolerance: the arrival distance [m].
 
     Raises:
         SimulationError: a non-finite state, or an error-controlled step that collapsed.
@@ -98,7 +104,7 @@ def run_loop(diagram, config, position_port, start, goal, t_final: float, *, lab
     root = simulator.get_mutable_context()
     position_context = position_port.get_system().GetMyContextFromRoot(root)
     goal = np.asarray(goal, float)
-    arrival = ArrivalClock(float(np.linalg.norm(np.asarray(start, float) - goal)))
+    arrival = ArrivalClock(float(np.linalg.norm(np.asarray(start, float) - goal)), goal_tolerance)
     goal_list = goal.tolist()  # math.dist on lists: the monitor runs every step, numpy's call cost dominated
     failure = []
     check = None if stop is None else stop(root)

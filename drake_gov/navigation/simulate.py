@@ -105,8 +105,8 @@ def simulate(scenario, robot=None, prediction=None, *, config=None, order: int |
     the short form ``simulate(scenario, 3, "vandermonde")`` runs an integrator
     chain of that order with that prediction. The keyword options are shorthand for the
     config's fields, applied to it once here (``run_config.with_overrides``).
-    Stops ``settle_time`` after the robot first comes within
-    ARRIVAL_TOLERANCE of the goal, or at ``t_final``.
+    Stops ``settle_time`` after the robot first comes within the config's
+    ``goal_tolerance`` (ARRIVAL_TOLERANCE) of the goal, or at ``t_final``.
 
     Args:
         scenario: the Scenario.
@@ -177,7 +177,7 @@ def simulate(scenario, robot=None, prediction=None, *, config=None, order: int |
 
     loop = run_loop(diagram, config, handles.robot_position, scenario.start, scenario.goal, t_final,
                     label=scenario.name or "scenario", stop=stop, settle_time=settle_time,
-                    stop_at_arrival=stop_at_arrival,
+                    stop_at_arrival=stop_at_arrival, goal_tolerance=navigation.goal_tolerance,
                     before=None if meshcat is None else
                     lambda: meshcat.StartRecording(set_visualizations_while_recording=False))
     simulator, wall, compiling = loop.simulator, loop.wall_time_s, loop.compile_time_s
@@ -198,7 +198,8 @@ def simulate(scenario, robot=None, prediction=None, *, config=None, order: int |
     if exact is None:
         clearance = clearance_figures(scenario.world, times, positions)
     else:  # logged at the updates: the figures and the samples between them from the exact solution
-        travel_time = exact_arrival(exact, times, states, governor, scenario.goal, ARRIVAL_TOLERANCE, travel_time)
+        travel_time = exact_arrival(exact, times, states, governor, scenario.goal, navigation.goal_tolerance,
+                                    travel_time)
         clearance = exact_clearance(exact, scenario.world, times, states, governor)
         times, states, governor, sigma = dense_logs(exact, times, states, governor, sigma, LOG_PERIOD)
         positions = states[:, :exact.dim]  # an exact loop's state is position first

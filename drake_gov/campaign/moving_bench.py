@@ -1,0 +1,179 @@
+"""The moving-obstacle benchmarks, DynaBARN and CrowdNav, run on Dask: one row per case.
+
+Each run is plain configuration (a dict; the worker builds its scenario) and runs the
+scenario's own NavigationConfig (scenarios.dynabarn / scenarios.crowdnav: robot, governor
+period, horizon, goal tolerance, time limit). A row's outcome is the benchmark's: **success**
+= reached the goal within the time limit without any contact; ``collision`` = a contact while
+the robot moved faster than the rest speed epsilon (or with a static obstacle), which the
+certificate excludes; ``struck_at_rest`` = an obstacle drove into a robot slower than epsilon
+(the passive-safety case: counted as a failure, as the benchmarks count any contact);
+``timeout`` = neither reached nor touched.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+#: A row's columns, in order.
+COLUMNS = ("benchmark", "case", "layout", "humans", "model", "robot", "reached", "success", "collision",
+           "struck_at_rest", "timeout", "travel_time", "metric", "official_score", "discomfort",
+           "min_clearance_moving", "evasions", "holds", "max_speed", "sim_time", "wall_time_s", "error")
+
+
+def dynabarn_runs(path: str, model: str, worlds: list[int] | None = None) -> list[dict]:
+    """The runs of a DynaBARN keyframe file (every world, or ``worlds``), read and checked here."""
+    from drake_gov._validation import InputError
+    from drake_gov.scenarios import dynabarn
+
+    if model not in dynabarn.MODELS:
+        raise InputError(f"--model must be one of {', '.join(dynabarn.MODELS)}, got {model!r}")
+    found = dynabarn.read_keyframes(path)
+    chosen = sorted(found) if worlds is None else list(worlds)
+    missing = [w for w in chosen if w not in found]
+    if missing:
+        raise InputError(f"{path}: no world {missing[0]} (it holds {', '.join(map(str, sorted(found)))})")
+    return [{"benchmark": "dynabarn", "file": str(path), "case": int(w), "model": model} for w in chosen]
+
+
+def crowdnav_runs(cases: int, humans: int, layout: str, model: str, first: int = 0) -> list[dict]:
+    """``cases`` CrowdNav cases from seed ``first``."""
+    from drake_gov._validation import InputError
+    from drake_gov.scenarios import crowdnav
+
+    if model not in crowdnav.MODELS:
+        raise InputError(f"--model must be one of {', '.join(crowdnav.MODELS)}, got {model!r}")
+    if layout not in crowdnav.KINDS:
+        raise InputError(f"--layout must be one of {', '.join(crowdnav.KINDS)}, got {layout!r}")
+    crowdnav.draw_humans(first, humans, layout)  # a bad count is refused before any run
+    return [{"benchmark": "crowdnav", "case": int(first + k), "layout": layout, "humans": int(humans),
+             "model": model} for k in range(cases)]
+
+
+def build(run: dict):
+    """The Scenario of a run."""
+    if run["benchmark"] == "dynabarn":
+        from drake_gov.scenarios import dynabarn
+
+        world = dynabarn.read_keyframes(run["file"])[run["case"]]
+        return dynabarn.dynabarn_scenario(world, f"dynabarn-{run['case']}", run["model"])
+    from drake_gov.scenarios import crowdnav
+
+    return crowdnav.crowdnav_scenario(run["case"], run["humans"], run["layout"], run["model"])
+
+
+def run_case(run: dict) -> dict:
+    """One benchmark case; an exception becomes the row's ``error`` (the benchmark goes on)."""
+    from drake_gov.navigation.simulate import simulate
+
+    row = {k: math.nan for k in COLUMNS}
+    row.update(benchmark=run["benchmark"], case=run["case"], layout=run.get("layout", ""),
+               humans=run.get("humans", math.nan), model=run["model"], error="", robot="")
+    began = time.perf_counter()
+    try:
+        scenario = build(run)
+        result = simulate(scenario)
+        moving = result.moving
+        collided = bool(result.collision)  # a static contact, or a moving obstacle met while moving
+        reached = result.travel_time is not None
+        success = reached and not collided and moving["struck_at_rest"] == 0
+        row.update(robot=result.robot, reached=reached, success=success, collision=collided,
+                   struck_at_rest=int(moving["struck_at_rest"]), timeout=not reached and not collided,
+                   travel_time=math.nan if not reached else float(result.travel_time),
+                   min_clearance_moving=float(moving["min_clearance_moving"]), evasions=int(moving["evasions"]),
+                   holds=int(moving["holds"]), max_speed=float(result.max_speed), sim_time=float(result.sim_time),
+                   wall_time_s=float(result.wall_time_s))
+        if run["benchmark"] == "dynabarn":
+            from drake_gov.scenarios import dynabarn
+
+            row.update(metric=dynabarn.metric(success, result.travel_time),
+                       official_score=dynabarn.OFFICIAL_SCORE if success else 0.0)
+        else:
+            from drake_gov.scenarios import crowdnav
+
+            row["discomfort"] = crowdnav.discomfort(result, scenario)
+    except Exception as error:  # noqa: BLE001 (a failed case is a row)
+        row.update(reached=False, success=False, collision=False, timeout=False,
+                   wall_time_s=time.perf_counter() - began, error=f"{type(error).__name__}: {error}")
+    return row
+
+
+def run_benchmark(runs: list[dict], workers: int | None = None, serial: bool = False, on_result=None):
+    """Every run's row (a pandas DataFrame in the runs' order), on a local Dask cluster of
+    ``workers`` processes (one per core by default) or in this process (``serial``)."""
+    import pandas as pd  # the campaign extra: loaded where used
+
+    rows = {}
+    if serial:
+        for k, run in enumerate(runs):
+            rows[k] = run_case(run)
+            if on_result is not None:
+                on_result(rows[k])
+    else:
+        from distributed import as_completed  # the campaign extra: loaded where used
+
+        from drake_gov.campaign.cluster import local_client
+
+        client, cluster = local_client(workers)
+        try:
+            futures = client.map(run_case, runs, pure=False)
+            index = {f.key: k for k, f in enumerate(futures)}
+            for future in as_completed(futures):
+                rows[index[future.key]] = future.result()
+                if on_result is not None:
+                    on_result(rows[index[future.key]])
+        finally:
+            client.close()
+            cluster.close()
+    return pd.DataFrame([rows[k] for k in range(len(runs))], columns=list(COLUMNS))
+
+
+def summary(frame) -> list[dict]:
+    """Per model: cases, success, collisions (moving robot), struck at rest, timeouts, errors,
+    mean travel time of the successes [s], and the benchmark's own scores."""
+    out = []
+    for model, group in frame.groupby("model", sort=False):
+        wins = group[group["success"].astype(bool)]
+        entry = {"model": model, "cases": len(group), "success": float(group["success"].astype(bool).mean()),
+                 "collisions": int(group["collision"].astype(bool).sum()),
+                 "struck_at_rest": int((group["struck_at_rest"].fillna(0) > 0).sum()),
+                 "timeouts": int(group["timeout"].astype(bool).sum()), "errors": int((group["error"] != "").sum()),
+                 "travel_time": float(wins["travel_time"].mean()) if len(wins) else math.nan}
+        if (group["benchmark"] == "dynabarn").all():
+            entry.update(metric=float(group["metric"].mean()), official_score=float(group["official_score"].mean()))
+        else:
+            entry["discomfort"] = float(group["discomfort"].mean())
+        entry["real_time_factor"] = float(group["sim_time"].sum() / group["wall_time_s"].sum())
+        out.append(entry)
+    return out
+
+
+def markdown(frame) -> str:
+    """The summary as a Markdown table."""
+    entries = summary(frame)
+    if not entries:
+        return "(no cases)\n"
+    keys = list(entries[0])
+    lines = ["| " + " | ".join(k.replace("_", " ") for k in keys) + " |", "|" + "---|" * len(keys)]
+    for entry in entries:
+        lines.append("| " + " | ".join(_cell(entry[k]) for k in keys) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _cell(value) -> str:
+    if isinstance(value, float):
+        return "-" if math.isnan(value) else f"{value:.3g}"
+    return str(value)
+
+
+#: The per-case table's columns (case_rows).
+CASE_COLUMNS = ("case", "model", "success", "reached", "collision", "struck_at_rest", "travel_time",
+                "min_clearance_moving", "evasions", "wall_time_s", "error")
+
+
+def case_rows(frame) -> str:
+    """One Markdown row per case."""
+    lines = ["| " + " | ".join(k.replace("_", " ") for k in CASE_COLUMNS) + " |", "|" + "---|" * len(CASE_COLUMNS)]
+    for row in frame.to_dict("records"):
+        lines.append("| " + " | ".join(_cell(row[k]) for k in CASE_COLUMNS) + " |")
+    return "\n".join(lines) + "\n"

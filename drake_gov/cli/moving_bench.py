@@ -1,0 +1,94 @@
+"""The ``drake-gov benchmark dynabarn`` and ``drake-gov benchmark crowdnav`` commands (the
+campaign extra; CrowdNav's humans also need the crowd extra)."""
+
+from __future__ import annotations
+
+import os
+import sys
+
+from drake_gov._validation import InputError
+from drake_gov.cli.campaign import _check_extra
+from drake_gov.cli.common import (
+    EXIT_COLLISION,
+    EXIT_NOT_REACHED,
+    EXIT_STRUCK_AT_REST,
+    CliError,
+    Progress,
+    check_writable,
+)
+
+
+def cmd_benchmark_dynabarn(args) -> int:
+    """DynaBARN's worlds: rows, the table, a Markdown report."""
+    check_writable(args.out, "--out", (".parquet",))
+    check_writable(args.report, "--report", (".md",))
+    _check_extra("benchmarks")
+    from drake_gov.campaign import moving_bench
+    from drake_gov.scenarios import dynabarn
+
+    path = args.worlds or dynabarn.data_file()
+    try:
+        runs = [run for model in args.model for run in moving_bench.dynabarn_runs(path, model, args.world)]
+    except InputError as error:
+        raise CliError(str(error)) from None
+    worlds = len(runs) // len(args.model)
+    print(f"DynaBARN: {worlds} worlds x {', '.join(args.model)} on {_where(args)} (first-order robot at most "
+          f"{dynabarn.JACKAL_MAX_SPEED:g} m/s, goal within {dynabarn.GOAL_TOLERANCE:g} m, time limit "
+          f"{dynabarn.TIME_LIMIT:g} s)", flush=True)
+    return _run(args, runs, "DynaBARN benchmark")
+
+
+def cmd_benchmark_crowdnav(args) -> int:
+    """CrowdNav's crossing cases among ORCA humans: rows, the table, a Markdown report."""
+    check_writable(args.out, "--out", (".parquet",))
+    check_writable(args.report, "--report", (".md",))
+    _check_extra("benchmarks")
+    try:
+        import pyrvo  # noqa: F401
+    except ImportError:
+        raise CliError("CrowdNav's humans walk under ORCA: pip install \"drake-gov[crowd]\" (pyrvo)") from None
+    from drake_gov.campaign import moving_bench
+
+    try:
+        runs = [run for model in args.model
+                for run in moving_bench.crowdnav_runs(args.cases, args.humans, args.layout, model, args.first_case)]
+    except InputError as error:
+        raise CliError(str(error)) from None
+    print(f"CrowdNav {args.layout} crossing: {args.cases} cases x {', '.join(args.model)}, {args.humans} ORCA humans "
+          f"(invisible robot), on {_where(args)}", flush=True)
+    return _run(args, runs, f"CrowdNav {args.layout} crossing")
+
+
+def _where(args) -> str:
+    return "this process" if args.workers == 1 else f"{args.workers or os.cpu_count()} local workers"
+
+
+def _run(args, runs: list, title: str) -> int:
+    from drake_gov.campaign import moving_bench
+
+    progress = Progress(len(runs))
+
+    def on_result(row):
+        progress.failed += not row["success"]
+        progress.step()
+
+    frame = moving_bench.run_benchmark(runs, workers=args.workers, serial=args.workers == 1, on_result=on_result)
+    table = moving_bench.markdown(frame)
+    print(table, end="")
+    if args.out:
+        frame.to_parquet(args.out, index=False)
+        print(f"wrote {args.out}")
+    if args.report:
+        with open(args.report, "w", encoding="utf-8") as f:
+            f.write(f"# {title}\n\n{table}\n## Per case\n\n" + moving_bench.case_rows(frame))
+        print(f"wrote {args.report}")
+    errors = int((frame["error"] != "").sum())
+    if frame["collision"].astype(bool).any():
+        print(f"drake-gov: {int(frame['collision'].astype(bool).sum())} cases collided while moving", file=sys.stderr)
+        return EXIT_COLLISION
+    if errors:
+        print(f"drake-gov: {errors} cases failed (see the error column)", file=sys.stderr)
+        return EXIT_NOT_REACHED
+    if (frame["struck_at_rest"].fillna(0) > 0).any():
+        return EXIT_STRUCK_AT_REST
+    return 0
