@@ -78,7 +78,7 @@ def test_cycle_finder_sees_a_cycle(tmp_path):
 
 #: Libraries heavy enough to load only where used (seconds, or a big share of `import drake_gov`).
 HEAVY = ("pydrake", "numba", "dask", "distributed", "pandas", "pyarrow", "matplotlib", "shapely", "scipy",
-         "PIL", "mapbox_earcut", "nbformat", "nbclient")
+         "PIL", "mapbox_earcut", "nbformat", "nbclient", "pyrvo")  # pyrvo: the optional crowd extra
 
 
 def _local_imports(path: str) -> list:
