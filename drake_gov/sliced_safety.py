@@ -53,7 +53,10 @@ from drake_gov.safety import SafetyAssessment
 #: The shortest evasion step, in robot radii (MovingSafetyAssessment.evasions): a step at the
 #: goal, where the reference is 0, still moves a robot out of a person's way.
 EVASION_STEP = 0.5
-#: The evasions' ring of directions in the plane (MovingSafetyAssessment.evasions).
+#: The evasions' ring in the plane (MovingSafetyAssessment.evasions): its directions, and its
+#: radii in clearing widths (the robot's radius plus the widest obstacle's half-width): from a
+#: quarter, which a speed-limited robot can still certify, to two, which clears an obstacle.
+RING_RADII = np.array([0.25, 0.5, 1.0, 2.0])
 _RING = np.column_stack([np.cos(np.arange(8) * np.pi / 4), np.sin(np.arange(8) * np.pi / 4)])
 #: epsilon [m/s]: the speed a certified robot is below from its certificate's horizon on (the
 #: same as navigation.moving_figures.REST_SPEED, which reports contacts slower than it apart).
@@ -109,6 +112,7 @@ class SlicedSafety:
         #: gamma: ||x'(t)|| <= gamma ||L^T e^{A T}(X - E y)|| for every t >= T (the docstring).
         self.speed_gain = float(np.linalg.norm(self.loop.embedding.T @ closed @ np.linalg.inv(factor.T), 2))
         self._end = factor.T @ self.loop.step_matrix  # L^T e^{A T}
+        self._cached_at, self._boxes, self._slices = None, [], []  # _horizon_boxes' last time and covers
 
     def speed_bound(self, state: np.ndarray, y: np.ndarray) -> float:
         """A bound [m/s] of the robot's speed from the horizon on, y held (the docstring)."""
@@ -135,14 +139,18 @@ class SlicedSafety:
         # the whole horizon; an obstacle whose horizon box is that far from every range is skipped.
         boxes = np.array([[p.min(axis=0) - r, p.max(axis=0) + r] for p, r in ranges])  # (K, 2, d)
         reach = np.array([boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)])
-        for obstacle in self.obstacles:
-            if _box_gap(reach, _cover_box(obstacle.covers(t0, t0 + self.horizon, t0))) - rho >= best:
+        horizon = self._horizon_boxes(t0)
+        far = _box_gaps(np.broadcast_to(reach, horizon.shape), horizon) - rho  # (J,): every obstacle at once
+        for j in range(len(self.obstacles)):
+            if far[j] >= best:
                 continue
+            slices, slice_boxes = self._slice_covers(j, t0)
+            lower = _box_gaps(boxes, slice_boxes) - rho  # (K,): every slice's pairs at once
             for k, (points, radius) in enumerate(ranges):
-                t_a = t0 + self.starts[k]
-                t_b = t0 + self.horizon * (k + 1) / self.slices
-                for cover in obstacle.covers(t_a, t_b, t0):
-                    if _box_gap(boxes[k], _cover_box([cover])) - rho >= best:
+                if lower[k] >= best:
+                    continue
+                for cover in slices[k]:
+                    if len(slices[k]) > 1 and _box_gap(boxes[k], cover.box) - rho >= best:
                         continue
                     gap = range_distance(points, radius, cover)
                     if math.isnan(gap):
@@ -153,10 +161,39 @@ class SlicedSafety:
         return best
 
 
+    def _horizon_boxes(self, t0: float) -> np.ndarray:
+        """(J, 2, d) each obstacle's box over [t0, t0 + T] from what is known at t0. This and the slices'
+        covers are the same for every reference checked at one update (the step, its halvings,
+        the held one, the evasions): kept for the last t0, the slices' only for the obstacles
+        a check reaches past the boxes."""
+        if self._cached_at != t0:
+            self._cached_at = t0
+            self._boxes = np.array([_cover_box(o.covers(t0, t0 + self.horizon, t0)) for o in self.obstacles])
+            self._slices = [None] * len(self.obstacles)
+        return self._boxes
+
+    def _slice_covers(self, j: int, t0: float) -> tuple[list, np.ndarray]:
+        """Obstacle j's covers per slice, [[Cover]] (K lists), and each slice's box (K, 2, d),
+        at t0 (after _horizon_boxes(t0))."""
+        if self._slices[j] is None:
+            obstacle = self.obstacles[j]
+            covers = [obstacle.covers(t0 + self.starts[k], t0 + self.horizon * (k + 1) / self.slices, t0)
+                      for k in range(self.slices)]
+            self._slices[j] = (covers, np.array([_cover_box(c) for c in covers]))
+        return self._slices[j]
+
+
 def _cover_box(covers) -> np.ndarray:
     """(2, d) [lower, upper] of a union of covers."""
-    return np.array([np.min([c.points.min(axis=0) - c.radius for c in covers], axis=0),
-                     np.max([c.points.max(axis=0) + c.radius for c in covers], axis=0)])
+    if len(covers) == 1:
+        return covers[0].box
+    return np.array([np.min([c.box[0] for c in covers], axis=0), np.max([c.box[1] for c in covers], axis=0)])
+
+
+def _box_gaps(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """_box_gap of each pair of boxes a[k], b[k] ((K, 2, d) each): (K,)."""
+    gaps = np.maximum(0.0, np.maximum(a[:, 0] - b[:, 1], b[:, 0] - a[:, 1]))
+    return np.sqrt(np.einsum("kd,kd->k", gaps, gaps))
 
 
 def _box_gap(a: np.ndarray, b: np.ndarray) -> float:
@@ -207,8 +244,8 @@ class MovingSafetyAssessment(SafetyAssessment):
             away = y - nearest
             if float(away @ away) > 0.0:
                 candidates.append(y + step * away / float(np.linalg.norm(away)))
-        if self.dim == 2:  # a ring about x, a half, one and two clearing widths out: a way out from the side
-            for radius in (0.5 * self._clearing, self._clearing, 2.0 * self._clearing):
+        if self.dim == 2:  # a ring about x, a quarter to two clearing widths out: a way out from the side
+            for radius in RING_RADII * self._clearing:
                 candidates += [x + radius * d for d in _RING]
         return candidates
 

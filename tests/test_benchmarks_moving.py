@@ -206,3 +206,29 @@ def test_goal_tolerance_is_checked():
 def test_hull_distance_of_disjoint_squares():  # the distance the covers are measured with
     a = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
     assert hull_distance(a, a + [3.0, 0.0]) == pytest.approx(2.0, abs=1e-9)
+
+
+def test_benchmark_commands(tmp_path, capsys):
+    """`drake-gov benchmark dynabarn` end to end on one world (rows, table, report), and its
+    bad inputs as one-line errors before any run."""
+    pytest.importorskip("distributed")
+    import pandas as pd
+
+    from drake_gov import cli
+
+    out, report = tmp_path / "d.parquet", tmp_path / "d.md"
+    assert cli.main(["benchmark", "dynabarn", "--world", "0", "--model", "known", "--workers", "1",
+                     "--out", str(out), "--report", str(report)]) == 0
+    rows = pd.read_parquet(out)
+    assert list(rows["case"]) == [0] and bool(rows["success"][0]) and rows["official_score"][0] == 0.125
+    assert rows["metric"][0] == pytest.approx(dynabarn.metric(True, rows["travel_time"][0]))
+    assert "| known | 1 | 1 | 0 | 0 | 0 | 0 |" in report.read_text()
+    capsys.readouterr()
+    assert cli.main(["benchmark", "dynabarn", "--world", "3", "--workers", "1"]) == cli.EXIT_USER_ERROR
+    assert "no world 3 (it holds 0, 5, 10" in capsys.readouterr().err
+    bad = tmp_path / "bad.json"
+    bad.write_text("[]")
+    assert cli.main(["benchmark", "dynabarn", "--worlds", str(bad), "--workers", "1"]) == cli.EXIT_USER_ERROR
+    assert capsys.readouterr().err.count("\n") == 1
+    assert cli.main(["benchmark", "crowdnav", "--humans", "99", "--workers", "1"]) == cli.EXIT_USER_ERROR
+    assert "humans must be an integer in [1, 50]" in capsys.readouterr().err

@@ -158,3 +158,14 @@ def least_distance(vertices, obstacle_vertices, touching, tolerance):
     if certificate >= distance - tolerance:
         return max(certificate, 0.0)
     return np.nan
+
+
+@njit(cache=True)
+def least_distance_2d(vertices, obstacle_vertices, touching, tolerance):
+    """least_distance of 2-D point sets, in the plane z = 0 of 3-D (the same distance), padded
+    here: numpy's padding from Python cost more than the solve."""
+    padded = np.zeros((vertices.shape[0], 3))
+    padded[:, :2] = vertices
+    others = np.zeros((obstacle_vertices.shape[0], 3))
+    others[:, :2] = obstacle_vertices
+    return least_distance(padded, others, touching, tolerance)

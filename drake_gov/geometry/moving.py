@@ -27,8 +27,8 @@ zero coordinate: the same distance), a certified lower bound within 1e-9 m.
 
 from __future__ import annotations
 
+import bisect
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -42,17 +42,43 @@ def _shape(vertices, name: str) -> np.ndarray:
     return vertices
 
 
-@dataclass(frozen=True)
 class Cover:
     """conv(points) + B(radius): where an obstacle can be over an interval.
+
+    ``Cover(points, radius)``, or ``Cover(shape=O, path=S)`` for conv(O + S) = conv({o + s}):
+    the pairwise sums are then formed only when ``points`` is first read (a cull by ``box``
+    often makes that unnecessary; the box of the sums is the sum of the boxes, exactly, as
+    floating-point addition is monotone).
 
     Attributes:
         points: (m, d) [m].
         radius: r >= 0 [m].
+        box: (2, d) [lower, upper] of the set.
     """
 
-    points: np.ndarray
-    radius: float = 0.0
+    __slots__ = ("_points", "radius", "_shape", "_path", "_box", "_shape_box")
+
+    def __init__(self, points=None, radius: float = 0.0, *, shape=None, path=None, shape_box=None):
+        self._points, self.radius, self._shape, self._path, self._box = points, float(radius), shape, path, None
+        self._shape_box = shape_box  # (2, d) the shape's own box, when its owner keeps it
+
+    @property
+    def points(self) -> np.ndarray:
+        if self._points is None:
+            self._points = (self._shape[None, :, :] + self._path[:, None, :]).reshape(-1, self._shape.shape[1])
+        return self._points
+
+    @property
+    def box(self) -> np.ndarray:
+        if self._box is None:
+            if self._points is None:
+                shape = self._shape_box if self._shape_box is not None else np.array(
+                    [self._shape.min(axis=0), self._shape.max(axis=0)])
+                self._box = np.array([self._path.min(axis=0) + shape[0] - self.radius,
+                                      self._path.max(axis=0) + shape[1] + self.radius])
+            else:
+                self._box = np.array([self._points.min(axis=0) - self.radius, self._points.max(axis=0) + self.radius])
+        return self._box
 
 
 class KnownPath:
@@ -81,6 +107,9 @@ class KnownPath:
             raise InputError("a looping path needs at least 2 keyframes")
         self.loop = loop
         self.period = float(self.times[-1] - self.times[0]) if loop else math.inf
+        self._time_list = self.times.tolist()  # bisect's list: the covers' searches
+        self._point_list = self.points.tolist()
+        self._shape_box = np.array([self.vertices.min(axis=0), self.vertices.max(axis=0)])
 
     def max_speed(self) -> float:
         """The fastest keyframe segment's speed [m/s] (0 for one keyframe; a loop's jump is not motion)."""
@@ -96,8 +125,25 @@ class KnownPath:
 
     def position(self, t: float) -> np.ndarray:
         """p(t) (d,) [m]."""
-        t = self._local(float(t))
-        return np.array([np.interp(t, self.times, self.points[:, k]) for k in range(self.dim)])
+        return self._at(self._local(float(t)))
+
+    def _at(self, t: float) -> np.ndarray:
+        """p at a local time t (held at the ends)."""
+        return np.array(self._at_list(t))
+
+    def _at_list(self, t: float) -> list:
+        """p at a local time t as a list, by bisection on the keyframe times and float
+        arithmetic (numpy's interp per coordinate, or its ufuncs on arrays of 2, cost ten times
+        more on these few keyframes), with numpy.interp's own formula, slope (x - x_k) + y_k:
+        the same values to the last bit."""
+        times, points = self._time_list, self._point_list
+        if t <= times[0]:
+            return points[0]
+        if t >= times[-1]:
+            return points[-1]
+        k = bisect.bisect_right(times, t) - 1
+        t0, t1, p0, p1 = times[k], times[k + 1], points[k], points[k + 1]
+        return [(b - a) / (t1 - t0) * (t - t0) + a for a, b in zip(p0, p1, strict=True)]
 
     def shape_at(self, t: float) -> np.ndarray:
         """(k, d) the obstacle's vertices at time t."""
@@ -128,10 +174,10 @@ class KnownPath:
     def _cover(self, a: float, b: float) -> Cover:
         """The hull of O^0 + {p(a), the keyframe points with times in (a, b), p(b)}, for local
         times a <= b of one period (or any times of a path that does not loop)."""
-        inside = self.points[(self.times > a) & (self.times < b)]
-        ends = np.array([[np.interp(t, self.times, self.points[:, k]) for k in range(self.dim)] for t in (a, b)])
-        path = np.vstack([ends[:1], inside, ends[1:]])
-        return Cover((self.vertices[None, :, :] + path[:, None, :]).reshape(-1, self.dim))
+        times = self._time_list
+        first, last = bisect.bisect_right(times, a), bisect.bisect_left(times, b)  # times[first:last] in (a, b)
+        path = np.array([self._at_list(a), *self._point_list[first:max(first, last)], self._at_list(b)])
+        return Cover(shape=self.vertices, path=path, shape_box=self._shape_box)
 
 
 class SpeedBound:
@@ -205,7 +251,11 @@ class MovingObstacle:
             return self.path.covers(t_a, t_b)
         speed = max(self.max_speed, 1e-12)
         if not self.jumps:
-            return SpeedBound(self.path.shape_at(now), now, speed).covers(t_a, t_b)
+            if not t_b >= t_a:
+                raise InputError(f"a cover's interval must have t_b >= t_a, got [{t_a}, {t_b}]")
+            # SpeedBound's cover, without its input checks (the checks of a user's obstacle
+            # cost more than the cover; the governor asks for thousands a second).
+            return [Cover(self.path.shape_at(now), speed * max(abs(t_a - now), abs(t_b - now)))]
         # Announced jumps: between two jumps the speed bound holds about the last shape known,
         # the one seen now, then after each jump the restart shape O^0 + p_0 at the jump's time.
         path, covers = self.path, []
@@ -221,24 +271,22 @@ class MovingObstacle:
         return covers
 
 
-#: The least-distance solve (geometry.least_distance), loaded on first use (numba).
-_solve = None
+#: The least-distance solves (geometry.least_distance), loaded on first use (numba).
+_solve = _solve_2d = None
 
 
 def hull_distance(points: np.ndarray, others: np.ndarray) -> float:
     """dist(conv(points), conv(others)) [m], (p, d) and (q, d) with d = 2 or 3: certified to
     1e-9 m, 0 where they meet; NaN where the solve could not certify it (callers fail safe)."""
-    global _solve
+    global _solve, _solve_2d
     if _solve is None:
         from drake_gov.geometry.least_distance import least_distance as _solve  # numba: on first use
+        from drake_gov.geometry.least_distance import least_distance_2d as _solve_2d
     from drake_gov.geometry.narrow_3d import CERTIFICATE_TOLERANCE, TOUCHING_RESIDUAL
 
-    points, others = np.asarray(points, float), np.asarray(others, float)
-    if points.shape[1] == 2:  # the same distance in the plane z = 0
-        points = np.column_stack([points, np.zeros(len(points))])
-        others = np.column_stack([others, np.zeros(len(others))])
-    return float(_solve(np.ascontiguousarray(points), np.ascontiguousarray(others), TOUCHING_RESIDUAL,
-                        CERTIFICATE_TOLERANCE))
+    points, others = np.ascontiguousarray(points, float), np.ascontiguousarray(others, float)
+    solve = _solve if points.shape[1] == 3 else _solve_2d  # 2-D: the plane z = 0, padded in the kernel
+    return float(solve(points, others, TOUCHING_RESIDUAL, CERTIFICATE_TOLERANCE))
 
 
 def range_distance(points: np.ndarray, radius: float, cover: Cover) -> float:

@@ -53,9 +53,12 @@ MODELS = ("speed", "known")
 #: robot in), known paths' do not (a longer one sees people coming sooner).
 PERIOD, GOVERNOR_GAIN = 0.1, 40.0
 HORIZONS = {"speed": 1.0, "known": 3.0}
-#: The default robot: velocity controlled (CrowdNav's holonomic robot), x' = -ROBOT_RATE (x - y),
-#: at most ROBOT_SPEED (an exact limit for a first-order chain: robots.limits).
-ROBOT_RATE = 4.0
+#: The default robot: velocity controlled (CrowdNav's holonomic robot), x' = -k (x - y), at most
+#: ROBOT_SPEED (an exact limit for a first-order chain: robots.limits), its rate k [1/s] per
+#: model: the limit keeps |x - y| <= ROBOT_SPEED / k (a softer robot steps farther aside), the
+#: rest speed by the horizon's end needs k |x - y| e^(-k T) <= 0.05 m/s (a short horizon, a
+#: stiffer robot).
+ROBOT_RATES = {"speed": 4.0, "known": 2.0}
 
 
 def draw_humans(seed: int, humans: int = 5, kind: str = "circle") -> tuple[np.ndarray, np.ndarray]:
@@ -131,7 +134,7 @@ def crowdnav_scenario(seed: int, humans: int = 5, kind: str = "circle", model: s
     Args:
         model: "speed" (each human seen at every governor update, its speed at most
             HUMAN_SPEED) or "known" (the humans' ORCA paths known in advance).
-        robot: a robot configuration; None for ``robot_config()``.
+        robot: a robot configuration; None for ``robot_config(model)``.
         period, horizon: the sampled-data governor's period and certificate horizon [s]
             (None: the model's, HORIZONS).
     """
@@ -154,17 +157,17 @@ def crowdnav_scenario(seed: int, humans: int = 5, kind: str = "circle", model: s
                              name=f"human {j + 1}") for j, p in enumerate(paths)]
     reach = max(CIRCLE_RADIUS, 0.5 * SQUARE_WIDTH) + 2.0  # the workspace: beyond every start and goal
     world = World([], ROBOT_RADIUS, workspace=(np.full(2, -reach), np.full(2, reach)))
-    config = NavigationConfig(robot=robot_config() if robot is None else robot, governor_gain=GOVERNOR_GAIN,
+    config = NavigationConfig(robot=robot_config(model) if robot is None else robot, governor_gain=GOVERNOR_GAIN,
                               governor_period=period, t_final=TIME_LIMIT,
                               horizon=HORIZONS[model] if horizon is None else horizon, goal_tolerance=ROBOT_RADIUS)
     return Scenario(world, np.array([START, GOAL]), f"crowdnav-{kind}-{seed}", moving=movers, config=config)
 
 
-def robot_config():
-    """The default robot's configuration (config.IntegratorChain of order 1)."""
+def robot_config(model: str = "speed"):
+    """The default robot's configuration for a model (config.IntegratorChain of order 1)."""
     from drake_gov.robots.kinds import IntegratorChain
 
-    return IntegratorChain(order=1, roots=[-ROBOT_RATE], max_speed=ROBOT_SPEED)
+    return IntegratorChain(order=1, roots=[-ROBOT_RATES[model]], max_speed=ROBOT_SPEED)
 
 
 def discomfort(result, scenario) -> float:
