@@ -232,3 +232,42 @@ def test_benchmark_commands(tmp_path, capsys):
     assert capsys.readouterr().err.count("\n") == 1
     assert cli.main(["benchmark", "crowdnav", "--humans", "99", "--workers", "1"]) == cli.EXIT_USER_ERROR
     assert "humans must be an integer in [1, 50]" in capsys.readouterr().err
+
+
+def test_orca_baseline_least_distance_and_free_run():
+    """ORCA alone: the closed-form least distance over a step equals dense sampling, and with
+    every human out of ORCA's neighbour range the robot walks straight at 1 m/s and slows within
+    1 m as CrowdNav's policy does: 28 steps to 1 m from the goal, then d *= 0.75 a step until
+    d < 0.3 m (5 steps): 8.25 s exactly."""
+    pytest.importorskip("pyrvo")
+    from drake_gov.baselines import orca
+    from drake_gov.scenarios.moving import person
+
+    rng = np.random.default_rng(5)
+    start, change = rng.normal(size=(50, 2)), rng.normal(size=(50, 2))
+    dense = np.linspace(0.0, 1.0, 20001)
+    brute = np.min(np.linalg.norm(start[:, None, :] + dense[None, :, None] * change[:, None, :], axis=2), axis=1)
+    assert np.allclose(orca._least_distances(start, change), brute, atol=1e-7)
+    assert np.all(orca._least_distances(start, change) <= brute + 1e-12)
+    far = MovingObstacle(KnownPath(person(0.3), [0.0], [[60.0, 60.0]]), known=False, max_speed=1.0)
+    scenario = crowdnav.crowdnav_scenario(0).replace(moving=[far])
+    found = orca.orca_run(scenario)
+    assert found["reached"] and not found["collision"]
+    assert found["travel_time"] == pytest.approx(8.25, abs=1e-9)
+
+
+def test_orca_governor_is_certified():
+    """ORCA proposing the governor's reference: every update still certified, so no contact
+    while moving (checked from the logs), on three cases."""
+    pytest.importorskip("pyrvo")
+    from drake_gov.baselines.orca import OrcaPlanner
+    from drake_gov.navigation.simulate import simulate
+
+    progress = 0.0
+    for seed in range(3):
+        scenario = crowdnav.crowdnav_scenario(seed, model="known")
+        scenario = scenario.replace(config=dataclasses.replace(scenario.config, t_final=10.0))
+        result = simulate(scenario, planner=OrcaPlanner(scenario, scenario.config.governor_gain))
+        assert _contacts_while_moving(scenario, result) == []
+        progress += result.positions[-1][1] - result.positions[0][1]
+    assert progress > 3 * 2.0  # ORCA's proposals moved it on

@@ -16,7 +16,7 @@ import math
 import time
 
 #: A row's columns, in order.
-COLUMNS = ("benchmark", "case", "layout", "humans", "model", "robot", "reached", "success", "collision",
+COLUMNS = ("benchmark", "case", "layout", "humans", "model", "method", "robot", "reached", "success", "collision",
            "struck_at_rest", "timeout", "travel_time", "metric", "official_score", "discomfort",
            "min_clearance_moving", "evasions", "holds", "max_speed", "sim_time", "wall_time_s", "error")
 
@@ -36,10 +36,16 @@ def dynabarn_runs(path: str, model: str, worlds: list[int] | None = None) -> lis
     return [{"benchmark": "dynabarn", "file": str(path), "case": int(w), "model": model} for w in chosen]
 
 
-def crowdnav_runs(cases: int, humans: int, layout: str, model: str, first: int = 0) -> list[dict]:
-    """``cases`` CrowdNav cases from seed ``first``."""
+def crowdnav_runs(cases: int, humans: int, layout: str, model: str, first: int = 0,
+                  method: str = "governor") -> list[dict]:
+    """``cases`` CrowdNav cases from seed ``first``, by ``method`` (baselines.orca.METHODS:
+    the governor, ORCA alone, or ORCA proposing the governor's reference)."""
     from drake_gov._validation import InputError
+    from drake_gov.baselines.orca import METHODS
     from drake_gov.scenarios import crowdnav
+
+    if method not in METHODS:
+        raise InputError(f"--methods must be among {', '.join(METHODS)}, got {method!r}")
 
     if model not in crowdnav.MODELS:
         raise InputError(f"--model must be one of {', '.join(crowdnav.MODELS)}, got {model!r}")
@@ -47,7 +53,7 @@ def crowdnav_runs(cases: int, humans: int, layout: str, model: str, first: int =
         raise InputError(f"--layout must be one of {', '.join(crowdnav.KINDS)}, got {layout!r}")
     crowdnav.draw_humans(first, humans, layout)  # a bad count is refused before any run
     return [{"benchmark": "crowdnav", "case": int(first + k), "layout": layout, "humans": int(humans),
-             "model": model} for k in range(cases)]
+             "model": model, **({} if method == "governor" else {"method": method})} for k in range(cases)]
 
 
 def build(run: dict):
@@ -67,12 +73,20 @@ def run_case(run: dict) -> dict:
     from drake_gov.navigation.simulate import simulate
 
     row = {k: math.nan for k in COLUMNS}
+    method = run.get("method", "governor")
     row.update(benchmark=run["benchmark"], case=run["case"], layout=run.get("layout", ""),
-               humans=run.get("humans", math.nan), model=run["model"], error="", robot="")
+               humans=run.get("humans", math.nan), model=run["model"], method=method, error="", robot="")
     began = time.perf_counter()
     try:
         scenario = build(run)
-        result = simulate(scenario)
+        if method == "orca":
+            return _orca_row(row, scenario, began)
+        planner = None
+        if method == "orca_governor":
+            from drake_gov.baselines.orca import OrcaPlanner  # the crowd extra's baseline
+
+            planner = OrcaPlanner(scenario, scenario.config.governor_gain)
+        result = simulate(scenario, planner=planner)
         moving = result.moving
         collided = bool(result.collision)  # a static contact, or a moving obstacle met while moving
         reached = result.travel_time is not None
@@ -95,6 +109,21 @@ def run_case(run: dict) -> dict:
     except Exception as error:  # noqa: BLE001 (a failed case is a row)
         row.update(reached=False, success=False, collision=False, timeout=False,
                    wall_time_s=time.perf_counter() - began, error=f"{type(error).__name__}: {error}")
+    return row
+
+
+def _orca_row(row: dict, scenario, began: float) -> dict:
+    """A row of ORCA alone (baselines.orca.orca_run: no governor, no certificate)."""
+    from drake_gov.baselines.orca import orca_run
+    from drake_gov.scenarios import crowdnav
+
+    found = orca_run(scenario)
+    row.update(robot="ORCA (holonomic)", model="sees positions and velocities", reached=found["reached"],
+               success=found["reached"],
+               collision=found["collision"], struck_at_rest=0, timeout=not found["reached"] and not found["collision"],
+               travel_time=found["travel_time"], discomfort=found["discomfort"], min_clearance_moving=found["min_gap"],
+               max_speed=crowdnav.ROBOT_SPEED, sim_time=crowdnav.TIME_LIMIT if math.isnan(found["travel_time"])
+               else found["travel_time"], wall_time_s=time.perf_counter() - began)
     return row
 
 
@@ -129,12 +158,13 @@ def run_benchmark(runs: list[dict], workers: int | None = None, serial: bool = F
 
 
 def summary(frame) -> list[dict]:
-    """Per model: cases, success, collisions (moving robot), struck at rest, timeouts, errors,
+    """Per model (and CrowdNav method): cases, success, collisions (moving robot), struck at rest, timeouts, errors,
     mean travel time of the successes [s], and the benchmark's own scores."""
     out = []
-    for model, group in frame.groupby("model", sort=False):
+    for (model, method), group in frame.groupby(["model", "method"], sort=False):
         wins = group[group["success"].astype(bool)]
-        entry = {"model": model, "cases": len(group), "success": float(group["success"].astype(bool).mean()),
+        entry = {"model": model, **({"method": method} if (frame["benchmark"] == "crowdnav").all() else {}),
+                 "cases": len(group), "success": float(group["success"].astype(bool).mean()),
                  "collisions": int(group["collision"].astype(bool).sum()),
                  "struck_at_rest": int((group["struck_at_rest"].fillna(0) > 0).sum()),
                  "timeouts": int(group["timeout"].astype(bool).sum()), "errors": int((group["error"] != "").sum()),
@@ -167,7 +197,7 @@ def _cell(value) -> str:
 
 
 #: The per-case table's columns (case_rows).
-CASE_COLUMNS = ("case", "model", "success", "reached", "collision", "struck_at_rest", "travel_time",
+CASE_COLUMNS = ("case", "model", "method", "success", "reached", "collision", "struck_at_rest", "travel_time",
                 "min_clearance_moving", "evasions", "wall_time_s", "error")
 
 

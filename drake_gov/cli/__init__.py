@@ -217,6 +217,9 @@ def build_parser() -> argparse.ArgumentParser:
     crowd.add_argument("--model", nargs="+", choices=("speed", "known"), default=["speed"],
                        help="what the robot knows of the humans: their positions and a speed bound, or their "
                        "ORCA paths in advance (default: speed)")
+    crowd.add_argument("--methods", nargs="+", choices=("governor", "orca", "orca_governor"), default=["governor"],
+                       help="the governor on the path; ORCA alone (the robot an ORCA agent; its model does not "
+                       "matter); ORCA proposing the governor's reference (default: governor)")
     for moving, name in ((dyna, "dynabarn"), (crowd, "crowdnav")):
         moving.add_argument("--workers", type=order_argument, help="local worker processes (default: one per "
                             "core; 1 runs in this process)")

@@ -50,12 +50,13 @@ def cmd_benchmark_crowdnav(args) -> int:
     from drake_gov.campaign import moving_bench
 
     try:
-        runs = [run for model in args.model
-                for run in moving_bench.crowdnav_runs(args.cases, args.humans, args.layout, model, args.first_case)]
+        runs = [run for method in args.methods for model in (args.model if method != "orca" else args.model[:1])
+                for run in moving_bench.crowdnav_runs(args.cases, args.humans, args.layout, model, args.first_case,
+                                                      method)]
     except InputError as error:
         raise CliError(str(error)) from None
-    print(f"CrowdNav {args.layout} crossing: {args.cases} cases x {', '.join(args.model)}, {args.humans} ORCA humans "
-          f"(invisible robot), on {_where(args)}", flush=True)
+    print(f"CrowdNav {args.layout} crossing: {args.cases} cases x {', '.join(args.model)} x {', '.join(args.methods)}, "
+          f"{args.humans} ORCA humans (invisible robot), on {_where(args)}", flush=True)
     return _run(args, runs, f"CrowdNav {args.layout} crossing")
 
 

@@ -18,6 +18,11 @@ Models (issue 34's (a) and (b)):
 - ``SpeedBound``: only the shape measured at t_m and a bound vbar on the speed: every point of
   the obstacle moves at most vbar |t - t_m|, so O(t) lies in O(t_m) + B(vbar |t - t_m|), and over
   [t_a, t_b] in O(t_m) + B(vbar max(|t_a - t_m|, |t_b - t_m|)) (one convex set plus a ball).
+- *Announced jumps* (``MovingObstacle(..., jumps_announced=True)``): an unknown obstacle whose
+  loop jumps back to p_0 at t_j = t_0 + j P, the robot told t_j and p_0 but nothing else of
+  its motion. Between jumps its speed is at most vbar, so on [now, t_j1] it lies in
+  O(now) + B(vbar (t - now)) and on [t_j, t_(j+1)] in (O^0 + p_0) + B(vbar (t - t_j)): an
+  interval's covers are these sets on its pieces, each over the piece as above.
 
 ``range_distance`` measures the distance between a motion range given the same way and a cover
 exactly: dist(conv P + B(a), conv Q + B(b)) = max(0, dist(conv P, conv Q) - a - b), the first
