@@ -160,7 +160,6 @@ class SlicedSafety:
                         return best
         return best
 
-
     def _horizon_boxes(self, t0: float) -> np.ndarray:
         """(J, 2, d) each obstacle's box over [t0, t0 + T] from what is known at t0. This and the slices'
         covers are the same for every reference checked at one update (the step, its halvings,

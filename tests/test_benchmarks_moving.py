@@ -5,6 +5,7 @@ obstacle positions (shapely distances, interpolation written here)."""
 from __future__ import annotations
 
 import dataclasses
+import importlib.util
 import json
 import os
 import re
@@ -232,6 +233,11 @@ def test_benchmark_commands(tmp_path, capsys):
     assert capsys.readouterr().err.count("\n") == 1
     assert cli.main(["benchmark", "crowdnav", "--humans", "99", "--workers", "1"]) == cli.EXIT_USER_ERROR
     assert "humans must be an integer in [1, 50]" in capsys.readouterr().err
+    if importlib.util.find_spec("pyrvo") is not None:  # ORCA alone on two cases it passes (no governor: fast)
+        crowd = tmp_path / "c.md"
+        assert cli.main(["benchmark", "crowdnav", "--cases", "2", "--methods", "orca", "--workers", "1",
+                         "--report", str(crowd)]) == 0
+        assert "| sees positions and velocities | orca | 2 | 1 | 0 |" in crowd.read_text()
 
 
 def test_orca_baseline_least_distance_and_free_run():
