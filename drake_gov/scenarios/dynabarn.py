@@ -10,7 +10,7 @@ keyframe's time as period and a jump back to the first keyframe, on the arena's 
 walls from the keyframe file or a world file (``read_walls``).
 
 Each cylinder is its circumscribed regular polygon (scenarios.barn.cylinder_polygon: the safe
-side, at most 0.5 (1 / cos(pi / 16) - 1) = 9.8 mm beyond the disk). Three ways to know them
+side, at most 0.5 (1 / cos(pi / 16) - 1) = 9.8 mm beyond the disk). Two ways to know them
 (``MODELS``): ``known`` (their paths: model (a)), ``speed`` (their shapes at each governor
 update and a speed bound, the world's fastest keyframe segment; each loop's jump is announced:
 geometry.moving.MovingObstacle's jumps_announced).
@@ -42,6 +42,16 @@ OPTIMAL_TIME = 10.0
 OFFICIAL_SCORE = 0.125
 #: How the robot knows the obstacles (see the module docstring).
 MODELS = ("known", "speed")
+#: The default robot: velocity controlled, x' = -k (x - y), at most JACKAL_MAX_SPEED (BARN's
+#: metric assumes the Jackal's 2 m/s; for a first-order chain the limit is exact: robots.limits;
+#: a double integrator's limit bound is conservative enough to hold it near 0.7 m/s). Per model,
+#: the rate k [1/s] and the horizon [s] chosen on these 12 worlds (benchmarks/README.md,
+#: "DynaBARN and CrowdNav"): a speed bound's covers grow 2 m a second, so its horizon is short and the robot
+#: stiffer (it must be below the rest speed by the horizon's end); known paths' do not.
+JACKAL_MAX_SPEED = 2.0
+ROBOT_RATES = {"known": 2.0, "speed": 4.0}
+HORIZONS = {"known": 2.0, "speed": 1.0}
+GOVERNOR_GAIN = 40.0
 #: The workspace reaches this far beyond the walls' outer faces and the start [m] (a bounded
 #: box keeps the planner's search finite; it lies outside every wall and obstacle path).
 WORKSPACE_PAD = 1.0
@@ -179,18 +189,6 @@ def dynabarn_scenario(world: dict, name: str = "dynabarn", model: str = "known",
                               goal_tolerance=GOAL_TOLERANCE)
     return Scenario(World(corners, robot_radius, workspace), np.array([START, GOAL]), name, moving=movers,
                     config=config)
-
-
-#: The default robot: velocity controlled, x' = -k (x - y), at most JACKAL_MAX_SPEED (BARN's
-#: metric assumes the Jackal's 2 m/s; for a first-order chain the limit is exact: robots.limits;
-#: a double integrator's limit bound is conservative enough to hold it near 0.7 m/s). Per model,
-#: the rate k [1/s] and the horizon [s] chosen on these 12 worlds (benchmarks/README.md,
-#: "DynaBARN"): a speed bound's covers grow 2 m a second, so its horizon is short and the robot
-#: stiffer (it must be below the rest speed by the horizon's end); known paths' do not.
-JACKAL_MAX_SPEED = 2.0
-ROBOT_RATES = {"known": 2.0, "speed": 4.0}
-HORIZONS = {"known": 2.0, "speed": 1.0}
-GOVERNOR_GAIN = 40.0
 
 
 def robot_config(model: str = "known"):
