@@ -204,8 +204,12 @@ class SpeedBound:
         """[O(t_m) + B(vbar max(|t_a - t_m|, |t_b - t_m|))] (``now`` unused: measured at t_m)."""
         if not t_b >= t_a:
             raise InputError(f"a cover's interval must have t_b >= t_a, got [{t_a}, {t_b}]")
-        reach = max(abs(t_a - self.measured_at), abs(t_b - self.measured_at))
-        return [Cover(self.vertices, self.max_speed * reach)]
+        return [_speed_cover(self.vertices, self.measured_at, self.max_speed, t_a, t_b)]
+
+
+def _speed_cover(vertices: np.ndarray, measured_at: float, speed: float, t_a: float, t_b: float) -> Cover:
+    """O(t_m) + B(vbar max(|t_a - t_m|, |t_b - t_m|)): SpeedBound's cover, from checked inputs."""
+    return Cover(vertices, speed * max(abs(t_a - measured_at), abs(t_b - measured_at)))
 
 
 class MovingObstacle:
@@ -258,9 +262,9 @@ class MovingObstacle:
         if not self.jumps:
             if not t_b >= t_a:
                 raise InputError(f"a cover's interval must have t_b >= t_a, got [{t_a}, {t_b}]")
-            # SpeedBound's cover, without its input checks (the checks of a user's obstacle
-            # cost more than the cover; the governor asks for thousands a second).
-            return [Cover(self.path.shape_at(now), speed * max(abs(t_a - now), abs(t_b - now)))]
+            # SpeedBound's cover without its input checks (they cost more than the cover; the
+            # governor asks for thousands a second).
+            return [_speed_cover(self.path.shape_at(now), now, speed, t_a, t_b)]
         # Announced jumps: between two jumps the speed bound holds about the last shape known,
         # the one seen now, then after each jump the restart shape O^0 + p_0 at the jump's time.
         path, covers = self.path, []
@@ -271,7 +275,7 @@ class MovingObstacle:
             jump = first + (m + 1) * period
             a, b = max(t_a, start), min(t_b, jump)
             if a <= b:
-                covers += SpeedBound(shape, seen, speed).covers(a, b)
+                covers.append(_speed_cover(shape, seen, speed, a, b))
             start, shape, seen, m = jump, path.vertices + path.points[0], jump, m + 1
         return covers
 
