@@ -22,6 +22,7 @@ A scenario file (2-D or 3-D; the first obstacle kind needs no tag)::
     path_gain: 1.0                                     # optional
     t_final: 300                                       # optional
     simulator: {integration_scheme: runge_kutta3, accuracy: 1e-4}  # optional SimulatorConfig
+    robust: {disturbance: 0.2, state_error: 0.02, simulate: adversarial}  # optional (needs governor.period)
 
 Unknown keys are errors; every error names the file, the entry and the reason.
 The schema classes are named by their YAML tags (``Box`` here is a scenario
@@ -50,6 +51,7 @@ from drake_gov.robots import registry
 
 # Re-exported for scripts that write configurations (config.IntegratorChain(order=3)).
 from drake_gov.robots.kinds import IntegratorChain, Unicycle  # noqa: F401
+from drake_gov.robust.bounds import RobustBounds
 from drake_gov.sensing.params import SensorParams
 
 #: The tags of the obstacle entries, for messages that name them (robots: the registry's).
@@ -142,6 +144,7 @@ class ScenarioConfig:
     path_gain: float = DEFAULT_PATH_GAIN
     t_final: float = DEFAULT_T_FINAL
     simulator: Optional[SimulatorConfig] = None
+    robust: Optional[RobustBounds] = None
 
 
 class ScenarioFileError(InputError):
@@ -295,7 +298,7 @@ def scenario_from_config(cfg: ScenarioConfig, source: str = "<scenario>", text: 
 #: The file entry of each NavigationConfig field whose value it refused.
 _CONFIG_ENTRIES = {"governor_gain": "governor_gain", "path_gain": "path_gain", "t_final": "t_final",
                    "governor_period": "governor", "simulator": "simulator", "sensor": "sensor",
-                   "horizon": "governor", "slices": "governor"}
+                   "horizon": "governor", "slices": "governor", "robust": "robust"}
 
 
 def _navigation_config(cfg: ScenarioConfig, fail) -> NavigationConfig:
@@ -306,7 +309,7 @@ def _navigation_config(cfg: ScenarioConfig, fail) -> NavigationConfig:
         return NavigationConfig(robot=cfg.robot, governor_gain=cfg.governor_gain,
                                 governor_period=None if cfg.governor is None else cfg.governor.period,
                                 path_gain=cfg.path_gain, sensor=cfg.sensor, simulator=cfg.simulator,
-                                t_final=cfg.t_final, **sliced)
+                                t_final=cfg.t_final, robust=cfg.robust, **sliced)
     except InputError as error:
         text = str(error)
         field = next((f for f in _CONFIG_ENTRIES if text.startswith(f)), "sensor" if text.startswith("sensor")

@@ -4,6 +4,11 @@ sigma = max(0, set_clearance(M(X, y))) when x0 is in F, else 0. A motion range
 contains the robot's current position (every prediction's set holds the whole
 trajectory from now on), so set_clearance(M) > 0 already implies x0 in F and no
 separate point query is needed: sigma = max(0, set_clearance(M)) exactly.
+
+With a robust margin m (robust.margins: the true robot stays within m of the motion
+range predicted from its estimate), the level is set_clearance(M) - m, the clearance
+of M + B(m): set_clearance is the distance from M to the boundary of F (or a lower
+bound of it), so it is >= m exactly when every point within m of M is in F.
 """
 
 from __future__ import annotations
@@ -35,13 +40,14 @@ class SafetyAssessment(LeafSystem):
     the prediction is a bug and propagates.
     """
 
-    def __init__(self, world, prediction, state_size: int | None = None):
+    def __init__(self, world, prediction, state_size: int | None = None, margin: float = 0.0):
         """
         Args:
             world: a World (or any drake_gov.geometry.WorldLike).
             prediction: a drake_gov.robots.Prediction.
             state_size: length of the robot state; None for order * d when the
                 prediction has an ``order`` (an integrator-chain prediction).
+            margin: m >= 0 [m] the motion range is grown by (a robust run's, robust.margins).
         """
         super().__init__()
         for member in ("dim", "robot_radius", "set_clearance"):
@@ -56,6 +62,10 @@ class SafetyAssessment(LeafSystem):
             if not hasattr(prediction, "order"):
                 raise InputError("state_size is needed for a prediction without an order")
             state_size = int(prediction.order) * world.dim
+        if isinstance(margin, bool) or not isinstance(margin, (int, float)) or not 0.0 <= margin < math.inf:
+            raise InputError(f"margin must be a finite number >= 0 [m], got {margin!r}")
+        #: m [m]: every level is the clearance of M + B(m).
+        self.margin = float(margin)
         self.world = world
         self.prediction = prediction
         self.dim = world.dim
@@ -98,7 +108,8 @@ class SafetyAssessment(LeafSystem):
         result, logged once): callers treat None as unsafe. +inf in an empty,
         unbounded world. Unchecked float arrays state (state_size,) and y (d,);
         ``world``: measure in this WorldLike instead (a sensed world's known map)."""
-        return self._guarded(state, y, self._set_clearance, world, "safety level set to 0 (the governor stops)")
+        value = self._guarded(state, y, self._set_clearance, world, "safety level set to 0 (the governor stops)")
+        return value - self.margin if self.margin and value is not None else value
 
     def _set_clearance(self, state: np.ndarray, y: np.ndarray, world) -> float:
         return float(self.prediction.set_clearance(self.world if world is None else world, state, y))

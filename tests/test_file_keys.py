@@ -26,6 +26,7 @@ SCENARIO_CASES = [
      ["robot (line 4)", "unknown key 'order' for !Unicycle", "expected one of controller, prediction"]),
     ("a governor key", ROOM + "governor: {periode: 0.05}\n", ["governor (line 4)", "did you mean 'period'?"]),
     ("a sensor key", ROOM + "sensor: {rang: 4}\n", ["sensor (line 4)", "did you mean 'range'?"]),
+    ("a robust key", ROOM + "robust: {disturbence: 0.1}\n", ["robust (line 4)", "did you mean 'disturbance'?"]),
     ("a planner key", "robot_radius: 0.2\nworkspace: {lower: [-1, -1], upper: [10, 10]}\nstart: [0, 0]\n"
      "goal: [5, 5]\nplanner: {methd: gcs}\n", ["planner (line 5)", "did you mean 'method'?"]),
     ("a map key", ROOM + "map: {fil: floor.yaml}\n", ["map (line 4)", "did you mean 'file'?"]),

@@ -47,6 +47,7 @@ from drake_gov.cli.common import (
     scenario_argument,
 )
 from drake_gov.names import COMPARISON_METHODS, NOMINALS, PLANNER_METHODS
+from drake_gov.robust.bounds import SIMULATE as ROBUST_SIMULATE
 
 __all__ = ["main", "build_parser", "CliError", "Progress", "EXIT_NOT_REACHED", "EXIT_USER_ERROR",
            "EXIT_COLLISION", "EXIT_SIMULATION_FAILED"]
@@ -117,6 +118,14 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--governor-period", type=positive_float,
                      help="run a sampled-data governor with this period [s] (e.g. 0.05 for 20 Hz; "
                      "default: the scenario's governor, else the continuous-time one)")
+    run.add_argument("--disturbance", type=non_negative_float, metavar="WBAR",
+                     help="with a sampled-data governor: certify against an input disturbance of at most WBAR "
+                     "[m/s^n] and simulate one (default: the scenario's robust bounds, else 0)")
+    run.add_argument("--state-error", type=non_negative_float, metavar="DELTA",
+                     help="with a sampled-data governor: certify against a state estimate off by at most DELTA "
+                     "and simulate one (default: the scenario's, else 0)")
+    run.add_argument("--robust-simulate", choices=ROBUST_SIMULATE,
+                     help="how the disturbance and estimate are simulated (default adversarial: the worst case)")
     run.add_argument("--sensor-range", type=positive_float, help="navigate the world unknown, seeing it "
                      "through a range sensor of this range [m] (default: the scenario's sensor, else none)")
     run.add_argument("--fov", type=positive_float, help="with a sensor: its field of view [deg] (default 360)")

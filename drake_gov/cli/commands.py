@@ -104,6 +104,17 @@ def _map_scenario(args):
     return Scenario(world, plan.waypoints, os.path.splitext(os.path.basename(args.scenario))[0], plan=plan)
 
 
+def _robust(scenario, args):
+    """The scenario's robust bounds with the options given (None: the scenario's, unchanged)."""
+    given = {k: v for k, v in (("disturbance", args.disturbance), ("state_error", args.state_error),
+                               ("simulate", args.robust_simulate)) if v is not None}
+    if not given:
+        return None
+    from drake_gov.robust import RobustBounds
+
+    return dataclasses.replace(scenario.config.robust or RobustBounds(), **given)
+
+
 def _plan_line(plan) -> str:
     bound = f", lower bound {plan.lower_bound:.3f} m" if plan.lower_bound is not None else ""
     return (f"planned a path first ({plan.method}): {len(plan.waypoints)} waypoints, length "
@@ -196,8 +207,9 @@ def cmd_run(args) -> int:
     robot = _robot_config(scenario, args.robot, args.order, args.prediction)
     sensor = _sensor(scenario, args)
     try:
-        result = simulate(scenario, robot, t_final=args.t_final, meshcat=meshcat, governor_gain=args.governor_gain,
-                          governor_period=args.governor_period, sensor=sensor)
+        config = scenario.config.replace(robust=_robust(scenario, args))
+        result = simulate(scenario, robot, config=config, t_final=args.t_final, meshcat=meshcat,
+                          governor_gain=args.governor_gain, governor_period=args.governor_period, sensor=sensor)
     except InputError as error:
         raise _blame_gain(args, error) from None
     print(format_summary(result, _label(result)))
@@ -205,6 +217,11 @@ def cmd_run(args) -> int:
         m = result.moving
         print(f"moving obstacles: {m['collisions']} collisions, {m['struck_at_rest']} struck at rest (the robot "
               f"stopped), {m['holds']} holds, min clearance to them {m['min_clearance_moving']:.3f} m")
+    if result.robust is not None:
+        r = result.robust
+        print(f"robust: margin {r['robust_margin_m']:.3f} m; the simulated disturbance reached "
+              f"{r['disturbance_ratio']:.2f}x its bound, the state error {r['state_error_ratio']:.2f}x; "
+              f"{r['holds']} holds")
     known_time = None
     if sensor is not None:
         looks = result.sensing["looks"]

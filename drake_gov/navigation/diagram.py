@@ -22,6 +22,7 @@ from drake_gov.planners.hooks import planner_hooks
 from drake_gov.planners.path_pursuit import PathPursuitPlanner
 from drake_gov.robots.base import RobotSystems, system_name
 from drake_gov.robots.registry import make_robot
+from drake_gov.robust.checks import check_robust_start, robust_margin
 from drake_gov.safety import SafetyAssessment
 from drake_gov.sensing.look_around import LOOK_AROUND_RATE, LookAround
 from drake_gov.sensing.replanning import ReplanningPlanner
@@ -56,6 +57,10 @@ class NavigationHandles:
             (sensing.look_around), or None.
         exact_loop: the robot's closed loop stepped exactly at the sampled-data governor's
             period (robots.exact_chain.ExactChainLoop), or None for an integrated plant.
+        margin: the robust margin [m] every certificate keeps (robust.margins; 0: exact model).
+        goal_slack: how far [m] a bounded disturbance may hold the robot from its governor (wbar
+            gamma): simulate's arrival tolerance is the goal tolerance plus this.
+        uncertainty: the systems realising a robust run's bounds (robust.systems), or [].
     """
 
     name: str
@@ -77,6 +82,9 @@ class NavigationHandles:
     look_around: Any = None
     planner_hooks: Any = None
     exact_loop: Any = None
+    margin: float = 0.0
+    goal_slack: float = 0.0
+    uncertainty: list = field(default_factory=list)
 
     @property
     def plant(self):
@@ -92,6 +100,7 @@ class NavigationHandles:
         found = [s for s in (self.plant, self.controller) if s is not None]  # an exact loop has no controller
         found += [self.safety, self.governor, self.planner]
         found += [s for s in (self.sensor, self.known_space) if s is not None]
+        found += self.uncertainty
         if self.visualizer is not None:
             found.append(self.visualizer)
         return found + list(self.loggers.values())
@@ -172,9 +181,14 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
         if config.horizon < governor_period:
             raise InputError(f"horizon {config.horizon:g} s is shorter than the governor period "
                              f"{governor_period:g} s: a certificate must last until the next update")
-    exact = None if governor_period is None or not config.exact_steps else robot.exact_loop(governor_period)
-    parts = robot.add_to_builder(builder, start, name) if exact is None else \
-        exact.add_to_builder(builder, start, name)
+    margin, reach, disturbed = robust_margin(scenario, robot, config)
+    exact = None if governor_period is None or not config.exact_steps or disturbed else \
+        robot.exact_loop(governor_period)
+    if disturbed:  # the disturbance changes inside a period: the plant is integrated
+        parts = robot.add_to_builder(builder, start, name, disturbed=True)
+    else:
+        parts = robot.add_to_builder(builder, start, name) if exact is None else \
+            exact.add_to_builder(builder, start, name)
     sensing = None
     if sensor is not None:
         sensing = _add_sensing(builder, scenario, robot, parts, sensor, name)
@@ -188,8 +202,15 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
         safety = MovingSafetyAssessment(robot, scenario.world, scenario.moving, config.horizon, config.slices,
                                         evasion=config.evasion)
     else:
-        safety = SafetyAssessment(scenario.world, robot.prediction, robot.state_size)
+        safety = SafetyAssessment(scenario.world, robot.prediction, robot.state_size, margin=margin)
+        if margin:
+            check_robust_start(safety, robot, start, config.robust)
     builder.AddNamedSystem(system_name(name, "safety"), safety)
+    seen, uncertainty = parts.robot_state, []
+    if config.robust is not None and config.robust.active:
+        from drake_gov.robust.systems import add_uncertainty
+
+        seen, uncertainty = add_uncertainty(builder, parts, robot, scenario.world, config.robust, name)
     if sensing is not None:
         builder.Connect(sensing[1].known_map_output, safety.known_map_input)
         builder.Connect(parts.robot_position, safety.robot_position_input)
@@ -210,14 +231,14 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
     builder.AddNamedSystem(system_name(name, "planner"), planner)
     if sensing is not None and isinstance(planner, ReplanningPlanner):
         builder.Connect(sensing[1].known_map_output, planner.known_map_input)
-    builder.Connect(parts.robot_state, safety.robot_state_input)
+    builder.Connect(seen, safety.robot_state_input)  # the estimate, in a robust run
     builder.Connect(governor.governor_position_output, parts.governor_position)
     builder.Connect(governor.governor_position_output, safety.governor_position_input)
     builder.Connect(governor.governor_position_output, governor_in)
     builder.Connect(reference, governor.reference_input)
     if isinstance(governor, SampledDataGovernor):
         # It checks its own updates, one clearance per period: its held level is the one logged.
-        builder.Connect(parts.robot_state, governor.robot_state_input)
+        builder.Connect(seen, governor.robot_state_input)
         safety_level = governor.safety_level_output
     else:
         builder.Connect(safety.safety_level_output, governor.safety_level_input)
@@ -228,7 +249,8 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
         robot_position=parts.robot_position, governor_position=governor.governor_position_output,
         safety_level=safety_level, reference=reference,
         sensor=None if sensing is None else sensing[0], known_space=None if sensing is None else sensing[1],
-        look_around=look, planner_hooks=hooks, exact_loop=exact)
+        look_around=look, planner_hooks=hooks, exact_loop=exact, margin=margin, goal_slack=reach,
+        uncertainty=uncertainty)
     if meshcat is not None:
         from drake_gov.visualization.meshcat import add_meshcat_visualizer  # only with a meshcat
 

@@ -64,6 +64,9 @@ class NavigationResult:
         moving: for a run among moving obstacles (navigation.moving_figures), {"min_clearance_moving",
             "collisions" (contacts of a moving robot), "struck_at_rest", "contacts", "holds",
             "uncertified", "evasions"}; else None.
+        robust: for a run with robust bounds (robust), {"robust_margin_m": the margin every
+            certificate kept, "disturbance_ratio" and "state_error_ratio": the largest realised
+            size over its bound (above 1: the guarantee did not cover the run), "holds"}.
     """
 
     times: np.ndarray
@@ -96,6 +99,7 @@ class NavigationResult:
     logs: dict | None = None
     series: list | None = None
     moving: dict | None = None
+    robust: dict | None = None
 
     @property
     def collision(self) -> bool:
@@ -145,6 +149,7 @@ class NavigationResult:
             **({} if self.moving is None else {k: self.moving[k] for k in (
                 "min_clearance_moving", "collisions", "struck_at_rest", "contacts", "holds", "uncertified",
                 "evasions")}),
+            **(self.robust or {}),
         }
 
     def save(self, path) -> None:

@@ -64,6 +64,9 @@ class NavigationConfig:
             certificate (sliced_safety.MovingSafetyAssessment.evasions); False only holds.
         goal_tolerance: the run has arrived when the robot is this close to the goal [m]
             (a benchmark's own: DynaBARN's 1 m); the travel time is the first such time.
+        robust: None (the robot model is exact) or a ``robust.RobustBounds``: bounds on an input
+            disturbance and the state estimate's error that every certificate keeps a margin
+            for (robust.margins), and how the simulation realises them (robust.systems).
     """
 
     robot: Any = None
@@ -78,6 +81,7 @@ class NavigationConfig:
     slices: int = DEFAULT_SLICES
     evasion: bool = True
     goal_tolerance: float = DEFAULT_GOAL_TOLERANCE
+    robust: Any = None
 
     def __post_init__(self):
         set_ = object.__setattr__  # frozen: the checked values replace the given ones once
@@ -99,6 +103,11 @@ class NavigationConfig:
                 raise InputError(f"sensor must be a drake_gov.sensing.SensorParams or None, "
                                  f"got {type(self.sensor).__name__}")
             set_(self, "sensor", self.sensor.check())
+        if self.robust is not None:
+            if not callable(getattr(self.robust, "check", None)) or not hasattr(self.robust, "disturbance"):
+                raise InputError(f"robust must be a drake_gov.robust.RobustBounds or None, "
+                                 f"got {type(self.robust).__name__}")
+            set_(self, "robust", self.robust.check())
         if self.simulator is not None:
             from drake_gov.navigation.simulator_config import check_simulator_config  # Drake's schema
 

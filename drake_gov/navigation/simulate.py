@@ -167,6 +167,11 @@ def simulate(scenario, robot=None, prediction=None, *, config=None, order: int |
                                            or max_step_size is not None or integrator != DEFAULT_INTEGRATOR):
         notes.append("simulate: the robot is stepped exactly at the governor period (no integrator); "
                      "the integrator settings given are not used (exact_steps=False integrates it)")
+    goal_tolerance = navigation.goal_tolerance + handles.goal_slack
+    if handles.goal_slack:
+        notes.append(f"simulate: arrival within {goal_tolerance:.3g} m of the goal (goal_tolerance "
+                     f"{navigation.goal_tolerance:g} m + {handles.goal_slack:.3g} m, how far the bounded disturbance "
+                     "may hold the robot from its governor)")
     for note in notes:  # what the run chose for itself, not a problem: the result keeps it
         logger.info(note)
     stop = None
@@ -177,7 +182,7 @@ def simulate(scenario, robot=None, prediction=None, *, config=None, order: int |
 
     loop = run_loop(diagram, config, handles.robot_position, scenario.start, scenario.goal, t_final,
                     label=scenario.name or "scenario", stop=stop, settle_time=settle_time,
-                    stop_at_arrival=stop_at_arrival, goal_tolerance=navigation.goal_tolerance,
+                    stop_at_arrival=stop_at_arrival, goal_tolerance=goal_tolerance,
                     before=None if meshcat is None else
                     lambda: meshcat.StartRecording(set_visualizations_while_recording=False))
     simulator, wall, compiling = loop.simulator, loop.wall_time_s, loop.compile_time_s
@@ -198,7 +203,7 @@ def simulate(scenario, robot=None, prediction=None, *, config=None, order: int |
     if exact is None:
         clearance = clearance_figures(scenario.world, times, positions)
     else:  # logged at the updates: the figures and the samples between them from the exact solution
-        travel_time = exact_arrival(exact, times, states, governor, scenario.goal, navigation.goal_tolerance,
+        travel_time = exact_arrival(exact, times, states, governor, scenario.goal, goal_tolerance,
                                     travel_time)
         clearance = exact_clearance(exact, scenario.world, times, states, governor)
         times, states, governor, sigma = dense_logs(exact, times, states, governor, sigma, LOG_PERIOD)
@@ -221,7 +226,19 @@ def simulate(scenario, robot=None, prediction=None, *, config=None, order: int |
         moving=None if not scenario.moving else {
             **moving_figures(scenario, times, positions, speeds),
             "holds": int(handles.governor.counts["held"]), "uncertified": int(handles.governor.counts["uncertified"]),
-            "evasions": int(handles.governor.counts["evaded"])})
+            "evasions": int(handles.governor.counts["evaded"])},
+        robust=_robust_summary(handles))
+
+
+def _robust_summary(handles) -> dict | None:
+    """The result's robust figures (NavigationResult.robust), None for an exact-model run."""
+    if not handles.margin and not handles.uncertainty:
+        return None
+    worst = {source.what: source.worst[0] for source in handles.uncertainty}
+    return {"robust_margin_m": float(handles.margin),
+            "disturbance_ratio": float(worst.get("disturbance", 0.0)),
+            "state_error_ratio": float(worst.get("state error", 0.0)),
+            "holds": int(handles.governor.counts["held"])}
 
 
 def clearance_figures(world, times: np.ndarray, positions: np.ndarray) -> dict:

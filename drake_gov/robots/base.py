@@ -71,6 +71,8 @@ class RobotSystems:
         update_period: T [s] of a robot whose state changes only at a sampled-data
             governor's updates (robots.exact_chain: the closed loop stepped exactly), or None
             for a continuous plant; its controller is then None (the plant is the closed loop).
+        disturbance: the (d,) input port of an input disturbance w (added where the model's
+            input enters: x^(n) = u + w for a chain), or None (not built with one).
     """
 
     plant: Any
@@ -82,6 +84,7 @@ class RobotSystems:
     turn_rate: Any = None
     max_turn_rate: float | None = None
     update_period: float | None = None
+    disturbance: Any = None
 
 
 @dataclass
@@ -151,6 +154,11 @@ class RobotDefaults:
             adds it stepped exactly at a sampled-data governor's period and gives the states
             between updates (robots.exact_chain.ExactChainLoop); None (the default) for a robot
             whose plant is integrated.
+        robust_margin(bounds): the margin [m] by which the robot's true position may leave the
+            motion range predicted from its estimate under a robust.RobustBounds (robust.margins),
+            or None (the default) where no margin is proved for this robot. A robot that gives a
+            margin for a disturbance bound above 0 builds with ``add_to_builder(builder, start,
+            name, disturbed=True)``, whose RobotSystems has the ``disturbance`` port.
     """
 
     headings = None
@@ -163,6 +171,9 @@ class RobotDefaults:
         return None
 
     def exact_loop(self, period: float):
+        return None
+
+    def robust_margin(self, bounds) -> float | None:
         return None
 
 

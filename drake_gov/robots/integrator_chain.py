@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import Integrator, LinearSystem, MatrixGain, Multiplexer
+from pydrake.systems.primitives import Adder, Integrator, LinearSystem, MatrixGain, Multiplexer
 
 from drake_gov._validation import InputError, as_finite_vector, check_positive_int
 from drake_gov.robots.base import RobotDefaults, RobotSystems, system_name
@@ -133,28 +133,40 @@ def phd_controller_diagram(gains, dim: int):
     return builder.Build()
 
 
-def closed_loop_diagram(gains, dim: int, start):
+def closed_loop_diagram(gains, dim: int, start, disturbed: bool = False):
     """The chain under PhD control as one continuous Drake ``LinearSystem`` (C++), at rest at ``start``.
 
     dX/dt = A (X - E y) = A X - A E y, A = K kron I_d (robots.phd), so the closed loop is
     LinearSystem(A, -A E, I, 0): the same equations as chain_plant_diagram fed by
     phd_controller_diagram, in one system (one derivative call per integrator stage, not n + 2).
+    ``disturbed``: x^(n) = u + w, dX/dt = A (X - E y) + G w with G the highest-derivative slots,
+    w through a second input (robust.margins).
 
-    Input ports: governor_position (d,). Output ports: robot_state (n*d,), robot_position (d,).
+    Input ports: governor_position (d,) [and disturbance (d,)]. Output ports: robot_state
+    (n*d,), robot_position (d,).
     """
     gains = np.asarray(gains, float)
     size = gains.size * dim
     closed = np.kron(companion_matrix(gains), np.eye(dim))
     embedding = np.eye(size, dim)  # E: y in the position slots
     builder = DiagramBuilder()
-    loop = builder.AddNamedSystem("closed_loop", LinearSystem(closed, -closed @ embedding, np.eye(size),
-                                                              np.zeros((size, dim))))
+    inputs = -closed @ embedding
+    if disturbed:
+        inputs = np.hstack([inputs, np.eye(size, dim, k=dim - size)])  # G: w in the last d slots
+    loop = builder.AddNamedSystem("closed_loop", LinearSystem(closed, inputs, np.eye(size),
+                                                              np.zeros((size, inputs.shape[1]))))
     rest = np.zeros(size)
     rest[:dim] = start
     loop.configure_default_state(rest)
     pick = builder.AddNamedSystem("position", MatrixGain(np.eye(dim, size)))
     builder.Connect(loop.get_output_port(), pick.get_input_port())
-    builder.ExportInput(loop.get_input_port(), "governor_position")
+    if disturbed:
+        stack = builder.AddNamedSystem("inputs", Multiplexer([dim, dim]))
+        builder.Connect(stack.get_output_port(), loop.get_input_port())
+        builder.ExportInput(stack.get_input_port(0), "governor_position")
+        builder.ExportInput(stack.get_input_port(1), "disturbance")
+    else:
+        builder.ExportInput(loop.get_input_port(), "governor_position")
     builder.ExportOutput(loop.get_output_port(), "robot_state")
     builder.ExportOutput(pick.get_output_port(), "robot_position")
     return builder.Build()
@@ -210,8 +222,9 @@ class IntegratorChain(RobotDefaults):
         return (f"IntegratorChain(order={self.order}, dim={self.dim}, "
                 f"prediction={getattr(self.prediction, 'name', 'custom')!r})")
 
-    def add_to_builder(self, builder, start, name: str = "") -> RobotSystems:
-        """Adds the plant (at rest at ``start``) and the PhD controller, wired together.
+    def add_to_builder(self, builder, start, name: str = "", disturbed: bool = False) -> RobotSystems:
+        """Adds the plant (at rest at ``start``) and the PhD controller, wired together;
+        ``disturbed``: with an input disturbance, x^(n) = u + w (RobotSystems.disturbance).
 
         Built from Drake's C++ primitives: one closed-loop LinearSystem (``closed_loop_diagram``;
         RobotSystems.controller None), or with ``separate_controller`` the chain of Integrators
@@ -221,21 +234,30 @@ class IntegratorChain(RobotDefaults):
         """
         start = as_finite_vector(start, "start", self.dim)
         if not self.separate_controller:
-            plant = builder.AddNamedSystem(system_name(name, "plant"), closed_loop_diagram(self.gains, self.dim, start))
+            plant = builder.AddNamedSystem(system_name(name, "plant"),
+                                           closed_loop_diagram(self.gains, self.dim, start, disturbed))
             return RobotSystems(plant=plant, controller=None,
                                 governor_position=plant.GetInputPort("governor_position"),
                                 robot_state=plant.GetOutputPort("robot_state"),
-                                robot_position=plant.GetOutputPort("robot_position"))
+                                robot_position=plant.GetOutputPort("robot_position"),
+                                disturbance=plant.GetInputPort("disturbance") if disturbed else None)
         plant = builder.AddNamedSystem(system_name(name, "plant"),
                                        chain_plant_diagram(self.order, self.dim, start))
         controller = builder.AddNamedSystem(system_name(name, "controller"),
                                             phd_controller_diagram(self.gains, self.dim))
         builder.Connect(plant.GetOutputPort("robot_state"), controller.GetInputPort("robot_state"))
-        builder.Connect(controller.GetOutputPort("u"), plant.GetInputPort("u"))
+        disturbance = None
+        if disturbed:  # u + w into the chain
+            add = builder.AddNamedSystem(system_name(name, "disturbed_input"), Adder(2, self.dim))
+            builder.Connect(controller.GetOutputPort("u"), add.get_input_port(0))
+            builder.Connect(add.get_output_port(), plant.GetInputPort("u"))
+            disturbance = add.get_input_port(1)
+        else:
+            builder.Connect(controller.GetOutputPort("u"), plant.GetInputPort("u"))
         return RobotSystems(plant=plant, controller=controller,
                             governor_position=controller.GetInputPort("governor_position"),
                             robot_state=plant.GetOutputPort("robot_state"),
-                            robot_position=plant.GetOutputPort("robot_position"))
+                            robot_position=plant.GetOutputPort("robot_position"), disturbance=disturbance)
 
     def exact_loop(self, period: float):
         """The closed loop stepped exactly at a sampled-data governor's period T
@@ -243,6 +265,12 @@ class IntegratorChain(RobotDefaults):
         from drake_gov.robots.exact_chain import exact_chain_loop  # scipy.linalg: only for sampled-data runs
 
         return exact_chain_loop(tuple(self.gains.tolist()), self.dim, float(period))
+
+    def robust_margin(self, bounds) -> float:
+        """wbar gamma + beta delta [m] for these PhD gains (robust.margins: the proof)."""
+        from drake_gov.robust.margins import chain_margin  # scipy.linalg: only for robust runs
+
+        return chain_margin(self.gains, bounds.disturbance, bounds.state_error)
 
     def rest_state(self, position) -> np.ndarray:
         """[position; 0; ...; 0], (n*d,)."""

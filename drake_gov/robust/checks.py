@@ -1,0 +1,41 @@
+"""What a robust run is checked for before it is built: a run the margin is proved for, and a
+start that can be certified with it (navigation.diagram calls these)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+from drake_gov._validation import InputError
+
+
+def robust_margin(scenario, robot, config) -> tuple[float, float, bool]:
+    """(the margin a robust run's certificates keep [m], its disturbance's part wbar gamma [m]: how
+    far the disturbance may hold the robot from a held governor, whether the plant is disturbed),
+    after checking that the run is one the margin is proved for (robust.margins)."""
+    bounds = config.robust
+    if bounds is None or not bounds.active:
+        return 0.0, 0.0, False
+    if config.governor_period is None:
+        raise InputError("robust bounds need the sampled-data governor (its commit-or-hold rule is what the "
+                         "margin is proved for): set governor: {period: ...} (governor_period=, --governor-period)")
+    if scenario.moving:
+        raise InputError("robust bounds among moving obstacles are not proved yet (the rest-speed condition "
+                         "needs an undisturbed robot): run the moving obstacles without robust")
+    margin = robot.robust_margin(bounds)
+    if margin is None:
+        raise InputError(f"robust bounds: no margin is proved for the robot {robot.describe().get('robot', robot)!r} "
+                         "(robust.margins covers integrator chains)")
+    reach = float(robot.robust_margin(dataclasses.replace(bounds, state_error=0.0))) if bounds.disturbance else 0.0
+    disturbed = bounds.disturbance > 0.0 and bounds.simulate != "none" and bounds.scale > 0.0
+    return float(margin), reach, disturbed
+
+
+def check_robust_start(safety, robot, start, bounds) -> None:
+    """Refuses a robust run whose start cannot be certified: the robot at rest there is not
+    ``margin`` clear of every obstacle (it would hold at the start for ever)."""
+    clearance = safety.clearance(robot.rest_state(start), start)
+    if clearance is not None and clearance < 0.0:
+        raise InputError(
+            f"robust margin {safety.margin:.3g} m (disturbance {bounds.disturbance:g}, state_error "
+            f"{bounds.state_error:g}) is more than the start's clearance {clearance + safety.margin:.3g} m: "
+            "no reference can be certified there; lower the bounds or move the start")

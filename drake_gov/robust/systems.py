@@ -1,0 +1,207 @@
+"""Drake systems that realise a robust run's bounds in simulation, so that a run meets what a
+real robot meets: an input disturbance and a state estimate with bounded error.
+
+- ``DisturbanceSource``: w(t) (d,), held over each period: ``adversarial`` pushes at full size
+  towards the nearest obstacle (the worst case for a governor), ``random`` is band-limited noise.
+- ``StateEstimator``: Xhat = X + e (state_size,), e held over each period: ``adversarial`` errs the
+  position away from the nearest obstacle (the governor believes the robot farther from it than
+  it is), ``random`` is a band-limited random walk.
+
+Each source is given the bound the governor assumes and the size it realises (bounds.scale times
+the bound); one whose size exceeds its bound warns once, with the ratio and the time, and keeps
+its worst ratio (``worst``): a collision in such a run is not covered by the guarantee.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from drake_gov._log import WarnOnce
+from drake_gov._validation import check_positive_float, check_positive_int
+from drake_gov.robots.base import system_name
+
+#: Seconds between new values of a simulated disturbance or estimation error: the log period
+#: and the integrators' longest step (navigation.diagram.LOG_PERIOD), so they add no steps.
+PERIOD = 0.05
+#: Correlation time [s] of the random processes: slower than a governor period, faster than a
+#: run's manoeuvres (a gust, drifting odometry).
+CORRELATION_TIME = 0.5
+#: Central-difference step [m] of the adversary's direction, the gradient of the world's point
+#: clearance (WorldLike has no nearest-point query; the direction only aims the attack, the
+#: guarantee does not depend on it).
+GRADIENT_STEP = 1e-6
+#: A size above its bound by more than this fraction is reported (rounding is not a violation).
+EXCESS = 1e-9
+
+
+def toward_obstacle(world, position: np.ndarray) -> np.ndarray | None:
+    """(d,) the unit direction in which the world's point clearance falls fastest at
+    ``position`` (towards the nearest obstacle), or None where it is flat (nothing near)."""
+    grad = np.empty(position.size)
+    for i in range(position.size):
+        step = np.zeros(position.size)
+        step[i] = GRADIENT_STEP
+        grad[i] = world.point_clearance(position + step) - world.point_clearance(position - step)
+    norm = float(np.linalg.norm(grad))
+    if not math.isfinite(norm) or norm < 1e-12:
+        return None
+    return -grad / norm
+
+
+class _BoundedProcess(LeafSystem):
+    """A vector held over each period, within a size, that reports when the size breaks its bound."""
+
+    def __init__(self, size: int, bound: float, scale: float, mode: str, seed: int, what: str):
+        super().__init__()
+        self.bound = check_positive_float(bound, f"{what} bound")
+        self.size = float(scale) * self.bound
+        self.mode = mode
+        self.what = what
+        self.warn = WarnOnce(type(self).__name__)
+        #: (worst size / bound, its time [s]) over the run so far.
+        self.worst = (0.0, 0.0)
+        self._rng = np.random.default_rng(seed)
+        self._keep = math.exp(-PERIOD / CORRELATION_TIME)
+        self._value = self.DeclareDiscreteState(BasicVector(np.zeros(check_positive_int(size, "size"))))
+
+    @property
+    def warnings(self) -> list[str]:
+        """Every distinct warning logged so far."""
+        return list(self.warn.warnings)
+
+    def _random(self, previous: np.ndarray) -> np.ndarray:
+        """An AR(1) step of the correlation time, kept within the size: the bounded disturbance
+        a model with this bound allows (its norm is often at the bound)."""
+        value = self._keep * previous + math.sqrt(1.0 - self._keep ** 2) * self.size * self._rng.normal(
+            size=previous.size)
+        norm = float(np.linalg.norm(value))
+        return value if norm <= self.size else value * (self.size / norm)
+
+    def _record(self, value: np.ndarray, t: float) -> None:
+        ratio = float(np.linalg.norm(value)) / self.bound
+        if ratio > self.worst[0]:
+            self.worst = (ratio, t)
+        if ratio > 1.0 + EXCESS:
+            self.warn("exceeded", f"{self.what} {ratio * self.bound:.4g} exceeds the bound {self.bound:.4g} the "
+                                  f"governor assumes ({ratio:.2f}x) at t = {t:.2f} s: the safety guarantee does "
+                                  "not cover this run")
+
+
+class DisturbanceSource(_BoundedProcess):
+    """An input disturbance w (d,) with ||w|| <= scale * bound, a new value every PERIOD.
+
+    Input ports:
+        robot_position: (d,) the true position [m] (the adversary aims from it).
+    Output ports:
+        disturbance: (d,) w [the robot's input units] (no direct feedthrough).
+    """
+
+    def __init__(self, world, bound: float, scale: float = 1.0, mode: str = "adversarial", seed: int = 0):
+        """
+        Args:
+            world: the WorldLike the robot moves in (the adversary's aim).
+            bound: wbar > 0, the bound the governor assumes.
+            scale: the realised size as a multiple of the bound.
+            mode: "adversarial" or "random" (robust.bounds.SIMULATE).
+            seed: the random process's seed.
+        """
+        super().__init__(world.dim, bound, scale, mode, seed, "disturbance")
+        self.world = world
+        self.robot_position_input = self.DeclareVectorInputPort("robot_position", world.dim)
+        self.DeclarePeriodicDiscreteUpdateEvent(PERIOD, 0.0, self._update)
+        self.disturbance_output = self.DeclareStateOutputPort("disturbance", self._value)
+
+    def _update(self, context, discrete) -> None:
+        previous = context.get_discrete_state(self._value).value()
+        if self.mode == "random":
+            value = self._random(previous)
+        else:
+            aim = toward_obstacle(self.world, self.robot_position_input.Eval(context))
+            value = previous if aim is None else self.size * aim
+        self._record(value, context.get_time())
+        discrete.get_mutable_vector(self._value).SetFromVector(value)
+
+
+class StateEstimator(_BoundedProcess):
+    """The state the governor sees, Xhat = X + e with ||e|| <= scale * bound, e new every PERIOD.
+
+    Input ports:
+        robot_state: (state_size,) the true state X.
+        robot_position: (d,) the true position [m] (the adversary aims from it).
+    Output ports:
+        estimated_state: (state_size,) Xhat.
+    """
+
+    def __init__(self, world, robot, bound: float, scale: float = 1.0, mode: str = "adversarial", seed: int = 0):
+        """
+        Args:
+            world: the WorldLike (the adversary's aim).
+            robot: the Robot (its state size, and how a position offset enters its state:
+                rest_state(p) - rest_state(0)).
+            bound: delta > 0, the bound the governor assumes.
+            scale, mode, seed: as DisturbanceSource.
+        """
+        super().__init__(robot.state_size, bound, scale, mode, seed + 1, "state error")
+        self.world = world
+        zero = np.asarray(robot.rest_state(np.zeros(world.dim)), float)
+        #: (state_size, d) the state offset of a position offset (the robot's layout, not read here).
+        self.embedding = np.stack([np.asarray(robot.rest_state(np.eye(world.dim)[i]), float) - zero
+                                   for i in range(world.dim)], axis=1)
+        self.robot_state_input = self.DeclareVectorInputPort("robot_state", robot.state_size)
+        self.robot_position_input = self.DeclareVectorInputPort("robot_position", world.dim)
+        self.DeclarePeriodicDiscreteUpdateEvent(PERIOD, 0.0, self._update)
+        self.estimated_state_output = self.DeclareVectorOutputPort(
+            "estimated_state", robot.state_size, self._calc_estimate,
+            prerequisites_of_calc={self.robot_state_input.ticket(), self.xd_ticket()})
+
+    def _update(self, context, discrete) -> None:
+        previous = context.get_discrete_state(self._value).value()
+        if self.mode == "random":
+            value = self._random(previous)
+        else:
+            aim = toward_obstacle(self.world, self.robot_position_input.Eval(context))
+            offset = None if aim is None else self.embedding @ aim
+            value = previous if offset is None else -self.size / float(np.linalg.norm(offset)) * offset
+        self._record(value, context.get_time())
+        discrete.get_mutable_vector(self._value).SetFromVector(value)
+
+    def _calc_estimate(self, context, output: BasicVector) -> None:
+        output.SetFromVector(self.robot_state_input.Eval(context) + context.get_discrete_state(self._value).value())
+
+
+def add_uncertainty(builder, parts, robot, world, bounds, name: str = "") -> tuple:
+    """Adds the sources a robust run's simulation realises (none with ``simulate: none`` or
+    ``scale: 0``), wired to the robot's true outputs.
+
+    Args:
+        builder: the DiagramBuilder.
+        parts: the robot's RobotSystems (``disturbance`` set when a disturbance is simulated).
+        robot: the Robot.
+        world: the WorldLike.
+        bounds: the checked RobustBounds.
+        name: the navigation's prefix.
+
+    Returns:
+        (the port carrying the state the governor sees, [the systems added]).
+    """
+    added = []
+    seen = parts.robot_state
+    if bounds.simulate == "none" or bounds.scale == 0.0:
+        return seen, added
+    if bounds.disturbance > 0.0:
+        source = builder.AddNamedSystem(system_name(name, "disturbance"), DisturbanceSource(
+            world, bounds.disturbance, bounds.scale, bounds.simulate, bounds.seed))
+        builder.Connect(parts.robot_position, source.robot_position_input)
+        builder.Connect(source.disturbance_output, parts.disturbance)
+        added.append(source)
+    if bounds.state_error > 0.0:
+        estimator = builder.AddNamedSystem(system_name(name, "estimator"), StateEstimator(
+            world, robot, bounds.state_error, bounds.scale, bounds.simulate, bounds.seed))
+        builder.Connect(parts.robot_state, estimator.robot_state_input)
+        builder.Connect(parts.robot_position, estimator.robot_position_input)
+        seen = estimator.estimated_state_output
+        added.append(estimator)
+    return seen, added
