@@ -21,6 +21,7 @@ from drake_gov.navigation.scenario import Scenario, run_robot
 from drake_gov.planners.hooks import planner_hooks
 from drake_gov.planners.path_pursuit import PathPursuitPlanner
 from drake_gov.robots.base import RobotSystems, system_name
+from drake_gov.robots.limits import sampled_data_prediction
 from drake_gov.robots.registry import make_robot
 from drake_gov.robust.checks import check_robust_start, robust_margin
 from drake_gov.safety import SafetyAssessment
@@ -202,7 +203,8 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
         safety = MovingSafetyAssessment(robot, scenario.world, scenario.moving, config.horizon, config.slices,
                                         evasion=config.evasion)
     else:
-        safety = SafetyAssessment(scenario.world, robot.prediction, robot.state_size, margin=margin)
+        prediction = robot.prediction if governor_period is None else sampled_data_prediction(robot.prediction)
+        safety = SafetyAssessment(scenario.world, prediction, robot.state_size, margin=margin)
         if margin:
             check_robust_start(safety, robot, start, config.robust)
     builder.AddNamedSystem(system_name(name, "safety"), safety)

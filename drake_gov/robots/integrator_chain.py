@@ -184,7 +184,8 @@ class IntegratorChain(RobotDefaults):
             "lyapunov", or a Prediction object.
         decay: the Lyapunov prediction's D (see LyapunovEllipsoid); None for I.
         max_speed, max_acceleration: limits on |x'| [m/s] and |x''| [m/s^2] kept along
-            the predicted motion by a margin in the safety level (robots.limits); None for none.
+            the predicted motion by a margin in the safety level (robots.limits; a sampled-data
+            governor checks them exactly along the held motion); None for none.
         separate_controller: False (the default) adds plant and PhD controller as one closed-loop
             LinearSystem named ``plant`` (``closed_loop_diagram``: the fastest to integrate);
             True as two systems, ``plant`` (x^(n) = u) and ``controller`` (u), to replace or
@@ -211,7 +212,8 @@ class IntegratorChain(RobotDefaults):
         if limits:
             from drake_gov.robots.limits import DerivativeLimits, LimitedPrediction
 
-            self.prediction = LimitedPrediction(self.prediction, DerivativeLimits(self.gains, self.dim, limits))
+            self.prediction = LimitedPrediction(self.prediction, DerivativeLimits(self.gains, self.dim, limits),
+                                                exact_when_held=True)
         self.state_size = self.order * self.dim
         self.max_step_size = default_step(roots)
         if not isinstance(separate_controller, bool):
