@@ -245,3 +245,29 @@ def test_a_scenario_file_and_the_cli_run_robust(tmp_path, capsys):
     margin = chain_margin(phd_gains(default_roots(2)), 0.1, 0.03)
     assert summary["robust_margin_m"] == pytest.approx(margin)
     assert f"robust: margin {margin:.3f} m" in printed and summary["reached"]
+
+
+def test_robust_bounds_are_a_campaign_axis(tmp_path):
+    """robust: [...] multiplies the runs (each row with its bounds and margin), keeps the ids of a
+    campaign without it, and needs governor_periods."""
+    from drake_gov.campaign.run import run_one
+    from drake_gov.campaign.spec import expand, load_campaign
+
+    text = ("scenarios: [cluttered]\nrobots: [{orders: [2]}]\ngovernor_periods: [0.05]\nt_final: 30\n")
+    plain = tmp_path / "plain.yaml"
+    plain.write_text(text)
+    robust = tmp_path / "robust.yaml"
+    robust.write_text(text + "robust: [{state_error: 0.02}, {disturbance: 0.1, simulate: random}]\n")
+    runs = expand(load_campaign(robust))
+    assert len(runs) == 2 and len({r["run_id"] for r in runs}) == 2
+    assert "robust" not in expand(load_campaign(plain))[0]
+    rows = [run_one(run) for run in runs]
+    gains = phd_gains(default_roots(2))
+    for row, (wbar, delta) in zip(rows, [(0.0, 0.02), (0.1, 0.0)], strict=True):
+        assert row["error"] == "" and not row["collision"]
+        assert (row["disturbance"], row["state_error"]) == (wbar, delta)
+        assert row["robust_margin"] == pytest.approx(chain_margin(gains, wbar, delta))
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace("governor_periods: [0.05]\n", "") + "robust: [{state_error: 0.02}]\n")
+    with pytest.raises(ValueError, match="robust bounds need the sampled-data governor; add governor_periods"):
+        expand(load_campaign(bad))

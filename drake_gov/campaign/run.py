@@ -39,16 +39,17 @@ from drake_gov.campaign.spec import (
     scenario_label,
 )
 from drake_gov.planners.free_space import path_length
+from drake_gov.robust.bounds import RobustBounds
 from drake_gov.scenarios.sources import build_scenario
 from drake_gov.sensing.params import SensorParams
 
 #: Columns of a campaign's table, inputs first.
 INPUTS = ("run_id", "scenario", "scenario_kind", "seed", "dim", "obstacles", "robot_radius", "robot",
           "order", "prediction", "governor_gain", "governor_period", "t_final", "sensor_range", "sensor_fov",
-          "method")
+          "method", "disturbance", "state_error")
 OUTPUTS = ("travel_time", "reached", "collision", "collision_time", "min_clearance", "max_speed", "sim_time",
            "wall_time_s", "steps", "warnings", "error", "path_length", "barn_metric", "replans", "robot_figures",
-           "struck_at_rest", "evasions", "min_clearance_moving")
+           "struck_at_rest", "evasions", "min_clearance_moving", "robust_margin")
 #: A comparison's figures (baselines.compare.CAMPAIGN_COLUMNS), in the rows of runs with a method.
 COMPARISON = ("outcome", "carrot_speed", "max_input", "input_energy", "qp_infeasible", "switches",
               "step_median_us", "step_p95_us")
@@ -56,7 +57,7 @@ COLUMNS = INPUTS + OUTPUTS + COMPARISON
 #: Columns added since the first results files (maps, BARN, sensing): a report fills them in.
 ADDED = ("sensor_range", "sensor_fov", "path_length", "barn_metric", "replans", "robot_figures", "method",
          "collision", "collision_time", "governor_period", "struck_at_rest", "evasions",
-         "min_clearance_moving") + COMPARISON
+         "min_clearance_moving", "disturbance", "state_error", "robust_margin") + COMPARISON
 #: Rows between rewrites of the Parquet file (the journal has every row at once).
 FLUSH_EVERY = 100
 #: Scenarios a worker keeps built (a random world's SceneGraph costs milliseconds to seconds).
@@ -84,7 +85,8 @@ def _inputs(run: dict) -> dict:
             "governor_gain": run["governor_gain"], "governor_period": run.get("governor_period", math.nan),
             "t_final": run["t_final"],
             "sensor_range": run["sensor"]["range"] if "sensor" in run else math.nan,
-            "sensor_fov": run["sensor"]["fov"] if "sensor" in run else math.nan, "method": run.get("method", "")}
+            "sensor_fov": run["sensor"]["fov"] if "sensor" in run else math.nan, "method": run.get("method", ""),
+            **{k: run["robust"][k] if "robust" in run else math.nan for k in ("disturbance", "state_error")}}
 
 
 def run_one(run: dict) -> dict:
@@ -104,9 +106,10 @@ def run_one(run: dict) -> dict:
             result = method.result
             row.update(compare.campaign_figures(method, scenario))
         else:
-            result = simulate(scenario, robot_config(run["robot"]), t_final=run["t_final"],
-                              governor_gain=run["governor_gain"], governor_period=run.get("governor_period"),
-                              sensor=sensor)
+            bounds = RobustBounds(**run["robust"]) if "robust" in run else None
+            result = simulate(scenario, robot_config(run["robot"]), config=scenario.config.replace(robust=bounds),
+                              t_final=run["t_final"], governor_gain=run["governor_gain"],
+                              governor_period=run.get("governor_period"), sensor=sensor)
         row.update(travel_time=math.nan if result.travel_time is None else float(result.travel_time),
                    reached=bool(result.reached), collision=bool(result.collision),
                    collision_time=math.nan if result.collision_time is None else float(result.collision_time),
@@ -119,7 +122,8 @@ def run_one(run: dict) -> dict:
                    robot_figures=json.dumps(result.robot_figures or {}, sort_keys=True),
                    # Among moving obstacles (navigation.moving_figures): NaN for a static world.
                    **{k: math.nan if result.moving is None else float(result.moving[k])
-                      for k in ("struck_at_rest", "evasions", "min_clearance_moving")})
+                      for k in ("struck_at_rest", "evasions", "min_clearance_moving")},
+                   robust_margin=math.nan if result.robust is None else result.robust["robust_margin_m"])
         if run["scenario"]["kind"] in BARN_KINDS:
             from drake_gov.scenarios.barn import barn_metric  # (as above)
 
@@ -130,7 +134,8 @@ def run_one(run: dict) -> dict:
                    min_clearance=math.nan, max_speed=math.nan,
                    sim_time=math.nan, wall_time_s=time.perf_counter() - began, steps=0, warnings="",
                    error=f"{type(error).__name__}: {error}", barn_metric=math.nan, replans=math.nan,
-                   robot_figures="{}", struck_at_rest=math.nan, evasions=math.nan, min_clearance_moving=math.nan)
+                   robot_figures="{}", struck_at_rest=math.nan, evasions=math.nan, min_clearance_moving=math.nan,
+                   robust_margin=math.nan)
         row.setdefault("path_length", math.nan)
     return row
 

@@ -12,6 +12,7 @@
       - {robot: !Unicycle {heading: 0.0}, predictions: [icecream, truncated_icecream]}
     governor_gains: [4.0]                           # optional
     governor_periods: [0.05]                        # optional: sampled-data governors, per period
+    robust: [{state_error: 0.02}, {disturbance: 0.1}]   # optional: robust bounds (needs governor_periods)
     sensors: [{range: 4.0}, {range: 2.0, fov: 270}]  # optional: every world unknown, per sensor
     methods: [governor, cbf_qp, constant_speed]     # optional: a comparison (baselines), per method
     baselines: {cbf_speed: 1.0}                     # optional: the baselines' parameters
@@ -55,6 +56,7 @@ from drake_gov.config import load_typed, read_text
 from drake_gov.governor import DEFAULT_GOVERNOR_GAIN
 from drake_gov.navigation.run_config import DEFAULT_T_FINAL
 from drake_gov.robots import registry
+from drake_gov.robust.bounds import RobustBounds
 from drake_gov.scenarios import SCENARIOS
 from drake_gov.scenarios.sources import parse_source, world_source
 from drake_gov.sensing.params import SensorParams
@@ -84,6 +86,8 @@ class CampaignSpec:
     governor_gains: list[float] = field(default_factory=lambda: [DEFAULT_GOVERNOR_GAIN])
     #: Sampled-data governor periods T [s] (an axis; empty: the continuous governor).
     governor_periods: list[float] = field(default_factory=list)
+    #: Robust bounds (robust.RobustBounds; an axis; empty: the exact model).
+    robust: list[RobustBounds] = field(default_factory=list)
     #: Range sensors to run every world unknown with (an axis; empty: the world known).
     sensors: list[SensorParams] = field(default_factory=list)
     #: Methods to compare (baselines.params.METHODS; an axis; empty: the governor alone).
@@ -265,6 +269,16 @@ def expand(spec: CampaignSpec, base: str = ".") -> list[dict]:
             raise InputError("governor_periods: a comparison runs the continuous-time governor; "
                              "remove methods or governor_periods")
         runs = [{**run, "governor_period": float(t)} for run in runs for t in spec.governor_periods]
+    if spec.robust:  # (as sensors: a run without bounds has no key and keeps its id)
+        if not spec.governor_periods:
+            raise InputError("robust: robust bounds need the sampled-data governor; add governor_periods")
+        bounds = []
+        for index, entry in enumerate(spec.robust):
+            try:
+                bounds.append(dataclasses.asdict(entry.check()))
+            except ValueError as error:
+                raise InputError(f"robust[{index}]: {error}") from None
+        runs = [{**run, "robust": b} for run in runs for b in bounds]
     if sensors:  # (a run without a sensor has no key: its id is the one it always had)
         runs = [{**run, "sensor": sensor} for run in runs for sensor in sensors]
     if spec.methods:  # (as sensors: a campaign without methods keeps its runs' ids)
