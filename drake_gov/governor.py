@@ -230,6 +230,9 @@ class SampledDataGovernor(LeafSystem):
         self._clearance_at = timed if callable(timed) else (lambda state, y, t: safety.clearance(state, y))
         #: evasions(state, y, direction, scale, t) -> candidate references, or None (a static world).
         self._evasions = getattr(safety, "evasions", None)
+        #: The inputs a sensed check needs (the known map), declared here and read at each update.
+        declare = getattr(safety, "declare_governor_inputs", None)
+        self._read_inputs = declare(self) if callable(declare) else None
         if initial_position is None:
             initial_position = np.zeros(self.dim)
         initial_position = as_finite_vector(initial_position, "initial_position", self.dim)
@@ -307,6 +310,9 @@ class SampledDataGovernor(LeafSystem):
         robot = self.robot_state_input.Eval(context)
         level = float(held.value(1)[0])
         t = context.get_time()
+        if self._read_inputs is not None:  # this update's checks against what it reads (a known map)
+            inputs = self._read_inputs(context)
+            self._clearance_at = lambda state, y, t: self.safety.clearance_with(inputs, state, y, t)
         if math.isnan(level):  # the first update: nothing checked yet
             first = self._clearance_at(robot, y, t)
             level = 0.0 if first is None else max(0.0, first)

@@ -138,6 +138,16 @@ class SafetyAssessment(LeafSystem):
         world's assessment, sliced_safety.MovingSafetyAssessment, measures over its horizon)."""
         return self.clearance(state, y)
 
+    def declare_governor_inputs(self, governor):
+        """Declares on a SampledDataGovernor the input ports its checks need beyond robot_state
+        and returns a reader of them (``reader(context) -> inputs``), or None: none needed here
+        (a sensed assessment needs the known map: sensing.safety)."""
+        return None
+
+    def clearance_with(self, inputs, state: np.ndarray, y: np.ndarray, t: float) -> float | None:
+        """``clearance_at`` given the inputs ``declare_governor_inputs``' reader read."""
+        return self.clearance_at(state, y, t)
+
     def _calc_output(self, context, output: BasicVector) -> None:
         output.SetAtIndex(
             0, self.sigma(self.robot_state_input.Eval(context), self.governor_position_input.Eval(context)))

@@ -144,8 +144,10 @@ def test_ci_campaign_on_two_workers(cluster2):
     ("name: x\nscenarios: [cluttered]\nrobots: [{robot: !Unicycle {}, orders: [2]}]\n",
      r"robots\[0\]: the unicycle robot takes no orders"),
     ("name: x\nscenarios: [cluttered]\nrobots: [{}]\ngovernor_periods: [0.0]\n", "governor_periods must be"),
-    ("name: x\nscenarios: [cluttered]\nrobots: [{}]\ngovernor_periods: [0.1]\nsensors: [{range: 3.0}]\n",
-     "governor_periods: a sensed world runs with the continuous-time governor"),
+    ("name: x\nscenarios: [cluttered]\nrobots: [{}]\nrobust: [{state_error: 0.02}]\n",
+     "robust: robust bounds need the sampled-data governor; add governor_periods"),
+    ("name: x\nscenarios: [cluttered]\nrobots: [{}]\ngovernor_periods: [0.1]\nrobust: [{state_error: -1}]\n",
+     r"robust\[0\]: robust state_error must be a finite number >= 0"),
 ])
 def test_bad_campaign_files(text, message, tmp_path):
     path = tmp_path / "bad.yaml"

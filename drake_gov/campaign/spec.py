@@ -262,9 +262,6 @@ def expand(spec: CampaignSpec, base: str = ".") -> list[dict]:
         if not (math.isfinite(period) and period > 0):
             raise InputError(f"governor_periods must be numbers > 0 [s], got {period}")
     if spec.governor_periods:  # (as sensors below: a run with the continuous governor keeps its id)
-        if spec.sensors:
-            raise InputError("governor_periods: a sensed world runs with the continuous-time governor; "
-                             "remove sensors or governor_periods")
         if spec.methods:
             raise InputError("governor_periods: a comparison runs the continuous-time governor; "
                              "remove methods or governor_periods")

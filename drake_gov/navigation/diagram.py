@@ -171,8 +171,6 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
     governor_gain, path_gain, governor_period = config.governor_gain, config.path_gain, config.governor_period
     sensor = config.sensor
     start = scenario.start
-    if sensor is not None and governor_period is not None:
-        raise InputError("a sensed world runs with the continuous-time governor (no governor_period)")
     if scenario.moving:
         if governor_period is None:
             raise InputError("moving obstacles need the sampled-data governor: set governor: {period: ...} "
@@ -193,7 +191,8 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
     sensing = None
     if sensor is not None:
         sensing = _add_sensing(builder, scenario, robot, parts, sensor, name)
-        safety = SensedSafetyAssessment(scenario.world, robot.prediction, robot.state_size)
+        prediction = robot.prediction if governor_period is None else sampled_data_prediction(robot.prediction)
+        safety = SensedSafetyAssessment(scenario.world, prediction, robot.state_size, margin=margin)
     elif scenario.moving:
         if exact is None:
             raise InputError("moving obstacles need a robot whose future with y held is known in closed form "
@@ -208,17 +207,19 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
         if margin:
             check_robust_start(safety, robot, start, config.robust)
     builder.AddNamedSystem(system_name(name, "safety"), safety)
-    seen, uncertainty = parts.robot_state, []
+    seen, seen_position, uncertainty = parts.robot_state, parts.robot_position, []
     if config.robust is not None and config.robust.active:
         from drake_gov.robust.systems import add_uncertainty
 
-        seen, uncertainty = add_uncertainty(builder, parts, robot, scenario.world, config.robust, name)
+        seen, seen_position, uncertainty = add_uncertainty(builder, parts, robot, scenario.world, config.robust, name)
     if sensing is not None:
         builder.Connect(sensing[1].known_map_output, safety.known_map_input)
-        builder.Connect(parts.robot_position, safety.robot_position_input)
+        builder.Connect(seen_position, safety.robot_position_input)
     look = None if sensor is None else _add_look_around(builder, parts, safety, sensor, start, name)
     if planner is None and sensing is not None:
-        planner = ReplanningPlanner(scenario.world, start, scenario.goal, path_gain, sensor.period)
+        # Room for the margin, and for the margin again where a disturbance holds the robot that far
+        # off its governor (towards an obstacle): less, and a certificate may never be found there.
+        planner = ReplanningPlanner(scenario.world, start, scenario.goal, path_gain, sensor.period, margin + reach)
     if planner is None:
         planner = PathPursuitPlanner(scenario.path, scenario.world, path_gain)
     hooks = planner_hooks(planner)
@@ -242,6 +243,11 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
         # It checks its own updates, one clearance per period: its held level is the one logged.
         builder.Connect(seen, governor.robot_state_input)
         safety_level = governor.safety_level_output
+        if sensing is not None:  # its checks read the known map as the safety assessment does
+            builder.Connect(sensing[1].known_map_output, governor.known_map_input)
+            builder.Connect(seen_position, governor.robot_position_input)
+            if look is not None:
+                builder.Connect(look.looking_output, governor.looking_input)
     else:
         builder.Connect(safety.safety_level_output, governor.safety_level_input)
         safety_level = safety.safety_level_output

@@ -133,6 +133,7 @@ class StateEstimator(_BoundedProcess):
         robot_position: (d,) the true position [m] (the adversary aims from it).
     Output ports:
         estimated_state: (state_size,) Xhat.
+        estimated_position: (d,) the position of Xhat [m] (a sensed check asks whether it is known).
     """
 
     def __init__(self, world, robot, bound: float, scale: float = 1.0, mode: str = "adversarial", seed: int = 0):
@@ -153,9 +154,14 @@ class StateEstimator(_BoundedProcess):
         self.robot_state_input = self.DeclareVectorInputPort("robot_state", robot.state_size)
         self.robot_position_input = self.DeclareVectorInputPort("robot_position", world.dim)
         self.DeclarePeriodicDiscreteUpdateEvent(PERIOD, 0.0, self._update)
+        #: (d, state_size) the position offset of a state offset (a left inverse of embedding).
+        self.position_rows = np.linalg.pinv(self.embedding)
         self.estimated_state_output = self.DeclareVectorOutputPort(
             "estimated_state", robot.state_size, self._calc_estimate,
             prerequisites_of_calc={self.robot_state_input.ticket(), self.xd_ticket()})
+        self.estimated_position_output = self.DeclareVectorOutputPort(
+            "estimated_position", world.dim, self._calc_position,
+            prerequisites_of_calc={self.robot_position_input.ticket(), self.xd_ticket()})
 
     def _update(self, context, discrete) -> None:
         previous = context.get_discrete_state(self._value).value()
@@ -171,6 +177,10 @@ class StateEstimator(_BoundedProcess):
     def _calc_estimate(self, context, output: BasicVector) -> None:
         output.SetFromVector(self.robot_state_input.Eval(context) + context.get_discrete_state(self._value).value())
 
+    def _calc_position(self, context, output: BasicVector) -> None:
+        error = context.get_discrete_state(self._value).value()
+        output.SetFromVector(self.robot_position_input.Eval(context) + self.position_rows @ error)
+
 
 def add_uncertainty(builder, parts, robot, world, bounds, name: str = "") -> tuple:
     """Adds the sources a robust run's simulation realises (none with ``simulate: none`` or
@@ -185,12 +195,12 @@ def add_uncertainty(builder, parts, robot, world, bounds, name: str = "") -> tup
         name: the navigation's prefix.
 
     Returns:
-        (the port carrying the state the governor sees, [the systems added]).
+        (the ports carrying the state and the position the governor sees, [the systems added]).
     """
     added = []
-    seen = parts.robot_state
+    seen, position = parts.robot_state, parts.robot_position
     if bounds.simulate == "none" or bounds.scale == 0.0:
-        return seen, added
+        return seen, position, added
     if bounds.disturbance > 0.0:
         source = builder.AddNamedSystem(system_name(name, "disturbance"), DisturbanceSource(
             world, bounds.disturbance, bounds.scale, bounds.simulate, bounds.seed))
@@ -202,6 +212,6 @@ def add_uncertainty(builder, parts, robot, world, bounds, name: str = "") -> tup
             world, robot, bounds.state_error, bounds.scale, bounds.simulate, bounds.seed))
         builder.Connect(parts.robot_state, estimator.robot_state_input)
         builder.Connect(parts.robot_position, estimator.robot_position_input)
-        seen = estimator.estimated_state_output
+        seen, position = estimator.estimated_state_output, estimator.estimated_position_output
         added.append(estimator)
-    return seen, added
+    return seen, position, added

@@ -16,6 +16,7 @@ run with that outcome. The planner decides progress only: safety is the sensed s
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -118,11 +119,22 @@ class ReplanningPlanner(PlannerDefaults, LeafSystem):
         known_map: the KnownMap (abstract).
     Output ports:
         reference: (2,) r(y) [m/s].
+
+    Args:
+        world: the true World (its robot radius and workspace only).
+        start, goal: (2,) [m].
+        gain: k_P [1/s].
+        period: the replanning period [s] (the sensor's).
+        extra_radius: grown onto the robot radius for planning [m] (a robust run's margin).
     """
 
-    def __init__(self, world, start, goal, gain: float, period: float):
+    def __init__(self, world, start, goal, gain: float, period: float, extra_radius: float = 0.0):
         super().__init__()
         self.world, self.gain, self.goal = world, float(gain), np.asarray(goal, float)
+        #: rho + a robust run's margin [m]: the paths keep the room the governor's certificates need
+        #: (a path planned with less would pass where no grown motion range is clear: a standstill),
+        #: at most what the workspace's walls leave the start and the goal (else no path at all).
+        self.radius = float(world.robot_radius) + min(float(extra_radius), self._wall_room(world, start, goal))
         #: 1/k_P [s], as path pursuit's (the governor's step limit uses it).
         self.reference_horizon = 1.0 / self.gain
         self.dim = 2
@@ -146,6 +158,16 @@ class ReplanningPlanner(PlannerDefaults, LeafSystem):
         self.reference_output = self.DeclareVectorOutputPort(
             "reference", 2, self._calc_reference,
             prerequisites_of_calc={self.governor_position_input.ticket(), self.abstract_state_ticket(self._index)})
+
+    @staticmethod
+    def _wall_room(world, start, goal) -> float:
+        """How much more than rho + NO_PATH_MARGIN the start and the goal are from the walls [m]."""
+        if world.workspace is None:
+            return math.inf
+        lower, upper = (np.asarray(c, float) for c in world.workspace)
+        points = np.array([start, goal], float)
+        walls = float(np.min(np.minimum(points - lower, upper - points)))
+        return max(0.0, walls - world.robot_radius - NO_PATH_MARGIN)
 
     def _pursuit(self, hulls: dict, start: np.ndarray):
         """Path pursuit along a path planned from ``start`` among the seen hulls {obstacle
@@ -196,13 +218,13 @@ class ReplanningPlanner(PlannerDefaults, LeafSystem):
                 del cache[key]
         # merge=False: two seen hulls of different obstacles seldom make one convex piece, and
         # testing every pair for it was a quarter of a corridor replan.
-        return World(obstacles, self.world.robot_radius, self.world.workspace, dim=2, merge=False)
+        return World(obstacles, self.radius, self.world.workspace, dim=2, merge=False)
 
     def _blocking(self, hulls: dict, start: np.ndarray) -> tuple:
         """The indices of the obstacles whose seen hulls, inflated by rho + NO_PATH_MARGIN, bound
         both the free region that holds ``start`` and the one that holds the goal: what separates
         them (-1: the workspace's walls are among it)."""
-        inflation = self.world.robot_radius + NO_PATH_MARGIN
+        inflation = self.radius + NO_PATH_MARGIN
         indices = list(hulls)
         grown = shapely.buffer(np.array([hulls[i] for i in indices], dtype=object), inflation) if indices \
             else np.zeros(0, dtype=object)
@@ -260,7 +282,7 @@ class ReplanningPlanner(PlannerDefaults, LeafSystem):
     def _blocked(self, plan: _Plan, seen: dict, y: np.ndarray) -> bool:
         """True when a seen hull comes nearer to the path ahead of y than the plan's distance
         and than rho + BLOCKED_MARGIN."""
-        limit = min(plan.distance, self.world.robot_radius + BLOCKED_MARGIN)
+        limit = min(plan.distance, self.radius + BLOCKED_MARGIN)
         path = plan.pursuit.path
         if self._near_path is not path:
             self._near_path, self._path_distance = path, {}

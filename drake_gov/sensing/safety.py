@@ -34,15 +34,36 @@ class SensedSafetyAssessment(SafetyAssessment):
                                            self.looking_input.ticket()}
 
     def _calc_output(self, context, output: BasicVector) -> None:
-        known = self.known_map_input.Eval(context)
-        looking = self.looking_input.HasValue(context) and self.looking_input.Eval(context)[0] != 0.0
-        if known is None or looking:
-            output.SetAtIndex(0, 0.0)
-            return
-        x = self.robot_position_input.Eval(context)
-        if not known.holds(float(x[0]), float(x[1])):  # outside K (or on its boundary): unsafe
-            output.SetAtIndex(0, 0.0)
-            return
-        clearance = self.clearance(self.robot_state_input.Eval(context), self.governor_position_input.Eval(context),
-                                   known.world)
+        inputs = self._read(self, context)
+        clearance = self.clearance_with(inputs, self.robot_state_input.Eval(context),
+                                        self.governor_position_input.Eval(context), context.get_time())
         output.SetAtIndex(0, 0.0 if clearance is None else max(0.0, clearance))
+
+    @staticmethod
+    def _read(ports, context) -> tuple:
+        """(K_t, x, looking) from the known_map, robot_position and looking inputs of ``ports``
+        (this system, or a sampled-data governor given the same ports)."""
+        looking = ports.looking_input.HasValue(context) and ports.looking_input.Eval(context)[0] != 0.0
+        return ports.known_map_input.Eval(context), ports.robot_position_input.Eval(context), looking
+
+    def declare_governor_inputs(self, governor):
+        """The sampled-data governor checks each update against K_t as this system does: it is
+        given known_map, robot_position and looking inputs of its own (wired as this system's)."""
+        governor.known_map_input = governor.DeclareAbstractInputPort("known_map", Value[object](None))
+        governor.robot_position_input = governor.DeclareVectorInputPort("robot_position", 2)
+        governor.looking_input = governor.DeclareVectorInputPort("looking", 1)
+        return lambda context: self._read(governor, context)
+
+    def clearance_with(self, inputs, state, y, t: float) -> float | None:
+        """dist(M(X, y), boundary of K_t) - rho (less the robust margin) while x is inside K_t;
+        None (unsafe) before the first scan, while looking around, or with x outside K_t.
+
+        Why a sampled-data governor may hold a y checked against an earlier K: the check puts
+        the held motion inside K_(t_k), which lies in the free space F; F does not move, so the
+        certificate stays true whatever K becomes (with memory off too)."""
+        known, x, looking = inputs
+        if known is None or looking:
+            return None
+        if not known.holds(float(x[0]), float(x[1])):  # outside K (or on its boundary): unsafe
+            return None
+        return self.clearance(state, y, known.world)
