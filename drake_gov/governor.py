@@ -204,7 +204,7 @@ class SampledDataGovernor(LeafSystem):
     """
 
     def __init__(self, dim: int, safety, gain: float = DEFAULT_GOVERNOR_GAIN, period: float = 0.05,
-                 initial_position=None, reference_horizon: float | None = None):
+                 initial_position=None, reference_horizon: float | None = None, lookahead=None):
         """
         Args:
             dim: d >= 1.
@@ -215,6 +215,8 @@ class SampledDataGovernor(LeafSystem):
             initial_position: (d,) y(0) [m]; zeros if None.
             reference_horizon: [s] the longest time one update follows the
                 reference, or None for no limit.
+            lookahead: (state, y) -> the state when a reference chosen now takes effect, with y
+                held until then (a robust run with latency: robust.margins), or None (at once).
         """
         super().__init__()
         self.dim = check_positive_int(dim, "dim")
@@ -237,6 +239,7 @@ class SampledDataGovernor(LeafSystem):
             initial_position = np.zeros(self.dim)
         initial_position = as_finite_vector(initial_position, "initial_position", self.dim)
         self.warn = WarnOnce("SampledDataGovernor")
+        self._lookahead = lookahead
         #: Updates taken whole, taken after halving, and held (for tables and tests).
         #: "uncertified": held updates whose held y could not be certified at that time either
         #: (with moving obstacles: the last certificate's horizon is then what covers the robot);
@@ -308,6 +311,8 @@ class SampledDataGovernor(LeafSystem):
         held = context.get_discrete_state()  # once: each pydrake call costs about 0.5 us
         y = held.value(0)
         robot = self.robot_state_input.Eval(context)
+        if self._lookahead is not None:  # the state when this update's reference reaches the robot
+            robot = self._lookahead(robot, y)
         level = float(held.value(1)[0])
         t = context.get_time()
         if self._read_inputs is not None:  # this update's checks against what it reads (a known map)

@@ -218,6 +218,7 @@ def test_a_robot_without_a_proved_margin_is_refused():
     ("{disturbance: -1}", "robust disturbance must be a finite number >= 0"),
     ("{simulate: worst}", "robust simulate must be one of adversarial, random, none"),
     ("{scale: .inf}", "robust scale must be a finite number >= 0"),
+    ("{latency: [0.02]}", "robust latency must be \\[tau_1, tau_2\\], two finite numbers >= 0"),
 ])
 def test_bad_robust_entries_name_the_entry(tmp_path, entry, message):
     from drake_gov.config import load_scenario
@@ -236,7 +237,7 @@ def test_a_scenario_file_and_the_cli_run_robust(tmp_path, capsys):
     path.write_text("robot_radius: 0.2\nobstacles:\n  - !Box {lower: [4, 4], upper: [6, 6]}\npath: [[1, 2], [9, 2]]\n"
                     "governor: {period: 0.05}\nrobust: {disturbance: 0.1, state_error: 0.02}\nt_final: 40\n")
     out = tmp_path / "run.json"
-    code = main(["run", str(path), "--json", str(out), "--state-error", "0.03"])
+    code = main(["run", str(path), "--json", str(out), "--state-error", "0.03", "--latency", "0.01", "0.02"])
     printed = capsys.readouterr().out
     assert code == 0, printed
     import json
@@ -271,3 +272,55 @@ def test_robust_bounds_are_a_campaign_axis(tmp_path):
     bad.write_text(text.replace("governor_periods: [0.05]\n", "") + "robust: [{state_error: 0.02}]\n")
     with pytest.raises(ValueError, match="robust bounds need the sampled-data governor; add governor_periods"):
         expand(load_campaign(bad))
+
+
+def test_latency_prediction_is_the_state_when_the_reference_applies():
+    """tau_1 = one period: the governor reads X(t_k - T) and predicts X(t_k) with y_k held; on an
+    exact model (integrated at RK5, 1e-10) that prediction equals the logged state at t_k."""
+    from drake_gov.robots.integrator_chain import IntegratorChain as Chain
+
+    predictions = []
+
+    class Recording(Chain):
+        def held_state(self, state, y, duration):
+            predicted = super().held_state(state, y, duration)
+            predictions.append(predicted)
+            return predicted
+
+    scenario = get_scenario("cluttered")
+    config = dataclasses.replace(scenario.config, governor_period=0.05, t_final=6.0,
+                                 robust=RobustBounds(latency=[0.05, 0.0]))
+    result = simulate(scenario, Recording(2, 2), config=config, integrator="runge_kutta5", accuracy=1e-10)
+    updates = predictions[1:]  # the first is the build's check of the start
+    logged = {round(t, 9): s for t, s in zip(result.times, result.states, strict=True)}
+    times = [round(0.05 * k, 9) for k in range(len(updates))]
+    errors = [np.linalg.norm(p - logged[t]) for t, p in zip(times, updates, strict=True) if t in logged]
+    assert len(errors) > 100 and max(errors) < 1e-6
+    assert max(np.linalg.norm(result.states[1:] - result.states[:-1], axis=1)) > 1e-3  # the robot moved
+
+
+@pytest.mark.parametrize("order", [1, 2, 3])
+def test_delayed_disturbed_runs_never_touch_an_obstacle(order):
+    """Latency [0.02, 0.03] s with a disturbance and an estimate error at their bounds
+    (adversarial and random), 3 random worlds: no contact, and the runs arrive."""
+    for seed in range(3):
+        scenario = random_world(200 + seed, obstacles=10, margin=0.3)
+        for mode in ("adversarial", "random"):
+            bounds = RobustBounds(disturbance=0.1, state_error=0.02, simulate=mode, seed=seed, latency=[0.02, 0.03])
+            result = _robust(scenario, order, bounds, 40.0)
+            assert result.reached and not result.collision and result.min_clearance >= 0.0, (seed, mode)
+
+
+@pytest.mark.parametrize("bounds,extra,message", [
+    (RobustBounds(latency=[0.04, 0.02]), {}, "robust latency 0.04 \\+ 0.02 s is more than the governor period 0.05"),
+    (RobustBounds(latency=[0.01, 0.01]), {"sensor": "lidar"}, "robust latency in unknown worlds is not proved"),
+])
+def test_latency_the_proof_does_not_cover_is_refused(bounds, extra, message):
+    from drake_gov.sensing.params import SensorParams
+
+    scenario = get_scenario("cluttered")
+    sensor = SensorParams(range=3.0) if extra.get("sensor") else None
+    config = dataclasses.replace(scenario.config, robot=IntegratorChain(order=2), governor_period=0.05,
+                                 robust=bounds, sensor=sensor)
+    with pytest.raises(ValueError, match=message):
+        simulate(scenario, config=config)

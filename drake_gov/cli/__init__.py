@@ -124,6 +124,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--state-error", type=non_negative_float, metavar="DELTA",
                      help="with a sampled-data governor: certify against a state estimate off by at most DELTA "
                      "and simulate one (default: the scenario's, else 0)")
+    run.add_argument("--latency", type=non_negative_float, nargs=2, metavar=("TAU1", "TAU2"),
+                     help="with a sampled-data governor: the state reaches it TAU1 s late and its reference the "
+                     "controller TAU2 s late (TAU1 + TAU2 at most the period); predicted across and simulated")
     run.add_argument("--robust-simulate", choices=ROBUST_SIMULATE,
                      help="how the disturbance and estimate are simulated (default adversarial: the worst case)")
     run.add_argument("--sensor-range", type=positive_float, help="navigate the world unknown, seeing it "

@@ -181,9 +181,11 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
             raise InputError(f"horizon {config.horizon:g} s is shorter than the governor period "
                              f"{governor_period:g} s: a certificate must last until the next update")
     margin, reach, disturbed = robust_margin(scenario, robot, config)
-    exact = None if governor_period is None or not config.exact_steps or disturbed else \
+    delay = 0.0 if config.robust is None else config.robust.delay
+    # A disturbance changes inside a period and a delayed sample falls inside one: the plant is integrated.
+    exact = None if governor_period is None or not config.exact_steps or disturbed or delay else \
         robot.exact_loop(governor_period)
-    if disturbed:  # the disturbance changes inside a period: the plant is integrated
+    if disturbed:
         parts = robot.add_to_builder(builder, start, name, disturbed=True)
     else:
         parts = robot.add_to_builder(builder, start, name) if exact is None else \
@@ -211,7 +213,8 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
     if config.robust is not None and config.robust.active:
         from drake_gov.robust.systems import add_uncertainty
 
-        seen, seen_position, uncertainty = add_uncertainty(builder, parts, robot, scenario.world, config.robust, name)
+        seen, seen_position, uncertainty = add_uncertainty(builder, parts, robot, scenario.world, config.robust, name,
+                                                           governor_period, start)
     if sensing is not None:
         builder.Connect(sensing[1].known_map_output, safety.known_map_input)
         builder.Connect(seen_position, safety.robot_position_input)
@@ -226,8 +229,9 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
     if governor_period is None:
         governor = ReferenceGovernor(dim, governor_gain, initial_position=start)
     else:
+        lookahead = None if not delay else lambda state, y: robot.held_state(state, y, delay)
         governor = SampledDataGovernor(dim, safety, governor_gain, governor_period, initial_position=start,
-                                       reference_horizon=hooks.reference_horizon)
+                                       reference_horizon=hooks.reference_horizon, lookahead=lookahead)
     builder.AddNamedSystem(system_name(name, "governor"), governor)
     governor_in = _check_port(planner, "input", "governor_position", dim)
     reference = _check_port(planner, "output", "reference", dim)
@@ -235,7 +239,13 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
     if sensing is not None and isinstance(planner, ReplanningPlanner):
         builder.Connect(sensing[1].known_map_output, planner.known_map_input)
     builder.Connect(seen, safety.robot_state_input)  # the estimate, in a robust run
-    builder.Connect(governor.governor_position_output, parts.governor_position)
+    if delay:
+        from drake_gov.robust.systems import add_reference_delay
+
+        builder.Connect(add_reference_delay(builder, governor.governor_position_output, config.robust,
+                                            governor_period, start, name), parts.governor_position)
+    else:
+        builder.Connect(governor.governor_position_output, parts.governor_position)
     builder.Connect(governor.governor_position_output, safety.governor_position_input)
     builder.Connect(governor.governor_position_output, governor_in)
     builder.Connect(reference, governor.reference_input)

@@ -234,7 +234,7 @@ def _robust_summary(handles) -> dict | None:
     """The result's robust figures (NavigationResult.robust), None for an exact-model run."""
     if not handles.margin and not handles.uncertainty:
         return None
-    worst = {source.what: source.worst[0] for source in handles.uncertainty}
+    worst = {source.what: source.worst[0] for source in handles.uncertainty if hasattr(source, "worst")}
     return {"robust_margin_m": float(handles.margin),
             "disturbance_ratio": float(worst.get("disturbance", 0.0)),
             "state_error_ratio": float(worst.get("state error", 0.0)),

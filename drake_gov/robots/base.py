@@ -159,6 +159,9 @@ class RobotDefaults:
             or None (the default) where no margin is proved for this robot. A robot that gives a
             margin for a disturbance bound above 0 builds with ``add_to_builder(builder, start,
             name, disturbed=True)``, whose RobotSystems has the ``disturbance`` port.
+        held_state(state, y, duration): the (state_size,) state ``duration`` [s] after ``state``
+            with y held, in closed form (a robust run with latency predicts across its delay by
+            it), or None (the default) where the robot has no closed form.
     """
 
     headings = None
@@ -174,6 +177,9 @@ class RobotDefaults:
         return None
 
     def robust_margin(self, bounds) -> float | None:
+        return None
+
+    def held_state(self, state: np.ndarray, y: np.ndarray, duration: float) -> np.ndarray | None:
         return None
 
 

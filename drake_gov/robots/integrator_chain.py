@@ -274,6 +274,12 @@ class IntegratorChain(RobotDefaults):
 
         return chain_margin(self.gains, bounds.disturbance, bounds.state_error)
 
+    def held_state(self, state, y, duration: float) -> np.ndarray:
+        """Y + e^{A s}(X - Y) at s = ``duration`` > 0 [s]: the exact loop at that period is kept per
+        process, and its step matrix is e^{A s}."""
+        rest = self.rest_state(y)
+        return rest + self.exact_loop(duration).step_matrix @ (np.asarray(state, float) - rest)
+
     def rest_state(self, position) -> np.ndarray:
         """[position; 0; ...; 0], (n*d,)."""
         state = np.zeros(self.state_size)

@@ -4,7 +4,7 @@
 """
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 from drake_gov._validation import InputError
 
@@ -30,6 +30,8 @@ class RobustBounds:
         scale: the simulated disturbance and error as a multiple of their bounds (> 1 breaks
             the assumption on purpose: the run says so with the ratio).
         seed: the random process's seed.
+        latency: [tau_1, tau_2] [s]: the state reaches the governor tau_1 late, the reference
+            reaches the controller tau_2 late (tau_1 + tau_2 at most the governor period).
     """
 
     disturbance: float = 0.0
@@ -37,6 +39,7 @@ class RobustBounds:
     simulate: str = "adversarial"
     scale: float = 1.0
     seed: int = 0
+    latency: list[float] = field(default_factory=lambda: [0.0, 0.0])
 
     def check(self) -> "RobustBounds":
         """Returns self after checking every field (a one-line ValueError naming it)."""
@@ -51,10 +54,19 @@ class RobustBounds:
             raise InputError(f"robust scale must be a finite number >= 0, got {scale!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise InputError(f"robust seed must be an integer >= 0, got {self.seed!r}")
+        latency = self.latency
+        if not isinstance(latency, (list, tuple)) or len(latency) != 2 or any(
+                isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 <= v < math.inf for v in latency):
+            raise InputError(f"robust latency must be [tau_1, tau_2], two finite numbers >= 0 [s], got {latency!r}")
         return replace(self, disturbance=float(self.disturbance), state_error=float(self.state_error),
-                       scale=float(scale))
+                       scale=float(scale), latency=[float(v) for v in latency])
 
     @property
     def active(self) -> bool:
         """True when any bound is above 0 (else the run is the exact model's)."""
-        return self.disturbance > 0.0 or self.state_error > 0.0
+        return self.disturbance > 0.0 or self.state_error > 0.0 or self.delay > 0.0
+
+    @property
+    def delay(self) -> float:
+        """tau_1 + tau_2 [s]: how far ahead of the state it sees the governor must predict."""
+        return float(self.latency[0]) + float(self.latency[1])

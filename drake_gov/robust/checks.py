@@ -21,6 +21,17 @@ def robust_margin(scenario, robot, config) -> tuple[float, float, bool]:
     if scenario.moving:
         raise InputError("robust bounds among moving obstacles are not proved yet (the rest-speed condition "
                          "needs an undisturbed robot): run the moving obstacles without robust")
+    tau_1, tau_2 = bounds.latency
+    if bounds.delay > config.governor_period + 1e-12:
+        raise InputError(f"robust latency {tau_1:g} + {tau_2:g} s is more than the governor period "
+                         f"{config.governor_period:g} s: the prediction across the delay assumes one held reference")
+    if bounds.delay > 0.0:
+        if config.sensor is not None:
+            raise InputError("robust latency in unknown worlds is not proved yet (the known-space check would need "
+                             "the predicted position): run with the world known or without latency")
+        if robot.held_state(robot.rest_state(scenario.start), scenario.start, bounds.delay) is None:
+            raise InputError("robust latency: the robot has no closed-form held motion to predict across the delay "
+                             "(integrator chains do)")
     margin = robot.robust_margin(bounds)
     if margin is None:
         raise InputError(f"robust bounds: no margin is proved for the robot {robot.describe().get('robot', robot)!r} "

@@ -46,7 +46,21 @@ that set is clear, i.e. set_clearance(M(Xhat, y')) >= wbar gamma + beta delta (s
 margin): between updates the robot moves towards the accepted y' from the state it was checked
 at; a held y keeps the certificate of the update that accepted it, which covers the whole
 disturbed future while y stays held (the bound on e(t) holds for every t >= t0, not only over
-one period). What it does not cover: a world that moves (the rest-speed condition of
+one period). **Latency.** The state reaches the governor tau_1 late and the reference reaches the controller
+tau_2 late, tau_1 + tau_2 <= T (the period). At t_k the governor reads Xhat(t_k - tau_1); over
+[t_k - tau_1, t_k + tau_2] the controller follows y_k (chosen at t_(k-1), applied from t_(k-1) +
+tau_2, and the interval ends before the next switch because tau_1 + tau_2 <= T), so the governor
+predicts Xtilde = E y_k + e^{A (tau_1 + tau_2)}(Xhat - E y_k), the nominal state when a reference
+chosen now takes effect, and checks M(Xtilde, y') grown by the same margin. The margin does not
+grow: the nominal motion from Xtilde with y' after t_k + tau_2 is the nominal motion from Xhat
+with y_k then y', the state error's effect C e^{A (t + tau)}(X - Xhat) is still at most beta
+delta (the supremum over t >= tau is at most the one over t >= 0), and the disturbance's effect
+is one convolution from t_k - tau_1 on, at most gamma wbar (the references do not enter it: the
+closed loop is linear). Until t_k + tau_2 the robot follows y_k, inside y_k's certificate; a held
+y_k changes nothing. In the simulation a SampleHold reads the state tau_1 before each update and
+another switches the controller's reference tau_2 after it (robust.systems).
+
+What it does not cover: a world that moves (the rest-speed condition of
 sliced_safety needs an undisturbed robot), the continuous-time governor (its integrator-step
 proof uses that the robot's own motion never lowers sigma, false under a disturbance), and the
 derivative limits of robots.limits (kept along the nominal motion only).

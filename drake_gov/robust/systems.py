@@ -6,6 +6,8 @@ real robot meets: an input disturbance and a state estimate with bounded error.
 - ``StateEstimator``: Xhat = X + e (state_size,), e held over each period: ``adversarial`` errs the
   position away from the nearest obstacle (the governor believes the robot farther from it than
   it is), ``random`` is a band-limited random walk.
+- ``SampleHold``: latency: the state the governor reads at each update sampled tau_1 before it,
+  the reference the controller follows switched tau_2 after the update that chose it.
 
 Each source is given the bound the governor assumes and the size it realises (bounds.scale times
 the bound); one whose size exceeds its bound warns once, with the ratio and the time, and keeps
@@ -182,7 +184,42 @@ class StateEstimator(_BoundedProcess):
         output.SetFromVector(self.robot_position_input.Eval(context) + self.position_rows @ error)
 
 
-def add_uncertainty(builder, parts, robot, world, bounds, name: str = "") -> tuple:
+class SampleHold(LeafSystem):
+    """A value sampled once a period, at an offset, and held: what a delay does to a signal read
+    (or switched) once a governor period. Drake's ZeroOrderHold holds zero until its first sample
+    and needs a context to change that; this one starts at ``initial`` (the robot at rest).
+
+    Input ports:
+        value: (size,).
+    Output ports:
+        held_value: (size,) the value at the last sample time k period + offset (no feedthrough).
+    """
+
+    def __init__(self, size: int, period: float, offset: float, initial):
+        super().__init__()
+        self.value_input = self.DeclareVectorInputPort("value", check_positive_int(size, "size"))
+        held = self.DeclareDiscreteState(BasicVector(np.asarray(initial, float)))
+        self.DeclarePeriodicDiscreteUpdateEvent(check_positive_float(period, "period"), float(offset), self._sample)
+        self.held_value_output = self.DeclareStateOutputPort("held_value", held)
+
+    def _sample(self, context, discrete) -> None:
+        discrete.get_mutable_vector(0).SetFromVector(self.value_input.Eval(context))
+
+
+def add_reference_delay(builder, governor_position, bounds, period: float, start, name: str = ""):
+    """The port the controller reads its reference from: the governor's output switched tau_2
+    after each update (a SampleHold at offset tau_2), or that output itself without latency."""
+    tau_2 = bounds.latency[1] if bounds is not None else 0.0
+    if tau_2 <= 0.0:
+        return governor_position
+    hold = builder.AddNamedSystem(system_name(name, "reference_delay"),
+                                  SampleHold(len(start), period, tau_2, start))
+    builder.Connect(governor_position, hold.value_input)
+    return hold.held_value_output
+
+
+def add_uncertainty(builder, parts, robot, world, bounds, name: str = "", period: float | None = None,
+                    start=None) -> tuple:
     """Adds the sources a robust run's simulation realises (none with ``simulate: none`` or
     ``scale: 0``), wired to the robot's true outputs.
 
@@ -193,12 +230,20 @@ def add_uncertainty(builder, parts, robot, world, bounds, name: str = "") -> tup
         world: the WorldLike.
         bounds: the checked RobustBounds.
         name: the navigation's prefix.
+        period, start: the governor's period [s] and the start (d,) [m] (for latency).
 
     Returns:
         (the ports carrying the state and the position the governor sees, [the systems added]).
     """
     added = []
     seen, position = parts.robot_state, parts.robot_position
+    tau_1 = bounds.latency[0]
+    if tau_1 > 0.0:  # sampled tau_1 before each update (offset T - tau_1 of the period)
+        hold = builder.AddNamedSystem(system_name(name, "state_delay"), SampleHold(
+            robot.state_size, period, period - tau_1, robot.rest_state(start)))
+        builder.Connect(parts.robot_state, hold.value_input)
+        seen = hold.held_value_output
+        added.append(hold)
     if bounds.simulate == "none" or bounds.scale == 0.0:
         return seen, position, added
     if bounds.disturbance > 0.0:
@@ -210,7 +255,7 @@ def add_uncertainty(builder, parts, robot, world, bounds, name: str = "") -> tup
     if bounds.state_error > 0.0:
         estimator = builder.AddNamedSystem(system_name(name, "estimator"), StateEstimator(
             world, robot, bounds.state_error, bounds.scale, bounds.simulate, bounds.seed))
-        builder.Connect(parts.robot_state, estimator.robot_state_input)
+        builder.Connect(seen, estimator.robot_state_input)
         builder.Connect(parts.robot_position, estimator.robot_position_input)
         seen, position = estimator.estimated_state_output, estimator.estimated_position_output
         added.append(estimator)
