@@ -395,18 +395,19 @@ def test_sensor_entries_in_scenario_and_campaign_files(tmp_path):
 
 
 
-def test_fifty_random_unknown_worlds():
-    """50 random worlds (10-20 obstacles, robot radius 0.15-0.3 m), each seen by a 2-5 m sensor:
+def test_thirty_random_unknown_worlds():
+    """30 random worlds (10-20 obstacles, robot radius 0.15-0.3 m), each seen by a 2-5 m sensor
+    (12 more with the sampled-data governor: tests/test_sensing_sampled.py):
     even seeds a second-order chain seeing 360 degrees, odd ones a unicycle seeing 180. Every run
     reaches the goal without touching an obstacle. Not knowing the world costs time: the median
     sensed / known travel time is above 1. It is not a bound run by run: the known run follows
     the shortest path among all obstacles, which hugs them (the governor is slow there), and a
-    sensed run's replanned paths can happen to pass wider (7 of these 50 are up to 15% quicker)."""
+    sensed run's replanned paths can happen to pass wider (some are up to 15% quicker)."""
     from drake_gov.robots.kinds import Unicycle
     from drake_gov.scenarios.random import random_world
 
     ratios = []
-    for seed in range(50):
+    for seed in range(30):
         rng = np.random.default_rng(1000 + seed)
         scenario = random_world(seed, obstacles=int(rng.integers(10, 21)), robot_radius=float(rng.uniform(0.15, 0.3)))
         robot = None if seed % 2 == 0 else Unicycle()
