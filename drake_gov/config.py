@@ -22,7 +22,8 @@ A scenario file (2-D or 3-D; the first obstacle kind needs no tag)::
     path_gain: 1.0                                     # optional
     t_final: 300                                       # optional
     simulator: {integration_scheme: runge_kutta3, accuracy: 1e-4}  # optional SimulatorConfig
-    robust: {disturbance: 0.2, state_error: 0.02, simulate: adversarial}  # optional (needs governor.period)
+    robust: {disturbance: 0.2, state_error: 0.02, latency: [0.02, 0.02], range_noise: 0.03, pose_error: 0.02}
+    #        optional, needs governor.period; simulate: adversarial (default), random or none
 
 Unknown keys are errors; every error names the file, the entry and the reason.
 The schema classes are named by their YAML tags (``Box`` here is a scenario

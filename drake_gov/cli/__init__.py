@@ -127,6 +127,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--latency", type=non_negative_float, nargs=2, metavar=("TAU1", "TAU2"),
                      help="with a sampled-data governor: the state reaches it TAU1 s late and its reference the "
                      "controller TAU2 s late (TAU1 + TAU2 at most the period); predicted across and simulated")
+    run.add_argument("--range-noise", type=non_negative_float, metavar="DELTA_R",
+                     help="with a sensor: its ranges off by at most DELTA_R [m] (each scan eroded by it; simulated)")
+    run.add_argument("--pose-error", type=non_negative_float, metavar="DELTA_P",
+                     help="with a sensor: each scan placed in the map at most DELTA_P [m] off (eroded; simulated)")
     run.add_argument("--robust-simulate", choices=ROBUST_SIMULATE,
                      help="how the disturbance and estimate are simulated (default adversarial: the worst case)")
     run.add_argument("--sensor-range", type=positive_float, help="navigate the world unknown, seeing it "

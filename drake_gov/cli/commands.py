@@ -107,7 +107,8 @@ def _map_scenario(args):
 def _robust(scenario, args):
     """The scenario's robust bounds with the options given (None: the scenario's, unchanged)."""
     given = {k: v for k, v in (("disturbance", args.disturbance), ("state_error", args.state_error),
-                               ("simulate", args.robust_simulate), ("latency", args.latency)) if v is not None}
+                               ("simulate", args.robust_simulate), ("latency", args.latency),
+                               ("range_noise", args.range_noise), ("pose_error", args.pose_error)) if v is not None}
     if not given:
         return None
     from drake_gov.robust import RobustBounds

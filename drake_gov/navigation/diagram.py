@@ -192,7 +192,7 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
             exact.add_to_builder(builder, start, name)
     sensing = None
     if sensor is not None:
-        sensing = _add_sensing(builder, scenario, robot, parts, sensor, name)
+        sensing = _add_sensing(builder, scenario, robot, parts, sensor, name, config.robust)
         prediction = robot.prediction if governor_period is None else sampled_data_prediction(robot.prediction)
         safety = SensedSafetyAssessment(scenario.world, prediction, robot.state_size, margin=margin)
     elif scenario.moving:
@@ -220,9 +220,12 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
         builder.Connect(seen_position, safety.robot_position_input)
     look = None if sensor is None else _add_look_around(builder, parts, safety, sensor, start, name)
     if planner is None and sensing is not None:
-        # Room for the margin, and for the margin again where a disturbance holds the robot that far
-        # off its governor (towards an obstacle): less, and a certificate may never be found there.
-        planner = ReplanningPlanner(scenario.world, start, scenario.goal, path_gain, sensor.period, margin + reach)
+        # Room for the margin, for the margin again where a disturbance holds the robot that far off
+        # its governor (towards an obstacle), and for a noisy sensor's erosion of what it saw: less,
+        # and a certificate may never be found there.
+        erosion = 0.0 if config.robust is None else config.robust.sensing
+        planner = ReplanningPlanner(scenario.world, start, scenario.goal, path_gain, sensor.period,
+                                    margin + reach + erosion)
     if planner is None:
         planner = PathPursuitPlanner(scenario.path, scenario.world, path_gain)
     hooks = planner_hooks(planner)
@@ -319,16 +322,19 @@ def _add_look_around(builder, parts, safety, sensor, start, name: str):
     return look
 
 
-def _add_sensing(builder, scenario, robot, parts, params, name: str) -> tuple:
-    """The RangeSensor and KnownFreeSpace of a sensed run, added and fed by the robot."""
+def _add_sensing(builder, scenario, robot, parts, params, name: str, bounds=None) -> tuple:
+    """The RangeSensor and KnownFreeSpace of a sensed run, added and fed by the robot (a noisy
+    sensor's scans eroded by their bounds: sensing.known)."""
     from drake_gov.sensing.known import KnownFreeSpace
     from drake_gov.sensing.sensor import RangeSensor
 
     if scenario.dim != 2:
         raise InputError("a sensor needs a 2-D scenario (3-D: see docs/design.md, 'Sensing in 3-D')")
-    sensor = builder.AddNamedSystem(system_name(name, "sensor"), RangeSensor(scenario.world, params, robot))
+    sensor = builder.AddNamedSystem(system_name(name, "sensor"), RangeSensor(scenario.world, params, robot, bounds))
+    erosion, placement = (0.0, 0.0) if bounds is None else (bounds.sensing, bounds.pose_error)
     known = builder.AddNamedSystem(system_name(name, "known_space"),
-                                   KnownFreeSpace(scenario.world.robot_radius, params))
+                                   KnownFreeSpace(scenario.world.robot_radius, params, erosion=erosion,
+                                                  placement=placement))
     builder.Connect(parts.robot_position, sensor.robot_position_input)
     builder.Connect(parts.robot_state, sensor.robot_state_input)
     builder.Connect(sensor.scan_output, known.scan_input)

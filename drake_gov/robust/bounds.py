@@ -32,6 +32,9 @@ class RobustBounds:
         seed: the random process's seed.
         latency: [tau_1, tau_2] [s]: the state reaches the governor tau_1 late, the reference
             reaches the controller tau_2 late (tau_1 + tau_2 at most the governor period).
+        range_noise: delta_r >= 0 [m]: a sensor's range along every ray within delta_r of the truth.
+        pose_error: delta_p >= 0 [m]: how far a scan's placement in the map moves any point it saw
+            (a position error, plus R times a heading error for a sensor of range R).
     """
 
     disturbance: float = 0.0
@@ -40,10 +43,12 @@ class RobustBounds:
     scale: float = 1.0
     seed: int = 0
     latency: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    range_noise: float = 0.0
+    pose_error: float = 0.0
 
     def check(self) -> "RobustBounds":
         """Returns self after checking every field (a one-line ValueError naming it)."""
-        for name in ("disturbance", "state_error"):
+        for name in ("disturbance", "state_error", "range_noise", "pose_error"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 <= value < math.inf:
                 raise InputError(f"robust {name} must be a finite number >= 0, got {value!r}")
@@ -59,12 +64,18 @@ class RobustBounds:
                 isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 <= v < math.inf for v in latency):
             raise InputError(f"robust latency must be [tau_1, tau_2], two finite numbers >= 0 [s], got {latency!r}")
         return replace(self, disturbance=float(self.disturbance), state_error=float(self.state_error),
-                       scale=float(scale), latency=[float(v) for v in latency])
+                       scale=float(scale), latency=[float(v) for v in latency], range_noise=float(self.range_noise),
+                       pose_error=float(self.pose_error))
 
     @property
     def active(self) -> bool:
         """True when any bound is above 0 (else the run is the exact model's)."""
-        return self.disturbance > 0.0 or self.state_error > 0.0 or self.delay > 0.0
+        return self.disturbance > 0.0 or self.state_error > 0.0 or self.delay > 0.0 or self.sensing > 0.0
+
+    @property
+    def sensing(self) -> float:
+        """delta_r + delta_p [m]: how far each scan is eroded before it joins the known space."""
+        return float(self.range_noise) + float(self.pose_error)
 
     @property
     def delay(self) -> float:

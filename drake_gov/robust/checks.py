@@ -21,6 +21,12 @@ def robust_margin(scenario, robot, config) -> tuple[float, float, bool]:
     if scenario.moving:
         raise InputError("robust bounds among moving obstacles are not proved yet (the rest-speed condition "
                          "needs an undisturbed robot): run the moving obstacles without robust")
+    if bounds.sensing > 0.0:
+        if config.sensor is None:
+            raise InputError("robust range_noise and pose_error are a sensor's: they need a sensor (sensor: ...)")
+        if bounds.pose_error >= scenario.world.robot_radius:
+            raise InputError(f"robust pose_error {bounds.pose_error:g} m must be less than the robot radius "
+                             f"{scenario.world.robot_radius:g} m (the footprint it shrinks is what is known at first)")
     tau_1, tau_2 = bounds.latency
     if bounds.delay > config.governor_period + 1e-12:
         raise InputError(f"robust latency {tau_1:g} + {tau_2:g} s is more than the governor period "

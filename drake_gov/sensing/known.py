@@ -20,6 +20,21 @@ from M: dist(M, obstacles) >= d and sigma >= sigma_K. This holds whatever K_t is
 memory off a shrinking K can only stop the governor, never let the robot leave a set that
 was seen free.
 
+With a noisy sensor (robust.RobustBounds: ranges within delta_r of the truth along every ray, a
+scan placed in the map by a rigid motion that moves each point it saw by at most delta_p), each
+scan is eroded by delta_r + delta_p before the union, and the footprint shrunk by delta_p: still
+K_t lies in the free space. Proof: let V be the true visible region (star-shaped from the
+sensor), V_r the one the ranges describe (r_hat(theta) <= r(theta) + delta_r along each ray) and
+T the placement (|T(u) - u| <= delta_p). A point z of the erosion of T(V_r) by delta_r + delta_p
+has the ball B(z, delta_r + delta_p) inside T(V_r), so T^-1 of it, the ball of the same radius
+about T^-1(z), lies in V_r; |T^-1(z) - z| <= delta_p, so B(z, delta_r) lies in V_r too, and the
+point z + delta_r u_theta on z's ray is in V_r: |z| + delta_r <= r_hat(theta) <= r(theta) + delta_r,
+so z is in V (grazing rays included: the argument uses only the ray through z, whatever the
+boundary's slope there). The erosion is shapely's inward buffer, whose round joins are chords of
+arcs about V's reflex vertices; it is taken at delta / cos(pi / (4 QUAD_SEGMENTS)), so that the
+chords stay delta from the vertices (the safe side). The footprint at the placed position, shrunk
+by delta_p, lies inside the disk at the true one.
+
 K as computed differs from the exact union of what was seen by rounding only, and by a bound
 kept with it (``KnownMap.drift``) that sigma_K adds to rho with ROUNDING_MARGIN: each update
 is GEOS's floating-point union (intersection points rounded; where its noding fails it snaps
@@ -38,6 +53,7 @@ with no bound over a run; drawing each polygon in by SHRINK keeps it fast with a
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -49,6 +65,8 @@ from shapely.geometry import Polygon
 
 from drake_gov.geometry import World
 
+#: Segments per quarter circle of the erosion's round joins (its radius is grown to keep them safe).
+QUAD_SEGMENTS = 4
 #: K is simplified within this [m] (Douglas-Peucker, topology kept; see RESIMPLIFY): a
 #: simplification moves K's boundary by at most this.
 SIMPLIFY = 1e-9
@@ -178,11 +196,14 @@ class KnownMap:
         return float(self.region.area)
 
 
-def update(previous: KnownMap | None, scan, robot_radius: float, memory: bool = True) -> KnownMap:
+def update(previous: KnownMap | None, scan, robot_radius: float, memory: bool = True, erosion: float = 0.0,
+           placement: float = 0.0) -> KnownMap:
     """The KnownMap after one scan (sensing.sensor.Scan): its visible polygon, the robot's
     footprint at the scan position, and with ``memory`` everything known before; the seen
     hulls take in every point the scan met on an obstacle (the polygon's vertices and its
-    junctions, so each obstacle gets both ends of what was seen of it)."""
+    junctions, so each obstacle gets both ends of what was seen of it). A noisy sensor's scan
+    is eroded by ``erosion`` = delta_r + delta_p [m] and its footprint shrunk by ``placement`` =
+    delta_p [m] (the module docstring proves that K stays inside the free space)."""
     visible = scan.visible
     pieces = []
     centre = np.asarray(scan.position, float)[:2]
@@ -192,12 +213,17 @@ def update(previous: KnownMap | None, scan, robot_radius: float, memory: bool = 
         polygon = shapely.polygons(centre + (1.0 - SHRINK / max(reach, SHRINK)) * (visible - centre))
         if not polygon.is_valid:  # a star polygon with touching spikes: its valid form, same points
             polygon = shapely.make_valid(polygon)
-        pieces.append(polygon)  # first: the one K is least likely to cover already
+        if erosion > 0.0:  # its chords stay erosion away from the reflex vertices (module docstring)
+            polygon = polygon.buffer(-erosion / math.cos(math.pi / (4 * QUAD_SEGMENTS)), quad_segs=QUAD_SEGMENTS)
+        if not polygon.is_empty:
+            pieces.append(polygon)  # first: the one K is least likely to cover already
     # The footprint, unless the polygon holds the whole disk about the position already (a
     # 360-degree scan nearly always: then K is the same set without it, and unions are faster).
-    if not pieces or not (pieces[0].geom_type == "Polygon" and shapely.contains_xy(pieces[0], *centre)
-                          and shapely.distance(shapely.Point(centre), pieces[0].boundary) > robot_radius):
-        pieces.append(footprint(centre, robot_radius))
+    radius = robot_radius - placement
+    if radius > 0.0 and (not pieces or not (
+            pieces[0].geom_type == "Polygon" and shapely.contains_xy(pieces[0], *centre)
+            and shapely.distance(shapely.Point(centre), pieces[0].boundary) > radius)):
+        pieces.append(footprint(centre, radius))
     keep = memory and previous is not None
     points, point_owners = visible, scan.owners
     if len(scan.junctions):
@@ -310,9 +336,11 @@ class KnownFreeSpace(LeafSystem):
     update at the same instant brings the next one), so known_map always holds every scan.
     """
 
-    def __init__(self, robot_radius: float, params, name: str = ""):
+    def __init__(self, robot_radius: float, params, name: str = "", erosion: float = 0.0, placement: float = 0.0):
         super().__init__()
         self.robot_radius, self.params = float(robot_radius), params
+        #: A noisy sensor's delta_r + delta_p and delta_p [m] (update).
+        self.erosion, self.placement = float(erosion), float(placement)
         self.scan_input = self.DeclareAbstractInputPort("scan", Value[object](None))
         self._index = self.DeclareAbstractState(Value[object](None))
         if params.memory:
@@ -326,7 +354,8 @@ class KnownFreeSpace(LeafSystem):
         previous = context.get_abstract_state(self._index).get_value()
         if scan is None:
             return previous
-        return update(previous if self.params.memory else None, scan, self.robot_radius, self.params.memory)
+        return update(previous if self.params.memory else None, scan, self.robot_radius, self.params.memory,
+                      self.erosion, self.placement)
 
     def _update(self, context, state) -> None:
         state.get_mutable_abstract_state(self._index).set_value(self.known_map_output.Eval(context))

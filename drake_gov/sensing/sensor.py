@@ -10,6 +10,7 @@ import numpy as np
 from pydrake.common.value import Value
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from drake_gov._log import WarnOnce
 from drake_gov._validation import InputError
 from drake_gov.sensing.params import SensorParams
 from drake_gov.sensing.scan import ARC_STEP, cast_rays, sensor_edges, visible_polygon
@@ -79,6 +80,20 @@ class RangeSensorModel:
                     junction_owners)
 
 
+def placed_scan(scan: Scan, offset, scale: float) -> Scan:
+    """The scan as a noisy sensor places it in the map: its ranges scaled by ``scale`` about the
+    sensor (each ray's range moves by at most |scale - 1| R) and everything moved by ``offset``
+    (2,) [m] (a pose error); owners and beams as they were."""
+    centre = scan.position
+    offset = np.asarray(offset, float)
+
+    def move(points):
+        return centre + offset + scale * (points - centre) if len(points) else points
+
+    return Scan(centre + offset, scan.heading, move(scan.visible), scan.owners, scan.angles, scan.model,
+                move(scan.junctions), scan.junction_owners)
+
+
 class RangeSensor(LeafSystem):
     """A planar range sensor, scanning every period (and at initialization).
 
@@ -90,9 +105,23 @@ class RangeSensor(LeafSystem):
         scan: the last Scan (abstract: its visible region, owners and ranges).
     """
 
-    def __init__(self, world, params: SensorParams, robot):
+    def __init__(self, world, params: SensorParams, robot, noise=None):
+        """
+        Args:
+            world: the true World.
+            params: the SensorParams.
+            robot: the Robot (its state size and headings).
+            noise: a robust.RobustBounds whose range_noise and pose_error the scans realise (as
+                its ``simulate`` says: adversarial overestimates every range and shifts the scan
+                towards the nearest obstacle, random draws both), or None for an exact sensor.
+        """
         super().__init__()
         self.model = RangeSensorModel(world, params)
+        self.world = world
+        self.noise = noise if noise is not None and noise.sensing > 0.0 and noise.simulate != "none" \
+            and noise.scale > 0.0 else None
+        self._rng = np.random.default_rng(0 if noise is None else noise.seed + 2)
+        self.warn = WarnOnce("RangeSensor")
         self._headings = robot.headings
         if not self.model.full and not callable(self._headings):
             raise InputError(f"sensor fov {params.fov:g} < 360 needs a robot with a heading (a unicycle)")
@@ -112,7 +141,33 @@ class RangeSensor(LeafSystem):
         heading = 0.0
         if callable(self._headings):
             heading = float(self._headings(self.robot_state_input.Eval(context)[None, :])[0])
-        state.get_mutable_abstract_state(self._scan_index).set_value(self.model.scan(position, heading))
+        scan = self.model.scan(position, heading)
+        if self.noise is not None:
+            scan = self._noisy(scan, context.get_time())
+        state.get_mutable_abstract_state(self._scan_index).set_value(scan)
+
+    @property
+    def warnings(self) -> list[str]:
+        """Every distinct warning logged so far."""
+        return list(self.warn.warnings)
+
+    def _noisy(self, scan: Scan, t: float) -> Scan:
+        from drake_gov.robust.systems import toward_obstacle  # only a noisy sensor aims
+
+        noise, reach = self.noise, float(self.model.params.range)
+        size_r, size_p = noise.scale * noise.range_noise, noise.scale * noise.pose_error
+        if noise.simulate == "adversarial":
+            aim = toward_obstacle(self.world, scan.position)
+            scale, offset = 1.0 + size_r / reach, np.zeros(2) if aim is None else size_p * aim
+        else:
+            angle, radius = self._rng.uniform(0.0, 2.0 * math.pi), size_p * math.sqrt(self._rng.uniform())
+            scale, offset = 1.0 + self._rng.uniform(-1.0, 1.0) * size_r / reach, radius * np.array(
+                [math.cos(angle), math.sin(angle)])
+        if noise.scale > 1.0 + 1e-9:
+            self.warn("exceeded", f"range noise {size_r:.4g} and pose error {size_p:.4g} exceed the bounds "
+                                  f"{noise.range_noise:g}, {noise.pose_error:g} the known space is eroded by "
+                                  f"({noise.scale:.2f}x) at t = {t:.2f} s: the guarantee does not cover this run")
+        return placed_scan(scan, offset, scale)
 
     def _calc_ranges(self, context, output: BasicVector) -> None:
         scan = context.get_abstract_state(self._scan_index).get_value()
