@@ -232,7 +232,8 @@ def simulate(scenario, robot=None, prediction=None, *, config=None, order: int |
 
 def _robust_summary(handles) -> dict | None:
     """The result's robust figures (NavigationResult.robust), None for an exact-model run."""
-    if not handles.margin and not handles.uncertainty:
+    noisy = handles.sensor is not None and handles.sensor.noise is not None
+    if not handles.margin and not handles.uncertainty and not noisy:
         return None
     worst = {source.what: source.worst[0] for source in handles.uncertainty if hasattr(source, "worst")}
     return {"robust_margin_m": float(handles.margin),
