@@ -5,7 +5,7 @@ unlimited chain, with the continuous governor (the Lyapunov margin) and the samp
 Prints a markdown table: travel time, its ratio to the unlimited run with the same governor, the
 largest speed and acceleration of the run (finite differences of the logged velocities), wall time.
 
-    python benchmarks/bench_limits.py [--world ../shared/barn/world_0.world] [--limits 2 2]
+    python benchmarks/bench_limits.py [--world barn:tests/data/barn/world_0.world] [--limits 2 2]
 """
 
 from __future__ import annotations
@@ -26,8 +26,8 @@ ROOTS = ([-1.0, -2.0], [-2.0, -4.0])
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--world", default="barn:../shared/barn/world_0.world",
-                        help="a scenario name, file or world source (default: the shared BARN world)")
+    parser.add_argument("--world", default="barn:tests/data/barn/world_0.world",
+                        help="a scenario name, file or world source (default: BARN's world 0, MIT)")
     parser.add_argument("--limits", nargs=2, type=float, default=[2.0, 2.0], metavar=("SPEED", "ACCELERATION"))
     parser.add_argument("--periods", nargs="+", type=float, default=[0.05, 0.1])
     args = parser.parse_args()

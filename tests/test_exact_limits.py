@@ -15,7 +15,7 @@ from drake_gov.robots.limits import DerivativeLimits, ExactDerivativeLimits
 from drake_gov.robots.phd import companion_matrix, default_roots, phd_gains
 from drake_gov.scenarios import get_scenario
 
-BARN = Path(__file__).resolve().parents[2] / "shared" / "barn" / "world_0.world"
+BARN = Path(__file__).resolve().parent / "data" / "barn" / "world_0.world"
 
 
 def _brute_suprema(gains, dim, state, y, orders) -> np.ndarray:
@@ -92,7 +92,6 @@ def test_sampled_data_limits_hold_between_updates(order):
             assert speed <= 1.0 + 1e-9 and accel <= 1.0 + 1e-9
 
 
-@pytest.mark.skipif(not BARN.exists(), reason="the shared BARN world is not beside the repository")
 def test_exact_limits_cost_little_on_a_barn_world():
     """BARN world 0, n = 2 at 2 m/s and 2 m/s^2 with the sampled-data governor: within 1.3x of
     the unlimited chain's travel time (the continuous governor's Lyapunov margin takes 3x)."""

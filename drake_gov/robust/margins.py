@@ -60,6 +60,11 @@ closed loop is linear). Until t_k + tau_2 the robot follows y_k, inside y_k's ce
 y_k changes nothing. In the simulation a SampleHold reads the state tau_1 before each update and
 another switches the controller's reference tau_2 after it (robust.systems).
 
+The same holds in an unknown world, with the free space replaced by the known space K_t (the
+certificate puts the grown motion range inside K_(t_k), which lies in the static free space;
+a noisy sensor's scans are eroded first: sensing.known), except with latency (the known-space
+check would need the predicted position).
+
 What it does not cover: a world that moves (the rest-speed condition of
 sliced_safety needs an undisturbed robot), the continuous-time governor (its integrator-step
 proof uses that the robot's own motion never lowers sigma, false under a disturbance), and the
@@ -115,7 +120,7 @@ def _orbit(matrix: np.ndarray, start: np.ndarray, step: float, count: int) -> np
 
 
 @functools.lru_cache(maxsize=CACHED)
-def _gains_key(gains: tuple, which: str) -> float:
+def _cached_gain(gains: tuple, which: str) -> float:
     return disturbance_gain(gains) if which == "gamma" else estimation_gain(gains)
 
 
@@ -211,7 +216,7 @@ def chain_margin(gains, disturbance: float, state_error: float) -> float:
     key = tuple(float(g) for g in check_hurwitz_gains(gains))
     margin = 0.0
     if disturbance > 0.0:
-        margin += disturbance * _gains_key(key, "gamma")
+        margin += disturbance * _cached_gain(key, "gamma")
     if state_error > 0.0:
-        margin += state_error * _gains_key(key, "beta")
+        margin += state_error * _cached_gain(key, "beta")
     return margin
