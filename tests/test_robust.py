@@ -311,16 +311,13 @@ def test_delayed_disturbed_runs_never_touch_an_obstacle(order):
             assert result.reached and not result.collision and result.min_clearance >= 0.0, (seed, mode)
 
 
-@pytest.mark.parametrize("bounds,extra,message", [
-    (RobustBounds(latency=[0.04, 0.02]), {}, "robust latency 0.04 \\+ 0.02 s is more than the governor period 0.05"),
-    (RobustBounds(latency=[0.01, 0.01]), {"sensor": "lidar"}, "robust latency in unknown worlds is not proved"),
-])
-def test_latency_the_proof_does_not_cover_is_refused(bounds, extra, message):
-    from drake_gov.sensing.params import SensorParams
-
+def test_latency_the_proof_does_not_cover_is_refused():
     scenario = get_scenario("cluttered")
-    sensor = SensorParams(range=3.0) if extra.get("sensor") else None
     config = dataclasses.replace(scenario.config, robot=IntegratorChain(order=2), governor_period=0.05,
-                                 robust=bounds, sensor=sensor)
-    with pytest.raises(ValueError, match=message):
+                                 robust=RobustBounds(latency=[0.04, 0.02]))
+    with pytest.raises(ValueError, match="robust latency 0.04 \\+ 0.02 s is more than the governor period 0.05"):
         simulate(scenario, config=config)
+    unicycle = dataclasses.replace(get_scenario("office").config, governor_period=0.05,
+                                   robust=RobustBounds(latency=[0.01, 0.01]))
+    with pytest.raises(ValueError, match="no closed-form held motion"):
+        simulate(get_scenario("office"), config=unicycle)

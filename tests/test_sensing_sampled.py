@@ -39,10 +39,10 @@ def test_sampled_data_sensed_runs_reach_without_contact():
 
 @pytest.mark.parametrize("mode", ["adversarial", "random"])
 def test_robust_sensed_runs_reach_without_contact(mode):
-    """A disturbance and an estimate error at their bounds in unknown worlds: no contact of the
-    true robot, the bounds not exceeded, and the runs arrive (the replanned paths keep room for
-    the margin: sensing.replanning's extra radius)."""
-    bounds = RobustBounds(disturbance=0.1, state_error=0.02, simulate=mode)
+    """A disturbance, an estimate error and 20 ms of latency each way at their bounds in unknown
+    worlds: no contact of the true robot, the bounds not exceeded, and the runs arrive (the
+    replanned paths keep room for the margin: sensing.replanning's extra radius)."""
+    bounds = RobustBounds(disturbance=0.1, state_error=0.02, simulate=mode, latency=[0.02, 0.02])
     runs = [(get_scenario("cluttered"), 2)] + [(random_world(seed, obstacles=10), 2 + seed % 2) for seed in (3, 4)]
     for scenario, order in runs:
         result = _sensed(scenario, IntegratorChain(order=order), SensorParams(range=4.0), robust=bounds)

@@ -195,6 +195,7 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
         sensing = _add_sensing(builder, scenario, robot, parts, sensor, name, config.robust)
         prediction = robot.prediction if governor_period is None else sampled_data_prediction(robot.prediction)
         safety = SensedSafetyAssessment(scenario.world, prediction, robot.state_size, margin=margin)
+        safety.anchor_at_goal = bool(delay)  # its checks start from a predicted state (robust latency)
     elif scenario.moving:
         if exact is None:
             raise InputError("moving obstacles need a robot whose future with y held is known in closed form "

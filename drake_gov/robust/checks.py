@@ -32,9 +32,6 @@ def robust_margin(scenario, robot, config) -> tuple[float, float, bool]:
         raise InputError(f"robust latency {tau_1:g} + {tau_2:g} s is more than the governor period "
                          f"{config.governor_period:g} s: the prediction across the delay assumes one held reference")
     if bounds.delay > 0.0:
-        if config.sensor is not None:
-            raise InputError("robust latency in unknown worlds is not proved yet (the known-space check would need "
-                             "the predicted position): run with the world known or without latency")
         if robot.held_state(robot.rest_state(scenario.start), scenario.start, bounds.delay) is None:
             raise InputError("robust latency: the robot has no closed-form held motion to predict across the delay "
                              "(integrator chains do)")

@@ -62,8 +62,8 @@ another switches the controller's reference tau_2 after it (robust.systems).
 
 The same holds in an unknown world, with the free space replaced by the known space K_t (the
 certificate puts the grown motion range inside K_(t_k), which lies in the static free space;
-a noisy sensor's scans are eroded first: sensing.known), except with latency (the known-space
-check would need the predicted position).
+a noisy sensor's scans are eroded first: sensing.known); with latency the known-space check
+asks whether y, which every motion range holds, is inside K (sensing.safety's anchor_at_goal).
 
 What it does not cover: a world that moves (the rest-speed condition of
 sliced_safety needs an undisturbed robot), the continuous-time governor (its integrator-step

@@ -54,9 +54,17 @@ class SensedSafetyAssessment(SafetyAssessment):
         governor.looking_input = governor.DeclareVectorInputPort("looking", 1)
         return lambda context: self._read(governor, context)
 
+    #: True to ask whether y, not the robot's position, is inside K_t: a governor that predicts
+    #: across a delay checks M(Xtilde, y) from a predicted state whose position it does not read
+    #: (robust latency). Either point serves: M is connected and holds both (the robot's whole
+    #: motion from its state towards y, whose limit is y; M is closed), so M away from K's
+    #: boundary with one of them inside K lies in K's interior.
+    anchor_at_goal = False
+
     def clearance_with(self, inputs, state, y, t: float) -> float | None:
-        """dist(M(X, y), boundary of K_t) - rho (less the robust margin) while x is inside K_t;
-        None (unsafe) before the first scan, while looking around, or with x outside K_t.
+        """dist(M(X, y), boundary of K_t) - rho (less the robust margin) while x (or y, with
+        ``anchor_at_goal``) is inside K_t; None (unsafe) before the first scan, while looking
+        around, or with that point outside K_t.
 
         Why a sampled-data governor may hold a y checked against an earlier K: the check puts
         the held motion inside K_(t_k), which lies in the free space F; F does not move, so the
@@ -64,6 +72,7 @@ class SensedSafetyAssessment(SafetyAssessment):
         known, x, looking = inputs
         if known is None or looking:
             return None
-        if not known.holds(float(x[0]), float(x[1])):  # outside K (or on its boundary): unsafe
+        point = y if self.anchor_at_goal else x
+        if not known.holds(float(point[0]), float(point[1])):  # outside K (or on its boundary): unsafe
             return None
         return self.clearance(state, y, known.world)
