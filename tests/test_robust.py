@@ -268,6 +268,13 @@ def test_robust_bounds_are_a_campaign_axis(tmp_path):
         assert row["error"] == "" and not row["collision"]
         assert (row["disturbance"], row["state_error"]) == (wbar, delta)
         assert row["robust_margin"] == pytest.approx(chain_margin(gains, wbar, delta))
+    import pandas as pd
+
+    from drake_gov.campaign.report import statistics
+
+    table = statistics(pd.DataFrame(rows + [run_one(expand(load_campaign(plain))[0])]))
+    assert len(table) == 3  # one row per bounds: the exact model's and each robust one apart
+    assert sorted(table["state_error"].astype(str)) == ["-", "0.0", "0.02"]
     bad = tmp_path / "bad.yaml"
     bad.write_text(text.replace("governor_periods: [0.05]\n", "") + "robust: [{state_error: 0.02}]\n")
     with pytest.raises(ValueError, match="robust bounds need the sampled-data governor; add governor_periods"):

@@ -26,8 +26,26 @@ def summary(frame) -> dict:
             "collisions": int(collided(frame).sum()), "errors": int((frame["error"] != "").sum())}
 
 
+#: Run settings a campaign may sweep (its axes beyond the robot): a table row per value where
+#: they vary, so that runs of different periods, sensors or robust bounds are not pooled.
+SWEPT = ("governor_period", "sensor_range", "sensor_fov", "disturbance", "state_error")
+
+
+def _settings(frame) -> list[str]:
+    """The SWEPT columns that take more than one value (NaN counts) in ``frame``."""
+    return [c for c in SWEPT if c in frame and frame[c].nunique(dropna=False) > 1]
+
+
+def _row_keys(keys, values, pd) -> dict:
+    """The first columns of a table row: robot, order, prediction and the swept settings."""
+    row = dict(zip(keys, values, strict=True))
+    row["order"] = "" if pd.isna(row["order"]) else int(row["order"])
+    return {k: ("-" if k in SWEPT and pd.isna(v) else v) for k, v in row.items()}
+
+
 def statistics(frame):
-    """Travel-time statistics per robot, order and prediction (a DataFrame)."""
+    """Travel-time statistics per robot, order and prediction, and per value of each swept
+    setting (SWEPT: periods, sensors, robust bounds) that varies (a DataFrame)."""
     import pandas as pd  # the campaign extra: loaded where used
 
     frame = frame.copy()
@@ -35,12 +53,13 @@ def statistics(frame):
     frame["_collided"] = collided(frame)
     if "collision_time" not in frame:
         frame["collision_time"] = float("nan")
-    groups = frame.groupby(["robot", "order", "prediction"], dropna=False)
+    keys = ["robot", "order", "prediction", *_settings(frame)]
+    groups = frame.groupby(keys, dropna=False)
     rows = []
-    for (robot, order, prediction), group in groups:
+    for values, group in groups:
         ok = group[(group["error"] == "") & group["reached"]]
         t = ok["travel_time"].to_numpy(dtype=float)
-        rows.append({"robot": robot, "order": "" if pd.isna(order) else int(order), "prediction": prediction,
+        rows.append({**_row_keys(keys, values, pd),
                      "runs": len(group), "reached": int(group["reached"].sum()),
                      "collisions": int(group["_collided"].sum()),
                      "errors": int((group["error"] != "").sum()),
@@ -59,22 +78,23 @@ def statistics(frame):
 
 
 def barn_statistics(frame):
-    """BARN's table per robot, order and prediction, over the BARN rows: worlds, success
-    (reached without touching an obstacle), collision, timeout and error rates [%], the
-    mean metric (0 for a failure, at most 0.5) and the mean travel time of successes."""
+    """BARN's table per robot, order, prediction and varying swept setting (SWEPT), over the
+    BARN rows: worlds, success (reached without touching an obstacle), collision, timeout and
+    error rates [%], the mean metric (0 for a failure, at most 0.5) and the mean travel time of
+    successes."""
     import pandas as pd  # the campaign extra: loaded where used
 
     barn = frame[frame["scenario_kind"].isin(("barn", "barn_like"))].copy()
     barn["order"] = barn["order"].astype("Int64")
     rows = []
-    for (robot, order, prediction), group in barn.groupby(["robot", "order", "prediction"], dropna=False):
+    keys = ["robot", "order", "prediction", *_settings(barn)]
+    for values, group in barn.groupby(keys, dropna=False):
         ran = group["error"] == ""
         hit = collided(group)
         success = ran & group["reached"].astype(bool) & ~hit
         timeout = ran & ~group["reached"].astype(bool) & ~hit
         count = len(group)
-        rows.append({"robot": robot, "order": "" if pd.isna(order) else int(order), "prediction": prediction,
-                     "worlds": count, "success %": 100.0 * success.sum() / count,
+        rows.append({**_row_keys(keys, values, pd), "worlds": count, "success %": 100.0 * success.sum() / count,
                      "collision %": 100.0 * hit.sum() / count, "timeout %": 100.0 * timeout.sum() / count,
                      "error %": 100.0 * (~ran).sum() / count,
                      "mean metric": float(group["barn_metric"].fillna(0.0).mean()),
