@@ -328,3 +328,20 @@ def test_latency_the_proof_does_not_cover_is_refused():
                                    robust=RobustBounds(latency=[0.01, 0.01]))
     with pytest.raises(ValueError, match="no closed-form held motion"):
         simulate(get_scenario("office"), config=unicycle)
+
+
+@pytest.mark.parametrize("mode", ["adversarial", "random"])
+def test_a_unicycle_with_the_ball_prediction_survives_localisation_error(mode):
+    """The office, the unicycle with the ball prediction at 20 Hz, its state (position and
+    heading) seen 3 cm off: margin delta, no contact, arrival; a disturbance is refused."""
+    from drake_gov.config import Unicycle
+
+    scenario = get_scenario("office")
+    config = dataclasses.replace(scenario.config, robot=Unicycle(prediction="ball"), governor_period=0.05,
+                                 robust=RobustBounds(state_error=0.03, simulate=mode), t_final=120.0)
+    result = simulate(scenario, config=config)
+    assert result.reached and not result.collision and result.min_clearance > 0.0
+    assert result.robust["robust_margin_m"] == pytest.approx(0.03)
+    assert result.robust["state_error_ratio"] == pytest.approx(1.0)
+    with pytest.raises(ValueError, match="no margin is proved"):
+        simulate(scenario, config=dataclasses.replace(config, robust=RobustBounds(disturbance=0.1)))

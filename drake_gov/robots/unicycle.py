@@ -165,6 +165,15 @@ class Unicycle(RobotDefaults):
                             robot_state=plant.robot_state_output, robot_position=plant.robot_position_output,
                             turn_rate=controller.turn_rate_input, max_turn_rate=controller.max_turn_rate)
 
+    def robust_margin(self, bounds) -> float | None:
+        """delta for the ball prediction and a state estimate off by at most delta (position and
+        heading): the motion stays in B(g, ||x - g||), inside B(g, ||xhat - g|| + delta), the ball
+        predicted from the estimate grown by delta (the heading does not enter the ball). None
+        (not proved) for the other predictions and for input disturbances."""
+        if bounds.disturbance > 0.0 or getattr(self.prediction, "name", None) != "ball":
+            return None
+        return float(bounds.state_error)
+
     def rest_state(self, position) -> np.ndarray:
         """(x, y, heading)."""
         return np.r_[as_finite_vector(position, "position", 2), self.heading]
