@@ -250,12 +250,7 @@ def expand(spec: CampaignSpec, base: str = ".") -> list[dict]:
             raise InputError(f"governor_gains must be numbers > 0, got {gain}")
     if not (math.isfinite(spec.t_final) and spec.t_final > 0):
         raise InputError(f"t_final must be a number > 0, got {spec.t_final}")
-    sensors = []
-    for index, sensor in enumerate(spec.sensors):
-        try:
-            sensors.append(dataclasses.asdict(sensor.check()))
-        except ValueError as error:
-            raise InputError(f"sensors[{index}]: {error}") from None
+    sensors = _checked("sensors", spec.sensors)
     runs = [{"scenario": s, "robot": r, "governor_gain": float(g), "t_final": float(spec.t_final)}
             for s in scenarios for r in robots for g in spec.governor_gains]
     for period in spec.governor_periods:
@@ -269,13 +264,7 @@ def expand(spec: CampaignSpec, base: str = ".") -> list[dict]:
     if spec.robust:  # (as sensors: a run without bounds has no key and keeps its id)
         if not spec.governor_periods:
             raise InputError("robust: robust bounds need the sampled-data governor; add governor_periods")
-        bounds = []
-        for index, entry in enumerate(spec.robust):
-            try:
-                bounds.append(dataclasses.asdict(entry.check()))
-            except ValueError as error:
-                raise InputError(f"robust[{index}]: {error}") from None
-        runs = [{**run, "robust": b} for run in runs for b in bounds]
+        runs = [{**run, "robust": b} for run in runs for b in _checked("robust", spec.robust)]
     if sensors:  # (a run without a sensor has no key: its id is the one it always had)
         runs = [{**run, "sensor": sensor} for run in runs for sensor in sensors]
     if spec.methods:  # (as sensors: a campaign without methods keeps its runs' ids)
@@ -291,6 +280,18 @@ def expand(spec: CampaignSpec, base: str = ".") -> list[dict]:
     for run in runs:
         run["run_id"] = run_id(run)
     return runs
+
+
+def _checked(entry: str, items: list) -> list[dict]:
+    """Each item's ``check()`` as a plain dict (a run's picklable settings); a bad one is a
+    one-line error naming ``entry[index]``."""
+    out = []
+    for index, item in enumerate(items):
+        try:
+            out.append(dataclasses.asdict(item.check()))
+        except ValueError as error:
+            raise InputError(f"{entry}[{index}]: {error}") from None
+    return out
 
 
 def spec_from_dict(data: dict) -> CampaignSpec:

@@ -68,6 +68,7 @@ class _BoundedProcess(LeafSystem):
         self._rng = np.random.default_rng(seed)
         self._keep = math.exp(-PERIOD / CORRELATION_TIME)
         self._value = self.DeclareDiscreteState(BasicVector(np.zeros(check_positive_int(size, "size"))))
+        self.DeclarePeriodicDiscreteUpdateEvent(PERIOD, 0.0, self._update)
 
     @property
     def warnings(self) -> list[str]:
@@ -81,6 +82,20 @@ class _BoundedProcess(LeafSystem):
             size=previous.size)
         norm = float(np.linalg.norm(value))
         return value if norm <= self.size else value * (self.size / norm)
+
+    def _update(self, context, discrete) -> None:
+        previous = context.get_discrete_state(self._value).value()
+        if self.mode == "random":
+            value = self._random(previous)
+        else:
+            aim = toward_obstacle(self.world, self.robot_position_input.Eval(context))
+            value = previous if aim is None else self._aimed(aim)
+        self._record(value, context.get_time())
+        discrete.get_mutable_vector(self._value).SetFromVector(value)
+
+    def _aimed(self, aim: np.ndarray) -> np.ndarray:
+        """The adversary's value, given the unit direction (d,) towards the nearest obstacle."""
+        raise NotImplementedError
 
     def _record(self, value: np.ndarray, t: float) -> None:
         ratio = float(np.linalg.norm(value)) / self.bound
@@ -113,18 +128,10 @@ class DisturbanceSource(_BoundedProcess):
         super().__init__(world.dim, bound, scale, mode, seed, "disturbance")
         self.world = world
         self.robot_position_input = self.DeclareVectorInputPort("robot_position", world.dim)
-        self.DeclarePeriodicDiscreteUpdateEvent(PERIOD, 0.0, self._update)
         self.disturbance_output = self.DeclareStateOutputPort("disturbance", self._value)
 
-    def _update(self, context, discrete) -> None:
-        previous = context.get_discrete_state(self._value).value()
-        if self.mode == "random":
-            value = self._random(previous)
-        else:
-            aim = toward_obstacle(self.world, self.robot_position_input.Eval(context))
-            value = previous if aim is None else self.size * aim
-        self._record(value, context.get_time())
-        discrete.get_mutable_vector(self._value).SetFromVector(value)
+    def _aimed(self, aim: np.ndarray) -> np.ndarray:
+        return self.size * aim  # at the bound, towards the obstacle
 
 
 class StateEstimator(_BoundedProcess):
@@ -155,7 +162,6 @@ class StateEstimator(_BoundedProcess):
                                    for i in range(world.dim)], axis=1)
         self.robot_state_input = self.DeclareVectorInputPort("robot_state", robot.state_size)
         self.robot_position_input = self.DeclareVectorInputPort("robot_position", world.dim)
-        self.DeclarePeriodicDiscreteUpdateEvent(PERIOD, 0.0, self._update)
         #: (d, state_size) the position offset of a state offset (a left inverse of embedding).
         self.position_rows = np.linalg.pinv(self.embedding)
         self.estimated_state_output = self.DeclareVectorOutputPort(
@@ -165,16 +171,9 @@ class StateEstimator(_BoundedProcess):
             "estimated_position", world.dim, self._calc_position,
             prerequisites_of_calc={self.robot_position_input.ticket(), self.xd_ticket()})
 
-    def _update(self, context, discrete) -> None:
-        previous = context.get_discrete_state(self._value).value()
-        if self.mode == "random":
-            value = self._random(previous)
-        else:
-            aim = toward_obstacle(self.world, self.robot_position_input.Eval(context))
-            offset = None if aim is None else self.embedding @ aim
-            value = previous if offset is None else -self.size / float(np.linalg.norm(offset)) * offset
-        self._record(value, context.get_time())
-        discrete.get_mutable_vector(self._value).SetFromVector(value)
+    def _aimed(self, aim: np.ndarray) -> np.ndarray:
+        offset = self.embedding @ aim  # the estimate off by the bound, away from the obstacle
+        return -self.size / float(np.linalg.norm(offset)) * offset
 
     def _calc_estimate(self, context, output: BasicVector) -> None:
         output.SetFromVector(self.robot_state_input.Eval(context) + context.get_discrete_state(self._value).value())
