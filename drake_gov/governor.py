@@ -107,6 +107,39 @@ def governor_step_limit(gain: float, prediction, integration_scheme: str = "rung
     return limit
 
 
+def checked_step(y: np.ndarray, reference: np.ndarray, sigma: float, clearance, period: float, gain: float,
+                 horizon: float | None, warn) -> tuple[float, float, tuple | None]:
+    """The sampled-data update's step rule (SampledDataGovernor): the step T k_g min(sigma, ||r||)
+    along r (at most ``horizon`` ||r||), halved until ``clearance(candidate)`` is >= 0.
+
+    Args:
+        y: (d,) the held governor position [m]; reference: (d,) r(y); sigma: the level sizing
+            the step [m]; clearance: candidate (d,) -> its checked clearance [m], or None (unsafe);
+            period: T [s]; gain: k_g [1/s]; horizon: [s] or None; warn: the caller's WarnOnce.
+
+    Returns:
+        (||r||, the step's length before halving [m], (candidate, its clearance, halvings) or None
+        when no fraction was clear or there was no step).
+    """
+    # Plain floats for the step's few scalars: numpy's per-call cost would dominate.
+    norm = math.sqrt(float(reference @ reference))
+    if not math.isfinite(norm):
+        warn("nonfinite", "non-finite reference; the governor holds")
+        norm = 0.0
+    length = period * gain * min(sigma, norm) if norm > 0.0 and sigma > 0.0 else 0.0
+    if horizon is not None:
+        length = min(length, horizon * norm)
+    if length > 0.0:
+        step = (length / norm) * reference
+        for halvings in range(MAX_BISECTIONS + 1):
+            candidate = y + step
+            value = clearance(candidate)
+            if value is not None and value >= 0.0:
+                return norm, length, (candidate, value, halvings)
+            step = 0.5 * step
+    return norm, length, None
+
+
 class ReferenceGovernor(LeafSystem):
     """Governor y with dy/dt = k_g min(sigma, ||r||) r/||r|| (continuous time).
 
@@ -267,23 +300,12 @@ class SampledDataGovernor(LeafSystem):
         """(y_(k+1), its checked clearance) from X_k (state_size,), y_k (d,), r(y_k) (d,)
         and the safety level s_k the step length uses, checked at time t [s] (which only a
         moving world's assessment reads: SafetyAssessment.clearance_at)."""
-        # Plain floats for the step's few scalars: numpy's per-call cost would dominate.
-        norm = math.sqrt(float(reference @ reference))
-        if not math.isfinite(norm):
-            self.warn("nonfinite", "non-finite reference; the governor holds")
-            norm = 0.0
-        length = self.period * self.gain * min(sigma, norm) if norm > 0.0 and sigma > 0.0 else 0.0
-        if self.reference_horizon is not None:
-            length = min(length, self.reference_horizon * norm)
-        if length > 0.0:
-            step = (length / norm) * reference
-            for halvings in range(MAX_BISECTIONS + 1):
-                candidate = y + step
-                clearance = self._clearance_at(state, candidate, t)
-                if clearance is not None and clearance >= 0.0:
-                    self.counts["whole" if halvings == 0 else "halved"] += 1
-                    return candidate, clearance
-                step = 0.5 * step
+        norm, length, taken = checked_step(y, reference, sigma,
+                                           lambda candidate: self._clearance_at(state, candidate, t),
+                                           self.period, self.gain, self.reference_horizon, self.warn)
+        if taken is not None:
+            self.counts["whole" if taken[2] == 0 else "halved"] += 1
+            return taken[0], taken[1]
         held = self._clearance_at(state, y, t)
         if (held is None or held < 0.0) and self._evasions is not None:
             # Among moving obstacles: the held y has no certificate from now. Other references the

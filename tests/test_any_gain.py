@@ -28,7 +28,9 @@ ROBOTS = {
     "unicycle icecream": config.Unicycle(prediction="icecream"),
 }
 WORLDS = ("cluttered", "corridor", "office")
-GAINS = (1.0, 10.0, 100.0, 1e3, 1e4)
+#: The continuous governor's gains: each decade's step limit binds differently (1e3 behaves as 1e4,
+#: with a run shortened the same way, and was dropped to keep the suite short).
+GAINS = (1.0, 10.0, 100.0, 1e4)
 PERIODS = (0.01, 0.05, 0.2)
 #: The sampled-data governor checks every update, so its gains span the range with three
 #: (the continuous governor, whose step limit depends on the gain, takes all of GAINS).
@@ -36,7 +38,7 @@ SAMPLED_GAINS = (1.0, 100.0, 1e4)
 #: Simulated seconds of the continuous governor at the highest gains, whose
 #: steps of q / (k_g L) make whole runs minutes long: the governor races to its
 #: safety limit within the first second, which is where a too-long step collides.
-SHORT_RUN = {1e3: 2.0, 1e4: 0.4}
+SHORT_RUN = {1e4: 0.4}
 
 _scenarios = {}
 
@@ -47,8 +49,13 @@ def _scenario(name):
     return _scenarios[name]
 
 
-@pytest.mark.parametrize("gain", GAINS)
-@pytest.mark.parametrize("world", WORLDS)
+#: (world, gain) cases; the two costliest gains (whose step limit makes thousands of steps) run on
+#: cluttered always and on the other worlds with --slow.
+CONTINUOUS_CASES = [pytest.param(world, gain, marks=pytest.mark.slow) if world != "cluttered" and gain >= 100.0
+                    else (world, gain) for world in WORLDS for gain in GAINS]
+
+
+@pytest.mark.parametrize("world, gain", CONTINUOUS_CASES)
 def test_continuous_governor_never_collides(world, gain):
     for label, robot in ROBOTS.items():
         result = simulate(_scenario(world), robot=robot, governor_gain=gain, t_final=SHORT_RUN.get(gain))

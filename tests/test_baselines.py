@@ -2,11 +2,10 @@
 
 import itertools
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from cli_run import cli
 
 from drake_gov import Scenario, World, scenarios
 from drake_gov.baselines.cbf_qp import CbfQpFilter, UnicycleCbfFilter, row_violation
@@ -218,13 +217,10 @@ def test_fast_constant_speed_collides_and_the_bisection_finds_a_safe_speed():
 
 def test_governor_rows_equal_drake_gov_run(tmp_path):
     summary = tmp_path / "run.json"
-    out = subprocess.run([sys.executable, "-m", "drake_gov.cli", "run", "cluttered", "--order", "3",
-                          "--json", str(summary)], capture_output=True, text=True, timeout=300)
+    out = cli("run", "cluttered", "--order", "3", "--json", summary)  # in this process (tests/cli_run.py)
     assert out.returncode == 0, out.stderr
     rows = tmp_path / "compare.json"
-    out = subprocess.run([sys.executable, "-m", "drake_gov.cli", "compare", "cluttered", "--orders", "3",
-                          "--methods", "governor,cbf_qp", "--json", str(rows)],
-                         capture_output=True, text=True, timeout=300)
+    out = cli("compare", "cluttered", "--orders", "3", "--methods", "governor,cbf_qp", "--json", rows)
     assert out.returncode == 0, out.stderr
     run = json.loads(summary.read_text())
     table = {r["method"]: r for r in json.loads(rows.read_text())}
@@ -255,8 +251,7 @@ def test_bad_input():
         BaselineParams(nominal="wall").check()
     with pytest.raises(ValueError, match="2-D"):
         run_methods(scenarios.get_scenario("forest3d"), IntegratorChain(order=2), ["cbf_qp"])
-    out = subprocess.run([sys.executable, "-m", "drake_gov.cli", "compare", "cluttered", "--methods", "mpc"],
-                         capture_output=True, text=True, timeout=120)
+    out = cli("compare", "cluttered", "--methods", "mpc")
     assert out.returncode == 2 and "Traceback" not in out.stderr
     assert out.stderr.strip().splitlines()[-1].startswith("drake-gov: error: methods: 'mpc'")
 

@@ -6,6 +6,7 @@ import subprocess
 import sys
 
 import pytest
+from cli_run import cli  # noqa: E402
 
 pytest.importorskip("distributed")
 pd = pytest.importorskip("pandas")
@@ -155,8 +156,7 @@ def test_bad_campaign_files(text, message, tmp_path):
     with pytest.raises(CampaignError, match=message):
         load_campaign(path)
     out = tmp_path / "out.parquet"
-    result = subprocess.run([sys.executable, "-m", "drake_gov.cli", "campaign", str(path), "--out", str(out)],
-                            capture_output=True, text=True, timeout=120)
+    result = cli("campaign", path, "--out", out)  # in this process (tests/cli_run.py)
     assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1
     assert not out.exists() and not os.path.exists(f"{out}.journal.jsonl")
 

@@ -1,16 +1,14 @@
 import json
 import os
-import subprocess
-import sys
 
+import cli_run
 import pytest
 
 from drake_gov import cli
 
 
 def run(*args, timeout=300):
-    return subprocess.run([sys.executable, "-m", "drake_gov.cli", *args], capture_output=True,
-                          text=True, timeout=timeout)
+    return cli_run.cli(*args)  # in this process (tests/cli_run.py: what a shell would see)
 
 
 def test_list():

@@ -1,14 +1,12 @@
 """Bad command lines give one line and the documented exit code; a bug shows its traceback."""
 
-import subprocess
-import sys
 
 import pytest
+from cli_run import cli
 
 
 def _cli(*args, timeout=120):
-    return subprocess.run([sys.executable, "-m", "drake_gov.cli", *args], capture_output=True, text=True,
-                          timeout=timeout)
+    return cli(*args)  # in this process (tests/cli_run.py: what a shell would see)
 
 
 CLI_CASES = [

@@ -1,11 +1,10 @@
 """Scenario files: the built-ins as YAML, user files, and errors that name the entry."""
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from cli_run import cli
 
 from drake_gov import config, scenarios, simulate
 from drake_gov.config import ScenarioFileError, load_scenario
@@ -13,8 +12,7 @@ from drake_gov.scenarios import SCENARIOS, scenario_text
 
 
 def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "drake_gov.cli", *args], capture_output=True,
-                          text=True, timeout=300)
+    return cli(*args)  # in this process (tests/cli_run.py: what a shell would see)
 
 
 def _same_world(a, b):

@@ -223,11 +223,9 @@ def _continuous(config):
 
 
 def _cli(*args, cwd=None):
-    import subprocess
-    import sys
+    from cli_run import cli  # in this process (tests/cli_run.py: what a shell would see)
 
-    return subprocess.run([sys.executable, "-m", "drake_gov.cli", *args], capture_output=True, text=True,
-                          timeout=120, cwd=cwd)
+    return cli(*args, cwd=cwd)
 
 
 def test_crossing_from_the_command_line():

@@ -10,11 +10,11 @@ import time
 
 import numpy as np
 import pytest
+from cli_run import cli
 
 
 def _cli(*args, timeout=240, cwd=None):
-    return subprocess.run([sys.executable, "-m", "drake_gov.cli", *args], capture_output=True, text=True,
-                          timeout=timeout, cwd=cwd)
+    return cli(*args, cwd=cwd)  # in this process (tests/cli_run.py: what a shell would see)
 
 
 def _one_line(result, code: int, *parts: str) -> str:

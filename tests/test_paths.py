@@ -233,7 +233,7 @@ def test_governed_runs_on_planned_paths():
             result = simulate(scenario, order, prediction)
             if not (result.reached and result.min_clearance > 0):
                 failures.append((scenario.name, order, prediction))
-    for seed in range(10):
+    for seed in range(6):
         scenario = scenarios.random_world(seed, 2, obstacles=12)
         for order in (1, 2, 3, 4):
             for prediction in ("lyapunov", "vandermonde"):

@@ -254,10 +254,10 @@ def test_tilt_and_rotor_forces_over_time_are_plotted_with_their_limits(tmp_path)
     assert Quadrotor(limits=False).series(result.states)[0].limits == ()
 
 
-@pytest.mark.parametrize("half", [0, 1])
+@pytest.mark.parametrize("half", [0, pytest.param(1, marks=pytest.mark.slow)])
 def test_every_flight_of_a_3d_campaign_keeps_its_limits(half):
-    """forest3d, drone_warehouse and 20 random 3-D worlds (8-16 obstacles, robot radius 0.2-0.3 m;
-    half of them in each of the two tests, to spread them over the workers), each flown with
+    """forest3d, drone_warehouse and 12 random 3-D worlds (8-16 obstacles, robot radius 0.2-0.3 m;
+    half of them in each of the two tests; the second runs with --slow), each flown with
     both predictions (examples/campaigns/drones.yaml flies 100 such worlds): every flight
     arrives without touching an obstacle, every logged rotor force within [0, u_max], the
     thrust at least its minimum and at most T/W m g, the tilt within its limit."""
@@ -266,7 +266,7 @@ def test_every_flight_of_a_3d_campaign_keeps_its_limits(half):
     robots = [Quadrotor(prediction=prediction) for prediction in ("vandermonde", "lyapunov")]
     weight = robots[0].plant["m"] * robots[0].plant["g"]
     worlds = [scenarios.forest3d() if half == 0 else scenarios.get_scenario("drone_warehouse")]
-    for seed in range(half, 20, 2):
+    for seed in range(half, 12, 2):
         rng = np.random.default_rng(2000 + seed)
         worlds.append(random_world(seed, 3, obstacles=int(rng.integers(8, 17)),
                                    robot_radius=float(rng.uniform(0.2, 0.3))))

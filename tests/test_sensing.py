@@ -395,8 +395,10 @@ def test_sensor_entries_in_scenario_and_campaign_files(tmp_path):
 
 
 
-def test_thirty_random_unknown_worlds():
-    """30 random worlds (10-20 obstacles, robot radius 0.15-0.3 m), each seen by a 2-5 m sensor
+@pytest.mark.parametrize("part", [0, pytest.param(1, marks=pytest.mark.slow), pytest.param(2, marks=pytest.mark.slow)])
+def test_thirty_random_unknown_worlds(part):
+    """30 random worlds, 10 per part (the first part always runs, the others with --slow):
+    10-20 obstacles, robot radius 0.15-0.3 m, each seen by a 2-5 m sensor
     (12 more with the sampled-data governor: tests/test_sensing_sampled.py):
     even seeds a second-order chain seeing 360 degrees, odd ones a unicycle seeing 180. Every run
     reaches the goal without touching an obstacle. Not knowing the world costs time: the median
@@ -407,7 +409,7 @@ def test_thirty_random_unknown_worlds():
     from drake_gov.scenarios.random import random_world
 
     ratios = []
-    for seed in range(30):
+    for seed in range(10 * part, 10 * part + 10):
         rng = np.random.default_rng(1000 + seed)
         scenario = random_world(seed, obstacles=int(rng.integers(10, 21)), robot_radius=float(rng.uniform(0.15, 0.3)))
         robot = None if seed % 2 == 0 else Unicycle()

@@ -287,22 +287,18 @@ def test_bad_input():
 
 def test_cli_unicycle_and_yaml(tmp_path):
     import json
-    import subprocess
-    import sys
+
+    from cli_run import cli  # in this process (tests/cli_run.py: what a shell would see)
 
     out = tmp_path / "run.json"
-    result = subprocess.run([sys.executable, "-m", "drake_gov.cli", "run", "office", "--robot", "unicycle",
-                             "--prediction", "truncated_icecream", "--json", str(out)],
-                            capture_output=True, text=True, timeout=300)
+    result = cli("run", "office", "--robot", "unicycle", "--prediction", "truncated_icecream", "--json", out)
     assert result.returncode == 0, result.stderr
     summary = json.loads(out.read_text())
     assert summary["reached"] and summary["robot"] == "unicycle" and summary["prediction"] == "truncated_icecream"
     chain_keys = set(json.loads(out.read_text()))
-    subprocess.run([sys.executable, "-m", "drake_gov.cli", "run", "cluttered", "--order", "2",
-                    "--json", str(out)], check=True, capture_output=True, timeout=300)
+    assert cli("run", "cluttered", "--order", "2", "--json", out).returncode == 0
     assert set(json.loads(out.read_text())) == chain_keys  # the same keys for every robot
-    bad = subprocess.run([sys.executable, "-m", "drake_gov.cli", "run", "office", "--robot", "unicycle",
-                          "--prediction", "lyapunov"], capture_output=True, text=True, timeout=300)
+    bad = cli("run", "office", "--robot", "unicycle", "--prediction", "lyapunov")
     assert bad.returncode == 2 and "is not one of the unicycle robot's" in bad.stderr
     room = tmp_path / "room.yaml"
     room.write_text("robot_radius: 0.3\nworkspace: {lower: [0, 0], upper: [6, 4]}\n"

@@ -7,6 +7,7 @@ import tempfile
 
 import numpy as np
 import pytest
+from cli_run import cli
 from helpers import meshcat_commands
 from pydrake.geometry import Meshcat, MeshcatParams
 
@@ -19,8 +20,7 @@ def meshcat():
 
 
 def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "drake_gov.cli", *args], capture_output=True,
-                          text=True, timeout=300)
+    return cli(*args)  # in this process (tests/cli_run.py: what a shell would see)
 
 
 def test_visualizer_does_not_change_the_result(meshcat):

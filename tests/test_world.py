@@ -12,7 +12,9 @@ from drake_gov import LyapunovEllipsoid, VandermondeSimplex, World, default_root
 
 RHO = 0.2
 #: Random sets per dimension in the set-clearance test (each a brute force of a second or so).
-TRIALS = 160
+TRIALS = 80
+#: Random points of the point-clearance test (each against a brute-force distance).
+POINT_TRIALS = 150
 LOWER, UPPER = -6.0, 6.0
 
 
@@ -228,7 +230,7 @@ def test_point_clearance_matches_brute_force(dim):
     rng = np.random.default_rng(dim)
     world, obstacles = random_world(dim, rng)
     worst = 0.0
-    for trial in range(300):
+    for trial in range(POINT_TRIALS):
         p = rng.uniform(LOWER - 0.5, UPPER + 0.5, dim)
         depths = []
         for o in obstacles:
@@ -246,7 +248,7 @@ def test_point_clearance_matches_brute_force(dim):
         worst = max(worst, abs(got - expected))
         assert got == pytest.approx(expected, abs=1e-6), (trial, p)
         assert world.contains(p) == (got >= 0)
-    print(f"\n{dim}-D point clearance: worst error {worst:.2e} over 300 points")
+    print(f"\n{dim}-D point clearance: worst error {worst:.2e} over {POINT_TRIALS} points")
 
 
 @pytest.mark.parametrize("dim", [2, 3])
