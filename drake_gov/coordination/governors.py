@@ -1,0 +1,225 @@
+"""Many robots' sampled-data governors, updated together: a round of proposals and acceptances.
+
+Robots i = 1..N share one world; robot i has a motion range prediction M_i, a radius rho_i,
+a governor position y_i and a safety assessment of the static world. At each update t_k = k T
+(one period T for all), with X_i(t_k) the robots' states:
+
+1. Every robot's *held range* H_i = M_i(X_i(t_k), y_i) (y_i its current reference).
+2. In a priority order (rotated by one robot each period, so that no robot always goes
+   last), robot i proposes a step y_i' along its reference r_i, halved until clear
+   (governor.checked_step), and
+   accepts it only if its new range N_i = M_i(X_i(t_k), y_i') is clear of the static world and
+   sigma_ij(N_i, R_j) >= 0 for every other robot j, where R_j = N_j for a robot that accepted
+   earlier in this round and R_j = H_j for every other (held, or not yet decided).
+   A robot that accepts nothing holds: y_i stays, its range is H_i.
+3. Every robot's level s_i is the least of its static clearance and its pairwise levels
+   against the others' final ranges.
+
+The step proposed is T k_g ||r_i|| ("greedy", the default) or the single-robot governor's
+T k_g min(s_i, ||r_i||) ("level"; one robot alone then runs exactly as SampledDataGovernor).
+Why greedy: with the level rule a step shrinks with the pairwise level, so robots that follow
+one another in a cycle (a roundabout) slow down geometrically and never arrive; the check is
+exact either way, so the rule changes speed, not safety.
+
+**Claim.** Given robots at rest at their starts with pairwise levels >= 0 and each clear of
+the static world, no two robots touch and no robot touches an obstacle, at any time, for any
+gain and period.
+
+*Proof.* Let F_i^k be robot i's final range of round k (N_i if it accepted, H_i if it held).
+While y_i is held from t_k, robot i's position stays in F_i^k (the defining property of a
+motion range prediction, from the exact state X_i(t_k)). So it suffices that after every
+round each F_i^k is clear of the world and the F^k are pairwise >= rho_i + rho_j apart.
+By induction on k. World: an accepted N_i was checked; a held H_i = M_i(X_i(t_k), y_i) lies in
+F_i^(k-1) = M_i(X_i(t_(k-1)), y_i), because the motion range nests along the closed loop
+towards a fixed goal (the property the single-robot governor's hold rests on, governor.py),
+and F_i^(k-1) is clear. Pairs (i, j), i decided before j in round k:
+- j accepted: j's check compared N_j with R_i = F_i^k (i was decided);
+- j held, i accepted: i's check compared N_i with H_j = F_j^k (j was not yet decided);
+- both held: H_i and H_j lie in F_i^(k-1) and F_j^(k-1), which were apart (induction), so
+  they are apart (the distance between subsets is at least the distance between the sets).
+Round 0 starts from rest at y_i = x_i(0), where every range is the start point.
+
+Everything is checked against each robot's exact state at t_k: for robots stepped exactly at
+the period (robots.exact_chain) it is exact; a continuous plant (a unicycle) is integrated
+between updates, as in a single-robot sampled-data run. The continuous-time governor is not
+offered for many robots: its safety rests on an integrator step that cannot jump past a level
+that now depends on every other robot's step as well.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from drake_gov._log import WarnOnce
+from drake_gov._validation import InputError, check_positive_float
+from drake_gov.coordination.pairwise import Range, box_gap, motion_range, pair_level
+from drake_gov.governor import DEFAULT_GOVERNOR_GAIN, checked_step
+
+#: The proposal rules (CoordinatedGovernors' ``step_rule``; the module docstring).
+STEP_RULES = ("greedy", "level")
+
+
+class CoordinatedGovernors(LeafSystem):
+    """N robots' governors in one round per period (the module docstring proves it safe).
+
+    Discrete state, per robot i: y_i (d,) [m] and s_i (1,) [m].
+
+    Input ports, per robot (``names[i]``):
+        ``{name}.reference``: (d,) r_i(y_i) from its planner.
+        ``{name}.robot_state``: (state_size_i,) X_i.
+    Output ports, per robot:
+        ``{name}.governor_position``: (d,) y_i (no direct feedthrough).
+        ``{name}.safety_level``: (1,) s_i as last checked.
+
+    A numerical failure in a check is unsafe (the proposal is refused; safety.SafetyAssessment
+    logs it once); an uncertified pairwise distance likewise, logged once here.
+    """
+
+    def __init__(self, names: list[str], safeties: list, radii: list[float], starts: list,
+                 gain: float = DEFAULT_GOVERNOR_GAIN, period: float = 0.05,
+                 reference_horizons: list[float | None] | None = None, step_rule: str = "greedy"):
+        """
+        Args:
+            names: the robots' names (unique).
+            safeties: each robot's SafetyAssessment of the static world (its prediction and state size).
+            radii: rho_i [m].
+            starts: (d,) each robot's y_i(0) [m] (at rest there).
+            gain: k_g > 0 [1/s], every robot's.
+            period: T > 0 [s].
+            reference_horizons: each planner's reference horizon [s] (governor.SampledDataGovernor), or None.
+            step_rule: "greedy" (each proposal the step T k_g ||r_i||, halved until clear) or "level"
+                (the single-robot governor's T k_g min(s_i, ||r_i||)).
+        """
+        super().__init__()
+        count = len(names)
+        if count < 1 or len(set(names)) != count:
+            raise InputError(f"names must be unique and at least one, got {names}")
+        if not (len(safeties) == len(radii) == len(starts) == count):
+            raise InputError("names, safeties, radii and starts must have one entry per robot")
+        dims = {safety.dim for safety in safeties}
+        if len(dims) != 1:
+            raise InputError(f"every robot must have the same dimension, got {sorted(dims)}")
+        self.dim = dims.pop()
+        self.names = list(names)
+        self.safeties = list(safeties)
+        self.radii = [float(r) for r in radii]
+        self.gain = check_positive_float(gain, "gain")
+        self.period = check_positive_float(period, "governor_period")
+        self.horizons = [None] * count if reference_horizons is None else list(reference_horizons)
+        if step_rule not in STEP_RULES:
+            raise InputError(f"step_rule must be one of {', '.join(STEP_RULES)}, got {step_rule!r}")
+        self.step_rule = step_rule
+        self.warn = WarnOnce("CoordinatedGovernors")
+        #: Per robot: updates taken whole, taken after halving, held (no fraction clear).
+        self.counts = [{"whole": 0, "halved": 0, "held": 0} for _ in names]
+        #: Per robot: the robot whose range refused its last refused proposal (None: the world).
+        self.blocked_by: list[list[str | None]] = [[] for _ in names]
+        self._rounds, self._round_time = 0, 0.0
+        self.reference_inputs, self.robot_state_inputs = [], []
+        self._positions, self._levels = [], []
+        for name, safety, start in zip(self.names, self.safeties, starts, strict=True):
+            self.reference_inputs.append(self.DeclareVectorInputPort(f"{name}.reference", self.dim))
+            self.robot_state_inputs.append(self.DeclareVectorInputPort(f"{name}.robot_state", safety.state_size))
+            self._positions.append(self.DeclareDiscreteState(BasicVector(np.asarray(start, float))))
+            self._levels.append(self.DeclareDiscreteState(BasicVector([np.nan])))  # NaN: not yet checked
+        self.governor_position_outputs = [self.DeclareStateOutputPort(f"{name}.governor_position", index)
+                                          for name, index in zip(self.names, self._positions, strict=True)]
+        self.safety_level_outputs = [self.DeclareStateOutputPort(f"{name}.safety_level", index)
+                                     for name, index in zip(self.names, self._levels, strict=True)]
+        # Unrestricted, as the single-robot governor's: exactly stepped robots move with this round's y.
+        self.DeclarePeriodicUnrestrictedUpdateEvent(self.period, 0.0, self._update)
+
+    @property
+    def warnings(self) -> list[str]:
+        """Every distinct warning logged so far."""
+        return list(self.warn.warnings)
+
+    @property
+    def mean_round_us(self) -> float:
+        """The mean wall time of one update's round so far [us] (NaN before the first)."""
+        return 1e6 * self._round_time / self._rounds if self._rounds else math.nan
+
+    def _range(self, i: int, state: np.ndarray, y: np.ndarray) -> Range:
+        return motion_range(self.safeties[i].prediction, state, y)
+
+    def _apart(self, i: int, candidate: Range, others: dict, upper: float) -> tuple[float, int | None]:
+        """(min(upper, least pairwise level of ``candidate`` against ``others`` {j: Range}), the j
+        that gave a negative one or None): pairs whose boxes are already ``upper`` apart are skipped."""
+        best, culprit = upper, None
+        for j, other in others.items():
+            separation = self.radii[i] + self.radii[j]
+            if box_gap(candidate.box, other.box) - separation >= best:
+                continue  # the exact level cannot be lower
+            level = pair_level(candidate, other, separation)
+            if math.isnan(level):
+                self.warn("pair", "a pairwise distance could not be certified; the proposal is refused")
+                return -math.inf, j
+            if level < best:
+                best = level
+                if level < 0.0:
+                    return level, j
+        return best, culprit
+
+    def round(self, states: list, positions: list, references: list, levels: list,
+              k: int) -> tuple[list, list]:
+        """One round (the module docstring): the new (y_i, s_i) of every robot from their states
+        X_i (state_size_i,), positions y_i (d,), references r_i (d,) and levels s_i, in the
+        priority order rotated by k (the period's index)."""
+        count = len(self.names)
+        held = {i: self._range(i, states[i], positions[i]) for i in range(count)}
+        final = dict(held)
+        new_positions, order = list(positions), [(k + n) % count for n in range(count)]
+        sizing = (lambda level: math.inf) if self.step_rule == "greedy" else (lambda level: level)
+        for i in order:
+            others = {j: final[j] for j in range(count) if j != i}
+            refused = [None]
+
+            def clearance(candidate, i=i, others=others, refused=refused):
+                static = self.safeties[i].clearance(states[i], candidate)
+                if static is None or static < 0.0:
+                    refused[0] = None
+                    return None
+                level, culprit = self._apart(i, self._range(i, states[i], candidate), others, static)
+                refused[0] = culprit
+                return level
+
+            _, length, taken = checked_step(positions[i], references[i], sizing(levels[i]), clearance, self.period,
+                                            self.gain, self.horizons[i], self.warn)
+            if taken is not None:
+                new_positions[i] = taken[0]
+                final[i] = self._range(i, states[i], taken[0])
+                self.counts[i]["whole" if taken[2] == 0 else "halved"] += 1
+            elif length > 0.0:
+                self.counts[i]["held"] += 1
+                self.blocked_by[i].append(None if refused[0] is None else self.names[refused[0]])
+        new_levels = []
+        for i in range(count):  # each level against the others' final ranges
+            static = self.safeties[i].clearance(states[i], new_positions[i])
+            static = 0.0 if static is None else max(0.0, static)
+            level, _ = self._apart(i, final[i], {j: final[j] for j in range(count) if j != i}, static)
+            new_levels.append(max(0.0, level))
+        return new_positions, new_levels
+
+    def _update(self, context, state) -> None:
+        started = time.perf_counter()
+        discrete = context.get_discrete_state()
+        states = [port.Eval(context) for port in self.robot_state_inputs]
+        positions = [discrete.value(index).copy() for index in self._positions]
+        references = [port.Eval(context) for port in self.reference_inputs]
+        levels = [float(discrete.value(index)[0]) for index in self._levels]
+        k = int(round(context.get_time() / self.period))
+        if any(math.isnan(level) for level in levels):  # the first round: nothing checked yet
+            levels = self.round(states, positions, [np.zeros(self.dim)] * len(states),
+                                [0.0] * len(states), 0)[1]
+        new_positions, new_levels = self.round(states, positions, references, levels, k)
+        out = state.get_mutable_discrete_state()
+        for index, value in zip(self._positions, new_positions, strict=True):
+            out.get_mutable_vector(index).SetFromVector(value)
+        for index, value in zip(self._levels, new_levels, strict=True):
+            out.get_mutable_vector(index).SetAtIndex(0, value)
+        self._rounds += 1
+        self._round_time += time.perf_counter() - started

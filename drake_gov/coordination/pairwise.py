@@ -1,0 +1,92 @@
+"""Pairwise safety levels between robots: the distance between two motion ranges.
+
+Robots i and j (radii rho_i, rho_j) with motion ranges M_i = M_i(X_i, y_i) and M_j have the
+pairwise level
+
+    sigma_ij = dist(M_i, M_j) - rho_i - rho_j.
+
+If sigma_ij >= 0 the two robots never touch while both references are held: robot i's position
+stays in M_i and robot j's in M_j (the defining property of a motion range prediction), and
+any two points of the two sets are at least rho_i + rho_j apart.
+
+Each range is taken as (points, radius), conv(points) + B(radius) (``motion_range``), a
+superset of the prediction's set: the Vandermonde simplex exactly (its vertices), a Lyapunov
+ball exactly, a general Lyapunov ellipsoid by its enclosing ball about y, a unicycle's ball
+prediction B(g, ||x - g||) exactly. The distance between two such sets is the certified hull
+distance (geometry.moving.hull_distance: 1e-9 m) minus both radii, so sigma_ij is exact for
+the simplices and balls and a lower bound (the safe side) for a general ellipsoid. Where the
+hull distance cannot be certified it is NaN and the caller treats the pair as unsafe.
+
+A broad phase over axis-aligned boxes (``box_gap``) skips pairs that cannot lower a level:
+the distance between two sets is at least the gap between their boxes.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from drake_gov._validation import InputError
+from drake_gov.geometry.moving import hull_distance
+
+#: Unicycle predictions whose set is the ball B(g, radius(state, y)) about the goal g = y.
+BALL_PREDICTIONS = ("ball", "headway_circular")
+#: Chain predictions sliced_safety.range_points covers (their sets as points and a radius).
+CHAIN_PREDICTIONS = ("vandermonde", "lyapunov")
+
+
+@dataclass(frozen=True)
+class Range:
+    """conv(points) + B(radius) [m], with its axis-aligned box (2, d): the set a robot stays in.
+
+    Attributes:
+        points: (m, d).
+        radius: >= 0 [m].
+        box: (2, d) lower and upper corners of the set.
+    """
+
+    points: np.ndarray
+    radius: float
+    box: np.ndarray
+
+
+def check_prediction(prediction, label: str) -> None:
+    """Raises InputError unless ``motion_range`` covers this prediction (label: the agent's)."""
+    name = getattr(prediction, "name", None)
+    if name in BALL_PREDICTIONS and callable(getattr(prediction, "radius", None)):
+        return
+    if name in CHAIN_PREDICTIONS and (hasattr(prediction, "_vertices") or hasattr(prediction, "_level")):
+        return
+    raise InputError(f"{label}: many robots need a vandermonde or lyapunov chain prediction or a unicycle's "
+                     f"ball prediction (without speed or acceleration limits), got {name!r}")
+
+
+def motion_range(prediction, state: np.ndarray, y: np.ndarray) -> Range:
+    """The Range containing M(X, y) for a prediction ``check_prediction`` accepts."""
+    if getattr(prediction, "name", None) in BALL_PREDICTIONS:
+        points, radius = np.asarray(y, float)[None, :].copy(), float(prediction.radius(state, y))
+    else:
+        from drake_gov.sliced_safety import range_points  # the same sets as among moving obstacles
+
+        points, radius = range_points(prediction, state, y)
+    box = np.stack([points.min(axis=0) - radius, points.max(axis=0) + radius])
+    return Range(points, float(radius), box)
+
+
+def box_gap(a: np.ndarray, b: np.ndarray) -> float:
+    """The distance [m] between two boxes (2, d) (0 where they overlap): at most the distance
+    between any sets inside them."""
+    gaps = np.maximum(0.0, np.maximum(a[0] - b[1], b[0] - a[1]))
+    return math.sqrt(float(gaps @ gaps))
+
+
+def pair_level(a: Range, b: Range, separation: float) -> float:
+    """dist(a, b) - separation [m] (separation = rho_i + rho_j); NaN where the distance could
+    not be certified."""
+    if len(a.points) == 1 and len(b.points) == 1:  # two balls: in closed form
+        distance = float(np.linalg.norm(a.points[0] - b.points[0])) - a.radius - b.radius
+    else:
+        distance = hull_distance(a.points, b.points) - a.radius - b.radius
+    return max(0.0, distance) - separation if not math.isnan(distance) else math.nan

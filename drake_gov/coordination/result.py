@@ -1,0 +1,151 @@
+"""A team run's results, measured independently of the certificates.
+
+Every robot is stepped exactly at the governor period, so its state at any time inside a
+period is known in closed form (navigation.exact_samples). The figures use SAMPLES_PER_PERIOD
+exact positions per period for all robots at the same times: the clearance of each robot to
+the static world and the least distance between every pair minus their two radii.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from drake_gov.navigation.exact_samples import SAMPLES_PER_PERIOD, exact_arrival, held_references
+
+#: A run with no robot moving this far [m] for DEADLOCK_TIME [s] while some have not arrived
+#: is a deadlock; the run stops there (and a robot that has not is "stuck").
+DEADLOCK_DISTANCE = 0.01
+DEADLOCK_TIME = 10.0
+
+
+@dataclass
+class TeamResult:
+    """One team run.
+
+    Attributes:
+        names: (N,) the agents' names.
+        times: (T,) [s], SAMPLES_PER_PERIOD per governor period.
+        positions: (T, N, d) [m] exact positions.
+        governor: (T, N, d) [m] the references held at those times.
+        travel_times: (N,) [s] first time within the goal tolerance, NaN if never.
+        min_clearance: (N,) [m] each robot's least clearance to the inflated static obstacles.
+        min_gap: (N, N) [m] least distance between robots i and j minus rho_i + rho_j (inf on
+            the diagonal); negative means they touched.
+        holds: (N,) updates at which the robot proposed a step and none was clear.
+        blocked_by: per robot, {name or "world": refusals}: whose range refused its proposals.
+        stop_reason: "arrived", "deadlock" or "t_final".
+        stuck: the names of robots that had not arrived and moved less than DEADLOCK_DISTANCE over
+            the run's last DEADLOCK_TIME (blocked_by says by whom); at a deadlock, every robot
+            that had not arrived.
+        wall_time_s: [s] the simulation's wall time; coordination_us: mean [us] of one round.
+    """
+
+    names: list
+    times: np.ndarray
+    positions: np.ndarray
+    governor: np.ndarray
+    travel_times: np.ndarray
+    min_clearance: np.ndarray
+    min_gap: np.ndarray
+    holds: np.ndarray
+    blocked_by: list
+    stop_reason: str
+    wall_time_s: float
+    coordination_us: float
+    sim_time: float
+    stuck: list = field(default_factory=list)
+    notes: list = field(default_factory=list)
+
+    @property
+    def reached(self) -> np.ndarray:
+        return np.isfinite(self.travel_times)
+
+    @property
+    def collision(self) -> bool:
+        """Whether any robot touched an obstacle or another robot."""
+        return bool(np.min(self.min_clearance) < 0.0 or np.min(self.min_gap) < 0.0)
+
+    @property
+    def makespan(self) -> float:
+        """The last robot's travel time [s] (NaN unless every robot arrived)."""
+        return float(np.max(self.travel_times)) if self.reached.all() else math.nan
+
+    @property
+    def deadlock(self) -> bool:
+        return self.stop_reason == "deadlock"
+
+    def rows(self) -> list[dict]:
+        """A row per robot (for --json and tables)."""
+        return [{"agent": name, "reached": bool(self.reached[i]),
+                 "travel_time": None if not self.reached[i] else float(self.travel_times[i]),
+                 "min_clearance": float(self.min_clearance[i]),
+                 "min_gap_to_robots": float(np.min(self.min_gap[i])), "holds": int(self.holds[i]),
+                 "blocked_by": self.blocked_by[i]} for i, name in enumerate(self.names)]
+
+    def summary(self) -> dict:
+        """The run's figures (JSON-ready)."""
+        return {"robots": len(self.names), "stop_reason": self.stop_reason, "collision": self.collision,
+                "stuck": list(self.stuck),
+                "reached": int(self.reached.sum()), "makespan": None if math.isnan(self.makespan) else self.makespan,
+                "sum_of_travel_times": float(np.nansum(self.travel_times)),
+                "min_gap": float(np.min(self.min_gap)), "min_clearance": float(np.min(self.min_clearance)),
+                "wall_time_s": self.wall_time_s, "coordination_us": self.coordination_us, "sim_time": self.sim_time,
+                "agents": self.rows()}
+
+    def save(self, path) -> None:
+        """An .npz with ``times`` (T,), ``positions`` (T, N, d), ``governor`` (T, N, d) and ``names``."""
+        np.savez_compressed(path, times=self.times, positions=self.positions, governor=self.governor,
+                            names=np.array(self.names), travel_times=self.travel_times)
+
+
+def team_result(team, handles, context, stop_reason: str, wall: float) -> TeamResult:
+    """The TeamResult of a finished run (team.simulate_team)."""
+    names = [agent.name for agent in team.agents]
+    offsets = np.arange(SAMPLES_PER_PERIOD) * (team.config.governor_period / SAMPLES_PER_PERIOD)
+    positions, governor, times, logs = [], [], None, []
+    for name, loop in zip(names, handles.exact_loops, strict=True):
+        state_log, governor_log = (logger.FindLog(context) for logger in handles.loggers[name])
+        update_times = np.asarray(state_log.sample_times())
+        states, logged = np.asarray(state_log.data()).T, np.asarray(governor_log.data()).T
+        held = held_references(logged)
+        logs.append((loop, update_times, states, logged))
+        inner = loop.states_between(states[:-1], held, offsets)  # (K, m, n d): exact inside each period
+        positions.append(np.concatenate([inner[:, :, :loop.dim].reshape(-1, loop.dim), states[-1:, :loop.dim]]))
+        governor.append(np.concatenate([np.repeat(held, len(offsets), axis=0), held[-1:]]))
+        times = np.append((update_times[:-1, None] + offsets[None, :]).reshape(-1), update_times[-1])
+    positions, governor = np.stack(positions, axis=1), np.stack(governor, axis=1)
+    goals = np.array([agent.path[-1] for agent in team.agents])
+    tolerance = team.config.goal_tolerance
+    near = np.linalg.norm(positions - goals[None], axis=2) <= tolerance  # (T, N)
+    travel = np.full(len(names), np.nan)
+    for i, (loop, update_times, states, logged) in enumerate(logs):  # the crossing solved exactly
+        if near[:, i].any():
+            travel[i] = exact_arrival(loop, update_times, states, logged, goals[i], tolerance,
+                                      float(times[np.argmax(near[:, i])]))
+    clearance = np.array([np.min(team.world.point_clearances(positions[:, i])) for i in range(len(names))])
+    count = len(names)
+    gaps = np.full((count, count), np.inf)
+    separation = 2.0 * team.world.robot_radius
+    for i in range(count):
+        for j in range(i + 1, count):
+            gaps[i, j] = gaps[j, i] = float(np.min(np.linalg.norm(positions[:, i] - positions[:, j], axis=1))) \
+                - separation
+    back = np.searchsorted(times, times[-1] - DEADLOCK_TIME)
+    moved = np.linalg.norm(positions[-1] - positions[back], axis=1)
+    stuck = [name for i, name in enumerate(names)
+             if np.isnan(travel[i]) and times[-1] >= DEADLOCK_TIME and moved[i] < DEADLOCK_DISTANCE]
+    coordinator = handles.coordinator
+    blocked = []
+    for refusals in coordinator.blocked_by:
+        tally = {}
+        for who in refusals:
+            tally[who or "world"] = tally.get(who or "world", 0) + 1
+        blocked.append(tally)
+    return TeamResult(names=names, times=times, positions=positions, governor=governor, travel_times=travel,
+                      min_clearance=clearance, min_gap=gaps,
+                      holds=np.array([c["held"] for c in coordinator.counts]), blocked_by=blocked,
+                      stop_reason=stop_reason, wall_time_s=wall, coordination_us=coordinator.mean_round_us,
+                      sim_time=context.get_time(), stuck=stuck, notes=list(coordinator.warnings))

@@ -1,0 +1,204 @@
+"""Many robots in one world: a Team, its Drake diagram and its run.
+
+``Team(world, agents, config)`` holds the robots (``Agent``: a name, a path through the static
+world and a robot configuration) and one NavigationConfig for what they share (governor gain and
+period, path gain, t_final, goal tolerance). ``add_team`` adds every robot (plant, safety
+assessment, path-pursuit planner, named ``{agent}/...``) and one ``coordinator``
+(coordination.governors.CoordinatedGovernors) to a builder; ``simulate_team`` runs it and
+returns a TeamResult whose figures are measured independently of the certificates.
+
+Every robot has the world's robot radius (the World inflates its obstacles by one radius).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from drake_gov._validation import InputError, as_finite_matrix
+from drake_gov.coordination.result import DEADLOCK_DISTANCE, DEADLOCK_TIME, team_result
+from drake_gov.navigation.run_config import NavigationConfig
+
+#: Seconds simulated between the run's checks for arrival and deadlock.
+CHECK_EVERY = 1.0
+
+
+@dataclass(frozen=True)
+class Agent:
+    """One robot of a team.
+
+    Attributes:
+        name: unique in the team (its systems are named ``{name}/plant`` etc.).
+        path: (m, d) waypoints [m], start first, goal last, clear of the inflated obstacles.
+        robot: a robot configuration (drake_gov.config) or Robot; None for the team config's.
+    """
+
+    name: str
+    path: np.ndarray
+    robot: object = None
+
+
+class Team:
+    """Robots sharing one static world, run together (immutable).
+
+    Args:
+        world: the World.
+        agents: the Agents (at least one).
+        name: a label.
+        config: the shared NavigationConfig; it must have a governor_period (a sampled-data
+            governor: coordination.governors says why).
+        step_rule: how each robot sizes its proposal, "greedy" or "level" (coordination.governors).
+    """
+
+    def __init__(self, world, agents, name: str = "", config: NavigationConfig | None = None,
+                 step_rule: str = "greedy"):
+        from drake_gov.navigation.scenario import check_path
+
+        config = NavigationConfig(governor_period=0.05) if config is None else config
+        if not isinstance(config, NavigationConfig):
+            raise InputError(f"config must be a drake_gov.NavigationConfig, got {type(config).__name__}")
+        if config.governor_period is None:
+            raise InputError("many robots need the sampled-data governor: set governor_period")
+        if config.sensor is not None or config.robust is not None:
+            raise InputError("many robots run in a known world with an exact model for now (no sensor, no robust)")
+        agents = list(agents)
+        if not agents:
+            raise InputError("a team needs at least one agent")
+        names = [str(a.name) for a in agents]
+        if len(set(names)) != len(names) or any(not n or "/" in n or "." in n for n in names):
+            raise InputError(f"agent names must be unique, non-empty and without '/' or '.', got {names}")
+        checked = []
+        for index, agent in enumerate(agents):
+            path = as_finite_matrix(agent.path, f"agents[{index}].path")
+            if path.shape[1] != world.dim:
+                raise InputError(f"agents[{index}] ({agent.name}): its path is {path.shape[1]}-D but the world "
+                                 f"is {world.dim}-D")
+            checked.append(Agent(names[index], check_path(path, world), agent.robot))
+        separation = 2.0 * world.robot_radius
+        # Starts that overlap cannot be certified; goals that overlap cannot both be reached (a goal
+        # at another's start is what a swap is: that robot leaves it).
+        for i, a in enumerate(checked):
+            for b in checked[i + 1:]:
+                for where, k in (("start", 0), ("goal", -1)):
+                    if np.linalg.norm(a.path[k] - b.path[k]) < separation:
+                        raise InputError(f"agents {a.name} and {b.name}: their {where}s are less than two robot "
+                                         f"radii ({separation:g} m) apart")
+        from drake_gov.coordination.governors import STEP_RULES
+
+        if step_rule not in STEP_RULES:
+            raise InputError(f"step_rule must be one of {', '.join(STEP_RULES)}, got {step_rule!r}")
+        self.world, self.agents, self.name, self.config = world, tuple(checked), str(name), config
+        self.step_rule = step_rule
+
+    @property
+    def dim(self) -> int:
+        return self.world.dim
+
+
+@dataclass
+class TeamHandles:
+    """What add_team added: the coordinator, and per robot its Robot, RobotSystems, safety
+    assessment, planner and exact loop (None for a continuous plant)."""
+
+    coordinator: object
+    robots: list
+    parts: list
+    safeties: list
+    planners: list
+    exact_loops: list
+    loggers: dict = field(default_factory=dict)
+
+
+def add_team(builder, team: Team) -> TeamHandles:
+    """Adds every robot of ``team`` and the coordinator to ``builder`` (named ``{agent}/plant``,
+    ``{agent}/safety``, ``{agent}/planner`` and ``coordinator``), with loggers of each robot's
+    state and governor position at the governor period. Robots start at rest at their paths' starts."""
+    from pydrake.systems.primitives import LogVectorOutput
+
+    from drake_gov.coordination.governors import CoordinatedGovernors
+    from drake_gov.coordination.pairwise import check_prediction
+    from drake_gov.planners.hooks import planner_hooks
+    from drake_gov.planners.path_pursuit import PathPursuitPlanner
+    from drake_gov.robots.base import system_name
+    from drake_gov.robots.limits import sampled_data_prediction
+    from drake_gov.robots.registry import make_robot
+    from drake_gov.safety import SafetyAssessment
+
+    config, period = team.config, team.config.governor_period
+    handles = TeamHandles(None, [], [], [], [], [])
+    for agent in team.agents:
+        robot = make_robot(robot=config.robot if agent.robot is None else agent.robot, dim=team.dim)
+        prediction = sampled_data_prediction(robot.prediction)
+        check_prediction(prediction, f"agent {agent.name}")
+        exact = robot.exact_loop(period)
+        if exact is None:
+            raise InputError(f"agent {agent.name}: many robots need robots stepped exactly at the governor "
+                             f"period (integrator chains) for now; {type(robot).__name__} is not")
+        parts = exact.add_to_builder(builder, agent.path[0], agent.name)
+        safety = builder.AddNamedSystem(system_name(agent.name, "safety"),
+                                        SafetyAssessment(team.world, prediction, robot.state_size))
+        planner = builder.AddNamedSystem(system_name(agent.name, "planner"),
+                                         PathPursuitPlanner(agent.path, team.world, config.path_gain))
+        for store, value in ((handles.robots, robot), (handles.parts, parts), (handles.safeties, safety),
+                             (handles.planners, planner), (handles.exact_loops, exact)):
+            store.append(value)
+    names = [agent.name for agent in team.agents]
+    coordinator = builder.AddNamedSystem("coordinator", CoordinatedGovernors(
+        names, handles.safeties, [team.world.robot_radius] * len(names), [a.path[0] for a in team.agents],
+        config.governor_gain, period, [planner_hooks(p).reference_horizon for p in handles.planners],
+        team.step_rule))
+    handles.coordinator = coordinator
+    for i, name in enumerate(names):
+        parts, safety, planner = handles.parts[i], handles.safeties[i], handles.planners[i]
+        y = coordinator.governor_position_outputs[i]
+        for port in (parts.governor_position, safety.governor_position_input,
+                     planner.GetInputPort("governor_position")):
+            builder.Connect(y, port)
+        builder.Connect(parts.robot_state, safety.robot_state_input)
+        builder.Connect(parts.robot_state, coordinator.robot_state_inputs[i])
+        builder.Connect(planner.GetOutputPort("reference"), coordinator.reference_inputs[i])
+        # At the updates: an exact robot's state changes only there (coordination.result fills in between).
+        handles.loggers[name] = (LogVectorOutput(parts.robot_state, builder, period),
+                                 LogVectorOutput(y, builder, period))
+    return handles
+
+
+def simulate_team(team: Team):
+    """Runs the team until every robot has arrived (and settled), a deadlock (no robot moved
+    DEADLOCK_DISTANCE in DEADLOCK_TIME while some have not arrived) or t_final.
+
+    Returns:
+        A coordination.result.TeamResult.
+    """
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+
+    builder = DiagramBuilder()
+    handles = add_team(builder, team)
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    goals = np.array([a.path[-1] for a in team.agents])
+    tolerance = team.config.goal_tolerance
+    ports = [parts.robot_position for parts in handles.parts]
+    history, stop_reason = [], "t_final"
+    started = time.perf_counter()
+    simulator.Initialize()
+    t = 0.0
+    while t < team.config.t_final - 1e-12:
+        t = min(t + CHECK_EVERY, team.config.t_final)
+        simulator.AdvanceTo(t)
+        positions = np.array([port.Eval(diagram.GetSubsystemContext(port.get_system(), context)) for port in ports])
+        history.append((t, positions))
+        arrived = np.linalg.norm(positions - goals, axis=1) <= tolerance
+        if arrived.all():
+            stop_reason = "arrived"
+            break
+        back = [p for s, p in history if s <= t - DEADLOCK_TIME + 1e-9]
+        if back and np.max(np.linalg.norm(positions - back[-1], axis=1)) < DEADLOCK_DISTANCE:
+            stop_reason = "deadlock"
+            break
+    wall = time.perf_counter() - started
+    return team_result(team, handles, context, stop_reason, wall)

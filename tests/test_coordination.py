@@ -1,0 +1,187 @@
+"""Many robots certified together (drake_gov.coordination): the pairwise level against brute
+force, the ranges against the exact motion, a lone robot against the single-robot governor, and
+random teams that never touch, checked from the exact positions alone."""
+
+import numpy as np
+import pytest
+from scipy.optimize import minimize
+from shapely.geometry import MultiPoint
+
+from drake_gov import World, config, default_roots, scenarios, simulate
+from drake_gov.coordination import Agent, Team, motion_range, pair_level, simulate_team
+from drake_gov.coordination.swaps import swap_team
+from drake_gov.navigation.run_config import NavigationConfig
+from drake_gov.robots import IntegratorChain
+from drake_gov.robots.exact_chain import exact_chain_loop
+from drake_gov.robots.predictions import LyapunovEllipsoid, VandermondeSimplex
+from drake_gov.robots.unicycle_predictions import Ball
+
+
+def _brute_distance(a, b) -> float:
+    """dist(conv(a.points) + B(a.radius), conv(b.points) + B(b.radius)), independently: shapely's
+    polygon distance in 2-D, SLSQP over both sets' convex weights in 3-D."""
+    if a.points.shape[1] == 2:
+        hull = float(MultiPoint(a.points).convex_hull.distance(MultiPoint(b.points).convex_hull))
+    else:
+        p, q = len(a.points), len(b.points)
+
+        def gap(w):
+            return float(np.sum((w[:p] @ a.points - w[p:] @ b.points) ** 2))
+
+        constraints = [{"type": "eq", "fun": lambda w: np.sum(w[:p]) - 1.0},
+                       {"type": "eq", "fun": lambda w: np.sum(w[p:]) - 1.0}]
+        best = np.inf
+        for start in (np.r_[np.full(p, 1 / p), np.full(q, 1 / q)],):
+            found = minimize(gap, start, bounds=[(0, 1)] * (p + q), constraints=constraints, method="SLSQP",
+                             options={"ftol": 1e-16, "maxiter": 500})
+            best = min(best, float(np.sqrt(max(found.fun, 0.0))))
+        hull = best
+    return max(0.0, hull - a.radius - b.radius)
+
+
+def _prediction(kind: str, order: int, dim: int):
+    if kind == "vandermonde":
+        return VandermondeSimplex(default_roots(order), dim)
+    if kind == "lyapunov":
+        return LyapunovEllipsoid.from_roots(default_roots(order), dim)
+    return Ball()
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_pair_level_matches_brute_force(dim):
+    """Random pairs of every kind pairing (simplex, Lyapunov ball, unicycle ball in 2-D): the
+    pairwise level equals the brute-force distance minus the separation (1e-6 m)."""
+    rng = np.random.default_rng(dim)
+    kinds = ["vandermonde", "lyapunov"] + (["ball"] if dim == 2 else [])
+    worst = 0.0
+    for trial in range(60):
+        ranges = []
+        for _ in range(2):
+            kind = kinds[int(rng.integers(len(kinds)))]
+            order = int(rng.integers(1, 5))
+            y = rng.uniform(-3, 3, dim)
+            if kind == "ball":
+                state = np.r_[y + rng.normal(size=2), rng.uniform(-np.pi, np.pi)]
+            else:
+                state = np.r_[y + rng.normal(size=dim), rng.normal(size=(order - 1) * dim)]
+            ranges.append(motion_range(_prediction(kind, order, dim), state, y))
+        separation = float(rng.uniform(0.1, 0.6))
+        got = pair_level(ranges[0], ranges[1], separation)
+        expected = _brute_distance(*ranges) - separation
+        worst = max(worst, abs(got - expected))
+        assert got == pytest.approx(expected, abs=1e-6), (trial, got, expected)
+    print(f"\n{dim}-D pairwise level: worst error {worst:.1e} over 60 pairs")
+
+
+@pytest.mark.parametrize("kind, order", [("vandermonde", 1), ("vandermonde", 3), ("lyapunov", 2), ("lyapunov", 4)])
+def test_the_range_holds_the_exact_motion(kind, order):
+    """Every exact position of the closed loop towards a held y (at 400 times over 20 s) lies in
+    the Range (conv(points) + B(radius)) taken from the start state."""
+    rng = np.random.default_rng(order)
+    prediction = _prediction(kind, order, 2)
+    loop = exact_chain_loop(tuple(IntegratorChain(order=order, dim=2).gains), 2, 0.05)
+    for _ in range(10):
+        y = rng.uniform(-2, 2, 2)
+        state = np.r_[y + rng.normal(size=2), rng.normal(size=(order - 1) * 2)]
+        region = motion_range(prediction, state, y)
+        positions = loop.states_between(state[None], y[None], np.linspace(0, 20, 400))[0, :, :2]
+        for x in positions:
+            gap = float(MultiPoint(region.points).convex_hull.distance(MultiPoint([x]))) - region.radius
+            assert gap <= 1e-9, (kind, order, gap)
+
+
+def test_a_lone_robot_runs_as_the_single_robot_governor():
+    """One robot in a team with the level rule: the same positions at every update (1e-9 m) and
+    travel time (1e-9 s) as simulate with the sampled-data governor, on cluttered and forest3d."""
+    for name, order in (("cluttered", 2), ("forest3d", 3)):
+        scenario = scenarios.get_scenario(name)
+        robot = config.IntegratorChain(order=order)
+        single = simulate(scenario, robot, governor_period=0.05)
+        team = Team(scenario.world, [Agent("solo", scenario.path)], name,
+                    NavigationConfig(robot=robot, governor_period=0.05, t_final=single.sim_time), step_rule="level")
+        alone = simulate_team(team)
+        updates = alone.positions[::50, 0][:len(single.times)]
+        np.testing.assert_allclose(updates, single.positions[:len(updates)], atol=1e-9)
+        assert alone.travel_times[0] == pytest.approx(single.travel_time, abs=1e-9)
+
+
+def _random_team(seed: int, dim: int) -> Team:
+    """2-6 robots of orders 1-3 (both predictions) between random free points of a random world."""
+    from drake_gov.planners import plan_path
+    from drake_gov.scenarios.random import random_world
+
+    rng = np.random.default_rng(seed)
+    world = random_world(seed, dim, obstacles=int(rng.integers(2, 6)), robot_radius=0.2).world
+    lower, upper = np.asarray(world.workspace[0]), np.asarray(world.workspace[1])
+    count = int(rng.integers(2, 7))
+    points = []
+    while len(points) < 2 * count:
+        p = rng.uniform(lower + 0.5, upper - 0.5)
+        if world.clearance(p) > 0.1 and all(np.linalg.norm(p - q) > 0.9 for q in points):
+            points.append(p)
+    agents = []
+    for i in range(count):
+        robot = config.IntegratorChain(order=int(rng.integers(1, 4)),
+                                       prediction=("vandermonde", "lyapunov")[int(rng.integers(2))])
+        agents.append(Agent(f"r{i}", plan_path(world, points[2 * i], points[2 * i + 1]), robot))
+    return Team(world, agents, f"random{seed}", NavigationConfig(governor_period=0.05, t_final=40.0))
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_random_teams_never_touch(dim):
+    """5 random teams per dimension: no two robots closer than their two radii and no robot in an
+    inflated obstacle at any of 50 exact positions per period (computed here from the positions
+    alone); every robot arrives or is still moving at t_final (a slow prediction), or the run
+    names it stuck (no cm in the last 10 s) with who refused it."""
+    for seed in range(5):
+        team = _random_team(seed + 10 * dim, dim)
+        result = simulate_team(team)
+        positions = result.positions
+        for i in range(positions.shape[1]):
+            assert np.min(team.world.point_clearances(positions[:, i])) >= -1e-9, (seed, i)
+            for j in range(i):
+                distance = np.min(np.linalg.norm(positions[:, i] - positions[:, j], axis=1))
+                assert distance >= 2 * team.world.robot_radius - 1e-9, (seed, i, j, distance)
+        assert not result.collision
+        back = np.searchsorted(result.times, result.times[-1] - 10.0)
+        for i, name in enumerate(result.names):
+            if result.reached[i]:
+                continue
+            moved = np.linalg.norm(positions[-1, i] - positions[back, i])
+            assert (name in result.stuck) == (moved < 0.01), (seed, name, moved, result.stuck)
+            if name in result.stuck:
+                assert result.blocked_by[i], (seed, name)  # who refused it is said
+        assert result.stop_reason != "deadlock" or set(result.stuck) == set(np.array(result.names)[~result.reached])
+
+
+def test_swaps_arrive_without_contact():
+    """The antipodal swap of 8 robots (second-order chains, starts perturbed) in 2-D and 3-D
+    through the roundabout: everyone arrives, nobody touches; straight paths meet at the centre
+    and the run says deadlock (still without contact)."""
+    for dim in (2, 3):
+        result = simulate_team(swap_team(8, dim=dim, perturbation=0.2, seed=1))
+        assert result.reached.all() and not result.collision, (dim, result.summary())
+    straight = simulate_team(swap_team(4, roundabout=False))
+    assert straight.deadlock and not straight.collision and not straight.reached.any()
+
+
+def test_bad_teams_are_one_line_errors():
+    world = World([], 0.2, ([-5, -5], [5, 5]))
+    path = np.array([[0.0, 0.0], [3.0, 0.0]])
+    period = NavigationConfig(governor_period=0.05)
+    with pytest.raises(ValueError, match="their starts are less than two robot radii"):
+        Team(world, [Agent("a", path), Agent("b", path + [0.3, 0.0])], config=period)
+    with pytest.raises(ValueError, match="their goals are less than two robot radii"):
+        Team(world, [Agent("a", path), Agent("b", np.array([[0.0, 2.0], [3.0, 0.1]]))], config=period)
+    with pytest.raises(ValueError, match=r"agents\[1\] \(b\): its path is 3-D but the world is 2-D"):
+        Team(world, [Agent("a", path), Agent("b", np.zeros((2, 3)))], config=period)
+    with pytest.raises(ValueError, match="sampled-data governor"):
+        Team(world, [Agent("a", path)], config=NavigationConfig())
+    with pytest.raises(ValueError, match="unique"):
+        Team(world, [Agent("a", path), Agent("a", path + [0.0, 2.0])], config=period)
+    with pytest.raises(ValueError, match="step_rule must be one of"):
+        Team(world, [Agent("a", path)], config=period, step_rule="fast")
+    with pytest.raises(ValueError, match="stepped exactly at the governor period"):
+        simulate_team(Team(world, [Agent("a", path, config.Unicycle(prediction="ball"))], config=period))
+    with pytest.raises(ValueError, match="agent a: many robots need a vandermonde or lyapunov chain prediction"):
+        simulate_team(Team(world, [Agent("a", path, config.Unicycle())], config=period))
