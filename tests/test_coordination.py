@@ -9,6 +9,7 @@ from shapely.geometry import MultiPoint
 
 from drake_gov import World, config, default_roots, scenarios, simulate
 from drake_gov.coordination import Agent, Team, motion_range, pair_level, simulate_team
+from drake_gov.coordination.pairwise import box_gap
 from drake_gov.coordination.swaps import swap_team
 from drake_gov.navigation.run_config import NavigationConfig
 from drake_gov.robots import IntegratorChain
@@ -50,7 +51,8 @@ def _prediction(kind: str, order: int, dim: int):
 @pytest.mark.parametrize("dim", [2, 3])
 def test_pair_level_matches_brute_force(dim):
     """Random pairs of every kind pairing (simplex, Lyapunov ball, unicycle ball in 2-D): the
-    pairwise level equals the brute-force distance minus the separation (1e-6 m)."""
+    pairwise level equals the brute-force distance minus the separation (1e-6 m), and the boxes'
+    gap is at most that distance."""
     rng = np.random.default_rng(dim)
     kinds = ["vandermonde", "lyapunov"] + (["ball"] if dim == 2 else [])
     worst = 0.0
@@ -67,9 +69,11 @@ def test_pair_level_matches_brute_force(dim):
             ranges.append(motion_range(_prediction(kind, order, dim), state, y))
         separation = float(rng.uniform(0.1, 0.6))
         got = pair_level(ranges[0], ranges[1], separation)
-        expected = _brute_distance(*ranges) - separation
+        distance = _brute_distance(*ranges)
+        expected = distance - separation
         worst = max(worst, abs(got - expected))
         assert got == pytest.approx(expected, abs=1e-6), (trial, got, expected)
+        assert box_gap(ranges[0].box, ranges[1].box) <= distance + 1e-9  # the broad phase's lower bound
     print(f"\n{dim}-D pairwise level: worst error {worst:.1e} over 60 pairs")
 
 
@@ -98,7 +102,8 @@ def test_a_lone_robot_runs_as_the_single_robot_governor():
         robot = config.IntegratorChain(order=order)
         single = simulate(scenario, robot, governor_period=0.05)
         team = Team(scenario.world, [Agent("solo", scenario.path)], name,
-                    NavigationConfig(robot=robot, governor_period=0.05, t_final=single.sim_time), step_rule="level")
+                    NavigationConfig(robot=robot, governor_period=0.05, t_final=single.sim_time), step_rule="level",
+                    patience=None)
         alone = simulate_team(team)
         updates = alone.positions[::50, 0][:len(single.times)]
         np.testing.assert_allclose(updates, single.positions[:len(updates)], atol=1e-9)
@@ -156,11 +161,18 @@ def test_random_teams_never_touch(dim):
 
 def test_swaps_arrive_without_contact():
     """The antipodal swap of 8 robots (second-order chains, starts perturbed) in 2-D and 3-D
-    through the roundabout: everyone arrives, nobody touches; straight paths meet at the centre
-    and the run says deadlock (still without contact)."""
+    through the roundabout: everyone arrives, nobody touches; 16 in 2-D arrive only because held
+    robots back off (without it: a deadlock, said, without contact); straight paths meet at the
+    centre and deadlock even so (still without contact)."""
     for dim in (2, 3):
         result = simulate_team(swap_team(8, dim=dim, perturbation=0.2, seed=1))
         assert result.reached.all() and not result.collision, (dim, result.summary())
+    team = swap_team(16, perturbation=0.2, seed=0)
+    backed = simulate_team(team)
+    assert backed.reached.all() and not backed.collision
+    assert sum(c["backed_off"] for c in backed.counts) > 0
+    stubborn = simulate_team(Team(team.world, team.agents, "stubborn", team.config, patience=None))
+    assert stubborn.deadlock and not stubborn.collision and stubborn.stuck
     straight = simulate_team(swap_team(4, roundabout=False))
     assert straight.deadlock and not straight.collision and not straight.reached.any()
 
@@ -181,7 +193,30 @@ def test_bad_teams_are_one_line_errors():
         Team(world, [Agent("a", path), Agent("a", path + [0.0, 2.0])], config=period)
     with pytest.raises(ValueError, match="step_rule must be one of"):
         Team(world, [Agent("a", path)], config=period, step_rule="fast")
+    with pytest.raises(ValueError, match="patience must be an integer >= 1 or None"):
+        Team(world, [Agent("a", path)], config=period, patience=0)
     with pytest.raises(ValueError, match="stepped exactly at the governor period"):
         simulate_team(Team(world, [Agent("a", path, config.Unicycle(prediction="ball"))], config=period))
     with pytest.raises(ValueError, match="agent a: many robots need a vandermonde or lyapunov chain prediction"):
         simulate_team(Team(world, [Agent("a", path, config.Unicycle())], config=period))
+
+
+def test_a_team_from_the_command_line(tmp_path):
+    """``drake-gov run swap8``: a row per robot, the team's line, the JSON rows and the npz's
+    (T, N, d) positions; single-robot options are refused in one line."""
+    import json
+
+    from cli_run import cli
+
+    out, npz = tmp_path / "swap8.json", tmp_path / "swap8.npz"
+    done = cli("run", "swap8", "--json", out, "--save", npz)
+    assert done.returncode == 0, done.stderr
+    assert "swap8: 8/8 arrived" in done.stdout and "no contact" in done.stdout
+    summary = json.loads(out.read_text())
+    assert summary["robots"] == 8 and not summary["collision"] and len(summary["agents"]) == 8
+    saved = np.load(npz)
+    assert saved["positions"].shape[1:] == (8, 2) and len(saved["times"]) == len(saved["positions"])
+    refused = cli("run", "swap8", "--sensor-range", "3")
+    assert refused.returncode == 2 and refused.stderr.count("\n") == 1
+    assert "--sensor-range does not apply to a team of robots" in refused.stderr
+    assert "swap8" in cli("list").stdout

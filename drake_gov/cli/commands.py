@@ -36,6 +36,11 @@ def cmd_list(args) -> int:
     width = max(len(name) for name in SCENARIO_NAMES)
     for name in SCENARIO_NAMES:
         print(f"{name:{width}s}  {SCENARIO_DESCRIPTIONS[name]}")
+    from drake_gov.names import TEAMS
+
+    print("\nTeams of many robots (drake-gov run NAME):")
+    for name, text in TEAMS.items():
+        print(f"{name:{width}s}  {text}")
     print("\nAny scenario file runs too: drake-gov run FILE.yaml "
           "(start from drake-gov scenario show NAME > FILE.yaml)")
     from drake_gov.scenarios.sources import world_sources  # no Drake: the registry of world sources
@@ -163,6 +168,12 @@ def _label(result) -> str:
 def cmd_run(args) -> int:
     check_writable(args.json, "--json")
     check_writable(args.save, "--save", (".npz",))
+    from drake_gov.names import TEAMS
+
+    if args.scenario in TEAMS:  # many robots
+        from drake_gov.cli.team import run_team
+
+        return run_team(args)
     check_writable(args.html, "--html", (".html", ".htm"))
     check_writable(args.plot, "--plot", (".png", ".pdf", ".svg"))
     from drake_gov import scenarios, simulate

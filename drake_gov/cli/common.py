@@ -65,10 +65,12 @@ def order_argument(text: str) -> int:
 
 
 def scenario_argument(text: str) -> str:
-    """A built-in name, a path to a scenario file or a world source's NAME:ARG (checked when loaded)."""
+    """A built-in name (a scenario or a team), a path to a scenario file or a world source's NAME:ARG
+    (checked when loaded)."""
+    from drake_gov.names import TEAMS  # no Drake
     from drake_gov.scenarios.sources import parse_source  # no Drake: the registry of world sources
 
-    if text in SCENARIO_NAMES or text.lower().endswith((".yaml", ".yml")) or os.path.exists(text):
+    if text in SCENARIO_NAMES or text in TEAMS or text.lower().endswith((".yaml", ".yml")) or os.path.exists(text):
         return text
     try:
         if parse_source(text) is not None:

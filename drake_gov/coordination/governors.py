@@ -15,6 +15,11 @@ a governor position y_i and a safety assessment of the static world. At each upd
 3. Every robot's level s_i is the least of its static clearance and its pairwise levels
    against the others' final ranges.
 
+**Back-off** (the deadlock rule): a robot held ``patience`` rounds in a row proposes instead a
+short step back along its reference, to its right or to its left (BACK_OFF_STEPS robot radii),
+each checked exactly as any proposal in step 2 (the certified one with the largest level is
+taken): a knot of robots that wait for one another loosens, and safety is untouched.
+
 The step proposed is T k_g ||r_i|| ("greedy", the default) or the single-robot governor's
 T k_g min(s_i, ||r_i||) ("level"; one robot alone then runs exactly as SampledDataGovernor).
 Why greedy: with the level rule a step shrinks with the pairwise level, so robots that follow
@@ -55,12 +60,17 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_gov._log import WarnOnce
-from drake_gov._validation import InputError, check_positive_float
-from drake_gov.coordination.pairwise import Range, box_gap, motion_range, pair_level
+from drake_gov._validation import InputError, check_positive_float, check_positive_int
+from drake_gov.coordination.pairwise import Range, motion_range, pair_level
 from drake_gov.governor import DEFAULT_GOVERNOR_GAIN, checked_step
 
 #: The proposal rules (CoordinatedGovernors' ``step_rule``; the module docstring).
 STEP_RULES = ("greedy", "level")
+#: Rounds held in a row before a robot backs off (1 s at 20 Hz: long enough that a robot waiting
+#: for another to pass does not back off first).
+DEFAULT_PATIENCE = 20
+#: The back-off candidates' lengths [robot radii]: about one robot out of a knot, and less.
+BACK_OFF_STEPS = (1.0, 0.5, 0.25)
 
 
 class CoordinatedGovernors(LeafSystem):
@@ -81,7 +91,8 @@ class CoordinatedGovernors(LeafSystem):
 
     def __init__(self, names: list[str], safeties: list, radii: list[float], starts: list,
                  gain: float = DEFAULT_GOVERNOR_GAIN, period: float = 0.05,
-                 reference_horizons: list[float | None] | None = None, step_rule: str = "greedy"):
+                 reference_horizons: list[float | None] | None = None, step_rule: str = "greedy",
+                 patience: int | None = DEFAULT_PATIENCE):
         """
         Args:
             names: the robots' names (unique).
@@ -93,6 +104,7 @@ class CoordinatedGovernors(LeafSystem):
             reference_horizons: each planner's reference horizon [s] (governor.SampledDataGovernor), or None.
             step_rule: "greedy" (each proposal the step T k_g ||r_i||, halved until clear) or "level"
                 (the single-robot governor's T k_g min(s_i, ||r_i||)).
+            patience: rounds a robot is held in a row before it backs off (None: never).
         """
         super().__init__()
         count = len(names)
@@ -113,9 +125,10 @@ class CoordinatedGovernors(LeafSystem):
         if step_rule not in STEP_RULES:
             raise InputError(f"step_rule must be one of {', '.join(STEP_RULES)}, got {step_rule!r}")
         self.step_rule = step_rule
+        self.patience = math.inf if patience is None else check_positive_int(patience, "patience")
         self.warn = WarnOnce("CoordinatedGovernors")
         #: Per robot: updates taken whole, taken after halving, held (no fraction clear).
-        self.counts = [{"whole": 0, "halved": 0, "held": 0} for _ in names]
+        self.counts = [{"whole": 0, "halved": 0, "held": 0, "backed_off": 0} for _ in names]
         #: Per robot: the robot whose range refused its last refused proposal (None: the world).
         self.blocked_by: list[list[str | None]] = [[] for _ in names]
         self._rounds, self._round_time = 0, 0.0
@@ -126,6 +139,10 @@ class CoordinatedGovernors(LeafSystem):
             self.robot_state_inputs.append(self.DeclareVectorInputPort(f"{name}.robot_state", safety.state_size))
             self._positions.append(self.DeclareDiscreteState(BasicVector(np.asarray(start, float))))
             self._levels.append(self.DeclareDiscreteState(BasicVector([np.nan])))  # NaN: not yet checked
+        #: Rounds each robot has been held in a row (the back-off rule's count).
+        self._streaks = self.DeclareDiscreteState(BasicVector(np.zeros(count)))
+        radii = np.asarray(self.radii)
+        self._separations = radii[:, None] + radii[None, :]
         self.governor_position_outputs = [self.DeclareStateOutputPort(f"{name}.governor_position", index)
                                           for name, index in zip(self.names, self._positions, strict=True)]
         self.safety_level_outputs = [self.DeclareStateOutputPort(f"{name}.safety_level", index)
@@ -146,15 +163,21 @@ class CoordinatedGovernors(LeafSystem):
     def _range(self, i: int, state: np.ndarray, y: np.ndarray) -> Range:
         return motion_range(self.safeties[i].prediction, state, y)
 
-    def _apart(self, i: int, candidate: Range, others: dict, upper: float) -> tuple[float, int | None]:
-        """(min(upper, least pairwise level of ``candidate`` against ``others`` {j: Range}), the j
-        that gave a negative one or None): pairs whose boxes are already ``upper`` apart are skipped."""
+    def _apart(self, i: int, candidate: Range, boxes: np.ndarray, ranges: list, upper: float
+               ) -> tuple[float, int | None]:
+        """(min(upper, least pairwise level of ``candidate`` against every other robot's range in
+        ``ranges``), the j that gave a negative one or None). ``boxes`` (N, 2, d) are the ranges'
+        boxes: the pairs are visited nearest box first and the visit stops where a box's gap is
+        already at least the least level found (the exact level cannot be lower)."""
+        low, high = np.asarray(candidate.box[0]), np.asarray(candidate.box[1])
+        gaps = np.maximum(0.0, np.maximum(low - boxes[:, 1], boxes[:, 0] - high))
+        reach = np.sqrt(np.einsum("ij,ij->i", gaps, gaps)) - self._separations[i]
+        reach[i] = math.inf
         best, culprit = upper, None
-        for j, other in others.items():
-            separation = self.radii[i] + self.radii[j]
-            if box_gap(candidate.box, other.box) - separation >= best:
-                continue  # the exact level cannot be lower
-            level = pair_level(candidate, other, separation)
+        for j in np.argsort(reach).tolist():
+            if reach[j] >= best:
+                break
+            level = pair_level(candidate, ranges[j], float(self._separations[i][j]))
             if math.isnan(level):
                 self.warn("pair", "a pairwise distance could not be certified; the proposal is refused")
                 return -math.inf, j
@@ -164,45 +187,73 @@ class CoordinatedGovernors(LeafSystem):
                     return level, j
         return best, culprit
 
-    def round(self, states: list, positions: list, references: list, levels: list,
-              k: int) -> tuple[list, list]:
-        """One round (the module docstring): the new (y_i, s_i) of every robot from their states
-        X_i (state_size_i,), positions y_i (d,), references r_i (d,) and levels s_i, in the
-        priority order rotated by k (the period's index)."""
+    def round(self, states: list, positions: list, references: list, levels: list, streaks: list,
+              k: int) -> tuple[list, list, list]:
+        """One round (the module docstring): the new (y_i, s_i) and held streaks of every robot from
+        their states X_i (state_size_i,), positions y_i (d,), references r_i (d,), levels s_i and
+        streaks (rounds held in a row), in the priority order rotated by k (the period's index)."""
         count = len(self.names)
-        held = {i: self._range(i, states[i], positions[i]) for i in range(count)}
-        final = dict(held)
-        new_positions, order = list(positions), [(k + n) % count for n in range(count)]
+        final = [self._range(i, states[i], positions[i]) for i in range(count)]  # the held ranges first
+        boxes = np.array([r.box for r in final])
+        statics = [None] * count
+        new_positions, new_streaks = list(positions), list(streaks)
         sizing = (lambda level: math.inf) if self.step_rule == "greedy" else (lambda level: level)
-        for i in order:
-            others = {j: final[j] for j in range(count) if j != i}
-            refused = [None]
+        for i in [(k + n) % count for n in range(count)]:
+            seen = {}  # what the checks found: the last candidate's range, static clearance and culprit
 
-            def clearance(candidate, i=i, others=others, refused=refused):
+            def clearance(candidate, i=i, seen=seen):
                 static = self.safeties[i].clearance(states[i], candidate)
+                seen.update(static=static, culprit=None, range=None)
                 if static is None or static < 0.0:
-                    refused[0] = None
                     return None
-                level, culprit = self._apart(i, self._range(i, states[i], candidate), others, static)
-                refused[0] = culprit
+                seen["range"] = self._range(i, states[i], candidate)
+                level, seen["culprit"] = self._apart(i, seen["range"], boxes, final, static)
                 return level
 
-            _, length, taken = checked_step(positions[i], references[i], sizing(levels[i]), clearance, self.period,
-                                            self.gain, self.horizons[i], self.warn)
-            if taken is not None:
-                new_positions[i] = taken[0]
-                final[i] = self._range(i, states[i], taken[0])
-                self.counts[i]["whole" if taken[2] == 0 else "halved"] += 1
-            elif length > 0.0:
+            norm, length, taken = checked_step(positions[i], references[i], sizing(levels[i]), clearance,
+                                               self.period, self.gain, self.horizons[i], self.warn)
+            if taken is None and length > 0.0:
                 self.counts[i]["held"] += 1
-                self.blocked_by[i].append(None if refused[0] is None else self.names[refused[0]])
+                self.blocked_by[i].append(None if seen["culprit"] is None else self.names[seen["culprit"]])
+                new_streaks[i] = streaks[i] + 1
+                if new_streaks[i] >= self.patience:  # held too long: back off, checked like any step
+                    taken = self._back_off(i, positions[i], references[i] / norm, clearance, seen)
+                    if taken is not None:
+                        self.counts[i]["backed_off"] += 1
+                        new_streaks[i] = 0
+            elif taken is not None:
+                self.counts[i]["whole" if taken[2] == 0 else "halved"] += 1
+                new_streaks[i] = 0
+            if taken is not None:
+                new_positions[i], final[i], statics[i] = taken[0], seen["range"], seen["static"]
+                boxes[i] = final[i].box
         new_levels = []
         for i in range(count):  # each level against the others' final ranges
-            static = self.safeties[i].clearance(states[i], new_positions[i])
+            static = statics[i] if statics[i] is not None else self.safeties[i].clearance(states[i], new_positions[i])
             static = 0.0 if static is None else max(0.0, static)
-            level, _ = self._apart(i, final[i], {j: final[j] for j in range(count) if j != i}, static)
-            new_levels.append(max(0.0, level))
-        return new_positions, new_levels
+            new_levels.append(max(0.0, self._apart(i, final[i], boxes, final, static)[0]))
+        return new_positions, new_levels, new_streaks
+
+    def _back_off(self, i: int, y: np.ndarray, direction: np.ndarray, clearance, seen: dict):
+        """The certified back-off of robot i from y with the largest level, or None: BACK_OFF_STEPS
+        robot radii back along its reference ``direction`` (unit), to its right (in the plane) or
+        to its left. The last candidate checked is re-checked so ``seen`` describes the one taken."""
+        sides = [-direction]
+        if self.dim >= 2 and abs(direction[0]) + abs(direction[1]) > 0.0:
+            right = np.zeros(self.dim)
+            right[:2] = direction[1], -direction[0]
+            right /= np.linalg.norm(right)
+            sides += [right, -right]
+        best = None
+        for side in sides:
+            for size in BACK_OFF_STEPS:
+                candidate = y + (size * self.radii[i]) * side
+                level = clearance(candidate)
+                if level is not None and level >= 0.0 and (best is None or level > best[1]):
+                    best = (candidate, level)
+        if best is not None:
+            clearance(best[0])  # seen: this candidate's range and static clearance
+        return None if best is None else (best[0], best[1], 0)
 
     def _update(self, context, state) -> None:
         started = time.perf_counter()
@@ -211,12 +262,14 @@ class CoordinatedGovernors(LeafSystem):
         positions = [discrete.value(index).copy() for index in self._positions]
         references = [port.Eval(context) for port in self.reference_inputs]
         levels = [float(discrete.value(index)[0]) for index in self._levels]
+        streaks = discrete.value(self._streaks).tolist()
         k = int(round(context.get_time() / self.period))
         if any(math.isnan(level) for level in levels):  # the first round: nothing checked yet
             levels = self.round(states, positions, [np.zeros(self.dim)] * len(states),
-                                [0.0] * len(states), 0)[1]
-        new_positions, new_levels = self.round(states, positions, references, levels, k)
+                                [0.0] * len(states), streaks, 0)[1]
+        new_positions, new_levels, new_streaks = self.round(states, positions, references, levels, streaks, k)
         out = state.get_mutable_discrete_state()
+        out.get_mutable_vector(self._streaks).SetFromVector(new_streaks)
         for index, value in zip(self._positions, new_positions, strict=True):
             out.get_mutable_vector(index).SetFromVector(value)
         for index, value in zip(self._levels, new_levels, strict=True):

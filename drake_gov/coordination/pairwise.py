@@ -44,12 +44,12 @@ class Range:
     Attributes:
         points: (m, d).
         radius: >= 0 [m].
-        box: (2, d) lower and upper corners of the set.
+        box: (lower corner, upper corner) of the set, each a tuple of d floats.
     """
 
     points: np.ndarray
     radius: float
-    box: np.ndarray
+    box: tuple
 
 
 def check_prediction(prediction, label: str) -> None:
@@ -71,15 +71,20 @@ def motion_range(prediction, state: np.ndarray, y: np.ndarray) -> Range:
         from drake_gov.sliced_safety import range_points  # the same sets as among moving obstacles
 
         points, radius = range_points(prediction, state, y)
-    box = np.stack([points.min(axis=0) - radius, points.max(axis=0) + radius])
-    return Range(points, float(radius), box)
+    radius = float(radius)
+    box = (tuple((points.min(axis=0) - radius).tolist()), tuple((points.max(axis=0) + radius).tolist()))
+    return Range(points, radius, box)
 
 
-def box_gap(a: np.ndarray, b: np.ndarray) -> float:
-    """The distance [m] between two boxes (2, d) (0 where they overlap): at most the distance
-    between any sets inside them."""
-    gaps = np.maximum(0.0, np.maximum(a[0] - b[1], b[0] - a[1]))
-    return math.sqrt(float(gaps @ gaps))
+def box_gap(a: tuple, b: tuple) -> float:
+    """The distance [m] between two boxes (lower, upper) (0 where they overlap): at most the
+    distance between any sets inside them."""
+    # Plain floats: two or three coordinates per pair, where numpy's per-call cost dominated.
+    total = 0.0
+    for a_low, a_high, b_low, b_high in zip(a[0], a[1], b[0], b[1], strict=True):
+        gap = max(a_low - b_high, b_low - a_high, 0.0)
+        total += gap * gap
+    return math.sqrt(total)
 
 
 def pair_level(a: Range, b: Range, separation: float) -> float:

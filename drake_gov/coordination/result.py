@@ -36,6 +36,7 @@ class TeamResult:
             the diagonal); negative means they touched.
         holds: (N,) updates at which the robot proposed a step and none was clear.
         blocked_by: per robot, {name or "world": refusals}: whose range refused its proposals.
+        counts: per robot, its coordinator's updates taken whole, halved, held and backed off.
         stop_reason: "arrived", "deadlock" or "t_final".
         stuck: the names of robots that had not arrived and moved less than DEADLOCK_DISTANCE over
             the run's last DEADLOCK_TIME (blocked_by says by whom); at a deadlock, every robot
@@ -57,6 +58,7 @@ class TeamResult:
     coordination_us: float
     sim_time: float
     stuck: list = field(default_factory=list)
+    counts: list = field(default_factory=list)
     notes: list = field(default_factory=list)
 
     @property
@@ -83,6 +85,7 @@ class TeamResult:
                  "travel_time": None if not self.reached[i] else float(self.travel_times[i]),
                  "min_clearance": float(self.min_clearance[i]),
                  "min_gap_to_robots": float(np.min(self.min_gap[i])), "holds": int(self.holds[i]),
+                 "backed_off": int(self.counts[i]["backed_off"]) if self.counts else 0,
                  "blocked_by": self.blocked_by[i]} for i, name in enumerate(self.names)]
 
     def summary(self) -> dict:
@@ -148,4 +151,5 @@ def team_result(team, handles, context, stop_reason: str, wall: float) -> TeamRe
                       min_clearance=clearance, min_gap=gaps,
                       holds=np.array([c["held"] for c in coordinator.counts]), blocked_by=blocked,
                       stop_reason=stop_reason, wall_time_s=wall, coordination_us=coordinator.mean_round_us,
-                      sim_time=context.get_time(), stuck=stuck, notes=list(coordinator.warnings))
+                      sim_time=context.get_time(), stuck=stuck, counts=[dict(c) for c in coordinator.counts],
+                      notes=list(coordinator.warnings))

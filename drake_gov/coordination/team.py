@@ -50,10 +50,12 @@ class Team:
         config: the shared NavigationConfig; it must have a governor_period (a sampled-data
             governor: coordination.governors says why).
         step_rule: how each robot sizes its proposal, "greedy" or "level" (coordination.governors).
+        patience: rounds a robot is held in a row before it backs off (None: never;
+            coordination.governors.DEFAULT_PATIENCE).
     """
 
     def __init__(self, world, agents, name: str = "", config: NavigationConfig | None = None,
-                 step_rule: str = "greedy"):
+                 step_rule: str = "greedy", patience: int | None = -1):
         from drake_gov.navigation.scenario import check_path
 
         config = NavigationConfig(governor_period=0.05) if config is None else config
@@ -85,12 +87,16 @@ class Team:
                     if np.linalg.norm(a.path[k] - b.path[k]) < separation:
                         raise InputError(f"agents {a.name} and {b.name}: their {where}s are less than two robot "
                                          f"radii ({separation:g} m) apart")
-        from drake_gov.coordination.governors import STEP_RULES
+        from drake_gov.coordination.governors import DEFAULT_PATIENCE, STEP_RULES
 
         if step_rule not in STEP_RULES:
             raise InputError(f"step_rule must be one of {', '.join(STEP_RULES)}, got {step_rule!r}")
+        if patience == -1:
+            patience = DEFAULT_PATIENCE
+        if patience is not None and (isinstance(patience, bool) or not isinstance(patience, int) or patience < 1):
+            raise InputError(f"patience must be an integer >= 1 or None, got {patience!r}")
         self.world, self.agents, self.name, self.config = world, tuple(checked), str(name), config
-        self.step_rule = step_rule
+        self.step_rule, self.patience = step_rule, patience
 
     @property
     def dim(self) -> int:
@@ -148,7 +154,7 @@ def add_team(builder, team: Team) -> TeamHandles:
     coordinator = builder.AddNamedSystem("coordinator", CoordinatedGovernors(
         names, handles.safeties, [team.world.robot_radius] * len(names), [a.path[0] for a in team.agents],
         config.governor_gain, period, [planner_hooks(p).reference_horizon for p in handles.planners],
-        team.step_rule))
+        team.step_rule, team.patience))
     handles.coordinator = coordinator
     for i, name in enumerate(names):
         parts, safety, planner = handles.parts[i], handles.safeties[i], handles.planners[i]

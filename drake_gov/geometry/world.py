@@ -249,6 +249,11 @@ class World(WorldDefaults):
         points = np.ascontiguousarray(points, dtype=float).reshape(-1, self.dim)
         if self._grid is not None:
             return self._grid.world_point_clearances(points, self.robot_radius, self._walls)
+        if self._broad is None:  # walls alone (or nothing): the same distances, vectorised
+            if self.workspace is None:
+                return np.full(len(points), math.inf)
+            lower, upper = (np.asarray(corner, float) for corner in self.workspace)
+            return np.minimum(np.min(points - lower, axis=1), np.min(upper - points, axis=1)) - self.robot_radius
         return np.array([self.point_clearance(p) for p in points], dtype=float)
 
     def contains(self, p) -> bool:

@@ -1,0 +1,61 @@
+"""Many robots: perturbed antipodal swaps of N robots, certified together (drake_gov.coordination).
+
+For each N, ``--cases`` swaps with starts perturbed by up to 0.2 m (seeds 0..cases-1), second-order
+chains on a 4 m circle through the roundabout, 20 Hz: collisions (from 50 exact positions per
+period), runs where every robot arrived, deadlocks, the makespan and its ratio to the makespan of
+the same robots run one at a time along the same paths, the coordination's cost per round and the
+run's speed against real time.
+
+    python benchmarks/bench_team.py [--counts 2 4 8 16] [--cases 20]
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from drake_gov import config as schemas
+from drake_gov.coordination import Team, simulate_team
+from drake_gov.coordination.swaps import swap_team
+
+
+def alone_makespan(team: Team) -> float:
+    """The makespan if each robot ran alone along its path (the same governor)."""
+    times = [simulate_team(Team(team.world, [agent], "alone", team.config)).travel_times[0] for agent in team.agents]
+    return float(max(times))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--counts", type=int, nargs="+", default=[2, 4, 8, 16])
+    parser.add_argument("--cases", type=int, default=20)
+    parser.add_argument("--order", type=int, default=2)
+    args = parser.parse_args()
+    robot = schemas.IntegratorChain(order=args.order)
+    print("| N | cases | collisions | all arrived | deadlocks | makespan median [s] | vs alone | "
+          "round [ms] | x real time |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for count in args.counts:
+        collisions = arrived = deadlocks = 0
+        makespans, ratios, rounds, speeds = [], [], [], []
+        for seed in range(args.cases):
+            team = swap_team(count, perturbation=0.2, seed=seed, robot=robot)
+            result = simulate_team(team)
+            collisions += int(result.collision)
+            deadlocks += int(result.deadlock)
+            rounds.append(result.coordination_us / 1000)
+            speeds.append(result.sim_time / result.wall_time_s)
+            if result.reached.all():
+                arrived += 1
+                makespans.append(result.makespan)
+                if seed < 5:  # the robots alone: five cases per N
+                    ratios.append(result.makespan / alone_makespan(team))
+        median = f"{np.median(makespans):.2f}" if makespans else "-"
+        ratio = f"{np.median(ratios):.2f}x" if ratios else "-"
+        print(f"| {count} | {args.cases} | {collisions} | {100 * arrived / args.cases:.0f}% | {deadlocks} | {median} | "
+              f"{ratio} | {np.median(rounds):.2f} | {np.median(speeds):.1f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,57 @@
+"""``drake-gov run TEAM``: a built-in team of many robots (drake_gov.coordination)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+from drake_gov.cli.common import EXIT_COLLISION, EXIT_NOT_REACHED, CliError
+
+#: run options a team takes (the rest are single-robot options: refused in one line).
+TEAM_OPTIONS = ("order", "prediction", "governor_gain", "governor_period", "t_final", "json", "save")
+
+
+def run_team(args) -> int:
+    """Runs the built-in team ``args.scenario`` and prints a row per robot and the run's figures."""
+    from drake_gov import config as schemas
+    from drake_gov.coordination import simulate_team
+    from drake_gov.coordination.swaps import builtin_team
+
+    defaults = {"robot": None, "fov": None, "no_memory": False, "compare_known": False, "wait": False,
+                "host": None, "meshcat": False}
+    for key, value in vars(args).items():
+        if key in TEAM_OPTIONS or key in ("scenario", "command", "func") or value is None or value is False:
+            continue
+        if key in defaults and value == defaults[key]:
+            continue
+        raise CliError(f"--{key.replace('_', '-')} does not apply to a team of robots ({args.scenario}); "
+                       f"a team takes --{', --'.join(o.replace('_', '-') for o in TEAM_OPTIONS)}")
+    team = builtin_team(args.scenario)
+    changes = {k: getattr(args, k) for k in ("governor_gain", "governor_period", "t_final")
+               if getattr(args, k) is not None}
+    if args.order is not None or args.prediction is not None:
+        changes["robot"] = schemas.IntegratorChain(**{k: getattr(args, k) for k in ("order", "prediction")
+                                                      if getattr(args, k) is not None})
+    if changes:
+        team = builtin_team(args.scenario, team.config.replace(**changes))
+    result = simulate_team(team)
+    print(f"{'agent':6s} {'reached':7s} {'travel [s]':>10s} {'min gap to robots [m]':>21s} "
+          f"{'min clearance [m]':>17s} {'holds':>5s}")
+    for row in result.rows():
+        travel = "-" if row["travel_time"] is None else f"{row['travel_time']:.2f}"
+        print(f"{row['agent']:6s} {str(row['reached']):7s} {travel:>10s} {row['min_gap_to_robots']:21.3f} "
+              f"{row['min_clearance']:17.3f} {row['holds']:5d}")
+    makespan = "-" if math.isnan(result.makespan) else f"{result.makespan:.2f} s"
+    print(f"{team.name}: {int(result.reached.sum())}/{len(result.names)} arrived, makespan {makespan}, "
+          f"{'COLLISION' if result.collision else 'no contact'} (least gap {float(result.min_gap.min()):.3f} m), "
+          f"{result.stop_reason}{'; stuck: ' + ', '.join(result.stuck) if result.stuck else ''}; "
+          f"{result.sim_time:.1f} s simulated in {result.wall_time_s:.2f} s, "
+          f"{result.coordination_us / 1000:.2f} ms per round")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(result.summary(), f, indent=2)
+    if args.save:
+        result.save(args.save)
+    if result.collision:
+        return EXIT_COLLISION
+    return 0 if result.reached.all() else EXIT_NOT_REACHED
