@@ -6,7 +6,10 @@ period), runs where every robot arrived, deadlocks, the makespan and its ratio t
 the same robots run one at a time along the same paths, the coordination's cost per round and the
 run's speed against real time.
 
-    python benchmarks/bench_team.py [--counts 2 4 8 16] [--cases 20]
+With ``--method orca`` the same cases run with ORCA (RVO2, the ``crowd`` extra) driving each robot's
+reference (drake_gov.baselines.orca_team): runs with a contact, pairs that touched, arrivals, makespan.
+
+    python benchmarks/bench_team.py [--counts 2 4 8 16] [--cases 20] [--order 2] [--method governor|orca]
 """
 
 from __future__ import annotations
@@ -26,13 +29,34 @@ def alone_makespan(team: Team) -> float:
     return float(max(times))
 
 
+def orca_table(args, robot) -> None:
+    """The ORCA rows: the same perturbed swaps (ORCA goes straight; it needs no roundabout)."""
+    from drake_gov.baselines.orca_team import orca_team_run
+
+    print("| N | cases | runs with contact | pairs that touched (mean) | least robot gap [m] | ORCA agents' least gap "
+          "[m] | all arrived | makespan median [s] |")
+    print("|---|---|---|---|---|---|---|---|")
+    for count in args.counts:
+        rows = [orca_team_run(swap_team(count, perturbation=0.2, seed=seed, robot=robot, roundabout=False))
+                for seed in range(args.cases)]
+        spans = [r["makespan"] for r in rows if r["reached"]]
+        print(f"| {count} | {args.cases} | {sum(r['collision'] for r in rows)} | "
+              f"{np.mean([r['touching_pairs'] for r in rows]):.1f} | {min(r['min_gap'] for r in rows):.3f} | "
+              f"{min(r['agents_min_gap'] for r in rows):.3f} | {100 * len(spans) / args.cases:.0f}% | "
+              f"{np.median(spans) if spans else float('nan'):.2f} |", flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--counts", type=int, nargs="+", default=[2, 4, 8, 16])
     parser.add_argument("--cases", type=int, default=20)
     parser.add_argument("--order", type=int, default=2)
+    parser.add_argument("--method", choices=("governor", "orca"), default="governor")
     args = parser.parse_args()
     robot = schemas.IntegratorChain(order=args.order)
+    if args.method == "orca":
+        orca_table(args, robot)
+        return
     print("| N | cases | collisions | all arrived | deadlocks | makespan median [s] | vs alone | "
           "round [ms] | x real time |")
     print("|---|---|---|---|---|---|---|---|---|")

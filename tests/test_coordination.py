@@ -202,15 +202,20 @@ def test_bad_teams_are_one_line_errors():
 
 
 def test_a_team_from_the_command_line(tmp_path):
-    """``drake-gov run swap8``: a row per robot, the team's line, the JSON rows and the npz's
-    (T, N, d) positions; single-robot options are refused in one line."""
+    """``drake-gov run swap8``: a row per robot, the team's line, the JSON rows, the npz's
+    (T, N, d) positions and the playback; single-robot options are refused in one line."""
     import json
 
     from cli_run import cli
 
-    out, npz = tmp_path / "swap8.json", tmp_path / "swap8.npz"
-    done = cli("run", "swap8", "--json", out, "--save", npz)
+    out, npz, page = tmp_path / "swap8.json", tmp_path / "swap8.npz", tmp_path / "swap8.html"
+    done = cli("run", "swap8", "--json", out, "--save", npz, "--html", page)
     assert done.returncode == 0, done.stderr
+    from helpers import meshcat_commands
+
+    html = page.read_text()  # every robot drawn and animated, with the team's readout
+    commands = meshcat_commands(html)
+    assert all(f"/drake_gov/team/r{i}/robot".encode() in commands for i in range(8)) and "least gap" in html
     assert "swap8: 8/8 arrived" in done.stdout and "no contact" in done.stdout
     summary = json.loads(out.read_text())
     assert summary["robots"] == 8 and not summary["collision"] and len(summary["agents"]) == 8

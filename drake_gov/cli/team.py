@@ -8,7 +8,7 @@ import math
 from drake_gov.cli.common import EXIT_COLLISION, EXIT_NOT_REACHED, CliError
 
 #: run options a team takes (the rest are single-robot options: refused in one line).
-TEAM_OPTIONS = ("order", "prediction", "governor_gain", "governor_period", "t_final", "json", "save")
+TEAM_OPTIONS = ("order", "prediction", "governor_gain", "governor_period", "t_final", "json", "save", "html")
 
 
 def run_team(args) -> int:
@@ -52,6 +52,12 @@ def run_team(args) -> int:
             json.dump(result.summary(), f, indent=2)
     if args.save:
         result.save(args.save)
+    if args.html:
+        from drake_gov.visualization.team_playback import team_playback_html
+
+        with open(args.html, "w") as f:
+            f.write(team_playback_html(team, result))
+        print(f"playback: {args.html}")
     if result.collision:
         return EXIT_COLLISION
     return 0 if result.reached.all() else EXIT_NOT_REACHED

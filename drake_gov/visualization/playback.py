@@ -53,12 +53,16 @@ def legend_html(has_heading: bool = False, dim: int = 2, sensed: bool = False, m
             f'<summary style="cursor:pointer;font-weight:bold">legend</summary>{items}</details>')
 
 
-def readout_html(times, safety_level, speeds) -> str:
-    """The readout overlay and the script that keeps it on the animation's time."""
+def readout_html(times, safety_level, speeds, labels: tuple[str, str] = ("safety level", "speed"),
+                 units: tuple[str, str] = ("m", "m/s"), digits: tuple[int, int] = (3, 2)) -> str:
+    """The readout overlay and the script that keeps it on the animation's time: the two series
+    (T,) at times (T,) [s], shown with ``labels`` and ``units`` (a team's: its least gap between
+    robots and how many have arrived)."""
     def values(array, digits):
         return [None if not np.isfinite(v) else round(float(v), digits) for v in np.asarray(array, float)]
 
-    data = json.dumps({"t": values(times, 3), "sigma": values(safety_level, 4), "speed": values(speeds, 3)})
+    data = json.dumps({"t": values(times, 3), "sigma": values(safety_level, 4), "speed": values(speeds, 3),
+                       "labels": list(labels), "units": list(units), "digits": list(digits)})
     script = """
 (function () {
   var data = %s, el = document.getElementById("drake-gov-readout");
@@ -74,8 +78,9 @@ def readout_html(times, safety_level, speeds) -> str:
   function show() {
     var t = clock();
     var k = at(t), s = data.sigma[k];
-    el.textContent = "t = " + data.t[k].toFixed(2) + " s    safety level = " +
-      (s === null ? "inf" : s.toFixed(3)) + " m    speed = " + data.speed[k].toFixed(2) + " m/s";
+    el.textContent = "t = " + data.t[k].toFixed(2) + " s    " + data.labels[0] + " = " +
+      (s === null ? "inf" : s.toFixed(data.digits[0])) + " " + data.units[0] + "    " + data.labels[1] + " = " +
+      data.speed[k].toFixed(data.digits[1]) + " " + data.units[1];
   }
   // "#t=12.5" in the address opens the playback paused at that time.
   var wanted = /[#&]t=([0-9.]+)/.exec(window.location.hash);
