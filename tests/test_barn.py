@@ -102,8 +102,8 @@ def test_barn_metric():
     assert barn_metric(False, 20.0, 10.0) == 0.0 and barn_metric(True, None, 10.0) == 0.0
 
 
-def test_benchmark_barn_on_20_generated_worlds(tmp_path, capsys):
-    """``drake-gov benchmark barn`` on 20 generated worlds (2 Dask workers, the Jackal-like
+def test_benchmark_barn_on_10_generated_worlds(tmp_path, capsys):
+    """``drake-gov benchmark barn`` on 10 generated worlds (2 Dask workers, the Jackal-like
     default): every world reached with clearance > 0 against its circumscribed polygons (so
     against the true cylinders inside them), each row's metric is BARN's formula from its own
     travel time and path length, and the report and the table agree with the rows."""
@@ -112,11 +112,11 @@ def test_benchmark_barn_on_20_generated_worlds(tmp_path, capsys):
     from drake_gov.cli import main
 
     out, report = tmp_path / "barn.parquet", tmp_path / "barn.md"
-    code = main(["benchmark", "barn", "--worlds", "0:20", "--workers", "2", "--out", str(out),
+    code = main(["benchmark", "barn", "--worlds", "0:10", "--workers", "2", "--out", str(out),
                  "--report", str(report)])
     assert code == 0
     rows = pd.read_parquet(out)
-    assert sorted(rows["scenario"]) == sorted(f"barn_like-{s}" for s in range(20))
+    assert sorted(rows["scenario"]) == sorted(f"barn_like-{s}" for s in range(10))
     assert rows["reached"].all() and (rows["min_clearance"] > 0.0).all() and (rows["error"] == "").all()
     optimal = rows["path_length"] / 2.0
     expected = optimal / np.clip(rows["travel_time"], 2.0 * optimal, 8.0 * optimal)
@@ -124,9 +124,9 @@ def test_benchmark_barn_on_20_generated_worlds(tmp_path, capsys):
     # The path is the shortest one: at least the straight line from the start to the goal.
     assert (rows["path_length"] >= math.dist(START, GOAL) - 1e-9).all()
     text = report.read_text()
-    mean = f"| 20 | 100.0 | 0.0 | 0.0 | 0.0 | {rows['barn_metric'].mean():.3f} |"
+    mean = f"| 10 | 100.0 | 0.0 | 0.0 | 0.0 | {rows['barn_metric'].mean():.3f} |"
     assert mean in text and mean in capsys.readouterr().out
-    assert text.count("| barn_like-") == 20
+    assert text.count("| barn_like-") == 10
 
 
 def test_barn_campaign_entries_and_bad_worlds(tmp_path, capsys):

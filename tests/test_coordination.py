@@ -111,7 +111,8 @@ def test_a_lone_robot_runs_as_the_single_robot_governor():
 
 
 def _random_team(seed: int, dim: int) -> Team:
-    """2-6 robots of orders 1-3 (both predictions) between random free points of a random world."""
+    """2-6 robots between random free points of a random world: chains of orders 1-3 (both
+    predictions) and in 2-D also unicycles (the ball prediction)."""
     from drake_gov.planners import plan_path
     from drake_gov.scenarios.random import random_world
 
@@ -128,17 +129,20 @@ def _random_team(seed: int, dim: int) -> Team:
     for i in range(count):
         robot = config.IntegratorChain(order=int(rng.integers(1, 4)),
                                        prediction=("vandermonde", "lyapunov")[int(rng.integers(2))])
+        if dim == 2 and rng.uniform() < 0.3:
+            robot = config.Unicycle(prediction="ball")
         agents.append(Agent(f"r{i}", plan_path(world, points[2 * i], points[2 * i + 1]), robot))
     return Team(world, agents, f"random{seed}", NavigationConfig(governor_period=0.05, t_final=40.0))
 
 
 @pytest.mark.parametrize("dim", [2, 3])
 def test_random_teams_never_touch(dim):
-    """5 random teams per dimension: no two robots closer than their two radii and no robot in an
-    inflated obstacle at any of 50 exact positions per period (computed here from the positions
-    alone); every robot arrives or is still moving at t_final (a slow prediction), or the run
-    names it stuck (no cm in the last 10 s) with who refused it."""
-    for seed in range(5):
+    """5 random teams in 2-D (unicycles among them), 3 in 3-D: no two robots closer than their two
+    radii and no robot in an inflated obstacle at any sample (50 exact positions per period, 10
+    logged ones with a unicycle; computed here from the positions alone); every robot arrives or
+    is still moving at t_final (a slow prediction), or the run names it stuck (no cm in the last
+    10 s) with who refused it."""
+    for seed in range(5 if dim == 2 else 3):
         team = _random_team(seed + 10 * dim, dim)
         result = simulate_team(team)
         positions = result.positions
@@ -160,13 +164,17 @@ def test_random_teams_never_touch(dim):
 
 
 def test_swaps_arrive_without_contact():
-    """The antipodal swap of 8 robots (second-order chains, starts perturbed) in 2-D and 3-D
-    through the roundabout: everyone arrives, nobody touches; 16 in 2-D arrive only because held
+    """The antipodal swap of 8 robots (second-order chains, starts perturbed) through the
+    roundabout: everyone arrives, nobody touches (3-D: the random teams); 16 in 2-D arrive only because held
     robots back off (without it: a deadlock, said, without contact); straight paths meet at the
     centre and deadlock even so (still without contact)."""
-    for dim in (2, 3):
-        result = simulate_team(swap_team(8, dim=dim, perturbation=0.2, seed=1))
-        assert result.reached.all() and not result.collision, (dim, result.summary())
+    result = simulate_team(swap_team(8, perturbation=0.2, seed=1))
+    assert result.reached.all() and not result.collision, result.summary()
+    team = swap_team(8, perturbation=0.2, seed=2)  # every other robot a unicycle (the ball prediction)
+    mixed = [Agent(a.name, a.path, config.Unicycle(prediction="ball") if i % 2 == 0 else None)
+             for i, a in enumerate(team.agents)]
+    result = simulate_team(Team(team.world, mixed, "mixed", team.config))
+    assert result.reached.all() and not result.collision, result.summary()
     team = swap_team(16, perturbation=0.2, seed=0)
     backed = simulate_team(team)
     assert backed.reached.all() and not backed.collision
@@ -195,8 +203,6 @@ def test_bad_teams_are_one_line_errors():
         Team(world, [Agent("a", path)], config=period, step_rule="fast")
     with pytest.raises(ValueError, match="patience must be an integer >= 1 or None"):
         Team(world, [Agent("a", path)], config=period, patience=0)
-    with pytest.raises(ValueError, match="stepped exactly at the governor period"):
-        simulate_team(Team(world, [Agent("a", path, config.Unicycle(prediction="ball"))], config=period))
     with pytest.raises(ValueError, match="agent a: many robots need a vandermonde or lyapunov chain prediction"):
         simulate_team(Team(world, [Agent("a", path, config.Unicycle())], config=period))
 

@@ -1,9 +1,11 @@
 """A team run's results, measured independently of the certificates.
 
-Every robot is stepped exactly at the governor period, so its state at any time inside a
-period is known in closed form (navigation.exact_samples). The figures use SAMPLES_PER_PERIOD
-exact positions per period for all robots at the same times: the clearance of each robot to
-the static world and the least distance between every pair minus their two radii.
+A robot stepped exactly at the governor period has its state at any time inside a period in
+closed form (navigation.exact_samples); a robot integrated between updates (a unicycle) is logged
+at CONTINUOUS_SAMPLES per period. The figures use SAMPLES_PER_PERIOD exact positions per period
+for every robot when all are exact, else CONTINUOUS_SAMPLES, for all at the same times: the
+clearance of each robot to the static world and the least distance between every pair minus
+their two radii (at those samples: the certificates cover the times between them).
 """
 
 from __future__ import annotations
@@ -19,6 +21,9 @@ from drake_gov.navigation.exact_samples import SAMPLES_PER_PERIOD, exact_arrival
 #: is a deadlock; the run stops there (and a robot that has not is "stuck").
 DEADLOCK_DISTANCE = 0.01
 DEADLOCK_TIME = 10.0
+#: Logged positions per period of a robot integrated between updates (a unicycle; the team's
+#: figures then use this many samples per period for every robot).
+CONTINUOUS_SAMPLES = 10
 
 
 @dataclass
@@ -107,27 +112,40 @@ class TeamResult:
 def team_result(team, handles, context, stop_reason: str, wall: float) -> TeamResult:
     """The TeamResult of a finished run (team.simulate_team)."""
     names = [agent.name for agent in team.agents]
-    offsets = np.arange(SAMPLES_PER_PERIOD) * (team.config.governor_period / SAMPLES_PER_PERIOD)
-    positions, governor, times, logs = [], [], None, []
+    samples = SAMPLES_PER_PERIOD if all(loop is not None for loop in handles.exact_loops) else CONTINUOUS_SAMPLES
+    offsets = np.arange(samples) * (team.config.governor_period / samples)
+    positions, governor, grids, logs = [], [], [], []
     for name, loop in zip(names, handles.exact_loops, strict=True):
         state_log, governor_log = (logger.FindLog(context) for logger in handles.loggers[name])
-        update_times = np.asarray(state_log.sample_times())
-        states, logged = np.asarray(state_log.data()).T, np.asarray(governor_log.data()).T
+        logged_times = np.asarray(state_log.sample_times())
+        data, logged = np.asarray(state_log.data()).T, np.asarray(governor_log.data()).T
+        if loop is None:  # logged at the samples already: its positions and the held references
+            logs.append(None)
+            positions.append(data)
+            governor.append(np.concatenate([logged[1:], logged[-1:]]))  # a sample shows the y held after it
+            grids.append(logged_times)
+            continue
         held = held_references(logged)
-        logs.append((loop, update_times, states, logged))
-        inner = loop.states_between(states[:-1], held, offsets)  # (K, m, n d): exact inside each period
-        positions.append(np.concatenate([inner[:, :, :loop.dim].reshape(-1, loop.dim), states[-1:, :loop.dim]]))
+        logs.append((loop, logged_times, data, logged))
+        inner = loop.states_between(data[:-1], held, offsets)  # (K, m, n d): exact inside each period
+        positions.append(np.concatenate([inner[:, :, :loop.dim].reshape(-1, loop.dim), data[-1:, :loop.dim]]))
         governor.append(np.concatenate([np.repeat(held, len(offsets), axis=0), held[-1:]]))
-        times = np.append((update_times[:-1, None] + offsets[None, :]).reshape(-1), update_times[-1])
-    positions, governor = np.stack(positions, axis=1), np.stack(governor, axis=1)
+        grids.append(np.append((logged_times[:-1, None] + offsets[None, :]).reshape(-1), logged_times[-1]))
+    length = min(len(grid) for grid in grids)  # every robot on the same times (j T / samples)
+    times = grids[0][:length]
+    if any(np.max(np.abs(grid[:length] - times)) > 1e-9 for grid in grids):
+        raise RuntimeError("the robots' logs are not on one time grid")  # a bug, not a user's mistake
+    positions = np.stack([p[:length] for p in positions], axis=1)
+    governor = np.stack([g[:length] for g in governor], axis=1)
     goals = np.array([agent.path[-1] for agent in team.agents])
     tolerance = team.config.goal_tolerance
     near = np.linalg.norm(positions - goals[None], axis=2) <= tolerance  # (T, N)
     travel = np.full(len(names), np.nan)
-    for i, (loop, update_times, states, logged) in enumerate(logs):  # the crossing solved exactly
-        if near[:, i].any():
-            travel[i] = exact_arrival(loop, update_times, states, logged, goals[i], tolerance,
-                                      float(times[np.argmax(near[:, i])]))
+    for i, log in enumerate(logs):
+        if not near[:, i].any():
+            continue
+        first = float(times[np.argmax(near[:, i])])
+        travel[i] = first if log is None else exact_arrival(*log, goals[i], tolerance, first)  # exact: solved
     clearance = np.array([np.min(team.world.point_clearances(positions[:, i])) for i in range(len(names))])
     count = len(names)
     gaps = np.full((count, count), np.inf)

@@ -7,7 +7,9 @@ assessment, path-pursuit planner, named ``{agent}/...``) and one ``coordinator``
 (coordination.governors.CoordinatedGovernors) to a builder; ``simulate_team`` runs it and
 returns a TeamResult whose figures are measured independently of the certificates.
 
-Every robot has the world's robot radius (the World inflates its obstacles by one radius).
+Every robot has the world's robot radius (the World inflates its obstacles by one radius). Chains
+are stepped exactly at the period; other robots (unicycles, with the ball prediction) are
+integrated between updates with fixed RK2 steps.
 """
 
 from __future__ import annotations
@@ -18,11 +20,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from drake_gov._validation import InputError, as_finite_matrix
-from drake_gov.coordination.result import DEADLOCK_DISTANCE, DEADLOCK_TIME, team_result
+from drake_gov.coordination.result import CONTINUOUS_SAMPLES, DEADLOCK_DISTANCE, DEADLOCK_TIME, team_result
 from drake_gov.navigation.run_config import NavigationConfig
 
 #: Seconds simulated between the run's checks for arrival and deadlock.
 CHECK_EVERY = 1.0
+
 
 
 @dataclass(frozen=True)
@@ -138,11 +141,9 @@ def add_team(builder, team: Team) -> TeamHandles:
         robot = make_robot(robot=config.robot if agent.robot is None else agent.robot, dim=team.dim)
         prediction = sampled_data_prediction(robot.prediction)
         check_prediction(prediction, f"agent {agent.name}")
-        exact = robot.exact_loop(period)
-        if exact is None:
-            raise InputError(f"agent {agent.name}: many robots need robots stepped exactly at the governor "
-                             f"period (integrator chains) for now; {type(robot).__name__} is not")
-        parts = exact.add_to_builder(builder, agent.path[0], agent.name)
+        exact = robot.exact_loop(period)  # None: a plant integrated between updates (a unicycle)
+        parts = (robot.add_to_builder(builder, agent.path[0], agent.name) if exact is None
+                 else exact.add_to_builder(builder, agent.path[0], agent.name))
         safety = builder.AddNamedSystem(system_name(agent.name, "safety"),
                                         SafetyAssessment(team.world, prediction, robot.state_size))
         planner = builder.AddNamedSystem(system_name(agent.name, "planner"),
@@ -165,9 +166,13 @@ def add_team(builder, team: Team) -> TeamHandles:
         builder.Connect(parts.robot_state, safety.robot_state_input)
         builder.Connect(parts.robot_state, coordinator.robot_state_inputs[i])
         builder.Connect(planner.GetOutputPort("reference"), coordinator.reference_inputs[i])
-        # At the updates: an exact robot's state changes only there (coordination.result fills in between).
-        handles.loggers[name] = (LogVectorOutput(parts.robot_state, builder, period),
-                                 LogVectorOutput(y, builder, period))
+        if handles.exact_loops[i] is not None:
+            # At the updates: an exact robot's state changes only there (coordination.result fills in between).
+            handles.loggers[name] = (LogVectorOutput(parts.robot_state, builder, period),
+                                     LogVectorOutput(y, builder, period))
+        else:  # integrated: its positions at CONTINUOUS_SAMPLES per period
+            handles.loggers[name] = (LogVectorOutput(parts.robot_position, builder, period / CONTINUOUS_SAMPLES),
+                                     LogVectorOutput(y, builder, period / CONTINUOUS_SAMPLES))
     return handles
 
 
@@ -185,6 +190,13 @@ def simulate_team(team: Team):
     handles = add_team(builder, team)
     diagram = builder.Build()
     simulator = Simulator(diagram)
+    integrated = [robot for robot, loop in zip(handles.robots, handles.exact_loops, strict=True) if loop is None]
+    if integrated:  # fixed RK2 steps, as a single run's default, that land on every logged sample
+        from pydrake.systems.analysis import ApplySimulatorConfig, SimulatorConfig
+
+        step = min([robot.max_step_size for robot in integrated] + [team.config.governor_period / CONTINUOUS_SAMPLES])
+        ApplySimulatorConfig(SimulatorConfig(integration_scheme="runge_kutta2", max_step_size=step,
+                                             use_error_control=False), simulator)
     context = simulator.get_mutable_context()
     goals = np.array([a.path[-1] for a in team.agents])
     tolerance = team.config.goal_tolerance
