@@ -15,6 +15,9 @@ def pytest_addoption(parser):
 
 
 def pytest_collection_modifyitems(config, items):
+    # The browser group runs on one worker, one page at a time (tests/test_playback.py): it starts
+    # first, so that the other worker takes the rest meanwhile and neither waits for it at the end.
+    items.sort(key=lambda item: 0 if item.get_closest_marker("xdist_group") is not None else 1)
     skips = {}
     if not config.getoption("--timing"):
         skips["timing"] = pytest.mark.skip(reason="asserts a timing ratio: run with --timing on an idle machine "
