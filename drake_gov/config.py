@@ -24,6 +24,8 @@ A scenario file (2-D or 3-D; the first obstacle kind needs no tag)::
     simulator: {integration_scheme: runge_kutta3, accuracy: 1e-4}  # optional SimulatorConfig
     robust: {disturbance: 0.2, state_error: 0.02, latency: [0.02, 0.02], range_noise: 0.03, pose_error: 0.02}
     #        optional, needs governor.period; simulate: adversarial (default), random or none
+    # agents: [{name: a, start: [1, 1], goal: [9, 5]}, {name: b, path: [...], robot: !Unicycle {}}]
+    #        many robots instead of path/start/goal (config_team; needs governor.period)
 
 Unknown keys are errors; every error names the file, the entry and the reason.
 The schema classes are named by their YAML tags (``Box`` here is a scenario
@@ -42,6 +44,7 @@ from pydrake.systems.analysis import SimulatorConfig
 from drake_gov import yaml_files
 from drake_gov._validation import EntryError, InputError
 from drake_gov.config_moving import MOVING_TAGS, MovingDisc, MovingPolygon, moving_obstacle
+from drake_gov.config_team import AgentEntry, team_from_config
 from drake_gov.geometry import World
 from drake_gov.geometry.maps import load_map, map_bounds
 from drake_gov.geometry.obstacles import box_vertices
@@ -58,7 +61,7 @@ from drake_gov.sensing.params import SensorParams
 #: The tags of the obstacle entries, for messages that name them (robots: the registry's).
 _OBSTACLE_TAGS = ("Polygon", "Polytope", "Box")
 #: Entries that are lists in the schema (a single mapping there is a mistake).
-_LIST_ENTRIES = ("obstacles", "path", "start", "goal", "moving_obstacles")
+_LIST_ENTRIES = ("obstacles", "path", "start", "goal", "moving_obstacles", "agents")
 
 
 @dataclass
@@ -146,6 +149,7 @@ class ScenarioConfig:
     t_final: float = DEFAULT_T_FINAL
     simulator: Optional[SimulatorConfig] = None
     robust: Optional[RobustBounds] = None
+    agents: list[AgentEntry] = field(default_factory=list)  # many robots (config_team)
 
 
 class ScenarioFileError(InputError):
@@ -209,7 +213,8 @@ def load_config(text: str, source: str = "<scenario>") -> ScenarioConfig:
 
 
 def scenario_from_config(cfg: ScenarioConfig, source: str = "<scenario>", text: Optional[str] = None):
-    """Builds the Scenario a ScenarioConfig describes (geometry and path checked).
+    """Builds the Scenario a ScenarioConfig describes (geometry and path checked); a file with
+    ``agents`` builds a coordination.Team instead (config_team).
 
     Raises:
         ScenarioFileError: "SOURCE: ENTRY (line L): reason" (lines when ``text`` is given).
@@ -255,6 +260,8 @@ def scenario_from_config(cfg: ScenarioConfig, source: str = "<scenario>", text: 
         world = World(obstacles, cfg.robot_radius, workspace)
     except InputError as error:
         fail(*_entry_of(error, "obstacles"))
+    if cfg.agents:  # many robots: a coordination.Team
+        return team_from_config(cfg, world, navigation, fail)
     plan = None
     if cfg.start is not None or cfg.goal is not None:
         if cfg.path:

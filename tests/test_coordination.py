@@ -231,3 +231,48 @@ def test_a_team_from_the_command_line(tmp_path):
     assert refused.returncode == 2 and refused.stderr.count("\n") == 1
     assert "--sensor-range does not apply to a team of robots" in refused.stderr
     assert "swap8" in cli("list").stdout
+
+
+TEAM_FILE = """name: crossing_team
+robot_radius: 0.2
+workspace: {lower: [0, 0], upper: [10, 10]}
+obstacles: [!Box {lower: [3, 3], upper: [4, 4]}, !Box {lower: [6, 6], upper: [7, 7]}]
+agents:
+  - {name: a, start: [1, 1], goal: [9, 9]}
+  - {name: b, start: [9, 1], goal: [1, 9]}
+  - {name: c, path: [[1, 5], [9, 5]], robot: !Unicycle {prediction: ball}}
+governor: {period: 0.05}
+t_final: 60
+"""
+
+
+def test_a_team_from_a_scenario_file(tmp_path):
+    """A file with ``agents``: a Team whose paths are planned around the obstacles (clear of
+    them) or given, each agent's robot the file's unless its own; it runs from the command line;
+    its mistakes are one line naming the entry."""
+    from cli_run import cli
+    from helpers import file_error_message
+
+    from drake_gov.config import ScenarioFileError, load_scenario
+    from drake_gov.robots.kinds import Unicycle
+
+    path = tmp_path / "team.yaml"
+    path.write_text(TEAM_FILE)
+    team = scenarios.get_scenario(str(path))
+    assert isinstance(team, Team) and [a.name for a in team.agents] == ["a", "b", "c"]
+    assert isinstance(team.agents[2].robot, Unicycle) and team.agents[0].robot == team.agents[1].robot
+    for agent in team.agents[:2]:  # planned: clear of the inflated obstacles along every segment
+        points = np.vstack([np.linspace(p, q, 50) for p, q in zip(agent.path[:-1], agent.path[1:], strict=True)])
+        assert np.min(team.world.point_clearances(points)) >= 0.0
+    done = cli("run", path)
+    assert done.returncode == 0 and "crossing_team: 3/3 arrived" in done.stdout, done.stdout + done.stderr
+    base = TEAM_FILE.split("agents:")[0]
+    cases = [(base + "agents: [{name: a, start: [1, 1]}]\ngovernor: {period: 0.05}\n",
+              "agents[0] (line 5): expected a path, or a start and a goal"),
+             (base + "agents: [{name: a, path: [[1, 1], [5, 1]]}, {name: b, path: [[1.2, 1], [1.2, 8]]}]\n"
+                     "governor: {period: 0.05}\n", "their starts are less than two robot radii"),
+             (base + "agents: [{name: a, path: [[1, 1], [5, 1]]}]\n", "a team needs the sampled-data governor"),
+             (base + "path: [[1, 1], [2, 2]]\nagents: [{name: a, path: [[1, 1], [5, 1]]}]\ngovernor: {period: 0.1}\n",
+              "a team's paths are its agents'")]
+    for text, expected in cases:
+        assert expected in file_error_message(tmp_path, text, load_scenario, ScenarioFileError)

@@ -189,6 +189,12 @@ def cmd_run(args) -> int:
                        "a scenario gives its own robot_radius (drake-gov scenario show NAME > mine.yaml, then edit it)")
     else:
         scenario = scenarios.get_scenario(args.scenario)
+    from drake_gov.coordination.team import Team
+
+    if isinstance(scenario, Team):  # a file with agents
+        from drake_gov.cli.team import run_team
+
+        return run_team(args, scenario)
     if scenario.plan is not None:
         print(_plan_line(scenario.plan), flush=True)
     meshcat = None

@@ -11,10 +11,11 @@ from drake_gov.cli.common import EXIT_COLLISION, EXIT_NOT_REACHED, CliError
 TEAM_OPTIONS = ("order", "prediction", "governor_gain", "governor_period", "t_final", "json", "save", "html")
 
 
-def run_team(args) -> int:
-    """Runs the built-in team ``args.scenario`` and prints a row per robot and the run's figures."""
+def run_team(args, team=None) -> int:
+    """Runs ``team`` (None: the built-in team ``args.scenario``) and prints a row per robot and the
+    run's figures."""
     from drake_gov import config as schemas
-    from drake_gov.coordination import simulate_team
+    from drake_gov.coordination import Team, simulate_team
     from drake_gov.coordination.swaps import builtin_team
 
     defaults = {"robot": None, "fov": None, "no_memory": False, "compare_known": False, "wait": False,
@@ -26,14 +27,19 @@ def run_team(args) -> int:
             continue
         raise CliError(f"--{key.replace('_', '-')} does not apply to a team of robots ({args.scenario}); "
                        f"a team takes --{', --'.join(o.replace('_', '-') for o in TEAM_OPTIONS)}")
-    team = builtin_team(args.scenario)
+    built = team is None
+    team = builtin_team(args.scenario) if built else team
     changes = {k: getattr(args, k) for k in ("governor_gain", "governor_period", "t_final")
                if getattr(args, k) is not None}
     if args.order is not None or args.prediction is not None:
+        if not built:
+            raise CliError("--order and --prediction go with a built-in team; a file's agents name their robots")
         changes["robot"] = schemas.IntegratorChain(**{k: getattr(args, k) for k in ("order", "prediction")
                                                       if getattr(args, k) is not None})
     if changes:
-        team = builtin_team(args.scenario, team.config.replace(**changes))
+        config = team.config.replace(**changes)
+        team = builtin_team(args.scenario, config) if built else Team(team.world, team.agents, team.name, config,
+                                                                      team.step_rule, team.patience)
     result = simulate_team(team)
     print(f"{'agent':6s} {'reached':7s} {'travel [s]':>10s} {'min gap to robots [m]':>21s} "
           f"{'min clearance [m]':>17s} {'holds':>5s}")
