@@ -108,14 +108,17 @@ def governor_step_limit(gain: float, prediction, integration_scheme: str = "rung
 
 
 def checked_step(y: np.ndarray, reference: np.ndarray, sigma: float, clearance, period: float, gain: float,
-                 horizon: float | None, warn) -> tuple[float, float, tuple | None]:
+                 horizon: float | None, warn, probe: bool = False) -> tuple[float, float, tuple | None]:
     """The sampled-data update's step rule (SampledDataGovernor): the step T k_g min(sigma, ||r||)
     along r (at most ``horizon`` ||r||), halved until ``clearance(candidate)`` is >= 0.
 
     Args:
         y: (d,) the held governor position [m]; reference: (d,) r(y); sigma: the level sizing
             the step [m]; clearance: candidate (d,) -> its checked clearance [m], or None (unsafe);
-            period: T [s]; gain: k_g [1/s]; horizon: [s] or None; warn: the caller's WarnOnce.
+            period: T [s]; gain: k_g [1/s]; horizon: [s] or None; warn: the caller's WarnOnce;
+            probe: when the whole step is refused, check the shortest fraction next and hold at
+            once if it is refused too (one check instead of MAX_BISECTIONS where nothing along
+            the step is clear; a larger fraction that a refused shortest one hides is given up).
 
     Returns:
         (||r||, the step's length before halving [m], (candidate, its clearance, halvings) or None
@@ -136,6 +139,10 @@ def checked_step(y: np.ndarray, reference: np.ndarray, sigma: float, clearance, 
             value = clearance(candidate)
             if value is not None and value >= 0.0:
                 return norm, length, (candidate, value, halvings)
+            if probe and halvings == 0:
+                shortest = clearance(y + step * 0.5 ** MAX_BISECTIONS)
+                if shortest is None or shortest < 0.0:
+                    break
             step = 0.5 * step
     return norm, length, None
 

@@ -211,7 +211,8 @@ class CoordinatedGovernors(LeafSystem):
                 return level
 
             norm, length, taken = checked_step(positions[i], references[i], sizing(levels[i]), clearance,
-                                               self.period, self.gain, self.horizons[i], self.warn)
+                                               self.period, self.gain, self.horizons[i], self.warn,
+                                               probe=self.step_rule == "greedy")
             if taken is None and length > 0.0:
                 self.counts[i]["held"] += 1
                 self.blocked_by[i].append(None if seen["culprit"] is None else self.names[seen["culprit"]])
