@@ -165,8 +165,8 @@ def test_random_teams_never_touch(dim):
 
 def test_swaps_arrive_without_contact():
     """The antipodal swap of 8 robots (second-order chains, starts perturbed) through the
-    roundabout: everyone arrives, nobody touches (3-D: the random teams); 16 in 2-D arrive only because held
-    robots back off (without it: a deadlock, said, without contact); straight paths meet at the
+    roundabout: everyone arrives, nobody touches (3-D: the random teams); 16 on a crowded 4 m circle arrive
+    only because held robots back off (without it: a deadlock, said, without contact); straight paths meet at the
     centre and deadlock even so (still without contact)."""
     result = simulate_team(swap_team(8, perturbation=0.2, seed=1))
     assert result.reached.all() and not result.collision, result.summary()
@@ -175,7 +175,7 @@ def test_swaps_arrive_without_contact():
              for i, a in enumerate(team.agents)]
     result = simulate_team(Team(team.world, mixed, "mixed", team.config))
     assert result.reached.all() and not result.collision, result.summary()
-    team = swap_team(16, perturbation=0.2, seed=0)
+    team = swap_team(16, 4.0, perturbation=0.2, seed=0)  # crowded: a 4 m circle
     backed = simulate_team(team)
     assert backed.reached.all() and not backed.collision
     assert sum(c["backed_off"] for c in backed.counts) > 0

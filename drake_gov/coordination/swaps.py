@@ -18,6 +18,8 @@ from drake_gov._validation import InputError, check_positive_float, check_positi
 from drake_gov.coordination.team import Agent, Team
 from drake_gov.navigation.run_config import NavigationConfig
 
+#: The circle's radius [m] of a swap of up to 12 robots of 0.2 m (the field's usual 4 m).
+DEFAULT_RADIUS = 4.0
 #: Room [m] between the circle and the workspace's walls (more than a robot's diameter).
 WALL_ROOM = 1.0
 #: The ring's radius as a fraction of the circle's, and the least room per robot along it
@@ -39,14 +41,15 @@ def _sphere_points(count: int) -> np.ndarray:
     return np.column_stack([r * np.cos(angle), r * np.sin(angle), z])
 
 
-def swap_team(count: int, radius: float = 4.0, *, dim: int = 2, robot_radius: float = 0.2, robot=None,
+def swap_team(count: int, radius: float | None = None, *, dim: int = 2, robot_radius: float = 0.2, robot=None,
               perturbation: float = 0.0, seed: int = 0, roundabout: bool = True,
               config: NavigationConfig | None = None, name: str | None = None) -> Team:
     """A Team of ``count`` robots swapping to the antipodes of their starts.
 
     Args:
         count: N >= 1.
-        radius: the circle's (or sphere's) radius [m].
+        radius: the circle's (or sphere's) radius [m]; None: 4 m, or twice the ring's radius where
+            more robots need a larger ring (RING_ROOM robot radii each along it).
         dim: 2 (a circle) or 3 (a sphere).
         robot_radius: rho [m] (every robot's).
         robot: the robot configuration (drake_gov.config), None for the default chain.
@@ -60,7 +63,9 @@ def swap_team(count: int, radius: float = 4.0, *, dim: int = 2, robot_radius: fl
     from drake_gov.geometry.world import World
 
     count = check_positive_int(count, "count")
-    radius = check_positive_float(radius, "radius")
+    robot_radius = check_positive_float(robot_radius, "robot_radius")
+    radius = max(DEFAULT_RADIUS, count * RING_ROOM * robot_radius / math.pi) if radius is None else \
+        check_positive_float(radius, "radius")
     if dim not in (2, 3):
         raise InputError(f"dim must be 2 or 3, got {dim!r}")
     if not (isinstance(perturbation, (int, float)) and 0.0 <= perturbation < radius / 4):
