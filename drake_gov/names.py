@@ -9,8 +9,9 @@ COMPARISON_METHODS = ("governor", "cbf_qp", "constant_speed")
 NOMINALS = ("path", "goal")
 #: The paper's figures ``drake-gov figure`` re-makes (drake_gov.visualization.plots.make_figure).
 FIGURES = ("prediction-demo", "corridor", "cluttered", "office")
-#: The built-in teams of many robots (drake_gov.coordination.swaps.builtin_team): name -> what it is.
+#: The built-in teams of many robots (drake_gov.coordination.builtin.builtin_team): name -> what it is.
 TEAMS = {
     "swap8": "8 robots (second-order chains) on a 4 m circle swap to the antipodes through a roundabout",
     "swap3d": "8 robots (second-order chains) on a 4 m sphere swap to the antipodes (3-D)",
+    "aisles": "12 robots of mixed kinds (chains n = 1-3, unicycles) cross a warehouse's aisles head on",
 }

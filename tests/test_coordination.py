@@ -276,3 +276,20 @@ def test_a_team_from_a_scenario_file(tmp_path):
               "a team's paths are its agents'")]
     for text, expected in cases:
         assert expected in file_error_message(tmp_path, text, load_scenario, ScenarioFileError)
+
+
+def test_the_built_in_teams():
+    """Every name drake-gov offers builds its team: swap8 and swap3d (8 robots, 2-D / 3-D), aisles
+    (12 robots of chains n = 1-3 and unicycles in lanes); 15 s of aisles touch nothing."""
+    from drake_gov.coordination.builtin import builtin_team
+    from drake_gov.names import TEAMS
+
+    teams = {name: builtin_team(name) for name in TEAMS}
+    assert teams["swap8"].dim == 2 and teams["swap3d"].dim == 3 and len(teams["swap3d"].agents) == 8
+    kinds = {(type(a.robot).__name__, getattr(a.robot, "order", None)) for a in teams["aisles"].agents}
+    assert len(teams["aisles"].agents) == 12 and len(kinds) == 4, kinds
+    aisles = teams["aisles"]
+    short = simulate_team(Team(aisles.world, aisles.agents, "aisles", aisles.config.replace(t_final=15.0)))
+    assert not short.collision and short.sim_time == pytest.approx(15.0)
+    with pytest.raises(ValueError, match="team must be one of"):
+        builtin_team("swap9")

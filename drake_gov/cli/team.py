@@ -16,7 +16,7 @@ def run_team(args, team=None) -> int:
     run's figures."""
     from drake_gov import config as schemas
     from drake_gov.coordination import Team, simulate_team
-    from drake_gov.coordination.swaps import builtin_team
+    from drake_gov.coordination.builtin import builtin_team
 
     defaults = {"robot": None, "fov": None, "no_memory": False, "compare_known": False, "wait": False,
                 "host": None, "meshcat": False}

@@ -94,12 +94,3 @@ def swap_team(count: int, radius: float | None = None, *, dim: int = 2, robot_ra
         agents.append(Agent(f"r{i}", path, robot))
     config = NavigationConfig(governor_period=0.05, t_final=120.0) if config is None else config
     return Team(world, agents, f"swap{count}" if name is None else name, config)
-
-
-def builtin_team(name: str, config: NavigationConfig | None = None) -> Team:
-    """The built-in team ``name`` (coordination.names.TEAMS), run with ``config`` (None: its own)."""
-    from drake_gov.names import TEAMS
-
-    if name not in TEAMS:
-        raise InputError(f"team must be one of {', '.join(TEAMS)}, got {name!r}")
-    return swap_team(8, dim=3 if name == "swap3d" else 2, config=config, name=name)
