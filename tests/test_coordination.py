@@ -293,3 +293,30 @@ def test_the_built_in_teams():
     assert not short.collision and short.sim_time == pytest.approx(15.0)
     with pytest.raises(ValueError, match="team must be one of"):
         builtin_team("swap9")
+
+
+def test_the_decentralised_form_never_touches():
+    """Each robot hearing only the robots within R (and keeping its ranges within the leash
+    (R - 2 rho) / 3): with R beyond the whole team it is the central round exactly; with R = 2 m
+    on a random team (20 s) and a swap of 8, no contact (checked from the positions alone) although pairs
+    were beyond R at updates (their checks skipped), and every robot of the swap arrives."""
+    base = swap_team(8, perturbation=0.2, seed=1)
+    central = simulate_team(base)
+    everyone = simulate_team(Team(base.world, base.agents, "far", base.config, communication_radius=1e6))
+    np.testing.assert_array_equal(everyone.positions, central.positions)
+    teams = [Team(base.world, base.agents, "near", base.config, communication_radius=2.0)]
+    team = _random_team(21, 2)
+    teams.append(Team(team.world, team.agents, team.name, team.config.replace(t_final=20.0), communication_radius=2.0))
+    results = [simulate_team(team) for team in teams]
+    for team, result in zip(teams, results, strict=True):
+        positions, skipped = result.positions, 0
+        for i in range(positions.shape[1]):
+            for j in range(i):
+                distances = np.linalg.norm(positions[:, i] - positions[:, j], axis=1)
+                assert np.min(distances) >= 2 * team.world.robot_radius - 1e-9, (team.name, i, j)
+                skipped += int(np.any(distances[::50] > 2.0))
+        assert skipped > 0, team.name  # some checks were skipped: the test exercises the claim
+        assert not result.collision
+    assert results[0].reached.all()
+    with pytest.raises(ValueError, match="communication_radius must be a number above two robot diameters"):
+        Team(base.world, base.agents, "x", base.config, communication_radius=0.5)

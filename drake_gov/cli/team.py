@@ -38,8 +38,8 @@ def run_team(args, team=None) -> int:
                                                       if getattr(args, k) is not None})
     if changes:
         config = team.config.replace(**changes)
-        team = builtin_team(args.scenario, config) if built else Team(team.world, team.agents, team.name, config,
-                                                                      team.step_rule, team.patience)
+        team = builtin_team(args.scenario, config) if built else Team(
+            team.world, team.agents, team.name, config, team.step_rule, team.patience, team.communication_radius)
     result = simulate_team(team)
     print(f"{'agent':6s} {'reached':7s} {'travel [s]':>10s} {'min gap to robots [m]':>21s} "
           f"{'min clearance [m]':>17s} {'holds':>5s}")

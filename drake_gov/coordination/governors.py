@@ -44,6 +44,18 @@ and F_i^(k-1) is clear. Pairs (i, j), i decided before j in round k:
   they are apart (the distance between subsets is at least the distance between the sets).
 Round 0 starts from rest at y_i = x_i(0), where every range is the start point.
 
+**Decentralised form** (``communication_radius`` R): robot i checks only the robots within R
+of it at t_k (the ones it can hear), and accepts a range only if it lies within the leash
+L = (R - 2 rho_max) / 3 of its position x_i(t_k). *Claim:* the guarantee above still holds.
+*Proof.* Let c_j be robot j's position when it last accepted a step (its start before that).
+Its final range lies in B(c_j, L): an accepted one by the leash check, a held one because it
+lies in the range it accepted (nesting). Robot j is in its range, so |x_j(t) - c_j| <= L and
+the range lies in B(x_j(t_k), 2 L). A new range N_i lies in B(x_i(t_k), L). So for a pair
+with |x_i(t_k) - x_j(t_k)| > R = 3 L + 2 rho_max, N_i and robot j's range are more than
+rho_i + rho_j apart, whichever j's is (new or held): the checks skipped are the ones that
+cannot fail. Pairs within R are checked as before, and both-held pairs by nesting. What each
+robot needs is its neighbours' ranges and the round's order: a broadcast within R.
+
 Everything is checked against each robot's exact state at t_k: for robots stepped exactly at
 the period (robots.exact_chain) it is exact; a continuous plant (a unicycle) is integrated
 between updates, as in a single-robot sampled-data run. The continuous-time governor is not
@@ -71,6 +83,13 @@ STEP_RULES = ("greedy", "level")
 DEFAULT_PATIENCE = 20
 #: The back-off candidates' lengths [robot radii]: about one robot out of a knot, and less.
 BACK_OFF_STEPS = (1.0, 0.5, 0.25)
+#: What blocked_by records for a proposal refused because its range left the leash.
+LEASH = "leash"
+
+
+def _extent(region: Range, position: np.ndarray) -> float:
+    """How far [m] the Range reaches from ``position`` (d,): max |p - position| + radius."""
+    return float(np.max(np.linalg.norm(region.points - position, axis=1))) + region.radius
 
 
 class CoordinatedGovernors(LeafSystem):
@@ -92,7 +111,7 @@ class CoordinatedGovernors(LeafSystem):
     def __init__(self, names: list[str], safeties: list, radii: list[float], starts: list,
                  gain: float = DEFAULT_GOVERNOR_GAIN, period: float = 0.05,
                  reference_horizons: list[float | None] | None = None, step_rule: str = "greedy",
-                 patience: int | None = DEFAULT_PATIENCE):
+                 patience: int | None = DEFAULT_PATIENCE, communication_radius: float | None = None):
         """
         Args:
             names: the robots' names (unique).
@@ -105,6 +124,9 @@ class CoordinatedGovernors(LeafSystem):
             step_rule: "greedy" (each proposal the step T k_g ||r_i||, halved until clear) or "level"
                 (the single-robot governor's T k_g min(s_i, ||r_i||)).
             patience: rounds a robot is held in a row before it backs off (None: never).
+            communication_radius: R [m] of the decentralised form (each robot checks only the robots
+                within R of it, and keeps its ranges within the leash (R - 2 max rho) / 3 of its
+                position); None: every robot checks every other.
         """
         super().__init__()
         count = len(names)
@@ -126,6 +148,13 @@ class CoordinatedGovernors(LeafSystem):
             raise InputError(f"step_rule must be one of {', '.join(STEP_RULES)}, got {step_rule!r}")
         self.step_rule = step_rule
         self.patience = math.inf if patience is None else check_positive_int(patience, "patience")
+        self.communication_radius, self.leash = None, None
+        if communication_radius is not None:
+            self.communication_radius = check_positive_float(communication_radius, "communication_radius")
+            self.leash = (self.communication_radius - 2.0 * max(self.radii)) / 3.0
+            if self.leash <= 0.0:
+                raise InputError(f"communication_radius must exceed two robot diameters ({4 * max(self.radii):g} m), "
+                                 f"got {communication_radius:g}")
         self.warn = WarnOnce("CoordinatedGovernors")
         #: Per robot: updates taken whole, taken after halving, held (no fraction clear).
         self.counts = [{"whole": 0, "halved": 0, "held": 0, "backed_off": 0} for _ in names]
@@ -163,16 +192,19 @@ class CoordinatedGovernors(LeafSystem):
     def _range(self, i: int, state: np.ndarray, y: np.ndarray) -> Range:
         return motion_range(self.safeties[i].prediction, state, y)
 
-    def _apart(self, i: int, candidate: Range, boxes: np.ndarray, ranges: list, upper: float
-               ) -> tuple[float, int | None]:
+    def _apart(self, i: int, candidate: Range, boxes: np.ndarray, ranges: list, upper: float,
+               unseen: np.ndarray | None = None) -> tuple[float, int | None]:
         """(min(upper, least pairwise level of ``candidate`` against every other robot's range in
         ``ranges``), the j that gave a negative one or None). ``boxes`` (N, 2, d) are the ranges'
         boxes: the pairs are visited nearest box first and the visit stops where a box's gap is
-        already at least the least level found (the exact level cannot be lower)."""
+        already at least the least level found (the exact level cannot be lower). ``unseen``
+        (N,) marks robots beyond robot i's communication radius (the decentralised form: not checked)."""
         low, high = np.asarray(candidate.box[0]), np.asarray(candidate.box[1])
         gaps = np.maximum(0.0, np.maximum(low - boxes[:, 1], boxes[:, 0] - high))
         reach = np.sqrt(np.einsum("ij,ij->i", gaps, gaps)) - self._separations[i]
         reach[i] = math.inf
+        if unseen is not None:
+            reach[unseen] = math.inf
         best, culprit = upper, None
         for j in np.argsort(reach).tolist():
             if reach[j] >= best:
@@ -195,6 +227,11 @@ class CoordinatedGovernors(LeafSystem):
         count = len(self.names)
         final = [self._range(i, states[i], positions[i]) for i in range(count)]  # the held ranges first
         boxes = np.array([r.box for r in final])
+        unseen = [None] * count
+        if self.communication_radius is not None:  # who each robot hears: its neighbours at t_k
+            places = np.array([state[:self.dim] for state in states])
+            apart = np.linalg.norm(places[:, None] - places[None], axis=2) > self.communication_radius
+            unseen = list(apart)
         statics = [None] * count
         new_positions, new_streaks = list(positions), list(streaks)
         sizing = (lambda level: math.inf) if self.step_rule == "greedy" else (lambda level: level)
@@ -207,7 +244,10 @@ class CoordinatedGovernors(LeafSystem):
                 if static is None or static < 0.0:
                     return None
                 seen["range"] = self._range(i, states[i], candidate)
-                level, seen["culprit"] = self._apart(i, seen["range"], boxes, final, static)
+                if self.leash is not None and _extent(seen["range"], states[i][:self.dim]) > self.leash:
+                    seen["culprit"] = LEASH
+                    return None  # the decentralised form: a range must stay within the leash
+                level, seen["culprit"] = self._apart(i, seen["range"], boxes, final, static, unseen[i])
                 return level
 
             norm, length, taken = checked_step(positions[i], references[i], sizing(levels[i]), clearance,
@@ -215,7 +255,8 @@ class CoordinatedGovernors(LeafSystem):
                                                probe=self.step_rule == "greedy")
             if taken is None and length > 0.0:
                 self.counts[i]["held"] += 1
-                self.blocked_by[i].append(None if seen["culprit"] is None else self.names[seen["culprit"]])
+                culprit = seen["culprit"]
+                self.blocked_by[i].append(culprit if culprit in (None, LEASH) else self.names[culprit])
                 new_streaks[i] = streaks[i] + 1
                 if new_streaks[i] >= self.patience:  # held too long: back off, checked like any step
                     taken = self._back_off(i, positions[i], references[i] / norm, clearance, seen)
@@ -232,7 +273,7 @@ class CoordinatedGovernors(LeafSystem):
         for i in range(count):  # each level against the others' final ranges
             static = statics[i] if statics[i] is not None else self.safeties[i].clearance(states[i], new_positions[i])
             static = 0.0 if static is None else max(0.0, static)
-            new_levels.append(max(0.0, self._apart(i, final[i], boxes, final, static)[0]))
+            new_levels.append(max(0.0, self._apart(i, final[i], boxes, final, static, unseen[i])[0]))
         return new_positions, new_levels, new_streaks
 
     def _back_off(self, i: int, y: np.ndarray, direction: np.ndarray, clearance, seen: dict):

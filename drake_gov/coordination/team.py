@@ -55,10 +55,12 @@ class Team:
         step_rule: how each robot sizes its proposal, "greedy" or "level" (coordination.governors).
         patience: rounds a robot is held in a row before it backs off (None: never;
             coordination.governors.DEFAULT_PATIENCE).
+        communication_radius: R [m] of the decentralised form (coordination.governors), or None
+            (every robot checks every other).
     """
 
     def __init__(self, world, agents, name: str = "", config: NavigationConfig | None = None,
-                 step_rule: str = "greedy", patience: int | None = -1):
+                 step_rule: str = "greedy", patience: int | None = -1, communication_radius: float | None = None):
         from drake_gov.navigation.scenario import check_path
 
         config = NavigationConfig(governor_period=0.05) if config is None else config
@@ -99,7 +101,11 @@ class Team:
         if patience is not None and (isinstance(patience, bool) or not isinstance(patience, int) or patience < 1):
             raise InputError(f"patience must be an integer >= 1 or None, got {patience!r}")
         self.world, self.agents, self.name, self.config = world, tuple(checked), str(name), config
-        self.step_rule, self.patience = step_rule, patience
+        if communication_radius is not None and not (isinstance(communication_radius, (int, float))
+                                                     and communication_radius > 4.0 * world.robot_radius):
+            raise InputError(f"communication_radius must be a number above two robot diameters "
+                             f"({4 * world.robot_radius:g} m) or None, got {communication_radius!r}")
+        self.step_rule, self.patience, self.communication_radius = step_rule, patience, communication_radius
 
     @property
     def dim(self) -> int:
@@ -155,7 +161,7 @@ def add_team(builder, team: Team) -> TeamHandles:
     coordinator = builder.AddNamedSystem("coordinator", CoordinatedGovernors(
         names, handles.safeties, [team.world.robot_radius] * len(names), [a.path[0] for a in team.agents],
         config.governor_gain, period, [planner_hooks(p).reference_horizon for p in handles.planners],
-        team.step_rule, team.patience))
+        team.step_rule, team.patience, team.communication_radius))
     handles.coordinator = coordinator
     for i, name in enumerate(names):
         parts, safety, planner = handles.parts[i], handles.safeties[i], handles.planners[i]
