@@ -9,6 +9,9 @@ COMPARISON_METHODS = ("governor", "cbf_qp", "constant_speed")
 NOMINALS = ("path", "goal")
 #: The paper's figures ``drake-gov figure`` re-makes (drake_gov.visualization.plots.make_figure).
 FIGURES = ("prediction-demo", "corridor", "cluttered", "office")
+#: The methods a team compares (drake-gov compare TEAM): the coordinated governors, and ORCA driving the
+#: robots' references (drake_gov.baselines.orca_team; the crowd extra).
+TEAM_METHODS = ("governor", "orca")
 #: The built-in teams of many robots (drake_gov.coordination.builtin.builtin_team): name -> what it is.
 TEAMS = {
     "swap8": "8 robots (second-order chains) on a 4 m circle swap to the antipodes through a roundabout",

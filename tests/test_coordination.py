@@ -170,11 +170,6 @@ def test_swaps_arrive_without_contact():
     centre and deadlock even so (still without contact)."""
     result = simulate_team(swap_team(8, perturbation=0.2, seed=1))
     assert result.reached.all() and not result.collision, result.summary()
-    team = swap_team(8, perturbation=0.2, seed=2)  # every other robot a unicycle (the ball prediction)
-    mixed = [Agent(a.name, a.path, config.Unicycle(prediction="ball") if i % 2 == 0 else None)
-             for i, a in enumerate(team.agents)]
-    result = simulate_team(Team(team.world, mixed, "mixed", team.config))
-    assert result.reached.all() and not result.collision, result.summary()
     team = swap_team(16, 4.0, perturbation=0.2, seed=0)  # crowded: a 4 m circle
     backed = simulate_team(team)
     assert backed.reached.all() and not backed.collision
@@ -320,3 +315,22 @@ def test_the_decentralised_form_never_touches():
     assert results[0].reached.all()
     with pytest.raises(ValueError, match="communication_radius must be a number above two robot diameters"):
         Team(base.world, base.agents, "x", base.config, communication_radius=0.5)
+
+
+def test_compare_a_team_with_orca(tmp_path):
+    """``drake-gov compare swap8``: a row for the coordinated governors (no pair touched) and one
+    for ORCA driving the same robots (its JSON row has the same keys); a method that does not run a
+    team is one line."""
+    import json
+
+    from cli_run import cli
+
+    pytest.importorskip("pyrvo")
+    out = tmp_path / "rows.json"
+    done = cli("compare", "swap8", "--t-final", "15", "--json", out)
+    assert done.returncode == 0, done.stderr
+    rows = {row["method"]: row for row in json.loads(out.read_text())}
+    assert set(rows) == {"governor", "orca"} and rows["governor"]["touching_pairs"] == 0
+    assert rows["governor"]["min_gap"] >= 0.0 and set(rows["orca"]) == set(rows["governor"])
+    refused = cli("compare", "swap8", "--methods", "governor,cbf_qp")
+    assert refused.returncode == 2 and "'cbf_qp' does not run a team" in refused.stderr

@@ -21,12 +21,13 @@ def _sensed(scenario, robot, sensor, period=0.05, robust=None, t_final=150.0):
     return simulate(scenario, config=config)
 
 
-def test_sampled_data_sensed_runs_reach_without_contact():
-    """12 random worlds seen by a 2-5 m sensor, chains of order 1-3 (360 degrees) and a unicycle
-    seeing 180 (its look-around wired to the governor): each reaches its goal without touching
-    an obstacle, the true clearance positive at every logged sample, within 1.5x of the
-    continuous governor's sensed time."""
-    for seed in range(12):
+@pytest.mark.parametrize("half", [0, pytest.param(1, marks=pytest.mark.slow)])
+def test_sampled_data_sensed_runs_reach_without_contact(half):
+    """12 random worlds (6 per half; the second half with --slow) seen by a 2-5 m sensor, chains
+    of order 1-3 (360 degrees) and a unicycle seeing 180 (its look-around wired to the governor):
+    each reaches its goal without touching an obstacle, the true clearance positive at every
+    logged sample, within 1.5x of the continuous governor's sensed time."""
+    for seed in range(6 * half, 6 * half + 6):
         rng = np.random.default_rng(2000 + seed)
         scenario = random_world(seed, obstacles=int(rng.integers(8, 16)), robot_radius=float(rng.uniform(0.15, 0.3)))
         robot = Unicycle() if seed % 4 == 3 else IntegratorChain(order=1 + seed % 4)

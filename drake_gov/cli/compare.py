@@ -33,6 +33,12 @@ def _overrides(args) -> dict:
 
 
 def cmd_compare(args) -> int:
+    from drake_gov.names import TEAMS
+
+    if args.target in TEAMS:  # many robots: the coordinated governors beside ORCA
+        from drake_gov.cli.team import compare_team
+
+        return compare_team(args)
     check_writable(args.json, "--json", (".json",))
     check_writable(args.out, "--out", (".parquet",), also=(f"{args.out}.journal.jsonl",) if args.out else ())
     check_writable(args.figure, "--figure", (".png", ".pdf", ".svg"))

@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 import math
 
+import numpy as np
+
 from drake_gov.cli.common import EXIT_COLLISION, EXIT_NOT_REACHED, CliError
 
 #: run options a team takes (the rest are single-robot options: refused in one line).
@@ -67,3 +69,47 @@ def run_team(args, team=None) -> int:
     if result.collision:
         return EXIT_COLLISION
     return 0 if result.reached.all() else EXIT_NOT_REACHED
+
+
+def compare_team(args) -> int:
+    """``drake-gov compare TEAM``: the coordinated governors beside ORCA driving the same robots'
+    references (baselines.orca_team), a row each."""
+    from drake_gov.cli.common import check_writable
+    from drake_gov.coordination import simulate_team
+    from drake_gov.coordination.builtin import builtin_team
+    from drake_gov.names import COMPARISON_METHODS, TEAM_METHODS
+
+    check_writable(args.json, "--json", (".json",))
+    given = [m.strip() for m in args.methods.split(",") if m.strip()]
+    methods = list(TEAM_METHODS) if given == list(COMPARISON_METHODS) else given  # the default: a team's
+    unknown = [m for m in methods if m not in TEAM_METHODS]
+    if unknown:
+        raise CliError(f"--methods: {unknown[0]!r} does not run a team; a team compares {', '.join(TEAM_METHODS)}")
+    team = builtin_team(args.target)
+    if args.t_final is not None or args.governor_gain is not None:
+        changes = {k: v for k, v in (("t_final", args.t_final), ("governor_gain", args.governor_gain)) if v is not None}
+        team = builtin_team(args.target, team.config.replace(**changes))
+    rows = []
+    for method in methods:
+        if method == "governor":
+            result = simulate_team(team)
+            touching = int(sum(np.sum(result.min_gap[i, :i] < 0.0) for i in range(len(result.names))))
+            rows.append({"method": method, "reached": bool(result.reached.all()), "touching_pairs": touching,
+                         "min_gap": float(np.min(result.min_gap)), "makespan": result.makespan})
+        else:
+            from drake_gov.baselines.orca_team import orca_team_run  # the crowd extra
+
+            run = orca_team_run(team)
+            rows.append({"method": method, "reached": run["reached"], "touching_pairs": run["touching_pairs"],
+                         "min_gap": run["min_gap"], "makespan": run["makespan"]})
+    print(f"{'method':10s} {'all arrived':11s} {'pairs that touched':>18s} {'least gap [m]':>13s} "
+          f"{'makespan [s]':>12s}")
+    for row in rows:
+        span = "-" if math.isnan(row["makespan"]) else f"{row['makespan']:.2f}"
+        print(f"{row['method']:10s} {str(row['reached']):11s} {row['touching_pairs']:18d} {row['min_gap']:13.3f} "
+              f"{span:>12s}")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump([{k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in r.items()}
+                       for r in rows], f, indent=1)
+    return EXIT_COLLISION if any(r["touching_pairs"] and r["method"] == "governor" for r in rows) else 0
