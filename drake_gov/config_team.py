@@ -6,12 +6,13 @@
     obstacles: [!Box {lower: [4.5, 0], upper: [5.5, 2.5]}]
     agents:
       - {name: a, start: [1, 1], goal: [9, 5]}                       # path planned around the world
-      - {name: b, path: [[9, 1], [1, 5]], robot: !Unicycle {prediction: ball}}
+      - {name: b, path: [[9, 1], [1, 5]], robot: !Unicycle {prediction: ball}, robot_radius: 0.3}
     governor: {period: 0.05}                                         # a team needs one
     robot: {order: 2}                                                # every agent's unless its own
 
 Each agent gives a ``path`` or a ``start`` and a ``goal`` (planned as a single robot's are);
-its robot is the file's ``robot`` unless it names its own. A file with agents has no top-level
+its robot is the file's ``robot`` unless it names its own, its radius the file's
+``robot_radius`` unless it gives one. A file with agents has no top-level
 path, start or goal, no sensor and no moving obstacles (not yet for teams).
 
 (No ``from __future__ import annotations`` here: pydrake's yaml_load_typed reads the fields'
@@ -36,12 +37,14 @@ class AgentEntry:
     start: Optional[list[float]] = None
     goal: Optional[list[float]] = None
     robot: Optional[registry.schema_union()] = None
+    robot_radius: Optional[float] = None
 
 
 def team_from_config(cfg, world, navigation, fail):
     """The coordination.Team of a ScenarioConfig with agents (``fail(entry, reason)`` raises the
     file's one-line error)."""
     from drake_gov.coordination.team import Agent, Team
+    from drake_gov.geometry.world import World
     from drake_gov.planners.paths import plan_path
 
     if cfg.path or cfg.start is not None or cfg.goal is not None:
@@ -58,8 +61,10 @@ def team_from_config(cfg, world, navigation, fail):
         if entry.path:
             path = np.asarray(entry.path, dtype=float)
         elif entry.start is not None and entry.goal is not None:
-            try:
-                path = plan_path(world, entry.start, entry.goal)
+            try:  # around the obstacles inflated by this robot's own radius
+                own = world if entry.robot_radius is None else \
+                    World(world.obstacles, entry.robot_radius, world.workspace, dim=world.dim)
+                path = plan_path(own, entry.start, entry.goal)
             except InputError as error:
                 fail(label, str(error))
         else:
@@ -69,7 +74,7 @@ def team_from_config(cfg, world, navigation, fail):
             registry.make_robot(robot, world.dim)
         except InputError as error:
             fail(f"{label}.robot", str(error))
-        agents.append(Agent(entry.name or f"agent{i}", path, robot))
+        agents.append(Agent(entry.name or f"agent{i}", path, robot, entry.robot_radius))
     try:
         return Team(world, agents, cfg.name, navigation)
     except InputError as error:

@@ -184,9 +184,9 @@ def test_bad_teams_are_one_line_errors():
     world = World([], 0.2, ([-5, -5], [5, 5]))
     path = np.array([[0.0, 0.0], [3.0, 0.0]])
     period = NavigationConfig(governor_period=0.05)
-    with pytest.raises(ValueError, match="their starts are less than two robot radii"):
+    with pytest.raises(ValueError, match="their starts are less than their two radii"):
         Team(world, [Agent("a", path), Agent("b", path + [0.3, 0.0])], config=period)
-    with pytest.raises(ValueError, match="their goals are less than two robot radii"):
+    with pytest.raises(ValueError, match="their goals are less than their two radii"):
         Team(world, [Agent("a", path), Agent("b", np.array([[0.0, 2.0], [3.0, 0.1]]))], config=period)
     with pytest.raises(ValueError, match=r"agents\[1\] \(b\): its path is 3-D but the world is 2-D"):
         Team(world, [Agent("a", path), Agent("b", np.zeros((2, 3)))], config=period)
@@ -235,7 +235,7 @@ obstacles: [!Box {lower: [3, 3], upper: [4, 4]}, !Box {lower: [6, 6], upper: [7,
 agents:
   - {name: a, start: [1, 1], goal: [9, 9]}
   - {name: b, start: [9, 1], goal: [1, 9]}
-  - {name: c, path: [[1, 5], [9, 5]], robot: !Unicycle {prediction: ball}}
+  - {name: c, path: [[1, 5], [9, 5]], robot: !Unicycle {prediction: ball}, robot_radius: 0.3}
 governor: {period: 0.05}
 t_final: 60
 """
@@ -256,6 +256,7 @@ def test_a_team_from_a_scenario_file(tmp_path):
     team = scenarios.get_scenario(str(path))
     assert isinstance(team, Team) and [a.name for a in team.agents] == ["a", "b", "c"]
     assert isinstance(team.agents[2].robot, Unicycle) and team.agents[0].robot == team.agents[1].robot
+    assert [a.robot_radius for a in team.agents] == [0.2, 0.2, 0.3] and team.worlds[2].robot_radius == 0.3
     for agent in team.agents[:2]:  # planned: clear of the inflated obstacles along every segment
         points = np.vstack([np.linspace(p, q, 50) for p, q in zip(agent.path[:-1], agent.path[1:], strict=True)])
         assert np.min(team.world.point_clearances(points)) >= 0.0
@@ -265,7 +266,7 @@ def test_a_team_from_a_scenario_file(tmp_path):
     cases = [(base + "agents: [{name: a, start: [1, 1]}]\ngovernor: {period: 0.05}\n",
               "agents[0] (line 5): expected a path, or a start and a goal"),
              (base + "agents: [{name: a, path: [[1, 1], [5, 1]]}, {name: b, path: [[1.2, 1], [1.2, 8]]}]\n"
-                     "governor: {period: 0.05}\n", "their starts are less than two robot radii"),
+                     "governor: {period: 0.05}\n", "their starts are less than their two radii"),
              (base + "agents: [{name: a, path: [[1, 1], [5, 1]]}]\n", "a team needs the sampled-data governor"),
              (base + "path: [[1, 1], [2, 2]]\nagents: [{name: a, path: [[1, 1], [5, 1]]}]\ngovernor: {period: 0.1}\n",
               "a team's paths are its agents'")]
@@ -334,3 +335,32 @@ def test_compare_a_team_with_orca(tmp_path):
     assert rows["governor"]["min_gap"] >= 0.0 and set(rows["orca"]) == set(rows["governor"])
     refused = cli("compare", "swap8", "--methods", "governor,cbf_qp")
     assert refused.returncode == 2 and "'cbf_qp' does not run a team" in refused.stderr
+
+
+def test_robots_of_different_radii():
+    """Agents with their own radii (0.15 m and 0.45 m) crossing among obstacles: each is checked
+    in the world inflated by its own radius (its clearance there, computed here from the exact
+    positions, never negative) and the pair never comes closer than 0.6 m; starts closer than
+    the two radii are refused; a file's agent takes robot_radius."""
+    from drake_gov.geometry.obstacles import box_vertices
+
+    obstacles = [box_vertices([3.0, 3.0], [4.0, 4.0]), box_vertices([6.0, 5.0], [7.0, 6.5])]
+    world = World(obstacles, 0.2, ([0.0, 0.0], [10.0, 10.0]))
+    from drake_gov.planners import plan_path
+
+    def planned(start, goal, radius):  # around the obstacles inflated by this robot's radius
+        return plan_path(World(obstacles, radius, ([0.0, 0.0], [10.0, 10.0])), start, goal)
+
+    agents = [Agent("small", planned((1.0, 1.0), (9.0, 9.0), 0.15), robot_radius=0.15),
+              Agent("large", planned((9.0, 1.0), (1.0, 9.0), 0.45), robot_radius=0.45)]
+    team = Team(world, agents, "radii", NavigationConfig(governor_period=0.05, t_final=60.0))
+    result = simulate_team(team)
+    assert result.reached.all() and not result.collision
+    for i, radius in enumerate((0.15, 0.45)):
+        own = World(obstacles, radius, ([0.0, 0.0], [10.0, 10.0]))
+        assert np.min(own.point_clearances(result.positions[:, i])) >= -1e-9
+    distance = np.min(np.linalg.norm(result.positions[:, 0] - result.positions[:, 1], axis=1))
+    assert distance >= 0.6 - 1e-9 and result.min_gap[0, 1] == pytest.approx(distance - 0.6, abs=1e-12)
+    with pytest.raises(ValueError, match="their starts are less than their two radii"):
+        Team(world, [Agent("a", np.array([[1.0, 1.0], [2.0, 1.0]]), robot_radius=0.4),
+                     Agent("b", np.array([[1.5, 1.0], [1.5, 8.0]]))], config=NavigationConfig(governor_period=0.05))

@@ -123,14 +123,17 @@ def test_reported_clearance_is_the_least_of_fifty_exact_samples_per_period():
     assert np.allclose(result.states[1:-1:2], middle, atol=1e-12)
 
 
-def test_no_negative_clearance_between_updates_on_builtin_and_random_worlds():
-    """On the built-in 2-D and 3-D worlds and 50 random worlds, at 20 Hz and 5 Hz, with gains up
-    to 20: the clearance at 50 exact positions per period is never negative."""
+@pytest.mark.parametrize("half", [0, pytest.param(1, marks=pytest.mark.slow)])
+def test_no_negative_clearance_between_updates_on_builtin_and_random_worlds(half):
+    """On the built-in 2-D and 3-D worlds and 50 random worlds (25 per half; the built-ins and the
+    second half with --slow), at 20 Hz and 5 Hz, with gains up to 20: the clearance at 50 exact
+    positions per period is never negative."""
     from drake_gov.scenarios.random import random_world
 
-    runs = [(scenarios.get_scenario(name), order) for name in ("corridor", "cluttered", "office", "forest3d")
-            for order in (2, 4)]
-    runs += [(random_world(seed, dim=2 if seed % 5 else 3, obstacles=12), 2 + seed % 3) for seed in range(50)]
+    runs = [] if half == 0 else [(scenarios.get_scenario(name), order)
+                                 for name in ("corridor", "cluttered", "office", "forest3d") for order in (2, 4)]
+    runs += [(random_world(seed, dim=2 if seed % 5 else 3, obstacles=12), 2 + seed % 3)
+             for seed in range(25 * half, 25 * half + 25)]
     for k, (scenario, order) in enumerate(runs):
         config = NavigationConfig(governor_period=(0.05, 0.2)[k % 2], governor_gain=(4.0, 20.0)[k % 3 == 0])
         result = simulate(scenario, order, "vandermonde" if k % 4 else "lyapunov", config=config)

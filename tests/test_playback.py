@@ -77,7 +77,9 @@ def _scene_pixels(image, dim=2):
 @needs_chromium
 # A wide box (corridor), one with overlays (the sensed office's 10-entry legend), a 12 x 8 room
 # and 3-D (forest3d); cluttered and the known office are boxes framed as these are.
-@pytest.mark.parametrize("name", ["room12x8", "corridor", "office_sensed", "forest3d"])
+# (corridor and the sensed office with --slow: room12x8 and forest3d always run)
+@pytest.mark.parametrize("name", ["room12x8", pytest.param("corridor", marks=pytest.mark.slow),
+                                  pytest.param("office_sensed", marks=pytest.mark.slow), "forest3d"])
 def test_playback_is_framed_and_centred_in_any_window(name, tmp_path):
     """Opened in a portrait window, then resized to four more shapes, landscape to square:
     nothing of the scene is cut at the border or lies under an overlay (the legend, 10 entries

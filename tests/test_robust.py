@@ -105,7 +105,7 @@ def test_gamma_is_attained_by_the_worst_disturbance():
     assert 0.999 * gamma * wbar <= abs(end[-1, 0]) <= gamma * wbar * (1 + 1e-6)
 
 
-@pytest.mark.parametrize("order", [1, 2, 3, 4])
+@pytest.mark.parametrize("order", [1, 2, pytest.param(3, marks=pytest.mark.slow), 4])
 def test_margin_covers_disturbed_motion_from_an_erroneous_estimate(order):
     """The lemma itself: with y held, ||x(t) - x_nom(t; Xhat)|| <= wbar gamma + beta delta, for
     random piecewise-constant disturbances and estimate errors at the bound (2-D; DOP853 for the

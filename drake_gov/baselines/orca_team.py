@@ -47,7 +47,7 @@ def orca_team_run(team, speed: float = 1.0) -> dict:
 
     if team.dim != 2:
         raise InputError("ORCA (RVO2) runs in 2-D")
-    period, rho = team.config.governor_period, team.world.robot_radius
+    period, radii = team.config.governor_period, [agent.robot_radius for agent in team.agents]
     loops, states = [], []
     for agent in team.agents:
         robot = make_robot(robot=team.config.robot if agent.robot is None else agent.robot, dim=2)
@@ -57,11 +57,13 @@ def orca_team_run(team, speed: float = 1.0) -> dict:
         loops.append(loop)
         states.append(np.asarray(robot.rest_state(agent.path[0]), float))
     params = (ORCA_NEIGHBOR_DIST, ORCA_MAX_NEIGHBORS, ORCA_TIME_HORIZON, ORCA_TIME_HORIZON_OBST)
-    sim = pyrvo.RVOSimulator(period, *params, rho + ORCA_RADIUS_PAD, speed)
+    sim = pyrvo.RVOSimulator(period, *params, max(radii) + ORCA_RADIUS_PAD, speed)
     goals = np.array([agent.path[-1] for agent in team.agents])
-    ids = [sim.add_agent((float(a.path[0][0]), float(a.path[0][1]))) for a in team.agents]
+    ids = [sim.add_agent((float(a.path[0][0]), float(a.path[0][1])), *params, a.robot_radius + ORCA_RADIUS_PAD, speed)
+           for a in team.agents]
     offsets = np.arange(1, SAMPLES_PER_PERIOD + 1) * (period / SAMPLES_PER_PERIOD)
     count, least, touching, agents_least = len(ids), math.inf, set(), math.inf
+    sums = np.add.outer(radii, radii)  # rho_i + rho_j
     arrival = np.full(count, np.nan)
     steps = int(math.ceil(team.config.t_final / period))
     for k in range(steps):
@@ -75,13 +77,13 @@ def orca_team_run(team, speed: float = 1.0) -> dict:
         references = [np.array([sim.get_agent_position(a).x, sim.get_agent_position(a).y]) for a in ids]
         where = np.array(references)
         spread = np.linalg.norm(where[:, None] - where[None], axis=2)
-        agents_least = min(agents_least, float(np.min(spread + np.diag(np.full(count, np.inf)))) - 2 * rho)
+        agents_least = min(agents_least, float(np.min(spread - sums + np.diag(np.full(count, np.inf)))))
         inside = np.stack([loop.states_between(state[None], y[None], offsets)[0, :, :2]
                            for loop, state, y in zip(loops, states, references, strict=True)], axis=1)  # (m, N, 2)
         states = [loop.state_at(state, y, period) for loop, state, y in zip(loops, states, references, strict=True)]
         for i in range(count):
             for j in range(i):
-                gap = float(np.min(np.linalg.norm(inside[:, i] - inside[:, j], axis=1))) - 2 * rho
+                gap = float(np.min(np.linalg.norm(inside[:, i] - inside[:, j], axis=1))) - sums[i, j]
                 least = min(least, gap)
                 if gap < 0.0:
                     touching.add((j, i))

@@ -146,14 +146,14 @@ def team_result(team, handles, context, stop_reason: str, wall: float) -> TeamRe
             continue
         first = float(times[np.argmax(near[:, i])])
         travel[i] = first if log is None else exact_arrival(*log, goals[i], tolerance, first)  # exact: solved
-    clearance = np.array([np.min(team.world.point_clearances(positions[:, i])) for i in range(len(names))])
+    clearance = np.array([np.min(world.point_clearances(positions[:, i])) for i, world in enumerate(team.worlds)])
     count = len(names)
     gaps = np.full((count, count), np.inf)
-    separation = 2.0 * team.world.robot_radius
+    radii = [agent.robot_radius for agent in team.agents]
     for i in range(count):
         for j in range(i + 1, count):
             gaps[i, j] = gaps[j, i] = float(np.min(np.linalg.norm(positions[:, i] - positions[:, j], axis=1))) \
-                - separation
+                - radii[i] - radii[j]
     back = np.searchsorted(times, times[-1] - DEADLOCK_TIME)
     moved = np.linalg.norm(positions[-1] - positions[back], axis=1)
     stuck = [name for i, name in enumerate(names)

@@ -7,7 +7,8 @@ assessment, path-pursuit planner, named ``{agent}/...``) and one ``coordinator``
 (coordination.governors.CoordinatedGovernors) to a builder; ``simulate_team`` runs it and
 returns a TeamResult whose figures are measured independently of the certificates.
 
-Every robot has the world's robot radius (the World inflates its obstacles by one radius). Chains
+Each robot has its own radius (the world's unless it gives one: the obstacles are inflated by it
+in that robot's own World, Team.worlds). Chains
 are stepped exactly at the period; other robots (unicycles, with the ball prediction) are
 integrated between updates with fixed RK2 steps.
 """
@@ -19,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from drake_gov._validation import InputError, as_finite_matrix
+from drake_gov._validation import InputError, as_finite_matrix, check_positive_float
 from drake_gov.coordination.result import CONTINUOUS_SAMPLES, DEADLOCK_DISTANCE, DEADLOCK_TIME, team_result
 from drake_gov.navigation.run_config import NavigationConfig
 
@@ -36,11 +37,14 @@ class Agent:
         name: unique in the team (its systems are named ``{name}/plant`` etc.).
         path: (m, d) waypoints [m], start first, goal last, clear of the inflated obstacles.
         robot: a robot configuration (drake_gov.config) or Robot; None for the team config's.
+        robot_radius: rho_i [m], or None for the world's (its obstacles are inflated by each
+            robot's own radius: Team.worlds).
     """
 
     name: str
     path: np.ndarray
     robot: object = None
+    robot_radius: float | None = None
 
 
 class Team:
@@ -61,6 +65,7 @@ class Team:
 
     def __init__(self, world, agents, name: str = "", config: NavigationConfig | None = None,
                  step_rule: str = "greedy", patience: int | None = -1, communication_radius: float | None = None):
+        from drake_gov.geometry.world import World
         from drake_gov.navigation.scenario import check_path
 
         config = NavigationConfig(governor_period=0.05) if config is None else config
@@ -76,21 +81,26 @@ class Team:
         names = [str(a.name) for a in agents]
         if len(set(names)) != len(names) or any(not n or "/" in n or "." in n for n in names):
             raise InputError(f"agent names must be unique, non-empty and without '/' or '.', got {names}")
-        checked = []
+        checked, worlds, by_radius = [], [], {world.robot_radius: world}
         for index, agent in enumerate(agents):
             path = as_finite_matrix(agent.path, f"agents[{index}].path")
             if path.shape[1] != world.dim:
                 raise InputError(f"agents[{index}] ({agent.name}): its path is {path.shape[1]}-D but the world "
                                  f"is {world.dim}-D")
-            checked.append(Agent(names[index], check_path(path, world), agent.robot))
-        separation = 2.0 * world.robot_radius
+            radius = world.robot_radius if agent.robot_radius is None else \
+                check_positive_float(agent.robot_radius, f"agents[{index}].robot_radius")
+            if radius not in by_radius:  # the same obstacles, inflated by this robot's radius
+                by_radius[radius] = World(world.obstacles, radius, world.workspace, dim=world.dim)
+            worlds.append(by_radius[radius])
+            checked.append(Agent(names[index], check_path(path, worlds[-1]), agent.robot, radius))
         # Starts that overlap cannot be certified; goals that overlap cannot both be reached (a goal
         # at another's start is what a swap is: that robot leaves it).
         for i, a in enumerate(checked):
             for b in checked[i + 1:]:
+                separation = a.robot_radius + b.robot_radius
                 for where, k in (("start", 0), ("goal", -1)):
                     if np.linalg.norm(a.path[k] - b.path[k]) < separation:
-                        raise InputError(f"agents {a.name} and {b.name}: their {where}s are less than two robot "
+                        raise InputError(f"agents {a.name} and {b.name}: their {where}s are less than their two "
                                          f"radii ({separation:g} m) apart")
         from drake_gov.coordination.governors import DEFAULT_PATIENCE, STEP_RULES
 
@@ -101,10 +111,13 @@ class Team:
         if patience is not None and (isinstance(patience, bool) or not isinstance(patience, int) or patience < 1):
             raise InputError(f"patience must be an integer >= 1 or None, got {patience!r}")
         self.world, self.agents, self.name, self.config = world, tuple(checked), str(name), config
+        #: Each agent's World: the obstacles inflated by its own radius.
+        self.worlds = tuple(worlds)
+        widest = max(a.robot_radius for a in checked)
         if communication_radius is not None and not (isinstance(communication_radius, (int, float))
-                                                     and communication_radius > 4.0 * world.robot_radius):
+                                                     and communication_radius > 4.0 * widest):
             raise InputError(f"communication_radius must be a number above two robot diameters "
-                             f"({4 * world.robot_radius:g} m) or None, got {communication_radius!r}")
+                             f"({4 * widest:g} m) or None, got {communication_radius!r}")
         self.step_rule, self.patience, self.communication_radius = step_rule, patience, communication_radius
 
     @property
@@ -143,7 +156,7 @@ def add_team(builder, team: Team) -> TeamHandles:
 
     config, period = team.config, team.config.governor_period
     handles = TeamHandles(None, [], [], [], [], [])
-    for agent in team.agents:
+    for agent, world in zip(team.agents, team.worlds, strict=True):
         robot = make_robot(robot=config.robot if agent.robot is None else agent.robot, dim=team.dim)
         prediction = sampled_data_prediction(robot.prediction)
         check_prediction(prediction, f"agent {agent.name}")
@@ -151,15 +164,15 @@ def add_team(builder, team: Team) -> TeamHandles:
         parts = (robot.add_to_builder(builder, agent.path[0], agent.name) if exact is None
                  else exact.add_to_builder(builder, agent.path[0], agent.name))
         safety = builder.AddNamedSystem(system_name(agent.name, "safety"),
-                                        SafetyAssessment(team.world, prediction, robot.state_size))
+                                        SafetyAssessment(world, prediction, robot.state_size))
         planner = builder.AddNamedSystem(system_name(agent.name, "planner"),
-                                         PathPursuitPlanner(agent.path, team.world, config.path_gain))
+                                         PathPursuitPlanner(agent.path, world, config.path_gain))
         for store, value in ((handles.robots, robot), (handles.parts, parts), (handles.safeties, safety),
                              (handles.planners, planner), (handles.exact_loops, exact)):
             store.append(value)
     names = [agent.name for agent in team.agents]
     coordinator = builder.AddNamedSystem("coordinator", CoordinatedGovernors(
-        names, handles.safeties, [team.world.robot_radius] * len(names), [a.path[0] for a in team.agents],
+        names, handles.safeties, [a.robot_radius for a in team.agents], [a.path[0] for a in team.agents],
         config.governor_gain, period, [planner_hooks(p).reference_horizon for p in handles.planners],
         team.step_rule, team.patience, team.communication_radius))
     handles.coordinator = coordinator

@@ -40,11 +40,11 @@ def team_playback_html(team, result, frame_period: float = FRAME_PERIOD) -> str:
     view = SimpleNamespace(world=team.world, dim=team.dim, path=np.vstack([a.path for a in team.agents]))
     draw_world(meshcat, team.world, "/drake_gov/world", team.dim)
     set_camera(meshcat, view)
-    rho, palette = team.world.robot_radius, colormaps["tab20"]
+    palette = colormaps["tab20"]
     paths = []
     for i, name in enumerate(result.names):
         r, g, b, _ = palette(i % 20)
-        root = f"/drake_gov/team/{name}"
+        root, rho = f"/drake_gov/team/{name}", team.agents[i].robot_radius
         meshcat.SetObject(f"{root}/robot", Sphere(rho), Rgba(r, g, b, 0.9))
         meshcat.SetObject(f"{root}/governor", Sphere(GOVERNOR_DOT * rho), Rgba(r, g, b, 1.0))
         meshcat.SetObject(f"{root}/held", Sphere(HELD_DOT * rho), Rgba(0.0, 0.0, 0.0, 1.0))
@@ -77,10 +77,11 @@ def team_playback_html(team, result, frame_period: float = FRAME_PERIOD) -> str:
     gaps = np.full(len(frames), np.inf)
     for i in range(len(paths)):
         for j in range(i):
-            gaps = np.minimum(gaps, np.linalg.norm(result.positions[samples, i] - result.positions[samples, j], axis=1))
+            apart = np.linalg.norm(result.positions[samples, i] - result.positions[samples, j], axis=1)
+            gaps = np.minimum(gaps, apart - team.agents[i].robot_radius - team.agents[j].robot_radius)
     arrived = np.sum(np.linalg.norm(result.positions[samples] - goals[None], axis=2) <= team.config.goal_tolerance,
                      axis=1)
-    extra = readout_html(frames, gaps - 2 * rho, arrived, ("least gap", "arrived"), ("m", f"of {len(paths)}"), (3, 0))
+    extra = readout_html(frames, gaps, arrived, ("least gap", "arrived"), ("m", f"of {len(paths)}"), (3, 0))
     extra += framing_html(team.dim, *scene_box(view))
     index = html.rfind("</body>")
     return html + extra if index < 0 else html[:index] + extra + html[index:]
