@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from drake_gov._validation import InputError, as_finite_matrix, check_positive_float
+from drake_gov.coordination.governors import DEFAULT_PATIENCE, STEP_RULES, CoordinatedGovernors
 from drake_gov.coordination.result import CONTINUOUS_SAMPLES, DEADLOCK_DISTANCE, DEADLOCK_TIME, team_result
 from drake_gov.navigation.run_config import NavigationConfig
 
@@ -64,7 +65,8 @@ class Team:
     """
 
     def __init__(self, world, agents, name: str = "", config: NavigationConfig | None = None,
-                 step_rule: str = "greedy", patience: int | None = -1, communication_radius: float | None = None):
+                 step_rule: str = "greedy", patience: int | None = DEFAULT_PATIENCE,
+                 communication_radius: float | None = None):
         from drake_gov.geometry.world import World
         from drake_gov.navigation.scenario import check_path
 
@@ -102,12 +104,8 @@ class Team:
                     if np.linalg.norm(a.path[k] - b.path[k]) < separation:
                         raise InputError(f"agents {a.name} and {b.name}: their {where}s are less than their two "
                                          f"radii ({separation:g} m) apart")
-        from drake_gov.coordination.governors import DEFAULT_PATIENCE, STEP_RULES
-
         if step_rule not in STEP_RULES:
             raise InputError(f"step_rule must be one of {', '.join(STEP_RULES)}, got {step_rule!r}")
-        if patience == -1:
-            patience = DEFAULT_PATIENCE
         if patience is not None and (isinstance(patience, bool) or not isinstance(patience, int) or patience < 1):
             raise InputError(f"patience must be an integer >= 1 or None, got {patience!r}")
         self.world, self.agents, self.name, self.config = world, tuple(checked), str(name), config
@@ -145,7 +143,6 @@ def add_team(builder, team: Team) -> TeamHandles:
     state and governor position at the governor period. Robots start at rest at their paths' starts."""
     from pydrake.systems.primitives import LogVectorOutput
 
-    from drake_gov.coordination.governors import CoordinatedGovernors
     from drake_gov.coordination.pairwise import check_prediction
     from drake_gov.planners.hooks import planner_hooks
     from drake_gov.planners.path_pursuit import PathPursuitPlanner
