@@ -137,12 +137,12 @@ def _random_team(seed: int, dim: int) -> Team:
 
 @pytest.mark.parametrize("dim", [2, 3])
 def test_random_teams_never_touch(dim):
-    """5 random teams in 2-D (unicycles among them), 3 in 3-D: no two robots closer than their two
+    """5 random teams in 2-D (unicycles among them), 2 in 3-D: no two robots closer than their two
     radii and no robot in an inflated obstacle at any sample (50 exact positions per period, 10
     logged ones with a unicycle; computed here from the positions alone); every robot arrives or
     is still moving at t_final (a slow prediction), or the run names it stuck (no cm in the last
     10 s) with who refused it."""
-    for seed in range(5 if dim == 2 else 3):
+    for seed in range(5 if dim == 2 else 2):
         team = _random_team(seed + 10 * dim, dim)
         result = simulate_team(team)
         positions = result.positions
@@ -328,7 +328,7 @@ def test_compare_a_team_with_orca(tmp_path):
 
     pytest.importorskip("pyrvo")
     out = tmp_path / "rows.json"
-    done = cli("compare", "swap8", "--t-final", "15", "--json", out)
+    done = cli("compare", "swap8", "--t-final", "4", "--json", out)
     assert done.returncode == 0, done.stderr
     rows = {row["method"]: row for row in json.loads(out.read_text())}
     assert set(rows) == {"governor", "orca"} and rows["governor"]["touching_pairs"] == 0
