@@ -73,7 +73,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_gov._log import WarnOnce
 from drake_gov._validation import InputError, check_positive_float, check_positive_int
-from drake_gov.coordination.pairwise import Range, motion_range, pair_level
+from drake_gov.coordination.pairwise import Range, box_reaches, motion_range, pair_level
 from drake_gov.governor import DEFAULT_GOVERNOR_GAIN, checked_step
 
 #: The proposal rules (CoordinatedGovernors' ``step_rule``; the module docstring).
@@ -172,6 +172,7 @@ class CoordinatedGovernors(LeafSystem):
         self._streaks = self.DeclareDiscreteState(BasicVector(np.zeros(count)))
         radii = np.asarray(self.radii)
         self._separations = radii[:, None] + radii[None, :]
+        self._skip = np.eye(count, dtype=bool)  # row i: robot i itself
         self.governor_position_outputs = [self.DeclareStateOutputPort(f"{name}.governor_position", index)
                                           for name, index in zip(self.names, self._positions, strict=True)]
         self.safety_level_outputs = [self.DeclareStateOutputPort(f"{name}.safety_level", index)
@@ -199,12 +200,9 @@ class CoordinatedGovernors(LeafSystem):
         boxes: the pairs are visited nearest box first and the visit stops where a box's gap is
         already at least the least level found (the exact level cannot be lower). ``unseen``
         (N,) marks robots beyond robot i's communication radius (the decentralised form: not checked)."""
-        low, high = np.asarray(candidate.box[0]), np.asarray(candidate.box[1])
-        gaps = np.maximum(0.0, np.maximum(low - boxes[:, 1], boxes[:, 0] - high))
-        reach = np.sqrt(np.einsum("ij,ij->i", gaps, gaps)) - self._separations[i]
-        reach[i] = math.inf
-        if unseen is not None:
-            reach[unseen] = math.inf
+        skip = self._skip[i] if unseen is None else (unseen | self._skip[i])
+        reach = box_reaches(np.asarray(candidate.box[0]), np.asarray(candidate.box[1]), boxes,
+                            self._separations[i], skip)
         best, culprit = upper, None
         for j in np.argsort(reach).tolist():
             if reach[j] >= best:

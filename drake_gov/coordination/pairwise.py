@@ -27,6 +27,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from drake_gov._validation import InputError
 from drake_gov.geometry.moving import hull_distance
@@ -85,6 +86,24 @@ def box_gap(a: tuple, b: tuple) -> float:
         gap = max(a_low - b_high, b_low - a_high, 0.0)
         total += gap * gap
     return math.sqrt(total)
+
+
+@njit(cache=True)
+def box_reaches(low, high, boxes, separations, skip):
+    """(N,) the gap between the box [low, high] (d,) and each of ``boxes`` (N, 2, d), minus
+    ``separations`` (N,); +inf where ``skip`` (N,) is true. Compiled: one call per candidate
+    (numpy's dozen small calls cost about 15 us)."""
+    out = np.empty(boxes.shape[0])
+    for j in range(boxes.shape[0]):
+        if skip[j]:
+            out[j] = np.inf
+            continue
+        total = 0.0
+        for a in range(low.shape[0]):
+            gap = max(low[a] - boxes[j, 1, a], boxes[j, 0, a] - high[a], 0.0)
+            total += gap * gap
+        out[j] = math.sqrt(total) - separations[j]
+    return out
 
 
 def pair_level(a: Range, b: Range, separation: float) -> float:

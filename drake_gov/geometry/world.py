@@ -282,6 +282,8 @@ class World(WorldDefaults):
             return self._grid.world_polygon_clearance(vertices, upper, self.robot_radius, self._walls)
         best = max(0.0, min(self._wall_gap(vertices.min(axis=0), vertices.max(axis=0)),
                             upper + self.robot_radius))
+        if self._broad is None:  # the walls alone (an empty room): nothing more to fetch
+            return best - self.robot_radius
         # The vertex mean lies in the set and, unlike y, near its middle: the
         # ball about it that holds the set is small, so few obstacles are fetched.
         anchor = vertices.sum(axis=0) * (1.0 / vertices.shape[0])
