@@ -313,6 +313,12 @@ def test_the_decentralised_form_never_touches():
                 skipped += int(np.any(distances[::50] > 2.0))
         assert skipped > 0, team.name  # some checks were skipped: the test exercises the claim
         assert not result.collision
+        # The proof's premise, from the logs: a governor (a point of its range) is never more than
+        # 2 L from its robot at an update (L when it was just accepted, 2 L while held).
+        leash = (2.0 - 2 * max(a.robot_radius for a in team.agents)) / 3.0
+        updates = slice(0, None, 50) if result.times[1] - result.times[0] < 0.002 else slice(0, None, 10)
+        reach = np.linalg.norm(result.governor[updates] - result.positions[updates], axis=2)
+        assert np.max(reach) <= 2 * leash + 1e-9, (team.name, float(np.max(reach)), leash)
     assert results[0].reached.all()
     with pytest.raises(ValueError, match="communication_radius must be a number above two robot diameters"):
         Team(base.world, base.agents, "x", base.config, communication_radius=0.5)
