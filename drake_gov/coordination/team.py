@@ -94,7 +94,11 @@ class Team:
             if radius not in by_radius:  # the same obstacles, inflated by this robot's radius
                 by_radius[radius] = World(world.obstacles, radius, world.workspace, dim=world.dim)
             worlds.append(by_radius[radius])
-            checked.append(Agent(names[index], check_path(path, worlds[-1]), agent.robot, radius))
+            try:
+                path = check_path(path, worlds[-1])
+            except InputError as error:
+                raise InputError(f"agents[{index}] ({agent.name}): {error}") from None
+            checked.append(Agent(names[index], path, agent.robot, radius))
         # Starts that overlap cannot be certified; goals that overlap cannot both be reached (a goal
         # at another's start is what a swap is: that robot leaves it).
         for i, a in enumerate(checked):
