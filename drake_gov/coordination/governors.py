@@ -158,7 +158,8 @@ class CoordinatedGovernors(LeafSystem):
         self.warn = WarnOnce("CoordinatedGovernors")
         #: Per robot: updates taken whole, taken after halving, held (no fraction clear).
         self.counts = [{"whole": 0, "halved": 0, "held": 0, "backed_off": 0} for _ in names]
-        #: Per robot: the robot whose range refused its last refused proposal (None: the world).
+        #: Per robot, per refused proposal: whose range refused it (None: the world; LEASH: the
+        #: decentralised form's leash).
         self.blocked_by: list[list[str | None]] = [[] for _ in names]
         self._rounds, self._round_time = 0, 0.0
         self.reference_inputs, self.robot_state_inputs = [], []
