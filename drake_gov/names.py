@@ -17,4 +17,5 @@ TEAMS = {
     "swap8": "8 robots (second-order chains) on a 4 m circle swap to the antipodes through a roundabout",
     "swap3d": "8 robots (second-order chains) on a 4 m sphere swap to the antipodes (3-D)",
     "aisles": "12 robots of mixed kinds (chains n = 1-3, unicycles) cross a warehouse's aisles head on",
+    "swarm3d": "16 quadrotors (Drake's QuadrotorPlant, actuator limits) swap through a 5 m sphere",
 }

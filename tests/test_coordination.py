@@ -276,17 +276,24 @@ def test_a_team_from_a_scenario_file(tmp_path):
 
 def test_the_built_in_teams():
     """Every name drake-gov offers builds its team: swap8 and swap3d (8 robots, 2-D / 3-D), aisles
-    (12 robots of chains n = 1-3 and unicycles in lanes); 15 s of aisles touch nothing."""
+    (12 robots of chains n = 1-3 and unicycles in lanes), swarm3d (16 quadrotors); 15 s of aisles
+    touch nothing, nor does a swap of 4 quadrotors (actuator limits in their static checks, their
+    true body positions checked at 10 samples per period) that arrives."""
     from drake_gov.coordination.builtin import builtin_team
     from drake_gov.names import TEAMS
 
     teams = {name: builtin_team(name) for name in TEAMS}
     assert teams["swap8"].dim == 2 and teams["swap3d"].dim == 3 and len(teams["swap3d"].agents) == 8
+    assert len(teams["swarm3d"].agents) == 16 and teams["swarm3d"].dim == 3
     kinds = {(type(a.robot).__name__, getattr(a.robot, "order", None)) for a in teams["aisles"].agents}
     assert len(teams["aisles"].agents) == 12 and len(kinds) == 4, kinds
     aisles = teams["aisles"]
     short = simulate_team(Team(aisles.world, aisles.agents, "aisles", aisles.config.replace(t_final=15.0)))
     assert not short.collision and short.sim_time == pytest.approx(15.0)
+    from drake_gov.robots.kinds import Quadrotor
+
+    drones = simulate_team(swap_team(4, dim=3, perturbation=0.2, seed=0, robot=Quadrotor()))
+    assert drones.reached.all() and not drones.collision and np.min(drones.min_gap) >= 0.0
     with pytest.raises(ValueError, match="team must be one of"):
         builtin_team("swap9")
 

@@ -1,4 +1,5 @@
-"""The built-in teams (drake_gov.names.TEAMS): swaps on a circle and a sphere, and a warehouse."""
+"""The built-in teams (drake_gov.names.TEAMS): swaps on a circle and a sphere (chains, and
+quadrotors), and a warehouse."""
 
 from __future__ import annotations
 
@@ -57,4 +58,8 @@ def builtin_team(name: str, config: NavigationConfig | None = None) -> Team:
         raise InputError(f"team must be one of {', '.join(TEAMS)}, got {name!r}")
     if name == "aisles":
         return aisles(config)
+    if name == "swarm3d":
+        from drake_gov.robots.kinds import Quadrotor
+
+        return swap_team(16, dim=3, robot=Quadrotor(), config=config, name=name)
     return swap_team(8, dim=3 if name == "swap3d" else 2, config=config, name=name)

@@ -53,19 +53,29 @@ class Range:
     box: tuple
 
 
+def _set_of(prediction):
+    """The prediction whose set is the motion range: a LimitedPrediction's base (its limits are a
+    margin in the static clearance, robots.limits: the set itself is the base's)."""
+    from drake_gov.robots.limits import LimitedPrediction
+
+    return prediction.base if isinstance(prediction, LimitedPrediction) else prediction
+
+
 def check_prediction(prediction, label: str) -> None:
     """Raises InputError unless ``motion_range`` covers this prediction (label: the agent's)."""
+    prediction = _set_of(prediction)
     name = getattr(prediction, "name", None)
     if name in BALL_PREDICTIONS and callable(getattr(prediction, "radius", None)):
         return
     if name in CHAIN_PREDICTIONS and (hasattr(prediction, "_vertices") or hasattr(prediction, "_level")):
         return
     raise InputError(f"{label}: many robots need a vandermonde or lyapunov chain prediction or a unicycle's "
-                     f"ball prediction (without speed or acceleration limits), got {name!r}")
+                     f"ball prediction, got {name!r}")
 
 
 def motion_range(prediction, state: np.ndarray, y: np.ndarray) -> Range:
     """The Range containing M(X, y) for a prediction ``check_prediction`` accepts."""
+    prediction = _set_of(prediction)
     if getattr(prediction, "name", None) in BALL_PREDICTIONS:
         points, radius = np.asarray(y, float)[None, :].copy(), float(prediction.radius(state, y))
     else:
