@@ -278,7 +278,8 @@ def test_the_built_in_teams():
     """Every name drake-gov offers builds its team: swap8 and swap3d (8 robots, 2-D / 3-D), aisles
     (12 robots of chains n = 1-3 and unicycles in lanes), swarm3d (16 quadrotors); 15 s of aisles
     touch nothing, nor does a swap of 4 quadrotors (actuator limits in their static checks, their
-    true body positions checked at 10 samples per period) that arrives."""
+    true body positions checked at 10 samples per period) that arrives; with exact_steps off the
+    chains of swap8 are integrated between updates and arrive as the exact ones (0.5 s)."""
     from drake_gov.coordination.builtin import builtin_team
     from drake_gov.names import TEAMS
 
@@ -296,6 +297,11 @@ def test_the_built_in_teams():
     assert drones.reached.all() and not drones.collision and np.min(drones.min_gap) >= 0.0
     with pytest.raises(ValueError, match="team must be one of"):
         builtin_team("swap9")
+    # exact_steps off: the chains integrated between updates (as a single run's), the same swap
+    swap = teams["swap8"]
+    integrated = simulate_team(Team(swap.world, swap.agents, "rk2", swap.config.replace(exact_steps=False)))
+    assert integrated.reached.all() and not integrated.collision
+    assert integrated.makespan == pytest.approx(simulate_team(swap).makespan, abs=0.5)
 
 
 def test_the_decentralised_form_never_touches():

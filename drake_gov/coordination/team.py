@@ -161,7 +161,8 @@ def add_team(builder, team: Team) -> TeamHandles:
         robot = make_robot(robot=config.robot if agent.robot is None else agent.robot, dim=team.dim)
         prediction = sampled_data_prediction(robot.prediction)
         check_prediction(prediction, f"agent {agent.name}")
-        exact = robot.exact_loop(period)  # None: a plant integrated between updates (a unicycle)
+        # None: a plant integrated between updates (a unicycle, a quadrotor; a chain with exact_steps off)
+        exact = robot.exact_loop(period) if config.exact_steps else None
         parts = (robot.add_to_builder(builder, agent.path[0], agent.name) if exact is None
                  else exact.add_to_builder(builder, agent.path[0], agent.name))
         safety = builder.AddNamedSystem(system_name(agent.name, "safety"),
