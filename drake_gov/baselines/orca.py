@@ -47,9 +47,7 @@ def orca_velocity(position, velocity, goal, others, other_velocities, radius: fl
         agent = sim.add_agent(_pair(at), *params, crowdnav.HUMAN_RADIUS + crowdnav.ORCA_RADIUS_PAD,
                               crowdnav.HUMAN_SPEED, _pair(moving))
         sim.set_agent_pref_velocity(agent, (0.0, 0.0))
-    towards = np.asarray(goal, float) - np.asarray(position, float)
-    distance = float(np.linalg.norm(towards))
-    preferred = towards / distance * speed if distance > 1.0 else towards
+    preferred = crowdnav.preferred_velocity(np.asarray(goal, float) - np.asarray(position, float), speed)
     sim.set_agent_pref_velocity(robot, _pair(preferred))
     sim.do_step()
     found = sim.get_agent_velocity(robot)

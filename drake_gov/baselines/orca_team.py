@@ -18,13 +18,14 @@ import math
 import numpy as np
 
 from drake_gov.navigation.exact_samples import SAMPLES_PER_PERIOD
-
-#: RVO2's neighbour distance [m], neighbours, time horizons [s] (CrowdNav's ORCA settings) and
-#: the radius it is given beyond the robot's own [m].
-ORCA_NEIGHBOR_DIST, ORCA_MAX_NEIGHBORS, ORCA_TIME_HORIZON, ORCA_TIME_HORIZON_OBST = 10.0, 10, 5.0, 5.0
-ORCA_RADIUS_PAD = 0.01
-#: Within this distance of its goal an agent prefers the remaining vector, not full speed [m].
-SLOW_DOWN = 1.0
+from drake_gov.scenarios.crowdnav import (  # CrowdNav's ORCA settings, as the crowd comparison's
+    ORCA_MAX_NEIGHBORS,
+    ORCA_NEIGHBOR_DIST,
+    ORCA_RADIUS_PAD,
+    ORCA_TIME_HORIZON,
+    ORCA_TIME_HORIZON_OBST,
+    preferred_velocity,
+)
 
 
 def orca_team_run(team, speed: float = 1.0) -> dict:
@@ -69,9 +70,7 @@ def orca_team_run(team, speed: float = 1.0) -> dict:
     for k in range(steps):
         for i, agent in enumerate(ids):
             at = sim.get_agent_position(agent)
-            towards = goals[i] - np.array([at.x, at.y])
-            distance = float(np.linalg.norm(towards))
-            preferred = towards / distance * speed if distance > SLOW_DOWN else towards
+            preferred = preferred_velocity(goals[i] - np.array([at.x, at.y]), speed)
             sim.set_agent_pref_velocity(agent, (float(preferred[0]), float(preferred[1])))
         sim.do_step()
         references = [np.array([sim.get_agent_position(a).x, sim.get_agent_position(a).y]) for a in ids]

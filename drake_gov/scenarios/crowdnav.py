@@ -44,6 +44,8 @@ GOAL = (0.0, CIRCLE_RADIUS)
 #: the human's plus this [m] (its policy's 0.01 m and safety space 0).
 ORCA_NEIGHBOR_DIST, ORCA_MAX_NEIGHBORS, ORCA_TIME_HORIZON, ORCA_TIME_HORIZON_OBST = 10.0, 10, 5.0, 5.0
 ORCA_RADIUS_PAD = 0.01
+#: Within this distance of its goal [m] CrowdNav's ORCA policy prefers the remaining vector, not full speed.
+ORCA_SLOW_DOWN = 1.0
 #: The crossing layouts, and how the robot knows the humans (geometry.moving: their ORCA paths,
 #: or their positions at each governor update and the speed bound).
 KINDS = ("circle", "square")
@@ -98,6 +100,13 @@ def draw_humans(seed: int, humans: int = 5, kind: str = "circle") -> tuple[np.nd
     return np.array(starts[1:]), np.array(goals[1:])
 
 
+def preferred_velocity(towards: np.ndarray, speed: float) -> np.ndarray:
+    """CrowdNav's ORCA policy's preferred velocity (2,) [m/s] for an agent ``towards`` (2,) [m]
+    from its goal: full ``speed`` straight at it, or the remaining vector within ORCA_SLOW_DOWN."""
+    distance = float(np.linalg.norm(towards))
+    return towards / distance * speed if distance > ORCA_SLOW_DOWN else towards
+
+
 def orca_paths(starts: np.ndarray, goals: np.ndarray, duration: float = TIME_LIMIT,
                time_step: float = TIME_STEP) -> tuple[np.ndarray, np.ndarray]:
     """(times (m,), positions (m, h, 2)): the humans walked by ORCA (pyrvo) from ``starts`` to
@@ -115,9 +124,7 @@ def orca_paths(starts: np.ndarray, goals: np.ndarray, duration: float = TIME_LIM
     for k in range(1, steps + 1):
         for agent, goal in zip(agents, goals, strict=True):
             at = simulator.get_agent_position(agent)
-            towards = np.asarray(goal, float) - np.array([at.x, at.y])
-            distance = float(np.linalg.norm(towards))
-            preferred = towards / distance * HUMAN_SPEED if distance > 1.0 else towards  # CrowdNav's ORCA policy
+            preferred = preferred_velocity(np.asarray(goal, float) - np.array([at.x, at.y]), HUMAN_SPEED)
             simulator.set_agent_pref_velocity(agent, (float(preferred[0]), float(preferred[1])))
         simulator.do_step()
         for j, agent in enumerate(agents):
