@@ -25,7 +25,7 @@ from drake_gov.coordination.swaps import swap_team
 
 def alone_makespan(team: Team) -> float:
     """The makespan if each robot ran alone along its path (the same governor)."""
-    times = [simulate_team(Team(team.world, [agent], "alone", team.config)).travel_times[0] for agent in team.agents]
+    times = [simulate_team(team.replace(agents=[agent], name="alone")).travel_times[0] for agent in team.agents]
     return float(max(times))
 
 

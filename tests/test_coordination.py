@@ -174,7 +174,7 @@ def test_swaps_arrive_without_contact():
     backed = simulate_team(team)
     assert backed.reached.all() and not backed.collision
     assert sum(c["backed_off"] for c in backed.counts) > 0
-    stubborn = simulate_team(Team(team.world, team.agents, "stubborn", team.config, patience=None))
+    stubborn = simulate_team(team.replace(patience=None))
     assert stubborn.deadlock and not stubborn.collision and stubborn.stuck
     straight = simulate_team(swap_team(4, roundabout=False))
     assert straight.deadlock and not straight.collision and not straight.reached.any()
@@ -198,6 +198,8 @@ def test_bad_teams_are_one_line_errors():
         Team(world, [Agent("a", path)], config=period, step_rule="fast")
     with pytest.raises(ValueError, match="patience must be an integer >= 1 or None"):
         Team(world, [Agent("a", path)], config=period, patience=0)
+    with pytest.raises(ValueError, match="Team.replace takes no 'speed'"):
+        Team(world, [Agent("a", path)], config=period).replace(speed=2.0)
     with pytest.raises(ValueError, match="agent a: many robots need a vandermonde or lyapunov chain prediction"):
         simulate_team(Team(world, [Agent("a", path, config.Unicycle())], config=period))
 
@@ -289,7 +291,7 @@ def test_the_built_in_teams():
     kinds = {(type(a.robot).__name__, getattr(a.robot, "order", None)) for a in teams["aisles"].agents}
     assert len(teams["aisles"].agents) == 12 and len(kinds) == 4, kinds
     aisles = teams["aisles"]
-    short = simulate_team(Team(aisles.world, aisles.agents, "aisles", aisles.config.replace(t_final=15.0)))
+    short = simulate_team(aisles.replace(config=aisles.config.replace(t_final=15.0)))
     assert not short.collision and short.sim_time == pytest.approx(15.0)
     from drake_gov.robots.kinds import Quadrotor
 
@@ -299,7 +301,7 @@ def test_the_built_in_teams():
         builtin_team("swap9")
     # exact_steps off: the chains integrated between updates (as a single run's), the same swap
     swap = teams["swap8"]
-    integrated = simulate_team(Team(swap.world, swap.agents, "rk2", swap.config.replace(exact_steps=False)))
+    integrated = simulate_team(swap.replace(config=swap.config.replace(exact_steps=False)))
     assert integrated.reached.all() and not integrated.collision
     assert integrated.makespan == pytest.approx(simulate_team(swap).makespan, abs=0.5)
 
@@ -311,11 +313,11 @@ def test_the_decentralised_form_never_touches():
     were beyond R at updates (their checks skipped), and every robot of the swap arrives."""
     base = swap_team(8, perturbation=0.2, seed=1)
     central = simulate_team(base)
-    everyone = simulate_team(Team(base.world, base.agents, "far", base.config, communication_radius=1e6))
+    everyone = simulate_team(base.replace(communication_radius=1e6))
     np.testing.assert_array_equal(everyone.positions, central.positions)
-    teams = [Team(base.world, base.agents, "near", base.config, communication_radius=2.0)]
+    teams = [base.replace(name="near", communication_radius=2.0)]
     team = _random_team(21, 2)
-    teams.append(Team(team.world, team.agents, team.name, team.config.replace(t_final=20.0), communication_radius=2.0))
+    teams.append(team.replace(config=team.config.replace(t_final=20.0), communication_radius=2.0))
     results = [simulate_team(team) for team in teams]
     for team, result in zip(teams, results, strict=True):
         positions, skipped = result.positions, 0
@@ -334,7 +336,7 @@ def test_the_decentralised_form_never_touches():
         assert np.max(reach) <= 2 * leash + 1e-9, (team.name, float(np.max(reach)), leash)
     assert results[0].reached.all()
     with pytest.raises(ValueError, match="communication_radius must be a number above two robot diameters"):
-        Team(base.world, base.agents, "x", base.config, communication_radius=0.5)
+        base.replace(communication_radius=0.5)
 
 
 def test_compare_a_team_with_orca(tmp_path):

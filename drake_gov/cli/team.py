@@ -17,7 +17,7 @@ def run_team(args, team=None) -> int:
     """Runs ``team`` (None: the built-in team ``args.scenario``) and prints a row per robot and the
     run's figures."""
     from drake_gov import config as schemas
-    from drake_gov.coordination import Team, simulate_team
+    from drake_gov.coordination import simulate_team
     from drake_gov.coordination.builtin import builtin_team
 
     defaults = {"robot": None, "fov": None, "no_memory": False, "compare_known": False, "wait": False,
@@ -39,9 +39,7 @@ def run_team(args, team=None) -> int:
         changes["robot"] = schemas.IntegratorChain(**{k: getattr(args, k) for k in ("order", "prediction")
                                                       if getattr(args, k) is not None})
     if changes:
-        config = team.config.replace(**changes)
-        team = builtin_team(args.scenario, config) if built else Team(
-            team.world, team.agents, team.name, config, team.step_rule, team.patience, team.communication_radius)
+        team = team.replace(config=team.config.replace(**changes))
     result = simulate_team(team)
     print(f"{'agent':6s} {'reached':7s} {'travel [s]':>10s} {'min gap to robots [m]':>21s} "
           f"{'min clearance [m]':>17s} {'holds':>5s}")
@@ -86,9 +84,9 @@ def compare_team(args) -> int:
     if unknown:
         raise CliError(f"--methods: {unknown[0]!r} does not run a team; a team compares {', '.join(TEAM_METHODS)}")
     team = builtin_team(args.target)
-    if args.t_final is not None or args.governor_gain is not None:
-        changes = {k: v for k, v in (("t_final", args.t_final), ("governor_gain", args.governor_gain)) if v is not None}
-        team = builtin_team(args.target, team.config.replace(**changes))
+    changes = {k: v for k, v in (("t_final", args.t_final), ("governor_gain", args.governor_gain)) if v is not None}
+    if changes:
+        team = team.replace(config=team.config.replace(**changes))
     rows = []
     for method in methods:
         if method == "governor":

@@ -122,6 +122,17 @@ class Team:
                              f"({4 * widest:g} m) or None, got {communication_radius!r}")
         self.step_rule, self.patience, self.communication_radius = step_rule, patience, communication_radius
 
+    def replace(self, **changes) -> Team:
+        """A changed copy (checked again): any of world, agents, name, config, step_rule, patience,
+        communication_radius."""
+        fields = {"world": self.world, "agents": self.agents, "name": self.name, "config": self.config,
+                  "step_rule": self.step_rule, "patience": self.patience,
+                  "communication_radius": self.communication_radius}
+        unknown = sorted(set(changes) - set(fields))
+        if unknown:
+            raise InputError(f"Team.replace takes no {unknown[0]!r} (one of {', '.join(fields)})")
+        return Team(**{**fields, **changes})
+
     @property
     def dim(self) -> int:
         return self.world.dim
