@@ -2,6 +2,7 @@
 lemma on disturbed trajectories, and robust closed-loop runs that never touch an obstacle."""
 
 import dataclasses
+import re
 
 import numpy as np
 import pytest
@@ -221,13 +222,13 @@ def test_a_robot_without_a_proved_margin_is_refused():
     ("{latency: [0.02]}", "robust latency must be \\[tau_1, tau_2\\], two finite numbers >= 0"),
 ])
 def test_bad_robust_entries_name_the_entry(tmp_path, entry, message):
-    from drake_gov.config import load_scenario
+    from helpers import file_error_message
 
-    path = tmp_path / "room.yaml"
-    path.write_text(f"robot_radius: 0.2\npath: [[1, 1], [9, 9]]\ngovernor: {{period: 0.05}}\nrobust: {entry}\n")
-    with pytest.raises(ValueError, match=message) as caught:
-        load_scenario(path)
-    assert "robust" in str(caught.value) and "\n" not in str(caught.value)
+    from drake_gov.config import ScenarioFileError, load_scenario
+
+    text = f"robot_radius: 0.2\npath: [[1, 1], [9, 9]]\ngovernor: {{period: 0.05}}\nrobust: {entry}\n"
+    found = file_error_message(tmp_path, text, load_scenario, ScenarioFileError)  # one line, from the file
+    assert re.search(message, found) and "robust" in found, found
 
 
 def test_a_scenario_file_and_the_cli_run_robust(tmp_path, capsys):
