@@ -9,7 +9,7 @@ from shapely.geometry import MultiPoint
 
 from drake_gov import World, config, default_roots, scenarios, simulate
 from drake_gov.coordination import Agent, Team, motion_range, pair_level, simulate_team
-from drake_gov.coordination.pairwise import box_gap
+from drake_gov.coordination.pairwise import box_reaches
 from drake_gov.coordination.swaps import swap_team
 from drake_gov.navigation.run_config import NavigationConfig
 from drake_gov.robots import IntegratorChain
@@ -73,7 +73,8 @@ def test_pair_level_matches_brute_force(dim):
         expected = distance - separation
         worst = max(worst, abs(got - expected))
         assert got == pytest.approx(expected, abs=1e-6), (trial, got, expected)
-        assert box_gap(ranges[0].box, ranges[1].box) <= distance + 1e-9  # the broad phase's lower bound
+        box_gap = box_reaches(*ranges[0].box, ranges[1].box[None], np.zeros(1), np.zeros(1, dtype=bool))[0]
+        assert box_gap <= distance + 1e-9  # the broad phase's lower bound
     print(f"\n{dim}-D pairwise level: worst error {worst:.1e} over 60 pairs")
 
 

@@ -202,7 +202,7 @@ class CoordinatedGovernors(LeafSystem):
         already at least the least level found (the exact level cannot be lower). ``unseen``
         (N,) marks robots beyond robot i's communication radius (the decentralised form: not checked)."""
         skip = self._skip[i] if unseen is None else (unseen | self._skip[i])
-        reach = box_reaches(np.asarray(candidate.box[0]), np.asarray(candidate.box[1]), boxes,
+        reach = box_reaches(candidate.box[0], candidate.box[1], boxes,
                             self._separations[i], skip)
         best, culprit = upper, None
         for j in np.argsort(reach).tolist():

@@ -17,7 +17,7 @@ distance (geometry.moving.hull_distance: 1e-9 m) minus both radii, so sigma_ij i
 the simplices and balls and a lower bound (the safe side) for a general ellipsoid. Where the
 hull distance cannot be certified it is NaN and the caller treats the pair as unsafe.
 
-A broad phase over axis-aligned boxes (``box_gap``) skips pairs that cannot lower a level:
+A broad phase over axis-aligned boxes (``box_reaches``) skips pairs that cannot lower a level:
 the distance between two sets is at least the gap between their boxes.
 """
 
@@ -45,12 +45,12 @@ class Range:
     Attributes:
         points: (m, d).
         radius: >= 0 [m].
-        box: (lower corner, upper corner) of the set, each a tuple of d floats.
+        box: (2, d) the set's lower and upper corners.
     """
 
     points: np.ndarray
     radius: float
-    box: tuple
+    box: np.ndarray
 
 
 def _set_of(prediction):
@@ -83,26 +83,15 @@ def motion_range(prediction, state: np.ndarray, y: np.ndarray) -> Range:
 
         points, radius = range_points(prediction, state, y)
     radius = float(radius)
-    box = (tuple((points.min(axis=0) - radius).tolist()), tuple((points.max(axis=0) + radius).tolist()))
-    return Range(points, radius, box)
-
-
-def box_gap(a: tuple, b: tuple) -> float:
-    """The distance [m] between two boxes (lower, upper) (0 where they overlap): at most the
-    distance between any sets inside them."""
-    # Plain floats: two or three coordinates per pair, where numpy's per-call cost dominated.
-    total = 0.0
-    for a_low, a_high, b_low, b_high in zip(a[0], a[1], b[0], b[1], strict=True):
-        gap = max(a_low - b_high, b_low - a_high, 0.0)
-        total += gap * gap
-    return math.sqrt(total)
+    return Range(points, radius, np.array([points.min(axis=0) - radius, points.max(axis=0) + radius]))
 
 
 @njit(cache=True)
 def box_reaches(low, high, boxes, separations, skip):
     """(N,) the gap between the box [low, high] (d,) and each of ``boxes`` (N, 2, d), minus
-    ``separations`` (N,); +inf where ``skip`` (N,) is true. Compiled: one call per candidate
-    (numpy's dozen small calls cost about 15 us)."""
+    ``separations`` (N,); +inf where ``skip`` (N,) is true. The gap between two boxes is at most
+    the distance between any sets inside them. Compiled: one call per candidate (numpy's dozen
+    small calls cost about 15 us)."""
     out = np.empty(boxes.shape[0])
     for j in range(boxes.shape[0]):
         if skip[j]:

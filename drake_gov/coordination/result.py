@@ -11,6 +11,7 @@ their two radii (at those samples: the certificates cover the times between them
 from __future__ import annotations
 
 import math
+from collections import Counter
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -159,12 +160,7 @@ def team_result(team, handles, context, stop_reason: str, wall: float) -> TeamRe
     stuck = [name for i, name in enumerate(names)
              if np.isnan(travel[i]) and times[-1] >= DEADLOCK_TIME and moved[i] < DEADLOCK_DISTANCE]
     coordinator = handles.coordinator
-    blocked = []
-    for refusals in coordinator.blocked_by:
-        tally = {}
-        for who in refusals:
-            tally[who or "world"] = tally.get(who or "world", 0) + 1
-        blocked.append(tally)
+    blocked = [dict(Counter(who or "world" for who in refusals)) for refusals in coordinator.blocked_by]
     return TeamResult(names=names, times=times, positions=positions, governor=governor, travel_times=travel,
                       min_clearance=clearance, min_gap=gaps,
                       holds=np.array([c["held"] for c in coordinator.counts]), blocked_by=blocked,
