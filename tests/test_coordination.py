@@ -357,6 +357,8 @@ def test_compare_a_team_with_orca(tmp_path):
     assert rows["governor"]["min_gap"] >= 0.0 and set(rows["orca"]) == set(rows["governor"])
     refused = cli("compare", "swap8", "--methods", "governor,cbf_qp")
     assert refused.returncode == 2 and "'cbf_qp' does not run a team" in refused.stderr
+    refused = cli("compare", "swap8", "--cbf-speed", "2")  # a single-robot comparison's option
+    assert refused.returncode == 2 and "--cbf-speed does not apply to a team of robots" in refused.stderr
 
 
 def test_robots_of_different_radii():

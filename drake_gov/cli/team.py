@@ -11,6 +11,20 @@ from drake_gov.cli.common import EXIT_COLLISION, EXIT_NOT_REACHED, CliError
 
 #: run options a team takes (the rest are single-robot options: refused in one line).
 TEAM_OPTIONS = ("order", "prediction", "governor_gain", "governor_period", "t_final", "json", "save", "html")
+#: compare options a team takes (the rest are the single-robot comparison's).
+TEAM_COMPARE_OPTIONS = ("methods", "governor_gain", "t_final", "json")
+
+
+def _refuse_others(args, taken: tuple, target: str) -> None:
+    """One line for an option given that a team does not take: any option whose value is not the
+    command's own default (parsed again from the bare command, so that no default is copied here)."""
+    from drake_gov.cli import build_parser
+
+    defaults = vars(build_parser().parse_args([args.command, target]))
+    for key, value in vars(args).items():
+        if key not in taken and key != "func" and value != defaults.get(key):  # (func: the handler)
+            raise CliError(f"--{key.replace('_', '-')} does not apply to a team of robots ({target}); "
+                           f"a team takes --{', --'.join(o.replace('_', '-') for o in taken)}")
 
 
 def run_team(args, team=None) -> int:
@@ -20,15 +34,7 @@ def run_team(args, team=None) -> int:
     from drake_gov.coordination import simulate_team
     from drake_gov.coordination.builtin import builtin_team
 
-    defaults = {"robot": None, "fov": None, "no_memory": False, "compare_known": False, "wait": False,
-                "host": None, "meshcat": False}
-    for key, value in vars(args).items():
-        if key in TEAM_OPTIONS or key in ("scenario", "command", "func") or value is None or value is False:
-            continue
-        if key in defaults and value == defaults[key]:
-            continue
-        raise CliError(f"--{key.replace('_', '-')} does not apply to a team of robots ({args.scenario}); "
-                       f"a team takes --{', --'.join(o.replace('_', '-') for o in TEAM_OPTIONS)}")
+    _refuse_others(args, TEAM_OPTIONS, args.scenario)
     built = team is None
     team = builtin_team(args.scenario) if built else team
     changes = {k: getattr(args, k) for k in ("governor_gain", "governor_period", "t_final")
@@ -78,6 +84,7 @@ def compare_team(args) -> int:
     from drake_gov.names import COMPARISON_METHODS, TEAM_METHODS
 
     check_writable(args.json, "--json", (".json",))
+    _refuse_others(args, TEAM_COMPARE_OPTIONS, args.target)
     given = [m.strip() for m in args.methods.split(",") if m.strip()]
     methods = list(TEAM_METHODS) if given == list(COMPARISON_METHODS) else given  # the default: a team's
     unknown = [m for m in methods if m not in TEAM_METHODS]
