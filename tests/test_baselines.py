@@ -13,6 +13,7 @@ from drake_gov.baselines.compare import comparison_row, outcome
 from drake_gov.baselines.params import BaselineParams, check_methods
 from drake_gov.baselines.run import deadlock_time, fastest_safe_speed, run_baseline, run_methods
 from drake_gov.config import IntegratorChain, Unicycle
+from drake_gov.robots.integrator_chain import IntegratorChain as IntegratorChainRobot
 from drake_gov.robots.kinds import Quadrotor
 from drake_gov.robots.phd import default_roots, phd_gains
 
@@ -292,3 +293,105 @@ def test_methods_are_a_campaign_axis():
                             "methods": ["cbf_qp"]})
     with pytest.raises(ValueError, match="quadrotor robot declares no cbf_qp baseline"):
         check_runs(expand(drone))
+
+
+class _PointRobot:
+    """A velocity-controlled point x' = u under u = k (g - x), written here from Drake's
+    Integrator and a Python controller, with the comparison hooks (not a drake_gov robot class):
+    the baselines must drive it through the Robot interface alone."""
+
+    baselines = ("cbf_qp", "constant_speed")
+    headings = None
+
+    def __init__(self, k: float):
+        from drake_gov.robots.predictions import make_prediction
+
+        self.k, self.dim, self.state_size = k, 2, 2
+        self.prediction = make_prediction("vandermonde", 1, 2, np.array([-k]))
+        self.max_step_size = IntegratorChainRobot(1, 2, roots=[-k]).max_step_size
+
+    def add_open_loop(self, builder, start, name=""):
+        from pydrake.systems.framework import LeafSystem
+        from pydrake.systems.primitives import Integrator
+
+        from drake_gov.robots.base import OpenLoopSystems, RobotSystems
+
+        k = self.k
+
+        class Controller(LeafSystem):
+            def __init__(self):
+                super().__init__()
+                self.goal = self.DeclareVectorInputPort("governor_position", 2)
+                self.state = self.DeclareVectorInputPort("robot_state", 2)
+                self.DeclareVectorOutputPort("u", 2, self._u, prerequisites_of_calc={self.all_input_ports_ticket()})
+
+            def _u(self, context, out):
+                out.SetFromVector(k * (self.goal.Eval(context) - self.state.Eval(context)))
+
+        plant = builder.AddSystem(Integrator(np.asarray(start, float)))
+        controller = builder.AddSystem(Controller())
+        builder.Connect(plant.get_output_port(), controller.state)
+        systems = RobotSystems(plant=plant, controller=controller, governor_position=controller.goal,
+                               robot_state=plant.get_output_port(), robot_position=plant.get_output_port())
+        return OpenLoopSystems(systems, controller.get_output_port(), plant.get_input_port(), 0.0)
+
+    def control_inputs(self, states, goals):
+        return self.k * (np.asarray(goals) - np.asarray(states))
+
+    def input_speeds(self, states, inputs):
+        return np.linalg.norm(inputs, axis=1)
+
+    def filter_dynamics(self):
+        from drake_gov.robots.base import ChainDynamics
+
+        return ChainDynamics(np.array([-self.k]))
+
+    def add_to_builder(self, builder, start, name=""):
+        loop = self.add_open_loop(builder, start, name)
+        builder.Connect(loop.u_nominal, loop.u)
+        return loop.systems
+
+    def rest_state(self, position):
+        return np.asarray(position, float)
+
+    def speeds(self, states, governor):
+        return np.linalg.norm(self.control_inputs(states, governor), axis=1)
+
+    def describe(self):
+        return {"robot": "point", "order": 1, "prediction": "vandermonde"}
+
+
+def test_a_robot_defined_here_runs_every_method_through_the_robot_interface():
+    """The baselines use only the Robot hooks: a point written here (Drake's Integrator, its own
+    controller) runs the CBF-QP filter and constant-speed tracking exactly as the library's
+    first-order chain with the same root, to 1e-9 s and 1e-9 m."""
+    scenario = scenarios.get_scenario("cluttered")
+    params = BaselineParams(constant_speed=0.8)
+    for method in ("cbf_qp", "constant_speed"):
+        mine = run_baseline(scenario, _PointRobot(1.5), method, params, t_final=40.0).result
+        chain = run_baseline(scenario, IntegratorChainRobot(1, 2, roots=[-1.5]), method, params, t_final=40.0).result
+        assert mine.travel_time == pytest.approx(chain.travel_time, abs=1e-9), method
+        assert mine.min_clearance == pytest.approx(chain.min_clearance, abs=1e-9), method
+        assert np.allclose(mine.positions, chain.positions, atol=1e-9, rtol=0.0), method
+        assert mine.robot == "point" and chain.robot == "integrator_chain"
+
+
+def test_a_robot_without_the_hooks_is_refused_by_name():
+    """A robot that declares a method but not the one asked, or none: one line naming it."""
+    scenario = scenarios.get_scenario("cluttered")
+    robot = _PointRobot(1.5)
+    robot.baselines = ("constant_speed",)
+    with pytest.raises(ValueError, match=r"cbf_qp cannot drive the point robot \(it declares constant_speed\)"):
+        run_baseline(scenario, robot, "cbf_qp", BaselineParams(), t_final=5.0)
+    robot.baselines = ()
+    with pytest.raises(ValueError, match="no comparison method can drive the point robot: it declares no baselines"):
+        run_baseline(scenario, robot, "constant_speed", BaselineParams(constant_speed=1.0), t_final=5.0)
+
+
+def test_each_kind_declares_the_baselines_its_robots_declare():
+    """compare refuses by the registration (before building); a run by the robot: they agree."""
+    from drake_gov.robots import registry
+
+    for kind in registry.robot_kinds():
+        dim = 3 if kind.name == "quadrotor" else 2
+        assert tuple(kind.build(kind.schema(), dim).baselines) == tuple(kind.baselines), kind.name

@@ -44,6 +44,7 @@ from pydrake.systems.framework import LeafSystem
 from drake_gov._log import WarnOnce
 from drake_gov._validation import InputError, as_finite_vector, check_positive_float, check_positive_int
 from drake_gov.baselines.half_spaces import NearbyObstacles
+from drake_gov.robots.base import ChainDynamics, PointAheadDynamics
 from drake_gov.robots.phd import phd_gains
 
 #: Control period [s] of the filter (100 Hz: a common rate for a CBF-QP on a mobile robot).
@@ -287,6 +288,19 @@ class UnicycleCbfFilter(QpSafetyFilter):
 
     def brake(self, state: np.ndarray) -> np.ndarray:
         return np.zeros(2)
+
+
+def cbf_filter(world, dynamics, *, period: float, cutoff: float, max_input: float | None,
+               lookahead: float) -> QpSafetyFilter:
+    """The filter for a robot's ``filter_dynamics()``: CbfQpFilter for ChainDynamics (its
+    roots, ``max_input``), UnicycleCbfFilter for PointAheadDynamics (its rate as the CBF gain,
+    ``lookahead``, its speed limits as the input box)."""
+    if isinstance(dynamics, ChainDynamics):
+        return CbfQpFilter(world, dynamics.roots, period=period, cutoff=cutoff, max_input=max_input)
+    if isinstance(dynamics, PointAheadDynamics):
+        return UnicycleCbfFilter(world, dynamics.rate, lookahead=lookahead, period=period, cutoff=cutoff,
+                                 max_speed=dynamics.max_speed, max_turn_rate=dynamics.max_turn_rate)
+    raise InputError(f"no CBF-QP filter is built for {dynamics!r} (ChainDynamics or PointAheadDynamics)")
 
 
 def _check_margin(margin) -> float:

@@ -34,8 +34,6 @@ from drake_gov.navigation.simulate import (
     simulate,
 )
 from drake_gov.planners.free_space import path_length
-from drake_gov.robots.integrator_chain import IntegratorChain, chain_plant_diagram, phd_controller_diagram
-from drake_gov.robots.unicycle import Unicycle, UnicycleController, UnicyclePlant, command, limit_speeds
 
 #: A robot slower than this [m/s] for DEADLOCK_TIME [s], away from the goal, is deadlocked.
 DEADLOCK_SPEED = 0.01
@@ -71,30 +69,25 @@ class MethodRun:
     speed: float | None = None
 
 
-def comparison_robot(scenario, robot):
-    """The robot a comparison runs: an integrator chain or a unicycle, in a 2-D scenario."""
+def comparison_robot(scenario, robot, method: str | None = None):
+    """The robot a comparison runs, in a 2-D scenario: one that declares the baselines
+    (Robot hooks ``baselines``, ``add_open_loop``, ...; ``method`` among them when given)."""
     robot = run_robot(scenario, robot)
-    if not isinstance(robot, (IntegratorChain, Unicycle)):
-        raise InputError(f"the comparison runs integrator chains and unicycles (the CBF-QP filters are built "
-                         f"for x^(n) = u and the unicycle's point ahead of its axle); got {type(robot).__name__}")
+    label = f"the {robot.describe().get('robot') or type(robot).__name__} robot"
+    if not robot.baselines:
+        raise InputError(f"no comparison method can drive {label}: it declares no baselines (the CBF-QP "
+                         f"filters are built for x^(n) = u and the unicycle's point ahead of its axle)")
+    if method is not None and method not in robot.baselines:
+        raise InputError(f"{method} cannot drive {label} (it declares {', '.join(robot.baselines)})")
     if scenario.dim != 2:
         raise InputError(f"the comparison runs 2-D scenarios, {scenario.name or 'this one'} is {scenario.dim}-D")
     return robot
 
 
 def robot_inputs(robot, states: np.ndarray, targets: np.ndarray) -> np.ndarray:
-    """(N, 2) the robot controller's input towards logged goals (N, 2) at logged states: an
-    integrator chain's PhD law (chain_inputs), a unicycle's (v, omega)."""
-    if isinstance(robot, IntegratorChain):
-        return chain_inputs(robot, states, targets)
-    return np.array([limit_speeds(command(robot.controller, x, y, **robot.gains), robot.limits["max_speed"],
-                                  robot.limits["max_turn_rate"]) for x, y in zip(states, targets, strict=True)])
-
-
-def chain_inputs(robot: IntegratorChain, states: np.ndarray, targets: np.ndarray) -> np.ndarray:
-    """(N, d) the PhD law u = kappa_0 y - sum_i kappa_i x^(i) at logged states (N, n*d) and goals (N, d)."""
-    stacked = np.asarray(states).reshape(len(states), robot.order, robot.dim)
-    return robot.gains[0] * np.asarray(targets) - np.einsum("i,nid->nd", robot.gains, stacked)
+    """(N, m) the robot controller's input towards logged goals (N, 2) at logged states
+    (the robot's ``control_inputs``: an integrator chain's PhD law, a unicycle's (v, omega))."""
+    return robot.control_inputs(states, targets)
 
 
 def run_governor(scenario, robot, *, t_final=None, governor_gain=None) -> MethodRun:
@@ -120,7 +113,7 @@ def run_baseline(scenario, robot, method: str, params: BaselineParams | None = N
     params = (params or BaselineParams()).check()
     if method not in ("cbf_qp", "constant_speed"):
         raise InputError(f"method must be cbf_qp or constant_speed, got {method!r}")
-    robot = comparison_robot(scenario, robot)
+    robot = comparison_robot(scenario, robot, method)
     t_final = scenario.t_final if t_final is None else float(t_final)
     if speed is None:
         speed = params.cbf_speed if method == "cbf_qp" else params.constant_speed
@@ -129,35 +122,34 @@ def run_baseline(scenario, robot, method: str, params: BaselineParams | None = N
     if method == "constant_speed":  # its carrot alone takes L / v: never a timeout by construction
         t_final = max(t_final, path_length(scenario.path) / speed + TRACKING_SLACK)
     builder = DiagramBuilder()
-    start, dim = scenario.start, scenario.dim
-    parts = _robot_blocks(builder, robot, start)
+    parts = robot.add_open_loop(builder, scenario.start)
+    systems = parts.systems
     if method == "cbf_qp" and params.nominal == "goal":
         target = builder.AddNamedSystem("carrot", ConstantVectorSource(scenario.goal)).get_output_port()
     else:
         carrot = builder.AddNamedSystem("carrot", CarrotReference(
-            scenario.path, speed, params.max_lead if method == "cbf_qp" else None, speed * parts["lag"]))
-        builder.Connect(parts["robot_position"], carrot.robot_position_input)
+            scenario.path, speed, params.max_lead if method == "cbf_qp" else None, speed * parts.lag))
+        builder.Connect(systems.robot_position, carrot.robot_position_input)
         target = carrot.carrot_position_output
-    builder.Connect(target, parts["goal_in"])
+    builder.Connect(target, systems.governor_position)
     cbf = None
     step = robot.max_step_size
     if method == "cbf_qp":
         cbf = builder.AddNamedSystem("cbf_qp", _filter(scenario.world, robot, params))
-        builder.Connect(parts["u_out"], cbf.u_nominal_input)
-        builder.Connect(parts["robot_state"], cbf.robot_state_input)
-        builder.Connect(cbf.u_output, parts["u_in"])
+        builder.Connect(parts.u_nominal, cbf.u_nominal_input)
+        builder.Connect(systems.robot_state, cbf.robot_state_input)
+        builder.Connect(cbf.u_output, parts.u)
         u_port = cbf.u_output
         step = min(step, params.cbf_period)
     else:
-        builder.Connect(parts["u_out"], parts["u_in"])
-        u_port = parts["u_out"]
-    logged = {"robot_state": parts["robot_state"], "robot_position": parts["robot_position"], "carrot": target,
+        builder.Connect(parts.u_nominal, parts.u)
+        u_port = parts.u_nominal
+    logged = {"robot_state": systems.robot_state, "robot_position": systems.robot_position, "carrot": target,
               "u": u_port}
     loggers = {k: LogVectorOutput(port, builder, publish_period=LOG_PERIOD) for k, port in logged.items()}
     diagram = builder.Build()
     config = SimulatorConfig(integration_scheme="runge_kutta2", max_step_size=step, use_error_control=False)
-    position_port, state_port = parts["robot_position"], parts["robot_state"]
-    chain = isinstance(robot, IntegratorChain)
+    position_port, state_port = systems.robot_position, systems.robot_state
     stall = {"since": 0.0}
 
     def deadlock(root):  # stalled: the log shows it; stop (not once arrived: it settles)
@@ -168,81 +160,46 @@ def run_baseline(scenario, robot, method: str, params: BaselineParams | None = N
             if arrived:
                 return None
             t = root.get_time()
-            state = state_port.Eval(state_context)
-            if chain and robot.order > 1:
-                moving = np.linalg.norm(state[dim:2 * dim])  # |x'|
-            else:  # a velocity-controlled chain's |u|, a unicycle's |v|
-                u = u_port.Eval(u_context)
-                moving = np.linalg.norm(u) if chain else abs(u[0])
-            if moving >= DEADLOCK_SPEED:
+            state, u = state_port.Eval(state_context), u_port.Eval(u_context)
+            if robot.input_speeds(state[None, :], u[None, :])[0] >= DEADLOCK_SPEED:
                 stall["since"] = t
             elif t - stall["since"] > DEADLOCK_TIME + LOG_PERIOD:
                 return "deadlocked"
             return None
         return check
 
-    loop = run_loop(diagram, config, position_port, start, scenario.goal, t_final,
+    loop = run_loop(diagram, config, position_port, scenario.start, scenario.goal, t_final,
                     label=f"{scenario.name or 'scenario'} ({method})", stop=deadlock)
     simulator, wall = loop.simulator, loop.wall_time_s
     context = simulator.get_context()
     logs = {k: logger.FindLog(context) for k, logger in loggers.items()}
     times = np.asarray(logs["robot_state"].sample_times()).copy()
     states, positions, targets, inputs = (np.asarray(logs[k].data()).T.copy() for k in logged)
-    if not chain:
-        speeds = np.abs(inputs[:, 0])  # |v|
-    else:
-        speeds = np.linalg.norm(states[:, dim:2 * dim], axis=1) if robot.order > 1 else np.linalg.norm(inputs, axis=1)
+    speeds = robot.input_speeds(states, inputs)
     result = _result(scenario, robot, times, states, positions, targets, speeds, loop.travel_time, wall,
                      simulator, context, method)
     return MethodRun(method, result, inputs, None if cbf is None else np.array(cbf.log.step_times),
                      None if cbf is None else cbf.log, float(speed))
 
 
-def _robot_blocks(builder, robot, start) -> dict:
-    """The robot's plant and controller, unwired to any goal: their ports by role, and the lag
-    [s] by which the controller trails a goal moving at 1 m/s (the carrot's allowance)."""
-    if isinstance(robot, IntegratorChain):
-        plant = builder.AddNamedSystem("plant", chain_plant_diagram(robot.order, 2, start))
-        controller = builder.AddNamedSystem("controller", phd_controller_diagram(robot.gains, 2))
-        builder.Connect(plant.GetOutputPort("robot_state"), controller.GetInputPort("robot_state"))
-        # The PhD loop trails a ramp at speed v by kappa_1 v / kappa_0 (order 1: none).
-        lag = robot.gains[1] / robot.gains[0] if robot.order > 1 else 0.0
-        return {"plant": plant, "robot_state": plant.GetOutputPort("robot_state"),
-                "robot_position": plant.GetOutputPort("robot_position"), "u_in": plant.GetInputPort("u"),
-                "goal_in": controller.GetInputPort("governor_position"), "u_out": controller.GetOutputPort("u"),
-                "lag": lag}
-    plant = builder.AddNamedSystem("plant", UnicyclePlant(start, robot.heading))
-    controller = builder.AddNamedSystem("controller", UnicycleController(robot.controller, **robot.gains,
-                                                                         **robot.limits))
-    builder.Connect(plant.robot_state_output, controller.robot_state_input)
-    # Forward control closes on its goal at k_v (headway at k_r): a ramp at v is trailed by v / k.
-    rate = robot.gains["k_v"] if robot.controller == "forward" else robot.gains["k_r"]
-    return {"plant": plant, "robot_state": plant.robot_state_output, "robot_position": plant.robot_position_output,
-            "u_in": plant.u_input, "goal_in": controller.governor_position_input, "u_out": controller.u_output,
-            "lag": 1.0 / rate}
-
-
 def _filter(world, robot, params):
     """The robot's CBF-QP filter (imported here: OSQP's program, only for this method)."""
-    from drake_gov.baselines.cbf_qp import CbfQpFilter, UnicycleCbfFilter
+    from drake_gov.baselines.cbf_qp import cbf_filter
 
-    if isinstance(robot, IntegratorChain):
-        return CbfQpFilter(world, robot.roots, period=params.cbf_period, cutoff=params.cutoff,
-                           max_input=params.max_input)
-    rate = robot.gains["k_v"] if robot.controller == "forward" else robot.gains["k_r"]
-    return UnicycleCbfFilter(world, rate, lookahead=params.lookahead, period=params.cbf_period, cutoff=params.cutoff,
-                             **robot.limits)
+    return cbf_filter(world, robot.filter_dynamics(), period=params.cbf_period, cutoff=params.cutoff,
+                      max_input=params.max_input, lookahead=params.lookahead)
 
 
 def _result(scenario, robot, times, states, positions, targets, speeds, travel_time, wall, simulator, context,
             method) -> NavigationResult:
+    labels = robot.describe()  # simulate's labels
     return NavigationResult(
         times=times, states=states, positions=positions, governor=targets, safety_level=np.full(times.size, np.nan),
         speeds=speeds, dim=scenario.dim, travel_time=travel_time,
         **clearance_figures(scenario.world, times, positions),  # simulate's rule
         max_speed=float(np.max(speeds)), wall_time_s=wall, steps=int(simulator.get_integrator().get_num_steps_taken()),
-        sim_time=context.get_time(), scenario=scenario.name, prediction=method, robot=robot.kind,
-        order=getattr(robot, "order", None), headings=None if isinstance(robot, IntegratorChain) else states[:, 2])
+        sim_time=context.get_time(), scenario=scenario.name, prediction=method, robot=str(labels.get("robot", "")),
+        order=labels.get("order"), headings=None if robot.headings is None else robot.headings(states))
 
 
 def deadlock_time(times, speeds, positions, goal, *, speed: float = DEADLOCK_SPEED,
@@ -320,4 +277,4 @@ def run_method(scenario, robot, method: str, params: BaselineParams, *, t_final:
 
 
 __all__ = ["MethodRun", "run_methods", "run_method", "run_governor", "run_baseline", "fastest_safe_speed",
-           "deadlock_time", "chain_inputs", "robot_inputs", "comparison_robot", "DEADLOCK_SPEED", "DEADLOCK_TIME"]
+           "deadlock_time", "robot_inputs", "comparison_robot", "DEADLOCK_SPEED", "DEADLOCK_TIME"]

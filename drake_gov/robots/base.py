@@ -88,6 +88,43 @@ class RobotSystems:
 
 
 @dataclass
+class OpenLoopSystems:
+    """A robot's plant and controller with the controller's input u not wired to the plant: a
+    comparison method (drake_gov.baselines) puts its safety filter between them.
+
+    Attributes:
+        systems: the RobotSystems (``governor_position``: the controller's (d,) goal input [m]).
+        u_nominal: the controller's u output port.
+        u: the plant's u input port.
+        lag: the time [s] by which the controller trails a goal moving at 1 m/s (a carrot's
+            allowance: it leads the robot by speed * lag).
+    """
+
+    systems: RobotSystems
+    u_nominal: Any
+    u: Any
+    lag: float
+
+
+@dataclass(frozen=True)
+class ChainDynamics:
+    """x^(n) = u under the PhD law with characteristic ``roots`` (n,): a CBF-QP filter's model."""
+
+    roots: np.ndarray
+
+
+@dataclass(frozen=True)
+class PointAheadDynamics:
+    """A unicycle's point ahead of its axle, closing on its goal at ``rate`` [1/s], with
+    |v| <= ``max_speed`` [m/s] and |omega| <= ``max_turn_rate`` [rad/s] (None: no limit): a
+    CBF-QP filter's model."""
+
+    rate: float
+    max_speed: float | None = None
+    max_turn_rate: float | None = None
+
+
+@dataclass
 class Series:
     """A robot's own quantity over a run, for the run's figure.
 
@@ -162,10 +199,21 @@ class RobotDefaults:
         held_state(state, y, duration): the (state_size,) state ``duration`` [s] after ``state``
             with y held, in closed form (a robust run with latency predicts across its delay by
             it), or None (the default) where the robot has no closed form.
+
+    The comparison methods (drake_gov.baselines) drive a robot through four more:
+        baselines: the comparison methods that can drive it ("cbf_qp", "constant_speed"), () (the
+            default) for none: ``compare`` refuses it.
+        add_open_loop(builder, start, name): its plant and controller, the controller's u not
+            wired to the plant (OpenLoopSystems).
+        control_inputs(states, goals): (N, m) the controller's input u at logged states and goals.
+        input_speeds(states, inputs): (N,) speeds [m/s] at logged states and plant inputs u.
+        filter_dynamics(): the model a CBF-QP filter of u is built for (ChainDynamics,
+            PointAheadDynamics).
     """
 
     headings = None
     attitudes = None
+    baselines: tuple = ()
 
     def figures(self, states: np.ndarray, logged: dict | None = None) -> dict | None:
         return None
@@ -181,6 +229,18 @@ class RobotDefaults:
 
     def held_state(self, state: np.ndarray, y: np.ndarray, duration: float) -> np.ndarray | None:
         return None
+
+    def add_open_loop(self, builder, start: np.ndarray, name: str = "") -> OpenLoopSystems:
+        raise InputError(f"no comparison method can drive {self!r} (it declares no baselines)")
+
+    def control_inputs(self, states: np.ndarray, goals: np.ndarray) -> np.ndarray:
+        raise InputError(f"{self!r} does not give its controller's inputs (it declares no baselines)")
+
+    def input_speeds(self, states: np.ndarray, inputs: np.ndarray) -> np.ndarray:
+        raise InputError(f"{self!r} does not give its speeds from its inputs (it declares no baselines)")
+
+    def filter_dynamics(self):
+        raise InputError(f"no CBF-QP filter is built for {self!r} (it declares no baselines)")
 
 
 class _RobotStandIn(StandIn, RobotDefaults):

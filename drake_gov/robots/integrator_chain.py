@@ -15,7 +15,8 @@ from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import Adder, Integrator, LinearSystem, MatrixGain, Multiplexer
 
 from drake_gov._validation import InputError, as_finite_vector, check_positive_int
-from drake_gov.robots.base import RobotDefaults, RobotSystems, system_name
+from drake_gov.robots.base import ChainDynamics, OpenLoopSystems, RobotDefaults, RobotSystems, system_name
+from drake_gov.robots.names import BASELINES
 from drake_gov.robots.phd import companion_matrix, default_roots, phd_gains
 from drake_gov.robots.predictions import make_prediction
 
@@ -193,6 +194,7 @@ class IntegratorChain(RobotDefaults):
     """
 
     kind = "integrator_chain"
+    baselines = BASELINES
 
     def __init__(self, order: int, dim: int, roots=None, prediction="vandermonde", decay=None,
                  max_speed: float | None = None, max_acceleration: float | None = None,
@@ -243,23 +245,48 @@ class IntegratorChain(RobotDefaults):
                                 robot_state=plant.GetOutputPort("robot_state"),
                                 robot_position=plant.GetOutputPort("robot_position"),
                                 disturbance=plant.GetInputPort("disturbance") if disturbed else None)
+        loop = self.add_open_loop(builder, start, name)
+        disturbance = None
+        if disturbed:  # u + w into the chain
+            add = builder.AddNamedSystem(system_name(name, "disturbed_input"), Adder(2, self.dim))
+            builder.Connect(loop.u_nominal, add.get_input_port(0))
+            builder.Connect(add.get_output_port(), loop.u)
+            disturbance = add.get_input_port(1)
+        else:
+            builder.Connect(loop.u_nominal, loop.u)
+        loop.systems.disturbance = disturbance
+        return loop.systems
+
+    def add_open_loop(self, builder, start, name: str = "") -> OpenLoopSystems:
+        """The chain of Integrators (at rest at ``start``) and the PhD gain, the gain's u not wired
+        to the chain (``chain_plant_diagram``, ``phd_controller_diagram``)."""
+        start = as_finite_vector(start, "start", self.dim)
         plant = builder.AddNamedSystem(system_name(name, "plant"),
                                        chain_plant_diagram(self.order, self.dim, start))
         controller = builder.AddNamedSystem(system_name(name, "controller"),
                                             phd_controller_diagram(self.gains, self.dim))
         builder.Connect(plant.GetOutputPort("robot_state"), controller.GetInputPort("robot_state"))
-        disturbance = None
-        if disturbed:  # u + w into the chain
-            add = builder.AddNamedSystem(system_name(name, "disturbed_input"), Adder(2, self.dim))
-            builder.Connect(controller.GetOutputPort("u"), add.get_input_port(0))
-            builder.Connect(add.get_output_port(), plant.GetInputPort("u"))
-            disturbance = add.get_input_port(1)
-        else:
-            builder.Connect(controller.GetOutputPort("u"), plant.GetInputPort("u"))
-        return RobotSystems(plant=plant, controller=controller,
-                            governor_position=controller.GetInputPort("governor_position"),
-                            robot_state=plant.GetOutputPort("robot_state"),
-                            robot_position=plant.GetOutputPort("robot_position"), disturbance=disturbance)
+        systems = RobotSystems(plant=plant, controller=controller,
+                               governor_position=controller.GetInputPort("governor_position"),
+                               robot_state=plant.GetOutputPort("robot_state"),
+                               robot_position=plant.GetOutputPort("robot_position"))
+        # The PhD loop trails a ramp at speed v by kappa_1 v / kappa_0 (order 1: none).
+        lag = self.gains[1] / self.gains[0] if self.order > 1 else 0.0
+        return OpenLoopSystems(systems, controller.GetOutputPort("u"), plant.GetInputPort("u"), float(lag))
+
+    def control_inputs(self, states: np.ndarray, goals: np.ndarray) -> np.ndarray:
+        """(N, d) the PhD law u = kappa_0 y - sum_i kappa_i x^(i) at states (N, n*d) and goals (N, d)."""
+        stacked = np.asarray(states).reshape(len(states), self.order, self.dim)
+        return self.gains[0] * np.asarray(goals) - np.einsum("i,nid->nd", self.gains, stacked)
+
+    def input_speeds(self, states: np.ndarray, inputs: np.ndarray) -> np.ndarray:
+        """(N,) ||x'|| [m/s]; for n = 1 ||u||, the plant's input."""
+        if self.order == 1:
+            return np.linalg.norm(np.asarray(inputs), axis=1)
+        return np.linalg.norm(np.asarray(states)[:, self.dim:2 * self.dim], axis=1)
+
+    def filter_dynamics(self) -> ChainDynamics:
+        return ChainDynamics(self.roots)
 
     def exact_loop(self, period: float):
         """The closed loop stepped exactly at a sampled-data governor's period T

@@ -14,6 +14,7 @@ from typing import Optional
 
 from drake_gov.robots.kind import RobotKind
 from drake_gov.robots.names import (  # noqa: F401
+    BASELINES,
     CHAIN_PREDICTIONS,
     FORWARD_PREDICTIONS,
     HEADWAY_PREDICTIONS,
@@ -118,9 +119,6 @@ def _label_unicycle(config: Unicycle) -> dict:
     return {"order": None, "prediction": prediction}
 
 
-#: The comparison methods the chain and the unicycle support (drake_gov.baselines: a CBF-QP
-#: filter and constant-speed tracking on the same PhD law or unicycle controller).
-BASELINES = ("cbf_qp", "constant_speed")
 #: Registered by drake_gov.robots.registry when it loads, the integrator chain first
 #: (the kind a scenario without ``robot:`` runs, and the untagged member of the schema).
 BUILTIN_KINDS = (

@@ -1,4 +1,4 @@
-"""The built-in robots' prediction names (no Drake): read by their modules, their
+"""The built-in robots' prediction and comparison-method names (no Drake): read by their modules, their
 registrations (kinds) and the CLI's choices alike."""
 
 #: Prediction names of the integrator chain (drake_gov.robots.predictions).
@@ -12,3 +12,6 @@ UNICYCLE_PREDICTIONS = FORWARD_PREDICTIONS + HEADWAY_PREDICTIONS
 def controller_of(prediction: str) -> str:
     """The unicycle controller a prediction name belongs to: "headway" or "forward"."""
     return "headway" if prediction in HEADWAY_PREDICTIONS else "forward"
+#: The comparison methods the chain and the unicycle support (drake_gov.baselines: a CBF-QP
+#: filter and constant-speed tracking on the same PhD law or unicycle controller).
+BASELINES = ("cbf_qp", "constant_speed")

@@ -21,7 +21,8 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_gov._validation import InputError, as_finite_vector, check_positive_float
-from drake_gov.robots.base import RobotDefaults, RobotSystems, system_name
+from drake_gov.robots.base import OpenLoopSystems, PointAheadDynamics, RobotDefaults, RobotSystems, system_name
+from drake_gov.robots.names import BASELINES
 from drake_gov.robots.unicycle_kinematics import (  # noqa: F401 (re-exported)
     CONTROLLERS,
     check_controller,
@@ -127,6 +128,7 @@ class Unicycle(RobotDefaults):
     """
 
     kind = "unicycle"
+    baselines = BASELINES
 
     def __init__(self, controller: str = "forward", prediction=None, *, k_v: float = 1.0,
                  k_omega: float = 1.5, k_r: float = 1.0, epsilon: float = 0.5, heading: float = 0.0,
@@ -155,15 +157,39 @@ class Unicycle(RobotDefaults):
 
     def add_to_builder(self, builder, start, name: str = "") -> RobotSystems:
         """Adds the plant (at rest at ``start``, facing ``heading``) and the controller."""
+        loop = self.add_open_loop(builder, start, name)
+        builder.Connect(loop.u_nominal, loop.u)
+        return loop.systems
+
+    def add_open_loop(self, builder, start, name: str = "") -> OpenLoopSystems:
+        """The plant (at rest at ``start``, facing ``heading``) and the controller, its (v, omega)
+        not wired to the plant."""
         plant = builder.AddNamedSystem(system_name(name, "plant"), UnicyclePlant(start, self.heading))
         controller = builder.AddNamedSystem(system_name(name, "controller"),
                                             UnicycleController(self.controller, **self.gains, **self.limits))
         builder.Connect(plant.robot_state_output, controller.robot_state_input)
-        builder.Connect(controller.u_output, plant.u_input)
-        return RobotSystems(plant=plant, controller=controller,
-                            governor_position=controller.governor_position_input,
-                            robot_state=plant.robot_state_output, robot_position=plant.robot_position_output,
-                            turn_rate=controller.turn_rate_input, max_turn_rate=controller.max_turn_rate)
+        systems = RobotSystems(plant=plant, controller=controller,
+                               governor_position=controller.governor_position_input,
+                               robot_state=plant.robot_state_output, robot_position=plant.robot_position_output,
+                               turn_rate=controller.turn_rate_input, max_turn_rate=controller.max_turn_rate)
+        # The controller closes on its goal at its rate: a ramp at v is trailed by v / rate.
+        return OpenLoopSystems(systems, controller.u_output, plant.u_input, 1.0 / self._closing_rate())
+
+    def _closing_rate(self) -> float:
+        """[1/s]: forward control closes on its goal at k_v, headway control at k_r."""
+        return self.gains["k_v"] if self.controller == "forward" else self.gains["k_r"]
+
+    def control_inputs(self, states: np.ndarray, goals: np.ndarray) -> np.ndarray:
+        """(N, 2) the controller's (v, omega) at states (N, 3) and goals (N, 2), within its limits."""
+        return np.array([limit_speeds(command(self.controller, x, y, **self.gains), self.limits["max_speed"],
+                                      self.limits["max_turn_rate"]) for x, y in zip(states, goals, strict=True)])
+
+    def input_speeds(self, states: np.ndarray, inputs: np.ndarray) -> np.ndarray:
+        """(N,) |v| [m/s], the plant's forward speed input."""
+        return np.abs(np.asarray(inputs)[:, 0])
+
+    def filter_dynamics(self) -> PointAheadDynamics:
+        return PointAheadDynamics(self._closing_rate(), **self.limits)
 
     def robust_margin(self, bounds) -> float | None:
         """delta for the ball prediction and a state estimate off by at most delta (position and
@@ -184,9 +210,7 @@ class Unicycle(RobotDefaults):
 
     def speeds(self, states: np.ndarray, governor: np.ndarray) -> np.ndarray:
         """(N,) |v| [m/s], the commanded forward speed."""
-        return np.array([abs(limit_speeds(command(self.controller, s, g, **self.gains),
-                                          self.limits["max_speed"], self.limits["max_turn_rate"])[0])
-                         for s, g in zip(states, governor, strict=True)])
+        return np.abs(self.control_inputs(states, governor)[:, 0])
 
     def describe(self) -> dict:
         return {"robot": self.kind, "controller": self.controller,
