@@ -17,7 +17,7 @@ import time
 import numpy as np
 
 from drake_gov import simulate
-from drake_gov.config import IntegratorChain
+from drake_gov.config import IntegratorChainConfig
 from drake_gov.scenarios import get_scenario
 
 #: PhD roots compared: the paper's for n = 2, and twice as fast (the Lyapunov margin's worst).
@@ -41,8 +41,8 @@ def main() -> None:
             free_time = None
             for limited in (False, True):
                 limits = {"max_speed": speed, "max_acceleration": acceleration} if limited else {}
-                config = dataclasses.replace(scenario.config, robot=IntegratorChain(order=2, roots=roots, **limits),
-                                             governor_period=period, t_final=200.0)
+                robot = IntegratorChainConfig(order=2, roots=roots, **limits)
+                config = dataclasses.replace(scenario.config, robot=robot, governor_period=period, t_final=200.0)
                 start = time.perf_counter()
                 result = simulate(scenario, config=config)
                 wall = time.perf_counter() - start

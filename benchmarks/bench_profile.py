@@ -98,12 +98,12 @@ LABELS = ("governor", "sigma", "planner", "robot", "sensing", "monitor")
 
 
 def _run(world: str, options: dict):
-    from drake_gov.robots.kinds import Quadrotor, Unicycle
+    from drake_gov.robots.kinds import QuadrotorConfig, UnicycleConfig
     from drake_gov.scenarios import barn
     from drake_gov.sensing import SensorParams
 
     options = dict(options)
-    robots = {None: None, "unicycle": Unicycle(), "quadrotor": Quadrotor(), "jackal": barn.jackal()}
+    robots = {None: None, "unicycle": UnicycleConfig(), "quadrotor": QuadrotorConfig(), "jackal": barn.jackal()}
     robot = robots[options.pop("robot")]
     sensor = options.pop("sensor", None)
     if world == "barn_like":

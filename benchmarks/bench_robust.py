@@ -18,7 +18,7 @@ import dataclasses
 import time
 
 from drake_gov import simulate
-from drake_gov.config import IntegratorChain
+from drake_gov.config import IntegratorChainConfig
 from drake_gov.robots.phd import default_roots, phd_gains
 from drake_gov.robust import RobustBounds
 from drake_gov.robust.margins import chain_margin
@@ -48,7 +48,7 @@ def main() -> None:
             for label, disturbance, state_error in BOUNDS:
                 bounds = RobustBounds(disturbance, state_error, args.simulate) if label != "exact" else None
                 reach = chain_margin(phd_gains(default_roots(order)), disturbance, 0.0)
-                config = dataclasses.replace(scenario.config, robot=IntegratorChain(order=order),
+                config = dataclasses.replace(scenario.config, robot=IntegratorChainConfig(order=order),
                                              governor_period=args.period, robust=bounds, t_final=300.0,
                                              goal_tolerance=ARRIVAL - reach)
                 start = time.perf_counter()

@@ -95,9 +95,9 @@ def price_table() -> None:
         scenario = scenarios.get_scenario(name)
         robot = None
         if kind == "unicycle":
-            from drake_gov.robots.kinds import Unicycle
+            from drake_gov.robots.kinds import UnicycleConfig
 
-            robot = Unicycle()
+            robot = UnicycleConfig()
         known = simulate(scenario, robot, sensor=False)
         # The real-time factor: the median of RUNS runs (this machine's runs vary by about 10%).
         runs_of = [simulate(scenario, robot, sensor=SensorParams(range=4.0, fov=fov)) for _ in range(RUNS)]

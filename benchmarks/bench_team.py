@@ -53,7 +53,7 @@ def main() -> None:
     parser.add_argument("--order", type=int, default=2)
     parser.add_argument("--method", choices=("governor", "orca"), default="governor")
     args = parser.parse_args()
-    robot = schemas.IntegratorChain(order=args.order)
+    robot = schemas.IntegratorChainConfig(order=args.order)
     if args.method == "orca":
         orca_table(args, robot)
         return

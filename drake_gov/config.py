@@ -34,6 +34,7 @@ entry, not ``pydrake.geometry.Box``).
 
 import math
 import os
+import warnings
 from dataclasses import dataclass, field
 from typing import Optional, Union
 
@@ -53,8 +54,8 @@ from drake_gov.navigation.scenario import Scenario
 from drake_gov.planners.paths import plan_path
 from drake_gov.robots import registry
 
-# Re-exported for scripts that write configurations (config.IntegratorChain(order=3)).
-from drake_gov.robots.kinds import IntegratorChain, Unicycle  # noqa: F401
+# Re-exported for scripts that write configurations (config.IntegratorChainConfig(order=3)).
+from drake_gov.robots.kinds import IntegratorChainConfig, QuadrotorConfig, UnicycleConfig  # noqa: F401
 from drake_gov.robust.bounds import RobustBounds
 from drake_gov.sensing.params import SensorParams
 
@@ -369,3 +370,16 @@ def dump_config(cfg: ScenarioConfig) -> str:
     """The YAML text of a ScenarioConfig (``yaml_dump_typed``)."""
 
     return yaml_dump_typed(cfg)
+
+
+#: The robot schemas' names before they were named for what they configure (0.3; kept one
+#: release, with a warning: ``drake_gov.IntegratorChain`` is the robot, this its configuration).
+_RENAMED = {"IntegratorChain": "IntegratorChainConfig", "Unicycle": "UnicycleConfig"}
+
+
+def __getattr__(name: str):
+    if name in _RENAMED:
+        warnings.warn(f"drake_gov.config.{name} is now drake_gov.config.{_RENAMED[name]} (the YAML tag "
+                      f"!{name} is unchanged)", DeprecationWarning, stacklevel=2)
+        return globals()[_RENAMED[name]]
+    raise AttributeError(f"module 'drake_gov.config' has no attribute {name!r}")

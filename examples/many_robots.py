@@ -17,9 +17,9 @@ from drake_gov.planners import plan_path
 pillars = [box_vertices([3.0, 3.0], [4.0, 4.0]), box_vertices([6.0, 5.5], [7.0, 6.5])]
 room = World(pillars, 0.2, ([0.0, 0.0], [10.0, 10.0]))
 agents = [
-    Agent("chain", plan_path(room, (1.0, 1.0), (9.0, 9.0)), config.IntegratorChain(order=2)),
-    Agent("cart", plan_path(room, (9.0, 1.0), (1.0, 9.0)), config.Unicycle(prediction="ball")),
-    Agent("big", np.array([[1.0, 5.0], [9.0, 4.6]]), config.IntegratorChain(order=3), robot_radius=0.35),
+    Agent("chain", plan_path(room, (1.0, 1.0), (9.0, 9.0)), config.IntegratorChainConfig(order=2)),
+    Agent("cart", plan_path(room, (9.0, 1.0), (1.0, 9.0)), config.UnicycleConfig(prediction="ball")),
+    Agent("big", np.array([[1.0, 5.0], [9.0, 4.6]]), config.IntegratorChainConfig(order=3), robot_radius=0.35),
 ]
 team = Team(room, agents, "room", NavigationConfig(governor_period=0.05, t_final=60.0))
 result = simulate_team(team)

@@ -13,7 +13,7 @@ import drake_gov as dg
 from drake_gov.robust import RobustBounds
 
 scenario = dg.get_scenario("cluttered")
-robot = dg.config.IntegratorChain(order=2, max_speed=2.0, max_acceleration=2.0)
+robot = dg.config.IntegratorChainConfig(order=2, max_speed=2.0, max_acceleration=2.0)
 exact = dataclasses.replace(scenario.config, robot=robot, governor_period=0.05, t_final=120.0)
 bounds = RobustBounds(disturbance=0.1, state_error=0.02, latency=[0.02, 0.02], simulate="adversarial")
 

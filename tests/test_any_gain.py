@@ -23,9 +23,9 @@ from drake_gov.robots.unicycle_predictions import (
 )
 
 ROBOTS = {
-    "chain n=2 vandermonde": config.IntegratorChain(order=2, prediction="vandermonde"),
-    "chain n=3 lyapunov": config.IntegratorChain(order=3, prediction="lyapunov"),
-    "unicycle icecream": config.Unicycle(prediction="icecream"),
+    "chain n=2 vandermonde": config.IntegratorChainConfig(order=2, prediction="vandermonde"),
+    "chain n=3 lyapunov": config.IntegratorChainConfig(order=3, prediction="lyapunov"),
+    "unicycle icecream": config.UnicycleConfig(prediction="icecream"),
 }
 WORLDS = ("cluttered", "corridor", "office")
 #: The continuous governor's gains: each decade's step limit binds differently (1e3 behaves as 1e4,

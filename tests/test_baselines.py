@@ -12,9 +12,9 @@ from drake_gov.baselines.cbf_qp import CbfQpFilter, UnicycleCbfFilter, row_viola
 from drake_gov.baselines.compare import comparison_row, outcome
 from drake_gov.baselines.params import BaselineParams, check_methods
 from drake_gov.baselines.run import deadlock_time, fastest_safe_speed, run_baseline, run_methods
-from drake_gov.config import IntegratorChain, Unicycle
+from drake_gov.config import IntegratorChainConfig, UnicycleConfig
 from drake_gov.robots.integrator_chain import IntegratorChain as IntegratorChainRobot
-from drake_gov.robots.kinds import Quadrotor
+from drake_gov.robots.kinds import QuadrotorConfig
 from drake_gov.robots.phd import default_roots, phd_gains
 
 
@@ -85,7 +85,7 @@ def test_every_step_of_a_run_keeps_its_rows(monkeypatch):
 
     monkeypatch.setattr(CbfQpFilter, "solve", recording)
     scenario = scenarios.get_scenario("cluttered")
-    run = run_baseline(scenario, IntegratorChain(order=3), "cbf_qp", BaselineParams(cbf_speed=2.0))
+    run = run_baseline(scenario, IntegratorChainConfig(order=3), "cbf_qp", BaselineParams(cbf_speed=2.0))
     assert len(steps) == run.filter_log.steps > 1000
     feasible = [step for step in steps if step.feasible]
     assert sum(step.solved for step in feasible) >= 100
@@ -127,7 +127,7 @@ def test_unicycle_filter_is_the_projection_of_its_point_ahead():
 
 def test_unicycle_comparison_runs_and_stays_clear():
     scenario = scenarios.get_scenario("office")
-    runs = run_methods(scenario, Unicycle(), ["governor", "cbf_qp"])
+    runs = run_methods(scenario, UnicycleConfig(), ["governor", "cbf_qp"])
     assert [outcome(r, scenario.goal) for r in runs] == ["reached", "reached"]
     cbf = runs[1].result
     assert min(scenario.world.clearance(p) for p in cbf.positions) > 0.0
@@ -187,19 +187,19 @@ def wall_scenario():
 def test_cbf_with_a_goal_nominal_stalls_in_front_of_a_wide_wall():
     scenario = wall_scenario()
     # The cut-off holds the wall from the start: the ECBF's cascade starts positive and holds.
-    run = run_baseline(scenario, IntegratorChain(order=2), "cbf_qp", BaselineParams(nominal="goal", cutoff=20.0))
+    run = run_baseline(scenario, IntegratorChainConfig(order=2), "cbf_qp", BaselineParams(nominal="goal", cutoff=20.0))
     assert outcome(run, scenario.goal) == "deadlock"
     stop = run.result.positions[-1]
     assert stop[0] == pytest.approx(4.0 - 0.2, abs=0.05) and abs(stop[1]) < 1e-6
     assert run.result.sim_time < 40.0  # ended by the deadlock monitor, not at t_final
     # The governor on the same robot and path goes round it.
-    governor = run_methods(scenario, IntegratorChain(order=2), ["governor"])[0]
+    governor = run_methods(scenario, IntegratorChainConfig(order=2), ["governor"])[0]
     assert outcome(governor, scenario.goal) == "reached"
 
 
 def test_fast_constant_speed_collides_and_the_bisection_finds_a_safe_speed():
     scenario = scenarios.get_scenario("cluttered")
-    robot = IntegratorChain(order=2)
+    robot = IntegratorChainConfig(order=2)
     fast = run_baseline(scenario, robot, "constant_speed", speed=4.0)
     assert outcome(fast, scenario.goal) == "collision"
     # Independently of the run's own figure: a logged position inside an inflated obstacle.
@@ -234,7 +234,7 @@ def test_governor_rows_equal_drake_gov_run(tmp_path):
 
 def test_comparison_row_figures_from_the_log():
     scenario = scenarios.get_scenario("cluttered")
-    run = run_baseline(scenario, IntegratorChain(order=2), "cbf_qp", BaselineParams(cbf_speed=1.0))
+    run = run_baseline(scenario, IntegratorChainConfig(order=2), "cbf_qp", BaselineParams(cbf_speed=1.0))
     row = comparison_row(run, scenario)
     u = run.inputs
     assert row["max_input"] == pytest.approx(np.linalg.norm(u, axis=1).max())
@@ -251,7 +251,7 @@ def test_bad_input():
     with pytest.raises(ValueError, match="baselines.nominal must be one of"):
         BaselineParams(nominal="wall").check()
     with pytest.raises(ValueError, match="2-D"):
-        run_methods(scenarios.get_scenario("forest3d"), IntegratorChain(order=2), ["cbf_qp"])
+        run_methods(scenarios.get_scenario("forest3d"), IntegratorChainConfig(order=2), ["cbf_qp"])
     out = cli("compare", "cluttered", "--methods", "mpc")
     assert out.returncode == 2 and "Traceback" not in out.stderr
     assert out.stderr.strip().splitlines()[-1].startswith("drake-gov: error: methods: 'mpc'")
@@ -270,7 +270,7 @@ def test_methods_are_a_campaign_axis():
     frame = run_campaign(spec, serial=True)
     rows = {r["method"]: r for r in frame.to_dict("records")}
     assert not any(r["error"] for r in rows.values())
-    direct = run_methods(scenarios.get_scenario("cluttered"), IntegratorChain(order=2), ["governor", "cbf_qp"])
+    direct = run_methods(scenarios.get_scenario("cluttered"), IntegratorChainConfig(order=2), ["governor", "cbf_qp"])
     assert rows["governor"]["travel_time"] == pytest.approx(direct[0].result.travel_time, abs=1e-9)
     assert rows["cbf_qp"]["travel_time"] == pytest.approx(direct[1].result.travel_time, abs=1e-9)
     assert rows["constant_speed"]["carrot_speed"] == 0.8
@@ -289,7 +289,7 @@ def test_methods_are_a_campaign_axis():
 
     with pytest.raises(ValueError, match="runs in 2-D worlds; forest3d is 3-D"):
         check_runs(expand(flying))
-    drone = spec_from_dict({"name": "u", "scenarios": ["cluttered"], "robots": [RobotEntry(robot=Quadrotor())],
+    drone = spec_from_dict({"name": "u", "scenarios": ["cluttered"], "robots": [RobotEntry(robot=QuadrotorConfig())],
                             "methods": ["cbf_qp"]})
     with pytest.raises(ValueError, match="quadrotor robot declares no cbf_qp baseline"):
         check_runs(expand(drone))

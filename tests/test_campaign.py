@@ -14,7 +14,7 @@ pd = pytest.importorskip("pandas")
 from drake_gov.campaign import CampaignError, CampaignSpec, expand, load_campaign  # noqa: E402
 from drake_gov.campaign import run as campaign_run  # noqa: E402
 from drake_gov.campaign.spec import RandomWorlds, RobotEntry  # noqa: E402
-from drake_gov.config import Unicycle  # noqa: E402
+from drake_gov.config import UnicycleConfig  # noqa: E402
 
 EXAMPLES = os.path.join(os.path.dirname(__file__), "..", "examples", "campaigns")
 
@@ -178,7 +178,7 @@ def test_unreachable_scheduler_fails_before_any_run(tmp_path, monkeypatch):
 def test_report(tmp_path):
     spec = CampaignSpec(scenarios=["cluttered"],
                         robots=[RobotEntry(orders=[2], predictions=["lyapunov", "vandermonde"]),
-                                RobotEntry(Unicycle(), predictions=["ball"])])
+                                RobotEntry(UnicycleConfig(), predictions=["ball"])])
     out = tmp_path / "runs.parquet"
     campaign_run.run_campaign(spec, serial=True, out=str(out))
     result = subprocess.run([sys.executable, "-m", "drake_gov.cli", "report", str(out), "--out", str(tmp_path / "r")],

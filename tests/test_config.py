@@ -138,3 +138,27 @@ def test_list_names_every_builtin():
     assert result.returncode == 0
     for name in SCENARIOS:
         assert name in result.stdout
+
+
+def test_one_name_per_type_and_the_tags_unchanged():
+    """Schemas are named for what they configure; files keep the robots' names as tags, in and out."""
+    import inspect
+    import warnings
+
+    import drake_gov
+    from drake_gov import config as schemas
+    from drake_gov.robots import registry
+
+    runtime = {name for name in drake_gov.__all__ if inspect.isclass(getattr(drake_gov, name))}
+    for kind in registry.robot_kinds():
+        assert kind.schema.__qualname__ not in runtime or getattr(drake_gov, kind.schema.__qualname__) is kind.schema
+    assert [k.schema.__name__ for k in registry.robot_kinds()][:3] == ["IntegratorChain", "Unicycle", "Quadrotor"]
+    loaded = schemas.load_config("robot: !Unicycle {controller: headway}\n", "test.yaml")
+    assert type(loaded.robot) is schemas.UnicycleConfig and loaded.robot.controller == "headway"
+    assert "robot: !Unicycle" in schemas.dump_config(loaded)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert schemas.Unicycle is schemas.UnicycleConfig
+    assert len(caught) == 1 and "now drake_gov.config.UnicycleConfig" in str(caught[0].message)
+    with pytest.raises(AttributeError):
+        schemas.Crawler  # noqa: B018

@@ -100,7 +100,7 @@ def test_a_lone_robot_runs_as_the_single_robot_governor():
     travel time (1e-9 s) as simulate with the sampled-data governor, on cluttered and forest3d."""
     for name, order in (("cluttered", 2), ("forest3d", 3)):
         scenario = scenarios.get_scenario(name)
-        robot = config.IntegratorChain(order=order)
+        robot = config.IntegratorChainConfig(order=order)
         single = simulate(scenario, robot, governor_period=0.05)
         team = Team(scenario.world, [Agent("solo", scenario.path)], name,
                     NavigationConfig(robot=robot, governor_period=0.05, t_final=single.sim_time), step_rule="level",
@@ -128,10 +128,10 @@ def _random_team(seed: int, dim: int) -> Team:
             points.append(p)
     agents = []
     for i in range(count):
-        robot = config.IntegratorChain(order=int(rng.integers(1, 4)),
+        robot = config.IntegratorChainConfig(order=int(rng.integers(1, 4)),
                                        prediction=("vandermonde", "lyapunov")[int(rng.integers(2))])
         if dim == 2 and rng.uniform() < 0.3:
-            robot = config.Unicycle(prediction="ball")
+            robot = config.UnicycleConfig(prediction="ball")
         agents.append(Agent(f"r{i}", plan_path(world, points[2 * i], points[2 * i + 1]), robot))
     return Team(world, agents, f"random{seed}", NavigationConfig(governor_period=0.05, t_final=40.0))
 
@@ -202,7 +202,7 @@ def test_bad_teams_are_one_line_errors():
     with pytest.raises(ValueError, match="Team.replace takes no 'speed'"):
         Team(world, [Agent("a", path)], config=period).replace(speed=2.0)
     with pytest.raises(ValueError, match="agent a: many robots need a vandermonde or lyapunov chain prediction"):
-        simulate_team(Team(world, [Agent("a", path, config.Unicycle())], config=period))
+        simulate_team(Team(world, [Agent("a", path, config.UnicycleConfig())], config=period))
 
 
 def test_a_team_from_the_command_line(tmp_path):
@@ -252,13 +252,13 @@ def test_a_team_from_a_scenario_file(tmp_path):
     from helpers import file_error_message
 
     from drake_gov.config import ScenarioFileError, load_scenario
-    from drake_gov.robots.kinds import Unicycle
+    from drake_gov.robots.kinds import UnicycleConfig
 
     path = tmp_path / "team.yaml"
     path.write_text(TEAM_FILE)
     team = scenarios.get_scenario(str(path))
     assert isinstance(team, Team) and [a.name for a in team.agents] == ["a", "b", "c"]
-    assert isinstance(team.agents[2].robot, Unicycle) and team.agents[0].robot == team.agents[1].robot
+    assert isinstance(team.agents[2].robot, UnicycleConfig) and team.agents[0].robot == team.agents[1].robot
     assert [a.robot_radius for a in team.agents] == [0.2, 0.2, 0.3] and team.worlds[2].robot_radius == 0.3
     for agent in team.agents[:2]:  # planned: clear of the inflated obstacles along every segment
         points = np.vstack([np.linspace(p, q, 50) for p, q in zip(agent.path[:-1], agent.path[1:], strict=True)])
@@ -294,9 +294,9 @@ def test_the_built_in_teams():
     aisles = teams["aisles"]
     short = simulate_team(aisles.replace(config=aisles.config.replace(t_final=15.0)))
     assert not short.collision and short.sim_time == pytest.approx(15.0)
-    from drake_gov.robots.kinds import Quadrotor
+    from drake_gov.robots.kinds import QuadrotorConfig
 
-    drones = simulate_team(swap_team(4, dim=3, perturbation=0.2, seed=0, robot=Quadrotor()))
+    drones = simulate_team(swap_team(4, dim=3, perturbation=0.2, seed=0, robot=QuadrotorConfig()))
     assert drones.reached.all() and not drones.collision and np.min(drones.min_gap) >= 0.0
     with pytest.raises(ValueError, match="team must be one of"):
         builtin_team("swap9")

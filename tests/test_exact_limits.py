@@ -10,7 +10,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from drake_gov import simulate
-from drake_gov.config import IntegratorChain
+from drake_gov.config import IntegratorChainConfig
 from drake_gov.robots.limits import DerivativeLimits, ExactDerivativeLimits
 from drake_gov.robots.phd import companion_matrix, default_roots, phd_gains
 from drake_gov.scenarios import get_scenario
@@ -72,7 +72,7 @@ def test_sampled_data_limits_hold_between_updates(order):
     period, dim = 0.05, 2
 
     def run(**limits):
-        config = dataclasses.replace(scenario.config, robot=IntegratorChain(order=order, **limits),
+        config = dataclasses.replace(scenario.config, robot=IntegratorChainConfig(order=order, **limits),
                                      governor_period=period, t_final=120.0)
         return simulate(scenario, config=config)
 
@@ -98,7 +98,7 @@ def test_exact_limits_cost_little_on_a_barn_world():
     scenario = get_scenario(f"barn:{BARN}")
     times = {}
     for label, limits in (("free", {}), ("kept", {"max_speed": 2.0, "max_acceleration": 2.0})):
-        config = dataclasses.replace(scenario.config, robot=IntegratorChain(order=2, **limits),
+        config = dataclasses.replace(scenario.config, robot=IntegratorChainConfig(order=2, **limits),
                                      governor_period=0.05, t_final=100.0)
         result = simulate(scenario, config=config)
         assert result.reached and not result.collision

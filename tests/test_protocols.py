@@ -259,9 +259,10 @@ def test_a_worldlike_stand_in_runs_with_every_built_in_prediction_a_sensor_and_m
 
     base = scenarios.cluttered()
     stand_in = Scenario(SignedDistanceWorld(base.world), base.path, "stand-in")
-    robots = [config.IntegratorChain(order=n, prediction=p) for n in (1, 2, 3) for p in ("lyapunov", "vandermonde")]
-    robots += [config.Unicycle(prediction=p) for p in FORWARD_PREDICTIONS]
-    robots += [config.Unicycle(controller="headway", prediction=p) for p in HEADWAY_PREDICTIONS]
+    robots = [config.IntegratorChainConfig(order=n, prediction=p)
+              for n in (1, 2, 3) for p in ("lyapunov", "vandermonde")]
+    robots += [config.UnicycleConfig(prediction=p) for p in FORWARD_PREDICTIONS]
+    robots += [config.UnicycleConfig(controller="headway", prediction=p) for p in HEADWAY_PREDICTIONS]
     for robot in robots:
         on_world, on_stand_in = simulate(base, robot, t_final=40.0), simulate(stand_in, robot, t_final=40.0)
         assert not on_stand_in.collision and on_stand_in.reached == on_world.reached, robot

@@ -218,7 +218,7 @@ def test_campaign_rows_carry_the_quadrotor_figures():
     from drake_gov.campaign.report import markdown
     from drake_gov.campaign.run import run_campaign
     from drake_gov.campaign.spec import CampaignSpec, RobotEntry
-    from drake_gov.robots.kinds import Quadrotor as QuadrotorConfig
+    from drake_gov.robots.kinds import QuadrotorConfig
 
     spec = CampaignSpec(scenarios=["forest3d"], robots=[RobotEntry(robot=QuadrotorConfig())], t_final=3.0)
     rows = run_campaign(spec, serial=True)

@@ -10,7 +10,7 @@ from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 
 from drake_gov import simulate
-from drake_gov.config import IntegratorChain
+from drake_gov.config import IntegratorChainConfig
 from drake_gov.robots.phd import companion_matrix, default_roots, phd_gains
 from drake_gov.robust import RobustBounds
 from drake_gov.robust.margins import chain_margin, disturbance_gain, estimation_gain
@@ -137,7 +137,7 @@ def test_margin_covers_disturbed_motion_from_an_erroneous_estimate(order):
 
 
 def _robust(scenario, order: int, bounds, t_final: float = 40.0):
-    config = dataclasses.replace(scenario.config, robot=IntegratorChain(order=order), governor_period=0.05,
+    config = dataclasses.replace(scenario.config, robot=IntegratorChainConfig(order=order), governor_period=0.05,
                                  robust=bounds, t_final=t_final)
     return simulate(scenario, config=config)
 
@@ -202,7 +202,7 @@ def test_the_arrival_tolerance_grows_by_the_disturbance_reach():
 ])
 def test_runs_the_margin_does_not_cover_are_refused(change, message):
     scenario = get_scenario("cluttered")
-    config = dataclasses.replace(scenario.config, robot=IntegratorChain(order=2), governor_period=0.05,
+    config = dataclasses.replace(scenario.config, robot=IntegratorChainConfig(order=2), governor_period=0.05,
                                  robust=RobustBounds(disturbance=0.1))
     with pytest.raises(ValueError, match=message):
         simulate(scenario, config=dataclasses.replace(config, **change))
@@ -321,7 +321,7 @@ def test_delayed_disturbed_runs_never_touch_an_obstacle(order):
 
 def test_latency_the_proof_does_not_cover_is_refused():
     scenario = get_scenario("cluttered")
-    config = dataclasses.replace(scenario.config, robot=IntegratorChain(order=2), governor_period=0.05,
+    config = dataclasses.replace(scenario.config, robot=IntegratorChainConfig(order=2), governor_period=0.05,
                                  robust=RobustBounds(latency=[0.04, 0.02]))
     with pytest.raises(ValueError, match="robust latency 0.04 \\+ 0.02 s is more than the governor period 0.05"):
         simulate(scenario, config=config)
@@ -335,10 +335,10 @@ def test_latency_the_proof_does_not_cover_is_refused():
 def test_a_unicycle_with_the_ball_prediction_survives_localisation_error(mode):
     """The office, the unicycle with the ball prediction at 20 Hz, its state (position and
     heading) seen 3 cm off: margin delta, no contact, arrival; a disturbance is refused."""
-    from drake_gov.config import Unicycle
+    from drake_gov.config import UnicycleConfig
 
     scenario = get_scenario("office")
-    config = dataclasses.replace(scenario.config, robot=Unicycle(prediction="ball"), governor_period=0.05,
+    config = dataclasses.replace(scenario.config, robot=UnicycleConfig(prediction="ball"), governor_period=0.05,
                                  robust=RobustBounds(state_error=0.03, simulate=mode), t_final=120.0)
     result = simulate(scenario, config=config)
     assert result.reached and not result.collision and result.min_clearance > 0.0

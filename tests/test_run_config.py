@@ -53,7 +53,7 @@ def test_a_scenario_is_immutable_and_replace_checks_again():
 
 def test_simulate_takes_a_config_and_its_shorthand_alike():
     scenario = scenarios.cluttered()
-    config = NavigationConfig(robot=dg.config.IntegratorChain(order=3), governor_gain=6.0, t_final=60.0)
+    config = NavigationConfig(robot=dg.config.IntegratorChainConfig(order=3), governor_gain=6.0, t_final=60.0)
     by_config = simulate(scenario, config)
     by_keyword = simulate(scenario, 3, "vandermonde", governor_gain=6.0, t_final=60.0)
     by_scenario = simulate(scenario.replace(config=config))

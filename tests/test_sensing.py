@@ -178,13 +178,13 @@ def test_known_space_stays_within_its_drift_bound_of_the_exact_union_over_a_run(
 
 
 def _unicycle_predictions():
-    from drake_gov.robots.unicycle import Unicycle
+    from drake_gov.robots.unicycle import Unicycle as UnicycleRobot
 
     found = []
     for name in ("ball", "bounded_cone", "icecream", "truncated_icecream"):
-        found.append(Unicycle("forward", name).prediction)
+        found.append(UnicycleRobot("forward", name).prediction)
     for name in ("headway_circular", "headway_triangular"):
-        found.append(Unicycle("headway", name).prediction)
+        found.append(UnicycleRobot("headway", name).prediction)
     return found
 
 
@@ -283,7 +283,7 @@ def test_a_sensor_needs_a_2d_world():
 def test_a_unicycle_with_a_180_degree_view_looks_around_first():
     """It turns in place at the start (its position fixed, the governor held at it), then
     reaches the goal safely; a chain cannot turn, and without memory it could not move."""
-    from drake_gov.robots.kinds import Unicycle
+    from drake_gov.robots.kinds import UnicycleConfig
 
     scenario = scenarios.office()
     result = simulate(scenario, sensor=SensorParams(range=3.0, fov=180.0))
@@ -295,18 +295,18 @@ def test_a_unicycle_with_a_180_degree_view_looks_around_first():
     with pytest.raises(ValueError, match=r"needs a robot .*\(a unicycle\)"):
         simulate(scenarios.cluttered(), sensor=SensorParams(fov=180.0), t_final=1.0)
     with pytest.raises(ValueError, match="needs memory"):
-        simulate(scenario, Unicycle(), sensor=SensorParams(fov=180.0, memory=False), t_final=1.0)
+        simulate(scenario, UnicycleConfig(), sensor=SensorParams(fov=180.0, memory=False), t_final=1.0)
 
 
 def test_a_unicycle_held_for_lack_of_view_looks_around_again(monkeypatch):
     """With a 90-degree view the office's unicycle is held mid-run where it cannot see; it turns
     one full circle in place (position and governor fixed to the last bit, heading + 2 pi to
     rounding) and goes on to the goal; without that look it never arrives."""
-    from drake_gov.robots.kinds import Unicycle
+    from drake_gov.robots.kinds import UnicycleConfig
     from drake_gov.sensing import look_around
 
     scenario, sensor = scenarios.office(), SensorParams(range=2.0, fov=90.0)
-    result = simulate(scenario, Unicycle(), sensor=sensor)
+    result = simulate(scenario, UnicycleConfig(), sensor=sensor)
     assert result.reached and not result.collision and result.sensing["looks"] == 1
     still = np.linalg.norm(np.diff(result.positions, axis=0), axis=1) == 0.0
     turning = np.flatnonzero(still & (np.abs(np.diff(result.headings)) > 1e-9))
@@ -318,7 +318,7 @@ def test_a_unicycle_held_for_lack_of_view_looks_around_again(monkeypatch):
     assert np.array_equal(result.governor[a:b + 1], np.repeat(result.governor[a:a + 1], b + 1 - a, axis=0))
     assert result.times[a] >= look_around.STALL_TIME
     monkeypatch.setattr(look_around, "STALL_TIME", math.inf)
-    assert not simulate(scenario, Unicycle(), sensor=sensor, t_final=60.0).reached
+    assert not simulate(scenario, UnicycleConfig(), sensor=sensor, t_final=60.0).reached
 
 
 def _is(thing, kind) -> bool:
@@ -405,14 +405,14 @@ def test_thirty_random_unknown_worlds(part):
     sensed / known travel time is above 1. It is not a bound run by run: the known run follows
     the shortest path among all obstacles, which hugs them (the governor is slow there), and a
     sensed run's replanned paths can happen to pass wider (some are up to 15% quicker)."""
-    from drake_gov.robots.kinds import Unicycle
+    from drake_gov.robots.kinds import UnicycleConfig
     from drake_gov.scenarios.random import random_world
 
     ratios = []
     for seed in range(10 * part, 10 * part + 10):
         rng = np.random.default_rng(1000 + seed)
         scenario = random_world(seed, obstacles=int(rng.integers(10, 21)), robot_radius=float(rng.uniform(0.15, 0.3)))
-        robot = None if seed % 2 == 0 else Unicycle()
+        robot = None if seed % 2 == 0 else UnicycleConfig()
         sensor = SensorParams(range=2.0 + seed % 4, fov=360.0 if seed % 2 == 0 else 180.0)
         known = simulate(scenario, robot, sensor=False)
         sensed = simulate(scenario, robot, sensor=sensor)

@@ -8,7 +8,7 @@ import pytest
 import shapely
 
 from drake_gov import simulate
-from drake_gov.config import IntegratorChain
+from drake_gov.config import IntegratorChainConfig
 from drake_gov.robust import RobustBounds
 from drake_gov.scenarios import get_scenario
 from drake_gov.scenarios.random import random_world
@@ -60,7 +60,7 @@ def test_noisy_sensed_runs_touch_nothing(mode):
     the scan shifted towards the nearest obstacle), with an estimate error: no contact, arrival."""
     bounds = RobustBounds(state_error=0.02, range_noise=NOISE[0], pose_error=NOISE[1], simulate=mode)
     for scenario, order in ((get_scenario("cluttered"), 2), (random_world(7, obstacles=12), 3)):
-        config = dataclasses.replace(scenario.config, robot=IntegratorChain(order=order), governor_period=0.05,
+        config = dataclasses.replace(scenario.config, robot=IntegratorChainConfig(order=order), governor_period=0.05,
                                      sensor=SensorParams(range=4.0), robust=bounds, t_final=150.0)
         result = simulate(scenario, config=config)
         assert result.reached and not result.collision and result.min_clearance > 0.0, (scenario.name, mode)
@@ -70,7 +70,7 @@ def test_noisy_sensed_runs_touch_nothing(mode):
 def test_noise_above_its_bound_is_reported():
     scenario = get_scenario("cluttered")
     bounds = RobustBounds(range_noise=0.02, pose_error=0.01, scale=3.0)
-    config = dataclasses.replace(scenario.config, robot=IntegratorChain(order=2), governor_period=0.05,
+    config = dataclasses.replace(scenario.config, robot=IntegratorChainConfig(order=2), governor_period=0.05,
                                  sensor=SensorParams(range=4.0), robust=bounds, t_final=2.0)
     result = simulate(scenario, config=config)
     assert any("range noise 0.06 and pose error 0.03 exceed the bounds 0.02, 0.01" in w and "(3.00x)" in w
@@ -83,7 +83,7 @@ def test_noise_above_its_bound_is_reported():
 ])
 def test_sensor_noise_the_proof_does_not_cover_is_refused(bounds, sensor, message):
     scenario = get_scenario("cluttered")
-    config = dataclasses.replace(scenario.config, robot=IntegratorChain(order=2), governor_period=0.05,
+    config = dataclasses.replace(scenario.config, robot=IntegratorChainConfig(order=2), governor_period=0.05,
                                  sensor=sensor, robust=bounds)
     with pytest.raises(ValueError, match=message):
         simulate(scenario, config=config)

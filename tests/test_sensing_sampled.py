@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from drake_gov import simulate
-from drake_gov.config import IntegratorChain
-from drake_gov.robots.kinds import Unicycle
+from drake_gov.config import IntegratorChainConfig
+from drake_gov.robots.kinds import UnicycleConfig
 from drake_gov.robust import RobustBounds
 from drake_gov.scenarios import get_scenario
 from drake_gov.scenarios.random import random_world
@@ -30,7 +30,7 @@ def test_sampled_data_sensed_runs_reach_without_contact(half):
     for seed in range(6 * half, 6 * half + 6):
         rng = np.random.default_rng(2000 + seed)
         scenario = random_world(seed, obstacles=int(rng.integers(8, 16)), robot_radius=float(rng.uniform(0.15, 0.3)))
-        robot = Unicycle() if seed % 4 == 3 else IntegratorChain(order=1 + seed % 4)
+        robot = UnicycleConfig() if seed % 4 == 3 else IntegratorChainConfig(order=1 + seed % 4)
         sensor = SensorParams(range=2.0 + seed % 4, fov=180.0 if seed % 4 == 3 else 360.0)
         sampled = _sensed(scenario, robot, sensor)
         assert sampled.reached and not sampled.collision and sampled.min_clearance > 0.0, (seed, sampled.sensing)
@@ -46,7 +46,7 @@ def test_robust_sensed_runs_reach_without_contact(mode):
     bounds = RobustBounds(disturbance=0.1, state_error=0.02, simulate=mode, latency=[0.02, 0.02])
     runs = [(get_scenario("cluttered"), 2)] + [(random_world(seed, obstacles=10), 2 + seed % 2) for seed in (3, 4)]
     for scenario, order in runs:
-        result = _sensed(scenario, IntegratorChain(order=order), SensorParams(range=4.0), robust=bounds)
+        result = _sensed(scenario, IntegratorChainConfig(order=order), SensorParams(range=4.0), robust=bounds)
         assert result.reached and not result.collision and result.min_clearance > 0.0, (scenario.name, order)
         assert result.robust["disturbance_ratio"] <= 1.0 + 1e-9
         assert result.robust["state_error_ratio"] <= 1.0 + 1e-9
@@ -57,5 +57,5 @@ def test_a_held_certificate_outlives_a_shrinking_known_space():
     certificate was checked inside an earlier K, which lies in the (static) free space, so the
     run stays clear anyway (sensing.safety.SensedSafetyAssessment.clearance_with)."""
     scenario = get_scenario("cluttered")
-    result = _sensed(scenario, IntegratorChain(order=2), SensorParams(range=3.0, memory=False), t_final=60.0)
+    result = _sensed(scenario, IntegratorChainConfig(order=2), SensorParams(range=3.0, memory=False), t_final=60.0)
     assert not result.collision and result.min_clearance > 0.0

@@ -280,7 +280,7 @@ def test_bad_input():
     from drake_gov import config
 
     with pytest.raises(ValueError, match="a unicycle drives in a 2-D world"):
-        simulate(scenarios.forest3d(), robot=config.Unicycle())
+        simulate(scenarios.forest3d(), robot=config.UnicycleConfig())
     with pytest.raises(ValueError, match="controller must be one of"):
         Unicycle("pure_pursuit")
 

@@ -42,7 +42,7 @@ def run_team(args, team=None) -> int:
     if args.order is not None or args.prediction is not None:
         if not built:
             raise CliError("--order and --prediction go with a built-in team; a file's agents name their robots")
-        changes["robot"] = schemas.IntegratorChain(**{k: getattr(args, k) for k in ("order", "prediction")
+        changes["robot"] = schemas.IntegratorChainConfig(**{k: getattr(args, k) for k in ("order", "prediction")
                                                       if getattr(args, k) is not None})
     if changes:
         team = team.replace(config=team.config.replace(**changes))

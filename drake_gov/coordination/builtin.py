@@ -35,9 +35,9 @@ def aisles(config: NavigationConfig | None = None) -> Team:
     world = World(shelves, AISLES_ROBOT_RADIUS, ([0.0, 0.0], [width, height]))
     edges = [0.0] + [y for row in AISLES_SHELVES_Y for y in row] + [height]
     rows = [(edges[i], edges[i + 1]) for i in range(0, len(edges), 2)]  # the free rows (south, north)
-    robots = [schemas.IntegratorChain(order=1), schemas.IntegratorChain(order=2),
-              schemas.IntegratorChain(order=3), schemas.Unicycle(prediction="ball"),
-              schemas.IntegratorChain(order=1), schemas.IntegratorChain(order=2)]
+    robots = [schemas.IntegratorChainConfig(order=1), schemas.IntegratorChainConfig(order=2),
+              schemas.IntegratorChainConfig(order=3), schemas.UnicycleConfig(prediction="ball"),
+              schemas.IntegratorChainConfig(order=1), schemas.IntegratorChainConfig(order=2)]
     agents = []
     for k in range(6):
         south, north = rows[k % len(rows)]
@@ -59,7 +59,7 @@ def builtin_team(name: str, config: NavigationConfig | None = None) -> Team:
     if name == "aisles":
         return aisles(config)
     if name == "swarm3d":
-        from drake_gov.robots.kinds import Quadrotor
+        from drake_gov.robots.kinds import QuadrotorConfig
 
-        return swap_team(16, dim=3, robot=Quadrotor(), config=config, name=name)
+        return swap_team(16, dim=3, robot=QuadrotorConfig(), config=config, name=name)
     return swap_team(8, dim=3 if name == "swap3d" else 2, config=config, name=name)

@@ -41,7 +41,7 @@ class NavigationConfig:
     """How a scenario is run (immutable; ``dataclasses.replace`` makes a changed copy).
 
     Attributes:
-        robot: a robot configuration (``drake_gov.config.IntegratorChain``, ``Unicycle``,
+        robot: a robot configuration (``drake_gov.config.IntegratorChainConfig``, ``Unicycle``,
             ``Quadrotor`` or a registered kind's), a Robot, or None for the default (a
             second-order integrator chain, Vandermonde).
         governor_gain: k_g > 0 [1/s].

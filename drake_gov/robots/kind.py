@@ -13,14 +13,29 @@ from drake_gov._validation import InputError
 OVERRIDES = ("order", "prediction", "roots")
 
 
+def yaml_tag(tag: str):
+    """A class decorator giving a schema its YAML tag ``!tag``. pydrake's ``yaml_load_typed`` and
+    ``yaml_dump_typed`` take a Union member's tag from its class's ``__name__``, so the tag is set
+    there; ``__qualname__`` (the Python name: reprs, pickling, Dask) stays the class's own. So
+    ``UnicycleConfig`` is written ``!Unicycle`` in files, one name per type in Python."""
+    if not isinstance(tag, str) or not tag.isidentifier():
+        raise InputError(f"a YAML tag must be an identifier, got {tag!r}")
+
+    def mark(cls):
+        cls.__name__ = tag
+        return cls
+    return mark
+
+
 @dataclass(frozen=True)
 class RobotKind:
     """A robot kind's registration.
 
     Attributes:
         name: the kind's name ("integrator_chain"), for ``--robot``, tables and files.
-        schema: the configuration dataclass (plain data; its class name is the
-            YAML tag, its fields the tag's entries; every field needs a default).
+        schema: the configuration dataclass (plain data; its ``__name__`` is the YAML tag:
+            the class name, or the one ``yaml_tag`` gives; its fields the tag's entries;
+            every field needs a default).
         predictions: the prediction names this kind accepts.
         default_prediction: the prediction used when a configuration names none.
         build: ``build(config, dim) -> Robot``; raises ValueError for a bad

@@ -56,7 +56,7 @@ def register_robot(kind: RobotKind) -> RobotKind:
     try:
         kind.schema()
     except TypeError as error:
-        raise InputError(f"robot kind {kind.name!r}: every field of {kind.schema.__name__} needs a "
+        raise InputError(f"robot kind {kind.name!r}: every field of {kind.schema.__qualname__} needs a "
                          f"default ({error})") from None
     if not callable(kind.build):
         raise InputError(f"robot kind {kind.name!r}: build must be callable (config, dim) -> Robot")
@@ -110,8 +110,8 @@ def kind_of(config) -> RobotKind:
     for kind in _KINDS.values():
         if isinstance(config, kind.schema):
             return kind
-    raise InputError(f"{type(config).__name__} is not a registered robot configuration "
-                     f"(registered: {', '.join(k.schema.__name__ for k in _KINDS.values())})")
+    raise InputError(f"{type(config).__qualname__} is not a registered robot configuration "
+                     f"(registered: {', '.join(k.schema.__qualname__ for k in _KINDS.values())})")
 
 
 def prediction_names() -> tuple:

@@ -92,12 +92,12 @@ def barn_world(cylinders: np.ndarray, robot_radius: float):
 
 
 def jackal(**overrides):
-    """The Jackal-like unicycle configuration (config.Unicycle), facing the goal (+y)."""
-    from drake_gov.robots.kinds import Unicycle
+    """The Jackal-like unicycle configuration (config.UnicycleConfig), facing the goal (+y)."""
+    from drake_gov.robots.kinds import UnicycleConfig
 
     settings = {"heading": math.pi / 2, "max_speed": JACKAL_MAX_SPEED, "max_turn_rate": JACKAL_MAX_TURN_RATE,
                 **JACKAL_GAINS, **overrides}
-    return Unicycle(**settings)
+    return UnicycleConfig(**settings)
 
 
 def barn_scenario(cylinders: np.ndarray, name: str = "barn", *, robot=None, robot_radius: float = JACKAL_RADIUS,

@@ -171,10 +171,10 @@ def crowdnav_scenario(seed: int, humans: int = 5, kind: str = "circle", model: s
 
 
 def robot_config(model: str = "speed"):
-    """The default robot's configuration for a model (config.IntegratorChain of order 1)."""
-    from drake_gov.robots.kinds import IntegratorChain
+    """The default robot's configuration for a model (config.IntegratorChainConfig of order 1)."""
+    from drake_gov.robots.kinds import IntegratorChainConfig
 
-    return IntegratorChain(order=1, roots=[-ROBOT_RATES[model]], max_speed=ROBOT_SPEED)
+    return IntegratorChainConfig(order=1, roots=[-ROBOT_RATES[model]], max_speed=ROBOT_SPEED)
 
 
 def discomfort(result, scenario) -> float:

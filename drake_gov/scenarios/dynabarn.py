@@ -192,10 +192,10 @@ def dynabarn_scenario(world: dict, name: str = "dynabarn", model: str = "known",
 
 
 def robot_config(model: str = "known"):
-    """The default robot's configuration for a model (config.IntegratorChain of order 1)."""
-    from drake_gov.robots.kinds import IntegratorChain
+    """The default robot's configuration for a model (config.IntegratorChainConfig of order 1)."""
+    from drake_gov.robots.kinds import IntegratorChainConfig
 
-    return IntegratorChain(order=1, roots=[-ROBOT_RATES[model]], max_speed=JACKAL_MAX_SPEED)
+    return IntegratorChainConfig(order=1, roots=[-ROBOT_RATES[model]], max_speed=JACKAL_MAX_SPEED)
 
 
 def metric(reached: bool, travel_time: float | None) -> float:
