@@ -22,6 +22,8 @@ import numpy as np
 
 from drake_gov._validation import InputError
 
+# Free of Drake at import: the drake_gov modules that load it are imported inside functions (tests/test_imports.py).
+
 #: The tags of a moving_obstacles entry.
 MOVING_TAGS = ("MovingDisc", "MovingPolygon")
 

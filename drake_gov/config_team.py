@@ -27,6 +27,8 @@ import numpy as np
 from drake_gov._validation import InputError
 from drake_gov.robots import registry
 
+# Free of Drake at import: the drake_gov modules that load it are imported inside functions (tests/test_imports.py).
+
 
 @dataclass
 class AgentEntry:

@@ -1,10 +1,13 @@
 """The import graph of drake_gov has no cycle, counting function-local imports too, and a
 function-local import of another library only defers a heavy one (Drake's modules, numba,
 Dask, pandas, pyarrow, matplotlib, shapely, scipy, Pillow, earcut) that its module does not
-import at the top anyway."""
+import at the top anyway; one of drake_gov's own modules says why on its line, or sits in a
+module that stays free of Drake at import (checked)."""
 
 import ast
 import os
+import subprocess
+import sys
 
 import drake_gov
 
@@ -134,3 +137,51 @@ def test_the_local_import_check_sees_a_needless_one(tmp_path):
     path.write_text("import numba\n\ndef f():\n    import json\n    import numba\n    import scipy\n")
     assert _local_imports(str(path)) == [(4, "json"), (5, "numba"), (6, "scipy")]
     assert _top_imports(str(path)) == {"numba"}
+
+
+#: A module free of Drake at import says so on a line of its own (its drake_gov imports that load
+#: Drake are inside functions, for that reason); the test imports it alone to check.
+LIGHT_MARK = "# Free of Drake at import:"
+
+
+def _own_local_imports(path: str) -> list:
+    """(line, text) of every import of a drake_gov module inside a function of ``path`` that
+    gives no reason on its line (a comment)."""
+    source = open(path, encoding="utf-8").read()
+    lines, tree = source.splitlines(), ast.parse(source)
+    found = set()
+    for function in ast.walk(tree):
+        if not isinstance(function, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            continue
+        for node in ast.walk(function):
+            own = (isinstance(node, ast.ImportFrom) and ((node.module or "").startswith("drake_gov") or node.level)) \
+                or (isinstance(node, ast.Import) and any(a.name.startswith("drake_gov") for a in node.names))
+            text = " ".join(lines[node.lineno - 1:node.end_lineno]) if own else ""
+            if own and "#" not in text:
+                found.add((node.lineno, lines[node.lineno - 1].strip()))
+    return sorted(found)
+
+
+def test_function_local_imports_of_drake_gov_modules_state_why():
+    """Each one says why on its line (what it defers: numba kernels, a meshcat, an extra), or its
+    module is one that stays free of Drake at import, which is checked by importing it alone."""
+    wrong, light = [], []
+    for module, path in _modules().items():
+        marked = LIGHT_MARK in open(path, encoding="utf-8").read()
+        if marked:
+            light.append(module)
+            continue
+        wrong += [f"{module}:{line} {text}" for line, text in _own_local_imports(path)]
+    assert not wrong, wrong
+    script = ("import importlib, sys\nfor name in sys.argv[1:]:\n    importlib.import_module(name)\n"
+              "    assert 'pydrake' not in sys.modules, name\n")
+    # One fresh interpreter for them all: none loads Drake exactly when it is absent after each.
+    result = subprocess.run([sys.executable, "-c", script, *light], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, f"loads Drake at import: {result.stderr.strip().splitlines()[-1:]}"
+    assert len(light) >= 10  # the CLI's modules, the scenario readers
+
+
+def test_the_own_local_import_check_sees_an_unexplained_one(tmp_path):
+    path = tmp_path / "m.py"
+    path.write_text("def f():\n    from drake_gov import names\n    from drake_gov import x  # numba: here\n")
+    assert _own_local_imports(str(path)) == [(2, "from drake_gov import names")]

@@ -17,7 +17,9 @@ import math
 
 import numpy as np
 
+from drake_gov._validation import InputError
 from drake_gov.navigation.exact_samples import SAMPLES_PER_PERIOD
+from drake_gov.robots.registry import make_robot
 from drake_gov.scenarios.crowdnav import (  # CrowdNav's ORCA settings, as the crowd comparison's
     ORCA_MAX_NEIGHBORS,
     ORCA_NEIGHBOR_DIST,
@@ -42,9 +44,6 @@ def orca_team_run(team, speed: float = 1.0) -> dict:
         "makespan" [s] or NaN, "sim_time" [s]}.
     """
     import pyrvo  # the crowd extra: loaded where used
-
-    from drake_gov._validation import InputError
-    from drake_gov.robots.registry import make_robot
 
     if team.dim != 2:
         raise InputError("ORCA (RVO2) runs in 2-D")

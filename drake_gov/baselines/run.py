@@ -184,7 +184,7 @@ def run_baseline(scenario, robot, method: str, params: BaselineParams | None = N
 
 def _filter(world, robot, params):
     """The robot's CBF-QP filter (imported here: OSQP's program, only for this method)."""
-    from drake_gov.baselines.cbf_qp import cbf_filter
+    from drake_gov.baselines.cbf_qp import cbf_filter  # OSQP's program: only for this method
 
     return cbf_filter(world, robot.filter_dynamics(), period=params.cbf_period, cutoff=params.cutoff,
                       max_input=params.max_input, lookahead=params.lookahead)

@@ -15,6 +15,11 @@ from __future__ import annotations
 import math
 import time
 
+from drake_gov._validation import InputError
+from drake_gov.baselines.orca import METHODS, orca_run
+from drake_gov.navigation.simulate import simulate
+from drake_gov.scenarios import crowdnav, dynabarn
+
 #: A row's columns, in order.
 COLUMNS = ("benchmark", "case", "layout", "humans", "model", "method", "robot", "reached", "success", "collision",
            "struck_at_rest", "timeout", "travel_time", "metric", "official_score", "discomfort",
@@ -23,8 +28,6 @@ COLUMNS = ("benchmark", "case", "layout", "humans", "model", "method", "robot", 
 
 def dynabarn_runs(path: str, model: str, worlds: list[int] | None = None) -> list[dict]:
     """The runs of a DynaBARN keyframe file (every world, or ``worlds``), read and checked here."""
-    from drake_gov._validation import InputError
-    from drake_gov.scenarios import dynabarn
 
     if model not in dynabarn.MODELS:
         raise InputError(f"--model must be one of {', '.join(dynabarn.MODELS)}, got {model!r}")
@@ -40,9 +43,6 @@ def crowdnav_runs(cases: int, humans: int, layout: str, model: str, first: int =
                   method: str = "governor") -> list[dict]:
     """``cases`` CrowdNav cases from seed ``first``, by ``method`` (baselines.orca.METHODS:
     the governor, ORCA alone, or ORCA proposing the governor's reference)."""
-    from drake_gov._validation import InputError
-    from drake_gov.baselines.orca import METHODS
-    from drake_gov.scenarios import crowdnav
 
     if method not in METHODS:
         raise InputError(f"--methods must be among {', '.join(METHODS)}, got {method!r}")
@@ -59,18 +59,14 @@ def crowdnav_runs(cases: int, humans: int, layout: str, model: str, first: int =
 def build(run: dict):
     """The Scenario of a run."""
     if run["benchmark"] == "dynabarn":
-        from drake_gov.scenarios import dynabarn
-
         world = dynabarn.read_keyframes(run["file"])[run["case"]]
         return dynabarn.dynabarn_scenario(world, f"dynabarn-{run['case']}", run["model"])
-    from drake_gov.scenarios import crowdnav
 
     return crowdnav.crowdnav_scenario(run["case"], run["humans"], run["layout"], run["model"])
 
 
 def run_case(run: dict) -> dict:
     """One benchmark case; an exception becomes the row's ``error`` (the benchmark goes on)."""
-    from drake_gov.navigation.simulate import simulate
 
     row = {k: math.nan for k in COLUMNS}
     method = run.get("method", "governor")
@@ -98,13 +94,9 @@ def run_case(run: dict) -> dict:
                    holds=int(moving["holds"]), max_speed=float(result.max_speed), sim_time=float(result.sim_time),
                    wall_time_s=float(result.wall_time_s))
         if run["benchmark"] == "dynabarn":
-            from drake_gov.scenarios import dynabarn
-
             row.update(metric=dynabarn.metric(success, result.travel_time),
                        official_score=dynabarn.OFFICIAL_SCORE if success else 0.0)
         else:
-            from drake_gov.scenarios import crowdnav
-
             row["discomfort"] = crowdnav.discomfort(result, scenario)
     except Exception as error:  # noqa: BLE001 (a failed case is a row)
         row.update(reached=False, success=False, collision=False, timeout=False,
@@ -114,8 +106,6 @@ def run_case(run: dict) -> dict:
 
 def _orca_row(row: dict, scenario, began: float) -> dict:
     """A row of ORCA alone (baselines.orca.orca_run: no governor, no certificate)."""
-    from drake_gov.baselines.orca import orca_run
-    from drake_gov.scenarios import crowdnav
 
     found = orca_run(scenario)
     row.update(robot="ORCA (holonomic)", model="sees positions and velocities", reached=found["reached"],
@@ -141,7 +131,7 @@ def run_benchmark(runs: list[dict], workers: int | None = None, serial: bool = F
     else:
         from distributed import as_completed  # the campaign extra: loaded where used
 
-        from drake_gov.campaign.cluster import local_client
+        from drake_gov.campaign.cluster import local_client  # Dask: the campaign extra
 
         client, cluster = local_client(workers)
         try:

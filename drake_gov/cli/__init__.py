@@ -30,6 +30,7 @@ import sys
 from importlib import import_module
 from importlib.metadata import PackageNotFoundError, version
 
+from drake_gov._validation import InputError
 from drake_gov.cli.common import (
     EXIT_COLLISION,
     EXIT_NOT_REACHED,
@@ -48,6 +49,8 @@ from drake_gov.cli.common import (
 )
 from drake_gov.names import COMPARISON_METHODS, NOMINALS, PLANNER_METHODS
 from drake_gov.robust.bounds import SIMULATE as ROBUST_SIMULATE
+
+# Free of Drake at import: the drake_gov modules that load it are imported inside functions (tests/test_imports.py).
 
 __all__ = ["main", "build_parser", "CliError", "Progress", "EXIT_NOT_REACHED", "EXIT_USER_ERROR",
            "EXIT_COLLISION", "EXIT_SIMULATION_FAILED"]
@@ -292,7 +295,6 @@ def main(argv=None) -> int:
         command.error("--resume needs --out")
     # Imported once the arguments are parsed: --help and argument errors answer before Drake loads.
     from drake_gov import compile_clock
-    from drake_gov._validation import InputError
     from drake_gov.navigation.simulate import SimulationError  # Drake, once the arguments are parsed
 
     compile_clock.announce(lambda: print("compiling kernels (first run only: they are cached afterwards)",

@@ -10,6 +10,7 @@ import os
 import sys
 
 from drake_gov._log import counted
+from drake_gov._validation import InputError
 from drake_gov.cli.common import (
     EXIT_COLLISION,
     EXIT_NOT_REACHED,
@@ -19,6 +20,9 @@ from drake_gov.cli.common import (
     check_writable_folder,
     print_warnings,
 )
+from drake_gov.robots import registry
+
+# Free of Drake at import: the drake_gov modules that load it are imported inside functions (tests/test_imports.py).
 
 
 def _check_extra(what: str) -> None:
@@ -107,7 +111,6 @@ def cmd_report(args) -> int:
 
 def _barn_worlds(args):
     """The campaign's scenario entry of ``--worlds``: BARN files and folders, or A:B seeds."""
-    from drake_gov._validation import InputError
     from drake_gov.campaign.spec import BarnLike, BarnWorlds, barn_files
 
     if len(args.worlds) == 1 and ":" in args.worlds[0] and not os.path.exists(args.worlds[0]):
@@ -136,7 +139,6 @@ def cmd_benchmark_barn(args) -> int:
     from drake_gov.campaign.report import markdown
     from drake_gov.campaign.run import run_campaign
     from drake_gov.campaign.spec import CampaignSpec, RobotEntry, expand
-    from drake_gov.robots import registry
     from drake_gov.scenarios import barn
     from drake_gov.sensing.params import SensorParams
 

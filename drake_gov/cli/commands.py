@@ -15,7 +15,9 @@ import time
 
 import yaml
 
+from drake_gov import scenarios
 from drake_gov._log import counted
+from drake_gov._validation import InputError
 from drake_gov.cli.common import (
     EXIT_COLLISION,
     EXIT_NOT_REACHED,
@@ -27,6 +29,12 @@ from drake_gov.cli.common import (
     exit_code,
     format_summary,
 )
+from drake_gov.names import TEAMS
+from drake_gov.robots.registry import configure, robot_kind
+from drake_gov.robust import RobustBounds
+from drake_gov.scenarios import scenario_text
+
+# Free of Drake at import: the drake_gov modules that load it are imported inside functions (tests/test_imports.py).
 
 #: A bare map file's robot radius [m] when --robot-radius is not given.
 MAP_ROBOT_RADIUS = 0.25
@@ -36,7 +44,6 @@ def cmd_list(args) -> int:
     width = max(len(name) for name in SCENARIO_NAMES)
     for name in SCENARIO_NAMES:
         print(f"{name:{width}s}  {SCENARIO_DESCRIPTIONS[name]}")
-    from drake_gov.names import TEAMS
 
     print("\nTeams of many robots (drake-gov run NAME):")
     for name, text in TEAMS.items():
@@ -55,15 +62,12 @@ def cmd_list(args) -> int:
 
 
 def cmd_scenario_show(args) -> int:
-    from drake_gov.scenarios import scenario_text
-
     sys.stdout.write(scenario_text(args.name))
     return 0
 
 
 def cmd_scenario_rasterize(args) -> int:
     check_writable(args.out, "--out", (".yaml", ".yml"))
-    from drake_gov import scenarios
     from drake_gov.geometry.maps import rasterize
 
     grid = rasterize(scenarios.get_scenario(args.file).world, args.resolution, args.out)
@@ -76,7 +80,6 @@ def cmd_scenario_rasterize(args) -> int:
 def _robot_config(scenario, kind, order, prediction):
     """The robot configuration a run uses: the scenario's with the overrides, of
     ``kind`` when --robot gives one (the registry's one rule otherwise)."""
-    from drake_gov.robots.registry import configure
 
     try:
         return configure(scenario.robot, kind=kind, order=order, prediction=prediction)
@@ -116,7 +119,6 @@ def _robust(scenario, args):
                                ("range_noise", args.range_noise), ("pose_error", args.pose_error)) if v is not None}
     if not given:
         return None
-    from drake_gov.robust import RobustBounds
 
     return dataclasses.replace(scenario.config.robust or RobustBounds(), **given)
 
@@ -168,7 +170,6 @@ def _label(result) -> str:
 def cmd_run(args) -> int:
     check_writable(args.json, "--json")
     check_writable(args.save, "--save", (".npz",))
-    from drake_gov.names import TEAMS
 
     if args.scenario in TEAMS:  # many robots
         from drake_gov.cli.team import run_team
@@ -177,7 +178,6 @@ def cmd_run(args) -> int:
     check_writable(args.html, "--html", (".html", ".htm"))
     check_writable(args.plot, "--plot", (".png", ".pdf", ".svg"))
     from drake_gov import scenarios, simulate
-    from drake_gov._validation import InputError
 
     if _is_map_file(args.scenario):
         scenario = _map_scenario(args)
@@ -328,7 +328,6 @@ def _sensor(scenario, args):
 def cmd_table(args) -> int:
     check_writable(args.json, "--json")
     from drake_gov import scenarios, simulate
-    from drake_gov.robots.registry import robot_kind
 
     kind = robot_kind(args.robot)
     names = args.scenarios or list(kind.table_scenarios)

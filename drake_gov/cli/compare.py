@@ -13,8 +13,13 @@ import math
 import os
 import sys
 
+from drake_gov import scenarios
 from drake_gov._log import counted
 from drake_gov.cli.common import CliError, Progress, check_writable
+from drake_gov.names import TEAMS
+from drake_gov.robots import registry
+
+# Free of Drake at import: the drake_gov modules that load it are imported inside functions (tests/test_imports.py).
 
 
 def is_campaign_file(path: str) -> bool:
@@ -33,8 +38,6 @@ def _overrides(args) -> dict:
 
 
 def cmd_compare(args) -> int:
-    from drake_gov.names import TEAMS
-
     if args.target in TEAMS:  # many robots: the coordinated governors beside ORCA
         from drake_gov.cli.team import compare_team
 
@@ -72,7 +75,6 @@ def cmd_compare(args) -> int:
 def _compared_robots(args) -> list:
     """--robot's configurations: one per --orders for a kind that takes an order, else its
     default; a kind that declares no baseline (RobotKind.baselines) is refused in one line."""
-    from drake_gov.robots import registry
 
     kind = registry.robot_kind(args.robot)
     if not kind.baselines:
@@ -84,7 +86,6 @@ def _compared_robots(args) -> list:
 
 
 def _here(args, methods, params) -> list[dict]:
-    from drake_gov import scenarios
     from drake_gov.baselines.compare import comparison_row
     from drake_gov.baselines.run import run_methods
 

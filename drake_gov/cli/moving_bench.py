@@ -17,6 +17,8 @@ from drake_gov.cli.common import (
     check_writable,
 )
 
+# Free of Drake at import: the drake_gov modules that load it are imported inside functions (tests/test_imports.py).
+
 
 def cmd_benchmark_dynabarn(args) -> int:
     """DynaBARN's worlds: rows, the table, a Markdown report."""

@@ -7,7 +7,11 @@ import math
 
 import numpy as np
 
-from drake_gov.cli.common import EXIT_COLLISION, EXIT_NOT_REACHED, CliError
+from drake_gov.cli import build_parser
+from drake_gov.cli.common import EXIT_COLLISION, EXIT_NOT_REACHED, CliError, check_writable
+from drake_gov.names import COMPARISON_METHODS, TEAM_METHODS
+
+# Free of Drake at import: the drake_gov modules that load it are imported inside functions (tests/test_imports.py).
 
 #: run options a team takes (the rest are single-robot options: refused in one line).
 TEAM_OPTIONS = ("order", "prediction", "governor_gain", "governor_period", "t_final", "json", "save", "html")
@@ -18,7 +22,6 @@ TEAM_COMPARE_OPTIONS = ("methods", "governor_gain", "t_final", "json")
 def _refuse_others(args, taken: tuple, target: str) -> None:
     """One line for an option given that a team does not take: any option whose value is not the
     command's own default (parsed again from the bare command, so that no default is copied here)."""
-    from drake_gov.cli import build_parser
 
     defaults = vars(build_parser().parse_args([args.command, target]))
     for key, value in vars(args).items():
@@ -78,10 +81,8 @@ def run_team(args, team=None) -> int:
 def compare_team(args) -> int:
     """``drake-gov compare TEAM``: the coordinated governors beside ORCA driving the same robots'
     references (baselines.orca_team), a row each."""
-    from drake_gov.cli.common import check_writable
     from drake_gov.coordination import simulate_team
     from drake_gov.coordination.builtin import builtin_team
-    from drake_gov.names import COMPARISON_METHODS, TEAM_METHODS
 
     check_writable(args.json, "--json", (".json",))
     _refuse_others(args, TEAM_COMPARE_OPTIONS, args.target)

@@ -5,10 +5,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from drake_gov import config as schemas
 from drake_gov._validation import InputError
 from drake_gov.coordination.swaps import swap_team
 from drake_gov.coordination.team import Agent, Team
+from drake_gov.geometry.obstacles import box_vertices
+from drake_gov.geometry.world import World
+from drake_gov.names import TEAMS
 from drake_gov.navigation.run_config import NavigationConfig
+from drake_gov.robots.kinds import QuadrotorConfig
 
 #: The warehouse: its size [m], its shelves' rows (x from, x to) and their y extents, and a
 #: robot's radius [m].
@@ -26,9 +31,6 @@ def aisles(config: NavigationConfig | None = None) -> Team:
     westbound, along the four free rows by lanes (keep right: eastbound robots in a row's south
     lane, westbound ones in its north lane), two robots one behind the other in the first two
     rows, so that robots pass others head on in the next lane and follow one in their own."""
-    from drake_gov import config as schemas
-    from drake_gov.geometry.obstacles import box_vertices
-    from drake_gov.geometry.world import World
 
     width, height = AISLES_SIZE
     shelves = [box_vertices([x0, y0], [x1, y1]) for x0, x1 in AISLES_SHELVES_X for y0, y1 in AISLES_SHELVES_Y]
@@ -52,14 +54,11 @@ def aisles(config: NavigationConfig | None = None) -> Team:
 
 def builtin_team(name: str, config: NavigationConfig | None = None) -> Team:
     """The built-in team ``name`` (drake_gov.names.TEAMS), run with ``config`` (None: its own)."""
-    from drake_gov.names import TEAMS
 
     if name not in TEAMS:
         raise InputError(f"team must be one of {', '.join(TEAMS)}, got {name!r}")
     if name == "aisles":
         return aisles(config)
     if name == "swarm3d":
-        from drake_gov.robots.kinds import QuadrotorConfig
-
         return swap_team(16, dim=3, robot=QuadrotorConfig(), config=config, name=name)
     return swap_team(8, dim=3 if name == "swap3d" else 2, config=config, name=name)

@@ -31,6 +31,7 @@ from numba import njit
 
 from drake_gov._validation import InputError
 from drake_gov.geometry.moving import hull_distance
+from drake_gov.robots.limits import LimitedPrediction
 
 #: Unicycle predictions whose set is the ball B(g, radius(state, y)) about the goal g = y.
 BALL_PREDICTIONS = ("ball", "headway_circular")
@@ -56,7 +57,6 @@ class Range:
 def _set_of(prediction):
     """The prediction whose set is the motion range: a LimitedPrediction's base (its limits are a
     margin in the static clearance, robots.limits: the set itself is the base's)."""
-    from drake_gov.robots.limits import LimitedPrediction
 
     return prediction.base if isinstance(prediction, LimitedPrediction) else prediction
 

@@ -16,6 +16,7 @@ import numpy as np
 
 from drake_gov._validation import InputError, check_positive_float, check_positive_int
 from drake_gov.coordination.team import Agent, Team
+from drake_gov.geometry.world import World
 from drake_gov.navigation.run_config import NavigationConfig
 
 #: The circle's radius [m] of a swap of up to 12 robots of 0.2 m (the field's usual 4 m).
@@ -60,7 +61,6 @@ def swap_team(count: int, radius: float | None = None, *, dim: int = 2, robot_ra
         config: the shared NavigationConfig (None: a 20 Hz sampled-data governor, 120 s).
         name: the team's name (None: "swap{N}").
     """
-    from drake_gov.geometry.world import World
 
     count = check_positive_int(count, "count")
     robot_radius = check_positive_float(robot_radius, "robot_radius")

@@ -22,8 +22,17 @@ import numpy as np
 
 from drake_gov._validation import InputError, as_finite_matrix, check_positive_float
 from drake_gov.coordination.governors import DEFAULT_PATIENCE, STEP_RULES, CoordinatedGovernors
+from drake_gov.coordination.pairwise import check_prediction
 from drake_gov.coordination.result import CONTINUOUS_SAMPLES, DEADLOCK_DISTANCE, DEADLOCK_TIME, team_result
+from drake_gov.geometry.world import World
 from drake_gov.navigation.run_config import NavigationConfig
+from drake_gov.navigation.scenario import check_path
+from drake_gov.planners.hooks import planner_hooks
+from drake_gov.planners.path_pursuit import PathPursuitPlanner
+from drake_gov.robots.base import system_name
+from drake_gov.robots.limits import sampled_data_prediction
+from drake_gov.robots.registry import make_robot
+from drake_gov.safety import SafetyAssessment
 
 #: Seconds simulated between the run's checks for arrival and deadlock.
 CHECK_EVERY = 1.0
@@ -67,9 +76,6 @@ class Team:
     def __init__(self, world, agents, name: str = "", config: NavigationConfig | None = None,
                  step_rule: str = "greedy", patience: int | None = DEFAULT_PATIENCE,
                  communication_radius: float | None = None):
-        from drake_gov.geometry.world import World
-        from drake_gov.navigation.scenario import check_path
-
         config = NavigationConfig(governor_period=0.05) if config is None else config
         if not isinstance(config, NavigationConfig):
             raise InputError(f"config must be a drake_gov.NavigationConfig, got {type(config).__name__}")
@@ -157,14 +163,6 @@ def add_team(builder, team: Team) -> TeamHandles:
     ``{agent}/safety``, ``{agent}/planner`` and ``coordinator``), with loggers of each robot's
     state and governor position at the governor period. Robots start at rest at their paths' starts."""
     from pydrake.systems.primitives import LogVectorOutput
-
-    from drake_gov.coordination.pairwise import check_prediction
-    from drake_gov.planners.hooks import planner_hooks
-    from drake_gov.planners.path_pursuit import PathPursuitPlanner
-    from drake_gov.robots.base import system_name
-    from drake_gov.robots.limits import sampled_data_prediction
-    from drake_gov.robots.registry import make_robot
-    from drake_gov.safety import SafetyAssessment
 
     config, period = team.config, team.config.governor_period
     handles = TeamHandles(None, [], [], [], [], [])

@@ -33,6 +33,8 @@ import numpy as np
 import yaml
 
 from drake_gov._validation import InputError
+from drake_gov.geometry import World
+from drake_gov.geometry.obstacles import polygon_obstacles
 
 MODES = ("trinary", "scale", "raw")
 #: The unknown value of a raw map (map_server's convention).
@@ -174,7 +176,6 @@ def rectangles(occupied: np.ndarray) -> list[tuple[int, int, int, int]]:
 def map_obstacles(grid: OccupancyMap) -> list:
     """The rectangles of occupied cells as Obstacles (their corners, counter-clockwise, in the
     world), built without a hull each (geometry.obstacles.polygon_obstacles)."""
-    from drake_gov.geometry.obstacles import polygon_obstacles
 
     rows = grid.shape[0]
     found = np.array(rectangles(grid.occupied), float).reshape(-1, 4)
@@ -200,7 +201,6 @@ def map_bounds(grid: OccupancyMap) -> tuple[list[np.ndarray], tuple | None]:
     w = grid.resolution
     walls = [(-w, -w, size[0] + w, 0.0), (-w, size[1], size[0] + w, size[1] + w),
              (-w, 0.0, 0.0, size[1]), (size[0], 0.0, size[0] + w, size[1])]
-    from drake_gov.geometry.obstacles import polygon_obstacles
 
     corners = np.array([[[x0, y0], [x1, y0], [x1, y1], [x0, y1]] for x0, y0, x1, y1 in walls])
     return obstacles + polygon_obstacles(grid.to_world(corners)), None
@@ -208,7 +208,6 @@ def map_bounds(grid: OccupancyMap) -> tuple[list[np.ndarray], tuple | None]:
 
 def map_world(grid: OccupancyMap, robot_radius: float):
     """The World of a map (map_bounds: its cells as obstacles, its border as the workspace)."""
-    from drake_gov.geometry import World
 
     obstacles, workspace = map_bounds(grid)
     return World(obstacles, robot_radius, workspace)

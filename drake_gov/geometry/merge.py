@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import ConvexHull
 
-from drake_gov.geometry.obstacles import Obstacle, parse_obstacle
+from drake_gov.geometry.obstacles import Obstacle, parse_obstacle, polygon_obstacles
 
 #: Relative slack in the area and touching tests: rounding, not geometry (an
 #: accepted hull exceeds the pieces by at most this fraction of their area).
@@ -100,7 +100,6 @@ def merge_convex_unions(obstacles: list[Obstacle]) -> list[Obstacle]:
     """
     if len(obstacles) < 2 or obstacles[0].dim != 2:
         return list(obstacles)
-    from drake_gov.geometry.obstacles import polygon_obstacles
 
     items = list(obstacles)
     scale = max(1.0, float(np.abs(np.concatenate([o.vertices for o in items])).max()))

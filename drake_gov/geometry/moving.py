@@ -5,7 +5,6 @@ translated by p(t). A **cover** of it over [t_a, t_b] is a set that holds O(t) f
 the interval, given as (points (m, d), radius r): the set conv(points) + B(r).
 
 Models (issue 34's (a) and (b)):
-
 - ``KnownPath``: p(t) piecewise linear through keyframes (t_i, p_i), t_0 < t_1 < ... (at p_0
   before t_0, at the last point after the last time), or looping with period P = t_last - t_0:
   p(t) = p(t_0 + ((t - t_0) mod P)), which jumps back to p_0 at each period's end.
@@ -38,6 +37,7 @@ import math
 import numpy as np
 
 from drake_gov._validation import InputError, as_finite_matrix, as_finite_vector, check_positive_float
+from drake_gov.geometry.narrow_3d import CERTIFICATE_TOLERANCE, TOUCHING_RESIDUAL
 
 
 def _shape(vertices, name: str) -> np.ndarray:
@@ -290,8 +290,9 @@ def hull_distance(points: np.ndarray, others: np.ndarray) -> float:
     global _solve, _solve_2d
     if _solve is None:
         from drake_gov.geometry.least_distance import least_distance as _solve  # numba: on first use
-        from drake_gov.geometry.least_distance import least_distance_2d as _solve_2d
-    from drake_gov.geometry.narrow_3d import CERTIFICATE_TOLERANCE, TOUCHING_RESIDUAL
+        from drake_gov.geometry.least_distance import (
+            least_distance_2d as _solve_2d,  # numba: with the first 2-D hull distance
+        )
 
     points, others = np.ascontiguousarray(points, float), np.ascontiguousarray(others, float)
     solve = _solve if points.shape[1] == 3 else _solve_2d  # 2-D: the plane z = 0, padded in the kernel

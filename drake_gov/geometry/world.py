@@ -103,7 +103,7 @@ class World(WorldDefaults):
         self._polytopes = None  # obstacles as narrow_ellipsoid takes them, made by the first ellipsoid query
         if parsed and self.dim == 2:
             # Imported here: narrow_2d loads numba (0.2 s), which only 2-D polygon worlds need.
-            from drake_gov.geometry import narrow_2d
+            from drake_gov.geometry import narrow_2d  # numba: with the first 2-D world
 
             self._narrow = narrow_2d
             self._features = narrow_2d.EdgeTable.build(self._obstacles)
@@ -143,7 +143,7 @@ class World(WorldDefaults):
         world = cls([], robot_radius, workspace, dim=2)
         if len(corners):
             from drake_gov.geometry import narrow_2d  # numba, as in __init__
-            from drake_gov.geometry.grid_2d import GridBroadPhase
+            from drake_gov.geometry.grid_2d import GridBroadPhase  # numba: with the first 2-D world
 
             world._narrow = narrow_2d
             if corners.shape[1] == 2:

@@ -212,7 +212,7 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
     builder.AddNamedSystem(system_name(name, "safety"), safety)
     seen, seen_position, uncertainty = parts.robot_state, parts.robot_position, []
     if config.robust is not None and config.robust.active:
-        from drake_gov.robust.systems import add_uncertainty
+        from drake_gov.robust.systems import add_uncertainty  # only for a robust run
 
         seen, seen_position, uncertainty = add_uncertainty(builder, parts, robot, scenario.world, config.robust, name,
                                                            governor_period, start)
@@ -244,7 +244,7 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
         builder.Connect(sensing[1].known_map_output, planner.known_map_input)
     builder.Connect(seen, safety.robot_state_input)  # the estimate, in a robust run
     if delay:
-        from drake_gov.robust.systems import add_reference_delay
+        from drake_gov.robust.systems import add_reference_delay  # only for a robust run
 
         builder.Connect(add_reference_delay(builder, governor.governor_position_output, config.robust,
                                             governor_period, start, name), parts.governor_position)
@@ -278,7 +278,7 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
 
         handles.visualizer = add_meshcat_visualizer(builder, meshcat, handles, period=visualizer_period)
         if robot.attitudes is not None and scenario.dim == 3:  # a body with its attitude
-            from drake_gov.visualization.body import MeshcatBodyVisualizer
+            from drake_gov.visualization.body import MeshcatBodyVisualizer  # only with a meshcat
 
             prefix = handles.visualizer.prefix
             body = builder.AddNamedSystem(
@@ -288,7 +288,7 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
             builder.Connect(parts.robot_state, body.robot_state_input)
             builder.Connect(parts.robot_position, body.robot_position_input)
         if sensing is not None:  # what the run knew, growing with the playback
-            from drake_gov.visualization.known_space import MeshcatKnownSpaceVisualizer
+            from drake_gov.visualization.known_space import MeshcatKnownSpaceVisualizer  # only with a meshcat
 
             known_view = builder.AddNamedSystem(
                 system_name(name, "known_space_visualizer"),
@@ -326,8 +326,8 @@ def _add_look_around(builder, parts, safety, sensor, start, name: str):
 def _add_sensing(builder, scenario, robot, parts, params, name: str, bounds=None) -> tuple:
     """The RangeSensor and KnownFreeSpace of a sensed run, added and fed by the robot (a noisy
     sensor's scans eroded by their bounds: sensing.known)."""
-    from drake_gov.sensing.known import KnownFreeSpace
-    from drake_gov.sensing.sensor import RangeSensor
+    from drake_gov.sensing.known import KnownFreeSpace  # shapely and the scan kernels: only for a sensed run
+    from drake_gov.sensing.sensor import RangeSensor  # (as above)
 
     if scenario.dim != 2:
         raise InputError("a sensor needs a 2-D scenario (3-D: see docs/design.md, 'Sensing in 3-D')")

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from drake_gov.geometry.moving import hull_distance
 from drake_gov.sliced_safety import DEFAULT_REST_SPEED
 
 #: A contact with the robot slower than this [m/s] is "struck at rest" (an obstacle drove into
@@ -29,8 +30,6 @@ def moving_figures(scenario, times: np.ndarray, positions: np.ndarray, speeds: n
             hulls = shapely.convex_hull(shapely.multipoints(shapes))
             clearances[j] = shapely.distance(shapely.points(positions), hulls) - rho
         else:
-            from drake_gov.geometry.moving import hull_distance
-
             clearances[j] = [hull_distance(p[None, :], shape) - rho for p, shape in zip(positions, shapes, strict=True)]
     contacts = []
     for j, obstacle in enumerate(scenario.moving):

@@ -75,7 +75,7 @@ def projected_path_goal(path: np.ndarray, center: np.ndarray, radius: float) -> 
     Returns:
         (d,) the projected path goal, or None if the ball misses the path.
     """
-    from drake_gov.planners.pursuit_kernel import last_hit
+    from drake_gov.planners.pursuit_kernel import last_hit  # numba: with the first path
 
     path = np.ascontiguousarray(path, dtype=float)
     starts = path[:-1]

@@ -16,6 +16,7 @@ from pydrake.systems.primitives import Adder, Integrator, LinearSystem, MatrixGa
 
 from drake_gov._validation import InputError, as_finite_vector, check_positive_int
 from drake_gov.robots.base import ChainDynamics, OpenLoopSystems, RobotDefaults, RobotSystems, system_name
+from drake_gov.robots.limits import DerivativeLimits, LimitedPrediction
 from drake_gov.robots.names import BASELINES
 from drake_gov.robots.phd import companion_matrix, default_roots, phd_gains
 from drake_gov.robots.predictions import make_prediction
@@ -212,8 +213,6 @@ class IntegratorChain(RobotDefaults):
         self.prediction = make_prediction(prediction, self.order, self.dim, roots, decay=decay)
         limits = {k: v for k, v in ((1, max_speed), (2, max_acceleration)) if v is not None}
         if limits:
-            from drake_gov.robots.limits import DerivativeLimits, LimitedPrediction
-
             self.prediction = LimitedPrediction(self.prediction, DerivativeLimits(self.gains, self.dim, limits),
                                                 exact_when_held=True)
         self.state_size = self.order * self.dim

@@ -53,6 +53,8 @@ from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from drake_gov._validation import InputError, as_finite_vector
 from drake_gov.robots.base import RobotDefaults, RobotSystems, Series, system_name
+from drake_gov.robots.integrator_chain import default_step
+from drake_gov.robots.limits import DerivativeLimits, LimitedPrediction
 from drake_gov.robots.phd import default_roots, phd_gains
 from drake_gov.robots.predictions import make_prediction
 
@@ -298,13 +300,10 @@ class Quadrotor(RobotDefaults):
             raise InputError(f"roots must have 4 entries (a quadrotor is a fourth-order chain), got {self.roots.size}")
         # The chain's own step: exactly linearized, the attitude has no faster mode of its own
         # (forest3d at 0.05 s: within 0.4 mm and 4 ms of travel time of an accurate run).
-        from drake_gov.robots.integrator_chain import default_step
 
         self.max_step_size = default_step(self.roots)
         self.gains = phd_gains(self.roots)
         from pydrake.examples import QuadrotorPlant
-
-        from drake_gov.robots.limits import DerivativeLimits, LimitedPrediction
 
         plant = QuadrotorPlant()  # its parameters (the plant the robot adds is this one's twin)
         self.plant = {"m": plant.m(), "g": plant.g(), "length": plant.length(), "kf": plant.force_constant(),

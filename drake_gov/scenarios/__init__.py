@@ -14,6 +14,8 @@ import os
 from drake_gov._validation import InputError
 from drake_gov.scenarios.builtin import SCENARIOS, load_builtin, scenario_dim, scenario_text  # noqa: F401
 
+# Free of Drake at import: the drake_gov modules that load it are imported inside functions (tests/test_imports.py).
+
 
 def is_scenario_file(name: str) -> bool:
     """True when ``name`` looks like a path rather than a built-in name."""

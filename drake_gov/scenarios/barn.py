@@ -18,6 +18,7 @@ import numpy as np
 
 from drake_gov._validation import InputError
 from drake_gov.geometry import World
+from drake_gov.robots.kinds import UnicycleConfig
 
 #: Sides of the polygon circumscribing each cylinder.
 CIRCLE_SIDES = 16
@@ -93,7 +94,6 @@ def barn_world(cylinders: np.ndarray, robot_radius: float):
 
 def jackal(**overrides):
     """The Jackal-like unicycle configuration (config.UnicycleConfig), facing the goal (+y)."""
-    from drake_gov.robots.kinds import UnicycleConfig
 
     settings = {"heading": math.pi / 2, "max_speed": JACKAL_MAX_SPEED, "max_turn_rate": JACKAL_MAX_TURN_RATE,
                 **JACKAL_GAINS, **overrides}
@@ -105,8 +105,8 @@ def barn_scenario(cylinders: np.ndarray, name: str = "barn", *, robot=None, robo
     """A Scenario on a BARN world: the planned path from the start to the goal, the robot
     (default: the Jackal-like unicycle, ``jackal()``), BARN's time limit and the governor
     gain chosen for its metric."""
-    from drake_gov.navigation.scenario import Scenario
-    from drake_gov.planners.paths import plan_path
+    from drake_gov.navigation.scenario import Scenario  # the planner's numba kernels: only when a world is built
+    from drake_gov.planners.paths import plan_path  # (as above)
 
     world = barn_world(cylinders, robot_radius)
     plan = plan_path(world, START, GOAL, margin=margin, details=True)

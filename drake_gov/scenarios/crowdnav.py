@@ -28,6 +28,9 @@ import math
 import numpy as np
 
 from drake_gov._validation import InputError
+from drake_gov.robots.kinds import IntegratorChainConfig
+
+# Free of Drake at import: the drake_gov modules that load it are imported inside functions (tests/test_imports.py).
 
 CIRCLE_RADIUS = 4.0
 SQUARE_WIDTH = 10.0
@@ -172,7 +175,6 @@ def crowdnav_scenario(seed: int, humans: int = 5, kind: str = "circle", model: s
 
 def robot_config(model: str = "speed"):
     """The default robot's configuration for a model (config.IntegratorChainConfig of order 1)."""
-    from drake_gov.robots.kinds import IntegratorChainConfig
 
     return IntegratorChainConfig(order=1, roots=[-ROBOT_RATES[model]], max_speed=ROBOT_SPEED)
 

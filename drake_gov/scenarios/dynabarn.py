@@ -29,6 +29,9 @@ import re
 import numpy as np
 
 from drake_gov._validation import InputError
+from drake_gov.robots.kinds import IntegratorChainConfig
+
+# Free of Drake at import: the drake_gov modules that load it are imported inside functions (tests/test_imports.py).
 
 START = (11.0, 0.0)
 GOAL = (-9.0, 0.0)
@@ -193,7 +196,6 @@ def dynabarn_scenario(world: dict, name: str = "dynabarn", model: str = "known",
 
 def robot_config(model: str = "known"):
     """The default robot's configuration for a model (config.IntegratorChainConfig of order 1)."""
-    from drake_gov.robots.kinds import IntegratorChainConfig
 
     return IntegratorChainConfig(order=1, roots=[-ROBOT_RATES[model]], max_speed=JACKAL_MAX_SPEED)
 

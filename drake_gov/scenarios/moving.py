@@ -10,6 +10,7 @@ from drake_gov.geometry import World
 from drake_gov.geometry.moving import KnownPath, MovingObstacle
 from drake_gov.navigation.run_config import NavigationConfig
 from drake_gov.navigation.scenario import Scenario
+from drake_gov.scenarios.random import random_world
 
 #: Sides of a person's circumscribed polygon (a disk's inscribed polygon would be on the unsafe side).
 PERSON_SIDES = 8
@@ -51,7 +52,6 @@ def random_moving_world(seed: int, obstacles: int = 8, movers: int = 3, speed=(0
     its planned path and back, pausing 2-6 s at each end (looping, phases random), at speeds
     drawn in ``speed`` [m/s]; reproducible from ``seed``. ``known``: the robot knows their
     paths (else only their speed bounds)."""
-    from drake_gov.scenarios.random import random_world
 
     base = random_world(seed, obstacles=obstacles)
     rng = np.random.default_rng([seed, 104729])

@@ -18,6 +18,8 @@ from drake_gov._validation import InputError
 from drake_gov.plugins import load_plugins
 from drake_gov.scenarios.builtin import load_builtin, scenario_dim
 
+# Free of Drake at import: the drake_gov modules that load it are imported inside functions (tests/test_imports.py).
+
 
 @dataclass(frozen=True)
 class WorldSource:

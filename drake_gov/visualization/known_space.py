@@ -19,6 +19,9 @@ from pydrake.common.value import Value
 from pydrake.geometry import Box, Rgba
 from pydrake.systems.framework import LeafSystem
 
+from drake_gov.visualization.outlines import key_segment, prism_mesh
+from drake_gov.visualization.scene import OBSTACLE
+
 #: Seconds between checks of K when no sensor period is given (the sensor's default, 10 Hz).
 SNAPSHOT_PERIOD = 0.1
 #: K's growth [m^2] below which a scan adds no piece (it is drawn with the next one's): slivers
@@ -108,7 +111,6 @@ class MeshcatKnownSpaceVisualizer(LeafSystem):
         scan = self.scan_input.Eval(context)
         if scan is None:
             return
-        from drake_gov.visualization.outlines import key_segment
 
         m, t = self.meshcat, context.get_time()
         count = min(BEAMS, scan.ranges.size)
@@ -126,8 +128,6 @@ class MeshcatKnownSpaceVisualizer(LeafSystem):
 
     def _publish_seen(self, context) -> None:
         """The faint and dark copies at t = 0; each obstacle's dark copy from its first sighting."""
-        from drake_gov.visualization.outlines import prism_mesh
-        from drake_gov.visualization.scene import OBSTACLE
 
         t = context.get_time()
         m = self.meshcat

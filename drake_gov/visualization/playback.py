@@ -13,6 +13,7 @@ import json
 
 import numpy as np
 
+from drake_gov.visualization.known_space import BEAM, KNOWN, UNSEEN
 from drake_gov.visualization.meshcat import GOVERNOR, MOVING, PATH, ROBOT, SAFE_LEVEL, _safety_colour
 from drake_gov.visualization.scene import FRAME_MARGIN, INFLATED, OBSTACLE, scene_box
 
@@ -42,8 +43,6 @@ def legend_html(has_heading: bool = False, dim: int = 2, sensed: bool = False, m
     if moving:
         rows.append((_hex((MOVING.r(), MOVING.g(), MOVING.b())), "moving obstacles (their true shapes)"))
     if sensed:
-        from drake_gov.visualization.known_space import BEAM, KNOWN, UNSEEN
-
         rows.append((_hex((KNOWN.r(), KNOWN.g(), KNOWN.b())), "known free space (what it has seen)"))
         rows.append((_hex((UNSEEN.r(), UNSEEN.g(), UNSEEN.b())), "obstacle not seen yet"))
         rows.append((_hex((BEAM.r(), BEAM.g(), BEAM.b())), "the current scan's beams"))

@@ -23,6 +23,7 @@ from drake_gov._validation import InputError
 from drake_gov.names import FIGURES
 from drake_gov.planners.path_pursuit import PathPursuitPlanner, closest_path_point
 from drake_gov.robots.phd import companion_matrix, phd_gains
+from drake_gov.visualization.known_map import plot_known_map
 
 BLUE, GREEN, RED = "#1f4fd6", "#1a9e3a", "#d62020"
 #: Moving obstacles, as the playback draws them (visualization.meshcat.MOVING).
@@ -221,7 +222,6 @@ def plot_run(result, scenario, out):
     plot_scene(ax, scenario, field=scenario.dim == 2 and known is None)
     extra = []
     if known is not None:  # a sensed run: what it knew at the end
-        from drake_gov.visualization.known_map import plot_known_map
 
         extra = plot_known_map(ax, known, result.planned_path)
     plot_trajectory(ax, result)

@@ -13,6 +13,8 @@ from types import SimpleNamespace
 
 import numpy as np
 
+# Free of Drake at import: the drake_gov modules that load it are imported inside functions (tests/test_imports.py).
+
 #: Seconds between the playback's frames.
 FRAME_PERIOD = 0.1
 #: The governor dot's and the held mark's radii [robot radii].
