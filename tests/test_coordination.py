@@ -388,3 +388,36 @@ def test_robots_of_different_radii():
     with pytest.raises(ValueError, match="their starts are less than their two radii"):
         Team(world, [Agent("a", np.array([[1.0, 1.0], [2.0, 1.0]]), robot_radius=0.4),
                      Agent("b", np.array([[1.5, 1.0], [1.5, 8.0]]))], config=NavigationConfig(governor_period=0.05))
+
+
+def test_the_swaps_benchmark(tmp_path):
+    """``drake-gov benchmark swaps``: one row per case, each equal to running its swap directly
+    (makespan, least gap; vs alone = makespan / the slowest robot run alone), the product of the
+    axes, and one-line refusals."""
+    import pandas as pd
+    from cli_run import cli
+
+    from drake_gov.campaign import team_bench
+
+    runs = team_bench.swap_runs([2, 3], 2, [("integrator_chain", 2), ("integrator_chain", 1)],
+                                ["greedy", "level"], [20, None])
+    assert len(runs) == 2 * 2 * 2 * 2 * 2 and len({tuple(sorted(r.items())) for r in runs}) == len(runs)
+    out = tmp_path / "swaps.parquet"
+    result = cli("benchmark", "swaps", "--counts", "2", "3", "--cases", "1", "--first-case", "4", "--workers", "1",
+                 "--out", out)
+    assert result.returncode == 0, result.stderr
+    rows = pd.read_parquet(out)
+    assert len(rows) == 2 and (rows["error"] == "").all() and rows["all_arrived"].all() and not rows["collision"].any()
+    for row in rows.to_dict("records"):
+        team = swap_team(row["n"], robot=config.IntegratorChainConfig(order=2), perturbation=team_bench.PERTURBATION,
+                         seed=4)
+        direct = simulate_team(team)
+        alone = max(simulate_team(team.replace(agents=[a])).travel_times[0] for a in team.agents)
+        assert row["makespan"] == direct.makespan and row["alone_makespan"] == alone
+        assert row["vs_alone"] == pytest.approx(direct.makespan / alone, rel=1e-12)
+        assert row["min_gap"] == float(np.min(direct.min_gap)) > 0.0
+    for bad, message in ((["--robots", "chainx"], "--robots takes chainN"), (["--patience", "0"], "--patience takes"),
+                         (["--robots", "unicycle", "--methods", "orca"], "ORCA's rows drive robots stepped exactly")):
+        result = cli("benchmark", "swaps", "--counts", "2", "--cases", "1", "--workers", "1", *bad)
+        lines = result.stderr.strip().splitlines()
+        assert result.returncode == 2 and len(lines) == 1 and message in lines[0], result.stderr

@@ -117,15 +117,18 @@ def _orca_row(row: dict, scenario, began: float) -> dict:
     return row
 
 
-def run_benchmark(runs: list[dict], workers: int | None = None, serial: bool = False, on_result=None):
-    """Every run's row (a pandas DataFrame in the runs' order), on a local Dask cluster of
-    ``workers`` processes (one per core by default) or in this process (``serial``)."""
+def run_benchmark(runs: list[dict], workers: int | None = None, serial: bool = False, on_result=None, *,
+                  case=None, columns=COLUMNS):
+    """Every run's row (a pandas DataFrame in the runs' order, ``columns``), on a local Dask cluster
+    of ``workers`` processes (one per core by default) or in this process (``serial``); ``case``
+    makes a run's row (default: run_case; campaign.team_bench.run_case for the swaps)."""
     import pandas as pd  # the campaign extra: loaded where used
 
+    case = run_case if case is None else case
     rows = {}
     if serial:
         for k, run in enumerate(runs):
-            rows[k] = run_case(run)
+            rows[k] = case(run)
             if on_result is not None:
                 on_result(rows[k])
     else:
@@ -135,7 +138,7 @@ def run_benchmark(runs: list[dict], workers: int | None = None, serial: bool = F
 
         client, cluster = local_client(workers)
         try:
-            futures = client.map(run_case, runs, pure=False)
+            futures = client.map(case, runs, pure=False)
             index = {f.key: k for k, f in enumerate(futures)}
             for future in as_completed(futures):
                 rows[index[future.key]] = future.result()
@@ -144,7 +147,7 @@ def run_benchmark(runs: list[dict], workers: int | None = None, serial: bool = F
         finally:
             client.close()
             cluster.close()
-    return pd.DataFrame([rows[k] for k in range(len(runs))], columns=list(COLUMNS))
+    return pd.DataFrame([rows[k] for k in range(len(runs))], columns=list(columns))
 
 
 def summary(frame) -> list[dict]:
@@ -168,9 +171,9 @@ def summary(frame) -> list[dict]:
     return out
 
 
-def markdown(frame) -> str:
-    """The summary as a Markdown table."""
-    entries = summary(frame)
+def markdown(frame, summarize=None) -> str:
+    """The summary (``summarize(frame)``, default: summary) as a Markdown table."""
+    entries = (summary if summarize is None else summarize)(frame)
     if not entries:
         return "(no cases)\n"
     keys = list(entries[0])
@@ -191,9 +194,9 @@ CASE_COLUMNS = ("case", "model", "method", "success", "reached", "collision", "s
                 "min_clearance_moving", "evasions", "wall_time_s", "error")
 
 
-def case_rows(frame) -> str:
-    """One Markdown row per case."""
-    lines = ["| " + " | ".join(k.replace("_", " ") for k in CASE_COLUMNS) + " |", "|" + "---|" * len(CASE_COLUMNS)]
+def case_rows(frame, columns=CASE_COLUMNS) -> str:
+    """One Markdown row per case, of ``columns``."""
+    lines = ["| " + " | ".join(k.replace("_", " ") for k in columns) + " |", "|" + "---|" * len(columns)]
     for row in frame.to_dict("records"):
-        lines.append("| " + " | ".join(_cell(row[k]) for k in CASE_COLUMNS) + " |")
+        lines.append("| " + " | ".join(_cell(row[k]) for k in columns) + " |")
     return "\n".join(lines) + "\n"

@@ -14,6 +14,8 @@
     drake-gov benchmark dynabarn [--worlds FILE] [--model known speed] [--workers N] [--out F.parquet]
     drake-gov benchmark crowdnav [--cases 500] [--humans 5] [--layout circle] [--model speed known]
                   [--report F.md]
+    drake-gov benchmark swaps [--counts 2 4 8 16] [--cases 20] [--robots chain2 unicycle]
+                  [--methods governor orca] [--workers N] [--out F.parquet] [--report F.md]
     drake-gov compare SCENARIO_OR_CAMPAIGN [--methods governor,cbf_qp,constant_speed] [--orders 2 3 4]
                   [--cbf-speed V] [--json F] [--figure F.png] [--workers N] [--out F.parquet]
     drake-gov figure NAME [--out F.png]
@@ -47,7 +49,7 @@ from drake_gov.cli.common import (
     robot_names,
     scenario_argument,
 )
-from drake_gov.names import COMPARISON_METHODS, NOMINALS, PLANNER_METHODS
+from drake_gov.names import COMPARISON_METHODS, NOMINALS, PLANNER_METHODS, STEP_RULES, TEAM_METHODS
 from drake_gov.robust.bounds import SIMULATE as ROBUST_SIMULATE
 
 # Free of Drake at import: the drake_gov modules that load it are imported inside functions (tests/test_imports.py).
@@ -239,7 +241,24 @@ def build_parser() -> argparse.ArgumentParser:
     crowd.add_argument("--methods", nargs="+", choices=("governor", "orca", "orca_governor"), default=["governor"],
                        help="the governor on the path; ORCA alone (the robot an ORCA agent; its model does not "
                        "matter); ORCA proposing the governor's reference (default: governor)")
-    for moving, name in ((dyna, "dynabarn"), (crowd, "crowdnav")):
+    swaps = benchmark_sub.add_parser("swaps", help="antipodal swaps of N robots certified together (the "
+                                     "coordinated governors, or ORCA driving the references: the crowd extra)")
+    swaps.add_argument("--counts", nargs="+", type=order_argument, default=[2, 4, 8, 16],
+                       help="team sizes N (default 2 4 8 16)")
+    swaps.add_argument("--cases", type=order_argument, default=20, help="perturbed cases per N (default 20)")
+    swaps.add_argument("--first-case", type=int, default=0, help="the first case's seed (default 0)")
+    swaps.add_argument("--robots", nargs="+", default=["chain2"], metavar="ROBOT",
+                       help="chainN (an integrator chain of order N) or unicycle (the ball prediction); "
+                       "default chain2")
+    swaps.add_argument("--step-rules", nargs="+", choices=STEP_RULES, default=["greedy"],
+                       help="the coordinator's step rule (default greedy)")
+    swaps.add_argument("--patience", nargs="+", default=["20"], metavar="ROUNDS",
+                       help="held rounds before a robot backs off, or never (default 20)")
+    swaps.add_argument("--methods", nargs="+", choices=TEAM_METHODS, default=["governor"],
+                       help="the coordinated governors, or ORCA driving the references (default governor)")
+    swaps.add_argument("--no-alone", action="store_true",
+                       help="skip running each case's robots one at a time (the makespan's reference)")
+    for moving, name in ((dyna, "dynabarn"), (crowd, "crowdnav"), (swaps, "swaps")):
         moving.add_argument("--workers", type=order_argument, help="local worker processes (default: one per "
                             "core; 1 runs in this process)")
         moving.add_argument("--out", help="write the per-case rows to this .parquet file")

@@ -75,9 +75,8 @@ from drake_gov._log import WarnOnce
 from drake_gov._validation import InputError, check_positive_float, check_positive_int
 from drake_gov.coordination.pairwise import Range, box_reaches, motion_range, pair_level
 from drake_gov.governor import DEFAULT_GOVERNOR_GAIN, checked_step
+from drake_gov.names import STEP_RULES  # noqa: F401 (the proposal rules, the module docstring; re-exported)
 
-#: The proposal rules (CoordinatedGovernors' ``step_rule``; the module docstring).
-STEP_RULES = ("greedy", "level")
 #: Rounds held in a row before a robot backs off (1 s at 20 Hz: long enough that a robot waiting
 #: for another to pass does not back off first).
 DEFAULT_PATIENCE = 20
