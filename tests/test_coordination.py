@@ -40,11 +40,20 @@ def _brute_distance(a, b) -> float:
     return max(0.0, hull - a.radius - b.radius)
 
 
+#: The unicycle predictions a team takes, with their controllers.
+UNICYCLE_KINDS = {"ball": "forward", "icecream": "forward", "truncated_icecream": "forward",
+                  "bounded_cone": "forward", "headway_circular": "headway", "headway_triangular": "headway"}
+
+
 def _prediction(kind: str, order: int, dim: int):
     if kind == "vandermonde":
         return VandermondeSimplex(default_roots(order), dim)
     if kind == "lyapunov":
         return LyapunovEllipsoid.from_roots(default_roots(order), dim)
+    if kind in UNICYCLE_KINDS:
+        from drake_gov.robots.unicycle import Unicycle as UnicycleRobot
+
+        return UnicycleRobot(UNICYCLE_KINDS[kind], kind).prediction
     return Ball()
 
 
@@ -54,7 +63,7 @@ def test_pair_level_matches_brute_force(dim):
     pairwise level equals the brute-force distance minus the separation (1e-6 m), and the boxes'
     gap is at most that distance."""
     rng = np.random.default_rng(dim)
-    kinds = ["vandermonde", "lyapunov"] + (["ball"] if dim == 2 else [])
+    kinds = ["vandermonde", "lyapunov"] + (list(UNICYCLE_KINDS) if dim == 2 else [])
     worst = 0.0
     for trial in range(60):
         ranges = []
@@ -62,7 +71,7 @@ def test_pair_level_matches_brute_force(dim):
             kind = kinds[int(rng.integers(len(kinds)))]
             order = int(rng.integers(1, 5))
             y = rng.uniform(-3, 3, dim)
-            if kind == "ball":
+            if kind in UNICYCLE_KINDS:
                 state = np.r_[y + rng.normal(size=2), rng.uniform(-np.pi, np.pi)]
             else:
                 state = np.r_[y + rng.normal(size=dim), rng.normal(size=(order - 1) * dim)]
@@ -93,6 +102,51 @@ def test_the_range_holds_the_exact_motion(kind, order):
         for x in positions:
             gap = float(MultiPoint(region.points).convex_hull.distance(MultiPoint([x]))) - region.radius
             assert gap <= 1e-9, (kind, order, gap)
+
+
+@pytest.mark.parametrize("kind", list(UNICYCLE_KINDS))
+def test_the_unicycle_range_holds_the_closed_loop(kind):
+    """Every position of the unicycle's closed loop towards a held y (the control laws written
+    here again, RK4 at 2 ms for 15 s, 40 starts at once) lies in the Range taken from the start:
+    the capsule, triangle or ball."""
+    import shapely
+
+    from drake_gov.robots.unicycle import Unicycle as UnicycleRobot
+
+    robot = UnicycleRobot(UNICYCLE_KINDS[kind], kind)
+    gains = robot.gains
+    rng = np.random.default_rng(len(kind))
+    goals = rng.uniform(-2, 2, (40, 2))
+    starts = np.column_stack([goals + rng.normal(scale=1.5, size=(40, 2)), rng.uniform(-np.pi, np.pi, 40)])
+    regions = [motion_range(robot.prediction, x, y) for x, y in zip(starts, goals, strict=True)]
+    hulls = [MultiPoint(r.points).convex_hull for r in regions]
+
+    def f(x):  # forward: v = k_v max(0, d cos phi), omega = k_omega phi; headway: the module's laws
+        rel = goals - x[:, :2]
+        c, s_ = np.cos(x[:, 2]), np.sin(x[:, 2])
+        d = np.hypot(rel[:, 0], rel[:, 1])
+        phi = np.arctan2(-s_ * rel[:, 0] + c * rel[:, 1], c * rel[:, 0] + s_ * rel[:, 1])
+        if robot.controller == "forward":
+            v, omega = gains["k_v"] * np.maximum(0.0, d * np.cos(phi)), gains["k_omega"] * phi
+        else:
+            e = gains["epsilon"]
+            v = gains["k_r"] * d * (np.cos(phi) - e) / (1.0 - e * np.cos(phi))
+            omega = gains["k_r"] / e * np.sin(phi)
+        return np.column_stack([v * c, v * s_, omega])
+
+    x, h, worst = starts.copy(), 2e-3, -np.inf
+    for step in range(7500):
+        if step % 10 == 0:
+            gaps = shapely.distance(hulls, shapely.points(x[:, :2])) - np.array([r.radius for r in regions])
+            worst = max(worst, float(gaps.max()))
+        k1 = f(x)
+        k2 = f(x + 0.5 * h * k1)
+        k3 = f(x + 0.5 * h * k2)
+        k4 = f(x + h * k3)
+        x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    shapes = sorted({len(r.points) for r in regions})
+    print(f"\n{kind}: worst gap {worst:.1e} m (<= 0 inside), range shapes (points) {shapes}")
+    assert worst <= 1e-6, (kind, worst)
 
 
 def test_a_lone_robot_runs_as_the_single_robot_governor():
@@ -201,8 +255,18 @@ def test_bad_teams_are_one_line_errors():
         Team(world, [Agent("a", path)], config=period, patience=0)
     with pytest.raises(ValueError, match="Team.replace takes no 'speed'"):
         Team(world, [Agent("a", path)], config=period).replace(speed=2.0)
-    with pytest.raises(ValueError, match="agent a: many robots need a vandermonde or lyapunov chain prediction"):
-        simulate_team(Team(world, [Agent("a", path, config.UnicycleConfig())], config=period))
+    from drake_gov.coordination.pairwise import check_prediction
+
+    class Mine:  # a prediction the pairwise level has no superset for
+        name = "mine"
+
+        def motion_range(self, state, y): ...
+
+        def set_clearance(self, world, state, y): ...
+
+    with pytest.raises(ValueError, match="agent a: many robots need a vandermonde or lyapunov chain prediction or a "
+                                         "unicycle prediction"):
+        check_prediction(Mine(), "agent a")
 
 
 def test_a_team_from_the_command_line(tmp_path):

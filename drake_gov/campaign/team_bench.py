@@ -18,19 +18,21 @@ import time
 import numpy as np
 
 from drake_gov._validation import InputError, check_positive_int
+from drake_gov.coordination.pairwise import UNICYCLE_PREDICTIONS
 from drake_gov.names import STEP_RULES
 from drake_gov.names import TEAM_METHODS as METHODS  # the coordinated governors, or ORCA driving the references
 from drake_gov.robots import registry
 
 #: The robot kinds a team takes (coordination.pairwise: chains with either prediction, the unicycle
-#: with the ball prediction).
+#: with any of its predictions).
 ROBOTS = ("integrator_chain", "unicycle")
 #: Each start is moved by up to this much [m] in each coordinate (the benchmark's perturbation).
 PERTURBATION = 0.2
 #: A row's columns, in order.
-COLUMNS = ("benchmark", "n", "case", "robot", "order", "method", "step_rule", "patience", "all_arrived", "arrived",
-           "collision", "touching_pairs", "min_gap", "deadlock", "stop_reason", "makespan", "alone_makespan",
-           "vs_alone", "sum_of_travel_times", "holds", "backed_off", "round_ms", "sim_time", "wall_time_s", "error")
+COLUMNS = ("benchmark", "n", "case", "robot", "order", "prediction", "method", "step_rule", "patience",
+           "all_arrived", "arrived", "collision", "touching_pairs", "min_gap", "deadlock", "stop_reason", "makespan",
+           "alone_makespan", "vs_alone", "sum_of_travel_times", "holds", "backed_off", "round_ms", "sim_time",
+           "wall_time_s", "error")
 
 
 def swap_runs(counts, cases: int, robots=(("integrator_chain", 2),), step_rules=("greedy",), patience=(20,),
@@ -40,7 +42,8 @@ def swap_runs(counts, cases: int, robots=(("integrator_chain", 2),), step_rules=
     Args:
         counts: team sizes N >= 1.
         cases: perturbed cases per combination (seeds first .. first + cases - 1).
-        robots: (kind, order) pairs: an integrator chain of that order, or ("unicycle", None).
+        robots: (kind, option) pairs: ("integrator_chain", order), or ("unicycle", prediction)
+            (one of coordination.pairwise.UNICYCLE_PREDICTIONS; None for the ball).
         step_rules: the coordinator's step rules (coordination.governors.STEP_RULES).
         patience: held rounds before a robot backs off; None for never.
         methods: of METHODS (ORCA's rows ignore the step rule and patience: one per robot and N).
@@ -49,11 +52,14 @@ def swap_runs(counts, cases: int, robots=(("integrator_chain", 2),), step_rules=
     """
     counts = [check_positive_int(n, "team size") for n in counts]
     cases = check_positive_int(cases, "cases")
-    for kind, order in robots:
+    for kind, option in robots:
         if kind not in ROBOTS:
             raise InputError(f"robot must be one of {', '.join(ROBOTS)}, got {kind!r}")
         if kind == "integrator_chain":
-            check_positive_int(order, "order")
+            check_positive_int(option, "order")
+        elif option is not None and option not in UNICYCLE_PREDICTIONS:
+            raise InputError(f"a team's unicycle prediction must be one of {', '.join(UNICYCLE_PREDICTIONS)}, "
+                             f"got {option!r}")
     for rule in step_rules:
         if rule not in STEP_RULES:
             raise InputError(f"step rule must be one of {', '.join(STEP_RULES)}, got {rule!r}")
@@ -70,10 +76,12 @@ def swap_runs(counts, cases: int, robots=(("integrator_chain", 2),), step_rules=
     for method in methods:
         settings = [(r, p) for r in step_rules for p in patience] if method == "governor" else [(None, None)]
         for n in counts:
-            for kind, order in robots:
+            for kind, option in robots:
+                chain = kind == "integrator_chain"
                 for rule, wait in settings:
                     runs += [{"benchmark": "swaps", "n": n, "case": first + k, "robot": kind,
-                              "order": order if kind == "integrator_chain" else None, "method": method,
+                              "order": option if chain else None,
+                              "prediction": "vandermonde" if chain else option or "ball", "method": method,
                               "step_rule": rule, "patience": wait, "alone": bool(alone) and method == "governor"}
                              for k in range(cases)]
     return runs
@@ -84,7 +92,7 @@ def build(run: dict):
     from drake_gov.coordination.swaps import swap_team  # Drake: in the worker
 
     kind = registry.robot_kind(run["robot"])
-    overrides = {"order": run["order"]} if run["robot"] == "integrator_chain" else {"prediction": "ball"}
+    overrides = {"order": run["order"]} if run["robot"] == "integrator_chain" else {"prediction": run["prediction"]}
     robot = kind.configure(kind.schema(), overrides)
     team = swap_team(run["n"], robot=robot, perturbation=PERTURBATION, seed=run["case"],
                      roundabout=run["method"] == "governor")
@@ -96,7 +104,8 @@ def build(run: dict):
 def run_case(run: dict) -> dict:
     """One case; an exception becomes the row's ``error`` (the benchmark goes on)."""
     row = {k: math.nan for k in COLUMNS}
-    row.update({k: run[k] for k in ("benchmark", "n", "case", "robot", "order", "method", "step_rule", "patience")},
+    row.update({k: run[k] for k in ("benchmark", "n", "case", "robot", "order", "prediction", "method", "step_rule",
+                                    "patience")},
                error="", stop_reason="")
     began = time.perf_counter()
     try:
@@ -137,11 +146,12 @@ def summary(frame) -> list[dict]:
     """Per method, N, robot, step rule and patience: cases, collisions, all arrived, deadlocks,
     the makespan's and vs-alone's medians, the round's mean cost and the speed against real time."""
     out = []
-    keys = ["method", "n", "robot", "order", "step_rule", "patience"]
+    keys = ["method", "n", "robot", "order", "prediction", "step_rule", "patience"]
     for values, group in frame.groupby(keys, sort=False, dropna=False):
         entry = dict(zip(keys, values, strict=True))
-        entry["robot"] = entry["robot"] if entry["robot"] != "integrator_chain" else f"chain n={entry['order']:g}"
-        del entry["order"]
+        entry["robot"] = f"chain n={entry['order']:g}" if entry["robot"] == "integrator_chain" else \
+            f"unicycle ({entry['prediction']})"
+        del entry["order"], entry["prediction"]
         arrived = group[group["all_arrived"].astype(bool)]
         entry.update(cases=len(group), collisions=int(group["collision"].astype(bool).sum()),
                      all_arrived=float(group["all_arrived"].astype(bool).mean()),
@@ -155,7 +165,7 @@ def summary(frame) -> list[dict]:
 
 
 #: The per-case table's columns.
-CASE_COLUMNS = ("n", "case", "robot", "method", "all_arrived", "collision", "touching_pairs", "min_gap", "deadlock",
-                "makespan", "vs_alone", "holds", "backed_off", "round_ms", "wall_time_s", "error")
+CASE_COLUMNS = ("n", "case", "robot", "prediction", "method", "all_arrived", "collision", "touching_pairs", "min_gap",
+                "deadlock", "makespan", "vs_alone", "holds", "backed_off", "round_ms", "wall_time_s", "error")
 
 __all__ = ["METHODS", "ROBOTS", "COLUMNS", "CASE_COLUMNS", "swap_runs", "build", "run_case", "summary"]

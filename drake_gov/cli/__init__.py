@@ -248,8 +248,8 @@ def build_parser() -> argparse.ArgumentParser:
     swaps.add_argument("--cases", type=order_argument, default=20, help="perturbed cases per N (default 20)")
     swaps.add_argument("--first-case", type=int, default=0, help="the first case's seed (default 0)")
     swaps.add_argument("--robots", nargs="+", default=["chain2"], metavar="ROBOT",
-                       help="chainN (an integrator chain of order N) or unicycle (the ball prediction); "
-                       "default chain2")
+                       help="chainN (an integrator chain of order N) or unicycle[:PREDICTION] (default the "
+                       "ball; icecream, headway_triangular, ...); default chain2")
     swaps.add_argument("--step-rules", nargs="+", choices=STEP_RULES, default=["greedy"],
                        help="the coordinator's step rule (default greedy)")
     swaps.add_argument("--patience", nargs="+", default=["20"], metavar="ROUNDS",

@@ -87,12 +87,13 @@ def cmd_benchmark_swaps(args) -> int:
 
 
 def _swap_robot(text: str) -> tuple:
-    """("integrator_chain", n) from "chainN", ("unicycle", None) from "unicycle"."""
-    if text == "unicycle":
-        return ("unicycle", None)
+    """("integrator_chain", n) from "chainN", ("unicycle", prediction) from "unicycle[:PREDICTION]"."""
+    if text == "unicycle" or text.startswith("unicycle:"):
+        return ("unicycle", text.partition(":")[2] or None)
     if text.startswith("chain") and text[5:].isdigit() and int(text[5:]) >= 1:
         return ("integrator_chain", int(text[5:]))
-    raise CliError(f"--robots takes chainN (an integrator chain of order N >= 1) or unicycle, got {text!r}")
+    raise CliError(f"--robots takes chainN (an integrator chain of order N >= 1) or unicycle[:PREDICTION], "
+                   f"got {text!r}")
 
 
 def _patience(text: str):

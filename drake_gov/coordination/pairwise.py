@@ -11,10 +11,21 @@ any two points of the two sets are at least rho_i + rho_j apart.
 
 Each range is taken as (points, radius), conv(points) + B(radius) (``motion_range``), a
 superset of the prediction's set: the Vandermonde simplex exactly (its vertices), a Lyapunov
-ball exactly, a general Lyapunov ellipsoid by its enclosing ball about y, a unicycle's ball
-prediction B(g, ||x - g||) exactly. The distance between two such sets is the certified hull
-distance (geometry.moving.hull_distance: 1e-9 m) minus both radii, so sigma_ij is exact for
-the simplices and balls and a lower bound (the safe side) for a general ellipsoid. Where the
+ball exactly, a general Lyapunov ellipsoid by its enclosing ball about y; a unicycle's (x its
+position, g = y, d = ||g - x||, phi the angle from its heading to g):
+- ``ball``, ``headway_circular``: their ball about g exactly;
+- ``headway_triangular``: its triangle conv{x, h, g} exactly (its ball where it falls back);
+- ``icecream``, ``truncated_icecream`` (the latter's set lies in the former's): the ice cream
+  conv({x} U B(g, r)), r = d |sin phi|, lies in the capsule conv{x, g} + B(r) (both x and the
+  disk do, and the capsule is convex) and in the ball B(g, d) (the sets nest, robots/
+  unicycle_predictions.py); the range is the capsule where its area 2 d r + pi r^2 is below the
+  ball's pi d^2 (r / d below (sqrt(1 + pi^2) - 1) / pi, about 0.73), else the ball: either
+  holds the set, the choice only keeps it small;
+- ``bounded_cone``: its set lies in B(g, d): that ball.
+
+The distance between two such sets is the certified hull distance (geometry.moving.hull_distance:
+1e-9 m) minus both radii, so sigma_ij is exact for the simplices, balls and triangles and a lower
+bound (the safe side) for a general ellipsoid, an ice cream and a bounded cone. Where the
 hull distance cannot be certified it is NaN and the caller treats the pair as unsafe.
 
 A broad phase over axis-aligned boxes (``box_reaches``) skips pairs that cannot lower a level:
@@ -32,9 +43,16 @@ from numba import njit
 from drake_gov._validation import InputError
 from drake_gov.geometry.moving import hull_distance
 from drake_gov.robots.limits import LimitedPrediction
+from drake_gov.robots.unicycle_kinematics import goal_geometry
 
 #: Unicycle predictions whose set is the ball B(g, radius(state, y)) about the goal g = y.
 BALL_PREDICTIONS = ("ball", "headway_circular")
+#: Unicycle predictions whose set lies in the capsule conv{x, g} + B(d |sin phi|) and in B(g, d).
+ICECREAM_PREDICTIONS = ("icecream", "truncated_icecream")
+#: The ice cream's range is the capsule below this r / d (where the capsule's area is the ball's).
+CAPSULE_RATIO = (math.sqrt(1.0 + math.pi ** 2) - 1.0) / math.pi
+#: Every unicycle prediction a team takes.
+UNICYCLE_PREDICTIONS = BALL_PREDICTIONS + ICECREAM_PREDICTIONS + ("bounded_cone", "headway_triangular")
 #: Chain predictions sliced_safety.range_points covers (their sets as points and a radius).
 CHAIN_PREDICTIONS = ("vandermonde", "lyapunov")
 
@@ -67,23 +85,43 @@ def check_prediction(prediction, label: str) -> None:
     name = getattr(prediction, "name", None)
     if name in BALL_PREDICTIONS and callable(getattr(prediction, "radius", None)):
         return
+    if name in UNICYCLE_PREDICTIONS and callable(getattr(prediction, "shape", None)):  # the built-in sets
+        return
     if name in CHAIN_PREDICTIONS and (hasattr(prediction, "_vertices") or hasattr(prediction, "_level")):
         return
-    raise InputError(f"{label}: many robots need a vandermonde or lyapunov chain prediction or a unicycle's "
-                     f"ball prediction, got {name!r}")
+    raise InputError(f"{label}: many robots need a vandermonde or lyapunov chain prediction or a unicycle "
+                     f"prediction ({', '.join(UNICYCLE_PREDICTIONS)}), got {name!r}")
 
 
 def motion_range(prediction, state: np.ndarray, y: np.ndarray) -> Range:
     """The Range containing M(X, y) for a prediction ``check_prediction`` accepts."""
     prediction = _set_of(prediction)
-    if getattr(prediction, "name", None) in BALL_PREDICTIONS:
+    name = getattr(prediction, "name", None)
+    if name in BALL_PREDICTIONS:
         points, radius = np.asarray(y, float)[None, :].copy(), float(prediction.radius(state, y))
+    elif name in UNICYCLE_PREDICTIONS:
+        points, radius = _unicycle_range(prediction, name, np.asarray(state, float), np.asarray(y, float))
     else:
         from drake_gov.sliced_safety import range_points  # the same sets as among moving obstacles
 
         points, radius = range_points(prediction, state, y)
     radius = float(radius)
     return Range(points, radius, np.array([points.min(axis=0) - radius, points.max(axis=0) + radius]))
+
+
+def _unicycle_range(prediction, name: str, state: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, float]:
+    """(points, radius) of a cone or triangle unicycle prediction's range (the module docstring)."""
+    d, phi = goal_geometry(state, y)
+    if name == "headway_triangular":
+        triangle = prediction.shape(state, y)
+        if triangle is None:  # its circular fallback
+            return y[None, :].copy(), float(prediction.fallback.radius(state, y))
+        return np.asarray(triangle, float), 0.0
+    if name in ICECREAM_PREDICTIONS and d > 0.0 and abs(phi) < 0.5 * math.pi:
+        r = d * abs(math.sin(phi))
+        if r < CAPSULE_RATIO * d:
+            return np.array([state[:2], y]), r
+    return y[None, :].copy(), d
 
 
 @njit(cache=True)
