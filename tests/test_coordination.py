@@ -218,6 +218,29 @@ def test_random_teams_never_touch(dim):
         assert result.stop_reason != "deadlock" or set(result.stuck) == set(np.array(result.names)[~result.reached])
 
 
+def test_mixed_unicycle_swaps_never_touch():
+    """Swaps of 4 and 5 unicycles with every prediction mixed (ranges that nest, and capsules and
+    switching shapes held by the range they were accepted with) and a chain: no two robots closer
+    than their two radii at any logged sample, computed from the positions alone."""
+    kinds = list(UNICYCLE_KINDS.items())
+    for seed, count in ((0, 4), (1, 5), (2, 5)):
+        team = swap_team(count, perturbation=0.2, seed=seed)
+        rng = np.random.default_rng(seed)
+        agents = []
+        for k, agent in enumerate(team.agents):
+            prediction, controller = kinds[int(rng.integers(len(kinds)))]
+            robot = config.IntegratorChainConfig(order=2) if k == 0 else \
+                config.UnicycleConfig(controller=controller, prediction=prediction)
+            agents.append(Agent(agent.name, agent.path, robot))
+        result = simulate_team(team.replace(agents=agents, config=team.config.replace(t_final=30.0)))
+        positions = result.positions
+        for i in range(count):
+            for j in range(i):
+                distance = np.min(np.linalg.norm(positions[:, i] - positions[:, j], axis=1))
+                assert distance >= 2 * team.world.robot_radius - 1e-9, (seed, i, j, distance)
+        assert not result.collision and result.reached.sum() >= 1, (seed, result.summary())
+
+
 def test_swaps_arrive_without_contact():
     """The antipodal swap of 8 robots (second-order chains, starts perturbed) through the
     roundabout: everyone arrives, nobody touches (3-D: the random teams); 16 on a crowded 4 m circle arrive

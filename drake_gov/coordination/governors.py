@@ -4,7 +4,10 @@ Robots i = 1..N share one world; robot i has a motion range prediction M_i, a ra
 a governor position y_i and a safety assessment of the static world. At each update t_k = k T
 (one period T for all), with X_i(t_k) the robots' states:
 
-1. Every robot's *held range* H_i = M_i(X_i(t_k), y_i) (y_i its current reference).
+1. Every robot's *held range* H_i: M_i(X_i(t_k), y_i) (y_i its current reference) for a robot
+   whose range nests along a held loop (pairwise.range_nests: the chains, the unicycle's ball),
+   else the range it was accepted with (kept in the system's state; the range at its start
+   while it has accepted none, where it rests at y_i = x_i(0)).
 2. In a priority order (rotated by one robot each period, so that no robot always goes
    last), robot i proposes a step y_i' along its reference r_i, halved until clear
    (governor.checked_step), and
@@ -31,17 +34,19 @@ the static world, no two robots touch and no robot touches an obstacle, at any t
 gain and period.
 
 *Proof.* Let F_i^k be robot i's final range of round k (N_i if it accepted, H_i if it held).
-While y_i is held from t_k, robot i's position stays in F_i^k (the defining property of a
-motion range prediction, from the exact state X_i(t_k)). So it suffices that after every
-round each F_i^k is clear of the world and the F^k are pairwise >= rho_i + rho_j apart.
-By induction on k. World: an accepted N_i was checked; a held H_i = M_i(X_i(t_k), y_i) lies in
-F_i^(k-1) = M_i(X_i(t_(k-1)), y_i), because the motion range nests along the closed loop
-towards a fixed goal (the property the single-robot governor's hold rests on, governor.py),
-and F_i^(k-1) is clear. Pairs (i, j), i decided before j in round k:
+It suffices that after every round robot i's position stays in F_i^k while y_i is held from
+t_k, each F_i^k is clear of the world and the F^k are pairwise >= rho_i + rho_j apart (call
+it I_k). Containment: an accepted N_i = M_i(X_i(t_k), y_i') holds the motion from X_i(t_k)
+(the defining property of a motion range prediction, from the exact state); a held robot's
+motion from t_k is part of its motion from t_(k-1), so it stays in F_i^(k-1), and in H_i: for a
+nesting range H_i = M_i(X_i(t_k), y_i) lies in F_i^(k-1) (the range nests) and holds the
+motion by the same property; otherwise H_i is the range it was accepted with, F_i^(k-1). By
+induction on k. World: an accepted N_i was checked; a held H_i lies in F_i^(k-1) (nesting) or
+is it, and F_i^(k-1) is clear. Pairs (i, j), i decided before j in round k:
 - j accepted: j's check compared N_j with R_i = F_i^k (i was decided);
 - j held, i accepted: i's check compared N_i with H_j = F_j^k (j was not yet decided);
-- both held: H_i and H_j lie in F_i^(k-1) and F_j^(k-1), which were apart (induction), so
-  they are apart (the distance between subsets is at least the distance between the sets).
+- both held: H_i and H_j lie in (or are) F_i^(k-1) and F_j^(k-1), which were apart (I_(k-1)),
+  so they are apart (the distance between subsets is at least the distance between the sets).
 Round 0 starts from rest at y_i = x_i(0), where every range is the start point.
 
 **Decentralised form** (``communication_radius`` R): robot i checks only the robots within R
@@ -49,11 +54,11 @@ of it at t_k (the ones it can hear), and accepts a range only if it lies within 
 L = (R - 2 rho_max) / 3 of its position x_i(t_k). *Claim:* the guarantee above still holds.
 *Proof.* Let c_j be robot j's position when it last accepted a step (its start before that).
 Its final range lies in B(c_j, L): an accepted one by the leash check, a held one because it
-lies in the range it accepted (nesting). Robot j is in its range, so |x_j(t) - c_j| <= L and
+lies in the range it accepted (nesting) or is it. Robot j is in its range, so |x_j(t) - c_j| <= L and
 the range lies in B(x_j(t_k), 2 L). A new range N_i lies in B(x_i(t_k), L). So for a pair
 with |x_i(t_k) - x_j(t_k)| > R = 3 L + 2 rho_max, N_i and robot j's range are more than
 rho_i + rho_j apart, whichever j's is (new or held): the checks skipped are the ones that
-cannot fail. Pairs within R are checked as before, and both-held pairs by nesting. What each
+cannot fail. Pairs within R are checked as before, and both-held pairs as above. What each
 robot needs is its neighbours' ranges and the round's order: a broadcast within R.
 
 Everything is checked against each robot's exact state at t_k: for robots stepped exactly at
@@ -69,11 +74,12 @@ import math
 import time
 
 import numpy as np
+from pydrake.common.value import Value
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_gov._log import WarnOnce
 from drake_gov._validation import InputError, check_positive_float, check_positive_int
-from drake_gov.coordination.pairwise import Range, box_reaches, motion_range, pair_level
+from drake_gov.coordination.pairwise import Range, box_reaches, motion_range, pair_level, range_nests
 from drake_gov.governor import DEFAULT_GOVERNOR_GAIN, checked_step
 from drake_gov.names import STEP_RULES  # noqa: F401 (the proposal rules, the module docstring; re-exported)
 
@@ -170,6 +176,10 @@ class CoordinatedGovernors(LeafSystem):
             self._levels.append(self.DeclareDiscreteState(BasicVector([np.nan])))  # NaN: not yet checked
         #: Rounds each robot has been held in a row (the back-off rule's count).
         self._streaks = self.DeclareDiscreteState(BasicVector(np.zeros(count)))
+        #: Per robot: whether its range nests (else a held robot keeps its accepted range, the
+        #: module docstring), and that range (None until it accepts one), an abstract state.
+        self._nests = [range_nests(safety.prediction) for safety in self.safeties]
+        self._accepted = self.DeclareAbstractState(Value[object]([None] * count))
         radii = np.asarray(self.radii)
         self._separations = radii[:, None] + radii[None, :]
         self._skip = np.eye(count, dtype=bool)  # row i: robot i itself
@@ -218,12 +228,15 @@ class CoordinatedGovernors(LeafSystem):
         return best, culprit
 
     def round(self, states: list, positions: list, references: list, levels: list, streaks: list,
-              k: int) -> tuple[list, list, list]:
-        """One round (the module docstring): the new (y_i, s_i) and held streaks of every robot from
-        their states X_i (state_size_i,), positions y_i (d,), references r_i (d,), levels s_i and
-        streaks (rounds held in a row), in the priority order rotated by k (the period's index)."""
+              k: int, accepted: list | None = None) -> tuple[list, list, list, list]:
+        """One round (the module docstring): the new (y_i, s_i), held streaks and accepted ranges of
+        every robot from their states X_i (state_size_i,), positions y_i (d,), references r_i (d,),
+        levels s_i, streaks (rounds held in a row) and accepted ranges (None: none yet), in the
+        priority order rotated by k (the period's index)."""
         count = len(self.names)
-        final = [self._range(i, states[i], positions[i]) for i in range(count)]  # the held ranges first
+        accepted = [None] * count if accepted is None else list(accepted)
+        final = [self._range(i, states[i], positions[i]) if self._nests[i] or accepted[i] is None else accepted[i]
+                 for i in range(count)]  # the held ranges first
         boxes = np.array([r.box for r in final])
         unseen = [None] * count
         if self.communication_radius is not None:  # who each robot hears: its neighbours at t_k
@@ -266,13 +279,13 @@ class CoordinatedGovernors(LeafSystem):
                 new_streaks[i] = 0
             if taken is not None:
                 new_positions[i], final[i], statics[i] = taken[0], seen["range"], seen["static"]
-                boxes[i] = final[i].box
+                boxes[i], accepted[i] = final[i].box, final[i]
         new_levels = []
         for i in range(count):  # each level against the others' final ranges
             static = statics[i] if statics[i] is not None else self.safeties[i].clearance(states[i], new_positions[i])
             static = 0.0 if static is None else max(0.0, static)
             new_levels.append(max(0.0, self._apart(i, final[i], boxes, final, static, unseen[i])[0]))
-        return new_positions, new_levels, new_streaks
+        return new_positions, new_levels, new_streaks, accepted
 
     def _back_off(self, i: int, y: np.ndarray, direction: np.ndarray, clearance, seen: dict):
         """The certified back-off of robot i from y with the largest level, or None: BACK_OFF_STEPS
@@ -303,11 +316,14 @@ class CoordinatedGovernors(LeafSystem):
         references = [port.Eval(context) for port in self.reference_inputs]
         levels = [float(discrete.value(index)[0]) for index in self._levels]
         streaks = discrete.value(self._streaks).tolist()
+        accepted = context.get_abstract_state(self._accepted).get_value()
         k = int(round(context.get_time() / self.period))
         if any(math.isnan(level) for level in levels):  # the first round: nothing checked yet
             levels = self.round(states, positions, [np.zeros(self.dim)] * len(states),
-                                [0.0] * len(states), streaks, 0)[1]
-        new_positions, new_levels, new_streaks = self.round(states, positions, references, levels, streaks, k)
+                                [0.0] * len(states), streaks, 0, accepted)[1]
+        new_positions, new_levels, new_streaks, accepted = self.round(states, positions, references, levels,
+                                                                     streaks, k, accepted)
+        state.get_mutable_abstract_state(self._accepted).set_value(accepted)
         out = state.get_mutable_discrete_state()
         out.get_mutable_vector(self._streaks).SetFromVector(new_streaks)
         for index, value in zip(self._positions, new_positions, strict=True):

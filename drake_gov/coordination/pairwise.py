@@ -45,6 +45,8 @@ from drake_gov.geometry.moving import hull_distance
 from drake_gov.robots.limits import LimitedPrediction
 from drake_gov.robots.unicycle_kinematics import goal_geometry
 
+#: Chain predictions sliced_safety.range_points covers (their sets as points and a radius).
+CHAIN_PREDICTIONS = ("vandermonde", "lyapunov")
 #: Unicycle predictions whose set is the ball B(g, radius(state, y)) about the goal g = y.
 BALL_PREDICTIONS = ("ball", "headway_circular")
 #: Unicycle predictions whose set lies in the capsule conv{x, g} + B(d |sin phi|) and in B(g, d).
@@ -53,8 +55,13 @@ ICECREAM_PREDICTIONS = ("icecream", "truncated_icecream")
 CAPSULE_RATIO = (math.sqrt(1.0 + math.pi ** 2) - 1.0) / math.pi
 #: Every unicycle prediction a team takes.
 UNICYCLE_PREDICTIONS = BALL_PREDICTIONS + ICECREAM_PREDICTIONS + ("bounded_cone", "headway_triangular")
-#: Chain predictions sliced_safety.range_points covers (their sets as points and a radius).
-CHAIN_PREDICTIONS = ("vandermonde", "lyapunov")
+#: Predictions whose Range nests along the closed loop towards a held y (the Range from a later
+#: state lies in the Range from an earlier one): the Vandermonde simplex and the Lyapunov level
+#: sets (their enclosing balls shrink with the level), and the forward-control ball B(g, d)
+#: (d' = -v cos phi <= 0 as v = k_v max(0, d cos phi)). For the others (a capsule or a ball, a
+#: shape that switches to its fallback) this is not proved, and a held robot keeps the Range it
+#: was accepted with (CoordinatedGovernors).
+NESTING_PREDICTIONS = CHAIN_PREDICTIONS + ("ball",)
 
 
 @dataclass(frozen=True)
@@ -91,6 +98,11 @@ def check_prediction(prediction, label: str) -> None:
         return
     raise InputError(f"{label}: many robots need a vandermonde or lyapunov chain prediction or a unicycle "
                      f"prediction ({', '.join(UNICYCLE_PREDICTIONS)}), got {name!r}")
+
+
+def range_nests(prediction) -> bool:
+    """Whether ``motion_range`` of this prediction nests along a held loop (NESTING_PREDICTIONS)."""
+    return getattr(_set_of(prediction), "name", None) in NESTING_PREDICTIONS
 
 
 def motion_range(prediction, state: np.ndarray, y: np.ndarray) -> Range:
