@@ -250,16 +250,19 @@ class CoordinatedGovernors(LeafSystem):
             seen = {}  # what the checks found: the last candidate's range, static clearance and culprit
 
             def clearance(candidate, i=i, seen=seen):
-                static = self.safeties[i].clearance(states[i], candidate)
-                seen.update(static=static, culprit=None, range=None)
-                if static is None or static < 0.0:
-                    return None
-                seen["range"] = self._range(i, states[i], candidate)
+                # The other robots first: in a crowd they refuse most candidates, and a refused one
+                # then costs no static check (the level, min of both, is the same either way).
+                seen.update(static=None, culprit=None, range=self._range(i, states[i], candidate))
                 if self.leash is not None and _extent(seen["range"], states[i][:self.dim]) > self.leash:
                     seen["culprit"] = LEASH
                     return None  # the decentralised form: a range must stay within the leash
-                level, seen["culprit"] = self._apart(i, seen["range"], boxes, final, static, unseen[i])
-                return level
+                level, seen["culprit"] = self._apart(i, seen["range"], boxes, final, math.inf, unseen[i])
+                if level < 0.0:
+                    return level
+                static = seen["static"] = self.safeties[i].clearance(states[i], candidate)
+                if static is None or static < 0.0:
+                    return None
+                return min(level, static)
 
             norm, length, taken = checked_step(positions[i], references[i], sizing(levels[i]), clearance,
                                                self.period, self.gain, self.horizons[i], self.warn,

@@ -78,6 +78,9 @@ class Range:
     radius: float
     box: np.ndarray
 
+    def __deepcopy__(self, memo):
+        return self  # immutable: Drake's copies of the coordinator's abstract state share it
+
 
 def _set_of(prediction):
     """The prediction whose set is the motion range: a LimitedPrediction's base (its limits are a
