@@ -2,6 +2,8 @@
 force, the ranges against the exact motion, a lone robot against the single-robot governor, and
 random teams that never touch, checked from the exact positions alone."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from scipy.optimize import minimize
@@ -508,3 +510,19 @@ def test_the_swaps_benchmark(tmp_path):
         result = cli("benchmark", "swaps", "--counts", "2", "--cases", "1", "--workers", "1", *bad)
         lines = result.stderr.strip().splitlines()
         assert result.returncode == 2 and len(lines) == 1 and message in lines[0], result.stderr
+
+
+def test_touching_is_not_a_collision():
+    """The level rule closes pairs onto a pairwise level of 0: in this swap two robots end exactly
+    touching (their measured gap rounding-size, -7e-16 m), which is not closer than their two radii:
+    not a collision; a gap beyond CONTACT_TOLERANCE would be."""
+    from drake_gov.coordination.result import CONTACT_TOLERANCE
+
+    team = swap_team(8, perturbation=0.2, seed=8, robot=config.IntegratorChainConfig(order=2))
+    result = simulate_team(team.replace(step_rule="level", config=team.config.replace(t_final=40.0)))
+    least = float(np.min(result.min_gap))
+    assert -CONTACT_TOLERANCE <= least < 1e-9 and not result.collision, least
+    pairs = np.linalg.norm(result.positions[:, :, None] - result.positions[:, None, :], axis=3)
+    assert np.min(pairs + np.eye(8) * 1e9) >= 2 * team.world.robot_radius - CONTACT_TOLERANCE
+    shifted = dataclasses.replace(result, min_gap=result.min_gap - 2 * CONTACT_TOLERANCE)
+    assert shifted.collision

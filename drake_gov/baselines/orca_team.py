@@ -18,6 +18,7 @@ import math
 import numpy as np
 
 from drake_gov._validation import InputError
+from drake_gov.coordination.result import CONTACT_TOLERANCE
 from drake_gov.navigation.exact_samples import SAMPLES_PER_PERIOD
 from drake_gov.robots.registry import make_robot
 from drake_gov.scenarios.crowdnav import (  # CrowdNav's ORCA settings, as the crowd comparison's
@@ -83,7 +84,7 @@ def orca_team_run(team, speed: float = 1.0) -> dict:
             for j in range(i):
                 gap = float(np.min(np.linalg.norm(inside[:, i] - inside[:, j], axis=1))) - sums[i, j]
                 least = min(least, gap)
-                if gap < 0.0:
+                if gap < -CONTACT_TOLERANCE:  # touching is not a contact (coordination.result)
                     touching.add((j, i))
         near = np.linalg.norm(inside[-1] - goals, axis=1) <= team.config.goal_tolerance
         arrival = np.where(np.isnan(arrival) & near, (k + 1) * period, arrival)

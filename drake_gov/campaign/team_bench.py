@@ -19,6 +19,7 @@ import numpy as np
 
 from drake_gov._validation import InputError, check_positive_int
 from drake_gov.coordination.pairwise import UNICYCLE_PREDICTIONS
+from drake_gov.coordination.result import CONTACT_TOLERANCE
 from drake_gov.names import STEP_RULES
 from drake_gov.names import TEAM_METHODS as METHODS  # the coordinated governors, or ORCA driving the references
 from drake_gov.robots import registry
@@ -123,7 +124,7 @@ def run_case(run: dict) -> dict:
             result = simulate_team(team)
             gaps = result.min_gap[np.triu_indices(len(result.names), 1)]
             row.update(all_arrived=bool(result.reached.all()), arrived=int(result.reached.sum()),
-                       collision=result.collision, touching_pairs=int(np.sum(gaps < 0.0)),
+                       collision=result.collision, touching_pairs=int(np.sum(gaps < -CONTACT_TOLERANCE)),
                        min_gap=float(np.min(gaps)) if gaps.size else math.inf, deadlock=result.deadlock,
                        stop_reason=result.stop_reason, makespan=result.makespan,
                        sum_of_travel_times=float(np.nansum(result.travel_times)), holds=int(np.sum(result.holds)),

@@ -22,6 +22,10 @@ from drake_gov.navigation.exact_samples import SAMPLES_PER_PERIOD, exact_arrival
 #: is a deadlock; the run stops there (and a robot that has not is "stuck").
 DEADLOCK_DISTANCE = 0.01
 DEADLOCK_TIME = 10.0
+#: Two robots exactly touching (a level rule closes on a pairwise level of 0) have a measured gap
+#: of rounding size: positions of about 10 m carry 1e-15 m of it. A gap above -CONTACT_TOLERANCE
+#: [m] is touching, not overlap (the guarantee: never closer than rho_i + rho_j).
+CONTACT_TOLERANCE = 1e-12
 #: Logged positions per period of a robot integrated between updates (a unicycle; the team's
 #: figures then use this many samples per period for every robot).
 CONTINUOUS_SAMPLES = 10
@@ -73,8 +77,9 @@ class TeamResult:
 
     @property
     def collision(self) -> bool:
-        """Whether any robot touched an obstacle or another robot."""
-        return bool(np.min(self.min_clearance) < 0.0 or np.min(self.min_gap) < 0.0)
+        """Whether any robot entered an inflated obstacle or came closer to another robot than
+        their two radii (by more than CONTACT_TOLERANCE: touching is not a collision)."""
+        return bool(np.min(self.min_clearance) < -CONTACT_TOLERANCE or np.min(self.min_gap) < -CONTACT_TOLERANCE)
 
     @property
     def makespan(self) -> float:
