@@ -309,6 +309,7 @@ def test_a_team_from_the_command_line(tmp_path):
     html = page.read_text()  # every robot drawn and animated, with the team's readout
     commands = meshcat_commands(html)
     assert all(f"/drake_gov/team/r{i}/robot".encode() in commands for i in range(8)) and "least gap" in html
+    assert all(f"/drake_gov/team/r{i}/range/15".encode() in commands for i in range(8))  # its motion range
     assert "swap8: 8/8 arrived" in done.stdout and "no contact" in done.stdout
     summary = json.loads(out.read_text())
     assert summary["robots"] == 8 and not summary["collision"] and len(summary["agents"]) == 8
@@ -510,6 +511,26 @@ def test_the_swaps_benchmark(tmp_path):
         result = cli("benchmark", "swaps", "--counts", "2", "--cases", "1", "--workers", "1", *bad)
         lines = result.stderr.strip().splitlines()
         assert result.returncode == 2 and len(lines) == 1 and message in lines[0], result.stderr
+
+
+def test_the_drawn_ranges_hold_the_robots():
+    """TeamResult.ranges (the playback's dots): at every sample each robot lies in the hull of its
+    drawn range: exactly for the chains' simplices (their vertices are drawn), within the drawing's
+    inscribed polygon of a unicycle's round range (RANGE_POINTS on its boundary: 2% of its radius)."""
+    import shapely
+
+    team = swap_team(4, perturbation=0.2, seed=3)
+    robots = [config.IntegratorChainConfig(order=2), config.UnicycleConfig(prediction="icecream"),
+              config.IntegratorChainConfig(order=3), config.UnicycleConfig(controller="headway",
+                                                                           prediction="headway_triangular")]
+    team = team.replace(agents=[Agent(a.name, a.path, r) for a, r in zip(team.agents, robots, strict=True)])
+    result = simulate_team(team)
+    drawn = result.ranges()
+    assert drawn.shape == (len(result.times), 4, 16, 2)
+    for i, slack in ((0, 1e-9), (1, 0.05), (2, 1e-9), (3, 0.05)):
+        hulls = [shapely.MultiPoint(points).convex_hull for points in drawn[::5, i]]
+        gaps = shapely.distance(hulls, shapely.points(result.positions[::5, i]))
+        assert np.max(gaps) <= slack, (i, float(np.max(gaps)))
 
 
 def test_touching_is_not_a_collision():

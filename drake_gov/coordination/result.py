@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from drake_gov.coordination.pairwise import motion_range
 from drake_gov.navigation.exact_samples import SAMPLES_PER_PERIOD, exact_arrival, held_references
 
 #: A run with no robot moving this far [m] for DEADLOCK_TIME [s] while some have not arrived
@@ -26,6 +27,8 @@ DEADLOCK_TIME = 10.0
 #: of rounding size: positions of about 10 m carry 1e-15 m of it. A gap above -CONTACT_TOLERANCE
 #: [m] is touching, not overlap (the guarantee: never closer than rho_i + rho_j).
 CONTACT_TOLERANCE = 1e-12
+#: Points drawing each robot's motion range in TeamResult.ranges (a playback's dots).
+RANGE_POINTS = 16
 #: Logged positions per period of a robot integrated between updates (a unicycle; the team's
 #: figures then use this many samples per period for every robot).
 CONTINUOUS_SAMPLES = 10
@@ -52,6 +55,8 @@ class TeamResult:
             the run's last DEADLOCK_TIME (blocked_by says by whom); at a deadlock, every robot
             that had not arrived.
         wall_time_s: [s] the simulation's wall time; coordination_us: mean [us] of one round.
+        range_logs: per robot (prediction, logged times (K,), states (K, n), the y held from each):
+            what ``ranges()`` draws the motion ranges from.
     """
 
     names: list
@@ -70,6 +75,7 @@ class TeamResult:
     stuck: list = field(default_factory=list)
     counts: list = field(default_factory=list)
     notes: list = field(default_factory=list)
+    range_logs: list = field(default_factory=list, repr=False)
 
     @property
     def reached(self) -> np.ndarray:
@@ -85,6 +91,18 @@ class TeamResult:
     def makespan(self) -> float:
         """The last robot's travel time [s] (NaN unless every robot arrived)."""
         return float(np.max(self.travel_times)) if self.reached.all() else math.nan
+
+    def ranges(self) -> np.ndarray | None:
+        """(T, N, RANGE_POINTS, 2) [m] in 2-D (None in 3-D): points on the boundary of each robot's
+        motion range conv(points) + B(radius) (coordination.pairwise.motion_range) from its state
+        at the last log at or before each time, towards the y it held from there (the playback's)."""
+        if self.positions.shape[2] != 2 or not self.range_logs:
+            return None
+        drawn = []
+        for prediction, logged, states, held in self.range_logs:
+            points = _range_outlines(prediction, states, held)
+            drawn.append(points[np.clip(np.searchsorted(logged, self.times + 1e-9) - 1, 0, len(points) - 1)])
+        return np.stack(drawn, axis=1)
 
     @property
     def deadlock(self) -> bool:
@@ -120,11 +138,16 @@ def team_result(team, handles, context, stop_reason: str, wall: float) -> TeamRe
     names = [agent.name for agent in team.agents]
     samples = SAMPLES_PER_PERIOD if all(loop is not None for loop in handles.exact_loops) else CONTINUOUS_SAMPLES
     offsets = np.arange(samples) * (team.config.governor_period / samples)
-    positions, governor, grids, logs = [], [], [], []
-    for name, loop in zip(names, handles.exact_loops, strict=True):
-        state_log, governor_log = (logger.FindLog(context) for logger in handles.loggers[name])
+    positions, governor, grids, logs, outlines = [], [], [], [], []  # outlines: TeamResult.range_logs
+    for name, loop, safety in zip(names, handles.exact_loops, handles.safeties, strict=True):
+        state_log, governor_log, *states_log = (logger.FindLog(context) for logger in handles.loggers[name])
         logged_times = np.asarray(state_log.sample_times())
         data, logged = np.asarray(state_log.data()).T, np.asarray(governor_log.data()).T
+        # The y held from each log: held_references' for an exact robot, the next sample's else.
+        after = np.concatenate([held_references(logged) if loop is not None else logged[1:], logged[-1:]])
+        # An integrated robot's states have their own log (its data: positions).
+        outlines.append((safety.prediction, logged_times, np.asarray(states_log[0].data()).T if states_log else data,
+                         after))
         if loop is None:  # logged at the samples already: its positions and the held references
             logs.append(None)
             positions.append(data)
@@ -171,4 +194,40 @@ def team_result(team, handles, context, stop_reason: str, wall: float) -> TeamRe
                       holds=np.array([c["held"] for c in coordinator.counts]), blocked_by=blocked,
                       stop_reason=stop_reason, wall_time_s=wall, coordination_us=coordinator.mean_round_us,
                       sim_time=context.get_time(), stuck=stuck, counts=[dict(c) for c in coordinator.counts],
-                      notes=list(coordinator.warnings))
+                      notes=list(coordinator.warnings), range_logs=outlines)
+
+
+def _range_outlines(prediction, states: np.ndarray, held: np.ndarray) -> np.ndarray:
+    """(K, RANGE_POINTS, 2) the motion range's boundary points at each logged state (K, n) towards
+    the y held from there (K, 2)."""
+    import shapely  # only for a 2-D team's drawing
+
+    out = np.empty((len(states), RANGE_POINTS, 2))
+    for k, (state, y) in enumerate(zip(states, held, strict=True)):
+        region = motion_range(prediction, state, y)
+        if region.radius > 0.0:
+            shape = shapely.buffer(shapely.MultiPoint(region.points).convex_hull, region.radius, quad_segs=8)
+        else:
+            shape = shapely.MultiPoint(region.points).convex_hull
+        if shape.geom_type == "Polygon":
+            out[k] = _spread(shapely.get_coordinates(shape.exterior)[:-1])  # (a ring repeats its first point)
+        else:  # a segment or a point: the hull of fewer than three distinct points
+            out[k] = _spread(shapely.get_coordinates(shape))
+    return out
+
+
+def _spread(polygon: np.ndarray) -> np.ndarray:
+    """RANGE_POINTS points on a closed polygon's boundary (k, 2): its vertices (evenly chosen where it
+    has more), the rest spread along its edges in proportion to their lengths."""
+    count = len(polygon)
+    if count >= RANGE_POINTS:
+        return polygon[np.linspace(0, count, RANGE_POINTS, endpoint=False).astype(int)]
+    ends = np.roll(polygon, -1, axis=0)
+    lengths = np.linalg.norm(ends - polygon, axis=1)
+    if lengths.sum() <= 0.0:
+        return np.repeat(polygon[:1], RANGE_POINTS, axis=0)
+    share = (RANGE_POINTS - count) * lengths / lengths.sum()
+    extra = np.floor(share).astype(int)
+    extra[np.argsort(extra - share)[:RANGE_POINTS - count - extra.sum()]] += 1  # the largest remainders
+    points = [a + (b - a) * (np.arange(m + 1) / (m + 1))[:, None] for a, b, m in zip(polygon, ends, extra, strict=True)]
+    return np.vstack(points)

@@ -200,9 +200,10 @@ def add_team(builder, team: Team) -> TeamHandles:
             # At the updates: an exact robot's state changes only there (coordination.result fills in between).
             handles.loggers[name] = (LogVectorOutput(parts.robot_state, builder, period),
                                      LogVectorOutput(y, builder, period))
-        else:  # integrated: its positions at CONTINUOUS_SAMPLES per period
+        else:  # integrated: its positions at CONTINUOUS_SAMPLES per period (and its states, for drawing)
             handles.loggers[name] = (LogVectorOutput(parts.robot_position, builder, period / CONTINUOUS_SAMPLES),
-                                     LogVectorOutput(y, builder, period / CONTINUOUS_SAMPLES))
+                                     LogVectorOutput(y, builder, period / CONTINUOUS_SAMPLES),
+                                     LogVectorOutput(parts.robot_state, builder, period / CONTINUOUS_SAMPLES))
     return handles
 
 

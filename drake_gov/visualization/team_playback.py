@@ -1,9 +1,11 @@
 """A team's run as one self-contained playback page (meshcat's StaticHtml), framed in any window.
 
 Every robot is a disk (a ball in 3-D) of its radius in its own colour with its path as a thin
-line and its governor position as a small dot of the same colour; a robot whose governor did
-not move over a frame while it had not arrived (held: its proposals refused, or waiting) shows
-a black dot at its centre. The readout gives the least gap between robots and the arrivals.
+line, its governor position as a small dot of the same colour and, in 2-D, its motion range as
+a ring of faint dots (coordination.result.TeamResult.ranges: the range from its last logged
+state towards the y it holds); a robot whose governor did not move over a frame while it had
+not arrived (held: its proposals refused, or waiting) shows a black dot at its centre. The
+readout gives the least gap between robots and the arrivals.
 """
 
 from __future__ import annotations
@@ -17,8 +19,8 @@ import numpy as np
 
 #: Seconds between the playback's frames.
 FRAME_PERIOD = 0.1
-#: The governor dot's and the held mark's radii [robot radii].
-GOVERNOR_DOT, HELD_DOT = 0.3, 0.35
+#: The governor dot's, the held mark's and the motion range's dots' radii [robot radii].
+GOVERNOR_DOT, HELD_DOT, RANGE_DOT = 0.3, 0.35, 0.12
 #: A governor that moved less than this over a frame [m] is held.
 HELD_BELOW = 1e-6
 
@@ -43,6 +45,7 @@ def team_playback_html(team, result, frame_period: float = FRAME_PERIOD) -> str:
     draw_world(meshcat, team.world, "/drake_gov/world", team.dim)
     set_camera(meshcat, view)
     palette = colormaps["tab20"]
+    ranges = result.ranges()  # (T, N, m, 2) in 2-D, else None
     paths = []
     for i, name in enumerate(result.names):
         r, g, b, _ = palette(i % 20)
@@ -50,6 +53,8 @@ def team_playback_html(team, result, frame_period: float = FRAME_PERIOD) -> str:
         meshcat.SetObject(f"{root}/robot", Sphere(rho), Rgba(r, g, b, 0.9))
         meshcat.SetObject(f"{root}/governor", Sphere(GOVERNOR_DOT * rho), Rgba(r, g, b, 1.0))
         meshcat.SetObject(f"{root}/held", Sphere(HELD_DOT * rho), Rgba(0.0, 0.0, 0.0, 1.0))
+        for m in range(0 if ranges is None else ranges.shape[2]):
+            meshcat.SetObject(f"{root}/range/{m}", Sphere(RANGE_DOT * rho), Rgba(r, g, b, 0.5))
         path = team.agents[i].path
         line = np.column_stack([path, np.full(len(path), -0.01)]) if team.dim == 2 else path
         meshcat.SetLine(f"{root}/path", line.T.copy(), 1.0, Rgba(r, g, b, 0.6))
@@ -72,6 +77,8 @@ def team_playback_html(team, result, frame_period: float = FRAME_PERIOD) -> str:
             goal = np.r_[governor[i], 0.02] if team.dim == 2 else governor[i]
             meshcat.SetTransform(f"{root}/governor", RigidTransform(goal), float(t))
             meshcat.SetProperty(f"{root}/held", "visible", bool(held[i]), float(t))
+            for m in range(0 if ranges is None else ranges.shape[2]):
+                meshcat.SetTransform(f"{root}/range/{m}", RigidTransform(np.r_[ranges[k, i, m], 0.01]), float(t))
     meshcat.StopRecording()
     meshcat.PublishRecording()
     html = meshcat.StaticHtml()
