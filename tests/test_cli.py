@@ -48,7 +48,8 @@ def test_run_that_does_not_arrive_says_so():
 
 @pytest.mark.parametrize("args, message", [
     (("run", "maze", "--order", "2", "--prediction", "lyapunov"),
-     "expected a built-in scenario (corridor, cluttered, forest3d, office, drone_warehouse, crossing)"),
+     "expected a built-in scenario (corridor, cluttered, forest3d, office, drone_warehouse, crossing, "
+     "warehouse_traffic)"),
     (("run", "corridor", "--order", "0", "--prediction", "lyapunov"), "integer >= 1"),
     (("run", "corridor", "--order", "2", "--prediction", "ellipse"), "invalid choice"),
     (("run", "corridor", "--order", "2", "--prediction", "lyapunov", "--t-final", "-1"), "number > 0"),

@@ -181,6 +181,21 @@ def test_crossing_people_never_meet_a_moving_robot(order, gain, horizon):
     assert result.moving["collisions"] == 0 and result.moving["struck_at_rest"] <= len(speeds)
 
 
+def test_warehouse_traffic_carts_never_meet_a_moving_robot():
+    """The warehouse whose two carts turn round where the robot crosses their aisles: the robot
+    arrives, evades them (not vacuous), and no cart overlaps it while it moves (checked here from
+    the carts' true shapes at every logged sample)."""
+    from drake_gov import scenarios, simulate
+    from drake_gov.navigation.moving_figures import REST_SPEED
+
+    scenario = scenarios.get_scenario("warehouse_traffic")
+    result = simulate(scenario)
+    assert result.reached and not result.collision and result.moving["evasions"] > 0
+    speeds = _contact_speeds(scenario, result)
+    assert all(v <= REST_SPEED + 1e-9 for v in speeds), speeds
+    assert result.moving["collisions"] == 0 and result.moving["min_clearance_moving"] < 0.1  # the carts come close
+
+
 def test_random_moving_worlds_never_meet_a_moving_robot():
     """Random 2-D worlds (scenarios.moving.random_moving_world) with 2-4 people walking across the
     planned path and back with pauses (known paths, looping), chains of orders 1-3: no overlap

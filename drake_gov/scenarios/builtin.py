@@ -14,6 +14,7 @@ SCENARIOS = {
     "office": "2-D office [0,10]^2 with eleven walls for a differential-drive robot (radius 0.35)",
     "drone_warehouse": "3-D warehouse 20 x 12 x 6 with shelving rows and a mezzanine, flown by a quadrotor",
     "crossing": "2-D hallway 16 x 4 crossed by three people (moving obstacles, paths known), sampled-data governor",
+    "warehouse_traffic": "2-D warehouse 20 x 12 with shelving rows and two carts driving the aisles (paths known)",
 }
 
 
