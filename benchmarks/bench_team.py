@@ -19,14 +19,9 @@ import argparse
 import numpy as np
 
 from drake_gov import config as schemas
-from drake_gov.coordination import Team, simulate_team
+from drake_gov.campaign.team_bench import alone_makespan
+from drake_gov.coordination import simulate_team
 from drake_gov.coordination.swaps import swap_team
-
-
-def alone_makespan(team: Team) -> float:
-    """The makespan if each robot ran alone along its path (the same governor)."""
-    times = [simulate_team(team.replace(agents=[agent], name="alone")).travel_times[0] for agent in team.agents]
-    return float(max(times))
 
 
 def orca_table(args, robot) -> None:

@@ -84,12 +84,6 @@ def comparison_robot(scenario, robot, method: str | None = None):
     return robot
 
 
-def robot_inputs(robot, states: np.ndarray, targets: np.ndarray) -> np.ndarray:
-    """(N, m) the robot controller's input towards logged goals (N, 2) at logged states
-    (the robot's ``control_inputs``: an integrator chain's PhD law, a unicycle's (v, omega))."""
-    return robot.control_inputs(states, targets)
-
-
 def run_governor(scenario, robot, *, t_final=None, governor_gain=None) -> MethodRun:
     """The governed run (``simulate``), with its inputs and sigma's cost per evaluation."""
     robot = comparison_robot(scenario, robot)
@@ -100,7 +94,7 @@ def run_governor(scenario, robot, *, t_final=None, governor_gain=None) -> Method
         began = time.perf_counter()
         prediction.set_clearance(world, state, y)
         times.append(time.perf_counter() - began)
-    return MethodRun("governor", result, robot_inputs(robot, result.states, result.governor), np.array(times))
+    return MethodRun("governor", result, robot.control_inputs(result.states, result.governor), np.array(times))
 
 
 def run_baseline(scenario, robot, method: str, params: BaselineParams | None = None, *,
@@ -277,4 +271,4 @@ def run_method(scenario, robot, method: str, params: BaselineParams, *, t_final:
 
 
 __all__ = ["MethodRun", "run_methods", "run_method", "run_governor", "run_baseline", "fastest_safe_speed",
-           "deadlock_time", "robot_inputs", "comparison_robot", "DEADLOCK_SPEED", "DEADLOCK_TIME"]
+           "deadlock_time", "comparison_robot", "DEADLOCK_SPEED", "DEADLOCK_TIME"]

@@ -19,7 +19,6 @@ import numpy as np
 
 from drake_gov._validation import InputError, check_positive_int
 from drake_gov.coordination.pairwise import UNICYCLE_PREDICTIONS
-from drake_gov.coordination.result import CONTACT_TOLERANCE
 from drake_gov.names import STEP_RULES
 from drake_gov.names import TEAM_METHODS as METHODS  # the coordinated governors, or ORCA driving the references
 from drake_gov.robots import registry
@@ -88,6 +87,14 @@ def swap_runs(counts, cases: int, robots=(("integrator_chain", 2),), step_rules=
     return runs
 
 
+def alone_makespan(team) -> float:
+    """The makespan [s] if each robot of ``team`` ran alone along its path (the same governor)."""
+    from drake_gov.coordination.team import simulate_team  # Drake: in the worker
+
+    return float(max(simulate_team(team.replace(agents=[agent], name="alone")).travel_times[0]
+                     for agent in team.agents))
+
+
 def build(run: dict):
     """The swap of a run (a coordination.Team)."""
     from drake_gov.coordination.swaps import swap_team  # Drake: in the worker
@@ -122,19 +129,17 @@ def run_case(run: dict) -> dict:
             from drake_gov.coordination.team import simulate_team  # Drake: in the worker
 
             result = simulate_team(team)
-            gaps = result.min_gap[np.triu_indices(len(result.names), 1)]
             row.update(all_arrived=bool(result.reached.all()), arrived=int(result.reached.sum()),
-                       collision=result.collision, touching_pairs=int(np.sum(gaps < -CONTACT_TOLERANCE)),
-                       min_gap=float(np.min(gaps)) if gaps.size else math.inf, deadlock=result.deadlock,
+                       collision=result.collision, touching_pairs=result.touching_pairs,
+                       min_gap=float(np.min(result.min_gap)), deadlock=result.deadlock,
                        stop_reason=result.stop_reason, makespan=result.makespan,
                        sum_of_travel_times=float(np.nansum(result.travel_times)), holds=int(np.sum(result.holds)),
                        backed_off=int(sum(c["backed_off"] for c in result.counts)),
                        round_ms=result.coordination_us / 1e3, sim_time=result.sim_time,
                        wall_time_s=time.perf_counter() - began)
             if run["alone"]:
-                alone = max(simulate_team(team.replace(agents=[agent], name="alone")).travel_times[0]
-                            for agent in team.agents)
-                row.update(alone_makespan=float(alone), vs_alone=result.makespan / alone)
+                alone = alone_makespan(team)
+                row.update(alone_makespan=alone, vs_alone=result.makespan / alone)
         if math.isnan(row["wall_time_s"]):  # ORCA's: the whole case
             row["wall_time_s"] = time.perf_counter() - began
     except Exception as error:  # noqa: BLE001 (a failed case is a row)
@@ -169,4 +174,5 @@ def summary(frame) -> list[dict]:
 CASE_COLUMNS = ("n", "case", "robot", "prediction", "method", "all_arrived", "collision", "touching_pairs", "min_gap",
                 "deadlock", "makespan", "vs_alone", "holds", "backed_off", "round_ms", "wall_time_s", "error")
 
-__all__ = ["METHODS", "ROBOTS", "COLUMNS", "CASE_COLUMNS", "swap_runs", "build", "run_case", "summary"]
+__all__ = ["METHODS", "ROBOTS", "COLUMNS", "CASE_COLUMNS", "swap_runs", "alone_makespan", "build", "run_case",
+           "summary"]

@@ -83,7 +83,6 @@ def compare_team(args) -> int:
     references (baselines.orca_team), a row each."""
     from drake_gov.coordination import simulate_team
     from drake_gov.coordination.builtin import builtin_team
-    from drake_gov.coordination.result import CONTACT_TOLERANCE
 
     check_writable(args.json, "--json", (".json",))
     _refuse_others(args, TEAM_COMPARE_OPTIONS, args.target)
@@ -100,9 +99,9 @@ def compare_team(args) -> int:
     for method in methods:
         if method == "governor":
             result = simulate_team(team)
-            touching = int(sum(np.sum(result.min_gap[i, :i] < -CONTACT_TOLERANCE) for i in range(len(result.names))))
-            rows.append({"method": method, "reached": bool(result.reached.all()), "touching_pairs": touching,
-                         "min_gap": float(np.min(result.min_gap)), "makespan": result.makespan})
+            rows.append({"method": method, "reached": bool(result.reached.all()),
+                         "touching_pairs": result.touching_pairs, "min_gap": float(np.min(result.min_gap)),
+                         "makespan": result.makespan})
         else:
             from drake_gov.baselines.orca_team import orca_team_run  # the crowd extra
 

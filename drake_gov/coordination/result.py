@@ -85,7 +85,12 @@ class TeamResult:
     def collision(self) -> bool:
         """Whether any robot entered an inflated obstacle or came closer to another robot than
         their two radii (by more than CONTACT_TOLERANCE: touching is not a collision)."""
-        return bool(np.min(self.min_clearance) < -CONTACT_TOLERANCE or np.min(self.min_gap) < -CONTACT_TOLERANCE)
+        return bool(np.min(self.min_clearance) < -CONTACT_TOLERANCE or self.touching_pairs > 0)
+
+    @property
+    def touching_pairs(self) -> int:
+        """How many pairs of robots came closer than their two radii (by more than CONTACT_TOLERANCE)."""
+        return int(np.sum(np.triu(self.min_gap, 1) < -CONTACT_TOLERANCE))
 
     @property
     def makespan(self) -> float:
@@ -143,8 +148,9 @@ def team_result(team, handles, context, stop_reason: str, wall: float) -> TeamRe
         state_log, governor_log, *states_log = (logger.FindLog(context) for logger in handles.loggers[name])
         logged_times = np.asarray(state_log.sample_times())
         data, logged = np.asarray(state_log.data()).T, np.asarray(governor_log.data()).T
-        # The y held from each log: held_references' for an exact robot, the next sample's else.
-        after = np.concatenate([held_references(logged) if loop is not None else logged[1:], logged[-1:]])
+        # The y held from each log: the next log's (a log at an update shows the y held before it:
+        # held_references), the last one's own.
+        after = np.concatenate([held_references(logged), logged[-1:]])
         # An integrated robot's states have their own log (its data: positions).
         outlines.append((safety.prediction, logged_times, np.asarray(states_log[0].data()).T if states_log else data,
                          after))
