@@ -1,41 +1,38 @@
 """The sliced safety level: a held reference checked against obstacles that move (issue 34).
 
-For an integrator chain under PhD control with the governor position y held from t_0, the state
-is known in closed form, X(t_0 + s) = E y + e^{A s}(X - E y) (robots.exact_chain). Split the
-horizon T into K slices [s_k, s_(k+1)], s_k = k T / K. Then
+With the governor position y held from t_0 at state X, the robot's future is bounded slice by
+slice (drake_gov.futures): split the horizon T into K slices [s_k, s_(k+1)], s_k = k T / K; a
+future gives sets R_k(X, y) holding the robot's position at every t >= t_0 + s_k (an
+integrator chain: R_k = M(X(t_0 + s_k), y), its state there known in closed form; a unicycle:
+the smaller of M(X, y) and a ball about y whose radius bounds its distance to y from s_k on).
+Then
 
-    sigma_T(X, y, t_0) = min( clearance_static(M(X, y)),
-                              min_k min_j dist(M(X(t_0 + s_k), y), C_jk) - rho ),
+    sigma_T(X, y, t_0) = min( clearance_static(M(X, y)),  min_k min_j dist(R_k, C_jk) - rho ),
 
 C_jk a cover of moving obstacle j over [t_0 + s_k, t_0 + s_(k+1)] (geometry.moving).
 
 **Claim.** If sigma_T >= 0, the robot (a disk or ball of radius rho about x) touches neither
 a static obstacle at any time after t_0 nor a moving one on [t_0, t_0 + T], while y is held.
 *Proof.* Static: the motion from X towards the fixed y lies in M(X, y) (the defining property of
-a motion range prediction), whose clearance is >= 0. Moving, slice k: from t_0 + s_k on, the
-robot moves from X(t_0 + s_k) towards the same y, so on the slice its position lies in
-M(X(t_0 + s_k), y); the obstacle lies in C_jk; the two sets are at least rho apart, so the
+a motion range prediction), whose clearance is >= 0. Moving, slice k: on the slice the robot's
+position lies in R_k; the obstacle lies in C_jk; the two sets are at least rho apart, so the
 robot's disk does not meet the obstacle. The slices cover [t_0, t_0 + T]. (Beyond t_0 + T
 nothing is claimed: a moving obstacle may drive into a robot that has stopped.)
 
 **Passive safety beyond the horizon.** Nothing can promise more against obstacles that may
-drive into a robot that has stopped; what can be promised is that it has stopped. With y held,
-x'(t) = C A e^{A t}(X - E y) (C the position rows). P solving A^T P + P A = -I makes
-||e^{A t} v||_P non-increasing, so for every t >= T
-
-    ||x'(t)|| <= gamma ||e^{A T}(X - E y)||_P,   gamma = ||C A L^{-T}||_2 (P = L L^T).
-
-A reference is certified only when this bound is at most the rest speed epsilon as well
+drive into a robot that has stopped; what can be promised is that it has stopped. A future
+bounds the robot's speed at every t >= t_0 + T with y held (``speed_bound``: a chain's from the
+Lyapunov function of its closed loop, a unicycle's from its distance bound; futures proves
+both). A reference is certified only when this bound is at most the rest speed epsilon as well
 (``rest_speed``; otherwise ``clearance`` is negative: not certified). **Theorem.** While the
 governor holds a reference certified at t_c: (i) no contact on [t_c, t_c + T]; (ii) after
 t_c + T the robot moves no faster than epsilon, so any contact then is an obstacle striking a
 robot that has all but stopped. y changes only to a newly certified reference.
 
-The motion range is taken as (points, radius), conv(points) + B(radius) (``range_points``):
-the Vandermonde simplex exactly (its n + 1 vertices), the Lyapunov ball exactly, a general
-Lyapunov ellipsoid by its enclosing ball about y (a superset: the safe side, larger by at most
-the ratio of its longest to its shortest axis). Every distance is exact or a certified lower
-bound (geometry.moving.range_distance); an uncertified one makes sigma_T None (unsafe: the
+Each R_k is (points, radius), conv(points) + B(radius) (futures.range_points,
+futures.unicycle_range_points): exact for the Vandermonde simplex, the Lyapunov ball and the
+headway triangle, a superset elsewhere (the safe side). Every distance is exact or a certified
+lower bound (geometry.moving.range_distance); an uncertified one makes sigma_T None (unsafe: the
 caller holds), never a guess.
 """
 
@@ -44,9 +41,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.linalg
 
 from drake_gov._validation import InputError, check_positive_float, check_positive_int
+from drake_gov.futures import range_points  # noqa: F401 (re-exported: the chains' sets)
 from drake_gov.geometry.moving import range_distance
 from drake_gov.safety import SafetyAssessment
 
@@ -63,25 +60,23 @@ _RING = np.column_stack([np.cos(np.arange(8) * np.pi / 4), np.sin(np.arange(8) *
 DEFAULT_REST_SPEED = 0.05
 
 
-def range_points(prediction, state: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, float]:
-    """(points (m, d), radius [m]) with M(X, y) inside conv(points) + B(radius), for the chain
-    predictions (see the module docstring)."""
-    name = getattr(prediction, "name", None)
-    if name == "vandermonde" and hasattr(prediction, "_vertices"):
-        return prediction._vertices(state, y), 0.0
-    if name == "lyapunov" and hasattr(prediction, "_level"):
-        level = prediction._level(state, y)
-        if prediction.is_ball:
-            return y[None, :].copy(), level * math.sqrt(float(prediction.shape[0, 0]))
-        return y[None, :].copy(), level * prediction._max_axis  # the enclosing ball: the safe side
-    raise InputError(f"moving obstacles need a vandermonde or lyapunov chain prediction, got {name!r}")
+def moving_future(robot, horizon: float, slices: int):
+    """The robot's future for this horizon [s] and slice count (``robot.moving_future``), or an
+    InputError naming the robot where it gives none."""
+    hook = getattr(robot, "moving_future", None)
+    future = hook(horizon, slices) if callable(hook) else None
+    if future is None:
+        raise InputError(f"moving obstacles need a robot whose future with y held is bounded (an integrator "
+                         f"chain or a unicycle: drake_gov.futures); {robot!r} gives none (moving_future)")
+    return future
 
 
 class SlicedSafety:
-    """sigma_T of an integrator chain among static and moving obstacles (the module docstring).
+    """sigma_T of a robot among static and moving obstacles (the module docstring).
 
     Args:
-        robot: a drake_gov.robots.IntegratorChain (its gains, dimension and prediction).
+        robot: a Robot whose ``moving_future(horizon, slices)`` bounds its future with y held
+            (futures: an IntegratorChain, a Unicycle).
         world: the static World (or WorldLike).
         obstacles: moving obstacles, each with ``covers(t_a, t_b, now) -> [Cover]`` (geometry.moving:
             a MovingObstacle, a KnownPath, a SpeedBound).
@@ -103,20 +98,15 @@ class SlicedSafety:
                 raise InputError(f"moving obstacle {index} is {obstacle.dim}-D in a {world.dim}-D world")
         self.horizon = check_positive_float(horizon, "horizon")
         self.slices = check_positive_int(slices, "slices")
-        self.loop = robot.exact_loop(self.horizon)  # e^{A s} at the slices' starts, once
-        self.starts = np.arange(self.slices) * (self.horizon / self.slices)
+        self.future = moving_future(robot, self.horizon, self.slices)
+        self.loop = getattr(self.future, "loop", None)  # a chain's exact loop (its states between, for tests)
+        self.starts = self.future.starts
         self.rest_speed = None if rest_speed is None else check_positive_float(rest_speed, "rest_speed")
-        closed = self.loop.closed_loop
-        lyapunov = scipy.linalg.solve_continuous_lyapunov(closed.T, -np.eye(closed.shape[0]))
-        factor = np.linalg.cholesky(0.5 * (lyapunov + lyapunov.T))  # P = L L^T
-        #: gamma: ||x'(t)|| <= gamma ||L^T e^{A T}(X - E y)|| for every t >= T (the docstring).
-        self.speed_gain = float(np.linalg.norm(self.loop.embedding.T @ closed @ np.linalg.inv(factor.T), 2))
-        self._end = factor.T @ self.loop.step_matrix  # L^T e^{A T}
         self._cached_at, self._boxes, self._slices = None, [], []  # _horizon_boxes' last time and covers
 
     def speed_bound(self, state: np.ndarray, y: np.ndarray) -> float:
         """A bound [m/s] of the robot's speed from the horizon on, y held (the docstring)."""
-        return self.speed_gain * float(np.linalg.norm(self._end @ (state - self.loop.embedding @ y)))
+        return self.future.speed_bound(state, y)
 
     def clearance(self, state: np.ndarray, y: np.ndarray, t0: float, stop_below: float | None = None) -> float | None:
         """sigma_T before the max with 0 [m] (negative: unsafe), or None when a distance could not
@@ -132,8 +122,7 @@ class SlicedSafety:
         if not self.obstacles or math.isnan(best):
             return None if math.isnan(best) else best
         rho = self.world.robot_radius
-        futures = self.loop.states_between(state[None, :], y[None, :], self.starts)[0]
-        ranges = [range_points(prediction, future, y) for future in futures]
+        ranges = self.future.ranges(state, y)
         # Boxes first (a cull, exact: a pair whose boxes are farther apart than the least value
         # found so far, plus rho, cannot lower it): the ranges' boxes, and each obstacle's box over
         # the whole horizon; an obstacle whose horizon box is that far from every range is skipped.
@@ -209,7 +198,7 @@ class MovingSafetyAssessment(SafetyAssessment):
     ``safety_level`` output is the static sigma, for drawing).
 
     Args:
-        robot: an IntegratorChain.
+        robot: an IntegratorChain or a Unicycle (SlicedSafety's robot).
         world: the static World.
         obstacles: MovingObstacles.
         horizon, slices: T [s] and K.
@@ -233,7 +222,7 @@ class MovingSafetyAssessment(SafetyAssessment):
         reference ``direction`` (a unit vector, or None), and a step away from the nearest
         obstacle as seen now; steps of ``scale`` [m], at least EVASION_STEP robot radii."""
         step = max(scale, EVASION_STEP * self.world.robot_radius)
-        x = np.asarray(state[:self.dim], float)  # a chain's state is position first
+        x = np.asarray(state[:self.dim], float)  # a chain's and a unicycle's state is position first
         candidates = [x.copy()]
         if direction is not None:
             candidates += [y - step * direction, y - 2.0 * step * direction]

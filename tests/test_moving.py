@@ -215,6 +215,29 @@ def test_random_moving_worlds_never_meet_a_moving_robot():
     assert reached >= 4, reached  # not vacuous: most get through
 
 
+@pytest.mark.parametrize("controller, prediction, gains", [
+    ("forward", "icecream", {}), ("forward", "ball", dict(k_v=4.0, k_omega=6.0, max_speed=2.0, max_turn_rate=3.14)),
+    ("headway", "headway_triangular", {})])
+def test_unicycles_among_moving_obstacles_never_meet_one_while_moving(controller, prediction, gains):
+    """Unicycles (futures.UnicycleFuture: bounds in closed form, no integration) in random worlds
+    with people walking across the path: no overlap while the robot moves faster than the rest
+    speed, checked from the people's true shapes at every logged sample; most arrive."""
+    from drake_gov import simulate
+    from drake_gov.navigation.moving_figures import REST_SPEED
+    from drake_gov.robots.unicycle import Unicycle
+    from drake_gov.scenarios.moving import random_moving_world
+
+    robot, reached = Unicycle(controller, prediction, **gains), 0
+    for seed in range(3):
+        scenario = random_moving_world(seed, obstacles=8, movers=2 + seed % 3)
+        result = simulate(scenario, robot, governor_gain=8.0)
+        speeds = _contact_speeds(scenario, result)
+        assert all(v <= REST_SPEED + 1e-9 for v in speeds), (seed, speeds)
+        assert result.moving["collisions"] == 0 and result.min_clearance >= 0.0, seed
+        reached += result.reached
+    assert reached >= 2, reached
+
+
 def test_moving_obstacles_need_the_sampled_data_governor():
     from drake_gov import simulate
     from drake_gov.scenarios.moving import crossing

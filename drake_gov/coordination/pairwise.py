@@ -10,18 +10,8 @@ stays in M_i and robot j's in M_j (the defining property of a motion range predi
 any two points of the two sets are at least rho_i + rho_j apart.
 
 Each range is taken as (points, radius), conv(points) + B(radius) (``motion_range``), a
-superset of the prediction's set: the Vandermonde simplex exactly (its vertices), a Lyapunov
-ball exactly, a general Lyapunov ellipsoid by its enclosing ball about y; a unicycle's (x its
-position, g = y, d = ||g - x||, phi the angle from its heading to g):
-- ``ball``, ``headway_circular``: their ball about g exactly;
-- ``headway_triangular``: its triangle conv{x, h, g} exactly (its ball where it falls back);
-- ``icecream``, ``truncated_icecream`` (the latter's set lies in the former's): the ice cream
-  conv({x} U B(g, r)), r = d |sin phi|, lies in the capsule conv{x, g} + B(r) (both x and the
-  disk do, and the capsule is convex) and in the ball B(g, d) (the sets nest, robots/
-  unicycle_predictions.py); the range is the capsule where its area 2 d r + pi r^2 is below the
-  ball's pi d^2 (r / d below (sqrt(1 + pi^2) - 1) / pi, about 0.73), else the ball: either
-  holds the set, the choice only keeps it small;
-- ``bounded_cone``: its set lies in B(g, d): that ball.
+superset of the prediction's set (the same sets as among moving obstacles: futures.range_points
+for the chains, futures.unicycle_range_points for the unicycles, which say which set each is).
 
 The distance between two such sets is the certified hull distance (geometry.moving.hull_distance:
 1e-9 m) minus both radii, so sigma_ij is exact for the simplices, balls and triangles and a lower
@@ -41,20 +31,19 @@ import numpy as np
 from numba import njit
 
 from drake_gov._validation import InputError
+from drake_gov.futures import (  # noqa: F401 (BALL_, ICECREAM_PREDICTIONS, CAPSULE_RATIO re-exported)
+    BALL_PREDICTIONS,
+    CAPSULE_RATIO,
+    ICECREAM_PREDICTIONS,
+    UNICYCLE_PREDICTIONS,
+    range_points,
+    set_of,
+    unicycle_range_points,
+)
 from drake_gov.geometry.moving import hull_distance
-from drake_gov.robots.limits import LimitedPrediction
-from drake_gov.robots.unicycle_kinematics import goal_geometry
 
-#: Chain predictions sliced_safety.range_points covers (their sets as points and a radius).
+#: Chain predictions futures.range_points covers (their sets as points and a radius).
 CHAIN_PREDICTIONS = ("vandermonde", "lyapunov")
-#: Unicycle predictions whose set is the ball B(g, radius(state, y)) about the goal g = y.
-BALL_PREDICTIONS = ("ball", "headway_circular")
-#: Unicycle predictions whose set lies in the capsule conv{x, g} + B(d |sin phi|) and in B(g, d).
-ICECREAM_PREDICTIONS = ("icecream", "truncated_icecream")
-#: The ice cream's range is the capsule below this r / d (where the capsule's area is the ball's).
-CAPSULE_RATIO = (math.sqrt(1.0 + math.pi ** 2) - 1.0) / math.pi
-#: Every unicycle prediction a team takes.
-UNICYCLE_PREDICTIONS = BALL_PREDICTIONS + ICECREAM_PREDICTIONS + ("bounded_cone", "headway_triangular")
 #: Predictions whose Range nests along the closed loop towards a held y (the Range from a later
 #: state lies in the Range from an earlier one): the Vandermonde simplex and the Lyapunov level
 #: sets (their enclosing balls shrink with the level), and the forward-control ball B(g, d)
@@ -82,16 +71,9 @@ class Range:
         return self  # immutable: Drake's copies of the coordinator's abstract state share it
 
 
-def _set_of(prediction):
-    """The prediction whose set is the motion range: a LimitedPrediction's base (its limits are a
-    margin in the static clearance, robots.limits: the set itself is the base's)."""
-
-    return prediction.base if isinstance(prediction, LimitedPrediction) else prediction
-
-
 def check_prediction(prediction, label: str) -> None:
     """Raises InputError unless ``motion_range`` covers this prediction (label: the agent's)."""
-    prediction = _set_of(prediction)
+    prediction = set_of(prediction)
     name = getattr(prediction, "name", None)
     if name in BALL_PREDICTIONS and callable(getattr(prediction, "radius", None)):
         return
@@ -105,38 +87,18 @@ def check_prediction(prediction, label: str) -> None:
 
 def range_nests(prediction) -> bool:
     """Whether ``motion_range`` of this prediction nests along a held loop (NESTING_PREDICTIONS)."""
-    return getattr(_set_of(prediction), "name", None) in NESTING_PREDICTIONS
+    return getattr(set_of(prediction), "name", None) in NESTING_PREDICTIONS
 
 
 def motion_range(prediction, state: np.ndarray, y: np.ndarray) -> Range:
     """The Range containing M(X, y) for a prediction ``check_prediction`` accepts."""
-    prediction = _set_of(prediction)
-    name = getattr(prediction, "name", None)
-    if name in BALL_PREDICTIONS:
-        points, radius = np.asarray(y, float)[None, :].copy(), float(prediction.radius(state, y))
-    elif name in UNICYCLE_PREDICTIONS:
-        points, radius = _unicycle_range(prediction, name, np.asarray(state, float), np.asarray(y, float))
+    prediction = set_of(prediction)
+    if getattr(prediction, "name", None) in UNICYCLE_PREDICTIONS:
+        points, radius = unicycle_range_points(prediction, state, y)
     else:
-        from drake_gov.sliced_safety import range_points  # the same sets as among moving obstacles
-
         points, radius = range_points(prediction, state, y)
     radius = float(radius)
     return Range(points, radius, np.array([points.min(axis=0) - radius, points.max(axis=0) + radius]))
-
-
-def _unicycle_range(prediction, name: str, state: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, float]:
-    """(points, radius) of a cone or triangle unicycle prediction's range (the module docstring)."""
-    d, phi = goal_geometry(state, y)
-    if name == "headway_triangular":
-        triangle = prediction.shape(state, y)
-        if triangle is None:  # its circular fallback
-            return y[None, :].copy(), float(prediction.fallback.radius(state, y))
-        return np.asarray(triangle, float), 0.0
-    if name in ICECREAM_PREDICTIONS and d > 0.0 and abs(phi) < 0.5 * math.pi:
-        r = d * abs(math.sin(phi))
-        if r < CAPSULE_RATIO * d:
-            return np.array([state[:2], y]), r
-    return y[None, :].copy(), d
 
 
 @njit(cache=True)

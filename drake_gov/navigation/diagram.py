@@ -197,9 +197,6 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
         safety = SensedSafetyAssessment(scenario.world, prediction, robot.state_size, margin=margin)
         safety.anchor_at_goal = bool(delay)  # its checks start from a predicted state (robust latency)
     elif scenario.moving:
-        if exact is None:
-            raise InputError("moving obstacles need a robot whose future with y held is known in closed form "
-                             "(an integrator chain, exact_steps on)")
         from drake_gov.sliced_safety import MovingSafetyAssessment  # only among moving obstacles
 
         safety = MovingSafetyAssessment(robot, scenario.world, scenario.moving, config.horizon, config.slices,

@@ -196,6 +196,9 @@ class RobotDefaults:
             or None (the default) where no margin is proved for this robot. A robot that gives a
             margin for a disturbance bound above 0 builds with ``add_to_builder(builder, start,
             name, disturbed=True)``, whose RobotSystems has the ``disturbance`` port.
+        moving_future(horizon, slices): where the robot can be on each slice of a horizon [s] with
+            y held and how fast it can move after it (drake_gov.futures: what the sliced safety
+            level checks against moving obstacles), or None (the default): no moving obstacles.
         held_state(state, y, duration): the (state_size,) state ``duration`` [s] after ``state``
             with y held, in closed form (a robust run with latency predicts across its delay by
             it), or None (the default) where the robot has no closed form.
@@ -225,6 +228,9 @@ class RobotDefaults:
         return None
 
     def robust_margin(self, bounds) -> float | None:
+        return None
+
+    def moving_future(self, horizon: float, slices: int):
         return None
 
     def held_state(self, state: np.ndarray, y: np.ndarray, duration: float) -> np.ndarray | None:

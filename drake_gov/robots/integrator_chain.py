@@ -294,6 +294,12 @@ class IntegratorChain(RobotDefaults):
 
         return exact_chain_loop(tuple(self.gains.tolist()), self.dim, float(period))
 
+    def moving_future(self, horizon: float, slices: int):
+        """Its future with y held, slice by slice, in closed form (futures.ChainFuture)."""
+        from drake_gov.futures import ChainFuture  # scipy.linalg: only among moving obstacles
+
+        return ChainFuture(self, horizon, slices)
+
     def robust_margin(self, bounds) -> float:
         """wbar gamma + beta delta [m] for these PhD gains (robust.margins: the proof)."""
         from drake_gov.robust.margins import chain_margin  # scipy.linalg: only for robust runs

@@ -191,6 +191,12 @@ class Unicycle(RobotDefaults):
     def filter_dynamics(self) -> PointAheadDynamics:
         return PointAheadDynamics(self._closing_rate(), **self.limits)
 
+    def moving_future(self, horizon: float, slices: int):
+        """Its future with y held, bounded in closed form (futures.UnicycleFuture)."""
+        from drake_gov.futures import UnicycleFuture  # scipy.special: only among moving obstacles
+
+        return UnicycleFuture(self, horizon, slices)
+
     def robust_margin(self, bounds) -> float | None:
         """delta for the ball prediction and a state estimate off by at most delta (position and
         heading): the motion stays in B(g, ||x - g||), inside B(g, ||xhat - g|| + delta), the ball
