@@ -12,6 +12,9 @@ FIGURES = ("prediction-demo", "corridor", "cluttered", "office")
 #: The methods a team compares (drake-gov compare TEAM): the coordinated governors, and ORCA driving the
 #: robots' references (drake_gov.baselines.orca_team; the crowd extra).
 TEAM_METHODS = ("governor", "orca")
+#: The robots the moving-obstacle benchmarks run (scenarios.dynabarn / crowdnav.robot_config): the first-order
+#: chain, or the Jackal-like unicycle (scenarios.barn.jackal).
+MOVING_ROBOTS = ("chain", "unicycle")
 #: A team coordinator's proposal rules (drake_gov.coordination.governors.CoordinatedGovernors' step_rule).
 STEP_RULES = ("greedy", "level")
 #: The built-in teams of many robots (drake_gov.coordination.builtin.builtin_team): name -> what it is.

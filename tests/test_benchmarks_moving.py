@@ -197,6 +197,30 @@ def test_crowdnav_cases_touch_nothing_while_moving(model):
     assert progress > 10 * 2.0  # on average a quarter of the way or more (8 m) while people cross
 
 
+def test_the_unicycle_on_both_benchmarks_touches_nothing_while_moving():
+    """``robot: unicycle`` (the Jackal-like unicycle, futures.UnicycleFuture) through the benchmark's own
+    runs: two DynaBARN worlds and four CrowdNav cases, paths known, their first 8 s: no contact while
+    it moves, within its speed limit, and it gets somewhere; a bad robot name is one line."""
+    pytest.importorskip("pyrvo")
+    from drake_gov.campaign import moving_bench
+    from drake_gov.navigation.simulate import simulate
+
+    runs = moving_bench.dynabarn_runs(dynabarn.data_file(), "known", [10, 40], robot="unicycle") + \
+        moving_bench.crowdnav_runs(4, 5, "circle", "known", robot="unicycle")
+    moved = 0.0
+    for run in runs:
+        scenario = moving_bench.build(run)
+        scenario = scenario.replace(config=dataclasses.replace(scenario.config, t_final=8.0))
+        result = simulate(scenario)
+        assert result.robot == "unicycle" and _contacts_while_moving(scenario, result) == []
+        assert result.moving["collisions"] == 0 and result.min_clearance >= 0.0
+        assert result.max_speed <= scenario.config.robot.max_speed + 1e-9
+        moved += float(np.linalg.norm(result.positions[-1] - result.positions[0]))
+    assert moved > 6 * 3.0
+    with pytest.raises(ValueError, match="robot must be one of chain, unicycle, got 'tank'"):
+        moving_bench.crowdnav_runs(4, 5, "circle", "known", robot="tank")
+
+
 def test_goal_tolerance_is_checked():
     from drake_gov.navigation.run_config import NavigationConfig
 

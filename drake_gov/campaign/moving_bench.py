@@ -26,9 +26,11 @@ COLUMNS = ("benchmark", "case", "layout", "humans", "model", "method", "robot", 
            "min_clearance_moving", "evasions", "holds", "max_speed", "sim_time", "wall_time_s", "error")
 
 
-def dynabarn_runs(path: str, model: str, worlds: list[int] | None = None) -> list[dict]:
-    """The runs of a DynaBARN keyframe file (every world, or ``worlds``), read and checked here."""
+def dynabarn_runs(path: str, model: str, worlds: list[int] | None = None, robot: str = "chain") -> list[dict]:
+    """The runs of a DynaBARN keyframe file (every world, or ``worlds``), read and checked here, by
+    ``robot`` (dynabarn.robot_config)."""
 
+    dynabarn.robot_config(model if model in dynabarn.MODELS else "known", robot)  # a bad robot: one line
     if model not in dynabarn.MODELS:
         raise InputError(f"--model must be one of {', '.join(dynabarn.MODELS)}, got {model!r}")
     found = dynabarn.read_keyframes(path)
@@ -36,13 +38,15 @@ def dynabarn_runs(path: str, model: str, worlds: list[int] | None = None) -> lis
     missing = [w for w in chosen if w not in found]
     if missing:
         raise InputError(f"{path}: no world {missing[0]} (it holds {', '.join(map(str, sorted(found)))})")
-    return [{"benchmark": "dynabarn", "file": str(path), "case": int(w), "model": model} for w in chosen]
+    return [{"benchmark": "dynabarn", "file": str(path), "case": int(w), "model": model,
+             **({} if robot == "chain" else {"robot": robot})} for w in chosen]
 
 
 def crowdnav_runs(cases: int, humans: int, layout: str, model: str, first: int = 0,
-                  method: str = "governor") -> list[dict]:
+                  method: str = "governor", robot: str = "chain") -> list[dict]:
     """``cases`` CrowdNav cases from seed ``first``, by ``method`` (baselines.orca.METHODS:
-    the governor, ORCA alone, or ORCA proposing the governor's reference)."""
+    the governor, ORCA alone, or ORCA proposing the governor's reference) and ``robot``
+    (crowdnav.robot_config)."""
 
     if method not in METHODS:
         raise InputError(f"--methods must be among {', '.join(METHODS)}, got {method!r}")
@@ -52,17 +56,24 @@ def crowdnav_runs(cases: int, humans: int, layout: str, model: str, first: int =
     if layout not in crowdnav.KINDS:
         raise InputError(f"--layout must be one of {', '.join(crowdnav.KINDS)}, got {layout!r}")
     crowdnav.draw_humans(first, humans, layout)  # a bad count is refused before any run
+    crowdnav.robot_config(model, robot)  # and a bad robot
     return [{"benchmark": "crowdnav", "case": int(first + k), "layout": layout, "humans": int(humans),
-             "model": model, **({} if method == "governor" else {"method": method})} for k in range(cases)]
+             "model": model, **({} if method == "governor" else {"method": method}),
+             **({} if robot == "chain" else {"robot": robot})} for k in range(cases)]
 
 
 def build(run: dict):
     """The Scenario of a run."""
+    robot = run.get("robot", "chain")
     if run["benchmark"] == "dynabarn":
         world = dynabarn.read_keyframes(run["file"])[run["case"]]
-        return dynabarn.dynabarn_scenario(world, f"dynabarn-{run['case']}", run["model"])
+        return dynabarn.dynabarn_scenario(
+            world, f"dynabarn-{run['case']}", run["model"], robot=dynabarn.robot_config(run["model"], robot),
+            horizon=dynabarn.UNICYCLE_HORIZONS[run["model"]] if robot == "unicycle" else None)
 
-    return crowdnav.crowdnav_scenario(run["case"], run["humans"], run["layout"], run["model"])
+    return crowdnav.crowdnav_scenario(
+        run["case"], run["humans"], run["layout"], run["model"], robot=crowdnav.robot_config(run["model"], robot),
+        horizon=crowdnav.UNICYCLE_HORIZONS[run["model"]] if robot == "unicycle" else None)
 
 
 def run_case(run: dict) -> dict:

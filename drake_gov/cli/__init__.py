@@ -11,9 +11,10 @@
     drake-gov campaign FILE.yaml [--workers N] [--out F.parquet [--resume]]
     drake-gov report F.parquet [--out FOLDER]
     drake-gov benchmark barn --worlds DIR_OR_A:B [--robot unicycle] [--workers N] [--out F.parquet]
-    drake-gov benchmark dynabarn [--worlds FILE] [--model known speed] [--workers N] [--out F.parquet]
+    drake-gov benchmark dynabarn [--worlds FILE] [--model known speed] [--robot unicycle] [--workers N]
+                  [--out F.parquet]
     drake-gov benchmark crowdnav [--cases 500] [--humans 5] [--layout circle] [--model speed known]
-                  [--report F.md]
+                  [--robot unicycle] [--report F.md]
     drake-gov benchmark swaps [--counts 2 4 8 16] [--cases 20] [--robots chain2 unicycle]
                   [--methods governor orca] [--workers N] [--out F.parquet] [--report F.md]
     drake-gov compare SCENARIO_OR_CAMPAIGN [--methods governor,cbf_qp,constant_speed] [--orders 2 3 4]
@@ -49,7 +50,7 @@ from drake_gov.cli.common import (
     robot_names,
     scenario_argument,
 )
-from drake_gov.names import COMPARISON_METHODS, NOMINALS, PLANNER_METHODS, STEP_RULES, TEAM_METHODS
+from drake_gov.names import COMPARISON_METHODS, MOVING_ROBOTS, NOMINALS, PLANNER_METHODS, STEP_RULES, TEAM_METHODS
 from drake_gov.robust.bounds import SIMULATE as ROBUST_SIMULATE
 
 # Free of Drake at import: the drake_gov modules that load it are imported inside functions (tests/test_imports.py).
@@ -258,6 +259,10 @@ def build_parser() -> argparse.ArgumentParser:
                        help="the coordinated governors, or ORCA driving the references (default governor)")
     swaps.add_argument("--no-alone", action="store_true",
                        help="skip running each case's robots one at a time (the makespan's reference)")
+    for moving in (dyna, crowd):
+        moving.add_argument("--robot", choices=MOVING_ROBOTS, default="chain",
+                            help="the first-order chain (default) or the Jackal-like unicycle (forward control, "
+                            "its speed and turn-rate limits)")
     for moving, name in ((dyna, "dynabarn"), (crowd, "crowdnav"), (swaps, "swaps")):
         moving.add_argument("--workers", type=order_argument, help="local worker processes (default: one per "
                             "core; 1 runs in this process)")

@@ -30,11 +30,12 @@ def cmd_benchmark_dynabarn(args) -> int:
 
     path = args.worlds or dynabarn.data_file()
     try:
-        runs = [run for model in args.model for run in moving_bench.dynabarn_runs(path, model, args.world)]
+        runs = [run for model in args.model for run in moving_bench.dynabarn_runs(path, model, args.world, args.robot)]
     except InputError as error:
         raise CliError(str(error)) from None
     worlds = len(runs) // len(args.model)
-    print(f"DynaBARN: {worlds} worlds x {', '.join(args.model)} on {_where(args)} (first-order robot at most "
+    robot = "first-order robot" if args.robot == "chain" else "Jackal-like unicycle"
+    print(f"DynaBARN: {worlds} worlds x {', '.join(args.model)} on {_where(args)} ({robot} at most "
           f"{dynabarn.JACKAL_MAX_SPEED:g} m/s, goal within {dynabarn.GOAL_TOLERANCE:g} m, time limit "
           f"{dynabarn.TIME_LIMIT:g} s)", flush=True)
     return _run(args, runs, "DynaBARN benchmark")
@@ -54,10 +55,11 @@ def cmd_benchmark_crowdnav(args) -> int:
     try:
         runs = [run for method in args.methods for model in (args.model if method != "orca" else args.model[:1])
                 for run in moving_bench.crowdnav_runs(args.cases, args.humans, args.layout, model, args.first_case,
-                                                      method)]
+                                                      method, args.robot)]
     except InputError as error:
         raise CliError(str(error)) from None
     print(f"CrowdNav {args.layout} crossing: {args.cases} cases x {', '.join(args.model)} x {', '.join(args.methods)}, "
+          f"the {'first-order chain' if args.robot == 'chain' else 'Jackal-like unicycle'}, "
           f"{args.humans} ORCA humans (invisible robot), on {_where(args)}", flush=True)
     return _run(args, runs, f"CrowdNav {args.layout} crossing")
 

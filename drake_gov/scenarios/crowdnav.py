@@ -28,6 +28,7 @@ import math
 import numpy as np
 
 from drake_gov._validation import InputError
+from drake_gov.names import MOVING_ROBOTS
 from drake_gov.robots.kinds import IntegratorChainConfig
 
 # Free of Drake at import: the drake_gov modules that load it are imported inside functions (tests/test_imports.py).
@@ -64,6 +65,11 @@ HORIZONS = {"speed": 1.0, "known": 3.0}
 #: rest speed by the horizon's end needs k |x - y| e^(-k T) <= 0.05 m/s (a short horizon, a
 #: stiffer robot).
 ROBOT_RATES = {"speed": 4.0, "known": 2.0}
+#: The Jackal-like unicycle's gains and horizon [s] per model (``robot_config(model, "unicycle")``),
+#: chosen on cases 0-19 as the chain's were: its bound of the speed after the horizon decays at
+#: k_v cos^2 of the heading error (futures.UnicycleFuture), so it needs a longer horizon.
+UNICYCLE_GAINS = {"speed": {"k_v": 4.0, "k_omega": 6.0}, "known": {"k_v": 2.0, "k_omega": 3.0}}
+UNICYCLE_HORIZONS = {"speed": 1.0, "known": 5.0}
 
 
 def draw_humans(seed: int, humans: int = 5, kind: str = "circle") -> tuple[np.ndarray, np.ndarray]:
@@ -173,9 +179,16 @@ def crowdnav_scenario(seed: int, humans: int = 5, kind: str = "circle", model: s
     return Scenario(world, np.array([START, GOAL]), f"crowdnav-{kind}-{seed}", moving=movers, config=config)
 
 
-def robot_config(model: str = "speed"):
-    """The default robot's configuration for a model (config.IntegratorChainConfig of order 1)."""
+def robot_config(model: str = "speed", robot: str = "chain"):
+    """The robot's configuration for a model: ``chain``, the default first-order chain
+    (config.IntegratorChainConfig), or ``unicycle``, the Jackal-like unicycle (scenarios.barn.jackal)
+    at CrowdNav's ROBOT_SPEED, facing the goal, with UNICYCLE_GAINS (its horizon: UNICYCLE_HORIZONS)."""
+    if robot == "unicycle":
+        from drake_gov.scenarios.barn import jackal  # barn's module loads Drake (its World): only for this robot
 
+        return jackal(heading=math.pi / 2, max_speed=ROBOT_SPEED, **UNICYCLE_GAINS[model])
+    if robot != "chain":
+        raise InputError(f"robot must be one of {', '.join(MOVING_ROBOTS)}, got {robot!r}")
     return IntegratorChainConfig(order=1, roots=[-ROBOT_RATES[model]], max_speed=ROBOT_SPEED)
 
 

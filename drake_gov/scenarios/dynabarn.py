@@ -29,6 +29,7 @@ import re
 import numpy as np
 
 from drake_gov._validation import InputError
+from drake_gov.names import MOVING_ROBOTS
 from drake_gov.robots.kinds import IntegratorChainConfig
 
 # Free of Drake at import: the drake_gov modules that load it are imported inside functions (tests/test_imports.py).
@@ -55,6 +56,11 @@ JACKAL_MAX_SPEED = 2.0
 ROBOT_RATES = {"known": 2.0, "speed": 4.0}
 HORIZONS = {"known": 2.0, "speed": 1.0}
 GOVERNOR_GAIN = 40.0
+#: The Jackal-like unicycle's gains and horizon [s] per model (``robot_config(model, "unicycle")``),
+#: chosen on these 12 worlds as the chain's were: its bound of the speed after the horizon decays
+#: at k_v cos^2 of the heading error (futures.UnicycleFuture), so it needs a longer horizon.
+UNICYCLE_GAINS = {"known": {"k_v": 4.0, "k_omega": 6.0}, "speed": {"k_v": 4.0, "k_omega": 6.0}}
+UNICYCLE_HORIZONS = {"known": 4.0, "speed": 1.0}
 #: The workspace reaches this far beyond the walls' outer faces and the start [m] (a bounded
 #: box keeps the planner's search finite; it lies outside every wall and obstacle path).
 WORKSPACE_PAD = 1.0
@@ -156,7 +162,8 @@ def wall_polygon(wall: dict) -> np.ndarray:
 
 
 def dynabarn_scenario(world: dict, name: str = "dynabarn", model: str = "known", *, robot=None,
-                      robot_radius: float = 0.25, period: float = 0.1, walls: list[dict] | None = None):
+                      robot_radius: float = 0.25, period: float = 0.1, walls: list[dict] | None = None,
+                      horizon: float | None = None):
     """The Scenario of one DynaBARN world (an entry of read_keyframes).
 
     Args:
@@ -166,6 +173,7 @@ def dynabarn_scenario(world: dict, name: str = "dynabarn", model: str = "known",
         robot_radius: rho [m] (the Jackal's 0.25 m).
         period: the sampled-data governor's [s].
         walls: the walls (read_walls) to use instead of the world's own.
+        horizon: the certificate's horizon [s]; None for the model's (HORIZONS).
     """
     from drake_gov.geometry import World
     from drake_gov.geometry.moving import KnownPath, MovingObstacle
@@ -188,15 +196,23 @@ def dynabarn_scenario(world: dict, name: str = "dynabarn", model: str = "known",
                              name=o["name"] or f"obstacle {j}")
               for j, o in enumerate(world["obstacles"])]
     config = NavigationConfig(robot=robot_config(model) if robot is None else robot, governor_gain=GOVERNOR_GAIN,
-                              governor_period=period, t_final=TIME_LIMIT, horizon=HORIZONS[model],
+                              governor_period=period, t_final=TIME_LIMIT,
+                              horizon=HORIZONS[model] if horizon is None else horizon,
                               goal_tolerance=GOAL_TOLERANCE)
     return Scenario(World(corners, robot_radius, workspace), np.array([START, GOAL]), name, moving=movers,
                     config=config)
 
 
-def robot_config(model: str = "known"):
-    """The default robot's configuration for a model (config.IntegratorChainConfig of order 1)."""
+def robot_config(model: str = "known", robot: str = "chain"):
+    """The robot's configuration for a model: ``chain``, the default first-order chain
+    (config.IntegratorChainConfig), or ``unicycle``, the Jackal-like unicycle of the BARN benchmark
+    (scenarios.barn.jackal) facing the goal, with UNICYCLE_GAINS (its horizon: UNICYCLE_HORIZONS)."""
+    if robot == "unicycle":
+        from drake_gov.scenarios.barn import jackal  # barn's module loads Drake (its World): only for this robot
 
+        return jackal(heading=math.pi, **UNICYCLE_GAINS[model])
+    if robot != "chain":
+        raise InputError(f"robot must be one of {', '.join(MOVING_ROBOTS)}, got {robot!r}")
     return IntegratorChainConfig(order=1, roots=[-ROBOT_RATES[model]], max_speed=JACKAL_MAX_SPEED)
 
 
