@@ -7,7 +7,8 @@ set per slice as (points (m, d), radius [m]), conv(points) + B(radius), holding 
 position at every t in [t_0 + s_k, infinity) when y is held from t_0 at state X, and
 ``speed_bound(X, y)``, a bound of its speed at every t >= t_0 + T.
 
-**Integrator chains** (``ChainFuture``): X(t_0 + s) = E y + e^{A s}(X - E y) exactly
+**Integrator chains** (``ChainFuture``; also the quadrotor, a fourth-order chain by feedback
+linearization while its limits hold, robots.quadrotor): X(t_0 + s) = E y + e^{A s}(X - E y) exactly
 (robots.exact_chain), and from t_0 + s_k on the robot moves from X(t_0 + s_k) towards the same
 y, so slice k's set is the motion range M(X(t_0 + s_k), y) (``range_points``). Speed: P solving
 A^T P + P A = -I makes ||e^{A t} v||_P non-increasing, so for t >= T, x'(t) = C A e^{A t}(X - E y)
@@ -51,6 +52,7 @@ import scipy.linalg
 import scipy.special
 
 from drake_gov._validation import InputError
+from drake_gov.robots.exact_chain import exact_chain_loop
 from drake_gov.robots.limits import LimitedPrediction
 from drake_gov.robots.unicycle_kinematics import goal_geometry
 
@@ -136,16 +138,20 @@ def _area(points: np.ndarray, radius: float) -> float:
 
 
 class ChainFuture:
-    """An integrator chain's future with y held (the module docstring).
+    """An integrator chain's future with y held (the module docstring): an IntegratorChain's, or a
+    robot whose closed loop is one, like the feedback-linearized quadrotor (robots.quadrotor) while
+    its limits hold.
 
     Args:
-        robot: a drake_gov.robots.IntegratorChain (its gains, dimension and prediction).
+        robot: a Robot with ``gains`` (the PhD gains), ``dim`` and ``prediction`` (a chain's, or a
+            LimitedPrediction of one: its limits are the static clearance's, its set the base's).
         horizon: T > 0 [s]; slices: K >= 1.
     """
 
     def __init__(self, robot, horizon: float, slices: int):
-        self.prediction = robot.prediction
-        self.loop = robot.exact_loop(horizon)  # e^{A s} at the slices' starts, once
+        self.prediction = set_of(robot.prediction)
+        # e^{A s} at the slices' starts, once (the same loop whether the plant is stepped or integrated).
+        self.loop = exact_chain_loop(tuple(np.asarray(robot.gains, float).tolist()), robot.dim, float(horizon))
         self.starts = np.arange(slices) * (horizon / slices)
         closed = self.loop.closed_loop
         lyapunov = scipy.linalg.solve_continuous_lyapunov(closed.T, -np.eye(closed.shape[0]))

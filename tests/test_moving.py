@@ -238,6 +238,32 @@ def test_unicycles_among_moving_obstacles_never_meet_one_while_moving(controller
     assert reached >= 2, reached
 
 
+def test_a_quadrotor_among_flying_obstacles_never_meets_one_while_moving():
+    """Drake's QuadrotorPlant (a fourth-order chain by feedback linearization: futures.ChainFuture)
+    in random 3-D worlds with 0.5 m cubes flying across the path: no overlap while it moves faster
+    than the rest speed (from the cubes' true boxes at every logged sample, in closed form), its rotor
+    forces within their limit, and it arrives."""
+    from drake_gov import simulate
+    from drake_gov.navigation.moving_figures import REST_SPEED
+    from drake_gov.robots.quadrotor import Quadrotor
+    from drake_gov.scenarios.moving import random_moving_world
+
+    robot = Quadrotor(roots=[-2.0] * 4)  # faster than the default: a certificate needs it near rest by T
+    for seed in range(1, 4):
+        scenario = random_moving_world(seed, obstacles=10, movers=2 + seed % 2, dim=3)
+        scenario = scenario.replace(config=scenario.config.replace(horizon=4.0, governor_gain=8.0))
+        result = simulate(scenario, robot)
+        for obstacle in scenario.moving:
+            shapes = np.stack([obstacle.shape_at(t) for t in result.times])  # (N, 8, 3): axis-aligned cubes
+            low, high = shapes.min(axis=1), shapes.max(axis=1)
+            gaps = np.linalg.norm(np.maximum(0.0, np.maximum(low - result.positions, result.positions - high)), axis=1)
+            touching = gaps < scenario.world.robot_radius - 1e-9
+            assert np.all(result.speeds[touching] <= REST_SPEED + 1e-9), (seed, obstacle.name)
+        figures = result.robot_figures
+        assert figures["max_rotor_force"] <= figures["rotor_force_limit"] + 1e-9 and figures["min_rotor_force"] >= 0.0
+        assert result.reached and result.moving["collisions"] == 0 and result.min_clearance >= 0.0, seed
+
+
 def test_moving_obstacles_need_the_sampled_data_governor():
     from drake_gov import simulate
     from drake_gov.scenarios.moving import crossing

@@ -398,6 +398,12 @@ class Quadrotor(RobotDefaults):
         """(N,) ||p'|| [m/s]."""
         return np.linalg.norm(np.asarray(states)[:, 3:6], axis=1)
 
+    def moving_future(self, horizon: float, slices: int):
+        """Its chain's future with y held (futures.ChainFuture: the closed loop is the chain)."""
+        from drake_gov.futures import ChainFuture  # scipy.linalg: only among moving obstacles
+
+        return ChainFuture(self, horizon, slices)
+
     def describe(self) -> dict:
         return {"robot": self.kind, "order": ORDER,
                 "prediction": getattr(self.prediction, "name", type(self.prediction).__name__)}

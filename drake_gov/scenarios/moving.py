@@ -47,23 +47,25 @@ def crossing(speeds=(1.0, 1.25, 1.5), known: bool = True, period: float = 0.1, w
 
 
 def random_moving_world(seed: int, obstacles: int = 8, movers: int = 3, speed=(0.5, 1.5), known: bool = True,
-                        period: float = 0.1) -> Scenario:
-    """A random 2-D world (scenarios.random.random_world) with ``movers`` people walking across
-    its planned path and back, pausing 2-6 s at each end (looping, phases random), at speeds
-    drawn in ``speed`` [m/s]; reproducible from ``seed``. ``known``: the robot knows their
-    paths (else only their speed bounds)."""
+                        period: float = 0.1, dim: int = 2) -> Scenario:
+    """A random world (scenarios.random.random_world) with ``movers`` people (in 3-D: flying 0.5 m
+    cubes, drones) crossing its planned path and back, pausing 2-6 s at each end (looping, phases
+    random), at speeds drawn in ``speed`` [m/s]; reproducible from ``seed``. ``known``: the robot
+    knows their paths (else only their speed bounds)."""
 
-    base = random_world(seed, obstacles=obstacles)
+    base = random_world(seed, dim, obstacles=obstacles)
     rng = np.random.default_rng([seed, 104729])
+    cube = 0.25 * np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])  # a drone's box
+    shape = person(0.25) if dim == 2 else cube
     people = []
     for k in range(movers):
         where = base.path[0] + rng.uniform(0.3, 0.7) * (base.path[-1] - base.path[0])
-        across = rng.normal(size=2)
+        across = rng.normal(size=dim)
         across *= float(rng.uniform(1.5, 3.0)) / np.linalg.norm(across)
         walk, pause = 2.0 * float(np.linalg.norm(across)) / float(rng.uniform(*speed)), float(rng.uniform(2.0, 6.0))
         times = np.cumsum([0.0, walk, pause, walk, pause]) - rng.uniform(0.0, 2.0 * (walk + pause))
         points = [where - across, where + across, where + across, where - across, where - across]
-        people.append(MovingObstacle(KnownPath(person(0.25), times, points, loop=True), known=known,
-                                     name=f"person {k + 1}"))
-    return base.replace(name=f"random_moving-{seed}", moving=people,
+        people.append(MovingObstacle(KnownPath(shape, times, points, loop=True), known=known,
+                                     name=f"{'person' if dim == 2 else 'drone'} {k + 1}"))
+    return base.replace(name=f"random_moving{'_3d' if dim == 3 else ''}-{seed}", moving=people,
                         config=NavigationConfig(governor_period=period, t_final=90.0))
