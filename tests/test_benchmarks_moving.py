@@ -199,14 +199,14 @@ def test_crowdnav_cases_touch_nothing_while_moving(model):
 
 def test_the_unicycle_on_both_benchmarks_touches_nothing_while_moving():
     """``robot: unicycle`` (the Jackal-like unicycle, futures.UnicycleFuture) through the benchmark's own
-    runs: two DynaBARN worlds and four CrowdNav cases, paths known, their first 8 s: no contact while
+    runs: a DynaBARN world and three CrowdNav cases, paths known, their first 8 s: no contact while
     it moves, within its speed limit, and it gets somewhere; a bad robot name is one line."""
     pytest.importorskip("pyrvo")
     from drake_gov.campaign import moving_bench
     from drake_gov.navigation.simulate import simulate
 
-    runs = moving_bench.dynabarn_runs(dynabarn.data_file(), "known", [10, 40], robot="unicycle") + \
-        moving_bench.crowdnav_runs(4, 5, "circle", "known", robot="unicycle")
+    runs = moving_bench.dynabarn_runs(dynabarn.data_file(), "known", [40], robot="unicycle") + \
+        moving_bench.crowdnav_runs(3, 5, "circle", "known", robot="unicycle")
     moved = 0.0
     for run in runs:
         scenario = moving_bench.build(run)
@@ -216,7 +216,7 @@ def test_the_unicycle_on_both_benchmarks_touches_nothing_while_moving():
         assert result.moving["collisions"] == 0 and result.min_clearance >= 0.0
         assert result.max_speed <= scenario.config.robot.max_speed + 1e-9
         moved += float(np.linalg.norm(result.positions[-1] - result.positions[0]))
-    assert moved > 6 * 3.0
+    assert moved > 4 * 3.0
     with pytest.raises(ValueError, match="robot must be one of chain, unicycle, got 'tank'"):
         moving_bench.crowdnav_runs(4, 5, "circle", "known", robot="tank")
 

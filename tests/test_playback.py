@@ -244,8 +244,7 @@ def test_safety_colour_and_readout_follow_the_animation(tmp_path):
     found = {}
     for when in (low, high):
         shot = tmp_path / f"at{when:.2f}.png"
-        dom, log = _browser(f"{path.as_uri()}#t={when:.2f}", screenshot=shot)
-        dom, _ = _browser(f"{path.as_uri()}#t={when:.2f}", dom=True)
+        dom, log = _browser(f"{path.as_uri()}#t={when:.2f}", screenshot=shot, dom=True)  # one run: both
         assert f"t = {when:.2f} s" in dom, (when, dom[-400:])
         assert "PropertyBinding" not in log
         image = _image(shot)

@@ -97,7 +97,7 @@ def test_garden_replans_without_failing():
     assert result.reached and not result.collision and result.sensing["stop_reason"] is None
 
 
-@pytest.mark.parametrize("fov", [360.0, 270.0, 180.0])
+@pytest.mark.parametrize("fov", [360.0, 270.0, pytest.param(180.0, marks=pytest.mark.slow)])
 def test_sensed_barn_like_runs_never_end_with_no_path(fov):
     """BARN-like worlds (gaps a few cm wider than the Jackal): where the map-known planner finds a
     path, a sensed run does not end with "no path" (it did at 360 degrees on BARN world 33: the

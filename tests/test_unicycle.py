@@ -116,15 +116,14 @@ def test_forward_predictions_contain_the_closed_loop():
         assert not outside, (name, outside[:5])
 
 
-def test_headway_predictions_contain_the_closed_loop():
+@pytest.mark.parametrize("epsilon", [0.3, pytest.param(0.5, marks=pytest.mark.slow), 0.8])
+def test_headway_predictions_contain_the_closed_loop(epsilon):
     rng = np.random.default_rng(1)
     states, goals = _poses(rng)
-    for epsilon in (0.3, 0.5, 0.8):
-        trajectories = _closed_loop(states, goals, "headway", 1.0, 1.5, k_r=1.0, epsilon=epsilon)
-        for name in ("headway_circular", "headway_triangular"):
-            outside = [i for i in range(N)
-                       if not _member(name, states[i], goals[i], trajectories[:, i], epsilon).all()]
-            assert not outside, (name, epsilon, outside[:5])
+    trajectories = _closed_loop(states, goals, "headway", 1.0, 1.5, k_r=1.0, epsilon=epsilon)
+    for name in ("headway_circular", "headway_triangular"):
+        outside = [i for i in range(N) if not _member(name, states[i], goals[i], trajectories[:, i], epsilon).all()]
+        assert not outside, (name, epsilon, outside[:5])
 
 
 def _boundary(prediction, state, goal, count=400):
