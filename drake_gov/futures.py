@@ -159,6 +159,16 @@ class ChainFuture:
         #: gamma: ||x'(t)|| <= gamma ||L^T e^{A T}(X - E y)|| for every t >= T.
         self.speed_gain = float(np.linalg.norm(self.loop.embedding.T @ closed @ np.linalg.inv(factor.T), 2))
         self._end = factor.T @ self.loop.step_matrix  # L^T e^{A T}
+        self.gains = np.asarray(robot.gains, float)
+
+    def robust_speed_margin(self, disturbance: float, state_error: float) -> float:
+        """[m/s] added to ``speed_bound(Xhat, y)`` to bound the true robot's speed from the horizon on
+        when its state is Xhat within ``state_error`` (delta) and an input disturbance is within
+        ``disturbance`` (wbar): gamma ||L^T e^{A T}||_2 delta + gamma_v wbar (sliced_safety's proof)."""
+        from drake_gov.robust.margins import chain_velocity_gain  # the robust quadratures: only for robust runs
+
+        return (self.speed_gain * float(np.linalg.norm(self._end, 2)) * state_error
+                + chain_velocity_gain(self.gains) * disturbance)
 
     def ranges(self, state: np.ndarray, y: np.ndarray) -> list[tuple[np.ndarray, float]]:
         """Slice k's (points, radius): M(X(t_0 + s_k), y)."""

@@ -29,6 +29,18 @@ governor holds a reference certified at t_c: (i) no contact on [t_c, t_c + T]; (
 t_c + T the robot moves no faster than epsilon, so any contact then is an obstacle striking a
 robot that has all but stopped. y changes only to a newly certified reference.
 
+**Robust** (an integrator chain, robust.margins: an input disturbance ||w|| <= wbar and a state
+error ||Xhat - X|| <= delta, no latency). The governor checks from Xhat. The true position from
+t_0 on is the nominal one from Xhat plus at most r = wbar gamma + beta delta (robust.margins), so it
+lies in R_k(Xhat, y) + B(r) on slice k and in M(Xhat, y) + B(r) for ever: the static clearance and
+every slice's distance are taken with rho + r. Its speed for t >= T is at most the nominal speed
+from the true X plus the disturbance's: ||x'_nom(t; X)|| <= gamma_s (||L^T e^{A T}(Xhat - E y)|| +
+||L^T e^{A T}||_2 delta) (the triangle inequality in the P-norm bound above), and the disturbance's
+part of x' is at most gamma_v wbar (robust.margins.velocity_disturbance_gain); the rest-speed
+condition is checked on their sum (``speed_margin``: futures.ChainFuture.robust_speed_margin). So
+(i) and (ii) hold for the true robot. A persistent disturbance keeps it moving at up to
+gamma_v wbar: above epsilon no reference is certified (the governor holds, safely).
+
 Each R_k is (points, radius), conv(points) + B(radius) (futures.range_points,
 futures.unicycle_range_points): exact for the Vandermonde simplex, the Lyapunov ball and the
 headway triangle, a superset elsewhere (the safe side). Every distance is exact or a certified
@@ -60,6 +72,21 @@ _RING = np.column_stack([np.cos(np.arange(8) * np.pi / 4), np.sin(np.arange(8) *
 DEFAULT_REST_SPEED = 0.05
 
 
+def robust_margins(robot, future, bounds) -> tuple[float, float]:
+    """(r [m], the speed margin [m/s]) of a robust run among moving obstacles (the module docstring,
+    Robust): (0, 0) without bounds; an InputError where they are not proved for this robot."""
+    if bounds is None or not bounds.active:
+        return 0.0, 0.0
+    if bounds.delay > 0.0 or bounds.sensing > 0.0:
+        raise InputError("robust latency and sensor noise among moving obstacles are not proved yet: keep "
+                         "disturbance and state_error only")
+    margin = robot.robust_margin(bounds) if callable(getattr(robot, "robust_margin", None)) else None
+    speed = getattr(future, "robust_speed_margin", None)
+    if margin is None or not callable(speed):
+        raise InputError(f"robust bounds among moving obstacles are proved for integrator chains, not {robot!r}")
+    return float(margin), float(speed(bounds.disturbance, bounds.state_error))
+
+
 def moving_future(robot, horizon: float, slices: int):
     """The robot's future for this horizon [s] and slice count (``robot.moving_future``), or an
     InputError naming the robot where it gives none."""
@@ -84,10 +111,12 @@ class SlicedSafety:
         slices: K >= 1.
         rest_speed: epsilon > 0 [m/s], the speed the robot must be below from the horizon on
             (None: no such condition, (ii) of the theorem not claimed).
+        bounds: a robust.RobustBounds (an input disturbance, a state error) the certificate keeps
+            for the true robot (the module docstring, Robust), or None for an exact model.
     """
 
     def __init__(self, robot, world, obstacles, horizon: float, slices: int = 10,
-                 rest_speed: float | None = DEFAULT_REST_SPEED):
+                 rest_speed: float | None = DEFAULT_REST_SPEED, bounds=None):
         self.robot = robot
         self.world = world
         self.obstacles = list(obstacles)
@@ -102,11 +131,14 @@ class SlicedSafety:
         self.loop = getattr(self.future, "loop", None)  # a chain's exact loop (its states between, for tests)
         self.starts = self.future.starts
         self.rest_speed = None if rest_speed is None else check_positive_float(rest_speed, "rest_speed")
+        #: r [m], how far the true robot may be from the ranges predicted from its estimate, and the
+        #: speed [m/s] by which it may exceed their speed bound (both 0 for an exact model).
+        self.margin, self.speed_margin = robust_margins(robot, self.future, bounds)
         self._cached_at, self._boxes, self._slices = None, [], []  # _horizon_boxes' last time and covers
 
     def speed_bound(self, state: np.ndarray, y: np.ndarray) -> float:
         """A bound [m/s] of the robot's speed from the horizon on, y held (the docstring)."""
-        return self.future.speed_bound(state, y)
+        return self.future.speed_bound(state, y) + self.speed_margin
 
     def clearance(self, state: np.ndarray, y: np.ndarray, t0: float, stop_below: float | None = None) -> float | None:
         """sigma_T before the max with 0 [m] (negative: unsafe), or None when a distance could not
@@ -118,10 +150,10 @@ class SlicedSafety:
             excess = self.speed_bound(state, y) - self.rest_speed
             if excess > 0.0:
                 return -excess  # not at rest by the horizon's end: not certified
-        best = float(prediction.set_clearance(self.world, state, y))
+        best = float(prediction.set_clearance(self.world, state, y)) - self.margin
         if not self.obstacles or math.isnan(best):
             return None if math.isnan(best) else best
-        rho = self.world.robot_radius
+        rho = self.world.robot_radius + self.margin  # the true robot's disk about a point r from the ranges
         ranges = self.future.ranges(state, y)
         # Boxes first (a cull, exact: a pair whose boxes are farther apart than the least value
         # found so far, plus rho, cannot lower it): the ranges' boxes, and each obstacle's box over
@@ -202,12 +234,13 @@ class MovingSafetyAssessment(SafetyAssessment):
         world: the static World.
         obstacles: MovingObstacles.
         horizon, slices: T [s] and K.
+        bounds: a robust.RobustBounds, or None (SlicedSafety).
     """
 
     def __init__(self, robot, world, obstacles, horizon: float, slices: int,
-                 rest_speed: float | None = DEFAULT_REST_SPEED, evasion: bool = True):
-        super().__init__(world, robot.prediction, robot.state_size)
-        self.sliced = SlicedSafety(robot, world, obstacles, horizon, slices, rest_speed)
+                 rest_speed: float | None = DEFAULT_REST_SPEED, evasion: bool = True, bounds=None):
+        self.sliced = SlicedSafety(robot, world, obstacles, horizon, slices, rest_speed, bounds)
+        super().__init__(world, robot.prediction, robot.state_size, margin=self.sliced.margin)
         self.robot = robot
         #: The robot's radius plus the widest moving obstacle's [m]: how far a step aside clears one.
         self._clearing = world.robot_radius + max(

@@ -200,7 +200,9 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
         from drake_gov.sliced_safety import MovingSafetyAssessment  # only among moving obstacles
 
         safety = MovingSafetyAssessment(robot, scenario.world, scenario.moving, config.horizon, config.slices,
-                                        evasion=config.evasion)
+                                        evasion=config.evasion, bounds=config.robust)
+        if margin:
+            check_robust_start(safety, robot, start, config.robust)
     else:
         prediction = robot.prediction if governor_period is None else sampled_data_prediction(robot.prediction)
         safety = SafetyAssessment(scenario.world, prediction, robot.state_size, margin=margin)

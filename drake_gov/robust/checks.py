@@ -18,9 +18,6 @@ def robust_margin(scenario, robot, config) -> tuple[float, float, bool]:
     if config.governor_period is None:
         raise InputError("robust bounds need the sampled-data governor (its commit-or-hold rule is what the "
                          "margin is proved for): set governor: {period: ...} (governor_period=, --governor-period)")
-    if scenario.moving:
-        raise InputError("robust bounds among moving obstacles are not proved yet (the rest-speed condition "
-                         "needs an undisturbed robot): run the moving obstacles without robust")
     if bounds.sensing > 0.0:
         if config.sensor is None:
             raise InputError("robust range_noise and pose_error are a sensor's: they need a sensor (sensor: ...)")

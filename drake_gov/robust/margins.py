@@ -65,8 +65,11 @@ certificate puts the grown motion range inside K_(t_k), which lies in the static
 a noisy sensor's scans are eroded first: sensing.known); with latency the known-space check
 asks whether y, which every motion range holds, is inside K (sensing.safety's anchor_at_goal).
 
-What it does not cover: a world that moves (the rest-speed condition of
-sliced_safety needs an undisturbed robot), the continuous-time governor (its integrator-step
+Among moving obstacles (sliced_safety, Robust) the same margin grows every slice's set, and the
+rest-speed condition adds the disturbance's part of the speed (velocity_disturbance_gain) and the
+state error's; latency and sensor noise are not covered there yet.
+
+What it does not cover: the continuous-time governor (its integrator-step
 proof uses that the robot's own motion never lowers sigma, false under a disturbance), and the
 derivative limits of robots.limits (kept along the nominal motion only).
 """
@@ -121,7 +124,7 @@ def _orbit(matrix: np.ndarray, start: np.ndarray, step: float, count: int) -> np
 
 @functools.lru_cache(maxsize=CACHED)
 def _cached_gain(gains: tuple, which: str) -> float:
-    return disturbance_gain(gains) if which == "gamma" else estimation_gain(gains)
+    return {"gamma": disturbance_gain, "beta": estimation_gain, "gamma_v": velocity_disturbance_gain}[which](gains)
 
 
 def disturbance_gain(gains) -> float:
@@ -136,15 +139,43 @@ def disturbance_gain(gains) -> float:
         gamma [s^n] (1/kappa_0 when every root is real).
     """
     gains = check_hurwitz_gains(gains)
+    floor = 1.0 / gains[0]  # gamma >= 1/kappa_0: the tolerance is relative to it
+    return max(floor, _response_integral(gains, 0, TOLERANCE * floor))
+
+
+def velocity_disturbance_gain(gains) -> float:
+    """gamma_v from above: ||x'(t) - x_nom'(t)|| <= gamma_v wbar for an input disturbance ||w|| <=
+    wbar, y held, at every t (sliced_safety: a disturbed robot's speed after the horizon).
+
+    For n = 1, x' - x_nom' = w - kappa_0 e with ||e|| <= wbar / kappa_0: gamma_v = 2. For n >= 2 the
+    velocity is the error state's second slot, int_0^t (e_2^T e^{K s} b) w(t - s) ds (its first slot
+    e_1^T b = 0 adds no w(t) term), so gamma_v = int_0^inf |e_2^T e^{K s} b| ds, computed as gamma
+    is (an upper bound whatever its tolerance; within about 1e-5 of it relative).
+
+    Args:
+        gains: (n,) PhD gains kappa_0..kappa_(n-1) (Hurwitz).
+
+    Returns:
+        gamma_v [s^(n - 1)].
+    """
+    gains = check_hurwitz_gains(gains)
+    if gains.size == 1:
+        return 2.0
+    # The tolerance in the integral's units (s^(n - 1)), scaled by kappa_0^(-(n - 1) / n): the size
+    # of gamma_v for equal roots. Tighter would hit MAX_CELLS without gaining (tests: within 1e-4).
+    return _response_integral(gains, 1, TOLERANCE * (1.0 / gains[0]) ** ((gains.size - 1) / gains.size))
+
+
+def _response_integral(gains: np.ndarray, row: int, tol: float) -> float:
+    """int_0^inf |e_row^T e^{K s} b| ds from above, within about ``tol`` (module docstring's
+    quadrature: trapezoids with their interpolation error, and a Lyapunov tail)."""
     k = companion_matrix(gains)
     n = gains.size
-    c, b = np.eye(n)[0], np.eye(n)[-1]
+    c, b = np.eye(n)[row], np.eye(n)[-1]
     p = _lyapunov(k)
     p_inv = np.linalg.inv(p)
     mu = 0.5 / float(np.linalg.eigvalsh(p)[-1])
     scale = _norm(c, p_inv)
-    floor = 1.0 / gains[0]  # gamma >= 1/kappa_0: the tolerance is relative to it
-    tol = TOLERANCE * floor
     curvature = _norm(k.T @ k.T @ c, p_inv) * _norm(b, p)
     step = math.sqrt(8.0 * mu * 0.5 * tol / curvature)  # half the tolerance for the cells
     # The a-priori tail bound scale ||b||_P e^{-mu S} / mu <= tol / 2 gives S.
@@ -154,7 +185,7 @@ def disturbance_gain(gains) -> float:
         cells = MAX_CELLS
         step = span / cells
     z = _orbit(k, b, step, cells + 1)
-    h = np.abs(z[:, 0])
+    h = np.abs(z[:, row])
     trapezoid = step * (float(h.sum()) - 0.5 * (h[0] + h[-1]))
     # Each cell's |h''| <= ||K^T K^T c||_(P^-1) ||z(a)||_P at its start a (the P-norm never grows).
     starts = np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", z[:-1], p, z[:-1]), 0.0))  # >= 0 once it underflows
@@ -162,8 +193,8 @@ def disturbance_gain(gains) -> float:
     tail = scale * math.sqrt(max(float(z[-1] @ p @ z[-1]), 0.0)) / mu
     bound = trapezoid + interpolation + tail
     if not math.isfinite(bound):  # a bug, not a numerical failure of a run: the gains were checked
-        raise ArithmeticError(f"gamma came out {bound} for gains {gains}")
-    return max(floor, bound)
+        raise ArithmeticError(f"the response integral came out {bound} for gains {gains}")
+    return bound
 
 
 def estimation_gain(gains) -> float:
@@ -220,3 +251,8 @@ def chain_margin(gains, disturbance: float, state_error: float) -> float:
     if state_error > 0.0:
         margin += state_error * _cached_gain(key, "beta")
     return margin
+
+
+def chain_velocity_gain(gains) -> float:
+    """gamma_v (velocity_disturbance_gain) for these PhD gains, cached per process."""
+    return _cached_gain(tuple(float(g) for g in check_hurwitz_gains(gains)), "gamma_v")

@@ -1,0 +1,108 @@
+"""Robust certificates among moving obstacles (sliced_safety, Robust): gamma_v against the simulated
+impulse response, the true robot's speed after the horizon against its bound under disturbances
+and state errors at their bounds, and disturbed runs among crossing people that meet none while
+moving."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+import shapely
+from scipy.integrate import quad, solve_ivp
+from test_robust import ROOT_SETS, _piecewise
+
+from drake_gov.robots import IntegratorChain
+from drake_gov.robots.phd import companion_matrix, phd_gains
+from drake_gov.robust import RobustBounds
+from drake_gov.robust.margins import velocity_disturbance_gain
+
+HORIZON = 2.0
+
+
+#: Orders 2-6 of the paper's roots and the complex (overshooting) ones (n = 1's gamma_v is 2 by its proof).
+VELOCITY_SETS = ROOT_SETS[1:6] + ROOT_SETS[-3:]
+
+
+@pytest.mark.parametrize("label,roots", VELOCITY_SETS, ids=[s[0] for s in VELOCITY_SETS])
+def test_gamma_v_is_the_integral_of_the_velocity_response(label, roots):
+    """gamma_v = int |e_2^T e^{K s} b| (n >= 2): from above, within 1e-4 of quadrature over the
+    response integrated by DOP853 at 1e-12 (independent of the margins' exponentials)."""
+    gains = phd_gains(roots)
+    k = companion_matrix(gains)
+    run = solve_ivp(lambda t, z: k @ z, (0.0, 200.0), np.eye(gains.size)[-1], method="DOP853", rtol=1e-12,
+                    atol=1e-14, dense_output=True)
+    truth = quad(lambda s: abs(run.sol(s)[1]), 0.0, 200.0, limit=2000, epsabs=1e-12)[0]
+    value = velocity_disturbance_gain(gains)
+    assert truth - 1e-9 <= value <= truth * (1.0 + 1e-4), (value, truth)
+
+
+@pytest.mark.parametrize("order", [1, 2, 3])
+def test_the_true_speed_after_the_horizon_is_within_its_bound(order):
+    """From Xhat within delta of X and a piecewise-constant disturbance at wbar: the true speed at
+    every t >= T is at most speed_bound(Xhat, y) + robust_speed_margin (DOP853 at 1e-11); not vacuous."""
+    from drake_gov.futures import ChainFuture
+
+    dim, wbar, delta = 2, 0.02, 0.01
+    robot = IntegratorChain(order, dim)
+    future = ChainFuture(robot, HORIZON, 4)
+    a = np.kron(companion_matrix(robot.gains), np.eye(dim))
+    rng = np.random.default_rng(order)
+    times = np.linspace(HORIZON, 12.0, 300)
+    worst = 0.0
+    for _ in range(4):
+        y = rng.normal(size=dim)
+        rest = np.zeros(order * dim)
+        rest[:dim] = y
+        state = rest + rng.normal(scale=0.3, size=order * dim)
+        error = rng.normal(size=order * dim)
+        estimate = state + delta * error / np.linalg.norm(error)
+        switches = np.sort(rng.uniform(0.0, 12.0, 25))
+        inputs = rng.normal(size=(26, dim))
+        inputs *= wbar / np.linalg.norm(inputs, axis=1, keepdims=True)
+        states = _piecewise(a, state, rest, switches, inputs, times if order > 1 else np.r_[0.0, times])
+        states = states[-times.size:]
+        forces = np.zeros_like(states)
+        forces[:, -dim:] = inputs[np.searchsorted(switches, times)]
+        speeds = np.linalg.norm(((states - rest) @ a.T + forces)[:, :dim], axis=1)
+        bound = future.speed_bound(estimate, y) + future.robust_speed_margin(wbar, delta)
+        assert speeds.max() <= bound, (speeds.max(), bound)
+        worst = max(worst, float(speeds.max() / bound))
+    assert worst >= 0.2, worst
+
+
+def test_disturbed_robots_among_crossing_people_meet_none_while_moving():
+    """The crossing hallway, chains of orders 1 and 2 with an input disturbance and a state error at
+    their bounds (adversarial: pushed towards the nearest obstacle): no person overlaps the true
+    robot while it moves faster than the rest speed (shapely, at every logged sample), the realised
+    sizes at the bounds, and both arrive."""
+    from drake_gov import simulate
+    from drake_gov.navigation.moving_figures import REST_SPEED
+    from drake_gov.scenarios.moving import crossing
+
+    scenario = crossing()
+    for order, gain, horizon in [(1, 20.0, 2.0), (2, 4.0, 3.0)]:
+        bounds = RobustBounds(disturbance=0.01, state_error=0.01, simulate="adversarial")
+        config = dataclasses.replace(scenario.config, governor_gain=gain, horizon=horizon, robust=bounds)
+        result = simulate(scenario, order, "vandermonde", config=config)
+        assert result.robust["disturbance_ratio"] == pytest.approx(1.0) and result.robust["robust_margin_m"] > 0.0
+        for t, x, v in zip(result.times, result.positions, result.speeds, strict=True):
+            for person in scenario.moving:
+                hull = shapely.MultiPoint(person.shape_at(t)).convex_hull
+                assert hull.distance(shapely.Point(x)) >= scenario.world.robot_radius - 1e-9 or v <= REST_SPEED, \
+                    (order, t, v)
+        assert result.reached and result.moving["collisions"] == 0 and result.min_clearance >= 0.0, order
+
+
+@pytest.mark.parametrize("robot, bounds, message", [
+    ("chain", RobustBounds(disturbance=0.01, latency=(0.02, 0.0)), "latency and sensor noise among moving"),
+    ("unicycle", RobustBounds(state_error=0.01), "proved for integrator chains, not Unicycle"),
+])
+def test_robust_runs_the_proof_does_not_cover_among_moving_obstacles_are_refused(robot, bounds, message):
+    from drake_gov import simulate
+    from drake_gov.robots.unicycle import Unicycle
+    from drake_gov.scenarios.moving import crossing
+
+    scenario = crossing()
+    config = dataclasses.replace(scenario.config, robust=bounds)
+    with pytest.raises(ValueError, match=message):
+        simulate(scenario, IntegratorChain(1, 2) if robot == "chain" else Unicycle(prediction="ball"), config=config)
