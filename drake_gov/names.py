@@ -9,9 +9,10 @@ COMPARISON_METHODS = ("governor", "cbf_qp", "constant_speed")
 NOMINALS = ("path", "goal")
 #: The paper's figures ``drake-gov figure`` re-makes (drake_gov.visualization.plots.make_figure).
 FIGURES = ("prediction-demo", "corridor", "cluttered", "office")
-#: The methods a team compares (drake-gov compare TEAM): the coordinated governors, and ORCA driving the
-#: robots' references (drake_gov.baselines.orca_team; the crowd extra).
-TEAM_METHODS = ("governor", "orca")
+#: The methods a team compares (drake-gov compare TEAM, drake-gov benchmark swaps): the coordinated governors,
+#: ORCA driving the robots' references, and ORCA proposing them with the governors certifying
+#: (drake_gov.baselines.orca_team; the crowd extra).
+TEAM_METHODS = ("governor", "orca", "orca_governor")
 #: The robots the moving-obstacle benchmarks run (scenarios.dynabarn / crowdnav.robot_config): the first-order
 #: chain, or the Jackal-like unicycle (scenarios.barn.jackal).
 MOVING_ROBOTS = ("chain", "unicycle")

@@ -443,12 +443,51 @@ def test_compare_a_team_with_orca(tmp_path):
     done = cli("compare", "swap8", "--t-final", "4", "--json", out)
     assert done.returncode == 0, done.stderr
     rows = {row["method"]: row for row in json.loads(out.read_text())}
-    assert set(rows) == {"governor", "orca"} and rows["governor"]["touching_pairs"] == 0
+    assert set(rows) == {"governor", "orca", "orca_governor"} and rows["governor"]["touching_pairs"] == 0
     assert rows["governor"]["min_gap"] >= 0.0 and set(rows["orca"]) == set(rows["governor"])
+    assert rows["orca_governor"]["touching_pairs"] == 0 and rows["orca_governor"]["min_gap"] >= 0.0
     refused = cli("compare", "swap8", "--methods", "governor,cbf_qp")
     assert refused.returncode == 2 and "'cbf_qp' does not run a team" in refused.stderr
     refused = cli("compare", "swap8", "--cbf-speed", "2")  # a single-robot comparison's option
     assert refused.returncode == 2 and "--cbf-speed does not apply to a team of robots" in refused.stderr
+
+
+def test_orca_proposing_a_teams_references_is_certified():
+    """planner="orca": ORCA proposes every governor's reference at once (baselines.orca_team), the
+    coordinator certifies: perturbed swaps of 6 robots with no roundabout, no two closer than their
+    two radii at any exact sample (computed here), all arrive; the reference is ORCA's velocity over
+    the gain at the governors; 3-D and an unknown planner are one line."""
+    pytest.importorskip("pyrvo")
+    from drake_gov.baselines.orca_team import orca_step
+    from drake_gov.coordination.swaps import swap_team
+
+    for seed in (0, 1):
+        team = swap_team(6, perturbation=0.1, seed=seed, roundabout=False).replace(planner="orca")
+        result = simulate_team(team)
+        positions, rho = result.positions, team.world.robot_radius
+        gaps = [np.min(np.linalg.norm(positions[:, i] - positions[:, j], axis=1))
+                for i in range(6) for j in range(i)]
+        assert min(gaps) >= 2 * rho - 1e-9 and result.reached.all() and result.touching_pairs == 0, seed
+    from pydrake.systems.framework import DiagramBuilder
+
+    from drake_gov.coordination.team import add_team
+
+    builder = DiagramBuilder()
+    handles = add_team(builder, team)
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    planner = diagram.GetSubsystemByName("orca_planner")
+    local = planner.GetMyContextFromRoot(context)
+    starts = np.array([a.path[0] for a in team.agents])
+    expected = orca_step(starts, np.zeros((6, 2)), [a.path[-1] for a in team.agents], [rho] * 6,
+                         team.config.governor_period, 2.0) / team.config.governor_gain
+    got = np.array([planner.reference_outputs[i].Eval(local) for i in range(6)])
+    np.testing.assert_allclose(got, expected, atol=1e-12)
+    assert handles.planners[0] is planner
+    with pytest.raises(ValueError, match="planner 'orca' \\(RVO2\\) runs in 2-D"):
+        swap_team(4, dim=3).replace(planner="orca")
+    with pytest.raises(ValueError, match="planner must be one of path, orca, got 'rrt'"):
+        team.replace(planner="rrt")
 
 
 def test_robots_of_different_radii():

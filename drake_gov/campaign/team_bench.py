@@ -82,16 +82,17 @@ def swap_runs(counts, cases: int, robots=(("integrator_chain", 2),), step_rules=
                     runs += [{"benchmark": "swaps", "n": n, "case": first + k, "robot": kind,
                               "order": option if chain else None,
                               "prediction": "vandermonde" if chain else option or "ball", "method": method,
-                              "step_rule": rule, "patience": wait, "alone": bool(alone) and method == "governor"}
+                              "step_rule": rule, "patience": wait, "alone": bool(alone) and method != "orca"}
                              for k in range(cases)]
     return runs
 
 
 def alone_makespan(team) -> float:
-    """The makespan [s] if each robot of ``team`` ran alone along its path (the same governor)."""
+    """The makespan [s] if each robot of ``team`` ran alone along its path (the same governor, path
+    pursuit proposing its references whatever the team's planner is)."""
     from drake_gov.coordination.team import simulate_team  # Drake: in the worker
 
-    return float(max(simulate_team(team.replace(agents=[agent], name="alone")).travel_times[0]
+    return float(max(simulate_team(team.replace(agents=[agent], name="alone", planner="path")).travel_times[0]
                      for agent in team.agents))
 
 
@@ -103,9 +104,11 @@ def build(run: dict):
     overrides = {"order": run["order"]} if run["robot"] == "integrator_chain" else {"prediction": run["prediction"]}
     robot = kind.configure(kind.schema(), overrides)
     team = swap_team(run["n"], robot=robot, perturbation=PERTURBATION, seed=run["case"],
-                     roundabout=run["method"] == "governor")
+                     roundabout=run["method"] == "governor")  # ORCA's sidesteps need no roundabout
     if run["method"] == "governor":
         team = team.replace(step_rule=run["step_rule"], patience=run["patience"])
+    if run["method"] == "orca_governor":
+        team = team.replace(planner="orca")
     return team
 
 

@@ -80,7 +80,7 @@ def run_team(args, team=None) -> int:
 
 def compare_team(args) -> int:
     """``drake-gov compare TEAM``: the coordinated governors beside ORCA driving the same robots'
-    references (baselines.orca_team), a row each."""
+    references and ORCA proposing them with the governors certifying (baselines.orca_team), a row each."""
     from drake_gov.coordination import simulate_team
     from drake_gov.coordination.builtin import builtin_team
 
@@ -97,8 +97,8 @@ def compare_team(args) -> int:
         team = team.replace(config=team.config.replace(**changes))
     rows = []
     for method in methods:
-        if method == "governor":
-            result = simulate_team(team)
+        if method in ("governor", "orca_governor"):  # certified: path pursuit's proposals, or ORCA's
+            result = simulate_team(team if method == "governor" else team.replace(planner="orca"))
             rows.append({"method": method, "reached": bool(result.reached.all()),
                          "touching_pairs": result.touching_pairs, "min_gap": float(np.min(result.min_gap)),
                          "makespan": result.makespan})
@@ -108,14 +108,14 @@ def compare_team(args) -> int:
             run = orca_team_run(team)
             rows.append({"method": method, "reached": run["reached"], "touching_pairs": run["touching_pairs"],
                          "min_gap": run["min_gap"], "makespan": run["makespan"]})
-    print(f"{'method':10s} {'all arrived':11s} {'pairs that touched':>18s} {'least gap [m]':>13s} "
+    print(f"{'method':13s} {'all arrived':11s} {'pairs that touched':>18s} {'least gap [m]':>13s} "
           f"{'makespan [s]':>12s}")
     for row in rows:
         span = "-" if math.isnan(row["makespan"]) else f"{row['makespan']:.2f}"
-        print(f"{row['method']:10s} {str(row['reached']):11s} {row['touching_pairs']:18d} {row['min_gap']:13.3f} "
+        print(f"{row['method']:13s} {str(row['reached']):11s} {row['touching_pairs']:18d} {row['min_gap']:13.3f} "
               f"{span:>12s}")
     if args.json:
         with open(args.json, "w") as f:
             json.dump([{k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in r.items()}
                        for r in rows], f, indent=1)
-    return EXIT_COLLISION if any(r["touching_pairs"] and r["method"] == "governor" for r in rows) else 0
+    return EXIT_COLLISION if any(r["touching_pairs"] and r["method"] != "orca" for r in rows) else 0

@@ -34,6 +34,9 @@ from drake_gov.robots.limits import sampled_data_prediction
 from drake_gov.robots.registry import make_robot
 from drake_gov.safety import SafetyAssessment
 
+#: What proposes a team's references (Team's ``planner``): path pursuit per robot, or ORCA for all.
+TEAM_PLANNERS = ("path", "orca")
+
 #: Seconds simulated between the run's checks for arrival and deadlock.
 CHECK_EVERY = 1.0
 
@@ -71,11 +74,14 @@ class Team:
             coordination.governors.DEFAULT_PATIENCE).
         communication_radius: R [m] of the decentralised form (coordination.governors), or None
             (every robot checks every other).
+        planner: what proposes each robot's reference: "path" (path pursuit along its own path) or
+            "orca" (ORCA's velocities for every governor at once, baselines.orca_team.OrcaTeamPlanner:
+            2-D, the crowd extra); the coordinator certifies either.
     """
 
     def __init__(self, world, agents, name: str = "", config: NavigationConfig | None = None,
                  step_rule: str = "greedy", patience: int | None = DEFAULT_PATIENCE,
-                 communication_radius: float | None = None):
+                 communication_radius: float | None = None, planner: str = "path"):
         config = NavigationConfig(governor_period=0.05) if config is None else config
         if not isinstance(config, NavigationConfig):
             raise InputError(f"config must be a drake_gov.NavigationConfig, got {type(config).__name__}")
@@ -127,13 +133,18 @@ class Team:
             raise InputError(f"communication_radius must be a number above two robot diameters "
                              f"({4 * widest:g} m) or None, got {communication_radius!r}")
         self.step_rule, self.patience, self.communication_radius = step_rule, patience, communication_radius
+        if planner not in TEAM_PLANNERS:
+            raise InputError(f"planner must be one of {', '.join(TEAM_PLANNERS)}, got {planner!r}")
+        if planner == "orca" and world.dim != 2:
+            raise InputError("planner 'orca' (RVO2) runs in 2-D")
+        self.planner = planner
 
     def replace(self, **changes) -> Team:
         """A changed copy (checked again): any of world, agents, name, config, step_rule, patience,
-        communication_radius."""
+        communication_radius, planner."""
         fields = {"world": self.world, "agents": self.agents, "name": self.name, "config": self.config,
                   "step_rule": self.step_rule, "patience": self.patience,
-                  "communication_radius": self.communication_radius}
+                  "communication_radius": self.communication_radius, "planner": self.planner}
         unknown = sorted(set(changes) - set(fields))
         if unknown:
             raise InputError(f"Team.replace takes no {unknown[0]!r} (one of {', '.join(fields)})")
@@ -166,6 +177,13 @@ def add_team(builder, team: Team) -> TeamHandles:
 
     config, period = team.config, team.config.governor_period
     handles = TeamHandles(None, [], [], [], [], [])
+    orca = None
+    if team.planner == "orca":
+        from drake_gov.baselines.orca_team import OrcaTeamPlanner  # pyrvo: the crowd extra, only for this planner
+
+        orca = builder.AddNamedSystem("orca_planner", OrcaTeamPlanner(
+            [a.path[-1] for a in team.agents], [a.robot_radius for a in team.agents], config.governor_gain, period,
+            [a.path[0] for a in team.agents]))
     for agent, world in zip(team.agents, team.worlds, strict=True):
         robot = make_robot(robot=config.robot if agent.robot is None else agent.robot, dim=team.dim)
         prediction = sampled_data_prediction(robot.prediction)
@@ -176,8 +194,8 @@ def add_team(builder, team: Team) -> TeamHandles:
                  else exact.add_to_builder(builder, agent.path[0], agent.name))
         safety = builder.AddNamedSystem(system_name(agent.name, "safety"),
                                         SafetyAssessment(world, prediction, robot.state_size))
-        planner = builder.AddNamedSystem(system_name(agent.name, "planner"),
-                                         PathPursuitPlanner(agent.path, world, config.path_gain))
+        planner = orca if orca is not None else builder.AddNamedSystem(
+            system_name(agent.name, "planner"), PathPursuitPlanner(agent.path, world, config.path_gain))
         for store, value in ((handles.robots, robot), (handles.parts, parts), (handles.safeties, safety),
                              (handles.planners, planner), (handles.exact_loops, exact)):
             store.append(value)
@@ -190,12 +208,13 @@ def add_team(builder, team: Team) -> TeamHandles:
     for i, name in enumerate(names):
         parts, safety, planner = handles.parts[i], handles.safeties[i], handles.planners[i]
         y = coordinator.governor_position_outputs[i]
+        suffix = f"_{i}" if orca is not None else ""  # the team's ORCA planner has a port pair per robot
         for port in (parts.governor_position, safety.governor_position_input,
-                     planner.GetInputPort("governor_position")):
+                     planner.GetInputPort(f"governor_position{suffix}")):
             builder.Connect(y, port)
         builder.Connect(parts.robot_state, safety.robot_state_input)
         builder.Connect(parts.robot_state, coordinator.robot_state_inputs[i])
-        builder.Connect(planner.GetOutputPort("reference"), coordinator.reference_inputs[i])
+        builder.Connect(planner.GetOutputPort(f"reference{suffix}"), coordinator.reference_inputs[i])
         if handles.exact_loops[i] is not None:
             # At the updates: an exact robot's state changes only there (coordination.result fills in between).
             handles.loggers[name] = (LogVectorOutput(parts.robot_state, builder, period),
