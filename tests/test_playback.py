@@ -97,7 +97,26 @@ def test_playback_is_framed_and_centred_in_any_window(name, tmp_path):
         for size in sizes:
             browser.resize(size)
             _check_framed(browser, tmp_path / f"shot-{size[0]}x{size[1]}.png", scenario.dim, f"{name} {size}")
+        for narrow in NARROW_WINDOWS:  # a phone's width: the readout wraps beside meshcat's controls
+            browser.resize(narrow)
+            readout = browser.evaluate(_rect("#drake-gov-readout"))
+            controls = browser.evaluate(f"Array.from(document.querySelectorAll('.dg.main > *')).map({_RECT})")
+            assert readout[2] <= narrow[0] and all(_apart(readout, c) for c in controls), (narrow, readout, controls)
         assert not browser.errors, browser.errors
+
+
+#: Windows narrower than the readout's line and meshcat's controls side by side [px].
+NARROW_WINDOWS = [(480, 800), (360, 640)]
+_RECT = "e => { var r = e.getBoundingClientRect(); return [r.left, r.top, r.right, r.bottom]; }"
+
+
+def _rect(selector: str) -> str:
+    return f"({_RECT})(document.querySelector('{selector}'))"
+
+
+def _apart(a, b) -> bool:
+    """Whether two rectangles [left, top, right, bottom] do not overlap (touching is apart)."""
+    return a[2] <= b[0] or b[2] <= a[0] or a[3] <= b[1] or b[3] <= a[1]
 
 
 #: The overlays' rectangles [left, top, right, bottom] (px): the legend, the readout, meshcat's controls.

@@ -17,6 +17,10 @@ from drake_gov.visualization.known_space import BEAM, KNOWN, UNSEEN
 from drake_gov.visualization.meshcat import GOVERNOR, MOVING, PATH, ROBOT, SAFE_LEVEL, _safety_colour
 from drake_gov.visualization.scene import FRAME_MARGIN, INFLATED, OBSTACLE, scene_box
 
+#: Pixels the readout leaves free at the top right for meshcat's controls (dat.gui: 245 px wide,
+#: 15 px from the edge) and its own left offset, padding and border: in a narrow window its line
+#: wraps instead of running under the controls.
+CONTROLS_RESERVE = 290
 _STYLE = ("position:absolute;left:8px;background:rgba(255,255,255,0.88);font:11px/1.3 sans-serif;"
           "padding:6px 9px;border:1px solid #999;border-radius:4px;z-index:10;pointer-events:none")
 
@@ -74,12 +78,21 @@ def readout_html(times, safety_level, speeds, labels: tuple[str, str] = ("safety
     if (typeof viewer === "undefined" || !viewer.animator) return 0;
     return viewer.animator.actions.reduce(function (m, a) { return Math.max(m, a.time); }, 0);
   }
+  // Three groups, each kept on one line (a narrow window wraps between them, not inside one).
+  var groups = [0, 1, 2].map(function () {
+    var span = document.createElement("span");
+    span.style.whiteSpace = "nowrap";
+    span.style.marginRight = "2em";
+    el.appendChild(span);
+    return span;
+  });
   function show() {
     var t = clock();
     var k = at(t), s = data.sigma[k];
-    el.textContent = "t = " + data.t[k].toFixed(2) + " s    " + data.labels[0] + " = " +
-      (s === null ? "inf" : s.toFixed(data.digits[0])) + " " + data.units[0] + "    " + data.labels[1] + " = " +
-      data.speed[k].toFixed(data.digits[1]) + " " + data.units[1];
+    groups[0].textContent = "t = " + data.t[k].toFixed(2) + " s";
+    groups[1].textContent = data.labels[0] + " = " + (s === null ? "inf" : s.toFixed(data.digits[0])) + " " +
+      data.units[0];
+    groups[2].textContent = data.labels[1] + " = " + data.speed[k].toFixed(data.digits[1]) + " " + data.units[1];
   }
   // "#t=12.5" in the address opens the playback paused at that time.
   var wanted = /[#&]t=([0-9.]+)/.exec(window.location.hash);
@@ -97,7 +110,8 @@ def readout_html(times, safety_level, speeds, labels: tuple[str, str] = ("safety
   setInterval(show, 50);
 })();
 """ % data  # noqa: UP031 (the script's braces would all need doubling for format())
-    return (f'<div id="drake-gov-readout" style="{_STYLE};top:8px;font-family:monospace"></div>'
+    return (f'<div id="drake-gov-readout" style="{_STYLE};top:8px;font-family:monospace;'
+            f'max-width:calc(100vw - {CONTROLS_RESERVE}px)"></div>'
             f"<script>{script}</script>")
 
 
