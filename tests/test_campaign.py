@@ -230,3 +230,26 @@ def test_moving_worlds_entries_and_rows():
     with pytest.raises(ValueError, match=r"scenarios\[0\]: speed must be \[min, max\]"):
         expand(CampaignSpec(name="m", scenarios=[MovingWorlds(count=1, speed=[2.0, 1.0])],
                             robots=[RobotEntry(orders=[1])], governor_periods=[0.1]))
+
+
+def test_moving_worlds_take_unicycles_and_drones_in_3d():
+    """!MovingWorlds {dim: 3} (flying cubes) with Drake's quadrotor, and 2-D ones with the unicycle
+    (both certified by their futures): rows without an error or a collision of a moving robot; the
+    source reads random_moving:SEED,3; a bad dim is one line."""
+    from drake_gov.campaign.entries import MovingWorlds
+    from drake_gov.config import QuadrotorConfig
+    from drake_gov.scenarios.sources import parse_source
+
+    spec = CampaignSpec(name="m3", scenarios=[MovingWorlds(seeds=[1], movers=[2, 2], dim=3)],
+                        robots=[RobotEntry(QuadrotorConfig(roots=[-2.0] * 4))], governor_gains=[8.0],
+                        governor_periods=[0.1], t_final=20.0)
+    flat = CampaignSpec(name="m2", scenarios=[MovingWorlds(seeds=[3], movers=[2, 2])],
+                        robots=[RobotEntry(UnicycleConfig())], governor_gains=[8.0], governor_periods=[0.1],
+                        t_final=20.0)
+    for campaign, robot in ((spec, "quadrotor"), (flat, "unicycle")):
+        rows = campaign_run.run_campaign(campaign, serial=True)
+        assert (rows["error"] == "").all() and not rows["collision"].any() and (rows["robot"] == robot).all()
+    assert expand(spec)[0]["scenario"]["dim"] == 3 and parse_source("random_moving:4,3")["dim"] == 3
+    with pytest.raises(ValueError, match=r"scenarios\[0\]: dim must be 2 or 3, got 4"):
+        expand(CampaignSpec(name="m", scenarios=[MovingWorlds(count=1, dim=4)], robots=[RobotEntry(orders=[1])],
+                            governor_periods=[0.1]))

@@ -48,7 +48,8 @@ class BarnLike:
 class MovingWorlds:
     """random_moving worlds (scenarios.moving.random_moving_world): by ``seeds`` or ``count``
     from ``first_seed``; each draws its obstacle and mover counts in the [min, max] ranges;
-    ``speed`` [min, max] m/s; ``known``: the robot knows the movers' paths."""
+    ``speed`` [min, max] m/s; ``known``: the robot knows the movers' paths; ``dim`` 2 (people)
+    or 3 (flying cubes)."""
 
     seeds: list[int] = field(default_factory=list)
     count: int = 0
@@ -57,6 +58,7 @@ class MovingWorlds:
     movers: list[int] = field(default_factory=lambda: [3, 3])
     speed: list[float] = field(default_factory=lambda: [0.5, 1.5])
     known: bool = True
+    dim: int = 2
 
 
 def moving_scenarios(entry: MovingWorlds, index: int) -> list[dict]:
@@ -69,13 +71,16 @@ def moving_scenarios(entry: MovingWorlds, index: int) -> list[dict]:
         speed = _range(entry.speed, "speed", float, 1e-6, 100.0)
     except ValueError as error:
         raise InputError(f"{where}: {error}") from None
+    if isinstance(entry.dim, bool) or entry.dim not in (2, 3):
+        raise InputError(f"{where}: dim must be 2 or 3, got {entry.dim!r}")
     out = []
     for seed in seeds:
         rng = np.random.default_rng([seed, 6007])
         out.append({"kind": "random_moving", "seed": int(seed),
                     "obstacles": int(rng.integers(obstacles[0], obstacles[1] + 1)),
                     "movers": int(rng.integers(movers[0], movers[1] + 1)),
-                    "speed": list(speed), "known": bool(entry.known)})
+                    "speed": list(speed), "known": bool(entry.known),
+                    **({} if entry.dim == 2 else {"dim": 3})})
     return out
 
 

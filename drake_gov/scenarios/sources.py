@@ -137,7 +137,7 @@ def _random(entry):
 def _random_moving(entry):
     from drake_gov.scenarios.moving import random_moving_world  # Drake: loaded where used
 
-    options = {k: entry[k] for k in ("obstacles", "movers", "known") if k in entry}
+    options = {k: entry[k] for k in ("obstacles", "movers", "known", "dim") if k in entry}
     if "speed" in entry:
         options["speed"] = tuple(entry["speed"])
     return random_moving_world(entry["seed"], **options)
@@ -150,10 +150,13 @@ def _integer(text: str, what: str) -> int:
         raise InputError(f"{what}: expected an integer seed after the ':', got {text!r}") from None
 
 
-def _random_parse(text: str) -> dict:
+def _random_parse(text: str, kind: str = "random") -> dict:
     seed, _, dim = text.partition(",")
-    return {"kind": "random", "seed": _integer(seed, "random:SEED[,DIM]"),
-            "dim": _integer(dim, "random:SEED[,DIM]") if dim else 2}
+    what = f"{kind}:SEED[,DIM]"
+    dim = _integer(dim, what) if dim else 2
+    if dim not in (2, 3):
+        raise InputError(f"{what}: the dimension after the seed must be 2 or 3, got {dim}")
+    return {"kind": kind, "seed": _integer(seed, what), "dim": dim}
 
 
 for _source in (
@@ -171,7 +174,8 @@ for _source in (
                     "a generated BARN-like world (barn_like:SEED)"),
         WorldSource("random", _random, lambda e: f"random{e.get('dim', 2)}d-{e['seed']}", lambda e: e.get("dim", 2),
                     _random_parse, "a reproducible random world (random:SEED or random:SEED,3)"),
-        WorldSource("random_moving", _random_moving, lambda e: f"random_moving-{e['seed']}", lambda e: 2,
-                    lambda text: {"kind": "random_moving", "seed": _integer(text, "random_moving:SEED")},
-                    "a random 2-D world with people walking across its path (random_moving:SEED)")):
+        WorldSource("random_moving", _random_moving,
+                    lambda e: f"random_moving{'_3d' if e.get('dim', 2) == 3 else ''}-{e['seed']}",
+                    lambda e: e.get("dim", 2), lambda text: _random_parse(text, "random_moving"),
+                    "a random world with people (3-D: flying cubes) crossing its path (random_moving:SEED[,3])")):
     register_world_source(_source)
