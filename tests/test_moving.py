@@ -55,6 +55,47 @@ def test_known_path_position_and_loop():
     assert len(path.covers(1.0, 7.5)) == 3  # jumps at t = 3 and t = 6
 
 
+def test_vectorised_positions_are_position_to_the_last_bit():
+    """KnownPath.positions(times) equals position(t) bit for bit on random paths (loops with jumps,
+    one keyframe), at random times and at the keyframes themselves."""
+    rng = np.random.default_rng(5)
+    for trial in range(40):
+        path = _random_path(rng, 2 + trial % 2, loop=bool(trial % 3))
+        times = np.r_[rng.uniform(-5.0, 20.0, 200), path.times, path.times + getattr(path, "period", 0.0)]
+        times = times[np.isfinite(times)]
+        expected = np.array([path.position(t) for t in times])
+        assert np.array_equal(path.positions(times), expected), trial
+
+
+def test_moving_figures_match_a_sample_by_sample_measure():
+    """The run's moving figures (one shape per obstacle, the samples moved into its frame, exact only
+    where a box bound can matter) against every sample measured on the obstacle's true shape at
+    its time (shapely): the same contacts, the same least clearance to 1e-12 m."""
+    from drake_gov import simulate
+    from drake_gov.navigation.moving_figures import REST_SPEED, moving_figures
+    from drake_gov.scenarios.moving import crossing, random_moving_world
+
+    hallway, touched = crossing(), 0
+    runs = [(random_moving_world(0, obstacles=8, movers=3), {"governor_gain": 8.0}),
+            (hallway, {"config": hallway.config.replace(governor_gain=4.0, horizon=3.0)})]  # struck once at rest
+    for seed, (scenario, options) in enumerate(runs):
+        result = simulate(scenario, 2 - (seed == 0), "vandermonde", **options)
+        found = moving_figures(scenario, result.times, result.positions, result.speeds)
+        rho, least, contacts = scenario.world.robot_radius, np.inf, []
+        for obstacle in scenario.moving:
+            gaps = np.array([shapely.MultiPoint(obstacle.shape_at(t)).convex_hull.distance(shapely.Point(x))
+                             for t, x in zip(result.times, result.positions, strict=True)]) - rho
+            least = min(least, float(gaps.min()))
+            touching = gaps < 0.0
+            contacts += [(float(result.times[i]), bool(result.speeds[i] <= REST_SPEED))
+                         for i in np.flatnonzero(touching & ~np.r_[False, touching[:-1]])]
+        assert abs(found["min_clearance_moving"] - least) <= 1e-12, seed
+        assert sorted((c["time_s"], c["at_rest"]) for c in found["contacts"]) == sorted(contacts), seed
+        assert found["struck_at_rest"] + found["collisions"] == len(contacts)
+        touched += len(contacts)
+    assert touched >= 1  # not vacuous: a contact found both ways
+
+
 @pytest.mark.parametrize("dim", [2, 3])
 def test_covers_hold_the_obstacle_at_every_time(dim):
     """Every vertex of O(t), at 60 times in [t_a, t_b], lies in the union of the interval's covers

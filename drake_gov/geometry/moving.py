@@ -150,6 +150,16 @@ class KnownPath:
         t0, t1, p0, p1 = times[k], times[k + 1], points[k], points[k + 1]
         return [(b - a) / (t1 - t0) * (t - t0) + a for a, b in zip(p0, p1, strict=True)]
 
+    def positions(self, times) -> np.ndarray:
+        """(N, d) p(t) [m] at each of ``times`` (N,): position's values, vectorised (numpy's fmod
+        and interp: the same formulas, so the same values to the last bit)."""
+        times = np.asarray(times, float)
+        local = times
+        if self.loop:
+            start = self.times[0]
+            local = np.where(times <= start, times, start + np.fmod(times - start, self.period))
+        return np.column_stack([np.interp(local, self.times, self.points[:, k]) for k in range(self.dim)])
+
     def shape_at(self, t: float) -> np.ndarray:
         """(k, d) the obstacle's vertices at time t."""
         return self.vertices + self.position(t)
