@@ -123,13 +123,12 @@ def test_announced_jumps_cover_the_true_obstacle():
 def _contacts_while_moving(scenario, result) -> list:
     """(time, speed, name) of every logged sample where the robot's disk meets a moving
     obstacle's true polygon (shapely) while the robot is faster than REST_SPEED."""
-    rho = scenario.world.robot_radius
+    rho, points = scenario.world.robot_radius, shapely.points(result.positions)
     found = []
-    for obstacle in scenario.moving:
-        for t, x, v in zip(result.times, result.positions, result.speeds, strict=True):
-            polygon = shapely.Polygon(obstacle.shape_at(t))
-            if polygon.distance(shapely.Point(x)) < rho - 1e-9 and v > REST_SPEED:
-                found.append((t, v, obstacle.name))
+    for obstacle in scenario.moving:  # each sample's true polygon (shapely's vectorised calls)
+        polygons = shapely.polygons(np.stack([obstacle.shape_at(t) for t in result.times]))
+        hit = (shapely.distance(points, polygons) < rho - 1e-9) & (result.speeds > REST_SPEED)
+        found += [(t, v, obstacle.name) for t, v in zip(result.times[hit], result.speeds[hit], strict=True)]
     return found
 
 

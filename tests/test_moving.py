@@ -195,12 +195,11 @@ def test_bad_input_is_one_clear_error():
 def _contact_speeds(scenario, result) -> list[float]:
     """The robot's speed at every logged sample where it overlaps a person's true shape
     (shapely's polygon distance, independent of moving_figures)."""
-    speeds = []
-    for t, x, v in zip(result.times, result.positions, result.speeds, strict=True):
-        for obstacle in scenario.moving:
-            hull = shapely.MultiPoint(obstacle.shape_at(t)).convex_hull
-            if hull.distance(shapely.Point(x)) < scenario.world.robot_radius - 1e-9:
-                speeds.append(float(v))
+    speeds, points = [], shapely.points(result.positions)
+    for obstacle in scenario.moving:  # each sample's true hull (shapely's vectorised calls: the same measure)
+        hulls = shapely.convex_hull(shapely.multipoints(np.stack([obstacle.shape_at(t) for t in result.times])))
+        touching = shapely.distance(points, hulls) < scenario.world.robot_radius - 1e-9
+        speeds += [float(v) for v in result.speeds[touching]]
     return speeds
 
 
