@@ -85,11 +85,11 @@ def test_disturbed_robots_among_crossing_people_meet_none_while_moving():
         config = dataclasses.replace(scenario.config, governor_gain=gain, horizon=horizon, robust=bounds)
         result = simulate(scenario, order, "vandermonde", config=config)
         assert result.robust["disturbance_ratio"] == pytest.approx(1.0) and result.robust["robust_margin_m"] > 0.0
-        for t, x, v in zip(result.times, result.positions, result.speeds, strict=True):
-            for person in scenario.moving:
-                hull = shapely.MultiPoint(person.shape_at(t)).convex_hull
-                assert hull.distance(shapely.Point(x)) >= scenario.world.robot_radius - 1e-9 or v <= REST_SPEED, \
-                    (order, t, v)
+        points = shapely.points(result.positions)
+        for person in scenario.moving:  # each sample's true hull (shapely's vectorised calls)
+            hulls = shapely.convex_hull(shapely.multipoints(np.stack([person.shape_at(t) for t in result.times])))
+            touching = shapely.distance(points, hulls) < scenario.world.robot_radius - 1e-9
+            assert np.all(result.speeds[touching] <= REST_SPEED), (order, result.times[touching][:3])
         assert result.reached and result.moving["collisions"] == 0 and result.min_clearance >= 0.0, order
 
 
