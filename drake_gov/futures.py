@@ -38,7 +38,13 @@ In both, every bound is non-increasing in tau, and s >= s_min on [t_0, infinity)
 v_max / |v_nominal|, omega_max / |omega_nominal|) with |v_nominal| <= k d_max (k_v, or k_r) and
 |omega_nominal| <= k_omega |phi_0| (forward) or k_r / epsilon (headway), d_max = d_0 (forward) or
 H_0 / (1 - epsilon) (headway). So tau(t) >= s_min t, D_k = the bound at tau = s_min s_k, and the
-speed bound is min(v_max, k D(s_min T)). The closed form is evaluated in floating point and I is
+speed bound is min(v_max, k D(s_min T)).
+
+*Robust* (forward control, a state error ||Xhat - X|| <= delta, ``robust``): the true d_0 is at most
+d_hat + delta and the true |phi_0| at most pi; D and the speed bound grow with d_0 and |phi_0| (I
+falls as |phi_0| grows, s_min too), so the bounds at (d_hat + delta, pi) hold for the true robot; the
+motion range's ball B(g, d_hat) grown by delta holds the true one (robots.unicycle.robust_margin).
+The closed form is evaluated in floating point and I is
 taken ROUNDING smaller (the safe side). Forward control needs k_omega > k_v here (without it |phi|
 need not shrink and nothing bounds the speed after the horizon).
 """
@@ -161,6 +167,11 @@ class ChainFuture:
         self._end = factor.T @ self.loop.step_matrix  # L^T e^{A T}
         self.gains = np.asarray(robot.gains, float)
 
+    def robust(self, disturbance: float, state_error: float):
+        """(this future, its robust_speed_margin): a chain's sets hold from the estimate, grown by
+        the margin (sliced_safety, Robust)."""
+        return self, self.robust_speed_margin(disturbance, state_error)
+
     def robust_speed_margin(self, disturbance: float, state_error: float) -> float:
         """[m/s] added to ``speed_bound(Xhat, y)`` to bound the true robot's speed from the horizon on
         when its state is Xhat within ``state_error`` (delta) and an input disturbance is within
@@ -201,6 +212,18 @@ class UnicycleFuture:
                              f"{self.k_omega:g}, k_v {self.k_v:g}")
         self.horizon = float(horizon)
         self.starts = np.arange(slices) * (self.horizon / slices)
+        #: delta [m]: a state error the bounds allow for (``robust``), 0 for the exact state.
+        self.state_error = 0.0
+
+    def robust(self, disturbance: float, state_error: float):
+        """(a future for the true robot from its estimate, speed margin 0): forward control and a
+        state error delta only (the module docstring, Robust); an InputError otherwise."""
+        if disturbance > 0.0 or not self.forward:
+            raise InputError("robust bounds among moving obstacles: a unicycle's are proved for a state error "
+                             "under forward control only (no input disturbance)")
+        future = UnicycleFuture.__new__(UnicycleFuture)
+        future.__dict__.update(self.__dict__, state_error=float(state_error))
+        return future, 0.0
 
     def _scale(self, reach: float, turn: float) -> float:
         """s_min from the largest nominal speed ``reach`` [m/s] and turn rate ``turn`` [rad/s]."""
@@ -214,6 +237,8 @@ class UnicycleFuture:
     def _bounds(self, state: np.ndarray, y: np.ndarray, times: np.ndarray) -> tuple[np.ndarray, float]:
         """(bounds (len(times),) of d(t) for t >= t_0 + times, the speed gain k) (the docstring)."""
         d, phi = goal_geometry(state, y)
+        if self.state_error > 0.0:  # the true robot's: d_0 <= d_hat + delta, |phi_0| <= pi
+            d, phi = d + self.state_error, math.pi
         if self.forward:
             scale = self._scale(self.k_v * d, self.k_omega * abs(phi))
             return d * np.exp(-self.k_v * forward_integral(abs(phi), self.k_omega - self.k_v, scale * times)), self.k_v

@@ -30,16 +30,18 @@ t_c + T the robot moves no faster than epsilon, so any contact then is an obstac
 robot that has all but stopped. y changes only to a newly certified reference.
 
 **Robust** (an integrator chain, robust.margins: an input disturbance ||w|| <= wbar and a state
-error ||Xhat - X|| <= delta, no latency). The governor checks from Xhat. The true position from
-t_0 on is the nominal one from Xhat plus at most r = wbar gamma + beta delta (robust.margins), so it
-lies in R_k(Xhat, y) + B(r) on slice k and in M(Xhat, y) + B(r) for ever: the static clearance and
-every slice's distance are taken with rho + r. Its speed for t >= T is at most the nominal speed
-from the true X plus the disturbance's: ||x'_nom(t; X)|| <= gamma_s (||L^T e^{A T}(Xhat - E y)|| +
-||L^T e^{A T}||_2 delta) (the triangle inequality in the P-norm bound above), and the disturbance's
-part of x' is at most gamma_v wbar (robust.margins.velocity_disturbance_gain); the rest-speed
-condition is checked on their sum (``speed_margin``: futures.ChainFuture.robust_speed_margin). So
-(i) and (ii) hold for the true robot. A persistent disturbance keeps it moving at up to
-gamma_v wbar: above epsilon no reference is certified (the governor holds, safely).
+error ||Xhat - X|| <= delta, no latency; a forward-controlled unicycle's ball prediction with a
+state error: futures.UnicycleFuture bounds the true robot from Xhat, r = delta). The governor
+checks from Xhat. For the chain, the true position from t_0 on is the nominal one from Xhat plus
+at most r = wbar gamma + beta delta (robust.margins), so it lies in R_k(Xhat, y) + B(r) on slice
+k and in M(Xhat, y) + B(r) for ever: the static clearance and every slice's distance are taken
+with rho + r. Its speed for t >= T is at most the nominal speed from the true X plus the
+disturbance's: ||x'_nom(t; X)|| <= gamma_s (||L^T e^{A T}(Xhat - E y)|| + ||L^T e^{A T}||_2 delta)
+(the triangle inequality in the P-norm bound above), and the disturbance's part of x' is at most
+gamma_v wbar (robust.margins.velocity_disturbance_gain); the rest-speed condition is checked on
+their sum (``speed_margin``: futures.ChainFuture.robust_speed_margin). So (i) and (ii) hold for
+the true robot. A persistent disturbance keeps it moving at up to gamma_v wbar: above epsilon no
+reference is certified (the governor holds, safely).
 
 Each R_k is (points, radius), conv(points) + B(radius) (futures.range_points,
 futures.unicycle_range_points): exact for the Vandermonde simplex, the Lyapunov ball and the
@@ -72,19 +74,22 @@ _RING = np.column_stack([np.cos(np.arange(8) * np.pi / 4), np.sin(np.arange(8) *
 DEFAULT_REST_SPEED = 0.05
 
 
-def robust_margins(robot, future, bounds) -> tuple[float, float]:
-    """(r [m], the speed margin [m/s]) of a robust run among moving obstacles (the module docstring,
-    Robust): (0, 0) without bounds; an InputError where they are not proved for this robot."""
+def robust_margins(robot, future, bounds) -> tuple[object, float, float]:
+    """(the future for the true robot, r [m], the speed margin [m/s]) of a robust run among moving
+    obstacles (the module docstring, Robust): the future itself and (0, 0) without bounds; an
+    InputError where they are not proved for this robot."""
     if bounds is None or not bounds.active:
-        return 0.0, 0.0
+        return future, 0.0, 0.0
     if bounds.delay > 0.0 or bounds.sensing > 0.0:
         raise InputError("robust latency and sensor noise among moving obstacles are not proved yet: keep "
                          "disturbance and state_error only")
     margin = robot.robust_margin(bounds) if callable(getattr(robot, "robust_margin", None)) else None
-    speed = getattr(future, "robust_speed_margin", None)
-    if margin is None or not callable(speed):
-        raise InputError(f"robust bounds among moving obstacles are proved for integrator chains, not {robot!r}")
-    return float(margin), float(speed(bounds.disturbance, bounds.state_error))
+    robust = getattr(future, "robust", None)
+    if margin is None or not callable(robust):
+        raise InputError(f"robust bounds among moving obstacles are proved for integrator chains and a "
+                         f"unicycle's ball prediction with a state error, not {robot!r}")
+    future, speed = robust(bounds.disturbance, bounds.state_error)
+    return future, float(margin), float(speed)
 
 
 def moving_future(robot, horizon: float, slices: int):
@@ -133,7 +138,7 @@ class SlicedSafety:
         self.rest_speed = None if rest_speed is None else check_positive_float(rest_speed, "rest_speed")
         #: r [m], how far the true robot may be from the ranges predicted from its estimate, and the
         #: speed [m/s] by which it may exceed their speed bound (both 0 for an exact model).
-        self.margin, self.speed_margin = robust_margins(robot, self.future, bounds)
+        self.future, self.margin, self.speed_margin = robust_margins(robot, self.future, bounds)
         self._cached_at, self._boxes, self._slices = None, [], []  # _horizon_boxes' last time and covers
 
     def speed_bound(self, state: np.ndarray, y: np.ndarray) -> float:

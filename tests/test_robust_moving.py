@@ -95,7 +95,7 @@ def test_disturbed_robots_among_crossing_people_meet_none_while_moving():
 
 @pytest.mark.parametrize("robot, bounds, message", [
     ("chain", RobustBounds(disturbance=0.01, latency=(0.02, 0.0)), "latency and sensor noise among moving"),
-    ("unicycle", RobustBounds(state_error=0.01), "proved for integrator chains, not Unicycle"),
+    ("unicycle", RobustBounds(disturbance=0.01), "no margin is proved for the robot 'unicycle'"),
 ])
 def test_robust_runs_the_proof_does_not_cover_among_moving_obstacles_are_refused(robot, bounds, message):
     from drake_gov import simulate
@@ -106,3 +106,68 @@ def test_robust_runs_the_proof_does_not_cover_among_moving_obstacles_are_refused
     config = dataclasses.replace(scenario.config, robust=bounds)
     with pytest.raises(ValueError, match=message):
         simulate(scenario, IntegratorChain(1, 2) if robot == "chain" else Unicycle(prediction="ball"), config=config)
+
+
+def test_a_unicycles_future_from_its_estimate_holds_the_true_robot():
+    """Forward control, the ball prediction, an estimate off by delta (position and heading): the
+    true closed loop (DOP853 at 1e-10) stays in every slice's set grown by delta from the slice's
+    start on, and its speed after the horizon is within the robust future's bound; not vacuous."""
+    import math
+
+    from drake_gov.futures import UnicycleFuture
+    from drake_gov.robots.unicycle import Unicycle
+    from drake_gov.robots.unicycle_kinematics import command, limit_speeds
+
+    delta, robot = 0.02, Unicycle(prediction="ball", k_v=2.0, k_omega=3.0, max_speed=1.0)
+    future, speed_margin = UnicycleFuture(robot, HORIZON, 4).robust(0.0, delta)
+    assert speed_margin == 0.0
+    rng, slow = np.random.default_rng(7), 0
+    for _ in range(12):
+        truth = np.r_[rng.uniform(-2.0, 2.0, 2), rng.uniform(-math.pi, math.pi)]
+        error = rng.normal(size=3)
+        estimate = truth + delta * error / np.linalg.norm(error)
+        y = truth[:2] + rng.normal(scale=float(rng.choice([0.005, 0.5, 2.0])), size=2)
+
+        def velocity(_, s, y=y):
+            v, omega = limit_speeds(command("forward", s, y, **robot.gains), robot.limits["max_speed"], None)
+            return [v * math.cos(s[2]), v * math.sin(s[2]), omega]
+
+        def arrived(_, s, y=y):  # within 1e-7 m of y: the heading to y is rounding noise from there
+            return math.hypot(s[0] - y[0], s[1] - y[1]) - 1e-7
+
+        arrived.terminal = True
+        run = solve_ivp(velocity, (0.0, 10.0), truth, method="DOP853", rtol=1e-10, atol=1e-12, dense_output=True,
+                        events=arrived)
+        end = run.t[-1]
+        for start, (points, radius) in zip(future.starts, future.ranges(estimate, y), strict=True):
+            for t in np.linspace(start, max(start, end), 80):
+                gap = float(np.min(np.linalg.norm(points - run.sol(t)[:2], axis=1)))  # a ball or a point set
+                assert len(points) > 1 or gap <= radius + delta + 1e-9, (start, t, gap, radius)
+        later = np.linspace(HORIZON, max(HORIZON, end), 100)
+        speeds = np.abs(robot.control_inputs(run.sol(later).T, np.tile(y, (len(later), 1)))[:, 0])
+        bound = future.speed_bound(estimate, y)
+        assert end <= HORIZON or speeds.max() <= bound + 1e-9, (speeds.max(), bound)
+        slow += bound <= 0.05
+    assert slow >= 1
+
+
+def test_a_unicycle_with_a_localisation_error_among_crossing_people():
+    """The Jackal-like forward unicycle with the ball prediction, its position and heading seen off
+    by 0.02 (adversarial): no person overlaps it while it moves faster than the rest speed, and it
+    arrives."""
+    from drake_gov import simulate
+    from drake_gov.navigation.moving_figures import REST_SPEED
+    from drake_gov.robots.unicycle import Unicycle
+    from drake_gov.scenarios.moving import crossing
+
+    scenario = crossing()
+    config = dataclasses.replace(scenario.config, governor_gain=8.0, horizon=3.0,
+                                 robust=RobustBounds(state_error=0.02, simulate="adversarial"))
+    result = simulate(scenario, Unicycle(prediction="ball", k_v=2.0, k_omega=3.0, max_speed=1.0), config=config)
+    assert result.robust["robust_margin_m"] == pytest.approx(0.02)
+    points = shapely.points(result.positions)
+    for person in scenario.moving:
+        hulls = shapely.convex_hull(shapely.multipoints(np.stack([person.shape_at(t) for t in result.times])))
+        touching = shapely.distance(points, hulls) < scenario.world.robot_radius - 1e-9
+        assert np.all(result.speeds[touching] <= REST_SPEED)
+    assert result.reached and result.moving["collisions"] == 0 and result.min_clearance >= 0.0
