@@ -371,17 +371,20 @@ def test_moving_obstacles_without_a_governor_period_say_what_to_set(tmp_path):
 
 
 def test_moving_obstacles_are_drawn_and_move_in_meshcat():
-    """The visualizer draws each moving obstacle once and moves it by its transform; the
-    playback's legend names them."""
+    """The visualizer draws each moving obstacle once and moves it by its transform, and a known
+    one's path faintly (not an unknown one's: the robot does not know it); the playback's legend
+    names them."""
     from pydrake.geometry import Meshcat, MeshcatParams
 
     from drake_gov import simulate
     from drake_gov.scenarios.moving import crossing
     from drake_gov.visualization.playback import legend_html
 
-    meshcat = Meshcat(MeshcatParams(port=0))
-    simulate(crossing(), 1, "vandermonde", governor_gain=20.0, t_final=2.0, meshcat=meshcat)
-    assert all(meshcat.HasPath(f"/drake_gov/moving/{j}") for j in range(3))
+    for known in (True, False):
+        meshcat = Meshcat(MeshcatParams(port=0))
+        simulate(crossing(known=known), 1, "vandermonde", governor_gain=20.0, t_final=2.0, meshcat=meshcat)
+        assert all(meshcat.HasPath(f"/drake_gov/moving/{j}") for j in range(3))
+        assert all(meshcat.HasPath(f"/drake_gov/moving_paths/{j}") == known for j in range(3)), known
     assert "moving obstacles" in legend_html(moving=True) and "moving obstacles" not in legend_html()
 
 

@@ -31,6 +31,8 @@ GOVERNOR = Rgba(0.1, 0.7, 0.2, 1.0)
 RANGE = Rgba(1.0, 0.55, 0.0, 1.0)
 #: Moving obstacles (people, carts): the static obstacles' black would hide that they move.
 MOVING = Rgba(0.55, 0.2, 0.65, 0.9)
+#: A known moving obstacle's path (its keyframes' polyline, a loop's jump not drawn): faint.
+MOVING_PATH = Rgba(0.55, 0.2, 0.65, 0.35)
 
 
 #: Safety level [m] drawn fully green; 0 is red.
@@ -250,6 +252,9 @@ class MeshcatNavigationVisualizer(LeafSystem):
                 v, f = shape.T.copy(), ConvexHull(shape).simplices.T.astype(np.int32).copy()
             m.SetTriangleMesh(f"{root}/moving/{j}", v, f, MOVING)
             m.SetTransform(f"{root}/moving/{j}", RigidTransform(self._point3(obstacle.path.position(0.0))))
+            if obstacle.known and len(obstacle.path.points) >= 2:  # where it will go, as the robot knows it
+                line = np.array([self._point3(p, 0.005) for p in obstacle.path.points]).T.copy()
+                m.SetLine(f"{root}/moving_paths/{j}", line, 2.0, MOVING_PATH)
 
     # ------------------------------------------------------------- frames
     def flush(self, context=None) -> None:

@@ -45,7 +45,8 @@ def legend_html(has_heading: bool = False, dim: int = 2, sensed: bool = False, m
     if has_heading:
         rows.insert(1, ("#ffffff", "heading (white dot)"))
     if moving:
-        rows.append((_hex((MOVING.r(), MOVING.g(), MOVING.b())), "moving obstacles (their true shapes)"))
+        rows.append((_hex((MOVING.r(), MOVING.g(), MOVING.b())), "moving obstacles (their true shapes; faint: "
+                     "the paths the robot knows)"))
     if sensed:
         rows.append((_hex((KNOWN.r(), KNOWN.g(), KNOWN.b())), "known free space (what it has seen)"))
         rows.append((_hex((UNSEEN.r(), UNSEEN.g(), UNSEEN.b())), "obstacle not seen yet"))
