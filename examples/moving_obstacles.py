@@ -30,14 +30,15 @@ room = Scenario(world, [[1.0, 3.0], [11.0, 3.0]], "two_movers", moving=[walker, 
 # robot) is what limits a certified robot's speed: the second-order chain crawls, the unicycle less so.
 for robot in (IntegratorChain(2, 2, prediction="vandermonde"), Unicycle(prediction="icecream")):
     result = simulate(room, robot)
-    figures = result.moving
-    print(f"{robot!r}: reached={result.reached} at {result.travel_time or result.sim_time:.1f} s, collisions of a moving robot "
+    figures, at = result.moving, result.travel_time or result.sim_time
+    print(f"{robot!r}: reached={result.reached} at {at:.1f} s, collisions of a moving robot "
           f"{figures['collisions']}, struck at rest {figures['struck_at_rest']}, least clearance to a mover "
           f"{figures['min_clearance_moving']:.3f} m, evasions {figures['evasions']}")
 
 drones = random_moving_world(1, obstacles=10, movers=3, dim=3)  # 0.5 m cubes flying across the path
 drones = drones.replace(config=drones.config.replace(horizon=4.0, governor_gain=8.0))
 result = simulate(drones, Quadrotor(roots=[-2.0] * 4))  # faster roots: near rest by the horizon's end
-print(f"quadrotor among {len(drones.moving)} flying boxes: reached={result.reached} at {result.travel_time or result.sim_time:.1f} s, "
+at = result.travel_time or result.sim_time
+print(f"quadrotor among {len(drones.moving)} flying boxes: reached={result.reached} at {at:.1f} s, "
       f"collisions {result.moving['collisions']}, max rotor force {result.robot_figures['max_rotor_force']:.2f} "
       f"of {result.robot_figures['rotor_force_limit']:.2f} N")
