@@ -57,7 +57,6 @@ import math
 import numpy as np
 
 from drake_gov._validation import InputError, check_positive_float, check_positive_int
-from drake_gov.futures import range_points  # noqa: F401 (re-exported: the chains' sets)
 from drake_gov.geometry.moving import range_distance
 from drake_gov.safety import SafetyAssessment
 
@@ -99,7 +98,7 @@ def moving_future(robot, horizon: float, slices: int):
     future = hook(horizon, slices) if callable(hook) else None
     if future is None:
         raise InputError(f"moving obstacles need a robot whose future with y held is bounded (an integrator "
-                         f"chain or a unicycle: drake_gov.futures); {robot!r} gives none (moving_future)")
+                         f"chain, a unicycle, the quadrotor: drake_gov.futures); {robot!r} gives none (moving_future)")
     return future
 
 
@@ -108,7 +107,7 @@ class SlicedSafety:
 
     Args:
         robot: a Robot whose ``moving_future(horizon, slices)`` bounds its future with y held
-            (futures: an IntegratorChain, a Unicycle).
+            (futures: an IntegratorChain, a Unicycle, a Quadrotor).
         world: the static World (or WorldLike).
         obstacles: moving obstacles, each with ``covers(t_a, t_b, now) -> [Cover]`` (geometry.moving:
             a MovingObstacle, a KnownPath, a SpeedBound).

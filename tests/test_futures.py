@@ -103,5 +103,5 @@ def test_a_robot_without_a_future_is_refused_among_moving_obstacles():
         def __repr__(self):
             return "Point()"
 
-    with pytest.raises(ValueError, match=r"an integrator chain or a unicycle.*Point\(\) gives none"):
+    with pytest.raises(ValueError, match=r"an integrator chain, a unicycle, the quadrotor.*Point\(\) gives none"):
         SlicedSafety(Point(), World([], 0.1, dim=2), [], horizon=2.0)
