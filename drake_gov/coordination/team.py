@@ -179,7 +179,12 @@ def add_team(builder, team: Team) -> TeamHandles:
     handles = TeamHandles(None, [], [], [], [], [])
     orca = None
     if team.planner == "orca":
+        import importlib.util
+
         from drake_gov.baselines.orca_team import OrcaTeamPlanner  # pyrvo: the crowd extra, only for this planner
+
+        if importlib.util.find_spec("pyrvo") is None:
+            raise InputError("planner 'orca' needs RVO2's bindings: pip install \"drake-gov[crowd]\" (pyrvo)")
 
         orca = builder.AddNamedSystem("orca_planner", OrcaTeamPlanner(
             [a.path[-1] for a in team.agents], [a.robot_radius for a in team.agents], config.governor_gain, period,
