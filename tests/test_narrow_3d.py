@@ -32,13 +32,15 @@ def qp_distance(vertices, obstacle):
     return narrow_qp.polytope_distance(vertices, obstacle, {}, solver, narrow_qp.solver_options(solver))
 
 
-def test_nnls_matches_clarabel_and_brute_force():
-    """300 random (set, obstacle) pairs, sets of 1-5 vertices, boxes and random hulls, many
-    overlapping: within 1e-6 of Clarabel's certified distance and the SLSQP/separating-direction
-    brute force, never above a feasible pair's distance, never a fallback (NaN)."""
-    rng = np.random.default_rng(0)
+@pytest.mark.parametrize("half", [0, pytest.param(1, marks=pytest.mark.slow)])
+def test_nnls_matches_clarabel_and_brute_force(half):
+    """150 random (set, obstacle) pairs per half (the second half's own seed, with --slow), sets of
+    1-5 vertices, boxes and random hulls, many overlapping: within 1e-6 of Clarabel's certified
+    distance and the SLSQP/separating-direction brute force, never above a feasible pair's
+    distance, never a fallback (NaN)."""
+    rng = np.random.default_rng([0, half])
     overlaps = 0
-    for trial in range(300):
+    for trial in range(150):
         obstacle = random_obstacle(rng)
         vertices = random_set(rng, 1 + trial % 5)
         got = polytope_distance(vertices, obstacle.vertices)
@@ -48,7 +50,7 @@ def test_nnls_matches_clarabel_and_brute_force():
         assert got <= np.linalg.norm(a - b) + 1e-12  # a feasible pair: never above the truth
         assert got >= dense_lower_bound("points", (vertices,), obstacle.vertices, 3, rng) - 1e-6
         overlaps += got == 0.0
-    assert 30 < overlaps < 250  # both cases exercised
+    assert 15 < overlaps < 125  # both cases exercised
 
 
 def test_containment_either_way_is_distance_zero():

@@ -225,12 +225,17 @@ def sampled_upper_bound(kind, data, obstacles, dim):
 
 
 # ------------------------------------------------------------------- tests
+#: Each brute-force sweep in two halves of its trials (their own seeds): the second with --slow.
+HALVES = [0, pytest.param(1, marks=pytest.mark.slow)]
+
+
+@pytest.mark.parametrize("half", HALVES)
 @pytest.mark.parametrize("dim", [2, 3])
-def test_point_clearance_matches_brute_force(dim):
-    rng = np.random.default_rng(dim)
+def test_point_clearance_matches_brute_force(dim, half):
+    rng = np.random.default_rng([dim, half])
     world, obstacles = random_world(dim, rng)
     worst = 0.0
-    for trial in range(POINT_TRIALS):
+    for trial in range(POINT_TRIALS // 2):
         p = rng.uniform(LOWER - 0.5, UPPER + 0.5, dim)
         depths = []
         for o in obstacles:
@@ -248,16 +253,17 @@ def test_point_clearance_matches_brute_force(dim):
         worst = max(worst, abs(got - expected))
         assert got == pytest.approx(expected, abs=1e-6), (trial, p)
         assert world.contains(p) == (got >= 0)
-    print(f"\n{dim}-D point clearance: worst error {worst:.2e} over {POINT_TRIALS} points")
+    print(f"\n{dim}-D point clearance: worst error {worst:.2e} over {POINT_TRIALS // 2} points")
 
 
+@pytest.mark.parametrize("half", HALVES)
 @pytest.mark.parametrize("dim", [2, 3])
-def test_set_clearance_matches_brute_force(dim):
-    rng = np.random.default_rng(10 + dim)
+def test_set_clearance_matches_brute_force(dim, half):
+    rng = np.random.default_rng([10 + dim, half])
     world, obstacles = random_world(dim, rng)
     worst = 0.0
     kinds = ["vandermonde", "ball", "ellipsoid", "point"]
-    for trial in range(TRIALS):
+    for trial in range(TRIALS // 2):
         kind = kinds[trial % 4]
         y = rng.uniform(LOWER + 0.5, UPPER - 0.5, dim)
         order = int(rng.integers(1, 5))
@@ -287,7 +293,7 @@ def test_set_clearance_matches_brute_force(dim):
             assert got <= sampled_upper_bound(*data, obstacles, dim) + 1e-6
         if lower > -RHO:  # separated: the brute force is tight there
             worst = max(worst, abs(got - 0.5 * (lower + upper)))
-    print(f"\n{dim}-D set clearance: worst error {worst:.2e} over the separated sets of {TRIALS}")
+    print(f"\n{dim}-D set clearance: worst error {worst:.2e} over the separated sets of {TRIALS // 2}")
 
 
 def test_prediction_fast_path_equals_set_clearance():
