@@ -50,3 +50,28 @@ def test_ctrl_c_says_what_is_saved_and_how_to_resume(tmp_path):
     lines = [line for line in stderr.splitlines() if line.strip()]
     assert len(lines) == 1, stderr
     assert "runs are saved in" in lines[0] and f"drake-gov campaign {spec} --out {out} --resume" in lines[0]
+
+
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")  # the swallowing is the case
+def test_a_ctrl_c_swallowed_where_it_landed_is_raised_again():
+    """A SIGINT whose KeyboardInterrupt lands in a __del__ (Python prints "Exception ignored" and
+    goes on, as it did once in a weakref callback while Dask's workers started) is raised again by
+    the campaign's next check_interrupt; without a Ctrl-C the check passes; the handler is restored."""
+    import os
+    import signal
+
+    from drake_gov.campaign.cluster import _mute_dask_on_interrupt, check_interrupt
+
+    class Swallows:
+        def __del__(self):
+            os.kill(os.getpid(), signal.SIGINT)  # the handler runs here; its exception is ignored
+
+    previous = _mute_dask_on_interrupt()
+    assert previous is signal.default_int_handler
+    try:
+        check_interrupt()  # nothing pressed yet
+        Swallows()  # collected at once: __del__ runs and swallows the KeyboardInterrupt
+        with pytest.raises(KeyboardInterrupt):
+            check_interrupt()
+    finally:
+        signal.signal(signal.SIGINT, previous)

@@ -148,13 +148,28 @@ def _mute_dask_on_interrupt():
     """Mutes Dask's logs in the SIGINT handler itself, before the KeyboardInterrupt reaches Dask's
     waiting code, whose cancellation logs from the event loop's thread at once (after the
     ``except`` would be too late). Returns the previous handler, or None (not the main thread,
-    or a handler of the caller's own)."""
+    or a handler of the caller's own). The handler also records the interrupt: where Python
+    swallows the KeyboardInterrupt (raised inside a weakref callback or a ``__del__`` while the
+    cluster starts, "Exception ignored in ..."), ``check_interrupt`` raises it again."""
     if threading.current_thread() is not threading.main_thread() or \
             signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
         return None
+    _INTERRUPTED.clear()
 
     def interrupted(signum, frame):
+        _INTERRUPTED.set()
         _mute_dask_logs()
         raise KeyboardInterrupt
 
     return signal.signal(signal.SIGINT, interrupted)
+
+
+#: Set by _mute_dask_on_interrupt's handler: Ctrl-C was pressed (check_interrupt).
+_INTERRUPTED = threading.Event()
+
+
+def check_interrupt() -> None:
+    """Raises KeyboardInterrupt if Ctrl-C was pressed since the handler was installed, even if the
+    exception it raised was swallowed where it landed."""
+    if _INTERRUPTED.is_set():
+        raise KeyboardInterrupt

@@ -24,6 +24,7 @@ from drake_gov.campaign.cluster import (  # noqa: F401 (connect, local_client: r
     WORKER_LIFETIME,
     _mute_dask_logs,
     _mute_dask_on_interrupt,
+    check_interrupt,
     connect,
     local_client,
 )
@@ -316,16 +317,18 @@ def _run_on_dask(todo, client, workers, writer, on_result) -> None:
 
     own = client is None
     cluster = None
-    if own:
-        client, cluster = local_client(workers)
-    previous = _mute_dask_on_interrupt()
+    previous = _mute_dask_on_interrupt()  # before the cluster starts: a Ctrl-C while it does is caught too
     try:
+        if own:
+            client, cluster = local_client(workers)
+        check_interrupt()  # pressed while the workers started, its exception swallowed there
         # One task per scenario (its world is built once), named by its runs so
         # that a resubmitted campaign maps to the same tasks.
         batches = _batches(todo)
         keys = [f"runs-{run_id({'ids': [r['run_id'] for r in batch]})}" for batch in batches]
         futures = client.map(run_batch, batches, key=keys)
         for future in as_completed(futures):
+            check_interrupt()
             for row in future.result():
                 writer.add(row)
                 if on_result is not None:
@@ -336,6 +339,6 @@ def _run_on_dask(todo, client, workers, writer, on_result) -> None:
     finally:
         if previous is not None:
             signal.signal(signal.SIGINT, previous)
-        if own:
+        if own and client is not None:  # None: interrupted while the cluster started
             client.close()
             cluster.close()

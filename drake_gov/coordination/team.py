@@ -15,6 +15,7 @@ integrated between updates with fixed RK2 steps.
 
 from __future__ import annotations
 
+import importlib.util
 import time
 from dataclasses import dataclass, field
 
@@ -179,8 +180,6 @@ def add_team(builder, team: Team) -> TeamHandles:
     handles = TeamHandles(None, [], [], [], [], [])
     orca = None
     if team.planner == "orca":
-        import importlib.util
-
         from drake_gov.baselines.orca_team import OrcaTeamPlanner  # pyrvo: the crowd extra, only for this planner
 
         if importlib.util.find_spec("pyrvo") is None:
