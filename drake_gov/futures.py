@@ -51,6 +51,7 @@ need not shrink and nothing bounds the speed after the horizon).
 
 from __future__ import annotations
 
+import copy
 import math
 
 import numpy as np
@@ -132,14 +133,12 @@ def _area(points: np.ndarray, radius: float) -> float:
     """The area [m^2] of conv(points) + B(radius) for up to three planar points (Steiner's formula:
     the hull's area, its perimeter times the radius, pi radius^2)."""
     area, perimeter = 0.0, 0.0
-    if len(points) >= 2:
-        closed = np.vstack([points, points[:1]])
-        perimeter = float(np.linalg.norm(np.diff(closed, axis=0), axis=1).sum())
-        if len(points) == 2:
-            perimeter = 2.0 * float(np.linalg.norm(points[1] - points[0]))  # the segment, both sides
-        else:
-            (ax, ay), (bx, by) = points[1] - points[0], points[2] - points[0]
-            area = 0.5 * abs(float(ax * by - ay * bx))
+    if len(points) == 2:  # a segment: its perimeter is both its sides
+        perimeter = 2.0 * float(np.linalg.norm(points[1] - points[0]))
+    elif len(points) == 3:
+        perimeter = float(np.linalg.norm(np.diff(np.vstack([points, points[:1]]), axis=0), axis=1).sum())
+        (ax, ay), (bx, by) = points[1] - points[0], points[2] - points[0]
+        area = 0.5 * abs(float(ax * by - ay * bx))
     return area + perimeter * radius + math.pi * radius * radius
 
 
@@ -221,8 +220,8 @@ class UnicycleFuture:
         if disturbance > 0.0 or not self.forward:
             raise InputError("robust bounds among moving obstacles: a unicycle's are proved for a state error "
                              "under forward control only (no input disturbance)")
-        future = UnicycleFuture.__new__(UnicycleFuture)
-        future.__dict__.update(self.__dict__, state_error=float(state_error))
+        future = copy.copy(self)
+        future.state_error = float(state_error)
         return future, 0.0
 
     def _scale(self, reach: float, turn: float) -> float:

@@ -7,8 +7,8 @@ import dataclasses
 
 import numpy as np
 import pytest
-import shapely
 from scipy.integrate import quad, solve_ivp
+from test_moving import _contact_speeds
 from test_robust import ROOT_SETS, _piecewise
 
 from drake_gov.robots import IntegratorChain
@@ -85,11 +85,8 @@ def test_disturbed_robots_among_crossing_people_meet_none_while_moving():
         config = dataclasses.replace(scenario.config, governor_gain=gain, horizon=horizon, robust=bounds)
         result = simulate(scenario, order, "vandermonde", config=config)
         assert result.robust["disturbance_ratio"] == pytest.approx(1.0) and result.robust["robust_margin_m"] > 0.0
-        points = shapely.points(result.positions)
-        for person in scenario.moving:  # each sample's true hull (shapely's vectorised calls)
-            hulls = shapely.convex_hull(shapely.multipoints(np.stack([person.shape_at(t) for t in result.times])))
-            touching = shapely.distance(points, hulls) < scenario.world.robot_radius - 1e-9
-            assert np.all(result.speeds[touching] <= REST_SPEED), (order, result.times[touching][:3])
+        speeds = _contact_speeds(scenario, result)  # at every sample overlapping a person's true shape
+        assert all(v <= REST_SPEED for v in speeds), (order, speeds[:3])
         assert result.reached and result.moving["collisions"] == 0 and result.min_clearance >= 0.0, order
 
 
@@ -165,9 +162,6 @@ def test_a_unicycle_with_a_localisation_error_among_crossing_people():
                                  robust=RobustBounds(state_error=0.02, simulate="adversarial"))
     result = simulate(scenario, Unicycle(prediction="ball", k_v=2.0, k_omega=3.0, max_speed=1.0), config=config)
     assert result.robust["robust_margin_m"] == pytest.approx(0.02)
-    points = shapely.points(result.positions)
-    for person in scenario.moving:
-        hulls = shapely.convex_hull(shapely.multipoints(np.stack([person.shape_at(t) for t in result.times])))
-        touching = shapely.distance(points, hulls) < scenario.world.robot_radius - 1e-9
-        assert np.all(result.speeds[touching] <= REST_SPEED)
+    speeds = _contact_speeds(scenario, result)
+    assert all(v <= REST_SPEED for v in speeds), speeds[:3]
     assert result.reached and result.moving["collisions"] == 0 and result.min_clearance >= 0.0

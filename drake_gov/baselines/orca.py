@@ -39,8 +39,7 @@ def orca_velocity(position, velocity, goal, others, other_velocities, radius: fl
     all humans of CrowdNav's radius."""
     import pyrvo  # the crowd extra: loaded where used
 
-    params = (crowdnav.ORCA_NEIGHBOR_DIST, crowdnav.ORCA_MAX_NEIGHBORS, crowdnav.ORCA_TIME_HORIZON,
-              crowdnav.ORCA_TIME_HORIZON_OBST)
+    params = crowdnav.ORCA_PARAMS
     sim = pyrvo.RVOSimulator(time_step, *params, radius + crowdnav.ORCA_RADIUS_PAD, speed)
     robot = sim.add_agent(_pair(position), *params, radius + crowdnav.ORCA_RADIUS_PAD, speed, _pair(velocity))
     for at, moving in zip(others, other_velocities, strict=True):

@@ -35,12 +35,9 @@ from drake_gov.navigation.exact_samples import SAMPLES_PER_PERIOD
 from drake_gov.planners.hooks import PlannerDefaults
 from drake_gov.robots.registry import make_robot
 from drake_gov.scenarios.crowdnav import (  # CrowdNav's ORCA settings, as the crowd comparison's
-    ORCA_MAX_NEIGHBORS,
-    ORCA_NEIGHBOR_DIST,
+    ORCA_PARAMS,
     ORCA_RADIUS_PAD,
     ORCA_SLOW_DOWN,
-    ORCA_TIME_HORIZON,
-    ORCA_TIME_HORIZON_OBST,
     preferred_velocity,
 )
 
@@ -75,7 +72,7 @@ def orca_team_run(team, speed: float = 1.0) -> dict:
             raise InputError(f"agent {agent.name}: ORCA's side of the comparison needs robots stepped exactly")
         loops.append(loop)
         states.append(np.asarray(robot.rest_state(agent.path[0]), float))
-    params = (ORCA_NEIGHBOR_DIST, ORCA_MAX_NEIGHBORS, ORCA_TIME_HORIZON, ORCA_TIME_HORIZON_OBST)
+    params = ORCA_PARAMS
     sim = pyrvo.RVOSimulator(period, *params, max(radii) + ORCA_RADIUS_PAD, speed)
     goals = np.array([agent.path[-1] for agent in team.agents])
     ids = [sim.add_agent((float(a.path[0][0]), float(a.path[0][1])), *params, a.robot_radius + ORCA_RADIUS_PAD, speed)
@@ -180,7 +177,7 @@ def orca_step(positions, velocities, goals, radii, period: float, speed: float) 
     agent seeing every other (RVO2, CrowdNav's settings; one step of ``period`` [s])."""
     import pyrvo  # the crowd extra: loaded where used
 
-    params = (ORCA_NEIGHBOR_DIST, ORCA_MAX_NEIGHBORS, ORCA_TIME_HORIZON, ORCA_TIME_HORIZON_OBST)
+    params = ORCA_PARAMS
     sim = pyrvo.RVOSimulator(period, *params, float(max(radii)) + ORCA_RADIUS_PAD, speed)
     ids = []
     for at, moving, goal, radius in zip(positions, velocities, goals, radii, strict=True):

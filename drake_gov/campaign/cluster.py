@@ -144,6 +144,10 @@ def _main_thread() -> bool:
     return threading.current_thread() is threading.main_thread()
 
 
+#: Set by _mute_dask_on_interrupt's handler: Ctrl-C was pressed (check_interrupt).
+_INTERRUPTED = threading.Event()
+
+
 def _mute_dask_on_interrupt():
     """Mutes Dask's logs in the SIGINT handler itself, before the KeyboardInterrupt reaches Dask's
     waiting code, whose cancellation logs from the event loop's thread at once (after the
@@ -163,9 +167,6 @@ def _mute_dask_on_interrupt():
 
     return signal.signal(signal.SIGINT, interrupted)
 
-
-#: Set by _mute_dask_on_interrupt's handler: Ctrl-C was pressed (check_interrupt).
-_INTERRUPTED = threading.Event()
 
 
 def check_interrupt() -> None:

@@ -30,9 +30,9 @@ def dynabarn_runs(path: str, model: str, worlds: list[int] | None = None, robot:
     """The runs of a DynaBARN keyframe file (every world, or ``worlds``), read and checked here, by
     ``robot`` (dynabarn.robot_config)."""
 
-    dynabarn.robot_config(model if model in dynabarn.MODELS else "known", robot)  # a bad robot: one line
     if model not in dynabarn.MODELS:
         raise InputError(f"--model must be one of {', '.join(dynabarn.MODELS)}, got {model!r}")
+    dynabarn.robot_config(model, robot)  # a bad robot: one line
     found = dynabarn.read_keyframes(path)
     chosen = sorted(found) if worlds is None else list(worlds)
     missing = [w for w in chosen if w not in found]

@@ -47,6 +47,8 @@ GOAL = (0.0, CIRCLE_RADIUS)
 #: CrowdNav's ORCA: neighbour distance [m], neighbours, time horizons [s]; the RVO radius is
 #: the human's plus this [m] (its policy's 0.01 m and safety space 0).
 ORCA_NEIGHBOR_DIST, ORCA_MAX_NEIGHBORS, ORCA_TIME_HORIZON, ORCA_TIME_HORIZON_OBST = 10.0, 10, 5.0, 5.0
+#: The four in the order RVO2's simulator and agents take them (after the time step / position).
+ORCA_PARAMS = (ORCA_NEIGHBOR_DIST, ORCA_MAX_NEIGHBORS, ORCA_TIME_HORIZON, ORCA_TIME_HORIZON_OBST)
 ORCA_RADIUS_PAD = 0.01
 #: Within this distance of its goal [m] CrowdNav's ORCA policy prefers the remaining vector, not full speed.
 ORCA_SLOW_DOWN = 1.0
@@ -124,8 +126,7 @@ def orca_paths(starts: np.ndarray, goals: np.ndarray, duration: float = TIME_LIM
         import pyrvo
     except ImportError:
         raise InputError("the CrowdNav humans need ORCA's bindings: pip install 'drake_gov[crowd]' (pyrvo)") from None
-    simulator = pyrvo.RVOSimulator(time_step, ORCA_NEIGHBOR_DIST, ORCA_MAX_NEIGHBORS, ORCA_TIME_HORIZON,
-                                   ORCA_TIME_HORIZON_OBST, HUMAN_RADIUS + ORCA_RADIUS_PAD, HUMAN_SPEED)
+    simulator = pyrvo.RVOSimulator(time_step, *ORCA_PARAMS, HUMAN_RADIUS + ORCA_RADIUS_PAD, HUMAN_SPEED)
     agents = [simulator.add_agent(tuple(map(float, s))) for s in starts]
     steps = int(math.ceil(duration / time_step - 1e-9))
     positions = np.empty((steps + 1, len(agents), 2))
