@@ -99,19 +99,19 @@ def test_playback_is_framed_and_centred_in_any_window(name, tmp_path):
             _check_framed(browser, tmp_path / f"shot-{size[0]}x{size[1]}.png", scenario.dim, f"{name} {size}")
         for narrow in NARROW_WINDOWS:  # a phone's width: the readout wraps beside meshcat's controls
             browser.resize(narrow)
-            readout = browser.evaluate(_rect("#drake-gov-readout"))
+            # The box and each of its groups (its text: a group overflowing the box would still run under them).
+            readout = browser.evaluate(f"Array.from(document.querySelectorAll('#drake-gov-readout, "
+                                       f"#drake-gov-readout > span')).map({_RECT})")
             controls = browser.evaluate(f"Array.from(document.querySelectorAll('.dg.main > *')).map({_RECT})")
-            assert readout[2] <= narrow[0] and all(_apart(readout, c) for c in controls), (narrow, readout, controls)
+            assert len(readout) == 4, readout
+            assert all(r[2] <= narrow[0] and all(_apart(r, c) for c in controls) for r in readout), \
+                (narrow, readout, controls)
         assert not browser.errors, browser.errors
 
 
 #: Windows narrower than the readout's line and meshcat's controls side by side [px].
 NARROW_WINDOWS = [(480, 800), (360, 640)]
 _RECT = "e => { var r = e.getBoundingClientRect(); return [r.left, r.top, r.right, r.bottom]; }"
-
-
-def _rect(selector: str) -> str:
-    return f"({_RECT})(document.querySelector('{selector}'))"
 
 
 def _apart(a, b) -> bool:

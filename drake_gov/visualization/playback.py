@@ -45,8 +45,7 @@ def legend_html(has_heading: bool = False, dim: int = 2, sensed: bool = False, m
     if has_heading:
         rows.insert(1, ("#ffffff", "heading (white dot)"))
     if moving:
-        rows.append((_hex((MOVING.r(), MOVING.g(), MOVING.b())), "moving obstacles (their true shapes; faint: "
-                     "the paths the robot knows)"))
+        rows.append((_hex((MOVING.r(), MOVING.g(), MOVING.b())), "moving obstacles (faint: their known paths)"))
     if sensed:
         rows.append((_hex((KNOWN.r(), KNOWN.g(), KNOWN.b())), "known free space (what it has seen)"))
         rows.append((_hex((UNSEEN.r(), UNSEEN.g(), UNSEEN.b())), "obstacle not seen yet"))
@@ -83,6 +82,7 @@ def readout_html(times, safety_level, speeds, labels: tuple[str, str] = ("safety
   var groups = [0, 1, 2].map(function () {
     var span = document.createElement("span");
     span.style.whiteSpace = "nowrap";
+    span.style.display = "inline-block";  // a break between two groups: adjacent inline spans have none
     span.style.marginRight = "2em";
     el.appendChild(span);
     return span;
