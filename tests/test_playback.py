@@ -504,17 +504,20 @@ def test_a_drone_playback_follows_the_drone(tmp_path):
     for follow in (False, True):
         path = tmp_path / f"drone-{follow}.html"
         path.write_text(playback_html(meshcat, result, scenario=scenario, follow=follow))
-        for when in (2.0, 7.0) if follow else (7.0,):
-            with LivePage(CHROMIUM, f"{path.as_uri()}#t={when}", (1000, 800), "typeof viewer !== 'undefined'") as page:
+        times = (2.0, 7.0) if follow else (7.0,)
+        with LivePage(CHROMIUM, f"{path.as_uri()}#t={times[0]}", (1000, 800), "typeof viewer !== 'undefined'") as page:
+            for when in times:  # later times by a new #t= (the page's hashchange), in the same page
+                page.evaluate(f"window.location.hash = 't={when}'")
                 shot = tmp_path / f"drone-{follow}-{when}.png"
                 page.screenshot(shot)
                 target = np.array(page.evaluate("viewer.controls.target.toArray()"))
                 assert not page.errors, page.errors
-            image = _image(shot)
-            blue[follow, when] = int(np.sum((image[:, :, 2] > 0.6) & (image[:, :, 0] < 0.25) & (image[:, :, 1] < 0.45)))
-            if follow:
-                k = np.searchsorted(result.times, when + 1e-9) - 1
-                x, y, z = result.positions[k]
-                np.testing.assert_allclose(target, [x, z, -y], atol=2e-3)  # three.js is y-up
+                image = _image(shot)
+                r, g, b = image[:, :, 0], image[:, :, 1], image[:, :, 2]
+                blue[follow, when] = int(np.sum((b > 0.6) & (r < 0.25) & (g < 0.45)))
+                if follow:
+                    k = np.searchsorted(result.times, when + 1e-9) - 1
+                    x, y, z = result.positions[k]
+                    np.testing.assert_allclose(target, [x, z, -y], atol=2e-3)  # three.js is y-up
     print(f"\ndrone's blue pixels (follow, t): {blue}")
     assert min(blue[True, 2.0], blue[True, 7.0]) >= 4 * max(blue[False, 7.0], 1), blue

@@ -28,6 +28,7 @@ import numpy as np
 from numba import njit
 
 from drake_gov.geometry.narrow_2d import EdgeTable, _polygon_distance, point_distance_kernel
+from drake_gov.geometry.sort_kernels import median, stable_argsort
 
 #: Cells per obstacle, about, at most: the cell is at least the median obstacle's
 #: size, and at least large enough that the grid's area holds no more than this
@@ -148,7 +149,7 @@ def _grid(starts, first, count, cells_per_obstacle):
     sides = np.empty(c)
     for n in range(c):
         sides[n] = max(highs[n, 0] - lows[n, 0], highs[n, 1] - lows[n, 1])
-    size = max(np.median(sides), math.sqrt(span[0] * span[1] / (cells_per_obstacle * c)), 1e-9)
+    size = max(median(sides), math.sqrt(span[0] * span[1] / (cells_per_obstacle * c)), 1e-9)
     nx, ny = int(math.floor(span[0] / size)) + 1, int(math.floor(span[1] / size)) + 1
     cell_start, items = _build(lows, highs, origin, size, nx, ny)
     return lows, highs, origin, size, nx, ny, cell_start, items
@@ -271,9 +272,9 @@ def _polygon_clearance(vertices, best, origin, size, nx, ny, cell_start, items, 
     # Nearest first, ties by index (the order of GridBroadPhase.candidates).
     ids = found_ids[:k].copy()
     distances = found_distances[:k].copy()
-    by_id = np.argsort(ids, kind="mergesort")
+    by_id = stable_argsort(ids)
     ids, distances = ids[by_id], distances[by_id]
-    order = np.argsort(distances, kind="mergesort")
+    order = stable_argsort(distances)
     ids, distances = ids[order], distances[order]
     best = min(best, max(0.0, distances[0]))
     keep = 0

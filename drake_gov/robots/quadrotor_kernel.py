@@ -45,17 +45,88 @@ def _cross_e3(v):
 
 
 @njit(cache=True)
+def _mat_vec(m, v):
+    """m (r, c) @ v (c,). Why by hand here and below: numba's ``@`` and np.cross compile for
+    0.6 s each per shape (BLAS wrappers); these loops compile in milliseconds."""
+    out = np.zeros(m.shape[0])
+    for i in range(m.shape[0]):
+        for k in range(m.shape[1]):
+            out[i] += m[i, k] * v[k]
+    return out
+
+
+@njit(cache=True)
+def _vec_mat(v, m):
+    """v (r,) @ m (r, c)."""
+    out = np.zeros(m.shape[1])
+    for k in range(m.shape[1]):
+        for i in range(m.shape[0]):
+            out[k] += v[i] * m[i, k]
+    return out
+
+
+@njit(cache=True)
+def _mat_mat(a, b):
+    """a (r, s) @ b (s, c)."""
+    out = np.zeros((a.shape[0], b.shape[1]))
+    for i in range(a.shape[0]):
+        for k in range(a.shape[1]):
+            for j in range(b.shape[1]):
+                out[i, j] += a[i, k] * b[k, j]
+    return out
+
+
+@njit(cache=True)
+def _cross(a, b):
+    """a x b (3,)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+@njit(cache=True)
+def _solve(matrix, rhs):
+    """matrix^-1 rhs by Gaussian elimination with partial pivoting (matrix (n, n) invertible).
+
+    Why by hand: numba's np.linalg.solve (LAPACK's gesv) takes about 4.5 s to compile, on every
+    machine's first run; this 4 x 4 system's answer differs from LAPACK's only in rounding."""
+    n = rhs.shape[0]
+    m = matrix.copy()
+    x = rhs.copy()
+    for col in range(n):
+        pivot = col
+        for row in range(col + 1, n):
+            if abs(m[row, col]) > abs(m[pivot, col]):
+                pivot = row
+        if pivot != col:
+            for k in range(n):
+                m[col, k], m[pivot, k] = m[pivot, k], m[col, k]
+            x[col], x[pivot] = x[pivot], x[col]
+        for row in range(col + 1, n):
+            factor = m[row, col] / m[col, col]
+            for k in range(col, n):
+                m[row, k] -= factor * m[col, k]
+            x[row] -= factor * x[col]
+    for row in range(n - 1, -1, -1):
+        total = x[row]
+        for k in range(row + 1, n):
+            total -= m[row, k] * x[k]
+        x[row] = total / m[row, row]
+    return x
+
+
+@njit(cache=True)
 def chain_state(state, thrust, start, mass, gravity):
     """(12,) (p, p', p'', p''') of a plant state (12,) and (f, f')."""
     R = rotation(state[3], state[4], state[5])
     omega = body_rates(state[3], state[4], state[9:12])
-    b3 = R[:, 2]
+    turn = _mat_vec(R, _cross_e3(omega))
     out = np.empty(12)
-    out[:3] = state[:3] + start
-    out[3:6] = state[6:9]
-    out[6:9] = thrust[0] * b3 / mass
+    # Element by element: numba compiles each slice assignment for about 0.8 s.
+    for i in range(3):
+        out[i] = state[i] + start[i]
+        out[3 + i] = state[6 + i]
+        out[6 + i] = thrust[0] * R[i, 2] / mass
+        out[9 + i] = (thrust[1] * R[i, 2] + thrust[0] * turn[i]) / mass
     out[8] -= gravity
-    out[9:12] = (thrust[1] * b3 + thrust[0] * (R @ _cross_e3(omega))) / mass
     return out
 
 
@@ -75,7 +146,7 @@ def command(state, thrust, y, start, gains, mass, gravity, inertia, inverse_iner
     R = rotation(roll, pitch, yaw)
     rates = state[9:12]
     omega = body_rates(roll, pitch, rates)
-    gyroscopic = -np.cross(omega, inertia @ omega)
+    gyroscopic = -_cross(omega, _mat_vec(inertia, omega))
     s_matrix = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
     # yaw'' = row . (alpha_N - M' rpy'): M' rpy' from the axes' rates.
     cp, sp, cy, sy = math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
@@ -83,20 +154,24 @@ def command(state, thrust, y, start, gains, mass, gravity, inertia, inverse_iner
     m_dot = r_dot * np.array([-sy * cp * y_dot - cy * sp * p_dot, cy * cp * y_dot - sy * sp * p_dot, -cp * p_dot]) \
         + p_dot * np.array([-cy * y_dot, -sy * y_dot, 0.0])
     row = np.array([cy * sp / cp, sy * sp / cp, 1.0])
-    base = -(row @ m_dot)
-    rs_i = R @ s_matrix @ inverse_inertia
-    ri = R @ inverse_inertia
+    base = -np.dot(row, m_dot)
+    rs_i = _mat_mat(_mat_mat(R, s_matrix), inverse_inertia)
+    ri = _mat_mat(R, inverse_inertia)
+    top = (2.0 * f_dot * _mat_vec(R, _cross_e3(omega)) + f * _mat_vec(R, _cross(omega, _cross_e3(omega)))
+           + f * _mat_vec(rs_i, gyroscopic)) / mass
+    bottom = _vec_mat(row, ri)
     a = np.empty(4)
-    a[:3] = (2.0 * f_dot * (R @ _cross_e3(omega)) + f * (R @ np.cross(omega, _cross_e3(omega)))
-             + f * (rs_i @ gyroscopic)) / mass
-    a[3] = base + row @ (ri @ gyroscopic)
     b = np.zeros((4, 4))
-    b[:3, 0] = R[:, 2] / mass
-    b[:3, 1:] = f / mass * rs_i
-    b[3, 1:] = row @ ri
     v = np.empty(4)
-    v[:3] = snap
+    for i in range(3):  # element by element, as in chain_state
+        a[i] = top[i]
+        b[i, 0] = R[i, 2] / mass
+        for j in range(3):
+            b[i, 1 + j] = f / mass * rs_i[i, j]
+        b[3, 1 + i] = bottom[i]
+        v[i] = snap[i]
+    a[3] = base + np.dot(row, _mat_vec(ri, gyroscopic))
     v[3] = -yaw_gains[0] * yaw - yaw_gains[1] * rates[2]
-    w_tau = np.linalg.solve(b, v - a)
+    w_tau = _solve(b, v - a)
     forces = np.array([f, w_tau[1], w_tau[2], w_tau[3]])
-    return unmix @ forces, w_tau[0], True
+    return _mat_vec(unmix, forces), w_tau[0], True

@@ -26,6 +26,8 @@ import math
 import numpy as np
 from numba import njit
 
+from drake_gov.geometry.sort_kernels import sorted_values, stable_argsort
+
 #: Largest angle between the chords' ends on a range arc [rad] (see the docstring's bound).
 ARC_STEP = math.radians(4.0)
 #: Critical angles closer than this are one [rad].
@@ -135,7 +137,7 @@ def _spans(px, py, base, ax, ay, bx, by):
                 lo, hi = -1.0, lo
         lows[n], highs[n], piece[n] = lo, hi, k
         n += 1
-    order = np.argsort(lows[:n], kind="mergesort")
+    order = stable_argsort(lows[:n])
     return lows[:n][order], highs[:n][order], piece[:n][order]
 
 
@@ -198,7 +200,7 @@ def visible_polygon(px, py, radius, base, fov, starts, vectors, owners, arc_step
                 a = _relative(math.atan2(qy - py, qx - px), base)
                 if full or a <= fov:
                     angles.append(a)
-    critical = np.sort(np.array(angles))
+    critical = sorted_values(np.array(angles))
     stop = _TWO_PI if full else fov
     points = []
     owner = []

@@ -95,8 +95,12 @@ def readout_html(times, safety_level, speeds, labels: tuple[str, str] = ("safety
       data.units[0];
     groups[2].textContent = data.labels[1] + " = " + data.speed[k].toFixed(data.digits[1]) + " " + data.units[1];
   }
-  // "#t=12.5" in the address opens the playback paused at that time.
+  // "#t=12.5" in the address opens the playback paused at that time; a new one moves it there.
   var wanted = /[#&]t=([0-9.]+)/.exec(window.location.hash);
+  window.addEventListener("hashchange", function () {
+    wanted = /[#&]t=([0-9.]+)/.exec(window.location.hash);
+    if (wanted) seek(50);
+  });
   function seek(tries) {
     if (typeof viewer === "undefined" || !viewer.animator || viewer.animator.actions.length === 0) {
       if (tries > 0) setTimeout(function () { seek(tries - 1); }, 100);
