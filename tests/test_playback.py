@@ -286,10 +286,14 @@ def test_the_known_free_space_grows_in_the_playback(tmp_path):
 
     path, result = _record(scenarios.cluttered(), tmp_path, "sensed", t_final=12.0, sensor=SensorParams(range=4.0))
     counts, shades, beams = {}, {}, {}
-    for when in (2.0, result.times[-1] - 0.5):
-        shot = tmp_path / f"known{when:.1f}.png"
-        _, log = _browser(f"{path.as_uri()}#t={when:.2f}", screenshot=shot, size=(1000, 800))
-        assert "Uncaught" not in log
+    shots = {}
+    with LivePage(CHROMIUM, f"{path.as_uri()}#t=2.00", (1000, 800), "typeof viewer !== 'undefined'") as page:
+        for when in (2.0, result.times[-1] - 0.5):  # the second time by a new #t= in the same page
+            page.evaluate(f"window.location.hash = 't={when:.2f}'")
+            shots[when] = tmp_path / f"known{when:.1f}.png"
+            page.screenshot(shots[when])
+        assert not page.errors, page.errors
+    for when, shot in shots.items():
         image = _image(shot)
         image[-160:, :330] = 1.0  # the legend's own swatch
         # Light blue as drawn (its channels as KNOWN's, shifted by the flat lighting): bright,
