@@ -30,7 +30,7 @@ t_c + T the robot moves no faster than epsilon, so any contact then is an obstac
 robot that has all but stopped. y changes only to a newly certified reference.
 
 **Robust** (an integrator chain, robust.margins: an input disturbance ||w|| <= wbar and a state
-error ||Xhat - X|| <= delta, no latency; a forward-controlled unicycle's ball prediction with a
+error ||Xhat - X|| <= delta, and latency below; a forward-controlled unicycle's ball prediction with a
 state error: futures.UnicycleFuture bounds the true robot from Xhat, r = delta). The governor
 checks from Xhat. For the chain, the true position from t_0 on is the nominal one from Xhat plus
 at most r = wbar gamma + beta delta (robust.margins), so it lies in R_k(Xhat, y) + B(r) on slice
@@ -42,6 +42,23 @@ gamma_v wbar (robust.margins.velocity_disturbance_gain); the rest-speed conditio
 their sum (``speed_margin``: futures.ChainFuture.robust_speed_margin). So (i) and (ii) hold for
 the true robot. A persistent disturbance keeps it moving at up to gamma_v wbar: above epsilon no
 reference is certified (the governor holds, safely).
+
+**Latency** (an integrator chain; robust.margins, Latency: the state reaches the governor tau_1
+late, the reference reaches the controller tau_2 late, tau_1 + tau_2 <= the period). At t_k the
+governor predicts Xtilde = E y_k + e^{A (tau_1 + tau_2)}(Xhat(t_k - tau_1) - E y_k), the nominal
+state at t_0 = t_k + tau_2, when a reference chosen now takes effect, and checks sigma_T(Xtilde,
+y', t_0) with the moving obstacles known as of t_k - tau_1 (a speed bound's cover grows from the
+shape seen then: ``covers(t_a, t_b, now)`` with now = t_k - tau_1; a known path's is the same).
+*Proof.* After t_0 the controller follows y' from the true state X(t_0); the nominal motion from
+Xhat(t_k - tau_1) with y_k until t_0 and y' after is the nominal motion from Xtilde with y' (the
+closed loop is linear), and the true position differs from it by the state error's e^{A (t -
+t_k + tau_1)} term and one disturbance convolution from t_k - tau_1, at most r = wbar gamma + beta
+delta together (robust.margins: both bounds hold at every time after the measurement). So slice k
+of [t_0, t_0 + T] holds the true robot in R_k(Xtilde, y') + B(r), and the speed bound after t_0 + T
+keeps its margin (the error's term C A e^{A (t + tau)} z has P-norm at most its value at t, which
+is non-increasing: the same gamma ||L^T e^{A T}||_2 delta bounds it). On [t_k, t_0] the robot
+still follows y_k, which its own certificate (from t_(k-1) + tau_2) or, past that certificate's
+horizon, its rest speed covers, as without latency.
 
 Each R_k is (points, radius), conv(points) + B(radius) (futures.range_points,
 futures.unicycle_range_points): exact for the Vandermonde simplex, the Lyapunov ball and the
@@ -79,9 +96,12 @@ def robust_margins(robot, future, bounds) -> tuple[object, float, float]:
     InputError where they are not proved for this robot."""
     if bounds is None or not bounds.active:
         return future, 0.0, 0.0
-    if bounds.delay > 0.0 or bounds.sensing > 0.0:
-        raise InputError("robust latency and sensor noise among moving obstacles are not proved yet: keep "
-                         "disturbance and state_error only")
+    if bounds.sensing > 0.0:
+        raise InputError("robust sensor noise among moving obstacles is not proved yet: keep disturbance, "
+                         "state_error and latency only")
+    if bounds.delay > 0.0 and getattr(future, "loop", None) is None:
+        raise InputError(f"robust latency among moving obstacles is proved for integrator chains (their state "
+                         f"predicted across the delay in closed form), not {robot!r}")
     margin = robot.robust_margin(bounds) if callable(getattr(robot, "robust_margin", None)) else None
     robust = getattr(future, "robust", None)
     if margin is None or not callable(robust):
@@ -138,6 +158,10 @@ class SlicedSafety:
         #: r [m], how far the true robot may be from the ranges predicted from its estimate, and the
         #: speed [m/s] by which it may exceed their speed bound (both 0 for an exact model).
         self.future, self.margin, self.speed_margin = robust_margins(robot, self.future, bounds)
+        #: tau_2 and tau_1 [s] of a run with latency (the docstring, Latency): a check at t_k starts
+        #: its slices at t_k + tau_2 and knows the moving obstacles as of t_k - tau_1.
+        self.ahead, self.behind = (0.0, 0.0) if bounds is None else (float(bounds.latency[1]),
+                                                                      float(bounds.latency[0]))
         self._cached_at, self._boxes, self._slices = None, [], []  # _horizon_boxes' last time and covers
 
     def speed_bound(self, state: np.ndarray, y: np.ndarray) -> float:
@@ -146,9 +170,10 @@ class SlicedSafety:
 
     def clearance(self, state: np.ndarray, y: np.ndarray, t0: float, stop_below: float | None = None) -> float | None:
         """sigma_T before the max with 0 [m] (negative: unsafe), or None when a distance could not
-        be certified (unsafe). state (n*d,), y (d,), t0 [s]. ``stop_below``: return the first
-        value found below it (a check that needs only to know it fails: the governor, with 0)
-        instead of the least."""
+        be certified (unsafe). state (n*d,), y (d,), t0 [s] the update's time (with latency: state
+        is the one predicted for t0 + tau_2, where the slices start). ``stop_below``: return the
+        first value found below it (a check that needs only to know it fails: the governor, with
+        0) instead of the least."""
         prediction = self.robot.prediction
         if self.rest_speed is not None:
             excess = self.speed_bound(state, y) - self.rest_speed
@@ -192,7 +217,8 @@ class SlicedSafety:
         a check reaches past the boxes."""
         if self._cached_at != t0:
             self._cached_at = t0
-            self._boxes = np.array([_cover_box(o.covers(t0, t0 + self.horizon, t0)) for o in self.obstacles])
+            start, now = t0 + self.ahead, t0 - self.behind
+            self._boxes = np.array([_cover_box(o.covers(start, start + self.horizon, now)) for o in self.obstacles])
             self._slices = [None] * len(self.obstacles)
         return self._boxes
 
@@ -201,7 +227,8 @@ class SlicedSafety:
         at t0 (after _horizon_boxes(t0))."""
         if self._slices[j] is None:
             obstacle = self.obstacles[j]
-            covers = [obstacle.covers(t0 + self.starts[k], t0 + self.horizon * (k + 1) / self.slices, t0)
+            start, now = t0 + self.ahead, t0 - self.behind
+            covers = [obstacle.covers(start + self.starts[k], start + self.horizon * (k + 1) / self.slices, now)
                       for k in range(self.slices)]
             self._slices[j] = (covers, np.array([_cover_box(c) for c in covers]))
         return self._slices[j]

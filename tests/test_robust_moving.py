@@ -90,8 +90,69 @@ def test_disturbed_robots_among_crossing_people_meet_none_while_moving():
         assert result.reached and result.moving["collisions"] == 0 and result.min_clearance >= 0.0, order
 
 
+@pytest.mark.parametrize("known", [True, False], ids=["paths known", "speed bound"])
+def test_delayed_robots_among_crossing_people_meet_none_while_moving(known):
+    """Latency among moving obstacles (sliced_safety, Latency): the crossing hallway with the state
+    30 ms late and the reference 20 ms late (with a disturbance and a state error at their bounds),
+    orders 1 and 3: no person overlaps the true robot while it moves (every logged sample), both
+    arrive; with only a speed bound the people are known as of the late state (25 s of it: the
+    people pacing the hallway hold a speed-bounded robot back, delayed or not)."""
+    from drake_gov import simulate
+    from drake_gov.navigation.moving_figures import REST_SPEED
+    from drake_gov.scenarios.moving import crossing
+
+    scenario = crossing(known=known)
+    for order, gain, horizon in [(1, 20.0, 2.0), (3, 8.0, 4.0)]:
+        bounds = RobustBounds(disturbance=0.01, state_error=0.01, latency=[0.03, 0.02], simulate="adversarial")
+        config = dataclasses.replace(scenario.config, governor_gain=gain, horizon=horizon, robust=bounds,
+                                     t_final=120.0 if known else 25.0)
+        result = simulate(scenario, order, "vandermonde", config=config)
+        speeds = _contact_speeds(scenario, result)
+        assert all(v <= REST_SPEED for v in speeds), (order, speeds[:3])
+        assert result.moving["collisions"] == 0 and result.min_clearance >= 0.0, order
+        assert result.reached or not known, order
+
+
+def test_latency_starts_the_slices_later_and_ages_what_is_known():
+    """sigma_T with latency [tau_1, tau_2] at t equals, for known paths, sigma_T without latency at
+    t + tau_2 (the slices start when the reference takes effect); for a speed bound it is the value
+    with the covers grown from the shape seen at t - tau_1, so never above the undelayed one at t + tau_2."""
+    from drake_gov.scenarios.moving import crossing
+    from drake_gov.sliced_safety import SlicedSafety
+
+    rng = np.random.default_rng(3)
+    robot, delayed = IntegratorChain(2, 2), RobustBounds(latency=[0.05, 0.04])
+    for known in (True, False):
+        scenario = crossing(known=known)
+        world, people = scenario.world, scenario.moving
+        late = SlicedSafety(robot, world, people, 3.0, 6, rest_speed=None, bounds=delayed)
+        now = SlicedSafety(robot, world, people, 3.0, 6, rest_speed=None)
+        lower = 0
+        for _ in range(100):
+            t = float(rng.uniform(0.0, 30.0))
+            y = np.array([rng.uniform(1.0, 15.0), rng.uniform(0.5, 3.5)])
+            state = np.r_[y + rng.normal(scale=0.3, size=2), rng.normal(scale=0.5, size=2)]
+            a, b = late.clearance(state, y, t), now.clearance(state, y, t + 0.04)
+            if known:
+                assert a == b, (t, a, b)
+            else:
+                assert a <= b + 1e-12, (t, a, b)
+                lower += a < b - 1e-6
+    assert lower >= 5, lower  # the aged covers matter where a person is near
+
+
+def test_sensor_noise_among_moving_obstacles_is_refused():
+    from drake_gov.scenarios.moving import crossing
+    from drake_gov.sliced_safety import SlicedSafety
+
+    scenario = crossing()
+    with pytest.raises(ValueError, match="sensor noise among moving obstacles is not proved"):
+        SlicedSafety(IntegratorChain(1, 2), scenario.world, scenario.moving, 2.0, 4,
+                     bounds=RobustBounds(range_noise=0.02))
+
+
 @pytest.mark.parametrize("robot, bounds, message", [
-    ("chain", RobustBounds(disturbance=0.01, latency=(0.02, 0.0)), "latency and sensor noise among moving"),
+    ("unicycle", RobustBounds(state_error=0.01, latency=(0.02, 0.0)), "no closed-form held motion"),
     ("unicycle", RobustBounds(disturbance=0.01), "no margin is proved for the robot 'unicycle'"),
 ])
 def test_robust_runs_the_proof_does_not_cover_among_moving_obstacles_are_refused(robot, bounds, message):

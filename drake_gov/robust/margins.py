@@ -67,7 +67,8 @@ asks whether y, which every motion range holds, is inside K (sensing.safety's an
 
 Among moving obstacles (sliced_safety, Robust) the same margin grows every slice's set, and the
 rest-speed condition adds the disturbance's part of the speed (velocity_disturbance_gain) and the
-state error's; latency and sensor noise are not covered there yet.
+state error's; with latency the slices start at t_k + tau_2 from the predicted state and the
+obstacles are known as of t_k - tau_1 (sliced_safety, Latency). Sensor noise is not covered there yet.
 
 What it does not cover: the continuous-time governor (its integrator-step
 proof uses that the robot's own motion never lowers sigma, false under a disturbance), and the
