@@ -209,6 +209,27 @@ def test_governor_periods_are_an_axis_and_a_column():
     assert rows["governor_period"].notna().all()
 
 
+def test_without_gains_each_scenario_runs_at_its_own():
+    """No governor_gains: a BARN-like world runs at BARN's gain (barn.GOVERNOR_GAIN), a built-in at
+    its file's, and the rows say so; a given gain applies to both. The BARN row equals simulate
+    on that world as the scenario says."""
+    from drake_gov import simulate
+    from drake_gov.campaign.spec import BarnLike
+    from drake_gov.scenarios import barn
+    from drake_gov.scenarios.builtin import load_builtin
+
+    own = CampaignSpec(scenarios=["corridor", BarnLike(seeds=[3])], robots=[RobotEntry(orders=[1])], t_final=60.0)
+    rows = campaign_run.run_campaign(own, serial=True).set_index("scenario")
+    corridor_gain = load_builtin("corridor").config.governor_gain
+    assert rows.loc["barn_like-3", "governor_gain"] == barn.GOVERNOR_GAIN != corridor_gain
+    assert rows.loc["corridor", "governor_gain"] == corridor_gain
+    direct = simulate(barn.barn_like(3), 1, "lyapunov" if rows.loc["barn_like-3", "prediction"] == "lyapunov"
+                      else "vandermonde", t_final=60.0)
+    assert rows.loc["barn_like-3", "travel_time"] == direct.travel_time
+    own.governor_gains = [6.0]
+    assert {r["governor_gain"] for r in expand(own)} == {6.0}
+
+
 def test_moving_worlds_entries_and_rows():
     """!MovingWorlds expands to random_moving scenarios (each seed its own counts), its rows carry
     the moving figures, and a moving robot never touched a person (the property the campaign

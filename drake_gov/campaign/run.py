@@ -83,7 +83,8 @@ def _inputs(run: dict) -> dict:
     return {"run_id": run["run_id"], "scenario": scenario_label(s), "scenario_kind": s["kind"], "seed": s.get("seed"),
             "dim": s.get("dim"), "obstacles": s.get("obstacles"), "robot_radius": s.get("robot_radius"),
             "robot": r["kind"], "order": labels.get("order"), "prediction": labels["prediction"],
-            "governor_gain": run["governor_gain"], "governor_period": run.get("governor_period", math.nan),
+            "governor_gain": math.nan if run["governor_gain"] is None else run["governor_gain"],
+            "governor_period": run.get("governor_period", math.nan),
             "t_final": run["t_final"],
             "sensor_range": run["sensor"]["range"] if "sensor" in run else math.nan,
             "sensor_fov": run["sensor"]["fov"] if "sensor" in run else math.nan, "method": run.get("method", ""),
@@ -99,6 +100,8 @@ def run_one(run: dict) -> dict:
         scenario = _scenario(run["scenario"])
         length = path_length(scenario.path)
         row.update(dim=scenario.dim, robot_radius=scenario.world.robot_radius, path_length=length)
+        if run["governor_gain"] is None:  # the campaign gave no gains: the scenario's own
+            row["governor_gain"] = float(scenario.config.governor_gain)
         sensor = SensorParams(**run["sensor"]) if "sensor" in run else None
         if "method" in run:  # a comparison's run (baselines)
             from drake_gov.baselines import compare  # only a comparison loads the baselines (OSQP)

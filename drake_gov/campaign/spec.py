@@ -10,7 +10,7 @@
     robots:                                         # a robot (as in scenario files) and its sweep
       - {orders: [1, 2, 3], predictions: [lyapunov, vandermonde]}   # the integrator chain
       - {robot: !Unicycle {heading: 0.0}, predictions: [icecream, truncated_icecream]}
-    governor_gains: [4.0]                           # optional
+    governor_gains: [4.0]                           # optional (default: each scenario's own)
     governor_periods: [0.05]                        # optional: sampled-data governors, per period
     robust: [{state_error: 0.02}, {disturbance: 0.1}]   # optional: robust bounds (needs governor_periods)
     sensors: [{range: 4.0}, {range: 2.0, fov: 270}]  # optional: every world unknown, per sensor
@@ -53,7 +53,6 @@ from drake_gov.campaign.entries import (  # noqa: F401 (BarnLike, BarnWorlds, ba
     random_scenarios,
 )
 from drake_gov.config import load_typed, read_text
-from drake_gov.governor import DEFAULT_GOVERNOR_GAIN
 from drake_gov.navigation.run_config import DEFAULT_T_FINAL
 from drake_gov.robots import registry
 from drake_gov.robust.bounds import RobustBounds
@@ -83,7 +82,9 @@ class CampaignSpec:
     name: str = ""  # "" for the file's name
     scenarios: list[Union[str, RandomWorlds, BarnWorlds, BarnLike, MovingWorlds]] = field(default_factory=list)
     robots: list[RobotEntry] = field(default_factory=list)
-    governor_gains: list[float] = field(default_factory=lambda: [DEFAULT_GOVERNOR_GAIN])
+    #: Governor gains k_g [1/s] (an axis; empty: each scenario's own, its file's or the built-in's
+    #: governor.DEFAULT_GOVERNOR_GAIN, and BARN worlds' barn.GOVERNOR_GAIN, chosen for BARN's metric).
+    governor_gains: list[float] = field(default_factory=list)
     #: Sampled-data governor periods T [s] (an axis; empty: the continuous governor).
     governor_periods: list[float] = field(default_factory=list)
     #: Robust bounds (robust.RobustBounds; an axis; empty: the exact model).
@@ -251,8 +252,9 @@ def expand(spec: CampaignSpec, base: str = ".") -> list[dict]:
     if not (math.isfinite(spec.t_final) and spec.t_final > 0):
         raise InputError(f"t_final must be a number > 0, got {spec.t_final}")
     sensors = _checked("sensors", spec.sensors)
-    runs = [{"scenario": s, "robot": r, "governor_gain": float(g), "t_final": float(spec.t_final)}
-            for s in scenarios for r in robots for g in spec.governor_gains]
+    gains = [float(g) for g in spec.governor_gains] or [None]  # None: the scenario's own (run_one)
+    runs = [{"scenario": s, "robot": r, "governor_gain": g, "t_final": float(spec.t_final)}
+            for s in scenarios for r in robots for g in gains]
     for period in spec.governor_periods:
         if not (math.isfinite(period) and period > 0):
             raise InputError(f"governor_periods must be numbers > 0 [s], got {period}")
