@@ -129,6 +129,31 @@ def test_benchmark_barn_on_10_generated_worlds(tmp_path, capsys):
     assert text.count("| barn_like-") == 10
 
 
+def test_the_honest_robot_benchmark(tmp_path, capsys):
+    """``--honest``: the rows are the honest robot's (a double integrator, the 20 Hz sampled-data
+    governor, certified against 0.1 m/s^2 of slip and 2 cm of localisation error, at BARN's gain),
+    a sensed world reached with clearance > 0 and no logged speed above 2 m/s; with another robot
+    or a sensor narrower than 360 degrees, one line each."""
+    import pandas as pd
+
+    from drake_gov.cli import main
+    from drake_gov.scenarios import barn
+
+    out = tmp_path / "honest.parquet"
+    assert main(["benchmark", "barn", "--worlds", "3:4", "--honest", "--sensor-range", "4.5", "--workers", "1",
+                 "--out", str(out)]) == 0
+    rows = pd.read_parquet(out)
+    assert (rows["order"] == 2).all() and (rows["governor_period"] == barn.HONEST_PERIOD).all()
+    assert (rows["disturbance"] == 0.1).all() and (rows["state_error"] == 0.02).all()
+    assert (rows["governor_gain"] == barn.GOVERNOR_GAIN).all() and (rows["robust_margin"] > 0.0).all()
+    assert rows["reached"].all() and (rows["min_clearance"] > 0.0).all() and (rows["max_speed"] <= 2.0 + 1e-9).all()
+    capsys.readouterr()
+    for extra in (["--robot", "unicycle"], ["--sensor-range", "4.5", "--fov", "270"]):
+        assert main(["benchmark", "barn", "--worlds", "0:1", "--honest", *extra]) == 2
+        err = capsys.readouterr().err
+        assert "--honest" in err and len(err.strip().splitlines()) == 1
+
+
 def test_barn_campaign_entries_and_bad_worlds(tmp_path, capsys):
     """!BarnWorlds takes files and folders (every .world in a folder, sorted); !BarnLike
     seeds; a folder without worlds, a bad range and a missing file are one-line errors."""

@@ -10,7 +10,7 @@
     drake-gov table [--scenarios corridor cluttered] [--orders 2 3 4] [--json F]
     drake-gov campaign FILE.yaml [--workers N] [--out F.parquet [--resume]]
     drake-gov report F.parquet [--out FOLDER]
-    drake-gov benchmark barn --worlds DIR_OR_A:B [--robot unicycle] [--workers N] [--out F.parquet]
+    drake-gov benchmark barn --worlds DIR_OR_A:B [--robot unicycle | --honest] [--workers N] [--out F.parquet]
     drake-gov benchmark dynabarn [--worlds FILE] [--model known speed] [--robot unicycle] [--workers N]
                   [--out F.parquet]
     drake-gov benchmark crowdnav [--cases 500] [--humans 5] [--layout circle] [--model speed known]
@@ -219,6 +219,10 @@ def build_parser() -> argparse.ArgumentParser:
     barn.add_argument("--sensor-range", type=positive_float, help="run the worlds unknown, seen by a range "
                       "sensor of this range [m] (BARN's Jackal carries a 270-degree lidar)")
     barn.add_argument("--fov", type=positive_float, default=360.0, help="with --sensor-range: [deg] (default 360)")
+    barn.add_argument("--honest", action="store_true",
+                      help="the honest robot instead of the ideal Jackal-like one: a double integrator held to 2 m/s "
+                           "and 2 m/s^2, certified against 0.1 m/s^2 of adversarial slip and 2 cm of localisation "
+                           "error, the sampled-data governor at 20 Hz (scenarios.barn.HONEST_ROBOT)")
     barn.add_argument("--workers", type=order_argument, help="local worker processes (default: one per core)")
     barn.add_argument("--out", help="write the per-world rows to this .parquet file")
     barn.add_argument("--report", help="write the Markdown report to this .md file")

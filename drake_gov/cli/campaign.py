@@ -142,15 +142,29 @@ def cmd_benchmark_barn(args) -> int:
     from drake_gov.scenarios import barn
     from drake_gov.sensing.params import SensorParams
 
+    honest = getattr(args, "honest", False)
+    if honest and (args.robot or args.order or args.prediction):
+        raise CliError("--honest is its own robot (scenarios.barn.HONEST_ROBOT): drop --robot, --order, --prediction")
+    if honest and args.sensor_range is not None and args.fov < 360.0:
+        raise CliError(f"--honest --fov {args.fov:g}: the honest robot (a double integrator) has no heading to point "
+                       f"a sensor with less than 360 degrees")
     jackal = barn.jackal()  # BARN's robot: the default, and --robot of its kind; another kind's defaults
     kind = registry.kind_of(jackal) if args.robot is None else registry.robot_kind(args.robot)
     robot = jackal if kind.schema is type(jackal) else kind.schema()
+    if honest:
+        from drake_gov.robots.kinds import IntegratorChainConfig
+
+        kind, robot = registry.robot_kind("integrator_chain"), IntegratorChainConfig(**barn.HONEST_ROBOT)
     entry = RobotEntry(robot=robot, orders=[args.order] if args.order else [],
                        predictions=[args.prediction] if args.prediction else [])
     gain = args.governor_gain or barn.GOVERNOR_GAIN
     sensors = [] if args.sensor_range is None else [SensorParams(range=args.sensor_range, fov=args.fov)]
     spec = CampaignSpec(name="barn", scenarios=[_barn_worlds(args)], robots=[entry], governor_gains=[gain],
                         sensors=sensors, t_final=barn.TIME_LIMIT)
+    if honest:
+        from drake_gov.robust.bounds import RobustBounds
+
+        spec.governor_periods, spec.robust = [barn.HONEST_PERIOD], [RobustBounds(**barn.HONEST_BOUNDS)]
     total = len(expand(spec))
     progress = Progress(total)
 
@@ -159,8 +173,10 @@ def cmd_benchmark_barn(args) -> int:
         progress.step()
 
     seen = "the whole map known" if not sensors else f"seen by a {args.sensor_range:g} m, {args.fov:g} deg sensor"
+    who = kind.name if not honest else (f"the honest robot: {kind.name} {barn.HONEST_ROBOT}, robust "
+                                        f"{barn.HONEST_BOUNDS}, every {barn.HONEST_PERIOD:g} s")
     print(f"BARN: {total} worlds on {args.workers or os.cpu_count()} local workers "
-          f"({kind.name}, governor gain {gain:g} /s, time limit {barn.TIME_LIMIT:g} s, {seen})", flush=True)
+          f"({who}, governor gain {gain:g} /s, time limit {barn.TIME_LIMIT:g} s, {seen})", flush=True)
     frame = run_campaign(spec, workers=args.workers, out=args.out, on_result=on_result)
     print_warnings(frame)
     print(markdown(frame))

@@ -42,6 +42,15 @@ JACKAL_MAX_SPEED = 2.0
 JACKAL_MAX_TURN_RATE = 3.14
 JACKAL_GAINS = {"k_v": 4.0, "k_omega": 6.0}
 GOVERNOR_GAIN = 16.0
+#: The honest BARN robot (`drake-gov benchmark barn --honest`, examples/campaigns/barn_honest.yaml):
+#: a double integrator held to the Jackal's 2 m/s and 2 m/s^2 (a public Jackal configuration's
+#: acc_lim_x) exactly along the held motion, PhD roots that keep the robust margin small, an input
+#: disturbance (wheel slip) and a localisation error it is certified against, the sampled-data
+#: governor at 20 Hz. Why not a unicycle with acceleration limits: no margin is proved for a
+#: unicycle's velocity tracking yet (robust.margins covers chains).
+HONEST_ROBOT = {"order": 2, "roots": [-3.0, -6.0], "max_speed": 2.0, "max_acceleration": 2.0}
+HONEST_BOUNDS = {"disturbance": 0.1, "state_error": 0.02}
+HONEST_PERIOD = 0.05
 #: The workspace is the box around the cylinders, the start and the goal, this much larger [m]
 #: (BARN's world is open beyond them: a bounded box keeps the planner's search finite).
 WORKSPACE_PAD = 1.0
