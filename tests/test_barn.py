@@ -147,6 +147,14 @@ def test_the_honest_robot_benchmark(tmp_path, capsys):
     assert (rows["disturbance"] == 0.1).all() and (rows["state_error"] == 0.02).all()
     assert (rows["governor_gain"] == barn.GOVERNOR_GAIN).all() and (rows["robust_margin"] > 0.0).all()
     assert rows["reached"].all() and (rows["min_clearance"] > 0.0).all() and (rows["max_speed"] <= 2.0 + 1e-9).all()
+    # The campaign file that measured it runs the same robot and bounds first.
+    from drake_gov.campaign import load_campaign
+
+    spec = load_campaign(os.path.join(os.path.dirname(__file__), "..", "examples", "campaigns", "barn_honest.yaml"))
+    first = spec.robots[0].robot
+    assert {k: getattr(first, k) for k in barn.HONEST_ROBOT} == barn.HONEST_ROBOT
+    assert {k: getattr(spec.robust[0], k) for k in barn.HONEST_BOUNDS} == barn.HONEST_BOUNDS
+    assert spec.governor_periods == [barn.HONEST_PERIOD] and not spec.governor_gains
     capsys.readouterr()
     for extra in (["--robot", "unicycle"], ["--sensor-range", "4.5", "--fov", "270"]):
         assert main(["benchmark", "barn", "--worlds", "0:1", "--honest", *extra]) == 2
