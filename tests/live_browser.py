@@ -50,6 +50,8 @@ class _DevTools:
         self.buffer, self.last_id = b"", 0
         #: The page's uncaught exceptions and console errors (with Runtime enabled), as text.
         self.errors: list[str] = []
+        #: Its console warnings, as text.
+        self.warnings: list[str] = []
 
     def call(self, method: str, session: str | None = None, timeout: float = 60.0, **params) -> dict:
         self.last_id += 1
@@ -82,6 +84,8 @@ class _DevTools:
             self.errors.append(json.dumps(params.get("exceptionDetails", {}))[:500])
         elif message.get("method") == "Runtime.consoleAPICalled" and params.get("type") == "error":
             self.errors.append(json.dumps(params.get("args", []))[:500])
+        elif message.get("method") == "Runtime.consoleAPICalled" and params.get("type") == "warning":
+            self.warnings.append(json.dumps(params.get("args", []))[:500])
 
     def close(self) -> None:
         self.process.kill()
@@ -145,6 +149,11 @@ class LivePage:
     def errors(self) -> list[str]:
         """The page's uncaught exceptions and console errors so far."""
         return self._browser.errors
+
+    @property
+    def warnings(self) -> list[str]:
+        """The page's console warnings so far."""
+        return self._browser.warnings
 
     def close(self) -> None:
         self._browser.close()

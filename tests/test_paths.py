@@ -222,18 +222,24 @@ def test_random_world_is_reproducible_and_checked():
         scenarios.random_world(0, 4)
 
 
-def test_governed_runs_on_planned_paths():
-    cases = [Scenario(scenarios.cluttered().world, plan_path(scenarios.cluttered().world, (0.7, 0.7),
-                                                             (9.2, 9.2)), name="cluttered-planned")]
-    forest = scenarios.forest3d()
-    cases.append(Scenario(forest.world, plan_path(forest.world, forest.start, forest.goal), name="forest-planned"))
+@pytest.mark.parametrize("half", [0, pytest.param(1, marks=pytest.mark.slow)])
+def test_governed_runs_on_planned_paths(half):
+    """Planned paths in cluttered and forest3d (the first half) and six random worlds (three in
+    each half; the second half with --slow), orders 1-4 and both predictions: every run arrives
+    with clearance > 0."""
+    cases = []
+    if half == 0:
+        cases = [Scenario(scenarios.cluttered().world, plan_path(scenarios.cluttered().world, (0.7, 0.7),
+                                                                 (9.2, 9.2)), name="cluttered-planned")]
+        forest = scenarios.forest3d()
+        cases.append(Scenario(forest.world, plan_path(forest.world, forest.start, forest.goal), name="forest-planned"))
     failures = []
     for order, prediction in ((2, "vandermonde"), (3, "lyapunov")):
         for scenario in cases:
             result = simulate(scenario, order, prediction)
             if not (result.reached and result.min_clearance > 0):
                 failures.append((scenario.name, order, prediction))
-    for seed in range(6):
+    for seed in range(half, 6, 2):
         scenario = scenarios.random_world(seed, 2, obstacles=12)
         for order in (1, 2, 3, 4):
             for prediction in ("lyapunov", "vandermonde"):

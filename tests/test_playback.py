@@ -260,12 +260,16 @@ def test_safety_colour_and_readout_follow_the_animation(tmp_path):
     # A frame time (the visualizer publishes every 0.1 s) well before the recording ends.
     safe = np.flatnonzero((result.safety_level >= SAFE_LEVEL) & (t < t[-1] - 1.0) & (np.round(t * 10) == t * 10))
     high = t[safe[-1]]
-    found = {}
-    for when in (low, high):
-        shot = tmp_path / f"at{when:.2f}.png"
-        dom, log = _browser(f"{path.as_uri()}#t={when:.2f}", screenshot=shot, dom=True)  # one run: both
-        assert f"t = {when:.2f} s" in dom, (when, dom[-400:])
-        assert "PropertyBinding" not in log
+    found, shots = {}, {}
+    with LivePage(CHROMIUM, f"{path.as_uri()}#t={low:.2f}", (900, 700), "typeof viewer !== 'undefined'") as page:
+        for when in (low, high):  # the second time by a new #t= in the same page
+            page.evaluate(f"window.location.hash = 't={when:.2f}'")
+            shots[when] = tmp_path / f"at{when:.2f}.png"
+            page.screenshot(shots[when])
+            readout = page.evaluate("document.getElementById('drake-gov-readout').textContent")
+            assert f"t = {when:.2f} s" in readout, (when, readout)
+        assert not page.errors and not any("PropertyBinding" in w for w in page.warnings), (page.errors, page.warnings)
+    for when, shot in shots.items():
         image = _image(shot)
         image[-160:, :330] = 1.0  # the legend (its colour bar has every safety colour)
         # The safety colour at sigma = 0 is pure red (1, 0, 0.1), drawn flat (ambient light):
