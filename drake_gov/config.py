@@ -23,7 +23,8 @@ A scenario file (2-D or 3-D; the first obstacle kind needs no tag)::
     t_final: 300                                       # optional
     simulator: {integration_scheme: runge_kutta3, accuracy: 1e-4}  # optional SimulatorConfig
     robust: {disturbance: 0.2, state_error: 0.02, latency: [0.02, 0.02], range_noise: 0.03, pose_error: 0.02}
-    #        optional, needs governor.period; simulate: adversarial (default), random or none
+    #        optional, needs governor.period; simulate: adversarial (default), random or none;
+    #        slip: 0.2 (a unicycle's wheels: forward control, the ball prediction)
     # agents: [{name: a, start: [1, 1], goal: [9, 5]}, {name: b, path: [...], robot: !Unicycle {}}]
     #        many robots instead of path/start/goal (config_team; needs governor.period)
 

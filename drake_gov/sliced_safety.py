@@ -96,9 +96,9 @@ def robust_margins(robot, future, bounds) -> tuple[object, float, float]:
     InputError where they are not proved for this robot."""
     if bounds is None or not bounds.active:
         return future, 0.0, 0.0
-    if bounds.sensing > 0.0:
-        raise InputError("robust sensor noise among moving obstacles is not proved yet: keep disturbance, "
-                         "state_error and latency only")
+    if bounds.sensing > 0.0 or bounds.slip > 0.0:
+        raise InputError("robust sensor noise and slip among moving obstacles are not proved yet: keep "
+                         "disturbance, state_error and latency only")
     if bounds.delay > 0.0 and getattr(future, "loop", None) is None:
         raise InputError(f"robust latency among moving obstacles is proved for integrator chains (their state "
                          f"predicted across the delay in closed form), not {robot!r}")

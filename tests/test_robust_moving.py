@@ -146,7 +146,7 @@ def test_sensor_noise_among_moving_obstacles_is_refused():
     from drake_gov.sliced_safety import SlicedSafety
 
     scenario = crossing()
-    with pytest.raises(ValueError, match="sensor noise among moving obstacles is not proved"):
+    with pytest.raises(ValueError, match="sensor noise and slip among moving obstacles are not proved"):
         SlicedSafety(IntegratorChain(1, 2), scenario.world, scenario.moving, 2.0, 4,
                      bounds=RobustBounds(range_noise=0.02))
 

@@ -47,7 +47,7 @@ from drake_gov.sensing.params import SensorParams
 #: Columns of a campaign's table, inputs first.
 INPUTS = ("run_id", "scenario", "scenario_kind", "seed", "dim", "obstacles", "robot_radius", "robot",
           "order", "prediction", "governor_gain", "governor_period", "t_final", "sensor_range", "sensor_fov",
-          "method", "disturbance", "state_error")
+          "method", "disturbance", "state_error", "slip")
 OUTPUTS = ("travel_time", "reached", "collision", "collision_time", "min_clearance", "max_speed", "sim_time",
            "wall_time_s", "steps", "warnings", "error", "path_length", "barn_metric", "replans", "robot_figures",
            "struck_at_rest", "evasions", "min_clearance_moving", "robust_margin")
@@ -88,7 +88,8 @@ def _inputs(run: dict) -> dict:
             "t_final": run["t_final"],
             "sensor_range": run["sensor"]["range"] if "sensor" in run else math.nan,
             "sensor_fov": run["sensor"]["fov"] if "sensor" in run else math.nan, "method": run.get("method", ""),
-            **{k: run["robust"][k] if "robust" in run else math.nan for k in ("disturbance", "state_error")}}
+            **{k: run["robust"].get(k, 0.0) if "robust" in run else math.nan for k in ("disturbance", "state_error",
+                                                                                         "slip")}}
 
 
 def run_one(run: dict) -> dict:

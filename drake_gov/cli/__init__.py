@@ -133,6 +133,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--latency", type=non_negative_float, nargs=2, metavar=("TAU1", "TAU2"),
                      help="with a sampled-data governor: the state reaches it TAU1 s late and its reference the "
                      "controller TAU2 s late (TAU1 + TAU2 at most the period); predicted across and simulated")
+    run.add_argument("--slip", type=non_negative_float, metavar="ETA",
+                     help="with a sampled-data governor, a unicycle under forward control and the ball prediction: "
+                     "its wheels realise speed and turn rate within a factor 1 +- ETA (ETA < 1; no margin needed; "
+                     "simulated)")
     run.add_argument("--range-noise", type=non_negative_float, metavar="DELTA_R",
                      help="with a sensor: its ranges off by at most DELTA_R [m] (each scan eroded by it; simulated)")
     run.add_argument("--pose-error", type=non_negative_float, metavar="DELTA_P",

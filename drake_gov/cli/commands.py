@@ -116,7 +116,8 @@ def _robust(scenario, args):
     """The scenario's robust bounds with the options given (None: the scenario's, unchanged)."""
     given = {k: v for k, v in (("disturbance", args.disturbance), ("state_error", args.state_error),
                                ("simulate", args.robust_simulate), ("latency", args.latency),
-                               ("range_noise", args.range_noise), ("pose_error", args.pose_error)) if v is not None}
+                               ("range_noise", args.range_noise), ("pose_error", args.pose_error),
+                               ("slip", getattr(args, "slip", None))) if v is not None}
     if not given:
         return None
 
@@ -237,8 +238,9 @@ def cmd_run(args) -> int:
               f"stopped), {m['holds']} holds, min clearance to them {m['min_clearance_moving']:.3f} m")
     if result.robust is not None:
         r = result.robust
+        slip = f", the slip {r['slip_ratio']:.2f}x" if r.get("slip_ratio") else ""
         print(f"robust: margin {r['robust_margin_m']:.3f} m; the simulated disturbance reached "
-              f"{r['disturbance_ratio']:.2f}x its bound, the state error {r['state_error_ratio']:.2f}x; "
+              f"{r['disturbance_ratio']:.2f}x its bound, the state error {r['state_error_ratio']:.2f}x{slip}; "
               f"{r['holds']} holds")
     known_time = None
     if sensor is not None:

@@ -239,6 +239,7 @@ def _robust_summary(handles) -> dict | None:
     return {"robust_margin_m": float(handles.margin),
             "disturbance_ratio": float(worst.get("disturbance", 0.0)),
             "state_error_ratio": float(worst.get("state error", 0.0)),
+            "slip_ratio": float(worst.get("slip", 0.0)),
             "holds": int(handles.governor.counts["held"])}
 
 

@@ -300,10 +300,13 @@ class IntegratorChain(RobotDefaults):
 
         return ChainFuture(self, horizon, slices)
 
-    def robust_margin(self, bounds) -> float:
-        """wbar gamma + beta delta [m] for these PhD gains (robust.margins: the proof)."""
+    def robust_margin(self, bounds) -> float | None:
+        """wbar gamma + beta delta [m] for these PhD gains (robust.margins: the proof); None with a
+        slip (a wheeled robot's bound)."""
         from drake_gov.robust.margins import chain_margin  # scipy.linalg: only for robust runs
 
+        if getattr(bounds, "slip", 0.0) > 0.0:
+            return None  # slip is a wheeled robot's (its disturbance is an input bound)
         return chain_margin(self.gains, bounds.disturbance, bounds.state_error)
 
     def held_state(self, state, y, duration: float) -> np.ndarray:

@@ -69,6 +69,26 @@ class UnicyclePlant(LeafSystem):
         derivatives.get_mutable_vector().SetFromVector([v * np.cos(theta), v * np.sin(theta), omega])
 
 
+class WheelSlip(LeafSystem):
+    """The wheels' slip: (v, omega) applied as (v (1 + eta_v), omega (1 + eta_omega)).
+
+    Input ports:
+        u: (2,) the commanded (v [m/s], omega [rad/s]).
+        slip: (2,) (eta_v, eta_omega), each in (-1, 1) (robust.systems.SlipSource).
+    Output ports:
+        u: (2,) the (v, omega) the wheels realise (direct feedthrough).
+    """
+
+    def __init__(self):
+        super().__init__()
+        self.u_input = self.DeclareVectorInputPort("u", 2)
+        self.slip_input = self.DeclareVectorInputPort("slip", 2)
+        self.u_output = self.DeclareVectorOutputPort("u", 2, self._calc_u)
+
+    def _calc_u(self, context, output: BasicVector) -> None:
+        output.SetFromVector(self.u_input.Eval(context) * (1.0 + self.slip_input.Eval(context)))
+
+
 class UnicycleController(LeafSystem):
     """Forward or adaptive headway control of a unicycle to the governor position.
 
@@ -155,10 +175,18 @@ class Unicycle(RobotDefaults):
     def __repr__(self) -> str:
         return f"Unicycle(controller={self.controller!r}, prediction={getattr(self.prediction, 'name', 'custom')!r})"
 
-    def add_to_builder(self, builder, start, name: str = "") -> RobotSystems:
-        """Adds the plant (at rest at ``start``, facing ``heading``) and the controller."""
+    def add_to_builder(self, builder, start, name: str = "", disturbed: bool = False) -> RobotSystems:
+        """Adds the plant (at rest at ``start``, facing ``heading``) and the controller;
+        ``disturbed``: the wheels slip (a WheelSlip between them, its ``slip`` input the
+        RobotSystems' ``disturbance``)."""
         loop = self.add_open_loop(builder, start, name)
-        builder.Connect(loop.u_nominal, loop.u)
+        if not disturbed:
+            builder.Connect(loop.u_nominal, loop.u)
+            return loop.systems
+        wheels = builder.AddNamedSystem(system_name(name, "wheel_slip"), WheelSlip())
+        builder.Connect(loop.u_nominal, wheels.u_input)
+        builder.Connect(wheels.u_output, loop.u)
+        loop.systems.disturbance = wheels.slip_input
         return loop.systems
 
     def add_open_loop(self, builder, start, name: str = "") -> OpenLoopSystems:
@@ -200,9 +228,12 @@ class Unicycle(RobotDefaults):
     def robust_margin(self, bounds) -> float | None:
         """delta for the ball prediction and a state estimate off by at most delta (position and
         heading): the motion stays in B(g, ||x - g||), inside B(g, ||xhat - g|| + delta), the ball
-        predicted from the estimate grown by delta (the heading does not enter the ball). None
-        (not proved) for the other predictions and for input disturbances."""
+        predicted from the estimate grown by delta (the heading does not enter the ball). Wheel
+        slip below 1 adds nothing under forward control (robust.margins, Unicycles: d never
+        grows). None (not proved) for the other predictions and for input disturbances."""
         if bounds.disturbance > 0.0 or getattr(self.prediction, "name", None) != "ball":
+            return None
+        if getattr(bounds, "slip", 0.0) > 0.0 and self.controller != "forward":
             return None
         return float(bounds.state_error)
 

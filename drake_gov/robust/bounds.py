@@ -35,6 +35,9 @@ class RobustBounds:
         range_noise: delta_r >= 0 [m]: a sensor's range along every ray within delta_r of the truth.
         pose_error: delta_p >= 0 [m]: how far a scan's placement in the map moves any point it saw
             (a position error, plus R times a heading error for a sensor of range R).
+        slip: in [0, 1): a wheeled robot's slip, its true forward speed and turn rate the commanded
+            ones times factors within [1 - slip, 1 + slip] (a forward-controlled unicycle's ball
+            prediction keeps its certificate for any slip below 1 with no margin: robust.margins).
     """
 
     disturbance: float = 0.0
@@ -45,6 +48,7 @@ class RobustBounds:
     latency: list[float] = field(default_factory=lambda: [0.0, 0.0])
     range_noise: float = 0.0
     pose_error: float = 0.0
+    slip: float = 0.0
 
     def check(self) -> "RobustBounds":
         """Returns self after checking every field (a one-line ValueError naming it)."""
@@ -52,6 +56,9 @@ class RobustBounds:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 <= value < math.inf:
                 raise InputError(f"robust {name} must be a finite number >= 0, got {value!r}")
+        slip = self.slip
+        if isinstance(slip, bool) or not isinstance(slip, (int, float)) or not 0.0 <= slip < 1.0:
+            raise InputError(f"robust slip must be a number in [0, 1) (a slip of 1 can stop the wheels), got {slip!r}")
         if self.simulate not in SIMULATE:
             raise InputError(f"robust simulate must be one of {', '.join(SIMULATE)}, got {self.simulate!r}")
         scale = self.scale
@@ -65,12 +72,13 @@ class RobustBounds:
             raise InputError(f"robust latency must be [tau_1, tau_2], two finite numbers >= 0 [s], got {latency!r}")
         return replace(self, disturbance=float(self.disturbance), state_error=float(self.state_error),
                        scale=float(scale), latency=[float(v) for v in latency], range_noise=float(self.range_noise),
-                       pose_error=float(self.pose_error))
+                       pose_error=float(self.pose_error), slip=float(slip))
 
     @property
     def active(self) -> bool:
         """True when any bound is above 0 (else the run is the exact model's)."""
-        return self.disturbance > 0.0 or self.state_error > 0.0 or self.delay > 0.0 or self.sensing > 0.0
+        return (self.disturbance > 0.0 or self.state_error > 0.0 or self.delay > 0.0 or self.sensing > 0.0
+                or self.slip > 0.0)
 
     @property
     def sensing(self) -> float:

@@ -35,10 +35,10 @@ def robust_margin(scenario, robot, config) -> tuple[float, float, bool]:
     margin = robot.robust_margin(bounds)
     if margin is None:
         raise InputError(f"robust bounds: no margin is proved for the robot {robot.describe().get('robot', robot)!r} "
-                         "(robust.margins covers integrator chains; a unicycle's ball prediction covers a state "
-                         "error)")
+                         "(robust.margins covers integrator chains' disturbance and state error; a unicycle's ball "
+                         "prediction covers a state error, and under forward control a slip)")
     reach = float(robot.robust_margin(dataclasses.replace(bounds, state_error=0.0))) if bounds.disturbance else 0.0
-    disturbed = bounds.disturbance > 0.0 and bounds.simulate != "none" and bounds.scale > 0.0
+    disturbed = (bounds.disturbance > 0.0 or bounds.slip > 0.0) and bounds.simulate != "none" and bounds.scale > 0.0
     return float(margin), reach, disturbed
 
 

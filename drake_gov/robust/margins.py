@@ -70,6 +70,20 @@ rest-speed condition adds the disturbance's part of the speed (velocity_disturba
 state error's; with latency the slices start at t_k + tau_2 from the predicted state and the
 obstacles are known as of t_k - tau_1 (sliced_safety, Latency). Sensor noise is not covered there yet.
 
+**Unicycles: wheel slip** (forward control, the ball prediction M(X, y) = B(g, ||x - g||), g = y;
+robots.unicycle). The wheels realise v (1 + eta_v(t)) and omega (1 + eta_omega(t)) for the commanded
+(v, omega), any eta_omega and any eta_v > -1 (``slip`` < 1 bounds |eta|; the sign is all that is
+needed). With d = ||g - x|| and phi the angle from the heading to g, d' = -v (1 + eta_v) cos phi, and
+forward control commands v = s k_v max(0, d cos phi) >= 0 (s > 0 the speed limits' scale), which is
+0 unless cos phi > 0; so d' <= 0 at every instant, whatever the heading does: the robot stays in
+B(g, d(t_0)) while y is held. The certificate needs no margin for slip (with a state error it keeps
+delta, as above), the sampled-data governor's commit-or-hold rule applies unchanged, and a held y
+keeps its ball. Not covered: a slip of 1 or more (the wheels could stop or reverse: then d' may be
+positive), sideways skid (a velocity across the heading: d' gains a term of either sign), the other
+predictions (each uses the nominal heading dynamics), headway control (its v changes sign), moving
+obstacles (the future's decay rates assume the nominal speeds). The commanded limits hold; the
+realised speed may exceed them by the factor 1 + eta_v.
+
 What it does not cover: the continuous-time governor (its integrator-step
 proof uses that the robot's own motion never lowers sigma, false under a disturbance), and the
 derivative limits of robots.limits (kept along the nominal motion only).

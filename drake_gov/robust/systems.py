@@ -6,6 +6,8 @@ real robot meets: an input disturbance and a state estimate with bounded error.
 - ``StateEstimator``: Xhat = X + e (state_size,), e held over each period: ``adversarial`` errs the
   position away from the nearest obstacle (the governor believes the robot farther from it than
   it is), ``random`` is a band-limited random walk.
+- ``SlipSource``: a wheeled robot's slip (eta_v, eta_omega): its wheels realise the commanded
+  speed and turn rate times (1 + eta_v, 1 + eta_omega) (robots.unicycle.WheelSlip).
 - ``SampleHold``: latency: the state the governor reads at each update sampled tau_1 before it,
   the reference the controller follows switched tau_2 after the update that chose it.
 
@@ -97,8 +99,12 @@ class _BoundedProcess(LeafSystem):
         """The adversary's value, given the unit direction (d,) towards the nearest obstacle."""
         raise NotImplementedError
 
+    def _ratio(self, value: np.ndarray) -> float:
+        """The value's size over the bound (a norm; SlipSource: each factor's)."""
+        return float(np.linalg.norm(value)) / self.bound
+
     def _record(self, value: np.ndarray, t: float) -> None:
-        ratio = float(np.linalg.norm(value)) / self.bound
+        ratio = self._ratio(value)
         if ratio > self.worst[0]:
             self.worst = (ratio, t)
         if ratio > 1.0 + EXCESS:
@@ -132,6 +138,47 @@ class DisturbanceSource(_BoundedProcess):
 
     def _aimed(self, aim: np.ndarray) -> np.ndarray:
         return self.size * aim  # at the bound, towards the obstacle
+
+
+class SlipSource(_BoundedProcess):
+    """A wheeled robot's slip (eta_v, eta_omega), each within +-scale * bound, a new value every PERIOD
+    (robots.unicycle.WheelSlip applies it): ``adversarial`` drives faster and turns less at the
+    bound (eta = (+s, -s): wider, quicker arcs), ``random`` is band-limited noise in the box.
+
+    Input ports:
+        robot_position: (2,) the true position [m] (unused by the slip: kept for the sources' wiring).
+    Output ports:
+        slip: (2,) (eta_v, eta_omega) (no direct feedthrough).
+    """
+
+    def __init__(self, world, bound: float, scale: float = 1.0, mode: str = "adversarial", seed: int = 0):
+        super().__init__(2, bound, scale, mode, seed, "slip")
+        self.world = world
+        self.robot_position_input = self.DeclareVectorInputPort("robot_position", world.dim)
+        self.slip_output = self.DeclareStateOutputPort("slip", self._value)
+
+    def _ratio(self, value: np.ndarray) -> float:
+        return float(np.max(np.abs(value))) / self.bound
+
+    def _record(self, value: np.ndarray, t: float) -> None:
+        ratio = self._ratio(value)
+        if ratio > self.worst[0]:
+            self.worst = (ratio, t)
+        if ratio > 1.0 + EXCESS:  # the certificate itself needs only eta_v > -1 (robust.margins)
+            covered = "still below 1, all the ball's certificate needs" if ratio * self.bound < 1.0 else \
+                "a slip of 1 or more: the safety guarantee does not cover this run"
+            self.warn("exceeded", f"slip {ratio * self.bound:.4g} exceeds the configured bound {self.bound:.4g} "
+                                  f"({ratio:.2f}x) at t = {t:.2f} s ({covered})")
+
+    def _random(self, previous: np.ndarray) -> np.ndarray:
+        value = self._keep * previous + math.sqrt(1.0 - self._keep ** 2) * self.size * self._rng.normal(size=2)
+        return np.clip(value, -self.size, self.size)
+
+    def _update(self, context, discrete) -> None:
+        value = self._random(context.get_discrete_state(self._value).value()) if self.mode == "random" else \
+            np.array([self.size, -self.size])
+        self._record(value, context.get_time())
+        discrete.get_mutable_vector(self._value).SetFromVector(value)
 
 
 class StateEstimator(_BoundedProcess):
@@ -251,6 +298,12 @@ def add_uncertainty(builder, parts, robot, world, bounds, name: str = "", period
         builder.Connect(parts.robot_position, source.robot_position_input)
         builder.Connect(source.disturbance_output, parts.disturbance)
         added.append(source)
+    if bounds.slip > 0.0:
+        slip = builder.AddNamedSystem(system_name(name, "slip"), SlipSource(
+            world, bounds.slip, bounds.scale, bounds.simulate, bounds.seed))
+        builder.Connect(parts.robot_position, slip.robot_position_input)
+        builder.Connect(slip.slip_output, parts.disturbance)
+        added.append(slip)
     if bounds.state_error > 0.0:
         estimator = builder.AddNamedSystem(system_name(name, "estimator"), StateEstimator(
             world, robot, bounds.state_error, bounds.scale, bounds.simulate, bounds.seed))
