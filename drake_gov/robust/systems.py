@@ -145,16 +145,12 @@ class SlipSource(_BoundedProcess):
     (robots.unicycle.WheelSlip applies it): ``adversarial`` drives faster and turns less at the
     bound (eta = (+s, -s): wider, quicker arcs), ``random`` is band-limited noise in the box.
 
-    Input ports:
-        robot_position: (2,) the true position [m] (unused by the slip: kept for the sources' wiring).
     Output ports:
         slip: (2,) (eta_v, eta_omega) (no direct feedthrough).
     """
 
-    def __init__(self, world, bound: float, scale: float = 1.0, mode: str = "adversarial", seed: int = 0):
+    def __init__(self, bound: float, scale: float = 1.0, mode: str = "adversarial", seed: int = 0):
         super().__init__(2, bound, scale, mode, seed, "slip")
-        self.world = world
-        self.robot_position_input = self.DeclareVectorInputPort("robot_position", world.dim)
         self.slip_output = self.DeclareStateOutputPort("slip", self._value)
 
     def _ratio(self, value: np.ndarray) -> float:
@@ -300,8 +296,7 @@ def add_uncertainty(builder, parts, robot, world, bounds, name: str = "", period
         added.append(source)
     if bounds.slip > 0.0:
         slip = builder.AddNamedSystem(system_name(name, "slip"), SlipSource(
-            world, bounds.slip, bounds.scale, bounds.simulate, bounds.seed))
-        builder.Connect(parts.robot_position, slip.robot_position_input)
+            bounds.slip, bounds.scale, bounds.simulate, bounds.seed))
         builder.Connect(slip.slip_output, parts.disturbance)
         added.append(slip)
     if bounds.state_error > 0.0:
