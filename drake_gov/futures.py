@@ -44,6 +44,14 @@ speed bound is min(v_max, k D(s_min T)).
 d_hat + delta and the true |phi_0| at most pi; D and the speed bound grow with d_0 and |phi_0| (I
 falls as |phi_0| grows, s_min too), so the bounds at (d_hat + delta, pi) hold for the true robot; the
 motion range's ball B(g, d_hat) grown by delta holds the true one (robots.unicycle.robust_margin).
+*Wheel slip* (forward control, the ball prediction, ``robust(..., slip)``): the wheels realise v (1 +
+eta_v) and omega (1 + eta_omega), |eta| <= eta_bar < 1. Then d' = -(1 + eta_v) s k_v d cos^2 phi <=
+-(1 - eta_bar) s k_v d cos^2 phi while cos phi > 0 (d' = 0 otherwise), and d|phi|/dt <= s ((1 + eta_bar)
+k_v sin(2|phi|) / 2 - (1 - eta_bar) k_omega |phi|) <= -s lam' |phi| with lam' = (1 - eta_bar) k_omega -
+(1 + eta_bar) k_v, which must be > 0 (where v = 0 the bound holds a fortiori). So D and I as above with
+k_v (1 - eta_bar) and lam' in place of k_v and lam; s_min is the nominal commands' (d and |phi| still
+shrink); the speed is at most (1 + eta_bar) min(v_max, k_v D). The ball M(X, y) holds the slipping
+robot for ever (robust.margins, Unicycles: wheel slip).
 The closed form is evaluated in floating point and I is
 taken ROUNDING smaller (the safe side). Forward control needs k_omega > k_v here (without it |phi|
 need not shrink and nothing bounds the speed after the horizon).
@@ -166,9 +174,9 @@ class ChainFuture:
         self._end = factor.T @ self.loop.step_matrix  # L^T e^{A T}
         self.gains = np.asarray(robot.gains, float)
 
-    def robust(self, disturbance: float, state_error: float):
+    def robust(self, disturbance: float, state_error: float, slip: float = 0.0):
         """(this future, its robust_speed_margin): a chain's sets hold from the estimate, grown by
-        the margin (sliced_safety, Robust)."""
+        the margin (sliced_safety, Robust); ``slip`` is a wheeled robot's (a chain's margin refuses it)."""
         return self, self.robust_speed_margin(disturbance, state_error)
 
     def robust_speed_margin(self, disturbance: float, state_error: float) -> float:
@@ -188,6 +196,11 @@ class ChainFuture:
     def speed_bound(self, state: np.ndarray, y: np.ndarray) -> float:
         """A bound [m/s] of the robot's speed from the horizon on, y held."""
         return self.speed_gain * float(np.linalg.norm(self._end @ (state - self.loop.embedding @ y)))
+
+
+#: The least heading rate lam' a slipping unicycle's future accepts, relative to k_omega: a rate
+#: that is 0 but for rounding would give bounds that barely decay (sound, but holding for ever).
+SLIP_RATE_FLOOR = 1e-9
 
 
 class UnicycleFuture:
@@ -213,15 +226,21 @@ class UnicycleFuture:
         self.starts = np.arange(slices) * (self.horizon / slices)
         #: delta [m]: a state error the bounds allow for (``robust``), 0 for the exact state.
         self.state_error = 0.0
+        #: eta in [0, 1): the wheels' slip the bounds allow for (``robust``), 0 for exact wheels.
+        self.slip = 0.0
 
-    def robust(self, disturbance: float, state_error: float):
-        """(a future for the true robot from its estimate, speed margin 0): forward control and a
-        state error delta only (the module docstring, Robust); an InputError otherwise."""
+    def robust(self, disturbance: float, state_error: float, slip: float = 0.0):
+        """(a future for the true robot from its estimate, speed margin 0): forward control, a
+        state error delta and a wheel slip eta (the module docstring, Robust); an InputError
+        otherwise."""
         if disturbance > 0.0 or not self.forward:
             raise InputError("robust bounds among moving obstacles: a unicycle's are proved for a state error "
-                             "under forward control only (no input disturbance)")
+                             "and a slip under forward control only (no input disturbance)")
+        if slip > 0.0 and not (1.0 - slip) * self.k_omega - (1.0 + slip) * self.k_v > SLIP_RATE_FLOOR * self.k_omega:
+            raise InputError(f"robust slip {slip:g} among moving obstacles needs (1 - slip) k_omega > (1 + slip) k_v "
+                             f"(the heading error then still shrinks), got k_omega {self.k_omega:g}, k_v {self.k_v:g}")
         future = copy.copy(self)
-        future.state_error = float(state_error)
+        future.state_error, future.slip = float(state_error), float(slip)
         return future, 0.0
 
     def _scale(self, reach: float, turn: float) -> float:
@@ -240,7 +259,9 @@ class UnicycleFuture:
             d, phi = d + self.state_error, math.pi
         if self.forward:
             scale = self._scale(self.k_v * d, self.k_omega * abs(phi))
-            return d * np.exp(-self.k_v * forward_integral(abs(phi), self.k_omega - self.k_v, scale * times)), self.k_v
+            slower, faster = 1.0 - self.slip, 1.0 + self.slip  # the wheels' least and greatest factors
+            rate = slower * self.k_omega - faster * self.k_v
+            return d * np.exp(-slower * self.k_v * forward_integral(abs(phi), rate, scale * times)), faster * self.k_v
         heading = np.array([math.cos(state[2]), math.sin(state[2])])
         reach = float(np.linalg.norm(state[:2] + self.epsilon * d * heading - y)) / (1.0 - self.epsilon)
         scale = self._scale(self.k_r * reach, self.k_r / self.epsilon)
@@ -257,8 +278,8 @@ class UnicycleFuture:
     def speed_bound(self, state: np.ndarray, y: np.ndarray) -> float:
         """A bound [m/s] of the robot's speed |v| from the horizon on, y held."""
         radii, gain = self._bounds(np.asarray(state, float), np.asarray(y, float), np.array([self.horizon]))
-        bound = gain * float(radii[0])
-        return bound if self.max_speed is None else min(bound, self.max_speed)
+        bound = gain * float(radii[0])  # gain: k_v (1 + slip) or k_r
+        return bound if self.max_speed is None else min(bound, (1.0 + self.slip) * self.max_speed)
 
 
 def forward_integral(phi0: float, rate: float, taus: np.ndarray) -> np.ndarray:

@@ -31,7 +31,7 @@ robot that has all but stopped. y changes only to a newly certified reference.
 
 **Robust** (an integrator chain, robust.margins: an input disturbance ||w|| <= wbar and a state
 error ||Xhat - X|| <= delta, and latency below; a forward-controlled unicycle's ball prediction with a
-state error: futures.UnicycleFuture bounds the true robot from Xhat, r = delta). The governor
+state error and a wheel slip: futures.UnicycleFuture bounds the true robot from Xhat, r = delta). The governor
 checks from Xhat. For the chain, the true position from t_0 on is the nominal one from Xhat plus
 at most r = wbar gamma + beta delta (robust.margins), so it lies in R_k(Xhat, y) + B(r) on slice
 k and in M(Xhat, y) + B(r) for ever: the static clearance and every slice's distance are taken
@@ -96,9 +96,9 @@ def robust_margins(robot, future, bounds) -> tuple[object, float, float]:
     InputError where they are not proved for this robot."""
     if bounds is None or not bounds.active:
         return future, 0.0, 0.0
-    if bounds.sensing > 0.0 or bounds.slip > 0.0:
-        raise InputError("robust sensor noise and slip among moving obstacles are not proved yet: keep "
-                         "disturbance, state_error and latency only")
+    if bounds.sensing > 0.0:
+        raise InputError("robust sensor noise among moving obstacles is not proved yet: keep disturbance, "
+                         "state_error, latency and slip only")
     if bounds.delay > 0.0 and getattr(future, "loop", None) is None:
         raise InputError(f"robust latency among moving obstacles is proved for integrator chains (their state "
                          f"predicted across the delay in closed form), not {robot!r}")
@@ -107,7 +107,7 @@ def robust_margins(robot, future, bounds) -> tuple[object, float, float]:
     if margin is None or not callable(robust):
         raise InputError(f"robust bounds among moving obstacles are proved for integrator chains and a "
                          f"unicycle's ball prediction with a state error, not {robot!r}")
-    future, speed = robust(bounds.disturbance, bounds.state_error)
+    future, speed = robust(bounds.disturbance, bounds.state_error, bounds.slip)
     return future, float(margin), float(speed)
 
 

@@ -146,7 +146,7 @@ def test_sensor_noise_among_moving_obstacles_is_refused():
     from drake_gov.sliced_safety import SlicedSafety
 
     scenario = crossing()
-    with pytest.raises(ValueError, match="sensor noise and slip among moving obstacles are not proved"):
+    with pytest.raises(ValueError, match="sensor noise among moving obstacles is not proved"):
         SlicedSafety(IntegratorChain(1, 2), scenario.world, scenario.moving, 2.0, 4,
                      bounds=RobustBounds(range_noise=0.02))
 
@@ -207,6 +207,74 @@ def test_a_unicycles_future_from_its_estimate_holds_the_true_robot():
         assert end <= HORIZON or speeds.max() <= bound + 1e-9, (speeds.max(), bound)
         slow += bound <= 0.05
     assert slow >= 1
+
+
+def test_a_slipping_unicycles_future_holds_it():
+    """Forward control, the ball prediction, wheels off by factors in [1 - 0.2, 1 + 0.2] on both the
+    speed and the turn rate (piecewise constant, DOP853 at 1e-10): from each slice's start on the
+    robot stays in the slice's ball B(y, D_k), and its true speed after the horizon is within the
+    bound; not vacuous (the balls shrink below the start's distance, some bounds are at rest)."""
+    import math
+
+    from drake_gov.futures import UnicycleFuture
+    from drake_gov.robots.unicycle import Unicycle
+    from drake_gov.robots.unicycle_kinematics import command, limit_speeds
+
+    slip, robot = 0.2, Unicycle(prediction="ball", k_v=2.0, k_omega=4.0, max_speed=1.0)
+    future, _ = UnicycleFuture(robot, HORIZON, 4).robust(0.0, 0.0, slip)
+    rng, slow, shrunk = np.random.default_rng(17), 0, 0
+    for case in range(10):
+        truth = np.r_[rng.uniform(-2.0, 2.0, 2), rng.uniform(-math.pi, math.pi)]
+        y = truth[:2] + rng.normal(scale=float(rng.choice([0.05, 0.5, 2.0])), size=2)
+        if case == 0:  # the goal 10 cm ahead: at rest by the horizon
+            truth, y = np.zeros(3), np.array([0.1, 0.0])
+        switches = np.sort(rng.uniform(0.0, 8.0, 16))
+        factors = rng.uniform(1.0 - slip, 1.0 + slip, (17, 2))
+
+        def velocity(t, s, y=y, switches=switches, factors=factors):
+            k = int(np.searchsorted(switches, t, side="right"))
+            v, omega = limit_speeds(command("forward", s, y, **robot.gains), robot.limits["max_speed"], None)
+            v, omega = v * factors[k, 0], omega * factors[k, 1]
+            return [v * math.cos(s[2]), v * math.sin(s[2]), omega]
+
+        run = solve_ivp(velocity, (0.0, 8.0), truth, method="DOP853", rtol=1e-10, atol=1e-12, dense_output=True,
+                        max_step=0.05)
+        start_distance = float(np.linalg.norm(truth[:2] - y))
+        for start, (points, radius) in zip(future.starts, future.ranges(truth, y), strict=True):
+            if len(points) > 1:
+                continue  # the motion range's own set (the ball M(X, y): robust.margins, wheel slip)
+            shrunk += radius < 0.9 * start_distance
+            gaps = np.linalg.norm(run.sol(np.linspace(start, 8.0, 120))[:2].T - y, axis=1)
+            assert gaps.max() <= radius + 1e-7, (start, gaps.max(), radius)
+        later = np.linspace(HORIZON, 8.0, 100)
+        states = run.sol(later).T
+        commanded = np.abs(robot.control_inputs(states, np.tile(y, (len(later), 1)))[:, 0])
+        true_speeds = commanded * factors[np.searchsorted(switches, later, side="right"), 0]
+        bound = future.speed_bound(truth, y)
+        assert true_speeds.max() <= bound + 1e-9, (true_speeds.max(), bound)
+        slow += bound <= 0.05
+    assert slow >= 1 and shrunk >= 5, (slow, shrunk)
+
+
+def test_slipping_unicycles_among_crossing_people_meet_none_while_moving():
+    """The crossing hallway, the forward unicycle (k_v 2, k_omega 4) with the ball prediction and a
+    wheel slip of 0.2 (adversarial and random) and a 2 cm state error: no person overlaps it while
+    it moves, and it arrives; a slip its gains cannot keep the heading converging under is refused."""
+    from drake_gov import simulate
+    from drake_gov.navigation.moving_figures import REST_SPEED
+    from drake_gov.robots.unicycle import Unicycle
+    from drake_gov.scenarios.moving import crossing
+
+    scenario = crossing()
+    for bounds in (RobustBounds(slip=0.2, state_error=0.02), RobustBounds(slip=0.2, simulate="random")):
+        config = dataclasses.replace(scenario.config, governor_gain=8.0, horizon=3.0, robust=bounds)
+        result = simulate(scenario, Unicycle(prediction="ball", k_v=2.0, k_omega=4.0, max_speed=1.0), config=config)
+        speeds = _contact_speeds(scenario, result)
+        assert all(v <= REST_SPEED for v in speeds), speeds[:3]
+        assert result.reached and result.moving["collisions"] == 0 and result.robust["slip_ratio"] == 1.0
+    config = dataclasses.replace(scenario.config, robust=RobustBounds(slip=0.2))
+    with pytest.raises(ValueError, match=r"needs \(1 - slip\) k_omega > \(1 \+ slip\) k_v"):
+        simulate(scenario, Unicycle(prediction="ball", k_v=2.0, k_omega=3.0, max_speed=1.0), config=config)
 
 
 def test_a_unicycle_with_a_localisation_error_among_crossing_people():

@@ -80,9 +80,10 @@ B(g, d(t_0)) while y is held. The certificate needs no margin for slip (with a s
 delta, as above), the sampled-data governor's commit-or-hold rule applies unchanged, and a held y
 keeps its ball. Not covered: a slip of 1 or more (the wheels could stop or reverse: then d' may be
 positive), sideways skid (a velocity across the heading: d' gains a term of either sign), the other
-predictions (each uses the nominal heading dynamics), headway control (its v changes sign), moving
-obstacles (the future's decay rates assume the nominal speeds). The commanded limits hold; the
-realised speed may exceed them by the factor 1 + eta_v.
+predictions (each uses the nominal heading dynamics), headway control (its v changes sign). Among
+moving obstacles the future's bounds take the slip's slowest decay (futures, Wheel slip: it needs
+(1 - eta_bar) k_omega > (1 + eta_bar) k_v). The commanded limits hold; the realised speed may exceed
+them by the factor 1 + eta_v.
 
 What it does not cover: the continuous-time governor (its integrator-step
 proof uses that the robot's own motion never lowers sigma, false under a disturbance), and the
