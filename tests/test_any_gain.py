@@ -49,10 +49,11 @@ def _scenario(name):
     return _scenarios[name]
 
 
-#: (world, gain) cases; the two costliest gains (whose step limit makes thousands of steps) run on
-#: cluttered always and on the other worlds with --slow.
-CONTINUOUS_CASES = [pytest.param(world, gain, marks=pytest.mark.slow) if world != "cluttered" and gain >= 100.0
-                    else (world, gain) for world in WORLDS for gain in GAINS]
+#: (world, gain) cases; the two costliest gains (whose step limit makes thousands of steps): the
+#: highest on cluttered always, 100 there and both on the other worlds with --slow.
+CONTINUOUS_CASES = [pytest.param(world, gain, marks=pytest.mark.slow)
+                    if gain >= 100.0 and (world != "cluttered" or gain == 100.0) else (world, gain)
+                    for world in WORLDS for gain in GAINS]
 
 
 @pytest.mark.parametrize("world, gain", CONTINUOUS_CASES)

@@ -132,7 +132,8 @@ def test_benchmark_barn_on_10_generated_worlds(tmp_path, capsys):
 def test_the_honest_robot_benchmark(tmp_path, capsys):
     """``--honest``: the rows are the honest robot's (a double integrator, the 20 Hz sampled-data
     governor, certified against 0.1 m/s^2 of slip and 2 cm of localisation error, at BARN's gain),
-    a sensed world reached with clearance > 0 and no logged speed above 2 m/s; with another robot
+    a world reached with clearance > 0 and no logged speed above 2 m/s (the map known here: the
+    sensed campaign is benchmarks/README.md's); with another robot
     or a sensor narrower than 360 degrees, one line each."""
     import pandas as pd
 
@@ -140,8 +141,7 @@ def test_the_honest_robot_benchmark(tmp_path, capsys):
     from drake_gov.scenarios import barn
 
     out = tmp_path / "honest.parquet"
-    assert main(["benchmark", "barn", "--worlds", "3:4", "--honest", "--sensor-range", "4.5", "--workers", "1",
-                 "--out", str(out)]) == 0
+    assert main(["benchmark", "barn", "--worlds", "3:4", "--honest", "--workers", "1", "--out", str(out)]) == 0
     rows = pd.read_parquet(out)
     assert (rows["order"] == 2).all() and (rows["governor_period"] == barn.HONEST_PERIOD).all()
     assert (rows["disturbance"] == 0.1).all() and (rows["state_error"] == 0.02).all()

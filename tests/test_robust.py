@@ -346,3 +346,26 @@ def test_a_unicycle_with_the_ball_prediction_survives_localisation_error(mode):
     assert result.robust["state_error_ratio"] == pytest.approx(1.0)
     with pytest.raises(ValueError, match="no margin is proved"):
         simulate(scenario, config=dataclasses.replace(config, robust=RobustBounds(disturbance=0.1)))
+
+
+def test_a_known_map_path_without_room_for_the_margin_is_replanned():
+    """BARN-like world 3 planned with 0.02 m to spare, and the honest robot's margin 0.031 m: the
+    run replans with that room (and says so) and arrives; an explicit path that tight is followed
+    as given, with a note that the governor holds where it passes closer."""
+    import numpy as np
+
+    from drake_gov import IntegratorChain, Scenario, simulate
+    from drake_gov.planners.paths import path_clearance
+    from drake_gov.scenarios import barn
+
+    scenario = barn.barn_like(3)
+    robot = IntegratorChain(2, 2, **{k: v for k, v in barn.HONEST_ROBOT.items() if k != "order"})
+    config = scenario.config.replace(robust=RobustBounds(**barn.HONEST_BOUNDS), governor_period=barn.HONEST_PERIOD)
+    assert path_clearance(scenario.world, scenario.path) < 0.03
+    result = simulate(scenario, robot, config=config)
+    assert result.reached and not result.collision, result.notes
+    assert any("replanned with that room" in note for note in result.notes), result.notes
+    explicit = Scenario(scenario.world, np.asarray(scenario.path), "explicit", config=config)
+    notes = simulate(explicit, robot, t_final=1.0).notes
+    assert any("the governor holds where it does" in note for note in notes), notes
+

@@ -23,7 +23,7 @@ from drake_gov.planners.path_pursuit import PathPursuitPlanner
 from drake_gov.robots.base import RobotSystems, system_name
 from drake_gov.robots.limits import sampled_data_prediction
 from drake_gov.robots.registry import make_robot
-from drake_gov.robust.checks import check_robust_start, robust_margin
+from drake_gov.robust.checks import check_robust_start, path_with_room, robust_margin
 from drake_gov.safety import SafetyAssessment
 from drake_gov.sensing.look_around import LOOK_AROUND_RATE, LookAround
 from drake_gov.sensing.replanning import ReplanningPlanner
@@ -86,6 +86,8 @@ class NavigationHandles:
     margin: float = 0.0
     goal_slack: float = 0.0
     uncertainty: list = field(default_factory=list)
+    #: What the build chose for itself (a robust run's replanned path), for the result's notes.
+    notes: list = field(default_factory=list)
 
     @property
     def plant(self):
@@ -226,8 +228,13 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
         erosion = 0.0 if config.robust is None else config.robust.sensing
         planner = ReplanningPlanner(scenario.world, start, scenario.goal, path_gain, sensor.period,
                                     margin + reach + erosion)
+    notes = []
     if planner is None:
-        planner = PathPursuitPlanner(scenario.path, scenario.world, path_gain)
+        path = scenario.path
+        if margin > 0.0:  # a known map: the path needs the room the certificates keep
+            path, note = path_with_room(scenario, margin + reach)
+            notes += [note] if note else []
+        planner = PathPursuitPlanner(path, scenario.world, path_gain)
     hooks = planner_hooks(planner)
     if governor_period is None:
         governor = ReferenceGovernor(dim, governor_gain, initial_position=start)
@@ -271,7 +278,7 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
         safety_level=safety_level, reference=reference,
         sensor=None if sensing is None else sensing[0], known_space=None if sensing is None else sensing[1],
         look_around=look, planner_hooks=hooks, exact_loop=exact, margin=margin, goal_slack=reach,
-        uncertainty=uncertainty)
+        uncertainty=uncertainty, notes=notes)
     if meshcat is not None:
         from drake_gov.visualization.meshcat import add_meshcat_visualizer  # only with a meshcat
 

@@ -161,7 +161,7 @@ def simulate(scenario, robot=None, prediction=None, *, config=None, order: int |
     config = _simulator_config(robot, navigation.simulator, integrator, accuracy, max_step_size)
     diagram, handles = build_navigation_diagram(scenario, robot, config=navigation, planner=planner, meshcat=meshcat,
                                                 return_handles=True)
-    notes = []
+    notes = list(handles.notes)
     config = _limit_step(config, handles.governor, robot, handles.planner_hooks, t_final, notes)
     if handles.exact_loop is not None and (navigation.simulator is not None or accuracy is not None
                                            or max_step_size is not None or integrator != DEFAULT_INTEGRATOR):

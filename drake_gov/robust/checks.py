@@ -51,3 +51,36 @@ def check_robust_start(safety, robot, start, bounds) -> None:
             f"robust margin {safety.margin:.3g} m (disturbance {bounds.disturbance:g}, state_error "
             f"{bounds.state_error:g}) is more than the start's clearance {clearance + safety.margin:.3g} m: "
             "no reference can be certified there; lower the bounds or move the start")
+
+
+#: Extra clearance [m] a replanned path keeps beyond the robust room (rounding of the planner's
+#: own clearance check).
+ROOM_SLACK = 1e-3
+
+
+def path_with_room(scenario, room: float) -> tuple:
+    """(the path a robust run on a known map follows, a note or None): the scenario's path when it
+    clears every obstacle by ``room`` [m] (the margin, and the disturbance's reach from the
+    governor), else the path replanned with that room where the scenario's was planned (its
+    ``plan``: the same planner), else the scenario's with a note that the governor will hold where
+    it passes closer (an explicit path is the user's)."""
+    from drake_gov.planners.paths import path_clearance, plan_path  # the planner: only for robust runs
+
+    clearance = path_clearance(scenario.world, scenario.path)
+    if clearance >= room:
+        return scenario.path, None
+    plan = getattr(scenario, "plan", None)
+    if plan is None:
+        return scenario.path, (f"robust: the path passes {clearance:.3f} m from an obstacle, less than the "
+                               f"{room:.3f} m the certificates keep: the governor holds where it does (give the "
+                               "path more room)")
+    try:
+        replanned = plan_path(scenario.world, scenario.start, scenario.goal, margin=room + ROOM_SLACK,
+                              method=plan.method, details=True)
+    except InputError as error:
+        raise InputError(f"robust margin {room:.3f} m: the planned path passes {clearance:.3f} m from an obstacle "
+                         f"and no path with that room was found ({error})") from None
+    return replanned.waypoints, (f"robust: the planned path passed {clearance:.3f} m from an obstacle, less than the "
+                                 f"{room:.3f} m the certificates keep: replanned with that room (length "
+                                 f"{plan.length:.2f} -> {replanned.length:.2f} m)")
+
