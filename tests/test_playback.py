@@ -500,7 +500,7 @@ def test_the_motion_range_is_visible_and_the_file_small(tmp_path):
 
 @needs_chromium
 def test_a_drone_playback_follows_the_drone(tmp_path):
-    """drone_warehouse at 800 x 640: with the following camera the orbit target is the drone's
+    """drone_warehouse at 1000 x 800: with the following camera the orbit target is the drone's
     logged position at the animation's time (two times), and the drone's blue covers several
     times the pixels it covers with the whole warehouse framed."""
     from pydrake.geometry import Meshcat, MeshcatParams
@@ -513,7 +513,7 @@ def test_a_drone_playback_follows_the_drone(tmp_path):
         path = tmp_path / f"drone-{follow}.html"
         path.write_text(playback_html(meshcat, result, scenario=scenario, follow=follow))
         times = (2.0, 7.0) if follow else (7.0,)
-        with LivePage(CHROMIUM, f"{path.as_uri()}#t={times[0]}", (800, 640), "typeof viewer !== 'undefined'") as page:
+        with LivePage(CHROMIUM, f"{path.as_uri()}#t={times[0]}", (1000, 800), "typeof viewer !== 'undefined'") as page:
             for when in times:  # later times by a new #t= (the page's hashchange), in the same page
                 page.evaluate(f"window.location.hash = 't={when}'")
                 shot = tmp_path / f"drone-{follow}-{when}.png"
