@@ -65,8 +65,14 @@ def test_continuous_governor_never_collides(world, gain):
             assert result.reached, (world, label, gain)
 
 
-@pytest.mark.parametrize("period", PERIODS)
-@pytest.mark.parametrize("world", WORLDS)
+#: (world, period) cases; the shortest period (the most updates) on cluttered always, on the other
+#: worlds with --slow.
+SAMPLED_CASES = [pytest.param(world, period, marks=pytest.mark.slow)
+                 if period == min(PERIODS) and world != "cluttered" else (world, period)
+                 for world in WORLDS for period in PERIODS]
+
+
+@pytest.mark.parametrize("world, period", SAMPLED_CASES)
 def test_sampled_data_governor_never_collides(world, period):
     for label, robot in ROBOTS.items():
         for gain in SAMPLED_GAINS:

@@ -59,7 +59,8 @@ ROOM = Scenario(World([np.array([[4.0, 3.0], [6.0, 3.0], [6.0, 5.0], [4.0, 5.0]]
                 [[1.0, 1.0], [3.0, 6.5], [11.0, 6.5], [11.0, 4.5]], name="room12x8")
 
 
-WINDOWS = [(1000, 800), (1920, 1080), (1280, 720), (900, 900), (700, 1000)]
+#: Landscape, wide (16:9), square and portrait windows (1280 x 720 is 16:9 too: dropped).
+WINDOWS = [(1000, 800), (1920, 1080), (900, 900), (700, 1000)]
 
 
 def _scene_pixels(image, dim=2):
