@@ -108,9 +108,12 @@ class _BoundedProcess(LeafSystem):
         if ratio > self.worst[0]:
             self.worst = (ratio, t)
         if ratio > 1.0 + EXCESS:
-            self.warn("exceeded", f"{self.what} {ratio * self.bound:.4g} exceeds the bound {self.bound:.4g} the "
-                                  f"governor assumes ({ratio:.2f}x) at t = {t:.2f} s: the safety guarantee does "
-                                  "not cover this run")
+            self.warn("exceeded", self._exceeded(ratio, t))
+
+    def _exceeded(self, ratio: float, t: float) -> str:
+        """The warning of a size above its bound (once per run)."""
+        return (f"{self.what} {ratio * self.bound:.4g} exceeds the bound {self.bound:.4g} the governor assumes "
+                f"({ratio:.2f}x) at t = {t:.2f} s: the safety guarantee does not cover this run")
 
 
 class DisturbanceSource(_BoundedProcess):
@@ -156,15 +159,12 @@ class SlipSource(_BoundedProcess):
     def _ratio(self, value: np.ndarray) -> float:
         return float(np.max(np.abs(value))) / self.bound
 
-    def _record(self, value: np.ndarray, t: float) -> None:
-        ratio = self._ratio(value)
-        if ratio > self.worst[0]:
-            self.worst = (ratio, t)
-        if ratio > 1.0 + EXCESS:  # the certificate itself needs only eta_v > -1 (robust.margins)
-            covered = "still below 1, all the ball's certificate needs" if ratio * self.bound < 1.0 else \
-                "a slip of 1 or more: the safety guarantee does not cover this run"
-            self.warn("exceeded", f"slip {ratio * self.bound:.4g} exceeds the configured bound {self.bound:.4g} "
-                                  f"({ratio:.2f}x) at t = {t:.2f} s ({covered})")
+    def _exceeded(self, ratio: float, t: float) -> str:
+        # The certificate itself needs only eta_v > -1 (robust.margins, Unicycles: wheel slip).
+        covered = "still below 1, all the ball's certificate needs" if ratio * self.bound < 1.0 else \
+            "a slip of 1 or more: the safety guarantee does not cover this run"
+        return (f"slip {ratio * self.bound:.4g} exceeds the configured bound {self.bound:.4g} ({ratio:.2f}x) at "
+                f"t = {t:.2f} s ({covered})")
 
     def _random(self, previous: np.ndarray) -> np.ndarray:
         value = self._keep * previous + math.sqrt(1.0 - self._keep ** 2) * self.size * self._rng.normal(size=2)
