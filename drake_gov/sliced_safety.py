@@ -106,7 +106,7 @@ def robust_margins(robot, future, bounds) -> tuple[object, float, float]:
     robust = getattr(future, "robust", None)
     if margin is None or not callable(robust):
         raise InputError(f"robust bounds among moving obstacles are proved for integrator chains and a "
-                         f"unicycle's ball prediction with a state error, not {robot!r}")
+                         f"unicycle's ball prediction with a state error or a slip, not {robot!r}")
     future, speed = robust(bounds.disturbance, bounds.state_error, bounds.slip)
     return future, float(margin), float(speed)
 
