@@ -88,8 +88,7 @@ def _inputs(run: dict) -> dict:
             "t_final": run["t_final"],
             "sensor_range": run["sensor"]["range"] if "sensor" in run else math.nan,
             "sensor_fov": run["sensor"]["fov"] if "sensor" in run else math.nan, "method": run.get("method", ""),
-            **{k: run["robust"].get(k, 0.0) if "robust" in run else math.nan for k in ("disturbance", "state_error",
-                                                                                         "slip")}}
+            **{k: run["robust"][k] if "robust" in run else math.nan for k in ("disturbance", "state_error", "slip")}}
 
 
 def run_one(run: dict) -> dict:

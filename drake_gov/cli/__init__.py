@@ -225,8 +225,8 @@ def build_parser() -> argparse.ArgumentParser:
     barn.add_argument("--fov", type=positive_float, default=360.0, help="with --sensor-range: [deg] (default 360)")
     barn.add_argument("--honest", action="store_true",
                       help="the honest robot instead of the ideal Jackal-like one: a double integrator held to 2 m/s "
-                           "and 2 m/s^2, certified against 0.1 m/s^2 of adversarial slip and 2 cm of localisation "
-                           "error, the sampled-data governor at 20 Hz (scenarios.barn.HONEST_ROBOT)")
+                           "and 2 m/s^2, certified against a 0.1 m/s^2 adversarial input disturbance and 2 cm of "
+                           "localisation error, the sampled-data governor at 20 Hz (scenarios.barn.HONEST_ROBOT)")
     barn.add_argument("--workers", type=order_argument, help="local worker processes (default: one per core)")
     barn.add_argument("--out", help="write the per-world rows to this .parquet file")
     barn.add_argument("--report", help="write the Markdown report to this .md file")

@@ -142,19 +142,20 @@ def cmd_benchmark_barn(args) -> int:
     from drake_gov.scenarios import barn
     from drake_gov.sensing.params import SensorParams
 
-    honest = getattr(args, "honest", False)
+    honest = args.honest
     if honest and (args.robot or args.order or args.prediction):
         raise CliError("--honest is its own robot (scenarios.barn.HONEST_ROBOT): drop --robot, --order, --prediction")
     if honest and args.sensor_range is not None and args.fov < 360.0:
         raise CliError(f"--honest --fov {args.fov:g}: the honest robot (a double integrator) has no heading to point "
                        f"a sensor with less than 360 degrees")
-    jackal = barn.jackal()  # BARN's robot: the default, and --robot of its kind; another kind's defaults
-    kind = registry.kind_of(jackal) if args.robot is None else registry.robot_kind(args.robot)
-    robot = jackal if kind.schema is type(jackal) else kind.schema()
     if honest:
         from drake_gov.robots.kinds import IntegratorChainConfig
 
         kind, robot = registry.robot_kind("integrator_chain"), IntegratorChainConfig(**barn.HONEST_ROBOT)
+    else:
+        jackal = barn.jackal()  # BARN's robot: the default, and --robot of its kind; another kind's defaults
+        kind = registry.kind_of(jackal) if args.robot is None else registry.robot_kind(args.robot)
+        robot = jackal if kind.schema is type(jackal) else kind.schema()
     entry = RobotEntry(robot=robot, orders=[args.order] if args.order else [],
                        predictions=[args.prediction] if args.prediction else [])
     gain = args.governor_gain or barn.GOVERNOR_GAIN

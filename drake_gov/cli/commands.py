@@ -117,7 +117,7 @@ def _robust(scenario, args):
     given = {k: v for k, v in (("disturbance", args.disturbance), ("state_error", args.state_error),
                                ("simulate", args.robust_simulate), ("latency", args.latency),
                                ("range_noise", args.range_noise), ("pose_error", args.pose_error),
-                               ("slip", getattr(args, "slip", None))) if v is not None}
+                               ("slip", args.slip)) if v is not None}
     if not given:
         return None
 

@@ -233,7 +233,8 @@ def add_navigation(builder, scenario, robot=None, config=None, *, planner=None, 
         path = scenario.path
         if margin > 0.0:  # a known map: the path needs the room the certificates keep
             path, note = path_with_room(scenario, margin + reach)
-            notes += [note] if note else []
+            if note:
+                notes.append(note)
         planner = PathPursuitPlanner(path, scenario.world, path_gain)
     hooks = planner_hooks(planner)
     if governor_period is None:

@@ -305,7 +305,7 @@ class IntegratorChain(RobotDefaults):
         slip (a wheeled robot's bound)."""
         from drake_gov.robust.margins import chain_margin  # scipy.linalg: only for robust runs
 
-        if getattr(bounds, "slip", 0.0) > 0.0:
+        if bounds.slip > 0.0:
             return None  # slip is a wheeled robot's (its disturbance is an input bound)
         return chain_margin(self.gains, bounds.disturbance, bounds.state_error)
 

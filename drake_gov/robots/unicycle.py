@@ -233,7 +233,7 @@ class Unicycle(RobotDefaults):
         grows). None (not proved) for the other predictions and for input disturbances."""
         if bounds.disturbance > 0.0 or getattr(self.prediction, "name", None) != "ball":
             return None
-        if getattr(bounds, "slip", 0.0) > 0.0 and self.controller != "forward":
+        if bounds.slip > 0.0 and self.controller != "forward":
             return None
         return float(bounds.state_error)
 

@@ -83,4 +83,3 @@ def path_with_room(scenario, room: float) -> tuple:
     return replanned.waypoints, (f"robust: the planned path passed {clearance:.3f} m from an obstacle, less than the "
                                  f"{room:.3f} m the certificates keep: replanned with that room (length "
                                  f"{plan.length:.2f} -> {replanned.length:.2f} m)")
-

@@ -45,8 +45,8 @@ GOVERNOR_GAIN = 16.0
 #: The honest BARN robot (`drake-gov benchmark barn --honest`, examples/campaigns/barn_honest.yaml):
 #: a double integrator held to the Jackal's 2 m/s and 2 m/s^2 (a public Jackal configuration's
 #: acc_lim_x) exactly along the held motion, PhD roots that keep the robust margin small, an input
-#: disturbance (wheel slip) and a localisation error it is certified against, the sampled-data
-#: governor at 20 Hz. Why not a unicycle with acceleration limits: no margin is proved for a
+#: disturbance (an acceleration the model leaves out) and a localisation error it is certified
+#: against, the sampled-data governor at 20 Hz. Why not a unicycle with acceleration limits: no margin is proved for a
 #: unicycle's velocity tracking yet (robust.margins covers chains).
 HONEST_ROBOT = {"order": 2, "roots": [-3.0, -6.0], "max_speed": 2.0, "max_acceleration": 2.0}
 HONEST_BOUNDS = {"disturbance": 0.1, "state_error": 0.02}

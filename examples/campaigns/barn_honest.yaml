@@ -1,6 +1,6 @@
 # BARN-like generated worlds seen only by a 4.5 m lidar, with a robot honest about its hardware:
 # a double integrator limited to 2 m/s and 2 m/s^2 (a Jackal's acc_lim_x), an input disturbance
-# of 0.1 m/s^2 (wheel slip, pushing at the bound towards the nearest obstacle) and 2 cm of
+# of 0.1 m/s^2 (pushing at the bound towards the nearest obstacle) and 2 cm of
 # localisation error, certified by the sampled-data governor at 20 Hz and BARN's governor gain
 # (barn.GOVERNOR_GAIN: no governor_gains here). The PhD roots [-3, -6] make the margin small (the
 # disturbance's reach wbar / k_0 = 0.1 / 18 m; 0.026 m in all, against 0.07 m at the paper's
